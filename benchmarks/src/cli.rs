@@ -1,0 +1,127 @@
+//! Command-line interface of `terrabench`: the clap types. Their doc comments are the
+//! user's `--help`, so each flag says what it does and when to use it.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// terrabench: terrain-classification datasets and benchmarks for mobile robots.
+///
+/// Typical flow: `convert` robot recordings into a dataset folder, `inspect` it, then
+/// `split` it into fixed, leak-free folds that every benchmark uses.
+///
+/// Example on the Vulpi data of paper 001:
+///
+///   terrabench convert ../shared/data/vulpi --format csv-runs --out vulpi-ds
+///   terrabench inspect vulpi-ds
+///   terrabench split vulpi-ds --protocol partition --out vulpi-partition.json
+#[derive(Debug, Parser)]
+#[command(name = "terrabench", version, about, long_about, max_term_width = 100)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Convert recordings (a source folder) into a dataset folder: dataset.json plus one
+    /// Parquet shard per sensor at its native rate. The folder appears only when the whole
+    /// conversion succeeded.
+    Convert(ConvertArgs),
+    /// Show what a dataset holds: classes, recordings, sensor rates and channels, samples,
+    /// duration per class, and gaps in the data.
+    Inspect(InspectArgs),
+    /// Write a split file: for each fold, which segments are train, validation and test.
+    /// Benchmarks read their folds from this file, never from code.
+    Split(SplitArgs),
+}
+
+/// Source layouts `convert` understands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SourceFormat {
+    /// Run folders `SRC/<CLASS>/imu_<run>.csv` + `pro_<run>.csv` (paper 001, BorealTC).
+    CsvRuns,
+}
+
+/// Arguments of `convert`.
+#[derive(Debug, clap::Args)]
+pub struct ConvertArgs {
+    /// Source folder with the recordings.
+    pub src: PathBuf,
+    /// Layout of the source folder.
+    #[arg(long, value_enum)]
+    pub format: SourceFormat,
+    /// Dataset folder to create. Refused if it exists, unless --force.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Dataset name stored in the manifest [default: the source folder's name].
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Dataset version stored in the manifest; bump it when the source data changes.
+    #[arg(long, default_value = "1.0.0")]
+    pub dataset_version: String,
+    /// Replace an existing output folder (only once the new one is complete).
+    #[arg(long)]
+    pub force: bool,
+    /// Convert the complete runs and record runs that lack a partner file as skipped in
+    /// the manifest, instead of failing.
+    #[arg(long)]
+    pub skip_incomplete: bool,
+    /// Print a JSON summary (recordings, shards, content hash, throughput) on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `inspect`.
+#[derive(Debug, clap::Args)]
+pub struct InspectArgs {
+    /// Dataset folder (made by `convert`).
+    pub dataset: PathBuf,
+    /// Print the summary as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Split protocols.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ProtocolArg {
+    /// Paper 001: recordings cut into non-overlapping partitions of --partition-s seconds,
+    /// stratified k-fold over partitions.
+    Partition,
+    /// Whole recordings as groups, stratified group k-fold: no run is ever on two sides.
+    Grouped,
+}
+
+/// Arguments of `split`.
+#[derive(Debug, clap::Args)]
+pub struct SplitArgs {
+    /// Dataset folder (made by `convert`).
+    pub dataset: PathBuf,
+    /// Split protocol.
+    #[arg(long, value_enum, default_value = "partition")]
+    pub protocol: ProtocolArg,
+    /// Partition length in seconds (partition protocol).
+    #[arg(long, default_value_t = 5.0)]
+    pub partition_s: f64,
+    /// Number of folds.
+    #[arg(long, default_value_t = 5)]
+    pub folds: usize,
+    /// Seed of the split's random generator (SplitMix64; same seed, same file everywhere).
+    #[arg(long, default_value_t = 21)]
+    pub seed: u64,
+    /// Fraction of each fold's training side, per class, set aside as whole partitions
+    /// (or recordings) for validation.
+    #[arg(long, default_value_t = 0.1)]
+    pub validation_fraction: f64,
+    /// Split file to write. Refused if it exists, unless --force.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing split file.
+    #[arg(long)]
+    pub force: bool,
+    /// Print a JSON summary (including partitions_per_class) on stdout.
+    #[arg(long)]
+    pub json: bool,
+}

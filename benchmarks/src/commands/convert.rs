@@ -1,0 +1,120 @@
+//! `terrabench convert`: source recordings → dataset folder (format v1), atomically.
+
+use std::io::Write;
+use std::time::Instant;
+
+use anyhow::Result;
+use serde::Serialize;
+use terrabench_dataset::importers::{import_csv_runs, CsvRunsOptions};
+use terrabench_dataset::manifest::{ShardInfo, Skipped};
+use terrabench_dataset::{check_output, write_dataset};
+
+use crate::cli::{ConvertArgs, SourceFormat};
+use crate::progress::Bars;
+
+/// What `convert --json` prints.
+#[derive(Debug, Serialize)]
+struct Summary<'a> {
+    out: String,
+    name: &'a str,
+    version: &'a str,
+    content_hash: &'a str,
+    classes: &'a [String],
+    recordings: usize,
+    shards: &'a [ShardInfo],
+    skipped: &'a [Skipped],
+    input_bytes: u64,
+    elapsed_s: f64,
+    throughput_mb_per_s: f64,
+}
+
+/// Runs `convert`.
+pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
+    let started = Instant::now();
+    // Refuse an existing output before reading anything.
+    check_output(&args.out, args.force)?;
+    let name = match &args.name {
+        Some(n) => n.clone(),
+        None => args
+            .src
+            .canonicalize()
+            .ok()
+            .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .unwrap_or_else(|| "dataset".into()),
+    };
+    let progress = Bars::default();
+    let imported = match args.format {
+        SourceFormat::CsvRuns => {
+            let opts = CsvRunsOptions {
+                name,
+                version: args.dataset_version.clone(),
+                skip_incomplete: args.skip_incomplete,
+            };
+            import_csv_runs(&args.src, &opts, &progress)?
+        }
+    };
+    for s in &imported.manifest.import.skipped {
+        eprintln!("warning: skipped {}: {}", s.path, s.reason);
+    }
+    let input_bytes = source_bytes(&args.src, &imported.manifest);
+    let manifest = write_dataset(&args.out, args.force, imported.manifest, &imported.tables)?;
+    let elapsed_s = started.elapsed().as_secs_f64();
+    let summary = Summary {
+        out: args.out.display().to_string(),
+        name: &manifest.name,
+        version: &manifest.version,
+        content_hash: &manifest.content_hash,
+        classes: &manifest.classes,
+        recordings: manifest.recordings.len(),
+        shards: &manifest.shards,
+        skipped: &manifest.import.skipped,
+        input_bytes,
+        elapsed_s,
+        throughput_mb_per_s: input_bytes as f64 / 1e6 / elapsed_s,
+    };
+    if args.json {
+        return super::print_json(out, &summary);
+    }
+    writeln!(
+        out,
+        "converted {} recordings of {} classes ({}) into {}",
+        summary.recordings,
+        summary.classes.len(),
+        summary.classes.join(", "),
+        summary.out
+    )?;
+    for shard in summary.shards {
+        writeln!(
+            out,
+            "  {:<24} {:>9} rows {:>10} bytes",
+            shard.path, shard.rows, shard.bytes
+        )?;
+    }
+    if !summary.skipped.is_empty() {
+        writeln!(
+            out,
+            "  skipped {} files (listed in dataset.json)",
+            summary.skipped.len()
+        )?;
+    }
+    writeln!(
+        out,
+        "  content hash {}\n  {:.1} MB read in {:.3} s ({:.1} MB/s)",
+        summary.content_hash,
+        input_bytes as f64 / 1e6,
+        elapsed_s,
+        summary.throughput_mb_per_s
+    )?;
+    Ok(())
+}
+
+/// Total size of the converted source files.
+fn source_bytes(src: &std::path::Path, manifest: &terrabench_dataset::Manifest) -> u64 {
+    manifest
+        .recordings
+        .iter()
+        .flat_map(|r| &r.sources)
+        .filter_map(|f| std::fs::metadata(src.join(&f.path)).ok())
+        .map(|m| m.len())
+        .sum()
+}

@@ -1,0 +1,94 @@
+//! `terrabench inspect`: a dataset's classes, sensors, recordings and gaps.
+
+use std::io::Write;
+
+use anyhow::Result;
+use terrabench_dataset::inspect::{inspect, Gaps, GAP_FACTOR};
+use terrabench_dataset::Dataset;
+
+use crate::cli::InspectArgs;
+
+/// Runs `inspect`.
+pub fn run(args: &InspectArgs, out: &mut dyn Write) -> Result<()> {
+    let dataset = Dataset::open(&args.dataset)?;
+    let report = inspect(&dataset);
+    if args.json {
+        return super::print_json(out, &report);
+    }
+    writeln!(
+        out,
+        "dataset {} {}  {}",
+        report.name, report.version, report.content_hash
+    )?;
+    writeln!(out, "\nclasses ({}):", report.classes.len())?;
+    for c in &report.classes {
+        writeln!(
+            out,
+            "  {:<16} {:>3} recordings {:>9.1} s",
+            c.class, c.recordings, c.duration_s
+        )?;
+    }
+    writeln!(out, "\nsensors ({}):", report.sensors.len())?;
+    for s in &report.sensors {
+        let channels: Vec<String> = s
+            .channels
+            .iter()
+            .map(|c| format!("{} [{}]", c.name, c.unit))
+            .collect();
+        writeln!(
+            out,
+            "  {:<6} {:>8.3} Hz nominal, {:>8.3} Hz measured, {:>8} samples, {}",
+            s.kind.name(),
+            s.nominal_rate_hz,
+            s.measured_rate_hz,
+            s.samples,
+            gaps_text(&s.gaps)
+        )?;
+        writeln!(out, "         channels: {}", channels.join(", "))?;
+    }
+    writeln!(out, "\nrecordings ({}):", report.recordings.len())?;
+    for r in &report.recordings {
+        let samples: Vec<String> = r.samples.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        let gaps: Vec<String> = r
+            .gaps
+            .iter()
+            .filter(|(_, g)| g.count > 0)
+            .map(|(k, g)| format!("{k}: {}", gaps_text(g)))
+            .collect();
+        writeln!(
+            out,
+            "  {:<20} {:<14} {:>8.2} s  {}{}",
+            r.id,
+            r.classes.join("+"),
+            r.duration_s,
+            samples.join(", "),
+            if gaps.is_empty() {
+                String::new()
+            } else {
+                format!("  [{}]", gaps.join("; "))
+            }
+        )?;
+    }
+    if !report.skipped.is_empty() {
+        writeln!(out, "\nskipped at import ({}):", report.skipped.len())?;
+        for s in &report.skipped {
+            writeln!(out, "  {}: {}", s.path, s.reason)?;
+        }
+    }
+    writeln!(
+        out,
+        "\n(a gap is an interval longer than {GAP_FACTOR}x the nominal period)"
+    )?;
+    Ok(())
+}
+
+fn gaps_text(g: &Gaps) -> String {
+    if g.count == 0 {
+        "no gaps".into()
+    } else {
+        format!(
+            "{} gaps ({:.3} s missing, longest interval {:.3} s)",
+            g.count, g.missing_s, g.longest_interval_s
+        )
+    }
+}

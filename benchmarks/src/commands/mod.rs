@@ -1,0 +1,15 @@
+//! One module per subcommand.
+
+pub mod convert;
+pub mod inspect;
+pub mod split;
+
+/// Writes `value` as pretty JSON and a newline.
+pub(crate) fn print_json<T: serde::Serialize>(
+    out: &mut dyn std::io::Write,
+    value: &T,
+) -> anyhow::Result<()> {
+    serde_json::to_writer_pretty(&mut *out, value)?;
+    writeln!(out)?;
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! `terrabench split`: writes a fixed split file for a dataset.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+
+use anyhow::{bail, Result};
+use serde::Serialize;
+use terrabench_dataset::splits::{make_split, Protocol, SplitParams, Underpopulated};
+use terrabench_dataset::Manifest;
+
+use crate::cli::{ProtocolArg, SplitArgs};
+
+/// Per-fold sizes in the summary.
+#[derive(Debug, Serialize)]
+struct FoldSummary {
+    index: usize,
+    train: usize,
+    validation: usize,
+    test: usize,
+    test_per_class: BTreeMap<String, usize>,
+}
+
+/// What `split --json` prints.
+#[derive(Debug, Serialize)]
+struct Summary<'a> {
+    out: String,
+    protocol: &'a str,
+    folds: usize,
+    seed: u64,
+    split_hash: &'a str,
+    dataset_content_hash: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    partitions_per_class: Option<&'a BTreeMap<String, usize>>,
+    segments_per_class: &'a BTreeMap<String, usize>,
+    recordings_per_class: &'a BTreeMap<String, usize>,
+    underpopulated_classes: &'a [Underpopulated],
+    fold_sizes: Vec<FoldSummary>,
+}
+
+/// Runs `split`.
+pub fn run(args: &SplitArgs, out: &mut dyn Write) -> Result<()> {
+    if args.out.exists() && !args.force {
+        bail!(
+            "{}: output already exists (pass --force to replace it)",
+            args.out.display()
+        );
+    }
+    // The split needs only the manifest; `Manifest::read` checks its content hash.
+    let manifest = Manifest::read(&args.dataset)?;
+    let protocol = match args.protocol {
+        ProtocolArg::Partition => Protocol::Partition {
+            partition_s: args.partition_s,
+        },
+        ProtocolArg::Grouped => Protocol::Grouped,
+    };
+    let params = SplitParams {
+        protocol,
+        folds: args.folds,
+        seed: args.seed,
+        validation_fraction: args.validation_fraction,
+    };
+    let split = make_split(&manifest, &params)?;
+    for u in &split.underpopulated_classes {
+        let unit = if split.params.protocol == Protocol::Grouped {
+            "recordings"
+        } else {
+            "partitions"
+        };
+        let note = if u.groups == 1 {
+            "; the fold that tests it has none of it in training"
+        } else {
+            ""
+        };
+        eprintln!(
+            "warning: class {} has only {} {unit} for {} folds: {} folds never test it{note}",
+            u.class,
+            u.groups,
+            u.folds,
+            u.folds - u.groups
+        );
+    }
+    split.write(&args.out)?;
+    let fold_sizes = split
+        .folds
+        .iter()
+        .map(|f| {
+            let mut test_per_class = BTreeMap::new();
+            for s in &f.test {
+                *test_per_class.entry(s.class.clone()).or_default() += 1;
+            }
+            FoldSummary {
+                index: f.index,
+                train: f.train.len(),
+                validation: f.validation.len(),
+                test: f.test.len(),
+                test_per_class,
+            }
+        })
+        .collect();
+    let summary = Summary {
+        out: args.out.display().to_string(),
+        protocol: split.params.protocol.name(),
+        folds: split.params.folds,
+        seed: split.params.seed,
+        split_hash: &split.split_hash,
+        dataset_content_hash: &split.dataset.content_hash,
+        partitions_per_class: matches!(split.params.protocol, Protocol::Partition { .. })
+            .then_some(&split.segments_per_class),
+        segments_per_class: &split.segments_per_class,
+        recordings_per_class: &split.recordings_per_class,
+        underpopulated_classes: &split.underpopulated_classes,
+        fold_sizes,
+    };
+    if args.json {
+        return super::print_json(out, &summary);
+    }
+    let unit = if summary.partitions_per_class.is_some() {
+        "partitions"
+    } else {
+        "segments"
+    };
+    writeln!(
+        out,
+        "{} split, {} folds, seed {} -> {}",
+        summary.protocol, summary.folds, summary.seed, summary.out
+    )?;
+    writeln!(out, "  {unit} per class:")?;
+    for (class, n) in summary.segments_per_class {
+        writeln!(
+            out,
+            "    {class:<16} {n:>4}  ({} recordings)",
+            summary.recordings_per_class[class]
+        )?;
+    }
+    writeln!(out, "  fold  train  validation  test   ({unit})")?;
+    for f in &summary.fold_sizes {
+        writeln!(
+            out,
+            "  {:>4}  {:>5}  {:>10}  {:>4}",
+            f.index, f.train, f.validation, f.test
+        )?;
+    }
+    writeln!(out, "  split hash {}", summary.split_hash)?;
+    Ok(())
+}

@@ -1,0 +1,33 @@
+//! # terrabench (CLI)
+//!
+//! The `terrabench` command-line tool. [`run`] executes parsed arguments, so tests drive
+//! the CLI in-process; `main.rs` only parses, runs and turns errors into one line on
+//! stderr with a non-zero exit.
+
+pub mod cli;
+pub mod commands;
+mod progress;
+
+use std::io::Write;
+
+pub use cli::Cli;
+
+/// Runs one command, writing its normal output to `out`.
+pub fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
+    match cli.command {
+        cli::Command::Convert(args) => commands::convert::run(&args, out),
+        cli::Command::Inspect(args) => commands::inspect::run(&args, out),
+        cli::Command::Split(args) => commands::split::run(&args, out),
+    }
+}
+
+/// Parses `args` (including the program name) and runs them.
+pub fn run_args<I, S>(args: I, out: &mut dyn Write) -> anyhow::Result<()>
+where
+    I: IntoIterator<Item = S>,
+    S: Into<std::ffi::OsString> + Clone,
+{
+    use clap::Parser;
+    let cli = Cli::try_parse_from(args)?;
+    run(cli, out)
+}

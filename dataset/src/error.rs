@@ -1,0 +1,74 @@
+//! Errors of the dataset crate. Every variant names the file it is about, so a user
+//! reading one line on stderr knows where to look and what is wrong.
+
+use std::path::PathBuf;
+
+/// Result alias for the dataset crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong while importing, reading, splitting or windowing.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The operating system refused to read or write a path.
+    #[error("{path}: {source}")]
+    Io {
+        /// File or folder concerned.
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// A text input is malformed at a given line (1-based, the header is line 1).
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// File concerned.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong on that line.
+        message: String,
+    },
+    /// A file or folder is well-formed but its content is unusable.
+    #[error("{path}: {message}")]
+    Invalid {
+        /// File or folder concerned.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The output folder exists and replacing it was not asked for.
+    #[error("{path}: output already exists (pass --force to replace it)")]
+    OutputExists {
+        /// The existing output path.
+        path: PathBuf,
+    },
+    /// A request does not fit the dataset or split (unknown sensor, bad parameter, ...).
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl Error {
+    /// Wraps an I/O error with the path it concerns.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    /// A content error about `path`.
+    pub fn invalid(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        Error::Invalid {
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+
+    /// A parse error about `path` at 1-based `line`.
+    pub fn parse(path: impl Into<PathBuf>, line: usize, message: impl Into<String>) -> Self {
+        Error::Parse {
+            path: path.into(),
+            line,
+            message: message.into(),
+        }
+    }
+}

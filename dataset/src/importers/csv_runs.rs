@@ -1,0 +1,360 @@
+//! `--format csv-runs`: the run-folder layout of paper 001 (Vulpi et al. 2021) and its
+//! successors (BorealTC): `SRC/<CLASS>/imu_<run>.csv` (time, wx, wy, wz, ax, ay, az) and
+//! `SRC/<CLASS>/pro_<run>.csv` (time, velL, velR, curL, curR), columns in any order.
+//!
+//! Each run becomes one recording `<CLASS>/<run>`, labelled with its folder's class over
+//! its whole duration. Rates are inferred per file (median sample interval) and checked
+//! against the other files of the same sensor.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use super::numeric_csv::{parse_numeric_csv, NumericColumns};
+use super::Imported;
+use crate::error::{Error, Result};
+use crate::hash::sha256_hex;
+use crate::manifest::{
+    Channel, ImportInfo, LabelInterval, Manifest, Recording, SensorKind, SensorSpan, SensorSpec,
+    Skipped, SourceFile, FORMAT_NAME, FORMAT_VERSION,
+};
+use crate::progress::Progress;
+use crate::shards::{RecordingRows, SensorTable};
+
+/// Name of this importer in manifests and on the command line.
+pub const FORMAT: &str = "csv-runs";
+
+/// Largest relative difference allowed between one file's inferred rate and the median
+/// rate of all files of the same sensor.
+const RATE_TOLERANCE: f64 = 0.02;
+
+/// How a sensor's files are named and what columns they must have.
+struct FileLayout {
+    prefix: &'static str,
+    kind: SensorKind,
+    channels: &'static [(&'static str, &'static str)],
+}
+
+/// The two files of a run, in [`SensorKind`] order.
+const LAYOUTS: [FileLayout; 2] = [
+    FileLayout {
+        prefix: "imu",
+        kind: SensorKind::Imu,
+        channels: &[
+            ("wx", "rad/s"),
+            ("wy", "rad/s"),
+            ("wz", "rad/s"),
+            ("ax", "m/s^2"),
+            ("ay", "m/s^2"),
+            ("az", "m/s^2"),
+        ],
+    },
+    FileLayout {
+        prefix: "pro",
+        kind: SensorKind::Wheel,
+        channels: &[
+            ("velL", "m/s"),
+            ("velR", "m/s"),
+            ("curL", "A"),
+            ("curR", "A"),
+        ],
+    },
+];
+
+/// Options of the CSV-runs importer.
+#[derive(Debug, Clone)]
+pub struct CsvRunsOptions {
+    /// Dataset name written to the manifest.
+    pub name: String,
+    /// Dataset version written to the manifest.
+    pub version: String,
+    /// Convert the complete runs and record runs missing a partner file as skipped,
+    /// instead of failing.
+    pub skip_incomplete: bool,
+}
+
+/// One run found in the source tree: its class, name and one file per layout.
+struct Run {
+    class: String,
+    name: String,
+    files: [Option<PathBuf>; 2],
+}
+
+impl Run {
+    fn id(&self) -> String {
+        format!("{}/{}", self.class, self.name)
+    }
+}
+
+/// Imports a CSV-runs source folder into memory, validating every file.
+pub fn import_csv_runs(
+    src: &Path,
+    opts: &CsvRunsOptions,
+    progress: &dyn Progress,
+) -> Result<Imported> {
+    let (runs, mut skipped) = discover(src, opts.skip_incomplete)?;
+    let classes: Vec<String> = {
+        let mut c: Vec<String> = runs.iter().map(|r| r.class.clone()).collect();
+        c.dedup();
+        c
+    };
+
+    // Parse every file in parallel; report the first failure in (run, sensor) order.
+    let jobs: Vec<(usize, usize, &Path)> = runs
+        .iter()
+        .enumerate()
+        .flat_map(|(r, run)| {
+            run.files
+                .iter()
+                .enumerate()
+                .map(move |(l, f)| (r, l, f.as_deref().expect("complete runs only")))
+        })
+        .collect();
+    progress.start(jobs.len() as u64, "parsing CSV files");
+    let parsed: Vec<Result<(NumericColumns, String)>> = jobs
+        .par_iter()
+        .map(|&(_, l, path)| {
+            let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+            let names: Vec<&str> = LAYOUTS[l].channels.iter().map(|c| c.0).collect();
+            let cols = parse_numeric_csv(path, &bytes, "time", &names)?;
+            if cols.t_ns.len() < 2 {
+                return Err(Error::invalid(
+                    path,
+                    "only one sample: cannot infer a sampling rate",
+                ));
+            }
+            progress.inc(1);
+            Ok((cols, sha256_hex(&bytes)))
+        })
+        .collect();
+    progress.finish();
+    let parsed: Vec<(NumericColumns, String)> = parsed.into_iter().collect::<Result<_>>()?;
+
+    // Rates: per file, then a consensus per sensor that every file must agree with.
+    let mut sensors = Vec::with_capacity(LAYOUTS.len());
+    for (l, layout) in LAYOUTS.iter().enumerate() {
+        let rates: Vec<(f64, &Path)> = jobs
+            .iter()
+            .zip(&parsed)
+            .filter(|((_, jl, _), _)| *jl == l)
+            .map(|((_, _, path), (cols, _))| (inferred_rate_hz(&cols.t_ns), *path))
+            .collect();
+        let consensus = median_f64(rates.iter().map(|r| r.0).collect());
+        for &(rate, path) in &rates {
+            if ((rate - consensus) / consensus).abs() > RATE_TOLERANCE {
+                return Err(Error::invalid(
+                    path,
+                    format!(
+                        "inferred rate {rate:.3} Hz differs from the other {} files ({consensus:.3} Hz)",
+                        layout.prefix
+                    ),
+                ));
+            }
+        }
+        sensors.push(SensorSpec {
+            kind: layout.kind,
+            nominal_rate_hz: (consensus * 1000.0).round() / 1000.0,
+            channels: layout
+                .channels
+                .iter()
+                .map(|&(name, unit)| Channel {
+                    name: name.into(),
+                    unit: unit.into(),
+                })
+                .collect(),
+        });
+    }
+
+    // Tables, recordings and labels, in recording-id order (runs are sorted by id).
+    let mut tables: Vec<SensorTable> = LAYOUTS
+        .iter()
+        .map(|layout| SensorTable {
+            kind: layout.kind,
+            channel_names: layout.channels.iter().map(|c| c.0.to_string()).collect(),
+            recordings: Vec::new(),
+            t_ns: Vec::new(),
+            channels: vec![Vec::new(); layout.channels.len()],
+        })
+        .collect();
+    let mut recordings = Vec::with_capacity(runs.len());
+    let mut labels = Vec::with_capacity(runs.len());
+    let mut parsed = parsed.into_iter();
+    for run in &runs {
+        let id = run.id();
+        let mut spans = BTreeMap::new();
+        let mut sources = Vec::new();
+        let (mut start, mut end) = (i64::MAX, i64::MIN);
+        for (l, table) in tables.iter_mut().enumerate() {
+            let (cols, sha256) = parsed.next().expect("one parse per file");
+            let first = cols.t_ns[0];
+            let last = *cols.t_ns.last().expect("at least two samples");
+            start = start.min(first);
+            end = end.max(last + sensors[l].period_ns());
+            spans.insert(
+                table.kind,
+                SensorSpan {
+                    samples: cols.t_ns.len() as u64,
+                    first_ns: first,
+                    last_ns: last,
+                },
+            );
+            let rows = table.t_ns.len()..table.t_ns.len() + cols.t_ns.len();
+            table.recordings.push(RecordingRows {
+                id: id.clone(),
+                rows,
+            });
+            table.t_ns.extend_from_slice(&cols.t_ns);
+            for (out, ch) in table.channels.iter_mut().zip(cols.channels) {
+                out.extend_from_slice(&ch);
+            }
+            let file = run.files[l].as_deref().expect("complete run");
+            sources.push(SourceFile {
+                path: relative(src, file),
+                sha256,
+            });
+        }
+        labels.push(LabelInterval {
+            recording: id.clone(),
+            start_ns: start,
+            end_ns: end,
+            class: run.class.clone(),
+        });
+        recordings.push(Recording {
+            id,
+            sources,
+            start_ns: start,
+            end_ns: end,
+            sensors: spans,
+        });
+    }
+    skipped.sort_by(|a, b| a.path.cmp(&b.path));
+    let manifest = Manifest {
+        format: FORMAT_NAME.into(),
+        format_version: FORMAT_VERSION,
+        name: opts.name.clone(),
+        version: opts.version.clone(),
+        classes,
+        sensors,
+        recordings,
+        labels,
+        shards: Vec::new(),
+        import: ImportInfo {
+            format: FORMAT.into(),
+            tool_version: env!("CARGO_PKG_VERSION").into(),
+            skipped,
+        },
+        content_hash: String::new(),
+    };
+    Ok(Imported { manifest, tables })
+}
+
+/// Finds the class folders and their runs, sorted by recording id. Runs missing a
+/// partner file are an error, or skipped with `skip_incomplete`.
+fn discover(src: &Path, skip_incomplete: bool) -> Result<(Vec<Run>, Vec<Skipped>)> {
+    let class_dirs: Vec<(String, PathBuf)> = sorted_entries(src)?
+        .into_iter()
+        .filter(|(name, path)| !name.starts_with('.') && path.is_dir())
+        .collect();
+    if class_dirs.is_empty() {
+        return Err(Error::invalid(
+            src,
+            "no class folders found (expected SRC/<CLASS>/imu_<run>.csv and pro_<run>.csv)",
+        ));
+    }
+    let mut runs = Vec::new();
+    let mut skipped = Vec::new();
+    for (class, dir) in class_dirs {
+        let mut by_run: BTreeMap<String, [Option<PathBuf>; 2]> = BTreeMap::new();
+        for (name, path) in sorted_entries(&dir)? {
+            let Some(stem) = name.strip_suffix(".csv") else {
+                continue;
+            };
+            let layout = LAYOUTS.iter().position(|l| {
+                stem.strip_prefix(l.prefix)
+                    .is_some_and(|r| r.starts_with('_'))
+            });
+            match layout {
+                Some(l) => {
+                    let run = stem[LAYOUTS[l].prefix.len() + 1..].to_string();
+                    by_run.entry(run).or_default()[l] = Some(path);
+                }
+                None => skipped.push(Skipped {
+                    path: relative(src, &path),
+                    reason: "not an imu_<run>.csv or pro_<run>.csv file".into(),
+                }),
+            }
+        }
+        let mut complete = 0;
+        for (name, files) in by_run {
+            if let Some(missing) = files.iter().position(Option::is_none) {
+                let present = files
+                    .iter()
+                    .flatten()
+                    .next()
+                    .expect("a run has at least one file");
+                let partner = format!("{}_{name}.csv", LAYOUTS[missing].prefix);
+                if !skip_incomplete {
+                    return Err(Error::invalid(
+                        present,
+                        format!("run {name:?} has no partner file {partner} (use --skip-incomplete to convert the rest)"),
+                    ));
+                }
+                skipped.push(Skipped {
+                    path: relative(src, present),
+                    reason: format!("incomplete run: no partner file {partner}"),
+                });
+                continue;
+            }
+            complete += 1;
+            runs.push(Run {
+                class: class.clone(),
+                name,
+                files,
+            });
+        }
+        if complete == 0 {
+            return Err(Error::invalid(
+                &dir,
+                "class folder has no complete runs (expected imu_<run>.csv and pro_<run>.csv)",
+            ));
+        }
+    }
+    runs.sort_by_key(Run::id);
+    Ok((runs, skipped))
+}
+
+/// Entries of a folder as (file name, path), sorted by name.
+fn sorted_entries(dir: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let read = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut out = Vec::new();
+    for entry in read {
+        let entry = entry.map_err(|e| Error::io(dir, e))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        out.push((name, entry.path()));
+    }
+    out.sort();
+    Ok(out)
+}
+
+/// `path` relative to `root`, `/`-separated, for manifests that do not depend on where
+/// the source folder lives.
+fn relative(root: &Path, path: &Path) -> String {
+    let rel = path.strip_prefix(root).unwrap_or(path);
+    rel.components()
+        .map(|c| c.as_os_str().to_string_lossy())
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+/// Sampling rate from the median interval between consecutive timestamps.
+pub(crate) fn inferred_rate_hz(t_ns: &[i64]) -> f64 {
+    let dts: Vec<f64> = t_ns.windows(2).map(|w| (w[1] - w[0]) as f64).collect();
+    1e9 / median_f64(dts)
+}
+
+fn median_f64(mut values: Vec<f64>) -> f64 {
+    let mid = values.len() / 2;
+    let (_, m, _) = values.select_nth_unstable_by(mid, f64::total_cmp);
+    *m
+}

@@ -1,0 +1,51 @@
+//! # terrabench-dataset
+//!
+//! The first stage of terrabench: robot recordings become a versioned dataset folder
+//! (format v1: `dataset.json` + one Parquet shard per sensor at its native rate), fixed
+//! split files assign its segments to train / validation / test per fold, and windows are
+//! cut from those segments for feature extraction.
+//!
+//! ```no_run
+//! use terrabench_dataset::{importers, splits, write_dataset, Dataset, NoProgress};
+//! use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
+//! use terrabench_dataset::SensorKind;
+//! # fn main() -> terrabench_dataset::Result<()> {
+//! let opts = importers::CsvRunsOptions { name: "vulpi".into(), version: "1".into(), skip_incomplete: false };
+//! let imported = importers::import_csv_runs("../shared/data/vulpi".as_ref(), &opts, &NoProgress)?;
+//! write_dataset("vulpi-ds".as_ref(), false, imported.manifest, &imported.tables)?;
+//!
+//! let ds = Dataset::open("vulpi-ds".as_ref())?;
+//! let params = splits::SplitParams {
+//!     protocol: splits::Protocol::Partition { partition_s: 5.0 },
+//!     folds: 5,
+//!     seed: 21,
+//!     validation_fraction: 0.1,
+//! };
+//! let split = splits::make_split(&ds.manifest, &params)?;
+//! let all: Vec<_> = split.folds.iter().flat_map(|f| f.test.clone()).collect();
+//! let plan = WindowPlan::new(&ds, &WindowSpec::from_seconds(1.7, 0.1, Balancing::PerClass), &all)?;
+//! let train = plan.extract(&ds, &split.folds[0].train, &[SensorKind::Imu, SensorKind::Wheel])?;
+//! for i in 0..train.len() {
+//!     let imu = train.samples(i, 0);
+//!     let _wx: &[f32] = imu.channel(0);
+//! }
+//! # Ok(()) }
+//! ```
+
+pub mod error;
+pub mod hash;
+pub mod importers;
+pub mod inspect;
+pub mod manifest;
+pub mod progress;
+pub mod shards;
+pub mod splits;
+pub mod store;
+pub mod time;
+pub mod windows;
+
+pub use error::{Error, Result};
+pub use manifest::{Manifest, SensorKind};
+pub use progress::{NoProgress, Progress};
+pub use shards::SensorTable;
+pub use store::{check_output, write_dataset, Dataset};

@@ -1,0 +1,303 @@
+//! `dataset.json`: the manifest of a dataset folder (format v1, `docs/dataset-format.md`).
+//!
+//! The manifest names the classes, the sensors with their nominal rates, units and
+//! channels, every recording with its time span and sources, the label intervals, and
+//! every shard with its SHA-256. Its `content_hash` covers all of that, so a split file or
+//! a result that quotes the hash pins the exact data it was computed on.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::hash::json_hash;
+use crate::time::{ns_to_seconds, period_ns};
+
+/// Value of [`Manifest::format`].
+pub const FORMAT_NAME: &str = "terrabench-dataset";
+/// Version of the dataset format this crate writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+/// File name of the manifest inside a dataset folder.
+pub const MANIFEST_FILE: &str = "dataset.json";
+
+/// Kinds of sensor a dataset stores, one shard table per kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SensorKind {
+    /// Inertial measurement unit: angular rates and linear accelerations.
+    Imu,
+    /// Wheel encoders and motor drivers: wheel speeds and motor currents.
+    Wheel,
+}
+
+impl SensorKind {
+    /// Every kind, in storage order.
+    pub const ALL: [SensorKind; 2] = [SensorKind::Imu, SensorKind::Wheel];
+
+    /// The lower-case name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SensorKind::Imu => "imu",
+            SensorKind::Wheel => "wheel",
+        }
+    }
+
+    /// Parses the lower-case name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+}
+
+impl fmt::Display for SensorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One float32 channel of a sensor.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Channel {
+    /// Column name in the shard (`wx`, `velL`, ...).
+    pub name: String,
+    /// Physical unit (`rad/s`, `m/s^2`, `m/s`, `A`).
+    pub unit: String,
+}
+
+/// A sensor of the dataset: its kind, nominal rate and channels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorSpec {
+    /// Which sensor this is.
+    pub kind: SensorKind,
+    /// Nominal sampling rate in Hz, inferred from the data at import.
+    pub nominal_rate_hz: f64,
+    /// Channels in shard column order.
+    pub channels: Vec<Channel>,
+}
+
+impl SensorSpec {
+    /// Nominal sample period in nanoseconds.
+    pub fn period_ns(&self) -> i64 {
+        period_ns(self.nominal_rate_hz)
+    }
+}
+
+/// Where a recording's samples of one sensor lie in time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SensorSpan {
+    /// Number of samples.
+    pub samples: u64,
+    /// Timestamp of the first sample (ns).
+    pub first_ns: i64,
+    /// Timestamp of the last sample (ns).
+    pub last_ns: i64,
+}
+
+/// One continuous recording (a run, a bag).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Recording {
+    /// Unique id, also the value of the shards' `recording` column. Recordings are
+    /// listed, and shard rows sorted, in lexicographic order of this id.
+    pub id: String,
+    /// Source files, relative to the conversion's source folder.
+    pub sources: Vec<SourceFile>,
+    /// Start of the recording: the earliest first sample over its sensors (ns).
+    pub start_ns: i64,
+    /// End of the recording (exclusive): the latest last sample plus one nominal period.
+    pub end_ns: i64,
+    /// Per sensor, where its samples lie.
+    pub sensors: BTreeMap<SensorKind, SensorSpan>,
+}
+
+impl Recording {
+    /// Duration in seconds.
+    pub fn duration_s(&self) -> f64 {
+        ns_to_seconds(self.end_ns - self.start_ns)
+    }
+}
+
+/// A source file of the conversion, for provenance.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SourceFile {
+    /// Path relative to the source folder, `/`-separated.
+    pub path: String,
+    /// SHA-256 of the file's bytes.
+    pub sha256: String,
+}
+
+/// A labelled time span `[start_ns, end_ns)` of one recording.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LabelInterval {
+    /// Recording id.
+    pub recording: String,
+    /// Start (inclusive, ns).
+    pub start_ns: i64,
+    /// End (exclusive, ns).
+    pub end_ns: i64,
+    /// Class name, one of [`Manifest::classes`].
+    pub class: String,
+}
+
+/// A Parquet shard file of the dataset.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardInfo {
+    /// Sensor whose samples it holds.
+    pub sensor: SensorKind,
+    /// Path relative to the dataset folder.
+    pub path: String,
+    /// Number of rows (samples).
+    pub rows: u64,
+    /// Size in bytes.
+    pub bytes: u64,
+    /// SHA-256 of the file.
+    pub sha256: String,
+}
+
+/// A source file the importer left out, and why (`--skip-incomplete`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Skipped {
+    /// Path relative to the source folder.
+    pub path: String,
+    /// Why it was left out.
+    pub reason: String,
+}
+
+/// How the dataset was produced.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ImportInfo {
+    /// Importer name (`csv-runs`).
+    pub format: String,
+    /// terrabench version that wrote the dataset.
+    pub tool_version: String,
+    /// Source files left out of the conversion.
+    pub skipped: Vec<Skipped>,
+}
+
+/// The manifest of a dataset folder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Always [`FORMAT_NAME`].
+    pub format: String,
+    /// Always [`FORMAT_VERSION`] for files this crate writes.
+    pub format_version: u32,
+    /// Dataset name.
+    pub name: String,
+    /// Dataset version chosen by whoever converted it.
+    pub version: String,
+    /// Class names; a class's index in this list is its label id.
+    pub classes: Vec<String>,
+    /// Sensors, in [`SensorKind`] order.
+    pub sensors: Vec<SensorSpec>,
+    /// Recordings, sorted by id.
+    pub recordings: Vec<Recording>,
+    /// Label intervals, sorted by (recording, start).
+    pub labels: Vec<LabelInterval>,
+    /// Shard files, in sensor order.
+    pub shards: Vec<ShardInfo>,
+    /// Provenance of the conversion.
+    pub import: ImportInfo,
+    /// SHA-256 over this manifest with `content_hash` empty (see [`Manifest::compute_hash`]).
+    pub content_hash: String,
+}
+
+impl Manifest {
+    /// The hash over every field but `content_hash` itself: SHA-256 of the compact JSON
+    /// serialization of the manifest with `content_hash` set to the empty string. As the
+    /// manifest lists every shard's SHA-256, this pins the data too.
+    pub fn compute_hash(&self) -> String {
+        let mut blank = self.clone();
+        blank.content_hash.clear();
+        json_hash(&blank)
+    }
+
+    /// The spec of a sensor, if the dataset has it.
+    pub fn sensor(&self, kind: SensorKind) -> Option<&SensorSpec> {
+        self.sensors.iter().find(|s| s.kind == kind)
+    }
+
+    /// Index of a class name in [`Manifest::classes`].
+    pub fn class_index(&self, name: &str) -> Option<usize> {
+        self.classes.iter().position(|c| c == name)
+    }
+
+    /// Index of a recording id in [`Manifest::recordings`].
+    pub fn recording_index(&self, id: &str) -> Option<usize> {
+        self.recordings
+            .binary_search_by(|r| r.id.as_str().cmp(id))
+            .ok()
+    }
+
+    /// The sensor with the highest nominal rate: the clock of partitions and windows.
+    pub fn clock_sensor(&self) -> Option<&SensorSpec> {
+        self.sensors
+            .iter()
+            .max_by(|a, b| a.nominal_rate_hz.total_cmp(&b.nominal_rate_hz))
+    }
+
+    /// Reads and checks `DIR/dataset.json`: format, version, internal consistency and
+    /// content hash. Shard checksums are verified by [`crate::Dataset::open`].
+    pub fn read(dir: &Path) -> Result<Manifest> {
+        let path = dir.join(MANIFEST_FILE);
+        let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+        let manifest: Manifest = serde_json::from_slice(&bytes)
+            .map_err(|e| Error::invalid(&path, format!("not a dataset manifest: {e}")))?;
+        if manifest.format != FORMAT_NAME {
+            return Err(Error::invalid(
+                &path,
+                format!("format is {:?}, expected {FORMAT_NAME:?}", manifest.format),
+            ));
+        }
+        if manifest.format_version != FORMAT_VERSION {
+            return Err(Error::invalid(
+                &path,
+                format!(
+                    "format version {} is not supported (this terrabench reads version {FORMAT_VERSION})",
+                    manifest.format_version
+                ),
+            ));
+        }
+        let expected = manifest.compute_hash();
+        if manifest.content_hash != expected {
+            return Err(Error::invalid(
+                &path,
+                format!(
+                    "content hash mismatch: file says {}, content hashes to {expected} (edited by hand?)",
+                    manifest.content_hash
+                ),
+            ));
+        }
+        manifest.validate().map_err(|m| Error::invalid(&path, m))?;
+        Ok(manifest)
+    }
+
+    /// Structural checks every manifest must pass; returns what is wrong.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        if self.recordings.windows(2).any(|w| w[0].id >= w[1].id) {
+            return Err("recordings are not sorted by unique id".into());
+        }
+        for spec in &self.sensors {
+            if !(spec.nominal_rate_hz.is_finite() && spec.nominal_rate_hz > 0.0) {
+                return Err(format!(
+                    "sensor {} has rate {}",
+                    spec.kind, spec.nominal_rate_hz
+                ));
+            }
+        }
+        for label in &self.labels {
+            if self.recording_index(&label.recording).is_none() {
+                return Err(format!(
+                    "label names unknown recording {:?}",
+                    label.recording
+                ));
+            }
+            if self.class_index(&label.class).is_none() {
+                return Err(format!("label names unknown class {:?}", label.class));
+            }
+            if label.end_ns <= label.start_ns {
+                return Err(format!("empty label interval in {:?}", label.recording));
+            }
+        }
+        Ok(())
+    }
+}

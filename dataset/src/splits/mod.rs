@@ -1,0 +1,415 @@
+//! Fixed split files: per fold, which segments (recording, start, end) are train,
+//! validation and test. Two protocols:
+//!
+//! - [`partition`]: paper 001 (Vulpi et al. 2021, §III and Fig. 2): every labelled span
+//!   is cut into non-overlapping partitions of `partition_s` seconds on the clock of the
+//!   highest-rate sensor (incomplete tail dropped); stratified k-fold over partitions.
+//! - [`grouped`]: whole recordings as groups, stratified group k-fold, so no run is ever
+//!   on both sides; classes with fewer recordings than folds are reported.
+//!
+//! In both, each fold's validation set is carved from its training side as whole
+//! partitions (or recordings), never from overlapping windows. Randomness comes from
+//! [`rng::SplitRng`], a documented generator, so files are identical everywhere.
+
+pub mod grouped;
+pub mod partition;
+pub mod rng;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::hash::json_hash;
+use crate::manifest::{Manifest, SensorKind};
+use crate::store::write_json_file;
+use crate::time::NS_PER_S;
+
+/// Value of [`SplitFile::format`].
+pub const SPLIT_FORMAT: &str = "terrabench-split";
+/// Version of the split file format.
+pub const SPLIT_FORMAT_VERSION: u32 = 1;
+
+/// A split protocol and its own parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Protocol {
+    /// Paper 001's partitions of `partition_s` seconds, stratified k-fold over them.
+    Partition {
+        /// Partition length in seconds.
+        partition_s: f64,
+    },
+    /// Whole recordings as groups, stratified group k-fold.
+    Grouped,
+}
+
+impl Protocol {
+    /// Short name (`partition`, `grouped`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Protocol::Partition { .. } => "partition",
+            Protocol::Grouped => "grouped",
+        }
+    }
+}
+
+/// Parameters of a split.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SplitParams {
+    /// The protocol.
+    pub protocol: Protocol,
+    /// Number of folds k (≥ 2).
+    pub folds: usize,
+    /// Seed of [`rng::SplitRng`].
+    pub seed: u64,
+    /// Fraction of each fold's training side (per class) moved to validation.
+    pub validation_fraction: f64,
+}
+
+/// A labelled time span `[start_ns, end_ns)` of one recording.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Segment {
+    /// Recording id.
+    pub recording: String,
+    /// Start (inclusive, ns).
+    pub start_ns: i64,
+    /// End (exclusive, ns).
+    pub end_ns: i64,
+    /// Class of the whole segment.
+    pub class: String,
+}
+
+impl Segment {
+    /// True when the two segments share any instant.
+    pub fn overlaps(&self, other: &Segment) -> bool {
+        self.recording == other.recording
+            && self.start_ns < other.end_ns
+            && other.start_ns < self.end_ns
+    }
+
+    /// Length in nanoseconds.
+    pub fn len_ns(&self) -> i64 {
+        self.end_ns - self.start_ns
+    }
+}
+
+/// One fold: disjoint train, validation and test segments.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fold {
+    /// 0-based fold index.
+    pub index: usize,
+    /// Training segments, sorted.
+    pub train: Vec<Segment>,
+    /// Validation segments (whole partitions or recordings from the training side).
+    pub validation: Vec<Segment>,
+    /// Test segments.
+    pub test: Vec<Segment>,
+}
+
+/// A class with fewer groups (recordings or partitions) than folds: some folds test it
+/// without having seen it in training, or never test it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Underpopulated {
+    /// Class name.
+    pub class: String,
+    /// Groups the class has (recordings for `grouped`, partitions for `partition`).
+    pub groups: usize,
+    /// Number of folds.
+    pub folds: usize,
+}
+
+/// The dataset a split was made for.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DatasetRef {
+    /// Dataset name.
+    pub name: String,
+    /// Dataset version.
+    pub version: String,
+    /// The manifest's content hash.
+    pub content_hash: String,
+}
+
+/// A split file (`SPLIT.json`), see `docs/dataset-format.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SplitFile {
+    /// Always [`SPLIT_FORMAT`].
+    pub format: String,
+    /// Always [`SPLIT_FORMAT_VERSION`].
+    pub format_version: u32,
+    /// The dataset this split belongs to.
+    pub dataset: DatasetRef,
+    /// Protocol and parameters.
+    pub params: SplitParams,
+    /// The sensor whose clock defines partitions (highest nominal rate).
+    pub clock_sensor: SensorKind,
+    /// Class names, as in the dataset.
+    pub classes: Vec<String>,
+    /// Number of segments per class; every segment is in exactly one test fold.
+    /// For `partition` these are the partitions of paper 001 Table 1.
+    pub segments_per_class: BTreeMap<String, usize>,
+    /// Number of recordings with labelled data per class.
+    pub recordings_per_class: BTreeMap<String, usize>,
+    /// Classes with fewer groups than folds.
+    pub underpopulated_classes: Vec<Underpopulated>,
+    /// The folds.
+    pub folds: Vec<Fold>,
+    /// SHA-256 over this file with `split_hash` empty.
+    pub split_hash: String,
+}
+
+/// Makes a split of the dataset described by `manifest`.
+pub fn make_split(manifest: &Manifest, params: &SplitParams) -> Result<SplitFile> {
+    if params.folds < 2 {
+        return Err(Error::Usage(format!(
+            "--folds must be at least 2, got {}",
+            params.folds
+        )));
+    }
+    if !(0.0..1.0).contains(&params.validation_fraction) {
+        return Err(Error::Usage(format!(
+            "validation fraction must be in [0, 1), got {}",
+            params.validation_fraction
+        )));
+    }
+    let clock = manifest
+        .clock_sensor()
+        .ok_or_else(|| Error::Usage(format!("dataset {} has no sensors", manifest.name)))?;
+    let (segments, assignment, folds_val, underpopulated) = match &params.protocol {
+        Protocol::Partition { partition_s } => {
+            if !(partition_s.is_finite() && *partition_s > 0.0) {
+                return Err(Error::Usage(format!(
+                    "--partition-s must be positive, got {partition_s}"
+                )));
+            }
+            let pw_ns = (partition_s * NS_PER_S as f64).round() as i64;
+            partition::assign(manifest, clock.kind, pw_ns, params)?
+        }
+        Protocol::Grouped => grouped::assign(manifest, clock.kind, params)?,
+    };
+    let mut folds = Vec::with_capacity(params.folds);
+    for f in 0..params.folds {
+        let mut fold = Fold {
+            index: f,
+            train: Vec::new(),
+            validation: Vec::new(),
+            test: Vec::new(),
+        };
+        for (i, seg) in segments.iter().enumerate() {
+            let list = if assignment[i] == f {
+                &mut fold.test
+            } else if folds_val[f][i] {
+                &mut fold.validation
+            } else {
+                &mut fold.train
+            };
+            list.push(seg.clone());
+        }
+        folds.push(fold);
+    }
+    let mut segments_per_class: BTreeMap<String, usize> = BTreeMap::new();
+    let mut recs: BTreeMap<String, std::collections::BTreeSet<&str>> = BTreeMap::new();
+    for seg in &segments {
+        *segments_per_class.entry(seg.class.clone()).or_default() += 1;
+        recs.entry(seg.class.clone())
+            .or_default()
+            .insert(&seg.recording);
+    }
+    let mut split = SplitFile {
+        format: SPLIT_FORMAT.into(),
+        format_version: SPLIT_FORMAT_VERSION,
+        dataset: DatasetRef {
+            name: manifest.name.clone(),
+            version: manifest.version.clone(),
+            content_hash: manifest.content_hash.clone(),
+        },
+        params: params.clone(),
+        clock_sensor: clock.kind,
+        classes: manifest.classes.clone(),
+        segments_per_class,
+        recordings_per_class: recs.into_iter().map(|(c, r)| (c, r.len())).collect(),
+        underpopulated_classes: underpopulated,
+        folds,
+        split_hash: String::new(),
+    };
+    split.split_hash = split.compute_hash();
+    split
+        .verify()
+        .map_err(|m| Error::Usage(format!("internal error, split violates {m}")))?;
+    Ok(split)
+}
+
+/// Segments, the test fold of each, and per fold a validation mask over segments, plus
+/// the underpopulated classes: what a protocol decides.
+pub(crate) type Assignment = (
+    Vec<Segment>,
+    Vec<usize>,
+    Vec<Vec<bool>>,
+    Vec<Underpopulated>,
+);
+
+impl SplitFile {
+    /// SHA-256 of the compact JSON of this file with `split_hash` empty.
+    pub fn compute_hash(&self) -> String {
+        let mut blank = self.clone();
+        blank.split_hash.clear();
+        json_hash(&blank)
+    }
+
+    /// Checks the invariants every split must satisfy: in each fold, train, validation and
+    /// test share no instant; every segment is in exactly one test fold; for `grouped`,
+    /// no recording appears on two sides of a fold.
+    pub fn verify(&self) -> std::result::Result<(), String> {
+        let mut tested: BTreeMap<&Segment, usize> = BTreeMap::new();
+        for fold in &self.folds {
+            for seg in &fold.test {
+                *tested.entry(seg).or_default() += 1;
+            }
+            let sides = [
+                ("train", &fold.train),
+                ("validation", &fold.validation),
+                ("test", &fold.test),
+            ];
+            for (a, (name_a, side_a)) in sides.iter().enumerate() {
+                for (name_b, side_b) in &sides[a + 1..] {
+                    if let Some((x, _)) = first_overlap(side_a, side_b) {
+                        return Err(format!(
+                            "fold {}: {name_a} and {name_b} overlap in recording {}",
+                            fold.index, x.recording
+                        ));
+                    }
+                    if self.params.protocol == Protocol::Grouped {
+                        let ra: std::collections::BTreeSet<&str> =
+                            side_a.iter().map(|s| s.recording.as_str()).collect();
+                        if let Some(s) = side_b.iter().find(|s| ra.contains(s.recording.as_str())) {
+                            return Err(format!(
+                                "fold {}: recording {} is in both {name_a} and {name_b}",
+                                fold.index, s.recording
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        let all: std::collections::BTreeSet<&Segment> = self
+            .folds
+            .iter()
+            .flat_map(|f| f.train.iter().chain(&f.validation).chain(&f.test))
+            .collect();
+        if let Some(seg) = all.iter().find(|s| tested.get(*s) != Some(&1)) {
+            return Err(format!(
+                "segment {}@{} is in {} test folds, expected exactly one",
+                seg.recording,
+                seg.start_ns,
+                tested.get(*seg).copied().unwrap_or(0)
+            ));
+        }
+        Ok(())
+    }
+
+    /// Fails unless this split was made for the dataset with `manifest`.
+    pub fn check_dataset(&self, manifest: &Manifest, split_path: &Path) -> Result<()> {
+        if self.dataset.content_hash != manifest.content_hash {
+            return Err(Error::invalid(
+                split_path,
+                format!(
+                    "split was made for dataset {} {} ({}), not for {} {} ({})",
+                    self.dataset.name,
+                    self.dataset.version,
+                    self.dataset.content_hash,
+                    manifest.name,
+                    manifest.version,
+                    manifest.content_hash
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Reads a split file, checking its format, version, hash and invariants.
+    pub fn read(path: &Path) -> Result<SplitFile> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let split: SplitFile = serde_json::from_slice(&bytes)
+            .map_err(|e| Error::invalid(path, format!("not a split file: {e}")))?;
+        if split.format != SPLIT_FORMAT || split.format_version != SPLIT_FORMAT_VERSION {
+            return Err(Error::invalid(
+                path,
+                format!(
+                    "format {:?} version {} is not {SPLIT_FORMAT:?} version {SPLIT_FORMAT_VERSION}",
+                    split.format, split.format_version
+                ),
+            ));
+        }
+        let expected = split.compute_hash();
+        if split.split_hash != expected {
+            return Err(Error::invalid(
+                path,
+                format!(
+                    "split hash mismatch: file says {}, content hashes to {expected}",
+                    split.split_hash
+                ),
+            ));
+        }
+        split.verify().map_err(|m| Error::invalid(path, m))?;
+        Ok(split)
+    }
+
+    /// Writes the split file atomically (pretty JSON).
+    pub fn write(&self, path: &Path) -> Result<()> {
+        write_json_file(path, self)
+    }
+}
+
+/// First pair of overlapping segments between two sorted lists.
+fn first_overlap<'a>(a: &'a [Segment], b: &'a [Segment]) -> Option<(&'a Segment, &'a Segment)> {
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        if a[i].overlaps(&b[j]) {
+            return Some((&a[i], &b[j]));
+        }
+        if (&a[i].recording, a[i].end_ns) <= (&b[j].recording, b[j].end_ns) {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+    None
+}
+
+/// Where the clock sensor covers a recording: `[first, last + period)`.
+pub(crate) fn clock_span(
+    manifest: &Manifest,
+    clock: SensorKind,
+    recording: &str,
+) -> Option<(i64, i64)> {
+    let rec = &manifest.recordings[manifest.recording_index(recording)?];
+    let span = rec.sensors.get(&clock)?;
+    let period = manifest.sensor(clock)?.period_ns();
+    Some((span.first_ns, span.last_ns + period))
+}
+
+/// Picks validation members from one class's training candidates: shuffles `candidates`
+/// with `rng` and takes them in order while `taken(weight) < fraction × total weight`,
+/// at least one when there are two or more, never all. Returns the chosen indices.
+pub(crate) fn pick_validation(
+    mut candidates: Vec<(usize, i64)>,
+    fraction: f64,
+    rng: &mut rng::SplitRng,
+) -> Vec<usize> {
+    if fraction <= 0.0 || candidates.len() < 2 {
+        return Vec::new();
+    }
+    rng.shuffle(&mut candidates);
+    let total: i64 = candidates.iter().map(|c| c.1).sum();
+    let target = fraction * total as f64;
+    let mut taken = 0i64;
+    let mut out = Vec::new();
+    for &(idx, weight) in &candidates[..candidates.len() - 1] {
+        if !out.is_empty() && taken as f64 + weight as f64 / 2.0 > target {
+            break;
+        }
+        out.push(idx);
+        taken += weight;
+    }
+    out
+}

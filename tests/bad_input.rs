@@ -1,0 +1,312 @@
+//! Bad input to `convert`: each case exits non-zero with one line on stderr naming the
+//! file (and line) and the problem, and leaves no output folder behind.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use terrabench_e2e::{terrabench, terrabench_ok};
+
+const IMU_HEADER: &str = "time,wx,wy,wz,ax,ay,az";
+const PRO_HEADER: &str = "time,velL,velR,curL,curR";
+
+fn imu_rows(n: usize) -> String {
+    let mut s = format!("{IMU_HEADER}\n");
+    for k in 0..n {
+        s.push_str(&format!("{},0.1,0.2,0.3,0.4,0.5,9.8\n", k as f64 * 0.02));
+    }
+    s
+}
+
+fn pro_rows(n: usize) -> String {
+    let mut s = format!("{PRO_HEADER}\n");
+    for k in 0..n {
+        s.push_str(&format!("{},0.5,0.5,2.0,2.1\n", k as f64 / 15.0));
+    }
+    s
+}
+
+/// A valid source tree: two classes, two runs each.
+fn good_source(root: &Path) -> PathBuf {
+    let src = root.join("src");
+    for class in ["GRASS", "GRAVEL"] {
+        fs::create_dir_all(src.join(class)).unwrap();
+        for run in 1..=2 {
+            fs::write(
+                src.join(class).join(format!("imu_{run}.csv")),
+                imu_rows(200),
+            )
+            .unwrap();
+            fs::write(src.join(class).join(format!("pro_{run}.csv")), pro_rows(60)).unwrap();
+        }
+    }
+    src
+}
+
+/// Converts `src` into `root/out` and asserts the failure contract; returns stderr.
+fn fails(root: &Path, src: &Path, expect: &[&str]) -> String {
+    let out = root.join("out");
+    let r = terrabench(&[
+        "convert",
+        src.to_str().unwrap(),
+        "--format",
+        "csv-runs",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_ne!(r.code, Some(0), "conversion should fail");
+    let err = r.stderr.trim_end();
+    assert_eq!(err.lines().count(), 1, "not one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    for e in expect {
+        assert!(err.contains(e), "{err:?} does not contain {e:?}");
+    }
+    assert!(!out.exists(), "output folder left behind");
+    let leftovers: Vec<_> = fs::read_dir(root)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().starts_with(".out"))
+        .collect();
+    assert!(
+        leftovers.is_empty(),
+        "temporary folders left behind: {leftovers:?}"
+    );
+    err.to_string()
+}
+
+#[test]
+fn the_good_source_converts() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    let out = tmp.path().join("out");
+    terrabench_ok(&[
+        "convert",
+        src.to_str().unwrap(),
+        "--format",
+        "csv-runs",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(out.join("dataset.json").exists());
+}
+
+#[test]
+fn missing_partner_file_is_an_error_unless_skip_incomplete() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    fs::remove_file(src.join("GRAVEL/pro_2.csv")).unwrap();
+    fails(
+        tmp.path(),
+        &src,
+        &["GRAVEL/imu_2.csv", "no partner file pro_2.csv"],
+    );
+
+    let out = tmp.path().join("out");
+    let r = terrabench(&[
+        "convert",
+        src.to_str().unwrap(),
+        "--format",
+        "csv-runs",
+        "--out",
+        out.to_str().unwrap(),
+        "--skip-incomplete",
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("skipped GRAVEL/imu_2.csv"),
+        "{}",
+        r.stderr
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&fs::read(out.join("dataset.json")).unwrap()).unwrap();
+    assert_eq!(manifest["recordings"].as_array().unwrap().len(), 3);
+    assert_eq!(manifest["import"]["skipped"][0]["path"], "GRAVEL/imu_2.csv");
+}
+
+#[test]
+fn non_monotonic_and_duplicated_time() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    let f = src.join("GRASS/imu_1.csv");
+    fs::write(
+        &f,
+        format!("{IMU_HEADER}\n0.0,1,1,1,1,1,1\n0.04,1,1,1,1,1,1\n0.02,1,1,1,1,1,1\n"),
+    )
+    .unwrap();
+    fails(
+        tmp.path(),
+        &src,
+        &["GRASS/imu_1.csv:4:", "non-monotonic time"],
+    );
+    fs::write(
+        &f,
+        format!("{IMU_HEADER}\n0.0,1,1,1,1,1,1\n0.02,1,1,1,1,1,1\n0.02,1,1,1,1,1,1\n"),
+    )
+    .unwrap();
+    fails(
+        tmp.path(),
+        &src,
+        &[
+            "GRASS/imu_1.csv:4:",
+            "duplicated time 0.02 s (same as line 3)",
+        ],
+    );
+}
+
+#[test]
+fn nan_and_non_numeric_values_name_file_and_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    let f = src.join("GRAVEL/pro_1.csv");
+    let mut text = pro_rows(60);
+    text = text.replacen("0.5,0.5,2.0,2.1\n", "0.5,NaN,2.0,2.1\n", 3);
+    fs::write(&f, &text).unwrap();
+    fails(
+        tmp.path(),
+        &src,
+        &["GRAVEL/pro_1.csv:2:", "column 'velR'", "not finite"],
+    );
+    fs::write(
+        &f,
+        pro_rows(60).replace(
+            "0.3333333333333333,0.5,0.5,2.0",
+            "0.3333333333333333,0.5,0.5,two",
+        ),
+    )
+    .unwrap();
+    fails(
+        tmp.path(),
+        &src,
+        &[
+            "GRAVEL/pro_1.csv:7:",
+            "column 'curL': 'two' is not a number",
+        ],
+    );
+}
+
+#[test]
+fn missing_required_column_and_empty_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    let f = src.join("GRASS/pro_2.csv");
+    fs::write(&f, "time,velL,velR,curL\n0,1,1,1\n0.1,1,1,1\n").unwrap();
+    fails(
+        tmp.path(),
+        &src,
+        &["GRASS/pro_2.csv:1:", "missing required column 'curR'"],
+    );
+    fs::write(&f, "").unwrap();
+    fails(tmp.path(), &src, &["GRASS/pro_2.csv", "empty file"]);
+}
+
+#[test]
+fn class_folder_without_runs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    fs::create_dir(src.join("SNOW")).unwrap();
+    fs::write(src.join("SNOW/notes.txt"), "nothing here").unwrap();
+    fails(
+        tmp.path(),
+        &src,
+        &["SNOW", "class folder has no complete runs"],
+    );
+}
+
+#[test]
+fn unreadable_source() {
+    let tmp = tempfile::tempdir().unwrap();
+    let missing = tmp.path().join("does-not-exist");
+    fails(
+        tmp.path(),
+        &missing,
+        &["does-not-exist", "No such file or directory"],
+    );
+    // A directory where a CSV file is expected cannot be read as a file.
+    let src = good_source(tmp.path());
+    fs::remove_file(src.join("GRASS/imu_2.csv")).unwrap();
+    fs::create_dir(src.join("GRASS/imu_2.csv")).unwrap();
+    fails(tmp.path(), &src, &["GRASS/imu_2.csv"]);
+    // Bytes that are not text.
+    fs::remove_dir(src.join("GRASS/imu_2.csv")).unwrap();
+    fs::write(
+        src.join("GRASS/imu_2.csv"),
+        [IMU_HEADER.as_bytes(), b"\n0,\xff\xfe,1,1,1,1,1\n"].concat(),
+    )
+    .unwrap();
+    fails(tmp.path(), &src, &["GRASS/imu_2.csv:2:", "not UTF-8"]);
+}
+
+#[test]
+fn existing_output_is_refused_unless_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    let out = tmp.path().join("out");
+    fs::create_dir(&out).unwrap();
+    fs::write(out.join("keep.txt"), "mine").unwrap();
+    let r = terrabench(&[
+        "convert",
+        src.to_str().unwrap(),
+        "--format",
+        "csv-runs",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_ne!(r.code, Some(0));
+    assert!(
+        r.stderr
+            .contains("output already exists (pass --force to replace it)"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(
+        fs::read_to_string(out.join("keep.txt")).unwrap(),
+        "mine",
+        "existing output touched"
+    );
+
+    // --force replaces it only with a complete dataset: a failing conversion keeps it.
+    fs::write(src.join("GRASS/imu_1.csv"), "").unwrap();
+    let r = terrabench(&[
+        "convert",
+        src.to_str().unwrap(),
+        "--format",
+        "csv-runs",
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert_ne!(r.code, Some(0));
+    assert!(
+        out.join("keep.txt").exists(),
+        "a failed --force conversion destroyed the old output"
+    );
+    fs::write(src.join("GRASS/imu_1.csv"), imu_rows(200)).unwrap();
+    terrabench_ok(&[
+        "convert",
+        src.to_str().unwrap(),
+        "--format",
+        "csv-runs",
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(out.join("dataset.json").exists() && !out.join("keep.txt").exists());
+}
+
+#[test]
+fn inconsistent_rate_is_an_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    let mut s = format!("{IMU_HEADER}\n");
+    for k in 0..100 {
+        s.push_str(&format!("{},0.1,0.2,0.3,0.4,0.5,9.8\n", k as f64 * 0.01));
+    }
+    fs::write(src.join("GRAVEL/imu_2.csv"), s).unwrap();
+    fails(
+        tmp.path(),
+        &src,
+        &[
+            "GRAVEL/imu_2.csv",
+            "inferred rate 100.000 Hz differs from the other imu files (50.000 Hz)",
+        ],
+    );
+}

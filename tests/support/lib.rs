@@ -1,0 +1,285 @@
+//! Shared helpers of the end-to-end tests: where the shared real data lives, how to run
+//! the `terrabench` CLI in-process, and how to call the Python reference implementations
+//! (pyarrow, numpy, scikit-learn, ...) that the golden tests compare against.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Root of the repository (the workspace).
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ is inside the repo")
+        .to_path_buf()
+}
+
+/// `../shared/data/<rel>` seen from the repository root, or `None` (with a clear note on
+/// stderr) when the shared data is absent, e.g. on a machine without the data checkout.
+/// Under CI (`CI` set) absence is a failure, not a skip.
+pub fn shared_data(rel: &str) -> Option<PathBuf> {
+    let path = repo_root().join("..").join("shared").join("data").join(rel);
+    if path.exists() {
+        return Some(path);
+    }
+    let msg = format!(
+        "shared data {} is absent: this test needs ../shared/data (see README, 'Data')",
+        path.display()
+    );
+    if std::env::var_os("CI").is_some() {
+        panic!("{msg}");
+    }
+    eprintln!("SKIPPED: {msg}");
+    None
+}
+
+/// The Python interpreter used for reference checks (`TERRABENCH_PYTHON` or `python3`).
+pub fn python() -> String {
+    std::env::var("TERRABENCH_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// True when Python can import every module in `modules`. When one is missing this
+/// prints why the test is skipped, and under CI it fails instead: `.ci/run` installs
+/// them (`tests/python/requirements.txt`).
+pub fn python_has(modules: &[&str]) -> bool {
+    let code = modules
+        .iter()
+        .map(|m| format!("import {m}"))
+        .collect::<Vec<_>>()
+        .join("; ");
+    let ok = Command::new(python())
+        .args(["-c", &code])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !ok {
+        let msg = format!(
+            "Python modules {modules:?} are not importable by {}: pip install -r tests/python/requirements.txt",
+            python()
+        );
+        if std::env::var_os("CI").is_some() {
+            panic!("{msg}");
+        }
+        eprintln!("SKIPPED: {msg}");
+    }
+    ok
+}
+
+/// Runs `tests/python/<script>` with `args`; panics with its stderr when it fails, and
+/// returns its stdout.
+pub fn run_python(script: &str, args: &[&str]) -> String {
+    let path = repo_root().join("tests").join("python").join(script);
+    let out = Command::new(python())
+        .arg(&path)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start {}: {e}", python()));
+    assert!(
+        out.status.success(),
+        "{} failed:\n{}\n{}",
+        path.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8 output")
+}
+
+/// Path of the `terrabench` binary of the current build profile, building it first if
+/// this test run has not (the `terrabench` package's own tests make cargo build it).
+pub fn terrabench_bin() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    // target/<profile>/deps/<test> -> target/<profile>/terrabench
+    let profile_dir = exe
+        .parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>/deps");
+    let bin = profile_dir.join(format!("terrabench{}", std::env::consts::EXE_SUFFIX));
+    if !bin.exists() {
+        let release = profile_dir.file_name().is_some_and(|n| n == "release");
+        let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+        cmd.args(["build", "-p", "terrabench", "--bin", "terrabench"])
+            .current_dir(repo_root());
+        if release {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().expect("cargo runs");
+        assert!(status.success(), "building the terrabench binary failed");
+    }
+    bin
+}
+
+/// Output of one `terrabench` invocation.
+#[derive(Debug)]
+pub struct CliOutput {
+    /// Exit code (`None` if killed by a signal).
+    pub code: Option<i32>,
+    /// Standard output.
+    pub stdout: String,
+    /// Standard error.
+    pub stderr: String,
+}
+
+/// Runs the `terrabench` binary with `args`.
+pub fn terrabench(args: &[&str]) -> CliOutput {
+    let out = Command::new(terrabench_bin())
+        .args(args)
+        .output()
+        .expect("terrabench starts");
+    CliOutput {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// Runs `terrabench` and panics with its stderr unless it succeeds; returns stdout.
+pub fn terrabench_ok(args: &[&str]) -> String {
+    let out = terrabench(args);
+    assert_eq!(
+        out.code,
+        Some(0),
+        "terrabench {args:?} failed:\n{}",
+        out.stderr
+    );
+    out.stdout
+}
+
+/// Converts `../shared/data/vulpi` into `out` (csv-runs), or `None` when the data is absent.
+pub fn convert_vulpi(out: &Path) -> Option<PathBuf> {
+    let src = shared_data("vulpi")?;
+    terrabench_ok(&[
+        "convert",
+        src.to_str().expect("utf-8 path"),
+        "--format",
+        "csv-runs",
+        "--out",
+        out.to_str().expect("utf-8 path"),
+    ]);
+    Some(src)
+}
+
+/// A small in-memory dataset for property tests: `runs[i] = (class index, seconds)`;
+/// an IMU at `imu_hz` and a wheel sensor at `wheel_hz`, both starting at t = 0, with
+/// channel values encoding (run, sample) so tests can tell samples apart.
+pub fn toy_dataset(
+    classes: usize,
+    runs: &[(usize, f64)],
+    imu_hz: f64,
+    wheel_hz: f64,
+) -> terrabench_dataset::Dataset {
+    use std::collections::BTreeMap;
+    use terrabench_dataset::manifest::*;
+    use terrabench_dataset::shards::RecordingRows;
+    use terrabench_dataset::time::period_ns;
+    use terrabench_dataset::SensorTable;
+
+    let class_names: Vec<String> = (0..classes).map(|c| format!("C{c}")).collect();
+    let mut ids: Vec<(String, usize, f64)> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, &(c, s))| (format!("{}/{i:03}", class_names[c]), c, s))
+        .collect();
+    ids.sort_by(|a, b| a.0.cmp(&b.0));
+    let mut sensors = Vec::new();
+    let mut tables = Vec::new();
+    for (kind, hz, n_ch) in [
+        (SensorKind::Imu, imu_hz, 2usize),
+        (SensorKind::Wheel, wheel_hz, 1),
+    ] {
+        let mut table = SensorTable {
+            kind,
+            channel_names: (0..n_ch).map(|c| format!("ch{c}")).collect(),
+            recordings: Vec::new(),
+            t_ns: Vec::new(),
+            channels: vec![Vec::new(); n_ch],
+        };
+        for (r, (id, _, secs)) in ids.iter().enumerate() {
+            let n = (secs * hz).floor() as usize;
+            let start = table.t_ns.len();
+            for k in 0..n {
+                table.t_ns.push(k as i64 * period_ns(hz));
+                for ch in table.channels.iter_mut() {
+                    ch.push((r * 100_000 + k) as f32);
+                }
+            }
+            table.recordings.push(RecordingRows {
+                id: id.clone(),
+                rows: start..table.t_ns.len(),
+            });
+        }
+        sensors.push(SensorSpec {
+            kind,
+            nominal_rate_hz: hz,
+            channels: table
+                .channel_names
+                .iter()
+                .map(|n| Channel {
+                    name: n.clone(),
+                    unit: "1".into(),
+                })
+                .collect(),
+        });
+        tables.push(table);
+    }
+    let mut recordings = Vec::new();
+    let mut labels = Vec::new();
+    for (id, c, _) in &ids {
+        let mut spans = BTreeMap::new();
+        let (mut start, mut end) = (i64::MAX, i64::MIN);
+        for (spec, table) in sensors.iter().zip(&tables) {
+            let rows = table.rows_of(id).unwrap();
+            if rows.is_empty() {
+                continue;
+            }
+            let t = &table.t_ns[rows];
+            spans.insert(
+                spec.kind,
+                SensorSpan {
+                    samples: t.len() as u64,
+                    first_ns: t[0],
+                    last_ns: *t.last().unwrap(),
+                },
+            );
+            start = start.min(t[0]);
+            end = end.max(t.last().unwrap() + spec.period_ns());
+        }
+        if spans.len() < 2 {
+            continue;
+        }
+        labels.push(LabelInterval {
+            recording: id.clone(),
+            start_ns: start,
+            end_ns: end,
+            class: class_names[*c].clone(),
+        });
+        recordings.push(Recording {
+            id: id.clone(),
+            sources: Vec::new(),
+            start_ns: start,
+            end_ns: end,
+            sensors: spans,
+        });
+    }
+    let mut manifest = Manifest {
+        format: FORMAT_NAME.into(),
+        format_version: FORMAT_VERSION,
+        name: "toy".into(),
+        version: "1".into(),
+        classes: class_names,
+        sensors,
+        recordings,
+        labels,
+        shards: Vec::new(),
+        import: ImportInfo {
+            format: "toy".into(),
+            tool_version: "0".into(),
+            skipped: Vec::new(),
+        },
+        content_hash: String::new(),
+    };
+    manifest.content_hash = manifest.compute_hash();
+    terrabench_dataset::Dataset {
+        root: PathBuf::from("toy"),
+        manifest,
+        tables,
+    }
+}
