@@ -15,6 +15,7 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
+use parquet::schema::types::ColumnPath;
 
 use crate::error::{Error, Result};
 use crate::manifest::SensorKind;
@@ -88,6 +89,9 @@ pub fn write_shard(path: &Path, table: &SensorTable) -> Result<u64> {
         ))
         .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
         .set_created_by(format!("terrabench-dataset {}", env!("CARGO_PKG_VERSION")))
+        // Dictionaries only pay off for the recording id; for samples they are wasted work.
+        .set_dictionary_enabled(false)
+        .set_column_dictionary_enabled(ColumnPath::from("recording"), true)
         .build();
     let file = File::create(path).map_err(|e| Error::io(path, e))?;
     let parquet_err =

@@ -188,7 +188,7 @@ pub fn make_split(manifest: &Manifest, params: &SplitParams) -> Result<SplitFile
         Protocol::Grouped => grouped::assign(manifest, clock.kind, params)?,
     };
     let mut folds = Vec::with_capacity(params.folds);
-    for f in 0..params.folds {
+    for (f, validation) in folds_val.iter().enumerate() {
         let mut fold = Fold {
             index: f,
             train: Vec::new(),
@@ -198,7 +198,7 @@ pub fn make_split(manifest: &Manifest, params: &SplitParams) -> Result<SplitFile
         for (i, seg) in segments.iter().enumerate() {
             let list = if assignment[i] == f {
                 &mut fold.test
-            } else if folds_val[f][i] {
+            } else if validation[i] {
                 &mut fold.validation
             } else {
                 &mut fold.train

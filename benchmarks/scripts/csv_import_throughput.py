@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""CSV -> Parquet throughput: `terrabench convert --format csv-runs` against pyarrow's own
+`csv.read_csv` + `parquet.write_table` on the same files, in the same run.
+
+Both sides do the same work: read every imu_/pro_ CSV of a run-folder tree, build one table
+per sensor with a `recording` column, rows in (recording, time) order, and write it as
+ZSTD(level 1) Parquet. terrabench additionally validates every row (monotonic time,
+finite values, rates), hashes sources and shards, and writes the manifest.
+
+Inputs: the Vulpi data (6 MB, 36 files) and the same tree replicated N times (more runs)
+so per-process start-up does not dominate. Reported: median of R repeats, MB/s of CSV
+input, and the ratio terrabench / pyarrow. Documented in docs/performance.md.
+
+usage: benchmarks/scripts/csv_import_throughput.py [--src ../shared/data/vulpi]
+       [--bin target/release/terrabench] [--repeats 7] [--replicate 16]
+"""
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.csv as pacsv
+import pyarrow.parquet as pq
+
+
+def csv_files(src: Path):
+    for class_dir in sorted(p for p in src.iterdir() if p.is_dir()):
+        for f in sorted(class_dir.glob("*.csv")):
+            yield class_dir.name, f
+
+
+def pyarrow_convert(src: Path, out: Path) -> None:
+    tables = {"imu": [], "pro": []}
+    for cls, f in csv_files(src):
+        prefix, run = f.stem.split("_", 1)
+        t = pacsv.read_csv(f)
+        rec = pa.array([f"{cls}/{run}"] * t.num_rows, pa.string())
+        t_ns = pc.cast(pc.round(pc.multiply(t.column("time"), 1e9)), pa.int64())
+        cols = [c for c in t.column_names if c != "time"]
+        t = pa.table([rec, t_ns] + [pc.cast(t.column(c), pa.float32()) for c in cols], names=["recording", "t_ns"] + cols)
+        tables[prefix].append((f"{cls}/{run}", t))
+    out.mkdir(parents=True, exist_ok=True)
+    for prefix, parts in tables.items():
+        parts.sort(key=lambda p: p[0])
+        table = pa.concat_tables([p[1] for p in parts])
+        pq.write_table(table, out / f"{prefix}.parquet", compression="zstd", compression_level=1)
+
+
+def replicate(src: Path, dst: Path, times: int) -> None:
+    for cls, f in csv_files(src):
+        prefix, run = f.stem.split("_", 1)
+        (dst / cls).mkdir(parents=True, exist_ok=True)
+        for k in range(times):
+            shutil.copyfile(f, dst / cls / f"{prefix}_{run}r{k}.csv")
+
+
+def total_bytes(src: Path) -> int:
+    return sum(f.stat().st_size for _, f in csv_files(src))
+
+
+def median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--src", default="../shared/data/vulpi")
+    ap.add_argument("--bin", default="target/release/terrabench")
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--replicate", type=int, default=16)
+    args = ap.parse_args()
+    src = Path(args.src)
+    if not src.is_dir():
+        sys.exit(f"{src}: source folder absent (see README, 'Data')")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        big = tmp / "replicated"
+        replicate(src, big, args.replicate)
+        for label, tree in [("vulpi", src), (f"vulpi x{args.replicate}", big)]:
+            mb = total_bytes(tree) / 1e6
+            out_rs, out_py = tmp / "rs", tmp / "py"
+            cli_times = []
+
+            def rust():
+                r = subprocess.run(
+                    [args.bin, "convert", str(tree), "--format", "csv-runs", "--out", str(out_rs), "--force", "--json"],
+                    check=True, capture_output=True, text=True,
+                )
+                cli_times.append(json.loads(r.stdout)["elapsed_s"])
+
+            def py():
+                shutil.rmtree(out_py, ignore_errors=True)
+                pyarrow_convert(tree, out_py)
+
+            rust()  # warm the page cache for both sides
+            py()
+            cli_times.clear()
+            t_rs = median_time(rust, args.repeats)
+            t_py = median_time(py, args.repeats)
+            t_cli = statistics.median(cli_times)
+            rows.append({
+                "input": label, "mb": round(mb, 2),
+                "terrabench_s": round(t_rs, 4), "terrabench_mb_s": round(mb / t_rs, 1),
+                "terrabench_in_process_s": round(t_cli, 4),
+                "pyarrow_s": round(t_py, 4), "pyarrow_mb_s": round(mb / t_py, 1),
+                "speedup_vs_pyarrow": round(t_py / t_rs, 2),
+            })
+    print(json.dumps({"cores": os.cpu_count(), "pyarrow": pa.__version__, "repeats": args.repeats, "results": rows}, indent=2))
+    print("\n| input | MB | terrabench (whole process) | pyarrow read_csv + write_table | terrabench / pyarrow speed |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['input']} | {r['mb']} | {r['terrabench_s']} s ({r['terrabench_mb_s']} MB/s) | "
+              f"{r['pyarrow_s']} s ({r['pyarrow_mb_s']} MB/s) | {r['speedup_vs_pyarrow']}x |")
+
+
+if __name__ == "__main__":
+    main()
