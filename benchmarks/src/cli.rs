@@ -15,6 +15,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 ///   terrabench convert ../shared/data/vulpi --format csv-runs --out vulpi-ds
 ///   terrabench inspect vulpi-ds
 ///   terrabench split vulpi-ds --protocol partition --out vulpi-partition.json
+///   terrabench bench vulpi-ds --split vulpi-partition.json --model svm-paper001
 #[derive(Debug, Parser)]
 #[command(name = "terrabench", version, about, long_about, max_term_width = 100)]
 pub struct Cli {
@@ -36,6 +37,10 @@ pub enum Command {
     /// Write a split file: for each fold, which segments are train, validation and test.
     /// Benchmarks read their folds from this file, never from code.
     Split(SplitArgs),
+    /// Run one model preset over every fold of a split file: windows, features, fit,
+    /// predict; prints pooled and per-fold accuracy, per-class precision / recall / F1,
+    /// timings and per-window latency.
+    Bench(BenchArgs),
 }
 
 /// Source layouts `convert` understands.
@@ -124,4 +129,45 @@ pub struct SplitArgs {
     /// Print a JSON summary (including partitions_per_class) on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Arguments of `bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Dataset folder (made by `convert`).
+    pub dataset: PathBuf,
+    /// Split file (made by `split` for this dataset).
+    #[arg(long)]
+    pub split: PathBuf,
+    /// Model preset: svm-paper001, svm-paper000, pnn-paper003, fmm-paper000, hmm-paper000.
+    #[arg(long)]
+    pub model: String,
+    /// Window length MW in seconds [default: 1.7; for fmm-/hmm-paper000, W = 128 samples
+    /// of the highest-rate sensor].
+    #[arg(long)]
+    pub window_s: Option<f64>,
+    /// Base stride ST in seconds [default: 0.1; for fmm-/hmm-paper000, the window length,
+    /// i.e. non-overlapping snapshots].
+    #[arg(long)]
+    pub stride_s: Option<f64>,
+    /// Stride policy: `per-class` (paper 001: every class yields about as many windows)
+    /// or `none`.
+    #[arg(long, value_enum, default_value = "per-class")]
+    pub balancing: BalancingArg,
+    /// Windows timed one by one for the latency figures (features + classification,
+    /// batch 1, single thread).
+    #[arg(long, default_value_t = 500)]
+    pub latency_windows: usize,
+    /// Print results as JSON (with `pooled_accuracy` as a fraction).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Stride policies on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BalancingArg {
+    /// Per-class strides (paper 001).
+    PerClass,
+    /// One stride for all classes.
+    None,
 }

@@ -6,6 +6,8 @@
 
 pub mod cli;
 pub mod commands;
+pub mod featurize;
+pub mod metrics;
 mod progress;
 
 use std::io::Write;
@@ -18,6 +20,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         cli::Command::Convert(args) => commands::convert::run(&args, out),
         cli::Command::Inspect(args) => commands::inspect::run(&args, out),
         cli::Command::Split(args) => commands::split::run(&args, out),
+        cli::Command::Bench(args) => commands::bench::run(&args, out),
     }
 }
 

@@ -1,5 +1,73 @@
 //! # terrabench-models
 //!
-//! Feature extractors and classifiers: the stage after windows. This crate is the home of
-//! the moments, FFT-band and spectrogram features, the SVM / PNN / FMM / HMM baselines and
-//! the burn networks; they arrive with the classical-baselines and neural-models issues.
+//! Feature extractors and classical classifiers: the stage after windows.
+//!
+//! - [`features`]: pure functions over borrowed channel slices (one `&[f32]` per channel,
+//!   native rate), one module per extractor, each citing its paper and equation;
+//! - [`Classifier`]: the interface every model implements (fit, predict probabilities,
+//!   save/load, size), shared with the neural models;
+//! - [`svm`], [`pnn`], [`mixture`]: SMO support vector machines (papers 000, 001), the
+//!   probabilistic neural network (paper 003), Gaussian mixtures and HMMs (paper 000);
+//! - [`presets`]: the named configurations the benchmarks run (`svm-paper001`, ...).
+//!
+//! ```
+//! use terrabench_models::{presets::preset, FeatureMatrix};
+//! let x = FeatureMatrix::new(4, 1, vec![0.0, 0.1, 1.0, 1.1]).unwrap();
+//! let mut svm = preset("svm-paper001").unwrap();
+//! svm.fit(&x, &[0, 0, 1, 1], 2, None).unwrap();
+//! let p = svm.predict_proba(&x).unwrap();
+//! assert_eq!((p.rows(), p.cols()), (4, 2));
+//! ```
+
+pub mod classifier;
+pub mod error;
+pub mod features;
+pub mod matrix;
+pub mod mixture;
+pub mod pnn;
+pub mod presets;
+pub mod rng;
+pub mod standardize;
+pub mod svm;
+
+pub use classifier::{load_model, Classifier, FitReport};
+pub use error::{ModelError, Result};
+pub use matrix::{FeatureMatrix, Matrix};
+
+#[cfg(test)]
+pub(crate) mod testdata {
+    //! Seeded synthetic data for unit tests.
+    use crate::matrix::FeatureMatrix;
+    use crate::rng::SplitMix64;
+
+    /// Standard normal by Box–Muller.
+    pub fn normal(rng: &mut SplitMix64) -> f64 {
+        let u = rng.next_f64().max(1e-300);
+        let v = rng.next_f64();
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+
+    /// `k` Gaussian blobs in `d` dimensions, `per` rows each, centres `spread` apart,
+    /// rows in class order.
+    pub fn blobs(
+        k: usize,
+        d: usize,
+        per: usize,
+        spread: f64,
+        seed: u64,
+    ) -> (FeatureMatrix, Vec<u16>) {
+        let mut rng = SplitMix64::new(seed);
+        let centres: Vec<f64> = (0..k * d).map(|_| normal(&mut rng) * spread).collect();
+        let mut data = Vec::new();
+        let mut y = Vec::new();
+        for c in 0..k {
+            for _ in 0..per {
+                for j in 0..d {
+                    data.push((centres[c * d + j] + normal(&mut rng)) as f32);
+                }
+                y.push(c as u16);
+            }
+        }
+        (FeatureMatrix::new(k * per, d, data).unwrap(), y)
+    }
+}

@@ -1,5 +1,7 @@
 //! One module per subcommand.
 
+pub mod bench;
+mod bench_unsupervised;
 pub mod convert;
 pub mod inspect;
 pub mod split;

@@ -17,12 +17,10 @@ use super::{clock_span, pick_validation, Assignment, Segment, SplitParams, Under
 use crate::error::Result;
 use crate::manifest::{Manifest, SensorKind};
 
-pub(crate) fn assign(
-    manifest: &Manifest,
-    clock: SensorKind,
-    params: &SplitParams,
-) -> Result<Assignment> {
-    let k = params.folds;
+/// Every labelled span intersected with the clock sensor's coverage, in (recording,
+/// time) order: whole recordings for single-label runs. The grouped protocol's segments,
+/// and the time series of paper 000's unsupervised protocol.
+pub fn labelled_segments(manifest: &Manifest, clock: SensorKind) -> Vec<Segment> {
     let mut segments = Vec::new();
     for label in &manifest.labels {
         let Some((first, end)) = clock_span(manifest, clock, &label.recording) else {
@@ -38,6 +36,16 @@ pub(crate) fn assign(
             });
         }
     }
+    segments
+}
+
+pub(crate) fn assign(
+    manifest: &Manifest,
+    clock: SensorKind,
+    params: &SplitParams,
+) -> Result<Assignment> {
+    let k = params.folds;
+    let segments = labelled_segments(manifest, clock);
     // Groups: recording -> (segment indices, per-class time).
     let mut groups: BTreeMap<&str, (Vec<usize>, Vec<i64>)> = BTreeMap::new();
     for (i, seg) in segments.iter().enumerate() {

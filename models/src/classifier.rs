@@ -1,0 +1,332 @@
+//! The [`Classifier`] interface (design.md, "Models"): one trait for the classical models
+//! here and the neural models of later issues, so the benchmark runner treats them alike.
+
+use crate::error::{ModelError, Result};
+use crate::matrix::{FeatureMatrix, Matrix};
+use serde::{Deserialize, Serialize};
+
+/// What a fit did, for logs and results files.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct FitReport {
+    /// Accuracy on the training rows (declined rows count as errors), when computed.
+    pub train_accuracy: Option<f64>,
+    /// Accuracy on the validation rows, when validation data was given.
+    pub validation_accuracy: Option<f64>,
+    /// Optimiser iterations (SMO steps summed over machines, EM iterations, ...).
+    pub iterations: usize,
+    /// Wall-clock fit time in seconds.
+    pub fit_seconds: f64,
+    /// Human-readable remarks: dropped constant features, chosen σ, non-convergence, ...
+    pub notes: Vec<String>,
+}
+
+/// A trainable classifier over feature rows.
+///
+/// Contract: `fit` validates its input and returns a [`ModelError`] (never panics) for an
+/// empty training set, a class in `0..n_classes` without rows, only-constant features,
+/// NaN/inf, or labels/rows length mismatch; `predict_proba` errors on a width other than
+/// the fitted one. Probabilities are `n × n_classes`, each row summing to 1.
+pub trait Classifier: Send + Sync {
+    /// Preset or model name, for reports.
+    fn name(&self) -> &str;
+
+    /// Fits on `train` (`n × d`) with `labels` in `0..n_classes`. `validation` is used by
+    /// models with model selection or early stopping; others report accuracy on it.
+    fn fit(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport>;
+
+    /// Like [`Classifier::fit`], with a group id per training row (e.g. the partition or
+    /// recording a window came from) for models whose hyper-parameter selection must leave
+    /// whole groups out (overlapping windows leak otherwise; reference.md "Pitfalls").
+    /// Models without such selection ignore `groups`.
+    fn fit_grouped(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        groups: &[u32],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        check_len("groups", labels.len(), groups.len())?;
+        self.fit(train, labels, n_classes, validation)
+    }
+
+    /// Class probabilities (or normalised scores, see each model), `n × n_classes`.
+    fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix>;
+
+    /// Hard decisions: the argmax class, or `None` where the model declines to classify
+    /// (one-vs-all with no machine claiming the row, PNN unclassifiable threshold, mixture
+    /// outlier class or posterior screen).
+    fn predict(&self, x: &FeatureMatrix) -> Result<Vec<Option<u16>>> {
+        Ok(self.predict_proba(x)?.argmax_rows())
+    }
+
+    /// Serialises the fitted model (JSON bytes, tagged with its kind; see [`load_model`]).
+    fn save(&self) -> Result<Vec<u8>>;
+
+    /// Approximate in-memory size of the fitted parameters in bytes (support vectors,
+    /// kernels' training vectors, means and covariances), for the latency/size tables.
+    fn size_bytes(&self) -> usize;
+}
+
+/// Serialised form of every model kind (tag `kind`, payload `model`).
+#[derive(Serialize, Deserialize)]
+#[serde(tag = "kind", content = "model")]
+pub(crate) enum SavedModel {
+    #[serde(rename = "svm")]
+    Svm(crate::svm::Svm),
+    #[serde(rename = "pnn")]
+    Pnn(crate::pnn::Pnn),
+    #[serde(rename = "fmm")]
+    Fmm(crate::mixture::FmmClassifier),
+    #[serde(rename = "hmm")]
+    Hmm(crate::mixture::HmmClassifier),
+}
+
+/// Borrowed twin of [`SavedModel`] so saving does not clone.
+#[derive(Serialize)]
+#[serde(tag = "kind", content = "model")]
+pub(crate) enum SavedRef<'a> {
+    #[serde(rename = "svm")]
+    Svm(&'a crate::svm::Svm),
+    #[serde(rename = "pnn")]
+    Pnn(&'a crate::pnn::Pnn),
+    #[serde(rename = "fmm")]
+    Fmm(&'a crate::mixture::FmmClassifier),
+    #[serde(rename = "hmm")]
+    Hmm(&'a crate::mixture::HmmClassifier),
+}
+
+impl SavedRef<'_> {
+    pub(crate) fn to_bytes(&self) -> Result<Vec<u8>> {
+        Ok(serde_json::to_vec(self)?)
+    }
+}
+
+/// Restores a model written by [`Classifier::save`].
+pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
+    Ok(match serde_json::from_slice::<SavedModel>(bytes)? {
+        SavedModel::Svm(m) => Box::new(m),
+        SavedModel::Pnn(m) => Box::new(m),
+        SavedModel::Fmm(m) => Box::new(m),
+        SavedModel::Hmm(m) => Box::new(m),
+    })
+}
+
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<()> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(ModelError::LengthMismatch {
+            what,
+            expected,
+            got,
+        })
+    }
+}
+
+/// Shared validation of `fit` input: non-empty, finite, labels in range, every class
+/// present. Returns per-class counts.
+pub(crate) fn validate_training(
+    x: &FeatureMatrix,
+    labels: &[u16],
+    n_classes: usize,
+) -> Result<Vec<usize>> {
+    if x.rows() == 0 {
+        return Err(ModelError::EmptyTrainingSet);
+    }
+    if x.cols() == 0 {
+        return Err(ModelError::InvalidParameter(
+            "feature rows have zero width".into(),
+        ));
+    }
+    check_len("labels", x.rows(), labels.len())?;
+    if n_classes < 2 {
+        return Err(ModelError::InvalidParameter(format!(
+            "n_classes must be >= 2, got {n_classes}"
+        )));
+    }
+    x.check_finite("training features")?;
+    let mut counts = vec![0usize; n_classes];
+    for (row, &l) in labels.iter().enumerate() {
+        if l as usize >= n_classes {
+            return Err(ModelError::LabelOutOfRange {
+                label: l,
+                row,
+                n_classes,
+            });
+        }
+        counts[l as usize] += 1;
+    }
+    if let Some(c) = counts.iter().position(|&c| c == 0) {
+        return Err(ModelError::ClassAbsent {
+            class: c as u16,
+            n_classes,
+        });
+    }
+    Ok(counts)
+}
+
+/// Fraction of `pred` equal to `truth` (declined = wrong); `None` for no rows.
+pub fn accuracy(pred: &[Option<u16>], truth: &[u16]) -> Option<f64> {
+    if truth.is_empty() {
+        return None;
+    }
+    let ok = pred
+        .iter()
+        .zip(truth)
+        .filter(|(p, t)| **p == Some(**t))
+        .count();
+    Some(ok as f64 / truth.len() as f64)
+}
+
+/// Accuracy of `model` on optional validation data (validated for labels length).
+pub(crate) fn validation_accuracy<C: Classifier + ?Sized>(
+    model: &C,
+    validation: Option<(&FeatureMatrix, &[u16])>,
+) -> Result<Option<f64>> {
+    match validation {
+        None => Ok(None),
+        Some((x, y)) => {
+            check_len("validation labels", x.rows(), y.len())?;
+            Ok(accuracy(&model.predict(x)?, y))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The contract of the trait, checked on every preset.
+    use super::*;
+    use crate::presets::{preset, PRESETS};
+    use crate::testdata::blobs;
+
+    #[test]
+    fn every_preset_fits_predicts_and_round_trips() {
+        let (x, y) = blobs(3, 4, 40, 6.0, 11);
+        for &name in PRESETS {
+            let mut m = preset(name).unwrap();
+            let groups: Vec<u32> = (0..x.rows() as u32).map(|i| i / 5).collect();
+            let r = m.fit_grouped(&x, &y, &groups, 3, Some((&x, &y))).unwrap();
+            let acc = accuracy(&m.predict(&x).unwrap(), &y).unwrap();
+            assert!(acc > 0.85, "{name}: {acc} {r:?}");
+            assert_eq!(r.validation_accuracy, Some(acc), "{name}");
+            let p = m.predict_proba(&x).unwrap();
+            assert_eq!((p.rows(), p.cols()), (x.rows(), 3));
+            for row in p.iter_rows() {
+                assert!(row.iter().all(|v| v.is_finite() && *v >= 0.0), "{name}");
+                assert!(
+                    (row.iter().sum::<f32>() - 1.0).abs() < 1e-4,
+                    "{name}: {row:?}"
+                );
+            }
+            let back = load_model(&m.save().unwrap()).unwrap();
+            assert_eq!(back.name(), name);
+            assert_eq!(back.predict_proba(&x).unwrap(), p, "{name}");
+            assert_eq!(back.predict(&x).unwrap(), m.predict(&x).unwrap(), "{name}");
+            assert!(m.size_bytes() > 0, "{name}");
+        }
+    }
+
+    #[test]
+    fn bad_input_is_an_error_not_a_panic() {
+        let (x, y) = blobs(2, 3, 10, 5.0, 3);
+        for &name in PRESETS {
+            let mut m = preset(name).unwrap();
+            assert!(
+                matches!(m.predict_proba(&x), Err(ModelError::NotFitted)),
+                "{name}"
+            );
+            let empty = FeatureMatrix::new(0, 3, vec![]).unwrap();
+            assert!(
+                matches!(
+                    m.fit(&empty, &[], 2, None),
+                    Err(ModelError::EmptyTrainingSet)
+                ),
+                "{name}"
+            );
+            assert!(
+                matches!(
+                    m.fit(&x, &y, 3, None),
+                    Err(ModelError::ClassAbsent { class: 2, .. })
+                ),
+                "{name}"
+            );
+            assert!(
+                matches!(
+                    m.fit(&x, &y[1..], 2, None),
+                    Err(ModelError::LengthMismatch { .. })
+                ),
+                "{name}"
+            );
+            let mut nan = x.clone();
+            nan.row_mut(4)[1] = f32::NAN;
+            assert!(
+                matches!(
+                    m.fit(&nan, &y, 2, None),
+                    Err(ModelError::NonFinite { row: 4, col: 1, .. })
+                ),
+                "{name}"
+            );
+            let constant = FeatureMatrix::new(20, 2, vec![1.0; 40]).unwrap();
+            let r = m.fit(&constant, &y, 2, None);
+            // PNN needs no variance (unit vectors); the others must refuse, never NaN.
+            if name.starts_with("pnn") {
+                assert!(m
+                    .predict_proba(&constant)
+                    .unwrap()
+                    .as_slice()
+                    .iter()
+                    .all(|v| v.is_finite()));
+            } else {
+                assert!(
+                    matches!(r, Err(ModelError::ConstantFeatures(2))),
+                    "{name}: {r:?}"
+                );
+            }
+            m.fit(&x, &y, 2, None).unwrap();
+            let wide = FeatureMatrix::zeros(2, 4);
+            assert!(
+                matches!(
+                    m.predict_proba(&wide),
+                    Err(ModelError::FeatureLength {
+                        expected: 3,
+                        got: 4
+                    })
+                ),
+                "{name}"
+            );
+            let mut bad = FeatureMatrix::zeros(1, 3);
+            bad.row_mut(0)[0] = f32::INFINITY;
+            assert!(m.predict(&bad).is_err(), "{name}");
+        }
+    }
+
+    #[test]
+    fn constant_feature_among_informative_ones_is_dropped() {
+        let (x, y) = blobs(2, 2, 20, 5.0, 5);
+        let mut data = Vec::new();
+        for r in x.iter_rows() {
+            data.extend_from_slice(r);
+            data.push(7.0);
+        }
+        let x3 = FeatureMatrix::new(x.rows(), 3, data).unwrap();
+        for name in ["svm-paper001", "fmm-paper000", "hmm-paper000"] {
+            let mut m = preset(name).unwrap();
+            m.fit(&x3, &y, 2, None).unwrap();
+            assert!(
+                m.predict_proba(&x3)
+                    .unwrap()
+                    .as_slice()
+                    .iter()
+                    .all(|v| v.is_finite()),
+                "{name}"
+            );
+        }
+    }
+}

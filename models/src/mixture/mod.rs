@@ -1,0 +1,421 @@
+//! Unsupervised terrain clustering of paper 000 (Section III): a finite Gaussian mixture
+//! ([`gmm`], FMM) and a Gaussian-emission HMM ([`hmm`]), both by EM with full covariances,
+//! plus the robustness steps of Section III-B/C:
+//!
+//! - the HMM transition matrix constrained to `a·I + (1 − a)/K` with a uniform initial
+//!   state ([`hmm::GaussianHmm::constrain`]);
+//! - a diffuse outlier class 0 with the pooled mean and covariance of the training data,
+//!   weight `ε` in the FMM (`[ε, (1 − ε)α]`) and the augmented transition matrix
+//!   `[[1 − Kε, ε…], [ε, (1 − ε)A]]` in the HMM;
+//! - posteriors `P(T(i) = k | data)` (responsibilities for the FMM, forward–backward for
+//!   the HMM) and the screen: a row whose best posterior is below `τ` (0.7), or whose best
+//!   class is the outlier class, is declined by [`Classifier::predict`].
+//!
+//! As classifiers, the clusters (K = `n_classes`) are fitted without labels; the labels
+//! of the training rows are used only afterwards, to relabel clusters as classes by the
+//! Hungarian algorithm ([`hungarian`]) — the scoring of paper 000. `predict_proba` gives
+//! the class posteriors renormalised over the K terrain clusters (outlier mass removed).
+//! Features are standardised on the training rows (EM is affine-equivariant; this only
+//! conditions k-means and the covariance regulariser).
+//!
+//! The HMM sees a batch of rows as **one time-ordered sequence** through the trait; use
+//! [`HmmClassifier::fit_sequences`] / [`HmmClassifier::posteriors`] for several.
+
+pub mod gaussian;
+pub mod gmm;
+pub mod hmm;
+pub mod hungarian;
+pub mod kmeans;
+
+pub use gaussian::Gaussian;
+pub use gmm::{EmConfig, Gmm};
+pub use hmm::GaussianHmm;
+
+use crate::classifier::{
+    accuracy, check_len, validate_training, validation_accuracy, Classifier, FitReport, SavedRef,
+};
+use crate::error::{ModelError, Result};
+use crate::matrix::{FeatureMatrix, Matrix};
+use crate::standardize::Standardizer;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Settings of the paper-000 mixture classifiers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MixtureConfig {
+    /// Name shown in reports.
+    pub name: String,
+    /// EM settings.
+    pub em: EmConfig,
+    /// Weight of the diffuse outlier class 0 (0 disables it).
+    pub epsilon: f64,
+    /// Posterior screen τ: rows with a best posterior below it are declined.
+    pub tau: f64,
+}
+
+impl MixtureConfig {
+    /// Paper 000: ε = 1e-3, τ = 0.7, 5 seeded k-means++ starts.
+    pub fn paper000(name: &str) -> Self {
+        Self {
+            name: name.into(),
+            em: EmConfig::default(),
+            epsilon: 1e-3,
+            tau: 0.7,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Common {
+    scaler: Standardizer,
+    /// Class of each state/component (index 0 = outlier → `None` when present).
+    state_class: Vec<Option<u16>>,
+    n_classes: usize,
+    has_outlier: bool,
+}
+
+fn pooled_outlier(z: &[f64], d: usize, reg: f64) -> Result<Gaussian> {
+    Gaussian::fit_weighted(z, d, &vec![1.0; z.len() / d], reg)
+}
+
+/// Posteriors (n × S) → (class probabilities n × K, hard decisions).
+fn decide(post: &[f64], c: &Common, tau: f64, n: usize) -> (Matrix, Vec<Option<u16>>) {
+    let s = c.state_class.len();
+    let k = c.n_classes;
+    let mut p = Matrix::zeros(n, k);
+    let mut hard = Vec::with_capacity(n);
+    for i in 0..n {
+        let row = &post[i * s..(i + 1) * s];
+        let out = p.row_mut(i);
+        let mut total = 0.0;
+        for (st, &pr) in row.iter().enumerate() {
+            if let Some(cl) = c.state_class[st] {
+                out[cl as usize] += pr as f32;
+                total += pr;
+            }
+        }
+        if total > 0.0 {
+            out.iter_mut().for_each(|v| *v /= total as f32);
+        } else {
+            out.iter_mut().for_each(|v| *v = 1.0 / k as f32);
+        }
+        let best = row
+            .iter()
+            .enumerate()
+            .fold(0, |b, (j, &v)| if v > row[b] { j } else { b });
+        hard.push(if row[best] >= tau {
+            c.state_class[best]
+        } else {
+            None
+        });
+    }
+    (p, hard)
+}
+
+/// Hungarian relabelling of the terrain states from training posteriors.
+fn relabel(
+    post: &[f64],
+    s: usize,
+    first_terrain: usize,
+    labels: &[u16],
+    n_classes: usize,
+) -> Vec<Option<u16>> {
+    let clusters: Vec<Option<usize>> = post
+        .chunks_exact(s)
+        .map(|row| {
+            let t = &row[first_terrain..];
+            Some(
+                t.iter()
+                    .enumerate()
+                    .fold(0, |b, (j, &v)| if v > t[b] { j } else { b }),
+            )
+        })
+        .collect();
+    let map = hungarian::match_clusters(&clusters, labels, s - first_terrain, n_classes);
+    let mut out = vec![None; first_terrain];
+    out.extend(map);
+    out
+}
+
+/// Paper 000's FMM as a classifier.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FmmClassifier {
+    /// Settings.
+    pub config: MixtureConfig,
+    fitted: Option<(Common, Gmm)>,
+}
+
+impl FmmClassifier {
+    /// Unfitted FMM classifier.
+    pub fn new(config: MixtureConfig) -> Self {
+        Self {
+            config,
+            fitted: None,
+        }
+    }
+
+    /// Per-row posteriors over the states (`n × S`; state 0 is the outlier class when
+    /// ε > 0), on raw (unstandardised) features.
+    pub fn posteriors(&self, x: &FeatureMatrix) -> Result<Vec<f64>> {
+        let (c, g) = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        Ok(g.posteriors(&c.scaler.transform(x)?)?.0)
+    }
+
+    /// The fitted mixture (standardised feature space) with the outlier component first.
+    pub fn mixture(&self) -> Option<&Gmm> {
+        self.fitted.as_ref().map(|f| &f.1)
+    }
+}
+
+impl Classifier for FmmClassifier {
+    fn name(&self) -> &str {
+        &self.config.name
+    }
+
+    fn fit(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        let t0 = Instant::now();
+        validate_training(train, labels, n_classes)?;
+        let cfg = &self.config;
+        let scaler = Standardizer::fit(train, true)?;
+        let z = scaler.transform(train)?;
+        let d = scaler.n_out();
+        let (mut g, ll, iters) = Gmm::fit(&z, d, n_classes, &cfg.em)?;
+        let has_outlier = cfg.epsilon > 0.0;
+        if has_outlier {
+            let o = pooled_outlier(&z, d, cfg.em.reg_covar)?;
+            let mut w = vec![cfg.epsilon];
+            w.extend(g.weights.iter().map(|a| (1.0 - cfg.epsilon) * a));
+            let mut comps = vec![o];
+            comps.extend(g.components);
+            g = Gmm {
+                weights: w,
+                components: comps,
+            };
+        }
+        let (post, _) = g.posteriors(&z)?;
+        let s = g.components.len();
+        let state_class = relabel(&post, s, usize::from(has_outlier), labels, n_classes);
+        self.fitted = Some((
+            Common {
+                scaler,
+                state_class,
+                n_classes,
+                has_outlier,
+            },
+            g,
+        ));
+        let pred = self.predict(train)?;
+        Ok(FitReport {
+            train_accuracy: accuracy(&pred, labels),
+            validation_accuracy: validation_accuracy(self, validation)?,
+            iterations: iters,
+            fit_seconds: t0.elapsed().as_secs_f64(),
+            notes: vec![format!(
+                "EM log-likelihood {ll:.4} (standardised features, before the outlier class)"
+            )],
+        })
+    }
+
+    fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
+        let (c, _) = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        Ok(decide(&self.posteriors(x)?, c, self.config.tau, x.rows()).0)
+    }
+
+    fn predict(&self, x: &FeatureMatrix) -> Result<Vec<Option<u16>>> {
+        let (c, _) = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        Ok(decide(&self.posteriors(x)?, c, self.config.tau, x.rows()).1)
+    }
+
+    fn save(&self) -> Result<Vec<u8>> {
+        SavedRef::Fmm(self).to_bytes()
+    }
+
+    fn size_bytes(&self) -> usize {
+        self.fitted.as_ref().map_or(0, |(_, g)| {
+            g.components
+                .iter()
+                .map(|c| (c.dim() * c.dim() * 2 + c.dim()) * 8 + 8)
+                .sum()
+        })
+    }
+}
+
+/// Paper 000's HMM as a classifier.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HmmClassifier {
+    /// Settings.
+    pub config: MixtureConfig,
+    fitted: Option<(Common, GaussianHmm)>,
+}
+
+impl HmmClassifier {
+    /// Unfitted HMM classifier.
+    pub fn new(config: MixtureConfig) -> Self {
+        Self {
+            config,
+            fitted: None,
+        }
+    }
+
+    /// The fitted (constrained, outlier-augmented) HMM in standardised feature space.
+    pub fn hmm(&self) -> Option<&GaussianHmm> {
+        self.fitted.as_ref().map(|f| &f.1)
+    }
+
+    /// Fits on several time-ordered sequences (rows of `train` in order, `lengths` rows
+    /// each): FMM EM for the emissions, Baum–Welch, the paper's transition constraint,
+    /// the outlier state, then Hungarian relabelling on `labels`.
+    pub fn fit_sequences(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        lengths: &[usize],
+        n_classes: usize,
+    ) -> Result<FitReport> {
+        let t0 = Instant::now();
+        validate_training(train, labels, n_classes)?;
+        let cfg = &self.config;
+        let scaler = Standardizer::fit(train, true)?;
+        let z = scaler.transform(train)?;
+        let d = scaler.n_out();
+        let (g, _, it0) = Gmm::fit(&z, d, n_classes, &cfg.em)?;
+        let (mut h, ll, it1) = GaussianHmm::fit(&z, lengths, &g, &cfg.em)?;
+        let a_diag = (0..n_classes)
+            .map(|i| h.trans[i * n_classes + i])
+            .sum::<f64>()
+            / n_classes as f64;
+        h.constrain();
+        let has_outlier = cfg.epsilon > 0.0;
+        if has_outlier {
+            let k = n_classes;
+            let e = cfg.epsilon;
+            let s = k + 1;
+            let mut tr = vec![0.0; s * s];
+            tr[0] = 1.0 - k as f64 * e;
+            for j in 1..s {
+                tr[j] = e;
+                tr[j * s] = e;
+                for m in 1..s {
+                    tr[j * s + m] = (1.0 - e) * h.trans[(j - 1) * k + (m - 1)];
+                }
+            }
+            let mut comps = vec![pooled_outlier(&z, d, cfg.em.reg_covar)?];
+            comps.extend(h.components);
+            h = GaussianHmm {
+                start: vec![1.0 / s as f64; s],
+                trans: tr,
+                components: comps,
+            };
+        }
+        let post = h.forward_backward(&z, lengths)?.gamma;
+        let state_class = relabel(
+            &post,
+            h.n_states(),
+            usize::from(has_outlier),
+            labels,
+            n_classes,
+        );
+        self.fitted = Some((
+            Common {
+                scaler,
+                state_class,
+                n_classes,
+                has_outlier,
+            },
+            h,
+        ));
+        let (_, pred) = decide(
+            &post,
+            &self.fitted.as_ref().expect("just set").0,
+            cfg.tau,
+            train.rows(),
+        );
+        Ok(FitReport {
+            train_accuracy: accuracy(&pred, labels),
+            validation_accuracy: None,
+            iterations: it0 + it1,
+            fit_seconds: t0.elapsed().as_secs_f64(),
+            notes: vec![format!(
+                "Baum-Welch log-likelihood {ll:.4}; constrained a = tr(A)/K = {a_diag:.4}"
+            )],
+        })
+    }
+
+    /// Forward–backward posteriors over the states (`n × S`, state 0 = outlier when
+    /// ε > 0) for rows forming sequences of `lengths`.
+    pub fn posteriors(&self, x: &FeatureMatrix, lengths: &[usize]) -> Result<Vec<f64>> {
+        let (c, h) = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        Ok(h.forward_backward(&c.scaler.transform(x)?, lengths)?.gamma)
+    }
+
+    /// Class probabilities and decisions for sequences of `lengths`.
+    pub fn predict_sequences(
+        &self,
+        x: &FeatureMatrix,
+        lengths: &[usize],
+    ) -> Result<(Matrix, Vec<Option<u16>>)> {
+        let (c, _) = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        Ok(decide(
+            &self.posteriors(x, lengths)?,
+            c,
+            self.config.tau,
+            x.rows(),
+        ))
+    }
+}
+
+fn one_sequence(n: usize) -> Vec<usize> {
+    if n == 0 {
+        vec![]
+    } else {
+        vec![n]
+    }
+}
+
+impl Classifier for HmmClassifier {
+    fn name(&self) -> &str {
+        &self.config.name
+    }
+
+    fn fit(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        check_len("labels", train.rows(), labels.len())?;
+        let mut r = self.fit_sequences(train, labels, &one_sequence(train.rows()), n_classes)?;
+        r.validation_accuracy = validation_accuracy(self, validation)?;
+        Ok(r)
+    }
+
+    fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
+        Ok(self.predict_sequences(x, &one_sequence(x.rows()))?.0)
+    }
+
+    fn predict(&self, x: &FeatureMatrix) -> Result<Vec<Option<u16>>> {
+        Ok(self.predict_sequences(x, &one_sequence(x.rows()))?.1)
+    }
+
+    fn save(&self) -> Result<Vec<u8>> {
+        SavedRef::Hmm(self).to_bytes()
+    }
+
+    fn size_bytes(&self) -> usize {
+        self.fitted.as_ref().map_or(0, |(_, h)| {
+            h.components
+                .iter()
+                .map(|c| (c.dim() * c.dim() * 2 + c.dim()) * 8)
+                .sum::<usize>()
+                + h.trans.len() * 8
+                + h.start.len() * 8
+        })
+    }
+}

@@ -1,0 +1,487 @@
+//! Probabilistic neural network (Specht 1990) as used by paper 003 (DuPont et al.,
+//! "Frequency response method for terrain classification", eq. 6–8): input vectors are
+//! normalised to unit length, the pattern layer computes `z = tᵀt_j` (eq. 6) and the
+//! activation `exp(−(1 − z)/σ²)` (= `exp(−‖t − t_j‖²/(2σ²))` on unit vectors), and each
+//! class's density is the mean activation over its training patterns (eq. 8; the common
+//! factor `(2π)^{N/2} σ^N` is dropped since it is equal for all classes). Equal priors.
+//!
+//! Improvements the project makes (reference.md, "Paper 003"):
+//! - σ is chosen on a log grid by **leave-one-group-out** on the training set
+//!   ([`Classifier::fit_grouped`]: a whole partition is held out at a time, because
+//!   leaving out one overlapping window leaks its neighbours, reference.md "Pitfalls");
+//!   each training row's kernel row is computed once and reused for every σ. Without
+//!   groups, validation data (if any) picks σ, else plain leave-one-out (with a note);
+//! - an "unclassifiable" threshold: a row whose winning class density falls below the
+//!   `reject_quantile` quantile of the held-out winning densities at the chosen σ is
+//!   declined ([`Classifier::predict`] gives `None`).
+//!
+//! `predict_proba` returns the class densities normalised to sum to 1 (posteriors under
+//! equal priors), computed in log space so they never underflow to 0/0.
+
+use crate::classifier::{
+    accuracy, check_len, validate_training, validation_accuracy, Classifier, FitReport, SavedRef,
+};
+use crate::error::{ModelError, Result};
+use crate::matrix::{FeatureMatrix, Matrix};
+use crate::standardize::Standardizer;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// PNN hyper-parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PnnConfig {
+    /// Name shown in reports.
+    pub name: String,
+    /// Candidate smoothing parameters σ (on unit-normalised vectors).
+    pub sigma_grid: Vec<f64>,
+    /// Fraction of held-out training rows whose winning density defines the
+    /// "unclassifiable" threshold (0 disables rejection).
+    pub reject_quantile: f64,
+    /// z-score features on the training rows before the unit-length normalisation (an
+    /// addition for heterogeneous features such as moments; paper 003's FFT magnitudes
+    /// share one unit and are used as they are).
+    pub standardize: bool,
+}
+
+impl PnnConfig {
+    /// Paper 003 with the project's improvements: 30 σ values log-spaced over
+    /// [0.003, 3], leave-one-group-out selection, 1 % unclassifiable threshold.
+    pub fn paper003() -> Self {
+        let sigma_grid = (0..30)
+            .map(|i| 0.003 * 1000f64.powf(i as f64 / 29.0))
+            .collect();
+        Self {
+            name: "pnn-paper003".into(),
+            sigma_grid,
+            reject_quantile: 0.01,
+            standardize: false,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Fitted {
+    d: usize,
+    /// Training-set z-scoring (when enabled).
+    scaler: Option<Standardizer>,
+    /// Unit-normalised training rows, `n × d`.
+    patterns: Vec<f32>,
+    labels: Vec<u16>,
+    n_classes: usize,
+    sigma: f64,
+    /// Log of the winning-density threshold (−inf = never reject).
+    log_reject: f64,
+}
+
+/// A fitted or unfitted PNN.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pnn {
+    /// Hyper-parameters.
+    pub config: PnnConfig,
+    fitted: Option<Fitted>,
+}
+
+/// Kernel terms `exp(−t)` with `t` above this (< 1e-20 of the class's largest term) are
+/// skipped: they cannot change a sum that already holds a term equal to 1.
+const NEGLIGIBLE: f64 = 46.0;
+
+/// `exp(−t)` for `t ∈ [0, NEGLIGIBLE]` by range reduction `t/ln 2 = k + f`, `|f| ≤ ½`, and
+/// a degree-11 Taylor polynomial of `e^{−f ln 2}` (relative error < 1e-14). Branch-free
+/// and inlined, so the kernel sums vectorise; libm's `exp` was the PNN's bottleneck.
+#[inline(always)]
+fn exp_neg(t: f64) -> f64 {
+    let y = t * std::f64::consts::LOG2_E;
+    let k = y.round();
+    let g = (k - y) * std::f64::consts::LN_2; // e^{−t} = 2^{−k} · e^{g}, |g| ≤ ln2/2
+    let mut p = 1.0 / 39_916_800.0;
+    for c in [
+        3_628_800.0,
+        362_880.0,
+        40_320.0,
+        5_040.0,
+        720.0,
+        120.0,
+        24.0,
+        6.0,
+        2.0,
+        1.0,
+        1.0,
+    ] {
+        p = p * g + 1.0 / c;
+    }
+    p * f64::from_bits(((1023 - k as i64) as u64) << 52)
+}
+
+/// Unit-length rows (after optional z-scoring); zero rows stay zero.
+fn unit_rows(x: &FeatureMatrix, scaler: Option<&Standardizer>) -> Result<Vec<f32>> {
+    let d = scaler.map_or(x.cols(), |s| s.n_out());
+    let z: Vec<f64> = match scaler {
+        Some(s) => s.transform(x)?,
+        None => x.as_slice().iter().map(|&v| v as f64).collect(),
+    };
+    let mut out = Vec::with_capacity(z.len());
+    for r in z.chunks_exact(d.max(1)) {
+        let n = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let s = if n > 0.0 { 1.0 / n } else { 0.0 };
+        out.extend(r.iter().map(|&v| (v * s) as f32));
+    }
+    Ok(out)
+}
+
+fn dot32(a: &[f32], b: &[f32]) -> f64 {
+    let mut s = [0.0f32; 8];
+    let (ca, ra) = a.split_at(a.len() / 8 * 8);
+    let (cb, rb) = b.split_at(ca.len());
+    for (x, y) in ca.chunks_exact(8).zip(cb.chunks_exact(8)) {
+        for k in 0..8 {
+            s[k] += x[k] * y[k];
+        }
+    }
+    let mut t: f64 = s.iter().map(|&v| v as f64).sum();
+    for (x, y) in ra.iter().zip(rb) {
+        t += (*x as f64) * (*y as f64);
+    }
+    t
+}
+
+/// Per-class log mean activation for distances `dist` (1 − z) of one query, with a mask
+/// of included training rows; `scratch_min` holds the per-class minimum distance.
+fn class_log_density(
+    dist: &[f64],
+    labels: &[u16],
+    include: impl Fn(usize) -> bool,
+    k: usize,
+    sigma: f64,
+    dmin: &[f64],
+    out: &mut [f64],
+) {
+    let inv = 1.0 / (sigma * sigma);
+    let mut sum = vec![0.0f64; k];
+    let mut cnt = vec![0usize; k];
+    for (j, (&dj, &l)) in dist.iter().zip(labels).enumerate() {
+        if include(j) {
+            let c = l as usize;
+            let t = (dj - dmin[c]) * inv;
+            if t <= NEGLIGIBLE {
+                sum[c] += exp_neg(t);
+            }
+            cnt[c] += 1;
+        }
+    }
+    for c in 0..k {
+        out[c] = if cnt[c] == 0 {
+            f64::NEG_INFINITY
+        } else {
+            (sum[c] / cnt[c] as f64).ln() - dmin[c] * inv
+        };
+    }
+}
+
+fn argmax(v: &[f64]) -> usize {
+    v.iter()
+        .enumerate()
+        .fold(0, |b, (j, &x)| if x > v[b] { j } else { b })
+}
+
+impl Pnn {
+    /// An unfitted PNN.
+    pub fn new(config: PnnConfig) -> Self {
+        Self {
+            config,
+            fitted: None,
+        }
+    }
+
+    /// The σ chosen at fit.
+    pub fn sigma(&self) -> Option<f64> {
+        self.fitted.as_ref().map(|f| f.sigma)
+    }
+
+    /// Per-row log class densities (`n × K`, f64) of `x` against all patterns.
+    fn log_densities(&self, x: &FeatureMatrix) -> Result<(Vec<f64>, &Fitted)> {
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        if x.cols() != f.d {
+            return Err(ModelError::FeatureLength {
+                expected: f.d,
+                got: x.cols(),
+            });
+        }
+        x.check_finite("features")?;
+        let q = unit_rows(x, f.scaler.as_ref())?;
+        let dp = f.scaler.as_ref().map_or(f.d, |s| s.n_out()).max(1);
+        let k = f.n_classes;
+        let mut out = vec![0.0f64; x.rows() * k];
+        out.par_chunks_mut(k)
+            .zip(q.par_chunks(dp))
+            .for_each(|(o, qi)| {
+                let dist: Vec<f64> = f
+                    .patterns
+                    .chunks_exact(dp)
+                    .map(|p| 1.0 - dot32(qi, p))
+                    .collect();
+                let mut dmin = vec![f64::INFINITY; k];
+                for (&dj, &l) in dist.iter().zip(&f.labels) {
+                    dmin[l as usize] = dmin[l as usize].min(dj);
+                }
+                class_log_density(&dist, &f.labels, |_| true, k, f.sigma, &dmin, o);
+            });
+        Ok((out, f))
+    }
+
+    fn fit_inner(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        groups: Option<&[u32]>,
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        let t0 = Instant::now();
+        validate_training(train, labels, n_classes)?;
+        if let Some(g) = groups {
+            check_len("groups", labels.len(), g.len())?;
+        }
+        let grid = &self.config.sigma_grid;
+        if grid.is_empty() || grid.iter().any(|s| !(*s > 0.0 && s.is_finite())) {
+            return Err(ModelError::InvalidParameter(
+                "PNN sigma grid must be non-empty and positive".into(),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.config.reject_quantile) {
+            return Err(ModelError::InvalidParameter(
+                "reject_quantile must be in [0, 1)".into(),
+            ));
+        }
+        let d_in = train.cols();
+        let scaler = if self.config.standardize {
+            Some(Standardizer::fit(train, true)?)
+        } else {
+            None
+        };
+        let d = scaler.as_ref().map_or(d_in, |s| s.n_out());
+        let patterns = unit_rows(train, scaler.as_ref())?;
+        let k = n_classes;
+        let mut notes = Vec::new();
+        // Held-out queries: training rows (grouped / leave-one-out) or validation rows.
+        let use_val = groups.is_none() && validation.is_some();
+        let (queries, qlabels): (Vec<f32>, Vec<u16>) = match (use_val, validation) {
+            (true, Some((vx, vy))) => {
+                check_len("validation labels", vx.rows(), vy.len())?;
+                if vx.cols() != d_in {
+                    return Err(ModelError::FeatureLength {
+                        expected: d_in,
+                        got: vx.cols(),
+                    });
+                }
+                vx.check_finite("validation features")?;
+                notes.push("sigma chosen on the validation rows".into());
+                (unit_rows(vx, scaler.as_ref())?, vy.to_vec())
+            }
+            _ => {
+                if groups.is_none() {
+                    notes.push("sigma chosen by leave-one-window-out (no groups given): optimistic with overlapping windows; use fit_grouped".into());
+                } else {
+                    notes.push("sigma chosen by leave-one-group-out".into());
+                }
+                (patterns.clone(), labels.to_vec())
+            }
+        };
+        let nq = qlabels.len();
+        let ns = grid.len();
+        // Per query: for each σ, (correct?, winning log density).
+        let per_query: Vec<Vec<(bool, f64)>> = (0..nq)
+            .into_par_iter()
+            .map(|i| {
+                let qi = &queries[i * d..(i + 1) * d];
+                // Included patterns' distances, per class, shifted by the class minimum and
+                // sorted: every σ then sums only the terms that are not negligible.
+                let mut per_class: Vec<Vec<f64>> = vec![Vec::new(); k];
+                for (j, p) in patterns.chunks_exact(d).enumerate() {
+                    let keep = match (use_val, groups) {
+                        (true, _) => true,
+                        (false, Some(g)) => g[j] != g[i],
+                        (false, None) => j != i,
+                    };
+                    if keep {
+                        per_class[labels[j] as usize].push(1.0 - dot32(qi, p));
+                    }
+                }
+                let mut dmin = vec![f64::INFINITY; k];
+                for (c, v) in per_class.iter_mut().enumerate() {
+                    v.sort_by(f64::total_cmp);
+                    if let Some(&m) = v.first() {
+                        dmin[c] = m;
+                        v.iter_mut().for_each(|x| *x -= m);
+                    }
+                }
+                let mut dens = vec![0.0; k];
+                grid.iter()
+                    .map(|&s| {
+                        let inv = 1.0 / (s * s);
+                        for (c, v) in per_class.iter().enumerate() {
+                            dens[c] = if v.is_empty() {
+                                f64::NEG_INFINITY
+                            } else {
+                                let mut sum = 0.0;
+                                for &x in v {
+                                    let t = x * inv;
+                                    if t > NEGLIGIBLE {
+                                        break;
+                                    }
+                                    sum += exp_neg(t);
+                                }
+                                (sum / v.len() as f64).ln() - dmin[c] * inv
+                            };
+                        }
+                        let w = argmax(&dens);
+                        (w == qlabels[i] as usize && dens[w].is_finite(), dens[w])
+                    })
+                    .collect()
+            })
+            .collect();
+        let correct: Vec<usize> = (0..ns)
+            .map(|s| per_query.iter().filter(|q| q[s].0).count())
+            .collect();
+        // Best accuracy; ties go to the larger σ (smoother boundaries).
+        let best = (0..ns).fold(0, |b, s| if correct[s] >= correct[b] { s } else { b });
+        let sigma = grid[best];
+        let mut wins: Vec<f64> = per_query
+            .iter()
+            .map(|q| q[best].1)
+            .filter(|v| v.is_finite())
+            .collect();
+        wins.sort_by(|a, b| a.total_cmp(b));
+        let log_reject = if self.config.reject_quantile > 0.0 && !wins.is_empty() {
+            wins[((wins.len() as f64 * self.config.reject_quantile) as usize).min(wins.len() - 1)]
+        } else {
+            f64::NEG_INFINITY
+        };
+        notes.push(format!(
+            "sigma = {sigma:.5} (held-out accuracy {:.4})",
+            correct[best] as f64 / nq.max(1) as f64
+        ));
+        self.fitted = Some(Fitted {
+            d: d_in,
+            scaler,
+            patterns,
+            labels: labels.to_vec(),
+            n_classes,
+            sigma,
+            log_reject,
+        });
+        let pred = self.predict(train)?;
+        Ok(FitReport {
+            train_accuracy: accuracy(&pred, labels),
+            validation_accuracy: validation_accuracy(self, validation)?,
+            iterations: ns,
+            fit_seconds: t0.elapsed().as_secs_f64(),
+            notes,
+        })
+    }
+}
+
+impl Classifier for Pnn {
+    fn name(&self) -> &str {
+        &self.config.name
+    }
+
+    fn fit(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        self.fit_inner(train, labels, None, n_classes, validation)
+    }
+
+    fn fit_grouped(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        groups: &[u32],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        self.fit_inner(train, labels, Some(groups), n_classes, validation)
+    }
+
+    fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
+        let (ld, f) = self.log_densities(x)?;
+        let k = f.n_classes;
+        let mut out = Vec::with_capacity(ld.len());
+        for row in ld.chunks_exact(k) {
+            let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            if !m.is_finite() {
+                out.extend(std::iter::repeat_n(1.0 / k as f32, k));
+                continue;
+            }
+            let s: f64 = row.iter().map(|v| (v - m).exp()).sum();
+            out.extend(row.iter().map(|v| ((v - m).exp() / s) as f32));
+        }
+        Matrix::new(x.rows(), k, out)
+    }
+
+    fn predict(&self, x: &FeatureMatrix) -> Result<Vec<Option<u16>>> {
+        let (ld, f) = self.log_densities(x)?;
+        Ok(ld
+            .chunks_exact(f.n_classes)
+            .map(|row| {
+                let w = argmax(row);
+                (row[w].is_finite() && row[w] >= f.log_reject).then_some(w as u16)
+            })
+            .collect())
+    }
+
+    fn save(&self) -> Result<Vec<u8>> {
+        SavedRef::Pnn(self).to_bytes()
+    }
+
+    fn size_bytes(&self) -> usize {
+        self.fitted
+            .as_ref()
+            .map_or(0, |f| f.patterns.len() * 4 + f.labels.len() * 2 + 16)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testdata::blobs;
+
+    #[test]
+    fn exp_neg_matches_libm() {
+        for i in 0..=4600 {
+            let t = i as f64 * 0.01;
+            let (a, b) = (exp_neg(t), (-t).exp());
+            assert!((a - b).abs() <= 1e-13 * b, "{t}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn grouped_selection_and_unclassifiable_threshold() {
+        // Positive-orthant classes; the query −e1 points away from every pattern.
+        let (mut x, y) = blobs(2, 3, 40, 3.0, 8);
+        for r in 0..x.rows() {
+            for v in x.row_mut(r) {
+                *v = v.abs() + 0.1;
+            }
+        }
+        let groups: Vec<u32> = (0..80).map(|i| i / 8).collect();
+        let mut m = Pnn::new(PnnConfig::paper003());
+        let r = m.fit_grouped(&x, &y, &groups, 2, None).unwrap();
+        assert!(r.notes.iter().any(|n| n.contains("leave-one-group-out")));
+        assert!(m.sigma().unwrap() > 0.0);
+        let q = FeatureMatrix::new(
+            2,
+            3,
+            vec![-1.0, 0.0, 0.0, x.get(0, 0), x.get(0, 1), x.get(0, 2)],
+        )
+        .unwrap();
+        let pred = m.predict(&q).unwrap();
+        assert_eq!(pred[0], None);
+        assert_eq!(pred[1], Some(y[0]));
+        assert!(m.fit_grouped(&x, &y, &groups[1..], 2, None).is_err());
+    }
+}

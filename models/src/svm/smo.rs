@@ -1,0 +1,306 @@
+//! Binary C-SVC by sequential minimal optimisation (Platt 1998) with LIBSVM's
+//! second-order working-set selection (Fan, Chen & Lin 2005, "WSS 2"), the same solver
+//! scikit-learn's `SVC` runs, without shrinking. `Q` is either precomputed whole by one
+//! GEMM (when it fits the cache budget: SMO ends up touching most rows of these problems)
+//! or computed row by row on demand with a FIFO row cache.
+//!
+//! Dual: `min ½αᵀQα − eᵀα` s.t. `yᵀα = 0`, `0 ≤ α_i ≤ C`, `Q_ij = y_i y_j K(x_i, x_j)`.
+
+use super::kernel::Kernel;
+use std::collections::VecDeque;
+
+/// Rows of `Q` on demand.
+pub(crate) trait QMatrix {
+    /// Makes row `i` available to [`QMatrix::get`]; the two most recently ensured rows
+    /// stay available.
+    fn ensure(&mut self, i: usize);
+    /// Row `i` (after `ensure(i)`).
+    fn get(&self, i: usize) -> &[f64];
+    /// `Q_ii`.
+    fn diag(&self) -> &[f64];
+}
+
+/// The whole `Q = (y yᵀ) ∘ K` in memory (when `m² · 8` bytes fit the cache budget).
+pub(crate) struct DenseQ {
+    n: usize,
+    q: Vec<f64>,
+    diag: Vec<f64>,
+}
+
+impl DenseQ {
+    /// Folds the signs `y` into a Gram matrix of exactly the problem's rows.
+    pub fn new(mut gram: Vec<f64>, y: &[i8]) -> Self {
+        let n = y.len();
+        for (a, row) in gram.chunks_exact_mut(n.max(1)).enumerate() {
+            for (v, &yb) in row.iter_mut().zip(y) {
+                *v *= (y[a] * yb) as f64;
+            }
+        }
+        let diag = (0..n).map(|i| gram[i * n + i]).collect();
+        Self { n, q: gram, diag }
+    }
+}
+
+impl QMatrix for DenseQ {
+    fn ensure(&mut self, _i: usize) {}
+    fn get(&self, i: usize) -> &[f64] {
+        &self.q[i * self.n..(i + 1) * self.n]
+    }
+    fn diag(&self) -> &[f64] {
+        &self.diag
+    }
+}
+
+/// Rows computed on demand with a FIFO cache of at most `max_rows` rows (>= 2).
+pub(crate) struct CachedQ<'a> {
+    x: &'a [f64],
+    d: usize,
+    y: &'a [i8],
+    kernel: Kernel,
+    norms: Vec<f64>,
+    slots: Vec<Option<Vec<f64>>>,
+    order: VecDeque<usize>,
+    max_rows: usize,
+    diag: Vec<f64>,
+}
+
+impl<'a> CachedQ<'a> {
+    pub fn new(x: &'a [f64], d: usize, y: &'a [i8], kernel: Kernel, max_rows: usize) -> Self {
+        let norms: Vec<f64> = x
+            .chunks_exact(d)
+            .map(|r| super::kernel::dot(r, r))
+            .collect();
+        let diag = norms.iter().map(|&n| kernel.from_dot(n, n, n)).collect();
+        let n = y.len();
+        Self {
+            x,
+            d,
+            y,
+            kernel,
+            norms,
+            slots: vec![None; n],
+            order: VecDeque::new(),
+            max_rows: max_rows.max(2),
+            diag,
+        }
+    }
+}
+
+impl QMatrix for CachedQ<'_> {
+    fn ensure(&mut self, i: usize) {
+        if self.slots[i].is_some() {
+            return;
+        }
+        let mut buf = if self.order.len() >= self.max_rows {
+            let old = self.order.pop_front().expect("non-empty");
+            self.slots[old].take().expect("cached row")
+        } else {
+            vec![0.0; self.y.len()]
+        };
+        let xi = &self.x[i * self.d..(i + 1) * self.d];
+        let yi = self.y[i] as f64;
+        for (j, (out, xj)) in buf.iter_mut().zip(self.x.chunks_exact(self.d)).enumerate() {
+            let k = self
+                .kernel
+                .from_dot(super::kernel::dot(xi, xj), self.norms[i], self.norms[j]);
+            *out = yi * self.y[j] as f64 * k;
+        }
+        self.slots[i] = Some(buf);
+        self.order.push_back(i);
+    }
+    fn get(&self, i: usize) -> &[f64] {
+        self.slots[i].as_deref().expect("row ensured before get")
+    }
+    fn diag(&self) -> &[f64] {
+        &self.diag
+    }
+}
+
+/// Solver output.
+pub(crate) struct Solution {
+    pub alpha: Vec<f64>,
+    pub rho: f64,
+    pub iterations: usize,
+    pub converged: bool,
+}
+
+const TAU: f64 = 1e-12;
+
+/// Solves the dual for labels `y ∈ {−1, +1}`, box `C` (per sign: `c_pos`, `c_neg`),
+/// stopping tolerance `eps` on the maximal KKT violation (LIBSVM default 1e-3).
+pub(crate) fn solve(
+    q: &mut dyn QMatrix,
+    y: &[i8],
+    c_pos: f64,
+    c_neg: f64,
+    eps: f64,
+    max_iter: usize,
+) -> Solution {
+    let n = y.len();
+    let cb = |i: usize| if y[i] > 0 { c_pos } else { c_neg };
+    let mut alpha = vec![0.0f64; n];
+    let mut g = vec![-1.0f64; n];
+    let qd: Vec<f64> = q.diag().to_vec();
+    let mut iter = 0;
+    let mut converged = false;
+    let upper = |a: f64, c: f64| a >= c;
+    let lower = |a: f64| a <= 0.0;
+    while iter < max_iter {
+        // Working set selection 2 (Fan et al. 2005, Algorithm 1 / LIBSVM select_working_set).
+        let mut gmax = f64::NEG_INFINITY;
+        let mut imax = usize::MAX;
+        for t in 0..n {
+            if y[t] > 0 {
+                if !upper(alpha[t], cb(t)) && -g[t] >= gmax {
+                    gmax = -g[t];
+                    imax = t;
+                }
+            } else if !lower(alpha[t]) && g[t] >= gmax {
+                gmax = g[t];
+                imax = t;
+            }
+        }
+        if imax == usize::MAX {
+            converged = true;
+            break;
+        }
+        let i = imax;
+        q.ensure(i);
+        let qi = q.get(i);
+        let yi = y[i] as f64;
+        let mut gmax2 = f64::NEG_INFINITY;
+        let mut jmin = usize::MAX;
+        let mut obj_min = f64::INFINITY;
+        for t in 0..n {
+            if y[t] > 0 {
+                if !lower(alpha[t]) {
+                    let grad_diff = gmax + g[t];
+                    if g[t] >= gmax2 {
+                        gmax2 = g[t];
+                    }
+                    if grad_diff > 0.0 {
+                        let quad = qd[i] + qd[t] - 2.0 * yi * qi[t];
+                        let obj = -(grad_diff * grad_diff) / if quad > 0.0 { quad } else { TAU };
+                        if obj <= obj_min {
+                            jmin = t;
+                            obj_min = obj;
+                        }
+                    }
+                }
+            } else if !upper(alpha[t], cb(t)) {
+                let grad_diff = gmax - g[t];
+                if -g[t] >= gmax2 {
+                    gmax2 = -g[t];
+                }
+                if grad_diff > 0.0 {
+                    let quad = qd[i] + qd[t] + 2.0 * yi * qi[t];
+                    let obj = -(grad_diff * grad_diff) / if quad > 0.0 { quad } else { TAU };
+                    if obj <= obj_min {
+                        jmin = t;
+                        obj_min = obj;
+                    }
+                }
+            }
+        }
+        if gmax + gmax2 < eps || jmin == usize::MAX {
+            converged = true;
+            break;
+        }
+        iter += 1;
+        let j = jmin;
+        q.ensure(j);
+        q.ensure(i);
+        let (qi, qj) = (q.get(i), q.get(j));
+        let (ci, cj) = (cb(i), cb(j));
+        let (oi, oj) = (alpha[i], alpha[j]);
+        // Analytic two-variable update with clipping (LIBSVM Solver::Solve).
+        if y[i] != y[j] {
+            let quad = qd[i] + qd[j] + 2.0 * qi[j];
+            let delta = (-g[i] - g[j]) / if quad > 0.0 { quad } else { TAU };
+            let diff = oi - oj;
+            alpha[i] += delta;
+            alpha[j] += delta;
+            if diff > 0.0 {
+                if alpha[j] < 0.0 {
+                    alpha[j] = 0.0;
+                    alpha[i] = diff;
+                }
+            } else if alpha[i] < 0.0 {
+                alpha[i] = 0.0;
+                alpha[j] = -diff;
+            }
+            if diff > ci - cj {
+                if alpha[i] > ci {
+                    alpha[i] = ci;
+                    alpha[j] = ci - diff;
+                }
+            } else if alpha[j] > cj {
+                alpha[j] = cj;
+                alpha[i] = cj + diff;
+            }
+        } else {
+            let quad = qd[i] + qd[j] - 2.0 * qi[j];
+            let delta = (g[i] - g[j]) / if quad > 0.0 { quad } else { TAU };
+            let sum = oi + oj;
+            alpha[i] -= delta;
+            alpha[j] += delta;
+            if sum > ci {
+                if alpha[i] > ci {
+                    alpha[i] = ci;
+                    alpha[j] = sum - ci;
+                }
+            } else if alpha[j] < 0.0 {
+                alpha[j] = 0.0;
+                alpha[i] = sum;
+            }
+            if sum > cj {
+                if alpha[j] > cj {
+                    alpha[j] = cj;
+                    alpha[i] = sum - cj;
+                }
+            } else if alpha[i] < 0.0 {
+                alpha[i] = 0.0;
+                alpha[j] = sum;
+            }
+        }
+        let (dai, daj) = (alpha[i] - oi, alpha[j] - oj);
+        for ((gk, a), b) in g.iter_mut().zip(qi).zip(qj) {
+            *gk += a * dai + b * daj;
+        }
+    }
+    // Bias: average of y·G over free vectors, else the midpoint of the feasible interval.
+    let (mut ub, mut lb, mut sum_free, mut nr_free) =
+        (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
+    for t in 0..n {
+        let yg = y[t] as f64 * g[t];
+        if upper(alpha[t], cb(t)) {
+            if y[t] < 0 {
+                ub = ub.min(yg);
+            } else {
+                lb = lb.max(yg);
+            }
+        } else if lower(alpha[t]) {
+            if y[t] > 0 {
+                ub = ub.min(yg);
+            } else {
+                lb = lb.max(yg);
+            }
+        } else {
+            nr_free += 1;
+            sum_free += yg;
+        }
+    }
+    let rho = if nr_free > 0 {
+        sum_free / nr_free as f64
+    } else if ub.is_finite() && lb.is_finite() {
+        (ub + lb) / 2.0
+    } else {
+        0.0
+    };
+    Solution {
+        alpha,
+        rho,
+        iterations: iter,
+        converged,
+    }
+}

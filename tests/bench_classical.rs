@@ -1,0 +1,217 @@
+//! `terrabench bench` with the classical presets on the real Vulpi data (paper 001's
+//! partition protocol and the grouped one; paper 000's unsupervised protocol), and its
+//! bad-input errors.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+use terrabench_e2e::{convert_vulpi, terrabench, terrabench_ok};
+
+/// Converted Vulpi dataset plus its partition and grouped split files.
+fn vulpi(dir: &Path) -> Option<(PathBuf, PathBuf, PathBuf)> {
+    let ds = dir.join("vulpi");
+    convert_vulpi(&ds)?;
+    let (p, g) = (dir.join("partition.json"), dir.join("grouped.json"));
+    terrabench_ok(&[
+        "split",
+        ds.to_str()?,
+        "--protocol",
+        "partition",
+        "--out",
+        p.to_str()?,
+    ]);
+    terrabench_ok(&[
+        "split",
+        ds.to_str()?,
+        "--protocol",
+        "grouped",
+        "--out",
+        g.to_str()?,
+    ]);
+    Some((ds, p, g))
+}
+
+fn bench(ds: &Path, split: &Path, model: &str) -> Value {
+    let out = terrabench_ok(&[
+        "bench",
+        ds.to_str().unwrap(),
+        "--split",
+        split.to_str().unwrap(),
+        "--model",
+        model,
+        "--json",
+    ]);
+    serde_json::from_str(&out).unwrap()
+}
+
+#[test]
+fn svm_paper001_on_the_partition_split() {
+    let tmp = tempfile::tempdir().unwrap();
+    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+        return;
+    };
+    let r = bench(&ds, &partition, "svm-paper001");
+    let acc = r["pooled_accuracy"].as_f64().unwrap();
+    // Measured 0.8298 (docs/results.md); the guard catches regressions, not noise.
+    assert!(acc > 0.80, "pooled accuracy {acc}");
+    assert_eq!(r["features"], 40);
+    assert_eq!(r["folds"].as_array().unwrap().len(), 5);
+    let windows: u64 = r["folds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["test_windows"].as_u64().unwrap())
+        .sum();
+    assert_eq!(
+        windows,
+        576 + 544 + 600 + 560,
+        "every window tested exactly once"
+    );
+    assert_eq!(r["pooled"]["windows"], windows);
+    // Same inputs, same results (timings aside).
+    let again = bench(&ds, &partition, "svm-paper001");
+    assert_eq!(r["pooled"], again["pooled"]);
+}
+
+#[test]
+fn grouped_protocol_cannot_learn_dirt_road() {
+    let tmp = tempfile::tempdir().unwrap();
+    let Some((ds, _, grouped)) = vulpi(tmp.path()) else {
+        return;
+    };
+    let r = bench(&ds, &grouped, "svm-paper001");
+    let dirt = r["pooled"]["per_class"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["class"] == "DIRT_ROAD")
+        .unwrap();
+    assert_eq!(
+        dirt["f1"], 0.0,
+        "DIRT_ROAD has one run: never in training when tested"
+    );
+    let notes: Vec<&str> = r["folds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|f| f["notes"].as_array().unwrap())
+        .filter_map(|n| n.as_str())
+        .collect();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.contains("DIRT_ROAD has no training window")),
+        "{notes:?}"
+    );
+    assert!(
+        r["pooled_accuracy"].as_f64().unwrap() < 0.75,
+        "grouped should be much harder than partition"
+    );
+}
+
+#[test]
+fn paper000_hmm_beats_fmm_and_the_screen_lowers_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+        return;
+    };
+    let fmm = bench(&ds, &partition, "fmm-paper000");
+    let hmm = bench(&ds, &partition, "hmm-paper000");
+    assert_eq!(fmm["window_samples"], 128.0);
+    assert_eq!(fmm["windows"], hmm["windows"]);
+    let (e_fmm, e_hmm) = (
+        fmm["error_unscreened"].as_f64().unwrap(),
+        hmm["error_unscreened"].as_f64().unwrap(),
+    );
+    assert!(
+        e_hmm < e_fmm,
+        "HMM error {e_hmm} not below FMM error {e_fmm}"
+    );
+    for r in [&fmm, &hmm] {
+        assert!(r["error_screened"].as_f64().unwrap() <= r["error_unscreened"].as_f64().unwrap());
+        assert!(r["kept_fraction"].as_f64().unwrap() < 1.0);
+    }
+}
+
+#[test]
+fn pnn_reports_alongside() {
+    let tmp = tempfile::tempdir().unwrap();
+    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+        return;
+    };
+    let r = bench(&ds, &partition, "pnn-paper003");
+    let acc = r["pooled_accuracy"].as_f64().unwrap();
+    assert!(acc > 0.25 && acc <= 1.0, "{acc}");
+    assert!(r["latency"]["total_p50_ms"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bad_bench_input_gives_clear_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+        return;
+    };
+    let fail = |args: &[&str], expect: &str| {
+        let r = terrabench(args);
+        assert_ne!(r.code, Some(0));
+        assert_eq!(r.stderr.trim_end().lines().count(), 1, "{}", r.stderr);
+        assert!(r.stderr.contains(expect), "{:?} lacks {expect:?}", r.stderr);
+    };
+    let (d, p) = (ds.to_str().unwrap(), partition.to_str().unwrap());
+    fail(
+        &["bench", d, "--split", p, "--model", "svm-paper999"],
+        "svm-paper001, svm-paper000, pnn-paper003",
+    );
+    fail(
+        &[
+            "bench",
+            d,
+            "--split",
+            "/nonexistent/split.json",
+            "--model",
+            "svm-paper001",
+        ],
+        "/nonexistent/split.json",
+    );
+    // A split made for another dataset (other content hash) is refused.
+    let other = tmp.path().join("other");
+    let src = terrabench_e2e::shared_data("vulpi").unwrap();
+    terrabench_ok(&[
+        "convert",
+        src.to_str().unwrap(),
+        "--format",
+        "csv-runs",
+        "--out",
+        other.to_str().unwrap(),
+        "--dataset-version",
+        "2",
+    ]);
+    fail(
+        &[
+            "bench",
+            other.to_str().unwrap(),
+            "--split",
+            p,
+            "--model",
+            "svm-paper001",
+        ],
+        "split was made for dataset vulpi 1.0.0",
+    );
+    fail(
+        &[
+            "bench",
+            d,
+            "--split",
+            p,
+            "--model",
+            "svm-paper001",
+            "--window-s",
+            "9",
+        ],
+        "no window of 9 s fits",
+    );
+    fail(
+        &["bench", d, "--split", p, "--model", "svm-paper000"],
+        "colour-histogram features need image windows",
+    );
+}
