@@ -48,6 +48,8 @@ pub enum Command {
 pub enum SourceFormat {
     /// Run folders `SRC/<CLASS>/imu_<run>.csv` + `pro_<run>.csv` (paper 001, BorealTC).
     CsvRuns,
+    /// ROS 2 bags in MCAP storage (CDR): one `.mcap` file or a folder searched recursively.
+    Mcap,
 }
 
 /// Arguments of `convert`.
@@ -74,6 +76,17 @@ pub struct ConvertArgs {
     /// the manifest, instead of failing.
     #[arg(long)]
     pub skip_incomplete: bool,
+    /// mcap: labels from a CSV `bag,start_s,end_s,terrain` (bag = path relative to SRC,
+    /// seconds from the bag's first stamp, end inclusive). Unlabelled time stays unlabelled.
+    #[arg(long, conflicts_with = "label")]
+    pub labels: Option<PathBuf>,
+    /// mcap: label every bag with this class over its whole duration.
+    #[arg(long)]
+    pub label: Option<String>,
+    /// mcap: TOML overrides: `time = "header"|"log"` and `[[topic]]` entries with
+    /// `topic`, `sensor` (imu, wheel, odometry, spectrum, image, ignore) and `time`.
+    #[arg(long)]
+    pub topics: Option<PathBuf>,
     /// Print a JSON summary (recordings, shards, content hash, throughput) on stdout.
     #[arg(long)]
     pub json: bool,

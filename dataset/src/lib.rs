@@ -38,6 +38,7 @@ pub mod importers;
 pub mod inspect;
 pub mod manifest;
 pub mod progress;
+pub mod ros2;
 pub mod shards;
 pub mod splits;
 pub mod store;

@@ -30,17 +30,32 @@ pub enum SensorKind {
     Imu,
     /// Wheel encoders and motor drivers: wheel speeds and motor currents.
     Wheel,
+    /// Wheel or visual odometry: forward speed and yaw rate.
+    Odometry,
+    /// Close-range spectrometer: one spectrum (fixed-size list) per sample.
+    Spectrum,
+    /// Camera: one encoded image per sample.
+    Image,
 }
 
 impl SensorKind {
     /// Every kind, in storage order.
-    pub const ALL: [SensorKind; 2] = [SensorKind::Imu, SensorKind::Wheel];
+    pub const ALL: [SensorKind; 5] = [
+        SensorKind::Imu,
+        SensorKind::Wheel,
+        SensorKind::Odometry,
+        SensorKind::Spectrum,
+        SensorKind::Image,
+    ];
 
     /// The lower-case name used in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             SensorKind::Imu => "imu",
             SensorKind::Wheel => "wheel",
+            SensorKind::Odometry => "odometry",
+            SensorKind::Spectrum => "spectrum",
+            SensorKind::Image => "image",
         }
     }
 
@@ -72,11 +87,44 @@ pub struct SensorSpec {
     pub kind: SensorKind,
     /// Nominal sampling rate in Hz, inferred from the data at import.
     pub nominal_rate_hz: f64,
-    /// Channels in shard column order.
+    /// Scalar float32 channels, in shard column order.
     pub channels: Vec<Channel>,
+    /// Fixed-size float32 list columns after the channels (a spectrum's `values`, `dark`,
+    /// `light`), each `width` long.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub lists: Vec<ListSpec>,
+    /// Wavelength of each list element (nm), for spectra.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wavelengths_nm: Vec<f32>,
+    /// True when rows hold an encoded image (columns `data`, `width`, `height`, `format`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub images: bool,
+}
+
+/// A fixed-size list column of a sensor.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ListSpec {
+    /// Column name.
+    pub name: String,
+    /// Elements per row.
+    pub width: usize,
+    /// Unit of the elements.
+    pub unit: String,
 }
 
 impl SensorSpec {
+    /// A sensor with scalar channels only.
+    pub fn scalar(kind: SensorKind, nominal_rate_hz: f64, channels: Vec<Channel>) -> Self {
+        SensorSpec {
+            kind,
+            nominal_rate_hz,
+            channels,
+            lists: Vec::new(),
+            wavelengths_nm: Vec::new(),
+            images: false,
+        }
+    }
+
     /// Nominal sample period in nanoseconds.
     pub fn period_ns(&self) -> i64 {
         period_ns(self.nominal_rate_hz)
@@ -172,6 +220,34 @@ pub struct ImportInfo {
     pub tool_version: String,
     /// Source files left out of the conversion.
     pub skipped: Vec<Skipped>,
+    /// For bag formats: every topic seen, what it was mapped to and which clock was used.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub topics: Vec<TopicInfo>,
+}
+
+/// Which timestamp of a bag message becomes the sample time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimeSource {
+    /// The message's `header.stamp` (acquisition time).
+    Header,
+    /// The bag's log time (reception time).
+    Log,
+}
+
+/// A topic of the converted bags.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TopicInfo {
+    /// Topic name.
+    pub topic: String,
+    /// Schema name (`sensor_msgs/msg/Imu`).
+    pub schema: String,
+    /// Sensor it was stored as; `None` when skipped.
+    pub sensor: Option<SensorKind>,
+    /// Clock used for its samples; `None` when skipped.
+    pub time_source: Option<TimeSource>,
+    /// Messages over all bags.
+    pub messages: u64,
 }
 
 /// The manifest of a dataset folder.

@@ -1,15 +1,21 @@
 //! Parquet shards: one Arrow table per sensor kind at its native rate.
 //!
 //! Columns: `recording` (Utf8), `t_ns` (Int64, nanoseconds), then one Float32 column per
-//! channel, named as in the manifest. Rows are sorted by (recording, t_ns). Files are
-//! ZSTD-compressed; writer settings are fixed so the same table gives the same bytes.
+//! scalar channel, then one `FixedSizeList<Float32>` column per list (a spectrum's
+//! `values`, `dark`, `light`), then for images `data` (Binary, the encoded file),
+//! `width`, `height` (UInt32) and `format` (Utf8). Rows are sorted by (recording, t_ns).
+//! Files are ZSTD-compressed; writer settings are fixed so the same table gives the same
+//! bytes.
 
 use std::fs::File;
 use std::ops::Range;
 use std::path::Path;
 use std::sync::Arc;
 
-use arrow_array::{Array, ArrayRef, Float32Array, Int64Array, RecordBatch, StringArray};
+use arrow_array::{
+    Array, ArrayRef, BinaryArray, FixedSizeListArray, Float32Array, Int64Array, RecordBatch,
+    StringArray, UInt32Array,
+};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ArrowWriter;
@@ -32,22 +38,92 @@ pub struct RecordingRows {
     pub rows: Range<usize>,
 }
 
+/// A fixed-size list column: `width` float32 values per row, row-major.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ListColumn {
+    /// Column name.
+    pub name: String,
+    /// Values per row.
+    pub width: usize,
+    /// `rows × width` values.
+    pub values: Vec<f32>,
+}
+
+impl ListColumn {
+    /// The list of row `r`.
+    pub fn row(&self, r: usize) -> &[f32] {
+        &self.values[r * self.width..(r + 1) * self.width]
+    }
+}
+
+/// Encoded images, one per row.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ImageColumn {
+    /// `rows + 1` offsets into `bytes`.
+    pub offsets: Vec<usize>,
+    /// The encoded files, concatenated.
+    pub bytes: Vec<u8>,
+    /// Width in pixels per row.
+    pub width: Vec<u32>,
+    /// Height in pixels per row.
+    pub height: Vec<u32>,
+    /// Encoding per row (`png`, `jpeg`).
+    pub format: Vec<String>,
+}
+
+impl ImageColumn {
+    /// The encoded file of row `r`.
+    pub fn data(&self, r: usize) -> &[u8] {
+        &self.bytes[self.offsets[r]..self.offsets[r + 1]]
+    }
+
+    /// Appends one image.
+    pub fn push(&mut self, data: &[u8], width: u32, height: u32, format: &str) {
+        if self.offsets.is_empty() {
+            self.offsets.push(0);
+        }
+        self.bytes.extend_from_slice(data);
+        self.offsets.push(self.bytes.len());
+        self.width.push(width);
+        self.height.push(height);
+        self.format.push(format.to_string());
+    }
+}
+
 /// All samples of one sensor kind, column-major, in memory.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorTable {
     /// Which sensor.
     pub kind: SensorKind,
-    /// Channel names, in column order.
+    /// Scalar channel names, in column order.
     pub channel_names: Vec<String>,
     /// Recordings in row order (sorted by id), each with its contiguous rows.
     pub recordings: Vec<RecordingRows>,
     /// Timestamps (ns), one per row.
     pub t_ns: Vec<i64>,
-    /// One vector per channel, one value per row.
+    /// One vector per scalar channel, one value per row.
     pub channels: Vec<Vec<f32>>,
+    /// Fixed-size list columns.
+    pub lists: Vec<ListColumn>,
+    /// Encoded images, for image sensors.
+    pub images: Option<ImageColumn>,
 }
 
 impl SensorTable {
+    /// An empty table with scalar channels only.
+    pub fn new(kind: SensorKind, channel_names: Vec<String>) -> Self {
+        let n = channel_names.len();
+        SensorTable {
+            kind,
+            channel_names,
+            recordings: Vec::new(),
+            t_ns: Vec::new(),
+            channels: vec![Vec::new(); n],
+            lists: Vec::new(),
+            images: None,
+        }
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.t_ns.len()
@@ -76,44 +152,92 @@ impl SensorTable {
                 .iter()
                 .map(|n| Field::new(n, DataType::Float32, false)),
         );
+        for list in &self.lists {
+            let item = Arc::new(Field::new("item", DataType::Float32, false));
+            fields.push(Field::new(
+                &list.name,
+                DataType::FixedSizeList(item, list.width as i32),
+                false,
+            ));
+        }
+        if self.images.is_some() {
+            fields.push(Field::new("data", DataType::Binary, false));
+            fields.push(Field::new("width", DataType::UInt32, false));
+            fields.push(Field::new("height", DataType::UInt32, false));
+            fields.push(Field::new("format", DataType::Utf8, false));
+        }
         Arc::new(Schema::new(fields))
     }
-}
 
-/// Writes `table` to `path` as Parquet; returns the number of bytes written.
-pub fn write_shard(path: &Path, table: &SensorTable) -> Result<u64> {
-    let schema = table.schema();
-    let props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(
-            ZstdLevel::try_new(1).expect("valid level"),
-        ))
-        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
-        .set_created_by(format!("terrabench-dataset {}", env!("CARGO_PKG_VERSION")))
-        // Dictionaries only pay off for the recording id; for samples they are wasted work.
-        .set_dictionary_enabled(false)
-        .set_column_dictionary_enabled(ColumnPath::from("recording"), true)
-        .build();
-    let file = File::create(path).map_err(|e| Error::io(path, e))?;
-    let parquet_err =
-        |e: parquet::errors::ParquetError| Error::invalid(path, format!("writing Parquet: {e}"));
-    let mut writer =
-        ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(parquet_err)?;
-    // Recording id per row, built once per batch from the recording ranges.
-    let mut start = 0;
-    while start < table.len() || (start == 0 && table.is_empty()) {
-        let end = (start + ROW_GROUP_ROWS).min(table.len());
-        let ids = StringArray::from_iter_values(table.recordings.iter().flat_map(|r| {
+    /// Arrow columns of rows `start..end`.
+    fn columns(
+        &self,
+        start: usize,
+        end: usize,
+    ) -> std::result::Result<Vec<ArrayRef>, arrow_schema::ArrowError> {
+        let ids = StringArray::from_iter_values(self.recordings.iter().flat_map(|r| {
             let lo = r.rows.start.max(start);
             let hi = r.rows.end.min(end);
             std::iter::repeat_n(r.id.as_str(), hi.saturating_sub(lo))
         }));
         let mut columns: Vec<ArrayRef> = vec![
             Arc::new(ids),
-            Arc::new(Int64Array::from(table.t_ns[start..end].to_vec())),
+            Arc::new(Int64Array::from(self.t_ns[start..end].to_vec())),
         ];
-        for ch in &table.channels {
+        for ch in &self.channels {
             columns.push(Arc::new(Float32Array::from(ch[start..end].to_vec())));
         }
+        for list in &self.lists {
+            let item = Arc::new(Field::new("item", DataType::Float32, false));
+            let values =
+                Float32Array::from(list.values[start * list.width..end * list.width].to_vec());
+            columns.push(Arc::new(FixedSizeListArray::try_new(
+                item,
+                list.width as i32,
+                Arc::new(values),
+                None,
+            )?));
+        }
+        if let Some(img) = &self.images {
+            let data: BinaryArray = (start..end).map(|r| Some(img.data(r))).collect();
+            columns.push(Arc::new(data));
+            columns.push(Arc::new(UInt32Array::from(img.width[start..end].to_vec())));
+            columns.push(Arc::new(UInt32Array::from(img.height[start..end].to_vec())));
+            columns.push(Arc::new(StringArray::from_iter_values(
+                img.format[start..end].iter(),
+            )));
+        }
+        Ok(columns)
+    }
+}
+
+/// Writes `table` to `path` as Parquet; returns the number of bytes written.
+pub fn write_shard(path: &Path, table: &SensorTable) -> Result<u64> {
+    let schema = table.schema();
+    let mut props = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(
+            ZstdLevel::try_new(1).expect("valid level"),
+        ))
+        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
+        .set_created_by(format!("terrabench-dataset {}", env!("CARGO_PKG_VERSION")))
+        // Dictionaries only pay off for the recording id (and image format); for samples
+        // they are wasted work.
+        .set_dictionary_enabled(false)
+        .set_column_dictionary_enabled(ColumnPath::from("recording"), true);
+    if table.images.is_some() {
+        props = props.set_column_dictionary_enabled(ColumnPath::from("format"), true);
+    }
+    let file = File::create(path).map_err(|e| Error::io(path, e))?;
+    let parquet_err =
+        |e: parquet::errors::ParquetError| Error::invalid(path, format!("writing Parquet: {e}"));
+    let mut writer =
+        ArrowWriter::try_new(file, schema.clone(), Some(props.build())).map_err(parquet_err)?;
+    let mut start = 0;
+    loop {
+        let end = (start + ROW_GROUP_ROWS).min(table.len());
+        let columns = table
+            .columns(start, end)
+            .map_err(|e| Error::invalid(path, format!("building Arrow columns: {e}")))?;
         let batch = RecordBatch::try_new(schema.clone(), columns)
             .map_err(|e| Error::invalid(path, format!("building Arrow batch: {e}")))?;
         writer.write(&batch).map_err(parquet_err)?;
@@ -128,9 +252,36 @@ pub fn write_shard(path: &Path, table: &SensorTable) -> Result<u64> {
     Ok(bytes)
 }
 
-/// Reads a shard written by [`write_shard`], checking its columns against the manifest's
-/// channel names and its row order.
-pub fn read_shard(path: &Path, kind: SensorKind, channel_names: &[String]) -> Result<SensorTable> {
+/// What a shard must contain, from the manifest.
+#[derive(Debug, Clone, Copy)]
+pub struct ShardLayout<'a> {
+    /// Sensor kind.
+    pub kind: SensorKind,
+    /// Scalar channel names.
+    pub channels: &'a [String],
+    /// List columns: (name, width).
+    pub lists: &'a [(String, usize)],
+    /// Whether image columns follow.
+    pub images: bool,
+}
+
+fn downcast<'a, T: 'static>(
+    batch: &'a RecordBatch,
+    i: usize,
+    path: &Path,
+    what: &str,
+) -> Result<&'a T> {
+    batch.column(i).as_any().downcast_ref::<T>().ok_or_else(|| {
+        Error::invalid(
+            path,
+            format!("column `{}` is not {what}", batch.schema().field(i).name()),
+        )
+    })
+}
+
+/// Reads a shard written by [`write_shard`], checking its columns against the manifest
+/// and its row order.
+pub fn read_shard(path: &Path, layout: &ShardLayout) -> Result<SensorTable> {
     let file = File::open(path).map_err(|e| Error::io(path, e))?;
     let bad = |m: String| Error::invalid(path, m);
     let reader = ParquetRecordBatchReaderBuilder::try_new(file)
@@ -138,35 +289,43 @@ pub fn read_shard(path: &Path, kind: SensorKind, channel_names: &[String]) -> Re
         .with_batch_size(ROW_GROUP_ROWS)
         .build()
         .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
-    let mut table = SensorTable {
-        kind,
-        channel_names: channel_names.to_vec(),
-        recordings: Vec::new(),
-        t_ns: Vec::new(),
-        channels: vec![Vec::new(); channel_names.len()],
-    };
+    let mut table = SensorTable::new(layout.kind, layout.channels.to_vec());
+    table.lists = layout
+        .lists
+        .iter()
+        .map(|(name, width)| ListColumn {
+            name: name.clone(),
+            width: *width,
+            values: Vec::new(),
+        })
+        .collect();
+    if layout.images {
+        table.images = Some(ImageColumn {
+            offsets: vec![0],
+            ..Default::default()
+        });
+    }
+    let expected: Vec<String> = table
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
     for batch in reader {
         let batch = batch.map_err(|e| bad(format!("reading Parquet: {e}")))?;
         let schema = batch.schema();
-        let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
-        let expected: Vec<&str> = ["recording", "t_ns"]
-            .into_iter()
-            .chain(channel_names.iter().map(String::as_str))
-            .collect();
-        if names != expected {
+        let names: Vec<&String> = schema.fields().iter().map(|f| f.name()).collect();
+        if names
+            .iter()
+            .map(|n| n.as_str())
+            .ne(expected.iter().map(String::as_str))
+        {
             return Err(bad(format!(
                 "columns are {names:?}, the manifest says {expected:?}"
             )));
         }
-        let column = |i: usize| batch.column(i).as_ref();
-        let ids = column(0)
-            .as_any()
-            .downcast_ref::<StringArray>()
-            .ok_or_else(|| bad("column `recording` is not Utf8".into()))?;
-        let t = column(1)
-            .as_any()
-            .downcast_ref::<Int64Array>()
-            .ok_or_else(|| bad("column `t_ns` is not Int64".into()))?;
+        let ids: &StringArray = downcast(&batch, 0, path, "Utf8")?;
+        let t: &Int64Array = downcast(&batch, 1, path, "Int64")?;
         let offset = table.t_ns.len();
         for row in 0..batch.num_rows() {
             let id = ids.value(row);
@@ -185,15 +344,51 @@ pub fn read_shard(path: &Path, kind: SensorKind, channel_names: &[String]) -> Re
             }
         }
         table.t_ns.extend_from_slice(t.values());
-        for (c, out) in table.channels.iter_mut().enumerate() {
-            let values = column(c + 2)
-                .as_any()
-                .downcast_ref::<Float32Array>()
-                .ok_or_else(|| bad(format!("column `{}` is not Float32", channel_names[c])))?;
+        let mut col = 2;
+        for out in table.channels.iter_mut() {
+            let values: &Float32Array = downcast(&batch, col, path, "Float32")?;
             if values.null_count() > 0 {
-                return Err(bad(format!("column `{}` has nulls", channel_names[c])));
+                return Err(bad(format!(
+                    "column `{}` has nulls",
+                    schema.field(col).name()
+                )));
             }
             out.extend_from_slice(values.values());
+            col += 1;
+        }
+        for list in table.lists.iter_mut() {
+            let arr: &FixedSizeListArray = downcast(&batch, col, path, "FixedSizeList<Float32>")?;
+            if arr.value_length() as usize != list.width {
+                return Err(bad(format!(
+                    "column `{}` has width {}, the manifest says {}",
+                    list.name,
+                    arr.value_length(),
+                    list.width
+                )));
+            }
+            let values = arr
+                .values()
+                .as_any()
+                .downcast_ref::<Float32Array>()
+                .ok_or_else(|| bad(format!("column `{}` does not hold Float32", list.name)))?;
+            let lo = arr.offset() * list.width;
+            list.values
+                .extend_from_slice(&values.values()[lo..lo + arr.len() * list.width]);
+            col += 1;
+        }
+        if let Some(img) = table.images.as_mut() {
+            let data: &BinaryArray = downcast(&batch, col, path, "Binary")?;
+            let width: &UInt32Array = downcast(&batch, col + 1, path, "UInt32")?;
+            let height: &UInt32Array = downcast(&batch, col + 2, path, "UInt32")?;
+            let format: &StringArray = downcast(&batch, col + 3, path, "Utf8")?;
+            for r in 0..batch.num_rows() {
+                img.push(
+                    data.value(r),
+                    width.value(r),
+                    height.value(r),
+                    format.value(r),
+                );
+            }
         }
     }
     for rec in &table.recordings {
@@ -208,4 +403,47 @@ pub fn read_shard(path: &Path, kind: SensorKind, channel_names: &[String]) -> Re
         }
     }
     Ok(table)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lists_and_images_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.parquet");
+        let mut t = SensorTable::new(SensorKind::Spectrum, vec!["integration_ms".into()]);
+        t.t_ns = vec![1, 2, 3];
+        t.channels[0] = vec![10.0, 11.0, 12.0];
+        t.recordings = vec![
+            RecordingRows {
+                id: "a".into(),
+                rows: 0..2,
+            },
+            RecordingRows {
+                id: "b".into(),
+                rows: 2..3,
+            },
+        ];
+        t.lists.push(ListColumn {
+            name: "values".into(),
+            width: 2,
+            values: vec![0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
+        });
+        let mut img = ImageColumn::default();
+        for (i, d) in [b"abc".as_slice(), b"", b"xyzw"].iter().enumerate() {
+            img.push(d, i as u32, 2 * i as u32, "png");
+        }
+        t.images = Some(img);
+        write_shard(&path, &t).unwrap();
+        let lists = vec![("values".to_string(), 2)];
+        let layout = ShardLayout {
+            kind: SensorKind::Spectrum,
+            channels: &t.channel_names,
+            lists: &lists,
+            images: true,
+        };
+        assert_eq!(read_shard(&path, &layout).unwrap(), t);
+    }
 }

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{Manifest, SensorKind, ShardInfo, MANIFEST_FILE};
-use crate::shards::{read_shard, write_shard, SensorTable};
+use crate::shards::{read_shard, write_shard, SensorTable, ShardLayout};
 
 /// Folder inside a dataset holding the Parquet shards.
 pub const SHARDS_DIR: &str = "shards";
@@ -61,7 +61,18 @@ impl Dataset {
                 ));
             }
             let names: Vec<String> = spec.channels.iter().map(|c| c.name.clone()).collect();
-            let table = read_shard(&path, spec.kind, &names)?;
+            let lists: Vec<(String, usize)> = spec
+                .lists
+                .iter()
+                .map(|l| (l.name.clone(), l.width))
+                .collect();
+            let layout = ShardLayout {
+                kind: spec.kind,
+                channels: &names,
+                lists: &lists,
+                images: spec.images,
+            };
+            let table = read_shard(&path, &layout)?;
             if table.len() as u64 != shard.rows {
                 return Err(Error::invalid(
                     &path,

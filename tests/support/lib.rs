@@ -185,13 +185,7 @@ pub fn toy_dataset(
         (SensorKind::Imu, imu_hz, 2usize),
         (SensorKind::Wheel, wheel_hz, 1),
     ] {
-        let mut table = SensorTable {
-            kind,
-            channel_names: (0..n_ch).map(|c| format!("ch{c}")).collect(),
-            recordings: Vec::new(),
-            t_ns: Vec::new(),
-            channels: vec![Vec::new(); n_ch],
-        };
+        let mut table = SensorTable::new(kind, (0..n_ch).map(|c| format!("ch{c}")).collect());
         for (r, (id, _, secs)) in ids.iter().enumerate() {
             let n = (secs * hz).floor() as usize;
             let start = table.t_ns.len();
@@ -206,18 +200,15 @@ pub fn toy_dataset(
                 rows: start..table.t_ns.len(),
             });
         }
-        sensors.push(SensorSpec {
-            kind,
-            nominal_rate_hz: hz,
-            channels: table
-                .channel_names
-                .iter()
-                .map(|n| Channel {
-                    name: n.clone(),
-                    unit: "1".into(),
-                })
-                .collect(),
-        });
+        let channels = table
+            .channel_names
+            .iter()
+            .map(|n| Channel {
+                name: n.clone(),
+                unit: "1".into(),
+            })
+            .collect();
+        sensors.push(SensorSpec::scalar(kind, hz, channels));
         tables.push(table);
     }
     let mut recordings = Vec::new();
@@ -273,6 +264,7 @@ pub fn toy_dataset(
             format: "toy".into(),
             tool_version: "0".into(),
             skipped: Vec::new(),
+            topics: Vec::new(),
         },
         content_hash: String::new(),
     };

@@ -5,7 +5,9 @@ use std::time::Instant;
 
 use anyhow::Result;
 use serde::Serialize;
-use terrabench_dataset::importers::{import_csv_runs, CsvRunsOptions};
+use terrabench_dataset::importers::{
+    import_csv_runs, import_mcap, CsvRunsOptions, Labels, McapOptions,
+};
 use terrabench_dataset::manifest::{ShardInfo, Skipped};
 use terrabench_dataset::{check_output, write_dataset};
 
@@ -39,9 +41,14 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
             .src
             .canonicalize()
             .ok()
-            .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .and_then(|p| p.file_stem().map(|n| n.to_string_lossy().into_owned()))
             .unwrap_or_else(|| "dataset".into()),
     };
+    if args.format != SourceFormat::Mcap
+        && (args.labels.is_some() || args.label.is_some() || args.topics.is_some())
+    {
+        anyhow::bail!("--labels, --label and --topics apply to --format mcap only");
+    }
     let progress = Bars::default();
     let imported = match args.format {
         SourceFormat::CsvRuns => {
@@ -52,7 +59,33 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
             };
             import_csv_runs(&args.src, &opts, &progress)?
         }
+        SourceFormat::Mcap => {
+            let labels = match (&args.labels, &args.label) {
+                (Some(path), _) => Labels::Csv(path.clone()),
+                (None, Some(class)) => Labels::Whole(class.clone()),
+                (None, None) => Labels::None,
+            };
+            let opts = McapOptions {
+                name,
+                version: args.dataset_version.clone(),
+                topics: args.topics.clone(),
+                labels,
+            };
+            import_mcap(&args.src, &opts, &progress)?
+        }
     };
+    for t in imported
+        .manifest
+        .import
+        .topics
+        .iter()
+        .filter(|t| t.sensor.is_none())
+    {
+        eprintln!(
+            "warning: skipped topic {} ({}, {} messages): no sensor mapping",
+            t.topic, t.schema, t.messages
+        );
+    }
     for s in &imported.manifest.import.skipped {
         eprintln!("warning: skipped {}: {}", s.path, s.reason);
     }
@@ -110,6 +143,9 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
 
 /// Total size of the converted source files.
 fn source_bytes(src: &std::path::Path, manifest: &terrabench_dataset::Manifest) -> u64 {
+    if src.is_file() {
+        return std::fs::metadata(src).map_or(0, |m| m.len());
+    }
     manifest
         .recordings
         .iter()

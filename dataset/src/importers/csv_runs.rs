@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use super::numeric_csv::{parse_numeric_csv, NumericColumns};
-use super::Imported;
+use super::{nominal_rate_hz, Imported};
 use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{
@@ -24,10 +24,6 @@ use crate::shards::{RecordingRows, SensorTable};
 
 /// Name of this importer in manifests and on the command line.
 pub const FORMAT: &str = "csv-runs";
-
-/// Largest relative difference allowed between one file's inferred rate and the median
-/// rate of all files of the same sensor.
-const RATE_TOLERANCE: f64 = 0.02;
 
 /// How a sensor's files are named and what columns they must have.
 struct FileLayout {
@@ -134,28 +130,17 @@ pub fn import_csv_runs(
     // Rates: per file, then a consensus per sensor that every file must agree with.
     let mut sensors = Vec::with_capacity(LAYOUTS.len());
     for (l, layout) in LAYOUTS.iter().enumerate() {
-        let rates: Vec<(f64, &Path)> = jobs
+        let rates: Vec<(&Path, &[i64])> = jobs
             .iter()
             .zip(&parsed)
             .filter(|((_, jl, _), _)| *jl == l)
-            .map(|((_, _, path), (cols, _))| (inferred_rate_hz(&cols.t_ns), *path))
+            .map(|((_, _, path), (cols, _))| (*path, cols.t_ns.as_slice()))
             .collect();
-        let consensus = median_f64(rates.iter().map(|r| r.0).collect());
-        for &(rate, path) in &rates {
-            if ((rate - consensus) / consensus).abs() > RATE_TOLERANCE {
-                return Err(Error::invalid(
-                    path,
-                    format!(
-                        "inferred rate {rate:.3} Hz differs from the other {} files ({consensus:.3} Hz)",
-                        layout.prefix
-                    ),
-                ));
-            }
-        }
-        sensors.push(SensorSpec {
-            kind: layout.kind,
-            nominal_rate_hz: (consensus * 1000.0).round() / 1000.0,
-            channels: layout
+        let nominal = nominal_rate_hz(&rates, layout.prefix)?;
+        sensors.push(SensorSpec::scalar(
+            layout.kind,
+            nominal,
+            layout
                 .channels
                 .iter()
                 .map(|&(name, unit)| Channel {
@@ -163,18 +148,17 @@ pub fn import_csv_runs(
                     unit: unit.into(),
                 })
                 .collect(),
-        });
+        ));
     }
 
     // Tables, recordings and labels, in recording-id order (runs are sorted by id).
     let mut tables: Vec<SensorTable> = LAYOUTS
         .iter()
-        .map(|layout| SensorTable {
-            kind: layout.kind,
-            channel_names: layout.channels.iter().map(|c| c.0.to_string()).collect(),
-            recordings: Vec::new(),
-            t_ns: Vec::new(),
-            channels: vec![Vec::new(); layout.channels.len()],
+        .map(|layout| {
+            SensorTable::new(
+                layout.kind,
+                layout.channels.iter().map(|c| c.0.to_string()).collect(),
+            )
         })
         .collect();
     let mut recordings = Vec::with_capacity(runs.len());
@@ -243,6 +227,7 @@ pub fn import_csv_runs(
             format: FORMAT.into(),
             tool_version: env!("CARGO_PKG_VERSION").into(),
             skipped,
+            topics: Vec::new(),
         },
         content_hash: String::new(),
     };
@@ -345,16 +330,4 @@ fn relative(root: &Path, path: &Path) -> String {
         .map(|c| c.as_os_str().to_string_lossy())
         .collect::<Vec<_>>()
         .join("/")
-}
-
-/// Sampling rate from the median interval between consecutive timestamps.
-pub(crate) fn inferred_rate_hz(t_ns: &[i64]) -> f64 {
-    let dts: Vec<f64> = t_ns.windows(2).map(|w| (w[1] - w[0]) as f64).collect();
-    1e9 / median_f64(dts)
-}
-
-fn median_f64(mut values: Vec<f64>) -> f64 {
-    let mid = values.len() / 2;
-    let (_, m, _) = values.select_nth_unstable_by(mid, f64::total_cmp);
-    *m
 }

@@ -1,0 +1,434 @@
+//! `convert --format mcap`: the Vulpi runs as ROS 2 bags (written by the independent
+//! `rosbags` library) give the same data as the CSV import; a real Husky bag; chunk
+//! compression; and bad input (truncated file, malformed CDR, bad topics file, bad labels).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use terrabench_dataset::ros2::{self, Header, Imu, JointState, RosMessage, Time, Vector3};
+use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_e2e::{convert_vulpi, shared_data, terrabench, terrabench_ok};
+
+fn convert_mcap(src: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "convert",
+        src.to_str().unwrap(),
+        "--format",
+        "mcap",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    terrabench_ok(&args);
+}
+
+#[test]
+fn vulpi_bags_equal_the_csv_import() {
+    let tmp = tempfile::tempdir().unwrap();
+    let Some(bags) = shared_data("vulpi-mcap") else {
+        return;
+    };
+    let (csv_out, mcap_out) = (tmp.path().join("csv"), tmp.path().join("mcap"));
+    convert_vulpi(&csv_out);
+    let labels = bags.join("labels.csv");
+    convert_mcap(&bags, &mcap_out, &["--labels", labels.to_str().unwrap()]);
+    let (a, b) = (
+        Dataset::open(&csv_out).unwrap(),
+        Dataset::open(&mcap_out).unwrap(),
+    );
+    assert_eq!(a.manifest.classes, b.manifest.classes);
+    assert_eq!(a.manifest.recordings.len(), 18);
+    // CSV id CONCRETE/1 <-> bag concrete_1.
+    let bag_id = |csv_id: &str| csv_id.to_lowercase().replace('/', "_");
+    let base_ns = 1_600_000_000 * 1_000_000_000i64;
+    for kind in [SensorKind::Imu, SensorKind::Wheel] {
+        let (ta, tb) = (a.table(kind).unwrap(), b.table(kind).unwrap());
+        assert_eq!(ta.len(), tb.len(), "{kind} sample count");
+        assert_eq!(ta.channels.len(), tb.channels.len());
+        for rec in &ta.recordings {
+            let rows_b = tb
+                .rows_of(&bag_id(&rec.id))
+                .unwrap_or_else(|| panic!("no bag for {}", rec.id));
+            assert_eq!(rec.rows.len(), rows_b.len(), "{} {kind}", rec.id);
+            for (i, j) in rec.rows.clone().zip(rows_b) {
+                assert_eq!(
+                    ta.t_ns[i],
+                    tb.t_ns[j] - base_ns,
+                    "{} {kind} row {i}: timestamps",
+                    rec.id
+                );
+                for c in 0..ta.channels.len() {
+                    assert_eq!(
+                        ta.channels[c][i].to_bits(),
+                        tb.channels[c][j].to_bits(),
+                        "{} {kind} channel {c}",
+                        rec.id
+                    );
+                }
+            }
+        }
+        assert_eq!(
+            a.manifest.sensor(kind).unwrap().nominal_rate_hz,
+            b.manifest.sensor(kind).unwrap().nominal_rate_hz
+        );
+    }
+    for (ra, la) in a.manifest.recordings.iter().zip(&a.manifest.labels) {
+        let lb = b
+            .manifest
+            .labels
+            .iter()
+            .find(|l| l.recording == bag_id(&ra.id))
+            .unwrap();
+        assert_eq!(la.class, lb.class);
+    }
+    // Same partitions (paper 001 Table 1).
+    let split = tmp.path().join("split.json");
+    let out = terrabench_ok(&[
+        "split",
+        mcap_out.to_str().unwrap(),
+        "--out",
+        split.to_str().unwrap(),
+        "--json",
+    ]);
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(
+        summary["partitions_per_class"],
+        serde_json::json!({"CONCRETE": 24, "DIRT_ROAD": 16, "PLOUGHED": 60, "UNPLOUGHED": 56})
+    );
+    // The manifest records which clock each topic used.
+    let topics = &b.manifest.import.topics;
+    assert!(
+        topics
+            .iter()
+            .all(|t| t.time_source == Some(terrabench_dataset::manifest::TimeSource::Header)),
+        "{topics:?}"
+    );
+}
+
+#[test]
+fn husky_bag_has_imu_and_odometry_and_skips_fix() {
+    let tmp = tempfile::tempdir().unwrap();
+    let Some(bag) = shared_data("bags/husky-robot-localization/test1.mcap") else {
+        return;
+    };
+    let out = tmp.path().join("husky");
+    let r = terrabench(&[
+        "convert",
+        bag.to_str().unwrap(),
+        "--format",
+        "mcap",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(
+        r.stderr
+            .contains("skipped topic /fix (sensor_msgs/msg/NavSatFix, 989 messages)"),
+        "{}",
+        r.stderr
+    );
+    let ds = Dataset::open(&out).unwrap();
+    assert_eq!(ds.table(SensorKind::Imu).unwrap().len(), 11_865);
+    assert_eq!(ds.table(SensorKind::Odometry).unwrap().len(), 3_952);
+    let imu = ds.manifest.sensor(SensorKind::Imu).unwrap();
+    assert!(
+        (imu.nominal_rate_hz - 30.0).abs() < 0.5,
+        "{}",
+        imu.nominal_rate_hz
+    );
+    assert!(
+        (ds.manifest
+            .sensor(SensorKind::Odometry)
+            .unwrap()
+            .nominal_rate_hz
+            - 10.0)
+            .abs()
+            < 0.5
+    );
+    assert_eq!(imu.channels.len(), 10, "valid orientation is kept");
+    assert!(
+        ds.manifest.labels.is_empty(),
+        "no labels given: everything unlabelled"
+    );
+    let report: serde_json::Value = serde_json::from_str(&terrabench_ok(&[
+        "inspect",
+        out.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    let odom = report["sensors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["kind"] == "odometry")
+        .unwrap();
+    assert_eq!(odom["gaps"]["count"], 2);
+}
+
+/// Writes a small bag with an IMU and a wheel topic, chunked with `compression`.
+fn write_bag(path: &Path, compression: Option<mcap::Compression>, corrupt_message: Option<usize>) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new()
+        .compression(compression)
+        .profile("ros2")
+        .create(file)
+        .unwrap();
+    let imu_schema = w
+        .add_schema(Imu::NAME, "ros2msg", Imu::schema().as_bytes())
+        .unwrap();
+    let wheel_schema = w
+        .add_schema(JointState::NAME, "ros2msg", JointState::schema().as_bytes())
+        .unwrap();
+    let imu_ch = w
+        .add_channel(imu_schema, "/imu", "cdr", &BTreeMap::new())
+        .unwrap();
+    let wheel_ch = w
+        .add_channel(wheel_schema, "/wheels", "cdr", &BTreeMap::new())
+        .unwrap();
+    let base = 1_700_000_000_000_000_000i64;
+    for k in 0..200usize {
+        let t = base + k as i64 * 10_000_000;
+        let header = Header {
+            stamp: Time::from_ns(t),
+            frame_id: "imu".into(),
+        };
+        let imu = Imu {
+            header: header.clone(),
+            orientation_covariance: [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            angular_velocity: Vector3 {
+                x: k as f64,
+                y: 0.5,
+                z: -0.5,
+            },
+            linear_acceleration: Vector3 {
+                x: 0.1,
+                y: 0.2,
+                z: 9.8,
+            },
+            ..Default::default()
+        };
+        let mut data = ros2::encode(&imu);
+        if corrupt_message == Some(k) {
+            data.truncate(20);
+        }
+        let header_msg = mcap::records::MessageHeader {
+            channel_id: imu_ch,
+            sequence: k as u32,
+            log_time: t as u64,
+            publish_time: t as u64,
+        };
+        w.write_to_known_channel(&header_msg, &data).unwrap();
+        if k % 5 == 0 {
+            let js = JointState {
+                header,
+                name: vec!["left".into(), "right".into()],
+                velocity: vec![0.5, 0.6],
+                effort: vec![2.0, 2.5],
+                ..Default::default()
+            };
+            let header_msg = mcap::records::MessageHeader {
+                channel_id: wheel_ch,
+                sequence: k as u32,
+                log_time: t as u64,
+                publish_time: t as u64,
+            };
+            w.write_to_known_channel(&header_msg, &ros2::encode(&js))
+                .unwrap();
+        }
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn zstd_lz4_and_uncompressed_chunks_give_the_same_dataset() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut tables = Vec::new();
+    for (name, c) in [
+        ("none", None),
+        ("zstd", Some(mcap::Compression::Zstd)),
+        ("lz4", Some(mcap::Compression::Lz4)),
+    ] {
+        let dir = tmp.path().join(name);
+        std::fs::create_dir(&dir).unwrap();
+        write_bag(&dir.join("run.mcap"), c, None);
+        let out = tmp.path().join(format!("{name}-ds"));
+        convert_mcap(&dir, &out, &["--label", "GRASS"]);
+        let ds = Dataset::open(&out).unwrap();
+        assert_eq!(ds.manifest.classes, ["GRASS"]);
+        let imu = ds.table(SensorKind::Imu).unwrap().clone();
+        assert_eq!(imu.len(), 200);
+        assert_eq!(imu.channels[0][199], 199.0);
+        assert_eq!(
+            ds.table(SensorKind::Wheel).unwrap().channel_names,
+            [
+                "left.velocity",
+                "right.velocity",
+                "left.effort",
+                "right.effort"
+            ]
+        );
+        tables.push((imu, ds.table(SensorKind::Wheel).unwrap().clone()));
+    }
+    assert!(tables.windows(2).all(|w| w[0] == w[1]));
+}
+
+fn fails(args: &[&str], out: &Path, expect: &[&str]) {
+    let r = terrabench(args);
+    assert_ne!(r.code, Some(0), "should fail: {args:?}");
+    let err = r.stderr.trim_end();
+    let last = err.lines().last().unwrap_or("");
+    assert!(last.starts_with("error: "), "{err}");
+    for e in expect {
+        assert!(last.contains(e), "{last:?} lacks {e:?}");
+    }
+    assert!(!out.exists(), "output written despite the error");
+}
+
+#[test]
+fn bad_bags_and_sidecars_are_clear_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = out.to_str().unwrap();
+    // A truncated copy of a real bag.
+    if let Some(real) = shared_data("vulpi-mcap/concrete_1/concrete_1.mcap") {
+        let bytes = std::fs::read(real).unwrap();
+        let cut = tmp.path().join("cut.mcap");
+        std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+        fails(
+            &[
+                "convert",
+                cut.to_str().unwrap(),
+                "--format",
+                "mcap",
+                "--out",
+                o,
+            ],
+            &out,
+            &["cut.mcap", "message"],
+        );
+    }
+    // A message whose CDR is malformed.
+    let bad = tmp.path().join("bad.mcap");
+    write_bag(&bad, Some(mcap::Compression::Zstd), Some(17));
+    fails(
+        &[
+            "convert",
+            bad.to_str().unwrap(),
+            "--format",
+            "mcap",
+            "--out",
+            o,
+        ],
+        &out,
+        &["bad.mcap", "message", "on /imu", "malformed CDR"],
+    );
+    // A topics file naming a topic the bag lacks, and an unknown sensor.
+    let good = tmp.path().join("good.mcap");
+    write_bag(&good, None, None);
+    let g = good.to_str().unwrap();
+    let topics = tmp.path().join("topics.toml");
+    std::fs::write(
+        &topics,
+        "[[topic]]\ntopic = \"/camera\"\nsensor = \"image\"\n",
+    )
+    .unwrap();
+    fails(
+        &[
+            "convert",
+            g,
+            "--format",
+            "mcap",
+            "--out",
+            o,
+            "--topics",
+            topics.to_str().unwrap(),
+        ],
+        &out,
+        &["topics.toml", "topic /camera is not in any bag"],
+    );
+    std::fs::write(&topics, "[[topic]]\ntopic = \"/imu\"\nsensor = \"lidar\"\n").unwrap();
+    fails(
+        &[
+            "convert",
+            g,
+            "--format",
+            "mcap",
+            "--out",
+            o,
+            "--topics",
+            topics.to_str().unwrap(),
+        ],
+        &out,
+        &["topics.toml", "unknown sensor \"lidar\""],
+    );
+    // Labels naming a missing bag, and end before start.
+    let labels = tmp.path().join("labels.csv");
+    std::fs::write(&labels, "bag,start_s,end_s,terrain\nother.mcap,0,1,GRASS\n").unwrap();
+    fails(
+        &[
+            "convert",
+            g,
+            "--format",
+            "mcap",
+            "--out",
+            o,
+            "--labels",
+            labels.to_str().unwrap(),
+        ],
+        &out,
+        &[
+            "labels.csv:2",
+            "bag \"other.mcap\" is not among the converted bags",
+        ],
+    );
+    std::fs::write(
+        &labels,
+        "bag,start_s,end_s,terrain\ngood.mcap,1.5,0.5,GRASS\n",
+    )
+    .unwrap();
+    fails(
+        &[
+            "convert",
+            g,
+            "--format",
+            "mcap",
+            "--out",
+            o,
+            "--labels",
+            labels.to_str().unwrap(),
+        ],
+        &out,
+        &["labels.csv:2", "end_s 0.5 is before start_s 1.5"],
+    );
+    // A good bag with labels converts, and the topic override to log time is recorded.
+    std::fs::write(
+        &labels,
+        "bag,start_s,end_s,terrain\ngood.mcap,0.5,1.0,GRASS\n",
+    )
+    .unwrap();
+    std::fs::write(&topics, "time = \"log\"\n").unwrap();
+    convert_mcap(
+        &good,
+        &out,
+        &[
+            "--labels",
+            labels.to_str().unwrap(),
+            "--topics",
+            topics.to_str().unwrap(),
+        ],
+    );
+    let ds = Dataset::open(&out).unwrap();
+    assert_eq!(ds.manifest.labels.len(), 1);
+    let l = &ds.manifest.labels[0];
+    assert_eq!(
+        l.end_ns - l.start_ns,
+        500_000_001,
+        "closed interval [0.5 s, 1.0 s]"
+    );
+    assert!(ds
+        .manifest
+        .import
+        .topics
+        .iter()
+        .all(|t| t.time_source == Some(terrabench_dataset::manifest::TimeSource::Log)));
+}
