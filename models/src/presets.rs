@@ -31,6 +31,9 @@ pub enum FeatureKind {
 }
 
 /// A fresh, unfitted classifier for `name`; the error lists the valid names.
+/// `svm-paper001` is MATLAB's per-binary-learner configuration ([`SvmConfig::paper001`]:
+/// own standardisation and kernel scale "auto" per machine); the global scikit-learn-style
+/// variant is [`SvmConfig::paper001_global`], not a preset.
 pub fn preset(name: &str) -> Result<Box<dyn Classifier>> {
     Ok(match name {
         "svm-paper001" => Box::new(Svm::new(SvmConfig::paper001())),

@@ -5,9 +5,20 @@
 //!   inhomogeneous polynomial kernel `(1 + x·y/s²)^q` used by paper 001's original code
 //!   (reference.md: `coef0 = 0`, scikit-learn's default, costs about 13 points);
 //! - RBF `exp(−γ‖x − y‖²)`; paper 000's "width 7" is `σ = 7`, `γ = 1/(2σ²)`.
+//!
+//! [`matlab_auto_scale`] is MATLAB's `'KernelScale','auto'` heuristic for a binary
+//! classification problem (see the [module docs](super) for the source and the steps).
 
+use crate::rng::SplitMix64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// Seed of the subsampling in [`GammaSpec::MatlabAuto`] used by `svm-paper001`; binary
+/// machine `k` (in `Svm::machines` order) draws from `SplitMix64::new(seed + k)`.
+pub const MATLAB_AUTO_SEED: u64 = 1;
+
+/// Rows drawn per class by [`matlab_auto_scale`] (MATLAB's `M = 100`).
+pub const MATLAB_AUTO_SAMPLE: usize = 100;
 
 /// Kernel family.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,12 +48,27 @@ pub enum GammaSpec {
     KernelScale(f64),
     /// RBF width `σ`: `γ = 1/(2σ²)`.
     RbfWidth(f64),
+    /// MATLAB's `'KernelScale','auto'`: per binary machine, `γ = 1/s²` with `s` from
+    /// [`matlab_auto_scale`] on that machine's (standardised) training rows, the
+    /// subsampling driven by `SplitMix64::new(seed + k)` for machine `k`
+    /// ([`MATLAB_AUTO_SEED`] in `svm-paper001`). Needs the binary labels, so it is
+    /// resolved per machine ([`GammaSpec::resolve_binary`]), never globally.
+    MatlabAuto {
+        /// Base seed of the per-machine subsampling.
+        seed: u64,
+    },
 }
 
 impl GammaSpec {
-    /// γ for training rows `x` (`n × d`, row-major `f64`).
-    pub fn resolve(&self, x: &[f64], d: usize) -> f64 {
-        match *self {
+    /// Whether γ depends on the binary labels (so each machine gets its own γ).
+    pub fn needs_labels(&self) -> bool {
+        matches!(self, GammaSpec::MatlabAuto { .. })
+    }
+
+    /// γ for training rows `x` (`n × d`, row-major `f64`); `None` for rules that need the
+    /// binary labels ([`GammaSpec::needs_labels`]).
+    pub fn resolve(&self, x: &[f64], d: usize) -> Option<f64> {
+        Some(match *self {
             GammaSpec::Value(g) => g,
             GammaSpec::KernelScale(s) => 1.0 / (s * s),
             GammaSpec::RbfWidth(s) => 1.0 / (2.0 * s * s),
@@ -56,8 +82,104 @@ impl GammaSpec {
                     1.0
                 }
             }
+            GammaSpec::MatlabAuto { .. } => return None,
+        })
+    }
+
+    /// γ for binary machine number `machine` trained on rows `x` (`n × d`) with signs
+    /// `y` (`+1` positive class, `−1` negative): [`GammaSpec::resolve`], or for
+    /// [`GammaSpec::MatlabAuto`] `1/s²` with `s` from [`matlab_auto_scale`].
+    pub fn resolve_binary(&self, x: &[f64], d: usize, y: &[i8], machine: usize) -> f64 {
+        match *self {
+            GammaSpec::MatlabAuto { seed } => {
+                let mut rng = SplitMix64::new(seed.wrapping_add(machine as u64));
+                let s = matlab_auto_scale(x, d, y, &mut rng);
+                1.0 / (s * s)
+            }
+            _ => self.resolve(x, d).expect("label-free gamma rule"),
         }
     }
+}
+
+/// `m` of `0..n` drawn uniformly without replacement (partial Fisher–Yates), in draw order.
+fn sample_without_replacement(n: usize, m: usize, rng: &mut SplitMix64) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..n).collect();
+    for i in 0..m.min(n) {
+        let j = i + rng.below(n - i);
+        idx.swap(i, j);
+    }
+    idx.truncate(m.min(n));
+    idx
+}
+
+/// MATLAB's kernel-scale heuristic (`'KernelScale','auto'`) for a binary classification
+/// problem on rows `x` (`n × d`, row-major, already standardised when the SVM
+/// standardises) with signs `y` (`+1` / `−1`):
+///
+/// 1. draw without replacement up to [`MATLAB_AUTO_SAMPLE`] rows of the negative class,
+///    then up to as many of the positive class (`rng`);
+/// 2. Euclidean distances between every sampled positive and every sampled negative row,
+///    zero distances counted as `+∞`;
+/// 3. `s` = median over the sampled positive rows of their minimum distance (mean of the
+///    two middle values for an even count); `s = 1` when that median is infinite;
+/// 4. `s ← s · (√((m₋/N₋)·(m₊/N₊)))^(1/d)`, with `m` the sample and `N` the class sizes.
+///
+/// Returns `s` (the kernel then sees `x/s`, i.e. `γ = 1/s²`). Each class must have a row.
+pub fn matlab_auto_scale(x: &[f64], d: usize, y: &[i8], rng: &mut SplitMix64) -> f64 {
+    let rows_of = |sign: i8| -> Vec<usize> {
+        y.iter()
+            .enumerate()
+            .filter(|(_, &v)| v == sign)
+            .map(|(i, _)| i)
+            .collect()
+    };
+    let (neg, pos) = (rows_of(-1), rows_of(1));
+    let (n_neg, n_pos) = (neg.len(), pos.len());
+    let neg_s: Vec<usize> = sample_without_replacement(n_neg, MATLAB_AUTO_SAMPLE, rng)
+        .into_iter()
+        .map(|k| neg[k])
+        .collect();
+    let pos_s: Vec<usize> = sample_without_replacement(n_pos, MATLAB_AUTO_SAMPLE, rng)
+        .into_iter()
+        .map(|k| pos[k])
+        .collect();
+    let row = |i: usize| &x[i * d..(i + 1) * d];
+    let mut minima: Vec<f64> = pos_s
+        .iter()
+        .map(|&p| {
+            neg_s
+                .iter()
+                .map(|&q| {
+                    // Direct differences, so identical rows give exactly 0.
+                    let d2: f64 = row(p)
+                        .iter()
+                        .zip(row(q))
+                        .map(|(a, b)| (a - b) * (a - b))
+                        .sum();
+                    if d2 > 0.0 {
+                        d2.sqrt()
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    minima.sort_by(f64::total_cmp);
+    let k = minima.len();
+    let mut s = if k == 0 {
+        f64::INFINITY
+    } else if k % 2 == 1 {
+        minima[k / 2]
+    } else {
+        0.5 * (minima[k / 2 - 1] + minima[k / 2])
+    };
+    if !s.is_finite() {
+        s = 1.0;
+    }
+    let frac =
+        (neg_s.len() as f64 / n_neg.max(1) as f64) * (pos_s.len() as f64 / n_pos.max(1) as f64);
+    s * frac.sqrt().powf(1.0 / d.max(1) as f64)
 }
 
 /// A resolved kernel: family plus numeric parameters.
