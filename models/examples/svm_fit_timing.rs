@@ -2,7 +2,7 @@
 //!
 //! Builds a seeded, Vulpi-sized problem (5 folds; per fold about 4 classes × 540
 //! training windows × 40 features, the paper-001 moment vectors of 10 channels, and 135
-//! test windows per class), fits the `svm-paper001` configuration on every fold, prints
+//! test windows per class), fits `SvmConfig::paper001_global()` (svm-paper001 with scikit-learn's global γ) on every fold, prints
 //! fit/predict times, accuracy and the per-window latency (moments of a 1.7-s window +
 //! classification, single row), and writes the same matrices to `OUT/folds.json` for
 //! `tests/python/svm_fit_timing.py`, which fits scikit-learn's `SVC` with the same
@@ -73,7 +73,9 @@ fn main() {
         };
         let (xtr, xte) = (mat(&tr), mat(&te));
         let ytr: Vec<u16> = tr.iter().map(|&i| y[i]).collect();
-        let mut svm = Svm::new(SvmConfig::paper001());
+        // The scikit-learn-equivalent form (global standardization and gamma = 1/(d Var)),
+        // so both sides fit exactly the same problem.
+        let mut svm = Svm::new(SvmConfig::paper001_global());
         let t0 = Instant::now();
         let rep = svm.fit(&xtr, &ytr, k, None).expect("fit");
         let fit_s = t0.elapsed().as_secs_f64();
