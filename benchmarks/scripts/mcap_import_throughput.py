@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""MCAP -> Parquet: `terrabench convert --format mcap` against the Python `rosbags` reader +
+pyarrow writer doing the same conversion, on the same bags, in the same run.
+
+The Python side reads every bag with `rosbags.highlevel.AnyReader` (its own CDR
+deserializer), keeps Imu (angular velocity, linear acceleration), JointState (velocity,
+effort per joint) and Odometry (twist linear x, angular z) messages with their header
+stamps, builds one table per sensor (recording, t_ns int64, float32 channels) sorted by
+(recording, t_ns) and writes ZSTD-1 Parquet: the work `convert` does, minus validation,
+hashing, spectra and images. Median of R repeats; ratio = rosbags time / terrabench time.
+
+usage: benchmarks/scripts/mcap_import_throughput.py [--src DIR ...] [--bin target/release/terrabench] [--repeats 5]
+"""
+
+import argparse
+import json
+import shutil
+import statistics
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+from rosbags.highlevel import AnyReader
+
+
+def bags(src: Path):
+    return sorted(p for p in src.rglob("*.mcap")) if src.is_dir() else [src]
+
+
+def python_convert(src: Path, out: Path) -> None:
+    cols = {"imu": {}, "wheel": {}, "odometry": {}}
+    for bag in bags(src):
+        rec = bag.stem
+        with AnyReader([bag.parent if (bag.parent / "metadata.yaml").exists() else bag]) as reader:
+            for conn, _, raw in reader.messages():
+                kind = {"sensor_msgs/msg/Imu": "imu", "sensor_msgs/msg/JointState": "wheel", "nav_msgs/msg/Odometry": "odometry"}.get(conn.msgtype)
+                if kind is None:
+                    continue
+                m = reader.deserialize(raw, conn.msgtype)
+                t = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                if kind == "imu":
+                    v = [m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z,
+                         m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z]
+                elif kind == "wheel":
+                    v = list(m.velocity) + list(m.effort)
+                else:
+                    v = [m.twist.twist.linear.x, m.twist.twist.angular.z]
+                cols[kind].setdefault(rec, []).append((t, v))
+    out.mkdir(parents=True, exist_ok=True)
+    for kind, per_rec in cols.items():
+        if not per_rec:
+            continue
+        recs, ts, vals = [], [], []
+        for rec in sorted(per_rec):
+            rows = sorted(per_rec[rec], key=lambda r: r[0])
+            recs += [rec] * len(rows)
+            ts += [r[0] for r in rows]
+            vals += [r[1] for r in rows]
+        v = np.asarray(vals, dtype=np.float32)
+        table = pa.table({"recording": recs, "t_ns": pa.array(ts, pa.int64()), **{f"c{i}": v[:, i] for i in range(v.shape[1])}})
+        pq.write_table(table, out / f"{kind}.parquet", compression="zstd", compression_level=1)
+
+
+def median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--src", action="append", default=None)
+    ap.add_argument("--bin", default="target/release/terrabench")
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    sources = [Path(s) for s in (args.src or ["../shared/data/vulpi-mcap"])]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for src in sources:
+            mb = sum(b.stat().st_size for b in bags(src)) / 1e6
+            out_rs, out_py = tmp / "rs", tmp / "py"
+            rust = lambda: subprocess.run([args.bin, "convert", str(src), "--format", "mcap", "--out", str(out_rs), "--force", "--json"],
+                                          check=True, capture_output=True)
+            def py():
+                shutil.rmtree(out_py, ignore_errors=True)
+                python_convert(src, out_py)
+            rust()
+            t_rs = median_time(rust, args.repeats)
+            t_py = median_time(py, max(1, args.repeats // 2))
+            rows.append({"input": str(src), "bags": len(bags(src)), "mb": round(mb, 1), "terrabench_s": round(t_rs, 3),
+                         "rosbags_pyarrow_s": round(t_py, 3), "speedup": round(t_py / t_rs, 1)})
+    print(json.dumps(rows, indent=2))
+    print("\n| input | bags | MB | terrabench | rosbags + pyarrow | speed-up |\n|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['input']} | {r['bags']} | {r['mb']} | {r['terrabench_s']} s | {r['rosbags_pyarrow_s']} s | {r['speedup']}x |")
+
+
+if __name__ == "__main__":
+    main()
