@@ -53,7 +53,10 @@ fn svm_paper001_on_the_partition_split() {
     let r = bench(&ds, &partition, "svm-paper001");
     let acc = r["pooled_accuracy"].as_f64().unwrap();
     // Measured 0.8447 (docs/results.md); paper 001's MATLAB code: 0.8333.
-    assert!(acc >= 0.8333, "pooled accuracy {acc} below the MATLAB result");
+    assert!(
+        acc >= 0.8333,
+        "pooled accuracy {acc} below the MATLAB result"
+    );
     assert_eq!(r["features"], 40);
     assert_eq!(r["folds"].as_array().unwrap().len(), 5);
     let windows: u64 = r["folds"]

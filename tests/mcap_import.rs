@@ -422,8 +422,8 @@ fn bad_bags_and_sidecars_are_clear_errors() {
     let l = &ds.manifest.labels[0];
     assert_eq!(
         l.end_ns - l.start_ns,
-        500_000_001,
-        "closed interval [0.5 s, 1.0 s]"
+        500_000_000,
+        "half-open interval [0.5 s, 1.0 s)"
     );
     assert!(ds
         .manifest

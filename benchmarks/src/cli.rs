@@ -41,6 +41,30 @@ pub enum Command {
     /// predict; prints pooled and per-fold accuracy, per-class precision / recall / F1,
     /// timings and per-window latency.
     Bench(BenchArgs),
+    /// Generate physics-based synthetic multimodal recordings (IMU, wheels, odometry,
+    /// spectra, macro images) as ROS 2 bags plus labels.csv: data for the whole pipeline
+    /// with no download. Deterministic by seed.
+    Synth(SynthArgs),
+}
+
+/// Arguments of `synth`.
+#[derive(Debug, clap::Args)]
+pub struct SynthArgs {
+    /// Folder to create (bags + labels.csv). Refused if it exists, unless --force.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// `tiny` (3 classes, seconds; for tests) or `default` (8 classes, the demo).
+    #[arg(long, default_value = "default")]
+    pub preset: String,
+    /// Seed: the same seed gives byte-identical bags.
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Replace an existing output folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Source layouts `convert` understands.
@@ -77,7 +101,8 @@ pub struct ConvertArgs {
     #[arg(long)]
     pub skip_incomplete: bool,
     /// mcap: labels from a CSV `bag,start_s,end_s,terrain` (bag = path relative to SRC,
-    /// seconds from the bag's first stamp, end inclusive). Unlabelled time stays unlabelled.
+    /// seconds from the bag's first stamp, interval [start_s, end_s)). Unlabelled time stays
+    /// unlabelled.
     #[arg(long, conflicts_with = "label")]
     pub labels: Option<PathBuf>,
     /// mcap: label every bag with this class over its whole duration.

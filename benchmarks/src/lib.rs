@@ -21,6 +21,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         cli::Command::Inspect(args) => commands::inspect::run(&args, out),
         cli::Command::Split(args) => commands::split::run(&args, out),
         cli::Command::Bench(args) => commands::bench::run(&args, out),
+        cli::Command::Synth(args) => commands::synth::run(&args, out),
     }
 }
 

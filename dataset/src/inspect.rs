@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::manifest::{Channel, SensorKind, Skipped};
+use crate::manifest::{Channel, ListSpec, SensorKind, Skipped};
 use crate::store::Dataset;
 use crate::time::ns_to_seconds;
 
@@ -46,6 +46,14 @@ pub struct SensorSummary {
     pub measured_rate_hz: f64,
     /// Channels and units.
     pub channels: Vec<Channel>,
+    /// List columns (spectra).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub lists: Vec<ListSpec>,
+    /// Wavelength range of the lists (nm), for spectra.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wavelength_range_nm: Option<(f32, f32)>,
+    /// True when samples are encoded images.
+    pub images: bool,
     /// Samples over all recordings.
     pub samples: usize,
     /// Gaps over all recordings.
@@ -162,6 +170,13 @@ pub fn inspect(dataset: &Dataset) -> Inspection {
             nominal_rate_hz: spec.nominal_rate_hz,
             measured_rate_hz,
             channels: spec.channels.clone(),
+            lists: spec.lists.clone(),
+            wavelength_range_nm: spec
+                .wavelengths_nm
+                .first()
+                .zip(spec.wavelengths_nm.last())
+                .map(|(a, b)| (*a, *b)),
+            images: spec.images,
             samples: table.len(),
             gaps: all,
         });

@@ -42,6 +42,7 @@ pub mod ros2;
 pub mod shards;
 pub mod splits;
 pub mod store;
+pub mod synth;
 pub mod time;
 pub mod windows;
 

@@ -44,7 +44,22 @@ pub fn run(args: &InspectArgs, out: &mut dyn Write) -> Result<()> {
             s.samples,
             gaps_text(&s.gaps)
         )?;
-        writeln!(out, "         channels: {}", channels.join(", "))?;
+        if !channels.is_empty() {
+            writeln!(out, "         channels: {}", channels.join(", "))?;
+        }
+        for l in &s.lists {
+            let range = s
+                .wavelength_range_nm
+                .map_or(String::new(), |(a, b)| format!(", {a}–{b} nm"));
+            writeln!(
+                out,
+                "         list {}: {} values [{}]{range}",
+                l.name, l.width, l.unit
+            )?;
+        }
+        if s.images {
+            writeln!(out, "         encoded images (data, width, height, format)")?;
+        }
     }
     writeln!(out, "\nrecordings ({}):", report.recordings.len())?;
     for r in &report.recordings {

@@ -5,6 +5,7 @@ mod bench_unsupervised;
 pub mod convert;
 pub mod inspect;
 pub mod split;
+pub mod synth;
 
 /// Writes `value` as pretty JSON and a newline.
 pub(crate) fn print_json<T: serde::Serialize>(

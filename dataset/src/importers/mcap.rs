@@ -11,7 +11,7 @@
 //! sensor metadata). A TOML file (`--topics`) overrides which topic is which sensor (or
 //! `ignore`) and whether its samples take the header stamp (default) or the log time.
 //! Topics with other schemas are reported once and skipped. Labels come from a sidecar CSV
-//! (`bag,start_s,end_s,terrain`, seconds from the bag's first stamp, `end_s` inclusive) or
+//! (`bag,start_s,end_s,terrain`, seconds from the bag's first stamp, `[start_s, end_s)`) or
 //! one class for every bag; unlabelled time stays unlabelled.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -222,7 +222,7 @@ fn recording_id(rel: &str) -> String {
     }
 }
 
-/// Labels per bag (relative path): intervals in seconds from the bag start, closed.
+/// Labels per bag (relative path): half-open intervals in ns from the bag start.
 type BagLabels = BTreeMap<String, Vec<(i64, i64, String)>>;
 
 fn read_labels(labels: &Labels, bags: &[(String, PathBuf)]) -> Result<BagLabels> {
@@ -753,7 +753,7 @@ fn assemble(
             let hi = if *e == i64::MAX {
                 end
             } else {
-                b.base_ns.saturating_add(*e).saturating_add(1).min(end)
+                b.base_ns.saturating_add(*e).min(end)
             };
             if hi > lo {
                 label_list.push(LabelInterval {

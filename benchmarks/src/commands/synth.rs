@@ -1,0 +1,62 @@
+//! `terrabench synth`: physics-based synthetic multimodal recordings as ROS 2 bags (MCAP)
+//! plus `labels.csv`, the embedded default that needs no download (docs/synthetic.md).
+
+use std::io::Write;
+use std::time::Instant;
+
+use anyhow::Result;
+use serde::Serialize;
+use terrabench_dataset::synth::{generate, Preset};
+
+use crate::cli::SynthArgs;
+use crate::progress::Bars;
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    out: String,
+    preset: &'a str,
+    seed: u64,
+    classes: &'a [String],
+    runs: usize,
+    messages: u64,
+    bytes: u64,
+    driving_s: f64,
+    elapsed_s: f64,
+}
+
+/// Runs `synth`.
+pub fn run(args: &SynthArgs, out: &mut dyn Write) -> Result<()> {
+    let started = Instant::now();
+    let preset: Preset = args.preset.parse().map_err(anyhow::Error::msg)?;
+    let summary = generate(&args.out, preset, args.seed, args.force, &Bars::default())?;
+    let s = Summary {
+        out: args.out.display().to_string(),
+        preset: preset.name(),
+        seed: args.seed,
+        classes: &summary.classes,
+        runs: summary.runs.len(),
+        messages: summary.runs.iter().flat_map(|r| r.messages.values()).sum(),
+        bytes: summary.runs.iter().map(|r| r.bytes).sum(),
+        driving_s: summary.runs.iter().map(|r| r.duration_s).sum(),
+        elapsed_s: started.elapsed().as_secs_f64(),
+    };
+    if args.json {
+        return super::print_json(out, &s);
+    }
+    writeln!(
+        out,
+        "wrote {} runs ({:.0} s of driving, {} classes: {}) to {} in {:.1} s\n  {} messages, {:.1} MB; labels in {}/labels.csv\n  next: terrabench convert {} --format mcap --labels {}/labels.csv --out DATASET",
+        s.runs,
+        s.driving_s,
+        s.classes.len(),
+        s.classes.join(", "),
+        s.out,
+        s.elapsed_s,
+        s.messages,
+        s.bytes as f64 / 1e6,
+        s.out,
+        s.out,
+        s.out
+    )?;
+    Ok(())
+}

@@ -1,0 +1,379 @@
+//! # Synthetic multimodal terrain recordings (`terrabench synth`)
+//!
+//! Physics-based recordings of a small skid-steer robot driving over eight terrain
+//! classes, written as ROS 2 MCAP bags (the topics and schemas a real robot would
+//! record) plus a `labels.csv` sidecar, so the suite's main job runs on a fresh machine
+//! with no download. Everything is deterministic by seed: the same seed gives
+//! byte-identical files. The model, its equations and parameters with their sources are
+//! in `docs/synthetic.md`.
+//!
+//! Pipeline of one run: [`presets`] plans terrain segments and durations → [`vehicle`]
+//! draws the driving profile → [`terrain`] synthesizes ISO 8608 profiles with class
+//! structure → [`vehicle::integrate`] runs paper 003's 3-DOF body model at 1 kHz →
+//! [`sensors`] samples IMU, wheels and odometry; [`spectra`] and [`textures`] render
+//! what the spectrometer and macro camera see → [`writer`] writes the bag.
+//!
+//! ```no_run
+//! use terrabench_dataset::synth::{generate, Preset};
+//! # fn main() -> terrabench_dataset::Result<()> {
+//! let summary = generate("synth-tiny".as_ref(), Preset::Tiny, 21, false, &terrabench_dataset::NoProgress)?;
+//! for run in &summary.runs {
+//!     println!("{} {:?}", run.bag, run.messages);
+//! }
+//! # Ok(()) }
+//! ```
+
+pub mod presets;
+pub mod random;
+pub mod sensors;
+pub mod spectra;
+pub mod terrain;
+pub mod textures;
+pub mod vehicle;
+pub mod writer;
+
+#[cfg(test)]
+mod tests;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+pub use presets::{Preset, RunPlan};
+pub use terrain::Terrain;
+pub use writer::{RunMessages, TOPIC_IMAGE, TOPIC_IMU, TOPIC_ODOM, TOPIC_SPECTRUM, TOPIC_WHEELS};
+
+use crate::splits::rng::tag;
+use crate::{check_output, Error, Progress, Result};
+use random::Rng;
+use terrain::SegmentGround;
+
+/// Header stamp of the first message of run 0 (s since the epoch); run i starts i hours
+/// later.
+pub const START_S: i64 = 1_700_000_000;
+/// Name of the labels sidecar.
+pub const LABELS_FILE: &str = "labels.csv";
+
+/// One label interval, in seconds from the bag's first header stamp.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Label {
+    /// Start (s).
+    pub start_s: f64,
+    /// End (s).
+    pub end_s: f64,
+    /// Terrain class name.
+    pub terrain: String,
+}
+
+/// One simulated run, in memory.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// The plan it realizes.
+    pub plan: RunPlan,
+    /// First header stamp (ns).
+    pub start_ns: i64,
+    /// Label intervals.
+    pub labels: Vec<Label>,
+    /// Every message.
+    pub messages: RunMessages,
+}
+
+/// What was written for one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Run id.
+    pub id: String,
+    /// Bag path relative to the output folder (as in `labels.csv`).
+    pub bag: String,
+    /// First header stamp (ns since the epoch).
+    pub start_ns: i64,
+    /// Duration (s).
+    pub duration_s: f64,
+    /// Label intervals.
+    pub labels: Vec<Label>,
+    /// Messages per topic.
+    pub messages: BTreeMap<String, u64>,
+    /// First and last header stamp per topic (ns).
+    pub stamps_ns: BTreeMap<String, (i64, i64)>,
+    /// A few decoded field values, for cross-checks by independent readers
+    /// (`"/imu/data linear_acceleration.z"` = that field of the first message, ...).
+    pub probe: BTreeMap<String, f64>,
+    /// File size (bytes).
+    pub bytes: u64,
+}
+
+/// What [`generate`] wrote.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SynthSummary {
+    /// Preset.
+    pub preset: Preset,
+    /// Seed.
+    pub seed: u64,
+    /// Class names, in label order.
+    pub classes: Vec<String>,
+    /// Runs in plan order.
+    pub runs: Vec<RunSummary>,
+}
+
+fn stream(seed: u64, run: usize, what: &str) -> Rng {
+    Rng::stream(seed, &[tag("run"), run as u64, tag(what)])
+}
+
+/// Simulates one run of a plan (see the module documentation for the pipeline).
+pub fn simulate(plan: &RunPlan, seed: u64) -> Recording {
+    let i = plan.index;
+    let veh = vehicle::Vehicle::for_run(&mut stream(seed, i, "vehicle"));
+    let duration = plan.duration_s();
+    let steps = (duration * vehicle::SIM_HZ).round() as usize;
+    let mut motion = vehicle::drive(&mut stream(seed, i, "drive"), steps);
+    let at_step = |t: f64| ((t * vehicle::SIM_HZ) as usize).min(steps - 1);
+
+    let mut grounds = Vec::new();
+    let mut labels = Vec::new();
+    let mut rng = stream(seed, i, "ground");
+    let mut t = 0.0;
+    for seg in &plan.segments {
+        let g = seg.terrain.ground();
+        let start_m = if t == 0.0 {
+            f64::NEG_INFINITY
+        } else {
+            motion.s[at_step(t)]
+        };
+        grounds.push(SegmentGround {
+            terrain: seg.terrain,
+            start_m,
+            g0: rng.log_range(g.g0.0, g.g0.1),
+            rolling: rng.range(g.rolling.0, g.rolling.1),
+        });
+        let end = ((t + seg.duration_s) * 10.0).round() / 10.0;
+        labels.push(Label {
+            start_s: t,
+            end_s: end,
+            terrain: seg.terrain.name().into(),
+        });
+        t = end;
+    }
+    let margin = veh.wheelbase;
+    let profile = terrain::synthesize(
+        &mut stream(seed, i, "profile"),
+        &grounds,
+        -margin,
+        motion.s[steps - 1] + margin,
+        veh.track,
+    );
+    vehicle::integrate(&veh, &profile, &grounds, &mut motion);
+
+    let start_ns = (START_S + 3600 * i as i64) * 1_000_000_000;
+    let imu = sensors::imu(&mut stream(seed, i, "imu"), &motion, start_ns);
+    let (wheels, odom) = sensors::wheels(
+        &mut stream(seed, i, "wheels"),
+        &veh,
+        &motion,
+        &profile,
+        &grounds,
+        start_ns,
+    );
+
+    let mut rng = stream(seed, i, "spectra");
+    let refl: Vec<_> = plan
+        .segments
+        .iter()
+        .map(|s| spectra::Reflectance::for_run(&mut rng, s.terrain))
+        .collect();
+    let sky = spectra::Illumination::for_run(&mut rng);
+    let segment_at = |t: f64| profile.segment_at(motion.s[at_step(t)]);
+    let spectra = spectra::spectra(&mut rng, &refl, &sky, &segment_at, duration, start_ns);
+
+    let mut rng = stream(seed, i, "images");
+    let looks: Vec<_> = plan
+        .segments
+        .iter()
+        .map(|s| textures::Look::for_run(&mut rng, s.terrain))
+        .collect();
+    let look_at = |t: f64| (segment_at(t), motion.s[at_step(t)]);
+    let exposure = |t: f64| sky.drift(t);
+    let images = textures::images(&mut rng, &look_at, &looks, &exposure, duration, start_ns);
+
+    Recording {
+        plan: plan.clone(),
+        start_ns,
+        labels,
+        messages: RunMessages {
+            imu,
+            wheels,
+            odom,
+            spectra,
+            images,
+        },
+    }
+}
+
+fn stamps<T>(msgs: &[(i64, T)]) -> (i64, i64) {
+    (
+        msgs.first().map_or(0, |m| m.0),
+        msgs.last().map_or(0, |m| m.0),
+    )
+}
+
+fn summarize(rec: &Recording, bag: String, bytes: u64) -> RunSummary {
+    let m = &rec.messages;
+    let mut probe = BTreeMap::new();
+    let mut put = |k: &str, v: f64| {
+        probe.insert(k.to_string(), v);
+    };
+    if let Some((_, x)) = m.imu.first() {
+        put("/imu/data linear_acceleration.z", x.linear_acceleration.z);
+        put("/imu/data angular_velocity.x", x.angular_velocity.x);
+        put(
+            "/imu/data orientation_covariance[0]",
+            x.orientation_covariance[0],
+        );
+    }
+    if let Some((_, x)) = m.wheels.last() {
+        put("/wheels velocity[0] (last)", x.velocity[0]);
+        put("/wheels effort[1] (last)", x.effort[1]);
+    }
+    if let Some((_, x)) = m.odom.first() {
+        put("/odom twist.linear.x", x.twist.twist.linear.x);
+    }
+    if let Some((_, x)) = m.spectra.first() {
+        put("/spectrometer len(values)", x.values.len() as f64);
+        put("/spectrometer values[100]", f64::from(x.values[100]));
+        put("/spectrometer light[100]", f64::from(x.light[100]));
+        put(
+            "/spectrometer wavelengths_nm[255]",
+            f64::from(x.wavelengths_nm[255]),
+        );
+    }
+    if let Some((_, x)) = m.images.first() {
+        put("/camera/macro/compressed len(data)", x.data.len() as f64);
+    }
+    RunSummary {
+        id: rec.plan.id.clone(),
+        bag,
+        start_ns: rec.start_ns,
+        duration_s: rec.plan.duration_s(),
+        labels: rec.labels.clone(),
+        messages: m.counts(),
+        stamps_ns: [
+            (TOPIC_IMU, stamps(&m.imu)),
+            (TOPIC_WHEELS, stamps(&m.wheels)),
+            (TOPIC_ODOM, stamps(&m.odom)),
+            (TOPIC_SPECTRUM, stamps(&m.spectra)),
+            (TOPIC_IMAGE, stamps(&m.images)),
+        ]
+        .into_iter()
+        .map(|(t, s)| (t.to_string(), s))
+        .collect(),
+        probe,
+        bytes,
+    }
+}
+
+/// Generates a preset into the folder `out`: `<run id>.mcap` per run plus `labels.csv`
+/// (`bag,start_s,end_s,terrain`, times in seconds from each bag's first header stamp).
+/// Written atomically: into a temporary sibling folder renamed at the end; an existing
+/// `out` is refused unless `force`, and then replaced only once the new one is complete.
+pub fn generate(
+    out: &Path,
+    preset: Preset,
+    seed: u64,
+    force: bool,
+    progress: &dyn Progress,
+) -> Result<SynthSummary> {
+    check_output(out, force)?;
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !parent.is_dir() {
+        return Err(Error::invalid(
+            &parent,
+            "parent folder of the output does not exist",
+        ));
+    }
+    let name = out
+        .file_name()
+        .ok_or_else(|| Error::invalid(out, "output path has no folder name"))?
+        .to_string_lossy()
+        .into_owned();
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}.tmp-"))
+        .tempdir_in(&parent)
+        .map_err(|e| Error::io(&parent, e))?;
+
+    let plans = presets::plan(preset, seed);
+    progress.start(plans.len() as u64, "synth");
+    let runs: Vec<RunSummary> = plans
+        .par_iter()
+        .map(|plan| {
+            let rec = simulate(plan, seed);
+            let bag = format!("{}.mcap", plan.id);
+            let bytes = writer::write_mcap(&tmp.path().join(&bag), &rec.messages)?;
+            progress.inc(1);
+            Ok(summarize(&rec, bag, bytes))
+        })
+        .collect::<Result<_>>()?;
+    progress.finish();
+
+    let mut csv = String::from("bag,start_s,end_s,terrain\n");
+    for r in &runs {
+        for l in &r.labels {
+            csv.push_str(&format!(
+                "{},{:?},{:?},{}\n",
+                r.bag, l.start_s, l.end_s, l.terrain
+            ));
+        }
+    }
+    let labels = tmp.path().join(LABELS_FILE);
+    std::fs::write(&labels, csv).map_err(|e| Error::io(&labels, e))?;
+    swap_into_place(tmp, &parent, &name, out)?;
+    Ok(SynthSummary {
+        preset,
+        seed,
+        classes: presets::classes(preset)
+            .iter()
+            .map(|c| c.name().to_string())
+            .collect(),
+        runs,
+    })
+}
+
+/// Renames the finished temporary folder to `out`, moving an existing `out` aside first
+/// and deleting it only once the new folder is in place (as `store::write_dataset`).
+fn swap_into_place(tmp: tempfile::TempDir, parent: &Path, name: &str, out: &Path) -> Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o755))
+            .map_err(|e| Error::io(tmp.path(), e))?;
+    }
+    let tmp_path = tmp.keep();
+    let mut trash = None;
+    if out.exists() {
+        let aside = parent.join(format!(".{name}.old-{}", std::process::id()));
+        std::fs::rename(out, &aside).map_err(|e| {
+            let _ = std::fs::remove_dir_all(&tmp_path);
+            Error::io(out, e)
+        })?;
+        trash = Some(aside);
+    }
+    if let Err(e) = std::fs::rename(&tmp_path, out) {
+        let _ = std::fs::remove_dir_all(&tmp_path);
+        if let Some(aside) = &trash {
+            let _ = std::fs::rename(aside, out);
+        }
+        return Err(Error::io(out, e));
+    }
+    if let Some(aside) = trash {
+        let removed = if aside.is_dir() {
+            std::fs::remove_dir_all(&aside)
+        } else {
+            std::fs::remove_file(&aside)
+        };
+        removed.map_err(|e| Error::io(&aside, e))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,162 @@
+//! What a preset generates: which terrain classes, how many runs of each, how long, and
+//! which runs cross from one terrain to another. Durations are drawn from the seed, so a
+//! preset plus a seed fixes the whole plan.
+
+use serde::{Deserialize, Serialize};
+
+use super::random::Rng;
+use super::terrain::Terrain;
+use crate::splits::rng::tag;
+
+/// A generation preset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// For tests: 3 classes (asphalt, grass, gravel), 3 runs of about 10 s, one of them
+    /// with a transition; generated in well under a second.
+    Tiny,
+    /// The demo dataset: 8 classes, 4 runs of 2–4 min per class plus 4 runs with a
+    /// transition mid-run (about 1.8 h of driving).
+    Default,
+}
+
+impl Preset {
+    /// Name as written on the command line (`tiny`, `default`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Tiny => "tiny",
+            Preset::Default => "default",
+        }
+    }
+}
+
+impl std::str::FromStr for Preset {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "tiny" => Ok(Preset::Tiny),
+            "default" => Ok(Preset::Default),
+            other => Err(format!(
+                "unknown preset {other:?} (expected tiny or default)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for Preset {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// One stretch of a run on a single terrain, by duration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedSegment {
+    /// Terrain driven on.
+    pub terrain: Terrain,
+    /// Duration in seconds.
+    pub duration_s: f64,
+}
+
+/// One run (one bag): its id, index (for its random streams and its start time) and
+/// terrain segments in driving order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunPlan {
+    /// Run id, also the bag's file stem (`asphalt_1`, `asphalt-grass_1`).
+    pub id: String,
+    /// Position in the plan.
+    pub index: usize,
+    /// Segments in order.
+    pub segments: Vec<PlannedSegment>,
+}
+
+impl RunPlan {
+    /// Total duration in seconds.
+    pub fn duration_s(&self) -> f64 {
+        self.segments.iter().map(|s| s.duration_s).sum()
+    }
+}
+
+/// Classes of a preset, in label order.
+pub fn classes(preset: Preset) -> Vec<Terrain> {
+    match preset {
+        Preset::Tiny => vec![Terrain::Asphalt, Terrain::Grass, Terrain::Gravel],
+        Preset::Default => Terrain::ALL.to_vec(),
+    }
+}
+
+/// The runs a preset generates for `seed`.
+pub fn plan(preset: Preset, seed: u64) -> Vec<RunPlan> {
+    let mut rng = Rng::stream(seed, &[tag("plan")]);
+    let mut runs = Vec::new();
+    let mut push = |id: String, segments: Vec<PlannedSegment>| {
+        let index = runs.len();
+        runs.push(RunPlan {
+            id,
+            index,
+            segments,
+        });
+    };
+    let seg = |terrain, duration_s: f64| PlannedSegment {
+        terrain,
+        // Whole tenths of a second keep label times short in labels.csv.
+        duration_s: (duration_s * 10.0).round() / 10.0,
+    };
+    match preset {
+        Preset::Tiny => {
+            push("asphalt_1".into(), vec![seg(Terrain::Asphalt, 10.0)]);
+            push("gravel_1".into(), vec![seg(Terrain::Gravel, 10.0)]);
+            push(
+                "grass-gravel_1".into(),
+                vec![seg(Terrain::Grass, 6.0), seg(Terrain::Gravel, 4.0)],
+            );
+        }
+        Preset::Default => {
+            for t in Terrain::ALL {
+                for k in 1..=4 {
+                    let d = rng.range(120.0, 240.0);
+                    push(format!("{}_{k}", t.name()), vec![seg(t, d)]);
+                }
+            }
+            let pairs = [
+                (Terrain::Asphalt, Terrain::Grass),
+                (Terrain::Concrete, Terrain::Gravel),
+                (Terrain::Soil, Terrain::Grass),
+                (Terrain::Sand, Terrain::Snow),
+            ];
+            for (a, b) in pairs {
+                let (da, db) = (rng.range(60.0, 90.0), rng.range(60.0, 90.0));
+                push(
+                    format!("{}-{}_1", a.name(), b.name()),
+                    vec![seg(a, da), seg(b, db)],
+                );
+            }
+        }
+    }
+    runs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plans_are_deterministic_and_cover_every_class() {
+        assert_eq!(plan(Preset::Default, 3), plan(Preset::Default, 3));
+        assert_ne!(plan(Preset::Default, 3), plan(Preset::Default, 4));
+        for preset in [Preset::Tiny, Preset::Default] {
+            let runs = plan(preset, 1);
+            for c in classes(preset) {
+                assert!(runs
+                    .iter()
+                    .any(|r| r.segments.iter().any(|s| s.terrain == c)));
+            }
+            assert!(
+                runs.iter().any(|r| r.segments.len() > 1),
+                "a transition run"
+            );
+        }
+        assert_eq!("tiny".parse::<Preset>().unwrap(), Preset::Tiny);
+        assert!("huge".parse::<Preset>().is_err());
+    }
+}
