@@ -4,10 +4,10 @@ pyarrow writer doing the same conversion, on the same bags, in the same run.
 
 The Python side reads every bag with `rosbags.highlevel.AnyReader` (its own CDR
 deserializer), keeps Imu (angular velocity, linear acceleration), JointState (velocity,
-effort per joint) and Odometry (twist linear x, angular z) messages with their header
-stamps, builds one table per sensor (recording, t_ns int64, float32 channels) sorted by
-(recording, t_ns) and writes ZSTD-1 Parquet: the work `convert` does, minus validation,
-hashing, spectra and images. Median of R repeats; ratio = rosbags time / terrabench time.
+effort per joint), Odometry (twist linear x, angular z), Spectrum (values, dark, light as
+fixed-size lists) and CompressedImage (encoded bytes) messages with their header stamps,
+builds one table per sensor sorted by (recording, t_ns) and writes ZSTD-1 Parquet: the
+work `convert` does, minus validation, hashing and reading image sizes. Median of R repeats; ratio = rosbags time / terrabench time.
 
 usage: benchmarks/scripts/mcap_import_throughput.py [--src DIR ...] [--bin target/release/terrabench] [--repeats 5]
 """
@@ -32,12 +32,13 @@ def bags(src: Path):
 
 
 def python_convert(src: Path, out: Path) -> None:
-    cols = {"imu": {}, "wheel": {}, "odometry": {}}
+    cols = {"imu": {}, "wheel": {}, "odometry": {}, "spectrum": {}, "image": {}}
     for bag in bags(src):
         rec = bag.stem
         with AnyReader([bag.parent if (bag.parent / "metadata.yaml").exists() else bag]) as reader:
             for conn, _, raw in reader.messages():
-                kind = {"sensor_msgs/msg/Imu": "imu", "sensor_msgs/msg/JointState": "wheel", "nav_msgs/msg/Odometry": "odometry"}.get(conn.msgtype)
+                kind = {"sensor_msgs/msg/Imu": "imu", "sensor_msgs/msg/JointState": "wheel", "nav_msgs/msg/Odometry": "odometry",
+                        "terrabench_msgs/msg/Spectrum": "spectrum", "sensor_msgs/msg/CompressedImage": "image"}.get(conn.msgtype)
                 if kind is None:
                     continue
                 m = reader.deserialize(raw, conn.msgtype)
@@ -47,8 +48,12 @@ def python_convert(src: Path, out: Path) -> None:
                          m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z]
                 elif kind == "wheel":
                     v = list(m.velocity) + list(m.effort)
-                else:
+                elif kind == "odometry":
                     v = [m.twist.twist.linear.x, m.twist.twist.angular.z]
+                elif kind == "spectrum":
+                    v = (np.asarray(m.values, np.float32), np.asarray(m.dark, np.float32), np.asarray(m.light, np.float32))
+                else:
+                    v = bytes(m.data)
                 cols[kind].setdefault(rec, []).append((t, v))
     out.mkdir(parents=True, exist_ok=True)
     for kind, per_rec in cols.items():
@@ -60,8 +65,17 @@ def python_convert(src: Path, out: Path) -> None:
             recs += [rec] * len(rows)
             ts += [r[0] for r in rows]
             vals += [r[1] for r in rows]
-        v = np.asarray(vals, dtype=np.float32)
-        table = pa.table({"recording": recs, "t_ns": pa.array(ts, pa.int64()), **{f"c{i}": v[:, i] for i in range(v.shape[1])}})
+        base = {"recording": recs, "t_ns": pa.array(ts, pa.int64())}
+        if kind == "spectrum":
+            width = len(vals[0][0])
+            lists = {name: pa.FixedSizeListArray.from_arrays(pa.array(np.concatenate([x[i] for x in vals]), pa.float32()), width)
+                     for i, name in enumerate(["values", "dark", "light"])}
+            table = pa.table({**base, **lists})
+        elif kind == "image":
+            table = pa.table({**base, "data": pa.array(vals, pa.binary())})
+        else:
+            v = np.asarray(vals, dtype=np.float32)
+            table = pa.table({**base, **{f"c{i}": v[:, i] for i in range(v.shape[1])}})
         pq.write_table(table, out / f"{kind}.parquet", compression="zstd", compression_level=1)
 
 

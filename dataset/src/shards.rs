@@ -225,7 +225,10 @@ pub fn write_shard(path: &Path, table: &SensorTable) -> Result<u64> {
         .set_dictionary_enabled(false)
         .set_column_dictionary_enabled(ColumnPath::from("recording"), true);
     if table.images.is_some() {
-        props = props.set_column_dictionary_enabled(ColumnPath::from("format"), true);
+        // Encoded images are compressed already: zstd would spend time for nothing.
+        props = props
+            .set_column_dictionary_enabled(ColumnPath::from("format"), true)
+            .set_column_compression(ColumnPath::from("data"), Compression::UNCOMPRESSED);
     }
     let file = File::create(path).map_err(|e| Error::io(path, e))?;
     let parquet_err =

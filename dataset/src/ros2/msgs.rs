@@ -166,6 +166,7 @@ pub struct CompressedImage {
     /// `jpeg` or `png`.
     pub format: String,
     /// Encoded image.
+    #[serde(with = "serde_bytes")]
     pub data: Vec<u8>,
 }
 
@@ -185,6 +186,7 @@ pub struct Image {
     /// Bytes per row.
     pub step: u32,
     /// Pixels.
+    #[serde(with = "serde_bytes")]
     pub data: Vec<u8>,
 }
 
