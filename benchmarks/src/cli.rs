@@ -74,6 +74,14 @@ pub enum SourceFormat {
     CsvRuns,
     /// ROS 2 bags in MCAP storage (CDR): one `.mcap` file or a folder searched recursively.
     Mcap,
+    /// USGS Spectral Library 7 ASCII files (`splib07a_*_AREF.txt` + wavelength file).
+    UsgsAscii,
+    /// ENVI spectral library (`spectra.sli` + `.hdr`) with a metadata CSV (`spectra.csv`).
+    EnviSli,
+    /// Image folders `SRC/<CLASS>/*.png|jpg` (or images directly in SRC, class = stem).
+    ImageFolder,
+    /// Paper 004's per-sample layout: `NNNNNNN_img.jpg`, `_spec.npy`, `_imu.npy` + labels.csv.
+    PerSample,
 }
 
 /// Arguments of `convert`.
@@ -100,7 +108,7 @@ pub struct ConvertArgs {
     /// the manifest, instead of failing.
     #[arg(long)]
     pub skip_incomplete: bool,
-    /// mcap: labels from a CSV `bag,start_s,end_s,terrain` (bag = path relative to SRC,
+    /// mcap / per-sample: labels CSV. mcap: `bag,start_s,end_s,terrain` (bag = path relative to SRC,
     /// seconds from the bag's first stamp, interval [start_s, end_s)). Unlabelled time stays
     /// unlabelled.
     #[arg(long, conflicts_with = "label")]
@@ -108,6 +116,22 @@ pub struct ConvertArgs {
     /// mcap: label every bag with this class over its whole duration.
     #[arg(long)]
     pub label: Option<String>,
+    /// image-folder: cut every image into COLSxROWS tiles (e.g. 4x3, paper 004), stored as PNG.
+    #[arg(long, value_name = "COLSxROWS")]
+    pub tiles: Option<String>,
+    /// per-sample: IMU sampling rate of the `_imu.npy` rows [default: 50 Hz, paper 004].
+    #[arg(long)]
+    pub imu_rate_hz: Option<f64>,
+    /// envi-sli: metadata column holding the class (e.g. LEVEL_3).
+    #[arg(long, default_value = "LEVEL_3")]
+    pub class_column: String,
+    /// envi-sli: drop metadata rows where COLUMN equals VALUE (repeatable), e.g.
+    /// `--exclude LEVEL_4=simulated`.
+    #[arg(long, value_name = "COLUMN=VALUE")]
+    pub exclude: Vec<String>,
+    /// envi-sli: drop classes with fewer spectra than this (listed as skipped).
+    #[arg(long, default_value_t = 0)]
+    pub min_per_class: usize,
     /// mcap: TOML overrides: `time = "header"|"log"` and `[[topic]]` entries with
     /// `topic`, `sensor` (imu, wheel, odometry, spectrum, image, ignore) and `time`.
     #[arg(long)]

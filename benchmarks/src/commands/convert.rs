@@ -11,6 +11,16 @@ use terrabench_dataset::importers::{
 use terrabench_dataset::manifest::{ShardInfo, Skipped};
 use terrabench_dataset::{check_output, write_dataset};
 
+use terrabench_dataset::importers::image_folder::{
+    import_image_folder, ImageFolderOptions, Layout, Tiling,
+};
+use terrabench_dataset::importers::per_sample::{
+    import_per_sample, PerSampleOptions, PAPER_004_IMU_RATE_HZ,
+};
+use terrabench_dataset::importers::spectral_libs::{
+    import_envi_sli, import_usgs_ascii, EnviSliOptions, UsgsOptions,
+};
+
 use crate::cli::{ConvertArgs, SourceFormat};
 use crate::progress::Bars;
 
@@ -72,6 +82,56 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
                 labels,
             };
             import_mcap(&args.src, &opts, &progress)?
+        }
+        SourceFormat::UsgsAscii => import_usgs_ascii(
+            &args.src,
+            &UsgsOptions::new(name, args.dataset_version.clone()),
+        )?,
+        SourceFormat::EnviSli => {
+            let mut opts = EnviSliOptions::new(
+                name,
+                args.dataset_version.clone(),
+                args.class_column.clone(),
+            );
+            opts.min_per_class = args.min_per_class;
+            for e in &args.exclude {
+                let (col, value) = e
+                    .split_once('=')
+                    .ok_or_else(|| anyhow::anyhow!("--exclude {e:?}: expected COLUMN=VALUE"))?;
+                opts.exclude.push((col.to_string(), value.to_string()));
+            }
+            import_envi_sli(&args.src, &opts)?
+        }
+        SourceFormat::ImageFolder => {
+            let tiles = match &args.tiles {
+                None => None,
+                Some(t) => {
+                    let (c, r) = t
+                        .split_once('x')
+                        .and_then(|(c, r)| Some((c.parse().ok()?, r.parse().ok()?)))
+                        .ok_or_else(|| {
+                            anyhow::anyhow!("--tiles {t:?}: expected COLSxROWS, e.g. 4x3")
+                        })?;
+                    Some(Tiling::Grid { cols: c, rows: r })
+                }
+            };
+            let opts = ImageFolderOptions {
+                name,
+                version: args.dataset_version.clone(),
+                tiles,
+                layout: Layout::Auto,
+            };
+            import_image_folder(&args.src, &opts, &progress)?
+        }
+        SourceFormat::PerSample => {
+            let opts = PerSampleOptions {
+                name,
+                version: args.dataset_version.clone(),
+                labels: args.labels.clone(),
+                imu_rate_hz: args.imu_rate_hz.unwrap_or(PAPER_004_IMU_RATE_HZ),
+                imu_channels: None,
+            };
+            import_per_sample(&args.src, &opts, &progress)?
         }
     };
     for t in imported

@@ -3,8 +3,11 @@
 //! until [`crate::write_dataset`] assembles the folder atomically.
 
 pub mod csv_runs;
+pub mod image_folder;
 pub mod mcap;
 mod numeric_csv;
+pub mod per_sample;
+pub mod spectral_libs;
 
 use std::path::Path;
 

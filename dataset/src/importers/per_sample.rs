@@ -1,0 +1,690 @@
+//! `--format per-sample`: one folder of per-sample files sharing a numeric index, as in
+//! paper 004's data records:
+//!
+//! * `NNNNNNN_img.jpg` (or `.jpeg`, `.png`): a terrain image, stored encoded, unchanged;
+//! * `NNNNNNN_spec.npy`: a spectrum, a 1-D float array `[W]`, stored as the list column
+//!   `values` of the `spectrum` sensor (`W` from the first file; every file must match);
+//! * `NNNNNNN_imu.npy`: an IMU block, a 2-D float array `[T, C]` (time by channel), stored
+//!   as `C` scalar channels of the `imu` sensor at the declared
+//!   [`PerSampleOptions::imu_rate_hz`], sample `k` at `t_ns = k / rate` (every file must
+//!   have the same `C`).
+//!
+//! Each index becomes one recording, its id the index as written in the file names
+//! (`0000042`); its image and spectrum are one sample each at `t_ns = 0`, and the IMU
+//! block starts at `t_ns = 0` too. The image and spectrum sensors have no rate to infer
+//! from a single sample: their nominal rate is 1 Hz by convention. A recording spans
+//! `[0, max(1 s, T / rate))`.
+//!
+//! A modality is part of the dataset when any index has its file; then every index must
+//! have it (a missing file is an error naming it). `.npy` arrays must be `float32` or
+//! `float64` (stored as float32), in C or Fortran order, with finite values. Indexes are
+//! runs of ASCII digits (7 in paper 004) and are matched numerically: `42` and `0000042`
+//! are the same index, and two file names giving the same number is an error. Other
+//! files in the folder are ignored.
+//!
+//! Labels come from a CSV with the header `index,label` (default `SRC/labels.csv`), one
+//! line per index; the label holds over the whole recording. An index naming no files,
+//! an index listed twice or an empty label is an error naming the line; indexes the CSV
+//! leaves out stay unlabelled.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use super::image_folder::decode_image;
+use super::Imported;
+use crate::error::{Error, Result};
+use crate::hash::sha256_hex;
+use crate::manifest::{
+    Channel, ImportInfo, LabelInterval, ListSpec, Manifest, Recording, SensorKind, SensorSpan,
+    SensorSpec, SourceFile, FORMAT_NAME, FORMAT_VERSION,
+};
+use crate::progress::Progress;
+use crate::shards::{ImageColumn, ListColumn, RecordingRows, SensorTable};
+use crate::time::{period_ns, seconds_to_ns, NS_PER_S};
+
+/// Name of this importer in manifests and on the command line.
+pub const FORMAT: &str = "per-sample";
+
+/// Name of the label file looked for in the source folder when none is given.
+pub const DEFAULT_LABELS: &str = "labels.csv";
+
+/// Header of the label CSV.
+pub const LABEL_HEADER: [&str; 2] = ["index", "label"];
+
+/// Nominal rate of the one-sample sensors (image, spectrum), by convention.
+pub const SINGLE_SAMPLE_RATE_HZ: f64 = 1.0;
+
+/// IMU rate of paper 004's platform (50 Hz), a sensible default for
+/// [`PerSampleOptions::imu_rate_hz`].
+pub const PAPER_004_IMU_RATE_HZ: f64 = 50.0;
+
+/// Options of the per-sample importer.
+#[derive(Debug, Clone)]
+pub struct PerSampleOptions {
+    /// Dataset name.
+    pub name: String,
+    /// Dataset version.
+    pub version: String,
+    /// Label CSV (`index,label`); `None` reads `SRC/labels.csv`.
+    pub labels: Option<PathBuf>,
+    /// Sampling rate of the rows of the `_imu.npy` arrays (Hz): the files do not say.
+    pub imu_rate_hz: f64,
+    /// Names of the IMU channels (the columns of `_imu.npy`); `None` names them `ch0`,
+    /// `ch1`, ... Must match the number of columns.
+    pub imu_channels: Option<Vec<String>>,
+}
+
+/// The per-sample modalities, in sensor storage order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Modality {
+    Imu,
+    Spectrum,
+    Image,
+}
+
+impl Modality {
+    const ALL: [Modality; 3] = [Modality::Imu, Modality::Spectrum, Modality::Image];
+
+    fn suffix(self) -> &'static str {
+        match self {
+            Modality::Imu => "imu",
+            Modality::Spectrum => "spec",
+            Modality::Image => "img",
+        }
+    }
+
+    fn extensions(self) -> &'static [&'static str] {
+        match self {
+            Modality::Image => &["jpg", "jpeg", "png"],
+            _ => &["npy"],
+        }
+    }
+}
+
+/// The files of one index.
+#[derive(Debug, Default)]
+struct Sample {
+    /// Index as written in the file names: the recording id.
+    id: String,
+    files: BTreeMap<Modality, (String, PathBuf)>,
+}
+
+/// Decoded content of one index.
+#[derive(Debug, Default)]
+struct Decoded {
+    sources: Vec<SourceFile>,
+    image: Option<(Vec<u8>, u32, u32, &'static str)>,
+    spectrum: Option<Vec<f32>>,
+    /// `(rows T, channels C, values row-major)`.
+    imu: Option<(usize, usize, Vec<f32>)>,
+}
+
+/// Splits `NNNNNNN_<suffix>.<ext>` into (index digits, modality).
+fn parse_name(name: &str) -> Option<(&str, Modality)> {
+    let (stem, ext) = name.rsplit_once('.')?;
+    let (index, suffix) = stem.split_once('_')?;
+    if index.is_empty() || !index.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    let ext = ext.to_ascii_lowercase();
+    let m = Modality::ALL.into_iter().find(|m| m.suffix() == suffix)?;
+    m.extensions().contains(&ext.as_str()).then_some((index, m))
+}
+
+/// Per-sample files of `src`, keyed by numeric index.
+fn discover(src: &Path) -> Result<BTreeMap<u64, Sample>> {
+    if !src.is_dir() {
+        return Err(Error::invalid(src, "not a folder of per-sample files"));
+    }
+    let mut samples: BTreeMap<u64, Sample> = BTreeMap::new();
+    for entry in std::fs::read_dir(src).map_err(|e| Error::io(src, e))? {
+        let path = entry.map_err(|e| Error::io(src, e))?.path();
+        if !path.is_file() {
+            continue;
+        }
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let Some((digits, modality)) = parse_name(&name) else {
+            continue;
+        };
+        let index: u64 = digits
+            .parse()
+            .map_err(|_| Error::invalid(&path, format!("index {digits} is too large")))?;
+        let sample = samples.entry(index).or_insert_with(|| Sample {
+            id: digits.to_string(),
+            ..Default::default()
+        });
+        if sample.id != digits {
+            return Err(Error::invalid(
+                &path,
+                format!(
+                    "index {digits} is the same number as index {} of other files",
+                    sample.id
+                ),
+            ));
+        }
+        if let Some((other, _)) = sample.files.get(&modality) {
+            return Err(Error::invalid(
+                &path,
+                format!(
+                    "second {} file for index {digits} (also {other})",
+                    modality.suffix()
+                ),
+            ));
+        }
+        sample.files.insert(modality, (name, path));
+    }
+    if samples.is_empty() {
+        return Err(Error::invalid(
+            src,
+            "no per-sample files found (NNNNNNN_img.jpg, NNNNNNN_spec.npy, NNNNNNN_imu.npy)",
+        ));
+    }
+    let present: BTreeSet<Modality> = samples
+        .values()
+        .flat_map(|s| s.files.keys().copied())
+        .collect();
+    for s in samples.values() {
+        for m in &present {
+            if !s.files.contains_key(m) {
+                let (example, _) = samples
+                    .values()
+                    .find_map(|o| o.files.get(m))
+                    .expect("present somewhere");
+                let ext = example.rsplit('.').next().unwrap_or("npy");
+                return Err(Error::invalid(
+                    src.join(format!("{}_{}.{ext}", s.id, m.suffix())),
+                    format!(
+                        "missing: index {} has no {} file, other indexes do ({example})",
+                        s.id,
+                        m.suffix()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(samples)
+}
+
+/// Label per numeric index from the `index,label` CSV.
+fn read_labels(path: &Path, samples: &BTreeMap<u64, Sample>) -> Result<BTreeMap<u64, String>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut lines = text.lines().enumerate();
+    let header: Vec<&str> = lines
+        .next()
+        .map(|(_, l)| {
+            l.trim_start_matches('\u{feff}')
+                .split(',')
+                .map(str::trim)
+                .collect()
+        })
+        .unwrap_or_default();
+    if header != LABEL_HEADER {
+        return Err(Error::parse(
+            path,
+            1,
+            format!("header must be index,label, found {header:?}"),
+        ));
+    }
+    let mut out = BTreeMap::new();
+    for (i, line) in lines {
+        let n = i + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        if f.len() != 2 {
+            return Err(Error::parse(
+                path,
+                n,
+                format!("expected 2 fields, found {}", f.len()),
+            ));
+        }
+        let index: u64 = f[0]
+            .parse()
+            .ok()
+            .filter(|_| f[0].bytes().all(|b| b.is_ascii_digit()))
+            .ok_or_else(|| Error::parse(path, n, format!("index {:?} is not a number", f[0])))?;
+        if !samples.contains_key(&index) {
+            return Err(Error::parse(
+                path,
+                n,
+                format!("index {} has no files in the source folder", f[0]),
+            ));
+        }
+        if f[1].is_empty() {
+            return Err(Error::parse(path, n, "empty label"));
+        }
+        if out.insert(index, f[1].to_string()).is_some() {
+            return Err(Error::parse(
+                path,
+                n,
+                format!("index {} is labelled twice", f[0]),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Reads a `.npy` float array: (shape, values in C order as f32).
+pub fn read_npy_f32(path: &Path) -> Result<(Vec<u64>, Vec<f32>)> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let npy = npyz::NpyFile::new(bytes.as_slice())
+        .map_err(|e| Error::invalid(path, format!("not a .npy file: {e}")))?;
+    let shape = npy.shape().to_vec();
+    let order = npy.order();
+    let dtype = npy.dtype();
+    let corrupt =
+        |e: std::io::Error| Error::invalid(path, format!("truncated or corrupt data: {e}"));
+    let values: Vec<f32> = match npy.try_data::<f32>() {
+        Ok(r) => r.collect::<std::io::Result<_>>().map_err(corrupt)?,
+        Err(npy) => match npy.try_data::<f64>() {
+            Ok(r) => r
+                .map(|v| v.map(|v| v as f32))
+                .collect::<std::io::Result<_>>()
+                .map_err(corrupt)?,
+            Err(_) => {
+                return Err(Error::invalid(
+                    path,
+                    format!("dtype {dtype:?}: expected float32 or float64"),
+                ))
+            }
+        },
+    };
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(Error::invalid(path, format!("non-finite value {v}")));
+    }
+    // Fortran order: reverse the axes' roles to get row-major (C) order.
+    let values = if order == npyz::Order::Fortran && shape.len() >= 2 {
+        fortran_to_c(&shape, &values)
+    } else {
+        values
+    };
+    Ok((shape, values))
+}
+
+/// Reorders column-major (Fortran) values of `shape` to row-major.
+fn fortran_to_c(shape: &[u64], values: &[f32]) -> Vec<f32> {
+    let dims: Vec<usize> = shape.iter().map(|&d| d as usize).collect();
+    let mut out = Vec::with_capacity(values.len());
+    let mut idx = vec![0usize; dims.len()];
+    for _ in 0..values.len() {
+        // Fortran offset of the C-order index `idx`.
+        let (mut off, mut stride) = (0, 1);
+        for (i, &d) in idx.iter().zip(&dims) {
+            off += i * stride;
+            stride *= d;
+        }
+        out.push(values[off]);
+        for a in (0..dims.len()).rev() {
+            idx[a] += 1;
+            if idx[a] < dims[a] {
+                break;
+            }
+            idx[a] = 0;
+        }
+    }
+    out
+}
+
+/// Writes `values` (row-major, `shape`) as a little-endian float32 `.npy` file in C order:
+/// what `numpy.save` writes for a `float32` array. For tests and synthetic data.
+pub fn write_npy_f32(path: &Path, shape: &[u64], values: &[f32]) -> Result<()> {
+    use npyz::WriterBuilder;
+    let expected: u64 = shape.iter().product();
+    if expected != values.len() as u64 {
+        return Err(Error::Usage(format!(
+            "{}: shape {shape:?} holds {expected} values, {} given",
+            path.display(),
+            values.len()
+        )));
+    }
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let write = || -> std::io::Result<()> {
+        let mut w = npyz::WriteOptions::new()
+            .default_dtype()
+            .shape(shape)
+            .writer(std::io::BufWriter::new(file))
+            .begin_nd()?;
+        w.extend(values.iter().copied())?;
+        w.finish()
+    };
+    write().map_err(|e| Error::io(path, e))
+}
+
+fn decode_sample(s: &Sample) -> Result<Decoded> {
+    let mut d = Decoded::default();
+    for (m, (name, path)) in &s.files {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        d.sources.push(SourceFile {
+            path: name.clone(),
+            sha256: sha256_hex(&bytes),
+        });
+        match m {
+            Modality::Image => {
+                let (img, format) = decode_image(path, &bytes)?;
+                d.image = Some((bytes, img.width(), img.height(), format));
+            }
+            Modality::Spectrum => {
+                let (shape, values) = read_npy_f32(path)?;
+                if shape.len() != 1 || shape[0] == 0 {
+                    return Err(Error::invalid(
+                        path,
+                        format!(
+                            "spectrum of shape {shape:?}: expected a non-empty 1-D array [bands]"
+                        ),
+                    ));
+                }
+                d.spectrum = Some(values);
+            }
+            Modality::Imu => {
+                let (shape, values) = read_npy_f32(path)?;
+                if shape.len() != 2 || shape[0] == 0 || shape[1] == 0 {
+                    return Err(Error::invalid(
+                        path,
+                        format!("IMU block of shape {shape:?}: expected a non-empty 2-D array [time, channels]"),
+                    ));
+                }
+                d.imu = Some((shape[0] as usize, shape[1] as usize, values));
+            }
+        }
+    }
+    d.sources.sort_by(|a, b| a.path.cmp(&b.path));
+    Ok(d)
+}
+
+/// Imports a folder of per-sample files.
+pub fn import_per_sample(
+    src: &Path,
+    opts: &PerSampleOptions,
+    progress: &dyn Progress,
+) -> Result<Imported> {
+    if !(opts.imu_rate_hz.is_finite() && opts.imu_rate_hz > 0.0) {
+        return Err(Error::Usage(format!(
+            "IMU rate {} Hz: must be a positive number",
+            opts.imu_rate_hz
+        )));
+    }
+    let samples = discover(src)?;
+    let labels_path = opts
+        .labels
+        .clone()
+        .unwrap_or_else(|| src.join(DEFAULT_LABELS));
+    let labels = read_labels(&labels_path, &samples)?;
+    let list: Vec<(&u64, &Sample)> = samples.iter().collect();
+    progress.start(list.len() as u64, "reading samples");
+    let decoded: Vec<Result<Decoded>> = list
+        .par_iter()
+        .map(|(_, s)| {
+            let d = decode_sample(s);
+            progress.inc(1);
+            d
+        })
+        .collect();
+    progress.finish();
+    let decoded: Vec<Decoded> = decoded.into_iter().collect::<Result<_>>()?;
+    // Recordings sorted by id (the index as written), which is the shard row order.
+    let mut rows: Vec<(u64, &Sample, Decoded)> = list
+        .into_iter()
+        .zip(decoded)
+        .map(|((i, s), d)| (*i, s, d))
+        .collect();
+    rows.sort_by(|a, b| a.1.id.cmp(&b.1.id));
+    assemble(opts, rows, &labels)
+}
+
+fn assemble(
+    opts: &PerSampleOptions,
+    rows: Vec<(u64, &Sample, Decoded)>,
+    labels: &BTreeMap<u64, String>,
+) -> Result<Imported> {
+    let first = &rows[0];
+    let path_of = |s: &Sample, m: Modality| s.files[&m].1.clone();
+    let mut sensors = Vec::new();
+    let mut tables = Vec::new();
+
+    // IMU.
+    if let Some((_, c0, _)) = &first.2.imu {
+        let c0 = *c0;
+        let names: Vec<String> = match &opts.imu_channels {
+            Some(names) if names.len() == c0 => names.clone(),
+            Some(names) => {
+                return Err(Error::invalid(
+                    path_of(first.1, Modality::Imu),
+                    format!("{c0} IMU channels, but {} channel names given", names.len()),
+                ))
+            }
+            None => (0..c0).map(|c| format!("ch{c}")).collect(),
+        };
+        let mut table = SensorTable::new(SensorKind::Imu, names.clone());
+        for (_, s, d) in &rows {
+            let (t, c, values) = d.imu.as_ref().expect("every index has the modality");
+            if *c != c0 {
+                return Err(Error::invalid(
+                    path_of(s, Modality::Imu),
+                    format!(
+                        "{c} IMU channels, the first file ({}) has {c0}",
+                        first.1.files[&Modality::Imu].0
+                    ),
+                ));
+            }
+            let start = table.t_ns.len();
+            table
+                .t_ns
+                .extend((0..*t).map(|k| seconds_to_ns(k as f64 / opts.imu_rate_hz)));
+            for (ch, out) in table.channels.iter_mut().enumerate() {
+                out.extend(values.iter().skip(ch).step_by(c0));
+            }
+            table.recordings.push(RecordingRows {
+                id: s.id.clone(),
+                rows: start..table.t_ns.len(),
+            });
+        }
+        sensors.push(SensorSpec::scalar(
+            SensorKind::Imu,
+            opts.imu_rate_hz,
+            names
+                .into_iter()
+                .map(|name| Channel {
+                    name,
+                    unit: "as stored".into(),
+                })
+                .collect(),
+        ));
+        tables.push(table);
+    }
+
+    // Spectrum.
+    if let Some(v0) = &first.2.spectrum {
+        let width = v0.len();
+        let mut table = SensorTable::new(SensorKind::Spectrum, Vec::new());
+        let mut values = Vec::with_capacity(width * rows.len());
+        for (r, (_, s, d)) in rows.iter().enumerate() {
+            let v = d.spectrum.as_ref().expect("every index has the modality");
+            if v.len() != width {
+                return Err(Error::invalid(
+                    path_of(s, Modality::Spectrum),
+                    format!(
+                        "{} spectral bands, the first file ({}) has {width}",
+                        v.len(),
+                        first.1.files[&Modality::Spectrum].0
+                    ),
+                ));
+            }
+            values.extend_from_slice(v);
+            table.t_ns.push(0);
+            table.recordings.push(RecordingRows {
+                id: s.id.clone(),
+                rows: r..r + 1,
+            });
+        }
+        table.lists = vec![ListColumn {
+            name: "values".into(),
+            width,
+            values,
+        }];
+        let mut spec = SensorSpec::scalar(SensorKind::Spectrum, SINGLE_SAMPLE_RATE_HZ, Vec::new());
+        spec.lists = vec![ListSpec {
+            name: "values".into(),
+            width,
+            unit: "as stored".into(),
+        }];
+        sensors.push(spec);
+        tables.push(table);
+    }
+
+    // Image.
+    if first.2.image.is_some() {
+        let mut table = SensorTable::new(SensorKind::Image, Vec::new());
+        let mut column = ImageColumn {
+            offsets: vec![0],
+            ..Default::default()
+        };
+        for (r, (_, s, d)) in rows.iter().enumerate() {
+            let (bytes, w, h, format) = d.image.as_ref().expect("every index has the modality");
+            column.push(bytes, *w, *h, format);
+            table.t_ns.push(0);
+            table.recordings.push(RecordingRows {
+                id: s.id.clone(),
+                rows: r..r + 1,
+            });
+        }
+        table.images = Some(column);
+        let mut spec = SensorSpec::scalar(SensorKind::Image, SINGLE_SAMPLE_RATE_HZ, Vec::new());
+        spec.images = true;
+        sensors.push(spec);
+        tables.push(table);
+    }
+
+    let mut recordings = Vec::new();
+    let mut label_list = Vec::new();
+    let mut classes = BTreeSet::new();
+    for (index, s, d) in rows {
+        let mut spans = BTreeMap::new();
+        let mut end_ns = 0;
+        for (spec, table) in sensors.iter().zip(&tables) {
+            let r = table.rows_of(&s.id).expect("every table has every index");
+            let t = &table.t_ns[r];
+            spans.insert(
+                spec.kind,
+                SensorSpan {
+                    samples: t.len() as u64,
+                    first_ns: t[0],
+                    last_ns: t[t.len() - 1],
+                },
+            );
+            let period = if spec.kind == SensorKind::Imu {
+                period_ns(spec.nominal_rate_hz)
+            } else {
+                NS_PER_S
+            };
+            end_ns = end_ns.max(t[t.len() - 1] + period);
+        }
+        if let Some(class) = labels.get(&index) {
+            label_list.push(LabelInterval {
+                recording: s.id.clone(),
+                start_ns: 0,
+                end_ns,
+                class: class.clone(),
+            });
+            classes.insert(class.clone());
+        }
+        recordings.push(Recording {
+            id: s.id.clone(),
+            sources: d.sources,
+            start_ns: 0,
+            end_ns,
+            sensors: spans,
+        });
+    }
+    let manifest = Manifest {
+        format: FORMAT_NAME.into(),
+        format_version: FORMAT_VERSION,
+        name: opts.name.clone(),
+        version: opts.version.clone(),
+        classes: classes.into_iter().collect(),
+        sensors,
+        recordings,
+        labels: label_list,
+        shards: Vec::new(),
+        import: ImportInfo {
+            format: FORMAT.into(),
+            tool_version: env!("CARGO_PKG_VERSION").into(),
+            skipped: Vec::new(),
+            topics: Vec::new(),
+        },
+        content_hash: String::new(),
+    };
+    Ok(Imported { manifest, tables })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use npyz::WriterBuilder;
+
+    #[test]
+    fn names() {
+        assert_eq!(
+            parse_name("0000042_img.JPG"),
+            Some(("0000042", Modality::Image))
+        );
+        assert_eq!(
+            parse_name("0000042_spec.npy"),
+            Some(("0000042", Modality::Spectrum))
+        );
+        assert_eq!(
+            parse_name("0000042_imu.npy"),
+            Some(("0000042", Modality::Imu))
+        );
+        assert_eq!(parse_name("0000042_imu.jpg"), None);
+        assert_eq!(parse_name("x000042_imu.npy"), None);
+        assert_eq!(parse_name("labels.csv"), None);
+    }
+
+    #[test]
+    fn npy_f64_and_fortran_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.npy");
+        // [[1, 2, 3], [4, 5, 6]] as float64 in Fortran order: stored 1 4 2 5 3 6.
+        let file = std::fs::File::create(&path).unwrap();
+        let mut w = npyz::WriteOptions::<f64>::new()
+            .default_dtype()
+            .shape(&[2, 3])
+            .order(npyz::Order::Fortran)
+            .writer(file)
+            .begin_nd()
+            .unwrap();
+        w.extend([1.0, 4.0, 2.0, 5.0, 3.0, 6.0]).unwrap();
+        w.finish().unwrap();
+        let (shape, values) = read_npy_f32(&path).unwrap();
+        assert_eq!(shape, [2, 3]);
+        assert_eq!(values, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+
+        write_npy_f32(&path, &[3], &[0.5, -1.0, 2.0]).unwrap();
+        assert_eq!(
+            read_npy_f32(&path).unwrap(),
+            (vec![3], vec![0.5, -1.0, 2.0])
+        );
+
+        let file = std::fs::File::create(&path).unwrap();
+        let mut w = npyz::WriteOptions::<i32>::new()
+            .default_dtype()
+            .shape(&[2])
+            .writer(file)
+            .begin_nd()
+            .unwrap();
+        w.extend([1, 2]).unwrap();
+        w.finish().unwrap();
+        let e = read_npy_f32(&path).unwrap_err().to_string();
+        assert!(e.contains("expected float32 or float64"), "{e}");
+
+        std::fs::write(&path, b"not numpy").unwrap();
+        let e = read_npy_f32(&path).unwrap_err().to_string();
+        assert!(e.contains("a.npy") && e.contains("not a .npy file"), "{e}");
+    }
+}

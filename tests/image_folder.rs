@@ -1,0 +1,266 @@
+//! `image-folder` importer: the scikit-image textures (flat layout, one class per file),
+//! whole and tiled 4×4, written and reopened; class-folder layout and bad input.
+
+use std::path::Path;
+
+use terrabench_dataset::importers::image_folder::{
+    decode_luma8, import_image_folder, ImageFolderOptions, Layout, Tiling, TILE_PERIOD_NS,
+};
+use terrabench_dataset::{write_dataset, Dataset, Error, NoProgress, SensorKind};
+use terrabench_e2e::shared_data;
+
+fn opts(tiles: Option<Tiling>, layout: Layout) -> ImageFolderOptions {
+    ImageFolderOptions {
+        name: "textures".into(),
+        version: "1".into(),
+        tiles,
+        layout,
+    }
+}
+
+fn import_and_open(src: &Path, out: &Path, o: &ImageFolderOptions) -> Dataset {
+    let imported = import_image_folder(src, o, &NoProgress).unwrap();
+    write_dataset(out, false, imported.manifest, &imported.tables).unwrap();
+    Dataset::open(out).unwrap()
+}
+
+#[test]
+fn skimage_textures_whole_and_tiled() {
+    let Some(src) = shared_data("textures/skimage") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+
+    // Whole images: the original bytes, unchanged.
+    let whole = import_and_open(&src, &tmp.path().join("whole"), &opts(None, Layout::Auto));
+    let m = &whole.manifest;
+    assert_eq!(m.classes, ["brick", "grass", "gravel"]);
+    let ids: Vec<&str> = m.recordings.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(ids, ["brick", "grass", "gravel"]);
+    assert_eq!(m.import.format, "image-folder");
+    let spec = m.sensor(SensorKind::Image).unwrap();
+    assert!(spec.images && spec.channels.is_empty());
+    assert_eq!(spec.nominal_rate_hz, 1.0);
+    let t = whole.table(SensorKind::Image).unwrap();
+    assert_eq!(t.len(), 3);
+    let img = t.images.as_ref().unwrap();
+    for (r, rec) in m.recordings.iter().enumerate() {
+        let original = std::fs::read(src.join(format!("{}.png", rec.id))).unwrap();
+        assert_eq!(img.data(r), &original[..], "{} stored unchanged", rec.id);
+        assert_eq!((img.width[r], img.height[r]), (512, 512));
+        assert_eq!(img.format[r], "png");
+        assert_eq!(t.t_ns[r], 0);
+        assert_eq!((rec.start_ns, rec.end_ns), (0, TILE_PERIOD_NS));
+        assert_eq!(rec.sources[0].path, format!("{}.png", rec.id));
+    }
+    assert_eq!(m.labels.len(), 3);
+    assert!(m.labels.iter().all(|l| l.class == l.recording));
+
+    // Tiled 4×4: 16 PNG tiles of 128×128 per image, t = k s, pixels equal the crops.
+    let tiled = import_and_open(
+        &src,
+        &tmp.path().join("tiled"),
+        &opts(Some(Tiling::Grid { cols: 4, rows: 4 }), Layout::Flat),
+    );
+    let tt = tiled.table(SensorKind::Image).unwrap();
+    assert_eq!(tt.len(), 3 * 16);
+    let timg = tt.images.as_ref().unwrap();
+    for (r, rec) in tiled.manifest.recordings.iter().enumerate() {
+        let rows = tt.rows_of(&rec.id).unwrap();
+        assert_eq!(rows.len(), 16);
+        assert_eq!(rec.sensors[&SensorKind::Image].samples, 16);
+        assert_eq!(rec.end_ns, 16 * TILE_PERIOD_NS);
+        let (w, h, full) = decode_luma8(img.data(r)).unwrap();
+        assert_eq!((w, h), (512, 512));
+        for (k, row) in rows.enumerate() {
+            assert_eq!(tt.t_ns[row], k as i64 * TILE_PERIOD_NS);
+            assert_eq!((timg.width[row], timg.height[row]), (128, 128));
+            assert_eq!(timg.format[row], "png");
+            let (tw, th, px) = decode_luma8(timg.data(row)).unwrap();
+            assert_eq!((tw, th), (128, 128), "decoded tile size");
+            let (c0, r0) = ((k % 4) * 128, (k / 4) * 128);
+            for y in 0..128 {
+                let src_row = &full[(r0 + y) * 512 + c0..(r0 + y) * 512 + c0 + 128];
+                assert_eq!(&px[y * 128..(y + 1) * 128], src_row, "tile {k} row {y}");
+            }
+        }
+    }
+    // Same tiles by tile size.
+    let by_size = import_image_folder(
+        &src,
+        &opts(
+            Some(Tiling::Size {
+                width: 128,
+                height: 128,
+            }),
+            Layout::Auto,
+        ),
+        &NoProgress,
+    )
+    .unwrap();
+    assert_eq!(by_size.tables[0].images, tt.images);
+}
+
+fn tiny_png(path: &Path, w: u32, h: u32) {
+    std::fs::write(path, encode_gray_png(w, h)).unwrap();
+}
+
+/// A minimal valid grayscale PNG (stored zlib blocks, no compression).
+fn encode_gray_png(w: u32, h: u32) -> Vec<u8> {
+    fn crc32(data: &[u8]) -> u32 {
+        let mut c = 0xffff_ffffu32;
+        for &b in data {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+    fn chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
+        out.extend((data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        out.extend_from_slice(&body);
+        out.extend(crc32(&body).to_be_bytes());
+    }
+    let mut raw = Vec::new();
+    for y in 0..h {
+        raw.push(0u8);
+        raw.extend((0..w).map(|x| ((x + y) % 256) as u8));
+    }
+    let (mut a, mut b) = (1u32, 0u32);
+    for &v in &raw {
+        a = (a + v as u32) % 65521;
+        b = (b + a) % 65521;
+    }
+    let mut z = vec![0x78, 0x01];
+    let blocks: Vec<&[u8]> = raw.chunks(65535).collect();
+    for (i, blk) in blocks.iter().enumerate() {
+        z.push(u8::from(i + 1 == blocks.len()));
+        z.extend((blk.len() as u16).to_le_bytes());
+        z.extend((!(blk.len() as u16)).to_le_bytes());
+        z.extend_from_slice(blk);
+    }
+    z.extend(((b << 16) | a).to_be_bytes());
+    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = Vec::new();
+    ihdr.extend(w.to_be_bytes());
+    ihdr.extend(h.to_be_bytes());
+    ihdr.extend([8, 0, 0, 0, 0]);
+    chunk(&mut out, b"IHDR", &ihdr);
+    chunk(&mut out, b"IDAT", &z);
+    chunk(&mut out, b"IEND", &[]);
+    out
+}
+
+fn message(e: Error) -> String {
+    e.to_string()
+}
+
+#[test]
+fn class_folders_and_bad_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("src");
+    for (class, files) in [
+        ("ASPHALT", ["a.png", "b.PNG"]),
+        ("GRASS", ["a.png", "c.png"]),
+    ] {
+        std::fs::create_dir_all(src.join(class)).unwrap();
+        for f in files {
+            tiny_png(&src.join(class).join(f), 12, 9);
+        }
+    }
+    std::fs::write(src.join("GRASS").join("notes.txt"), "ignored").unwrap();
+    let ds = import_and_open(&src, &tmp.path().join("out"), &opts(None, Layout::Auto));
+    assert_eq!(ds.manifest.classes, ["ASPHALT", "GRASS"]);
+    let ids: Vec<&str> = ds
+        .manifest
+        .recordings
+        .iter()
+        .map(|r| r.id.as_str())
+        .collect();
+    assert_eq!(ids, ["ASPHALT/a", "ASPHALT/b", "GRASS/a", "GRASS/c"]);
+    let (w, h, px) = decode_luma8(ds.tables[0].images.as_ref().unwrap().data(0)).unwrap();
+    assert_eq!((w, h, px[13]), (12, 9, 2));
+
+    // 12×9 cut into 5×2 tiles: 2×4 pixels each, remainders dropped.
+    let tiled = import_image_folder(
+        &src,
+        &opts(Some(Tiling::Grid { cols: 5, rows: 2 }), Layout::Classes),
+        &NoProgress,
+    )
+    .unwrap();
+    let img = tiled.tables[0].images.as_ref().unwrap();
+    assert_eq!(img.width.len(), 4 * 10);
+    assert!(img.width.iter().all(|&w| w == 2) && img.height.iter().all(|&h| h == 4));
+
+    // Image smaller than the tile grid.
+    let e = message(
+        import_image_folder(
+            &src,
+            &opts(Some(Tiling::Grid { cols: 13, rows: 2 }), Layout::Auto),
+            &NoProgress,
+        )
+        .unwrap_err(),
+    );
+    assert!(e.contains("smaller than the tile grid 13×2"), "{e}");
+    assert!(e.contains("ASPHALT/a.png"), "{e}");
+
+    // Corrupt image: random bytes named .png.
+    let bad = src.join("GRASS").join("z.png");
+    std::fs::write(
+        &bad,
+        (0..999u32)
+            .map(|i| (i * 7919 % 251) as u8)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    assert!(
+        e.contains("GRASS/z.png") && e.contains("not a PNG or JPEG"),
+        "{e}"
+    );
+    // A truncated PNG (valid header, missing data).
+    let mut trunc = encode_gray_png(12, 9);
+    trunc.truncate(40);
+    std::fs::write(&bad, trunc).unwrap();
+    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    assert!(
+        e.contains("GRASS/z.png") && e.contains("corrupt png image"),
+        "{e}"
+    );
+    std::fs::remove_file(&bad).unwrap();
+
+    // Empty class folder.
+    std::fs::create_dir(src.join("SAND")).unwrap();
+    std::fs::write(src.join("SAND").join("readme.md"), "x").unwrap();
+    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    assert!(e.contains("SAND") && e.contains("holds no image"), "{e}");
+    std::fs::remove_dir_all(src.join("SAND")).unwrap();
+
+    // Images next to class folders: ambiguous under auto-detection.
+    tiny_png(&src.join("loose.png"), 4, 4);
+    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    assert!(e.contains("both images"), "{e}");
+    // Explicit flat layout takes only the loose file.
+    let flat = import_image_folder(&src, &opts(None, Layout::Flat), &NoProgress).unwrap();
+    assert_eq!(flat.manifest.classes, ["loose"]);
+
+    // Same stem twice in one class.
+    std::fs::remove_file(src.join("loose.png")).unwrap();
+    tiny_png(&src.join("GRASS").join("a.jpg"), 4, 4);
+    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    assert!(e.contains("GRASS/a"), "{e}");
+
+    // Empty source folder.
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let e =
+        message(import_image_folder(&empty, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    assert!(e.contains("no images found"), "{e}");
+}

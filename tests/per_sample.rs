@@ -1,0 +1,295 @@
+//! `per-sample` importer (paper 004's layout): a generated folder of `NNNNNNN_img.png`,
+//! `NNNNNNN_spec.npy`, `NNNNNNN_imu.npy` and `labels.csv`, written and reopened with the
+//! values round-tripping; and bad input (wrong shapes, missing modality, unknown index).
+
+use std::path::Path;
+
+use terrabench_dataset::importers::image_folder::decode_luma8;
+use terrabench_dataset::importers::per_sample::{
+    import_per_sample, write_npy_f32, PerSampleOptions,
+};
+use terrabench_dataset::{write_dataset, Dataset, NoProgress, SensorKind};
+
+const BANDS: usize = 7;
+const IMU_C: usize = 4;
+
+fn opts() -> PerSampleOptions {
+    PerSampleOptions {
+        name: "p004-mini".into(),
+        version: "1".into(),
+        labels: None,
+        imu_rate_hz: 50.0,
+        imu_channels: None,
+    }
+}
+
+fn spectrum(i: usize) -> Vec<f32> {
+    (0..BANDS).map(|b| i as f32 + b as f32 * 0.125).collect()
+}
+
+/// `t` rows of `IMU_C` channels, row-major.
+fn imu(i: usize, t: usize) -> Vec<f32> {
+    (0..t * IMU_C)
+        .map(|k| (i * 1000 + k) as f32 * 0.5 - 3.0)
+        .collect()
+}
+
+/// A grayscale PNG, stored (uncompressed) zlib blocks.
+fn png(w: u32, h: u32, seed: u8) -> Vec<u8> {
+    fn crc32(data: &[u8]) -> u32 {
+        let mut c = 0xffff_ffffu32;
+        for &b in data {
+            c ^= b as u32;
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+    fn chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
+        out.extend((data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        out.extend_from_slice(&body);
+        out.extend(crc32(&body).to_be_bytes());
+    }
+    let mut raw = Vec::new();
+    for y in 0..h {
+        raw.push(0u8);
+        raw.extend((0..w).map(|x| (x + y) as u8 ^ seed));
+    }
+    let (mut a, mut b) = (1u32, 0u32);
+    for &v in &raw {
+        a = (a + v as u32) % 65521;
+        b = (b + a) % 65521;
+    }
+    let mut z = vec![0x78, 0x01, 1];
+    z.extend((raw.len() as u16).to_le_bytes());
+    z.extend((!(raw.len() as u16)).to_le_bytes());
+    z.extend_from_slice(&raw);
+    z.extend(((b << 16) | a).to_be_bytes());
+    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = Vec::new();
+    ihdr.extend(w.to_be_bytes());
+    ihdr.extend(h.to_be_bytes());
+    ihdr.extend([8, 0, 0, 0, 0]);
+    chunk(&mut out, b"IHDR", &ihdr);
+    chunk(&mut out, b"IDAT", &z);
+    chunk(&mut out, b"IEND", &[]);
+    out
+}
+
+/// Indexes 1..=n with IMU blocks of `10 + i` rows; labels for all but the last.
+fn make_folder(dir: &Path, n: usize) {
+    std::fs::create_dir_all(dir).unwrap();
+    let mut csv = String::from("index,label\n");
+    for i in 1..=n {
+        let id = format!("{i:07}");
+        std::fs::write(dir.join(format!("{id}_img.png")), png(8, 6, i as u8)).unwrap();
+        write_npy_f32(
+            &dir.join(format!("{id}_spec.npy")),
+            &[BANDS as u64],
+            &spectrum(i),
+        )
+        .unwrap();
+        let t = 10 + i;
+        write_npy_f32(
+            &dir.join(format!("{id}_imu.npy")),
+            &[t as u64, IMU_C as u64],
+            &imu(i, t),
+        )
+        .unwrap();
+        if i < n {
+            csv += &format!("{id},{}\n", if i % 2 == 0 { "grass" } else { "asphalt" });
+        }
+    }
+    std::fs::write(dir.join("labels.csv"), csv).unwrap();
+    std::fs::write(dir.join("README.txt"), "ignored").unwrap();
+}
+
+#[test]
+fn generated_folder_round_trips() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("src");
+    make_folder(&src, 4);
+    let imported = import_per_sample(&src, &opts(), &NoProgress).unwrap();
+    let out = tmp.path().join("ds");
+    write_dataset(&out, false, imported.manifest, &imported.tables).unwrap();
+    let ds = Dataset::open(&out).unwrap();
+    let m = &ds.manifest;
+    assert_eq!(m.import.format, "per-sample");
+    assert_eq!(m.classes, ["asphalt", "grass"]);
+    let ids: Vec<&str> = m.recordings.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(ids, ["0000001", "0000002", "0000003", "0000004"]);
+    // Index 4 is not in the CSV: unlabelled.
+    assert_eq!(m.labels.len(), 3);
+    assert!(m.labels.iter().all(|l| l.recording != "0000004"));
+    let kinds: Vec<SensorKind> = m.sensors.iter().map(|s| s.kind).collect();
+    assert_eq!(
+        kinds,
+        [SensorKind::Imu, SensorKind::Spectrum, SensorKind::Image]
+    );
+    assert_eq!(m.sensor(SensorKind::Imu).unwrap().nominal_rate_hz, 50.0);
+    assert_eq!(m.sensor(SensorKind::Imu).unwrap().channels.len(), IMU_C);
+    assert_eq!(
+        m.sensor(SensorKind::Spectrum).unwrap().lists[0].width,
+        BANDS
+    );
+    assert!(m.sensor(SensorKind::Image).unwrap().images);
+
+    let imu_t = ds.table(SensorKind::Imu).unwrap();
+    let spec_t = ds.table(SensorKind::Spectrum).unwrap();
+    let img_t = ds.table(SensorKind::Image).unwrap();
+    for (r, rec) in m.recordings.iter().enumerate() {
+        let i = r + 1;
+        assert_eq!(rec.sources.len(), 3);
+        // Spectrum: one sample at t = 0, values exact.
+        let rows = spec_t.rows_of(&rec.id).unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(spec_t.t_ns[rows.start], 0);
+        assert_eq!(spec_t.lists[0].row(rows.start), &spectrum(i)[..]);
+        // Image: one sample at t = 0, the file's bytes unchanged.
+        let rows = img_t.rows_of(&rec.id).unwrap();
+        assert_eq!(rows.len(), 1);
+        assert_eq!(img_t.t_ns[rows.start], 0);
+        let img = img_t.images.as_ref().unwrap();
+        let original = std::fs::read(src.join(format!("{}_img.png", rec.id))).unwrap();
+        assert_eq!(img.data(rows.start), &original[..]);
+        assert_eq!((img.width[rows.start], img.height[rows.start]), (8, 6));
+        assert_eq!(decode_luma8(img.data(rows.start)).unwrap().0, 8);
+        // IMU: 10 + i rows at k / 50 Hz, channels exact.
+        let rows = imu_t.rows_of(&rec.id).unwrap();
+        let t = 10 + i;
+        assert_eq!(rows.len(), t);
+        let want = imu(i, t);
+        for (k, row) in rows.clone().enumerate() {
+            assert_eq!(imu_t.t_ns[row], k as i64 * 20_000_000);
+            for c in 0..IMU_C {
+                assert_eq!(imu_t.channels[c][row], want[k * IMU_C + c]);
+            }
+        }
+        // Span: the IMU block (t / 50 s) or the 1 s convention of single samples.
+        let imu_end = t as i64 * 20_000_000;
+        assert_eq!(rec.end_ns, imu_end.max(1_000_000_000));
+        if let Some(l) = m.labels.iter().find(|l| l.recording == rec.id) {
+            assert_eq!((l.start_ns, l.end_ns), (0, rec.end_ns));
+        }
+    }
+}
+
+fn import_err(src: &Path, o: &PerSampleOptions) -> String {
+    import_per_sample(src, o, &NoProgress)
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn bad_input_names_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("src");
+
+    // 2-D spectrum.
+    make_folder(&src, 3);
+    write_npy_f32(
+        &src.join("0000002_spec.npy"),
+        &[1, BANDS as u64],
+        &spectrum(2),
+    )
+    .unwrap();
+    let e = import_err(&src, &opts());
+    assert!(e.contains("0000002_spec.npy") && e.contains("1-D"), "{e}");
+
+    // Spectrum with another band count.
+    write_npy_f32(&src.join("0000002_spec.npy"), &[3], &[1.0, 2.0, 3.0]).unwrap();
+    let e = import_err(&src, &opts());
+    assert!(
+        e.contains("0000002_spec.npy") && e.contains("3 spectral bands"),
+        "{e}"
+    );
+    make_folder(&src, 3);
+
+    // IMU with a different channel count; 1-D IMU.
+    write_npy_f32(&src.join("0000003_imu.npy"), &[2, 3], &[0.0; 6]).unwrap();
+    let e = import_err(&src, &opts());
+    assert!(
+        e.contains("0000003_imu.npy") && e.contains("3 IMU channels"),
+        "{e}"
+    );
+    write_npy_f32(&src.join("0000003_imu.npy"), &[6], &[0.0; 6]).unwrap();
+    let e = import_err(&src, &opts());
+    assert!(e.contains("0000003_imu.npy") && e.contains("2-D"), "{e}");
+    make_folder(&src, 3);
+
+    // Wrong number of channel names.
+    let mut o = opts();
+    o.imu_channels = Some(vec!["wx".into()]);
+    let e = import_err(&src, &o);
+    assert!(e.contains("channel names"), "{e}");
+
+    // Not a .npy file at all; a corrupt image.
+    std::fs::write(src.join("0000001_imu.npy"), b"garbage").unwrap();
+    let e = import_err(&src, &opts());
+    assert!(
+        e.contains("0000001_imu.npy") && e.contains("not a .npy"),
+        "{e}"
+    );
+    make_folder(&src, 3);
+    std::fs::write(src.join("0000001_img.png"), [7u8; 64]).unwrap();
+    let e = import_err(&src, &opts());
+    assert!(e.contains("0000001_img.png"), "{e}");
+    make_folder(&src, 3);
+
+    // Missing modality file for an index.
+    std::fs::remove_file(src.join("0000002_imu.npy")).unwrap();
+    let e = import_err(&src, &opts());
+    assert!(
+        e.contains("0000002_imu.npy") && e.contains("missing"),
+        "{e}"
+    );
+    make_folder(&src, 3);
+
+    // Label CSV naming an unknown index (line 3), bad header, duplicate.
+    std::fs::write(
+        src.join("labels.csv"),
+        "index,label\n0000001,grass\n0000009,sand\n",
+    )
+    .unwrap();
+    let e = import_err(&src, &opts());
+    assert!(e.contains("labels.csv:3") && e.contains("0000009"), "{e}");
+    std::fs::write(src.join("labels.csv"), "id,terrain\n").unwrap();
+    let e = import_err(&src, &opts());
+    assert!(
+        e.contains("labels.csv:1") && e.contains("index,label"),
+        "{e}"
+    );
+    std::fs::write(
+        src.join("labels.csv"),
+        "index,label\n1,grass\n0000001,sand\n",
+    )
+    .unwrap();
+    let e = import_err(&src, &opts());
+    assert!(e.contains("labels.csv:3") && e.contains("twice"), "{e}");
+
+    // Missing label file; explicit label file elsewhere; bad rate.
+    std::fs::remove_file(src.join("labels.csv")).unwrap();
+    let e = import_err(&src, &opts());
+    assert!(e.contains("labels.csv"), "{e}");
+    let elsewhere = tmp.path().join("l.csv");
+    std::fs::write(&elsewhere, "index,label\n2,grass\n").unwrap();
+    let mut o = opts();
+    o.labels = Some(elsewhere);
+    let ok = import_per_sample(&src, &o, &NoProgress).unwrap();
+    assert_eq!(ok.manifest.labels.len(), 1);
+    assert_eq!(ok.manifest.labels[0].recording, "0000002");
+    o.imu_rate_hz = 0.0;
+    assert!(import_err(&src, &o).contains("IMU rate"));
+
+    // An empty folder.
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    assert!(import_err(&empty, &opts()).contains("no per-sample files"));
+}
