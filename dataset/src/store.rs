@@ -130,33 +130,15 @@ pub fn write_dataset(
     mut manifest: Manifest,
     tables: &[SensorTable],
 ) -> Result<Manifest> {
-    check_output(out, force)?;
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !parent.is_dir() {
-        return Err(Error::invalid(
-            &parent,
-            "parent folder of the output does not exist",
-        ));
-    }
-    let file_name = out
-        .file_name()
-        .ok_or_else(|| Error::invalid(out, "output path has no folder name"))?
-        .to_string_lossy()
-        .into_owned();
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{file_name}.tmp-"))
-        .tempdir_in(&parent)
-        .map_err(|e| Error::io(&parent, e))?;
-    let shards_dir = tmp.path().join(SHARDS_DIR);
+    let staging = Staging::new(out, force)?;
+    let tmp = staging.path();
+    let shards_dir = tmp.join(SHARDS_DIR);
     std::fs::create_dir(&shards_dir).map_err(|e| Error::io(&shards_dir, e))?;
 
     manifest.shards.clear();
     for table in tables {
         let rel = format!("{SHARDS_DIR}/{}.parquet", table.kind);
-        let path = tmp.path().join(&rel);
+        let path = tmp.join(&rel);
         let bytes = write_shard(&path, table)?;
         let content = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
         manifest.shards.push(ShardInfo {
@@ -168,43 +150,93 @@ pub fn write_dataset(
         });
     }
     manifest.content_hash = manifest.compute_hash();
-    let manifest_path = tmp.path().join(MANIFEST_FILE);
+    let manifest_path = tmp.join(MANIFEST_FILE);
     write_json_file(&manifest_path, &manifest)?;
 
-    // Temporary folders are created private; a dataset is an ordinary shared folder.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o755))
-            .map_err(|e| Error::io(tmp.path(), e))?;
-    }
-    // Swap into place: move an existing output aside first, delete it only on success.
-    let tmp_path = tmp.keep();
-    let mut trash = None;
-    if out.exists() {
-        let aside = parent.join(format!(".{file_name}.old-{}", std::process::id()));
-        std::fs::rename(out, &aside).map_err(|e| {
-            let _ = std::fs::remove_dir_all(&tmp_path);
-            Error::io(out, e)
-        })?;
-        trash = Some(aside);
-    }
-    if let Err(e) = std::fs::rename(&tmp_path, out) {
-        let _ = std::fs::remove_dir_all(&tmp_path);
-        if let Some(aside) = &trash {
-            let _ = std::fs::rename(aside, out);
-        }
-        return Err(Error::io(out, e));
-    }
-    if let Some(aside) = trash {
-        let removed = if aside.is_dir() {
-            std::fs::remove_dir_all(&aside)
-        } else {
-            std::fs::remove_file(&aside)
-        };
-        removed.map_err(|e| Error::io(&aside, e))?;
-    }
+    staging.publish(out)?;
     Ok(manifest)
+}
+
+/// A temporary sibling folder in which an output folder is assembled, then renamed into
+/// place by [`Staging::publish`]: a failure at any point (the `Staging` is dropped)
+/// removes it, so no half-written output ever exists. One home for the atomic-folder
+/// logic of every writer (datasets, synthetic bags).
+pub struct Staging {
+    tmp: tempfile::TempDir,
+    parent: PathBuf,
+    name: String,
+}
+
+impl Staging {
+    /// Refuses an existing `out` unless `force`, and creates `.NAME.tmp-XXXX` next to it.
+    pub fn new(out: &Path, force: bool) -> Result<Staging> {
+        check_output(out, force)?;
+        let parent = match out.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if !parent.is_dir() {
+            return Err(Error::invalid(
+                &parent,
+                "parent folder of the output does not exist",
+            ));
+        }
+        let name = out
+            .file_name()
+            .ok_or_else(|| Error::invalid(out, "output path has no folder name"))?
+            .to_string_lossy()
+            .into_owned();
+        let tmp = tempfile::Builder::new()
+            .prefix(&format!(".{name}.tmp-"))
+            .tempdir_in(&parent)
+            .map_err(|e| Error::io(&parent, e))?;
+        Ok(Staging { tmp, parent, name })
+    }
+
+    /// The folder to write into.
+    pub fn path(&self) -> &Path {
+        self.tmp.path()
+    }
+
+    /// Renames the finished folder to `out`. An existing `out` is moved aside first and
+    /// deleted only once the new folder is in place (restored if the rename fails).
+    pub fn publish(self, out: &Path) -> Result<()> {
+        // Temporary folders are created private; outputs are ordinary shared folders.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::set_permissions(self.tmp.path(), std::fs::Permissions::from_mode(0o755))
+                .map_err(|e| Error::io(self.tmp.path(), e))?;
+        }
+        let tmp_path = self.tmp.keep();
+        let mut trash = None;
+        if out.exists() {
+            let aside = self
+                .parent
+                .join(format!(".{}.old-{}", self.name, std::process::id()));
+            std::fs::rename(out, &aside).map_err(|e| {
+                let _ = std::fs::remove_dir_all(&tmp_path);
+                Error::io(out, e)
+            })?;
+            trash = Some(aside);
+        }
+        if let Err(e) = std::fs::rename(&tmp_path, out) {
+            let _ = std::fs::remove_dir_all(&tmp_path);
+            if let Some(aside) = &trash {
+                let _ = std::fs::rename(aside, out);
+            }
+            return Err(Error::io(out, e));
+        }
+        if let Some(aside) = trash {
+            let removed = if aside.is_dir() {
+                std::fs::remove_dir_all(&aside)
+            } else {
+                std::fs::remove_file(&aside)
+            };
+            removed.map_err(|e| Error::io(&aside, e))?;
+        }
+        Ok(())
+    }
 }
 
 /// Writes `value` as pretty JSON with a trailing newline, via a temporary file renamed

@@ -36,7 +36,7 @@ pub mod writer;
 mod tests;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -46,7 +46,8 @@ pub use terrain::Terrain;
 pub use writer::{RunMessages, TOPIC_IMAGE, TOPIC_IMU, TOPIC_ODOM, TOPIC_SPECTRUM, TOPIC_WHEELS};
 
 use crate::splits::rng::tag;
-use crate::{check_output, Error, Progress, Result};
+use crate::store::Staging;
+use crate::{Error, Progress, Result};
 use random::Rng;
 use terrain::SegmentGround;
 
@@ -283,26 +284,7 @@ pub fn generate(
     force: bool,
     progress: &dyn Progress,
 ) -> Result<SynthSummary> {
-    check_output(out, force)?;
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !parent.is_dir() {
-        return Err(Error::invalid(
-            &parent,
-            "parent folder of the output does not exist",
-        ));
-    }
-    let name = out
-        .file_name()
-        .ok_or_else(|| Error::invalid(out, "output path has no folder name"))?
-        .to_string_lossy()
-        .into_owned();
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}.tmp-"))
-        .tempdir_in(&parent)
-        .map_err(|e| Error::io(&parent, e))?;
+    let staging = Staging::new(out, force)?;
 
     let plans = presets::plan(preset, seed);
     progress.start(plans.len() as u64, "synth");
@@ -311,7 +293,7 @@ pub fn generate(
         .map(|plan| {
             let rec = simulate(plan, seed);
             let bag = format!("{}.mcap", plan.id);
-            let bytes = writer::write_mcap(&tmp.path().join(&bag), &rec.messages)?;
+            let bytes = writer::write_mcap(&staging.path().join(&bag), &rec.messages)?;
             progress.inc(1);
             Ok(summarize(&rec, bag, bytes))
         })
@@ -327,9 +309,9 @@ pub fn generate(
             ));
         }
     }
-    let labels = tmp.path().join(LABELS_FILE);
+    let labels = staging.path().join(LABELS_FILE);
     std::fs::write(&labels, csv).map_err(|e| Error::io(&labels, e))?;
-    swap_into_place(tmp, &parent, &name, out)?;
+    staging.publish(out)?;
     Ok(SynthSummary {
         preset,
         seed,
@@ -339,41 +321,4 @@ pub fn generate(
             .collect(),
         runs,
     })
-}
-
-/// Renames the finished temporary folder to `out`, moving an existing `out` aside first
-/// and deleting it only once the new folder is in place (as `store::write_dataset`).
-fn swap_into_place(tmp: tempfile::TempDir, parent: &Path, name: &str, out: &Path) -> Result<()> {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o755))
-            .map_err(|e| Error::io(tmp.path(), e))?;
-    }
-    let tmp_path = tmp.keep();
-    let mut trash = None;
-    if out.exists() {
-        let aside = parent.join(format!(".{name}.old-{}", std::process::id()));
-        std::fs::rename(out, &aside).map_err(|e| {
-            let _ = std::fs::remove_dir_all(&tmp_path);
-            Error::io(out, e)
-        })?;
-        trash = Some(aside);
-    }
-    if let Err(e) = std::fs::rename(&tmp_path, out) {
-        let _ = std::fs::remove_dir_all(&tmp_path);
-        if let Some(aside) = &trash {
-            let _ = std::fs::rename(aside, out);
-        }
-        return Err(Error::io(out, e));
-    }
-    if let Some(aside) = trash {
-        let removed = if aside.is_dir() {
-            std::fs::remove_dir_all(&aside)
-        } else {
-            std::fs::remove_file(&aside)
-        };
-        removed.map_err(|e| Error::io(&aside, e))?;
-    }
-    Ok(())
 }
