@@ -277,7 +277,45 @@ pub struct Manifest {
     pub content_hash: String,
 }
 
+impl ImportInfo {
+    /// Provenance of an import by `format` with this terrabench version.
+    pub fn new(format: impl Into<String>, skipped: Vec<Skipped>, topics: Vec<TopicInfo>) -> Self {
+        ImportInfo {
+            format: format.into(),
+            tool_version: env!("CARGO_PKG_VERSION").into(),
+            skipped,
+            topics,
+        }
+    }
+}
+
 impl Manifest {
+    /// A manifest as an importer produces it: current format and version, no shards and
+    /// no content hash yet (both filled in by [`crate::write_dataset`]).
+    pub fn draft(
+        name: String,
+        version: String,
+        classes: Vec<String>,
+        sensors: Vec<SensorSpec>,
+        recordings: Vec<Recording>,
+        labels: Vec<LabelInterval>,
+        import: ImportInfo,
+    ) -> Self {
+        Manifest {
+            format: FORMAT_NAME.into(),
+            format_version: FORMAT_VERSION,
+            name,
+            version,
+            classes,
+            sensors,
+            recordings,
+            labels,
+            shards: Vec::new(),
+            import,
+            content_hash: String::new(),
+        }
+    }
+
     /// The hash over every field but `content_hash` itself: SHA-256 of the compact JSON
     /// serialization of the manifest with `content_hash` set to the empty string. As the
     /// manifest lists every shard's SHA-256, this pins the data too.

@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{
     Channel, ImportInfo, LabelInterval, Manifest, Recording, SensorKind, SensorSpan, SensorSpec,
-    Skipped, SourceFile, FORMAT_NAME, FORMAT_VERSION,
+    Skipped, SourceFile,
 };
 use crate::progress::Progress;
 use crate::shards::{RecordingRows, SensorTable};
@@ -213,24 +213,15 @@ pub fn import_csv_runs(
         });
     }
     skipped.sort_by(|a, b| a.path.cmp(&b.path));
-    let manifest = Manifest {
-        format: FORMAT_NAME.into(),
-        format_version: FORMAT_VERSION,
-        name: opts.name.clone(),
-        version: opts.version.clone(),
+    let manifest = Manifest::draft(
+        opts.name.clone(),
+        opts.version.clone(),
         classes,
         sensors,
         recordings,
         labels,
-        shards: Vec::new(),
-        import: ImportInfo {
-            format: FORMAT.into(),
-            tool_version: env!("CARGO_PKG_VERSION").into(),
-            skipped,
-            topics: Vec::new(),
-        },
-        content_hash: String::new(),
-    };
+        ImportInfo::new(FORMAT, skipped, Vec::new()),
+    );
     Ok(Imported { manifest, tables })
 }
 

@@ -38,7 +38,6 @@ use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{
     ImportInfo, LabelInterval, Manifest, Recording, SensorKind, SensorSpan, SensorSpec, SourceFile,
-    FORMAT_NAME, FORMAT_VERSION,
 };
 use crate::progress::Progress;
 use crate::shards::{ImageColumn, RecordingRows, SensorTable};
@@ -414,24 +413,15 @@ fn assemble(opts: &ImageFolderOptions, found: &[Found], decoded: Vec<Decoded>) -
         classes.insert(f.class.clone());
     }
     table.images = Some(column);
-    let manifest = Manifest {
-        format: FORMAT_NAME.into(),
-        format_version: FORMAT_VERSION,
-        name: opts.name.clone(),
-        version: opts.version.clone(),
-        classes: classes.into_iter().collect(),
-        sensors: vec![spec],
+    let manifest = Manifest::draft(
+        opts.name.clone(),
+        opts.version.clone(),
+        classes.into_iter().collect(),
+        vec![spec],
         recordings,
         labels,
-        shards: Vec::new(),
-        import: ImportInfo {
-            format: FORMAT.into(),
-            tool_version: env!("CARGO_PKG_VERSION").into(),
-            skipped: Vec::new(),
-            topics: Vec::new(),
-        },
-        content_hash: String::new(),
-    };
+        ImportInfo::new(FORMAT, Vec::new(), Vec::new()),
+    );
     Imported {
         manifest,
         tables: vec![table],

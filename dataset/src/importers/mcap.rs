@@ -25,7 +25,7 @@ use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{
     Channel, ImportInfo, LabelInterval, ListSpec, Manifest, Recording, SensorKind, SensorSpan,
-    SensorSpec, SourceFile, TimeSource, TopicInfo, FORMAT_NAME, FORMAT_VERSION,
+    SensorSpec, SourceFile, TimeSource, TopicInfo,
 };
 use crate::progress::Progress;
 use crate::ros2::{self, CompressedImage, Image, Imu, JointState, Odometry, RosMessage, Spectrum};
@@ -794,23 +794,14 @@ fn assemble(
                 .or_insert_with(|| info.clone());
         }
     }
-    let manifest = Manifest {
-        format: FORMAT_NAME.into(),
-        format_version: FORMAT_VERSION,
-        name: opts.name.clone(),
-        version: opts.version.clone(),
-        classes: classes.into_iter().collect(),
+    let manifest = Manifest::draft(
+        opts.name.clone(),
+        opts.version.clone(),
+        classes.into_iter().collect(),
         sensors,
         recordings,
-        labels: label_list,
-        shards: Vec::new(),
-        import: ImportInfo {
-            format: FORMAT.into(),
-            tool_version: env!("CARGO_PKG_VERSION").into(),
-            skipped: Vec::new(),
-            topics: topics.into_values().collect(),
-        },
-        content_hash: String::new(),
-    };
+        label_list,
+        ImportInfo::new(FORMAT, Vec::new(), topics.into_values().collect()),
+    );
     Ok(Imported { manifest, tables })
 }

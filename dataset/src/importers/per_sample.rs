@@ -38,7 +38,7 @@ use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{
     Channel, ImportInfo, LabelInterval, ListSpec, Manifest, Recording, SensorKind, SensorSpan,
-    SensorSpec, SourceFile, FORMAT_NAME, FORMAT_VERSION,
+    SensorSpec, SourceFile,
 };
 use crate::progress::Progress;
 use crate::shards::{ImageColumn, ListColumn, RecordingRows, SensorTable};
@@ -601,24 +601,15 @@ fn assemble(
             sensors: spans,
         });
     }
-    let manifest = Manifest {
-        format: FORMAT_NAME.into(),
-        format_version: FORMAT_VERSION,
-        name: opts.name.clone(),
-        version: opts.version.clone(),
-        classes: classes.into_iter().collect(),
+    let manifest = Manifest::draft(
+        opts.name.clone(),
+        opts.version.clone(),
+        classes.into_iter().collect(),
         sensors,
         recordings,
-        labels: label_list,
-        shards: Vec::new(),
-        import: ImportInfo {
-            format: FORMAT.into(),
-            tool_version: env!("CARGO_PKG_VERSION").into(),
-            skipped: Vec::new(),
-            topics: Vec::new(),
-        },
-        content_hash: String::new(),
-    };
+        label_list,
+        ImportInfo::new(FORMAT, Vec::new(), Vec::new()),
+    );
     Ok(Imported { manifest, tables })
 }
 

@@ -37,7 +37,7 @@ use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{
     ImportInfo, LabelInterval, ListSpec, Manifest, Recording, SensorKind, SensorSpan, SensorSpec,
-    Skipped, SourceFile, FORMAT_NAME, FORMAT_VERSION,
+    Skipped, SourceFile,
 };
 use crate::shards::{ListColumn, RecordingRows, SensorTable};
 use crate::time::period_ns;
@@ -637,24 +637,15 @@ fn assemble(
             )]),
         });
     }
-    let manifest = Manifest {
-        format: FORMAT_NAME.into(),
-        format_version: FORMAT_VERSION,
-        name: name.into(),
-        version: version.into(),
+    let manifest = Manifest::draft(
+        name.into(),
+        version.into(),
         classes,
-        sensors: vec![spec],
+        vec![spec],
         recordings,
         labels,
-        shards: Vec::new(),
-        import: ImportInfo {
-            format: format.into(),
-            tool_version: env!("CARGO_PKG_VERSION").into(),
-            skipped,
-            topics: Vec::new(),
-        },
-        content_hash: String::new(),
-    };
+        ImportInfo::new(format, skipped, Vec::new()),
+    );
     Imported {
         manifest,
         tables: vec![table],
