@@ -33,6 +33,8 @@ pub const DEFAULT_STRIDE_S: f64 = 0.1;
 #[derive(Debug, Serialize)]
 struct FoldResult {
     index: usize,
+    /// Windows the model was fitted on (train, plus validation for models that select
+    /// nothing on it).
     train_windows: usize,
     validation_windows: usize,
     test_windows: usize,
@@ -429,7 +431,7 @@ fn print_text(out: &mut dyn Write, r: &Report) -> Result<()> {
         r.balancing,
         r.features
     )?;
-    writeln!(out, "  fold  train   val  test  accuracy")?;
+    writeln!(out, "  fold    fit   val  test  accuracy   (fit = windows fitted on; classical models fit on train + val)")?;
     for f in &r.folds {
         writeln!(
             out,
