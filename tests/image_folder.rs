@@ -102,60 +102,7 @@ fn skimage_textures_whole_and_tiled() {
 }
 
 fn tiny_png(path: &Path, w: u32, h: u32) {
-    std::fs::write(path, encode_gray_png(w, h)).unwrap();
-}
-
-/// A minimal valid grayscale PNG (stored zlib blocks, no compression).
-fn encode_gray_png(w: u32, h: u32) -> Vec<u8> {
-    fn crc32(data: &[u8]) -> u32 {
-        let mut c = 0xffff_ffffu32;
-        for &b in data {
-            c ^= b as u32;
-            for _ in 0..8 {
-                c = if c & 1 != 0 {
-                    0xedb8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-            }
-        }
-        !c
-    }
-    fn chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
-        out.extend((data.len() as u32).to_be_bytes());
-        let mut body = kind.to_vec();
-        body.extend_from_slice(data);
-        out.extend_from_slice(&body);
-        out.extend(crc32(&body).to_be_bytes());
-    }
-    let mut raw = Vec::new();
-    for y in 0..h {
-        raw.push(0u8);
-        raw.extend((0..w).map(|x| ((x + y) % 256) as u8));
-    }
-    let (mut a, mut b) = (1u32, 0u32);
-    for &v in &raw {
-        a = (a + v as u32) % 65521;
-        b = (b + a) % 65521;
-    }
-    let mut z = vec![0x78, 0x01];
-    let blocks: Vec<&[u8]> = raw.chunks(65535).collect();
-    for (i, blk) in blocks.iter().enumerate() {
-        z.push(u8::from(i + 1 == blocks.len()));
-        z.extend((blk.len() as u16).to_le_bytes());
-        z.extend((!(blk.len() as u16)).to_le_bytes());
-        z.extend_from_slice(blk);
-    }
-    z.extend(((b << 16) | a).to_be_bytes());
-    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
-    let mut ihdr = Vec::new();
-    ihdr.extend(w.to_be_bytes());
-    ihdr.extend(h.to_be_bytes());
-    ihdr.extend([8, 0, 0, 0, 0]);
-    chunk(&mut out, b"IHDR", &ihdr);
-    chunk(&mut out, b"IDAT", &z);
-    chunk(&mut out, b"IEND", &[]);
-    out
+    std::fs::write(path, terrabench_e2e::gray_png(w, h, 0)).unwrap();
 }
 
 fn message(e: Error) -> String {
@@ -226,7 +173,7 @@ fn class_folders_and_bad_input() {
         "{e}"
     );
     // A truncated PNG (valid header, missing data).
-    let mut trunc = encode_gray_png(12, 9);
+    let mut trunc = terrabench_e2e::gray_png(12, 9, 0);
     trunc.truncate(40);
     std::fs::write(&bad, trunc).unwrap();
     let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());

@@ -34,62 +34,17 @@ fn imu(i: usize, t: usize) -> Vec<f32> {
         .collect()
 }
 
-/// A grayscale PNG, stored (uncompressed) zlib blocks.
-fn png(w: u32, h: u32, seed: u8) -> Vec<u8> {
-    fn crc32(data: &[u8]) -> u32 {
-        let mut c = 0xffff_ffffu32;
-        for &b in data {
-            c ^= b as u32;
-            for _ in 0..8 {
-                c = if c & 1 != 0 {
-                    0xedb8_8320 ^ (c >> 1)
-                } else {
-                    c >> 1
-                };
-            }
-        }
-        !c
-    }
-    fn chunk(out: &mut Vec<u8>, kind: &[u8], data: &[u8]) {
-        out.extend((data.len() as u32).to_be_bytes());
-        let mut body = kind.to_vec();
-        body.extend_from_slice(data);
-        out.extend_from_slice(&body);
-        out.extend(crc32(&body).to_be_bytes());
-    }
-    let mut raw = Vec::new();
-    for y in 0..h {
-        raw.push(0u8);
-        raw.extend((0..w).map(|x| (x + y) as u8 ^ seed));
-    }
-    let (mut a, mut b) = (1u32, 0u32);
-    for &v in &raw {
-        a = (a + v as u32) % 65521;
-        b = (b + a) % 65521;
-    }
-    let mut z = vec![0x78, 0x01, 1];
-    z.extend((raw.len() as u16).to_le_bytes());
-    z.extend((!(raw.len() as u16)).to_le_bytes());
-    z.extend_from_slice(&raw);
-    z.extend(((b << 16) | a).to_be_bytes());
-    let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
-    let mut ihdr = Vec::new();
-    ihdr.extend(w.to_be_bytes());
-    ihdr.extend(h.to_be_bytes());
-    ihdr.extend([8, 0, 0, 0, 0]);
-    chunk(&mut out, b"IHDR", &ihdr);
-    chunk(&mut out, b"IDAT", &z);
-    chunk(&mut out, b"IEND", &[]);
-    out
-}
-
 /// Indexes 1..=n with IMU blocks of `10 + i` rows; labels for all but the last.
 fn make_folder(dir: &Path, n: usize) {
     std::fs::create_dir_all(dir).unwrap();
     let mut csv = String::from("index,label\n");
     for i in 1..=n {
         let id = format!("{i:07}");
-        std::fs::write(dir.join(format!("{id}_img.png")), png(8, 6, i as u8)).unwrap();
+        std::fs::write(
+            dir.join(format!("{id}_img.png")),
+            terrabench_e2e::gray_png(8, 6, i as u8),
+        )
+        .unwrap();
         write_npy_f32(
             &dir.join(format!("{id}_spec.npy")),
             &[BANDS as u64],

@@ -275,3 +275,12 @@ pub fn toy_dataset(
         tables,
     }
 }
+
+/// A small grayscale PNG whose pixels are `(x + y) ^ seed`, for image-importer tests.
+pub fn gray_png(w: u32, h: u32, seed: u8) -> Vec<u8> {
+    let img = image::GrayImage::from_fn(w, h, |x, y| image::Luma([((x + y) as u8) ^ seed]));
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .expect("in-memory PNG encoding");
+    out.into_inner()
+}
