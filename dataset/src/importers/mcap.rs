@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::Deserialize;
 
-use super::{nominal_rate_hz, Imported};
+use super::{nominal_rate_hz, read_sidecar_csv, Imported};
 use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{
@@ -237,34 +237,9 @@ fn read_labels(labels: &Labels, bags: &[(String, PathBuf)]) -> Result<BagLabels>
             }
         }
         Labels::Csv(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-            let mut lines = text.lines().enumerate();
-            let header: Vec<&str> = lines
-                .next()
-                .map(|(_, l)| l.split(',').map(str::trim).collect())
-                .unwrap_or_default();
-            if header != ["bag", "start_s", "end_s", "terrain"] {
-                return Err(Error::parse(
-                    path,
-                    1,
-                    format!("header must be bag,start_s,end_s,terrain, found {header:?}"),
-                ));
-            }
             let known: BTreeSet<&str> = bags.iter().map(|b| b.0.as_str()).collect();
-            for (i, line) in lines {
-                let n = i + 1;
-                if line.trim().is_empty() {
-                    continue;
-                }
-                let f: Vec<&str> = line.split(',').map(str::trim).collect();
-                if f.len() != 4 {
-                    return Err(Error::parse(
-                        path,
-                        n,
-                        format!("expected 4 fields, found {}", f.len()),
-                    ));
-                }
-                if !known.contains(f[0]) {
+            for (n, f) in read_sidecar_csv(path, &["bag", "start_s", "end_s", "terrain"])? {
+                if !known.contains(f[0].as_str()) {
                     return Err(Error::parse(
                         path,
                         n,
@@ -276,7 +251,7 @@ fn read_labels(labels: &Labels, bags: &[(String, PathBuf)]) -> Result<BagLabels>
                         Error::parse(path, n, format!("{what} {s:?} is not a number"))
                     })
                 };
-                let (start, end) = (secs(f[1], "start_s")?, secs(f[2], "end_s")?);
+                let (start, end) = (secs(&f[1], "start_s")?, secs(&f[2], "end_s")?);
                 if end < start {
                     return Err(Error::parse(
                         path,
@@ -287,9 +262,8 @@ fn read_labels(labels: &Labels, bags: &[(String, PathBuf)]) -> Result<BagLabels>
                 if f[3].is_empty() {
                     return Err(Error::parse(path, n, "empty terrain"));
                 }
-                out.entry(f[0].to_string())
-                    .or_default()
-                    .push((start, end, f[3].to_string()));
+                let [bag, _, _, terrain]: [String; 4] = f.try_into().expect("4 fields checked");
+                out.entry(bag).or_default().push((start, end, terrain));
             }
         }
     }

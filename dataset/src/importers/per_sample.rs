@@ -33,7 +33,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use super::image_folder::decode_image;
-use super::Imported;
+use super::{read_sidecar_csv, Imported};
 use crate::error::{Error, Result};
 use crate::hash::sha256_hex;
 use crate::manifest::{
@@ -212,38 +212,8 @@ fn discover(src: &Path) -> Result<BTreeMap<u64, Sample>> {
 
 /// Label per numeric index from the `index,label` CSV.
 fn read_labels(path: &Path, samples: &BTreeMap<u64, Sample>) -> Result<BTreeMap<u64, String>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let mut lines = text.lines().enumerate();
-    let header: Vec<&str> = lines
-        .next()
-        .map(|(_, l)| {
-            l.trim_start_matches('\u{feff}')
-                .split(',')
-                .map(str::trim)
-                .collect()
-        })
-        .unwrap_or_default();
-    if header != LABEL_HEADER {
-        return Err(Error::parse(
-            path,
-            1,
-            format!("header must be index,label, found {header:?}"),
-        ));
-    }
     let mut out = BTreeMap::new();
-    for (i, line) in lines {
-        let n = i + 1;
-        if line.trim().is_empty() {
-            continue;
-        }
-        let f: Vec<&str> = line.split(',').map(str::trim).collect();
-        if f.len() != 2 {
-            return Err(Error::parse(
-                path,
-                n,
-                format!("expected 2 fields, found {}", f.len()),
-            ));
-        }
+    for (n, f) in read_sidecar_csv(path, &LABEL_HEADER)? {
         let index: u64 = f[0]
             .parse()
             .ok()
