@@ -201,9 +201,17 @@ pub struct BenchArgs {
     /// Split file (made by `split` for this dataset).
     #[arg(long)]
     pub split: PathBuf,
-    /// Model preset: svm-paper001, svm-paper000, pnn-paper003, fmm-paper000, hmm-paper000.
+    /// Model preset. Classical: svm-paper001, svm-paper000, pnn-paper003, fmm-paper000,
+    /// hmm-paper000. Neural (burn): cnn-paper001, cnn, lstm-paper001, clstm-paper001,
+    /// mlp-spectral, mlp-imu, image-cnn, fusion-learned, fusion-product.
     #[arg(long)]
     pub model: String,
+    /// Neural presets: replace the preset's maximum number of epochs.
+    #[arg(long)]
+    pub max_epochs: Option<usize>,
+    /// Neural presets: replace the preset's training seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Window length MW in seconds [default: 1.7; for fmm-/hmm-paper000, W = 128 samples
     /// of the highest-rate sensor].
     #[arg(long)]

@@ -1,10 +1,36 @@
 //! Progress bars for the library's [`Progress`] hooks (hidden when stderr is not a
 //! terminal, so logs and tests stay clean).
 
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use terrabench_dataset::Progress;
+use terrabench_models::neural::{EpochReport, Observer};
+
+/// A bar over training epochs showing loss and accuracies, labelled `label` (a fold);
+/// finish it with `finish_and_clear` after the fit.
+pub fn epoch_bar(label: String) -> (ProgressBar, Observer) {
+    let bar = ProgressBar::new(0);
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:18} epoch {pos}/{len} {msg} {elapsed}")
+            .expect("valid template"),
+    );
+    bar.set_prefix(label);
+    let b = bar.clone();
+    let observer: Observer = Arc::new(move |r: &EpochReport| {
+        b.set_length(r.max_epochs as u64);
+        b.set_position(r.epoch as u64);
+        b.set_message(format!(
+            "loss {:.3} acc {:.3} | val loss {:.3} acc {:.3} | lr {:.0e}",
+            r.train_loss,
+            r.train_accuracy,
+            r.validation_loss,
+            r.validation_accuracy,
+            r.learning_rate
+        ));
+    });
+    (bar, observer)
+}
 
 /// A [`Progress`] drawing one indicatif bar per stage on stderr.
 #[derive(Default)]

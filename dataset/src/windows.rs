@@ -277,6 +277,18 @@ impl<'a> SensorWindow<'a> {
         self.table.channels.len()
     }
 
+    /// Row `k` (0-based within the window) of list column `l` (e.g. a spectrum).
+    pub fn list_row(&self, l: usize, k: usize) -> &'a [f32] {
+        self.table.lists[l].row(self.rows.start + k)
+    }
+
+    /// The encoded image (PNG/JPEG bytes) of sample `k` within the window, for image
+    /// sensors.
+    pub fn image(&self, k: usize) -> Option<&'a [u8]> {
+        let table: &'a SensorTable = self.table;
+        table.images.as_ref().map(|im| im.data(self.rows.start + k))
+    }
+
     /// Row range in the sensor's table.
     pub fn rows(&self) -> Range<usize> {
         self.rows.clone()

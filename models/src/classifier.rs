@@ -72,6 +72,17 @@ pub trait Classifier: Send + Sync {
     /// Approximate in-memory size of the fitted parameters in bytes (support vectors,
     /// kernels' training vectors, means and covariances), for the latency/size tables.
     fn size_bytes(&self) -> usize;
+
+    /// Receives a report after every training epoch (progress bars). Only iterative
+    /// trainers (the neural models) call it; the default ignores it.
+    fn observe(&mut self, _observer: crate::neural::Observer) {}
+
+    /// Named alternative predictions (`n × n_classes` probabilities) of a composite model's
+    /// parts: a fusion model's single modalities and every modality subset, the ablation of
+    /// paper 004 Tables I–III, from one fit. Empty for ordinary models.
+    fn variants(&self, _x: &FeatureMatrix) -> Result<Vec<(String, Matrix)>> {
+        Ok(Vec::new())
+    }
 }
 
 /// Serialised form of every model kind (tag `kind`, payload `model`).
@@ -86,6 +97,10 @@ pub(crate) enum SavedModel {
     Fmm(crate::mixture::FmmClassifier),
     #[serde(rename = "hmm")]
     Hmm(crate::mixture::HmmClassifier),
+    #[serde(rename = "neural")]
+    Neural(crate::neural::SavedNeural),
+    #[serde(rename = "fusion")]
+    Fusion(crate::neural::fusion::SavedFusion),
 }
 
 /// Borrowed twin of [`SavedModel`] so saving does not clone.
@@ -100,6 +115,10 @@ pub(crate) enum SavedRef<'a> {
     Fmm(&'a crate::mixture::FmmClassifier),
     #[serde(rename = "hmm")]
     Hmm(&'a crate::mixture::HmmClassifier),
+    #[serde(rename = "neural")]
+    Neural(&'a crate::neural::SavedNeural),
+    #[serde(rename = "fusion")]
+    Fusion(&'a crate::neural::fusion::SavedFusion),
 }
 
 impl SavedRef<'_> {
@@ -115,6 +134,8 @@ pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
         SavedModel::Pnn(m) => Box::new(m),
         SavedModel::Fmm(m) => Box::new(m),
         SavedModel::Hmm(m) => Box::new(m),
+        SavedModel::Neural(m) => Box::new(crate::neural::NeuralClassifier::from_saved(m)?),
+        SavedModel::Fusion(m) => Box::new(crate::neural::fusion::FusionClassifier::from_saved(m)?),
     })
 }
 

@@ -24,6 +24,7 @@ pub mod error;
 pub mod features;
 pub mod matrix;
 pub mod mixture;
+pub mod neural;
 pub mod pnn;
 pub mod presets;
 pub mod rng;

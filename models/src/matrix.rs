@@ -81,7 +81,12 @@ impl Matrix {
     pub fn as_slice(&self) -> &[f32] {
         &self.data
     }
-    /// Consumes the matrix, giving back its data.
+    /// The row-major data, mutable.
+    pub fn as_mut_slice(&mut self) -> &mut [f32] {
+        &mut self.data
+    }
+
+    /// Consumes the matrix, returning its row-major values.
     pub fn into_vec(self) -> Vec<f32> {
         self.data
     }

@@ -16,7 +16,7 @@ use serde::Serialize;
 use terrabench_dataset::splits::{Segment, SplitFile};
 use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 use terrabench_dataset::Dataset;
-use terrabench_models::presets::{preset, preset_features};
+use terrabench_models::presets::{build, is_neural, preset_features, Overrides};
 use terrabench_models::{Classifier, FeatureMatrix};
 
 use crate::cli::{BalancingArg, BenchArgs};
@@ -85,13 +85,28 @@ struct Report {
     fold_accuracy_std: f64,
     folds: Vec<FoldResult>,
     pooled: Metrics,
+    /// A composite model's parts scored on the same test windows (fusion ablation).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    variants: Vec<VariantResult>,
     model_size_bytes: usize,
     latency: Latency,
     timing: Timing,
 }
 
-/// A fold's result, its (truth, decision) pairs and its fitted model.
-type FoldRun = (FoldResult, Vec<(u16, Option<u16>)>, Box<dyn Classifier>);
+/// One named variant of a composite model (a modality subset of a fusion model).
+#[derive(Debug, Serialize)]
+struct VariantResult {
+    name: String,
+    pooled_accuracy: f64,
+    macro_f1: f64,
+    fold_accuracy: Vec<f64>,
+}
+
+/// (truth, decision) pairs.
+type Pairs = Vec<(u16, Option<u16>)>;
+
+/// A fold's result, its pairs, its variants' pairs and its fitted model.
+type FoldRun = (FoldResult, Pairs, Vec<(String, Pairs)>, Box<dyn Classifier>);
 
 /// Which side of a fold a segment is on.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -178,9 +193,10 @@ pub(crate) fn is_unsupervised(preset: &str) -> bool {
 }
 
 /// Whether a preset selects hyper-parameters or stops early on the validation
-/// partitions; the classical presets do not (PNN picks σ by leave-one-partition-out).
-fn uses_validation(_preset: &str) -> bool {
-    false
+/// partitions: the neural ones do; the classical presets do not (PNN picks σ by
+/// leave-one-partition-out).
+fn uses_validation(preset: &str) -> bool {
+    is_neural(preset)
 }
 
 fn rows_merged(a: &[usize], b: &[usize]) -> Vec<usize> {
@@ -204,7 +220,10 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
     }
     let started = Instant::now();
     let kind = preset_features(&args.model)?;
-    preset(&args.model)?;
+    let overrides = Overrides {
+        max_epochs: args.max_epochs,
+        seed: args.seed,
+    };
     let window_s = args.window_s.unwrap_or(DEFAULT_WINDOW_S);
     let stride_s = args.stride_s.unwrap_or(DEFAULT_STRIDE_S);
     let ds = Dataset::open(&args.dataset)?;
@@ -235,91 +254,144 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         bail!("no window of {window_s} s fits in the split's segments");
     }
     let x_all = featurizer.matrix(&set).context("computing features")?;
+    // Fails early on a preset that does not suit the features (shape, block count).
+    build(&args.model, featurizer.blocks(), &overrides)?;
     let y_all: Vec<u16> = set.windows.iter().map(|w| w.class).collect();
     let windows_and_features_s = t.elapsed().as_secs_f64();
 
-    // Folds, in parallel.
+    // Folds: classical ones in parallel; neural ones one after the other (each fit uses
+    // the backend's threads, and fits must not interleave their random draws, see
+    // terrabench_models::neural::train).
     let t = Instant::now();
     let index: HashMap<&Segment, usize> = every.iter().enumerate().map(|(i, s)| (s, i)).collect();
-    let fold_runs: Vec<Result<FoldRun>> = split
-        .folds
-        .par_iter()
-        .map(|fold| -> Result<_> {
-            let mut side = vec![Side::Train; every.len()];
-            for (list, s) in [
-                (&fold.validation, Side::Validation),
-                (&fold.test, Side::Test),
-            ] {
-                for seg in list {
-                    side[index[seg]] = s;
-                }
+    let blocks = featurizer.blocks().to_vec();
+    let run_fold = |fold: &terrabench_dataset::splits::Fold| -> Result<FoldRun> {
+        let mut side = vec![Side::Train; every.len()];
+        for (list, s) in [
+            (&fold.validation, Side::Validation),
+            (&fold.test, Side::Test),
+        ] {
+            for seg in list {
+                side[index[seg]] = s;
             }
-            let rows = |s: Side| -> Vec<usize> {
-                (0..set.len())
-                    .filter(|&i| side[set.windows[i].segment as usize] == s)
-                    .collect()
-            };
-            let (mut tr, va, te) = (rows(Side::Train), rows(Side::Validation), rows(Side::Test));
-            // Classical models select nothing on validation data: they train on the whole
-            // training side (train + validation partitions), as the paper's protocol does.
-            if !uses_validation(&args.model) {
-                tr = rows_merged(&tr, &va);
-            }
-            let labels = |r: &[usize]| r.iter().map(|&i| y_all[i]).collect::<Vec<u16>>();
-            let (x_tr, y_tr) = (gather(&x_all, &tr)?, labels(&tr));
-            let groups: Vec<u32> = tr.iter().map(|&i| set.windows[i].segment).collect();
-            let (x_va, y_va) = (gather(&x_all, &va)?, labels(&va));
-            let (x_te, y_te) = (gather(&x_all, &te)?, labels(&te));
-            // A class with no training window (grouped protocol, a class with fewer
-            // recordings than folds) cannot be learned: the model is fitted on the classes
-            // present and never predicts the absent one, which is noted in the results.
-            let map = ClassMap::new(&y_tr, classes.len());
-            let mut notes = map.absent_notes(classes);
-            let y_tr_local = map.to_local(&y_tr);
-            let y_va_local = map.to_local_known(&y_va);
-            let x_va_known = gather(&x_va, &y_va_local.0)?;
-            let mut model = preset(&args.model)?;
-            let t_fit = Instant::now();
-            let validation = (!y_va_local.0.is_empty()).then_some((&x_va_known, &y_va_local.1[..]));
-            let report = model
-                .fit_grouped(&x_tr, &y_tr_local, &groups, map.len(), validation)
-                .with_context(|| format!("fold {}: fitting {}", fold.index, args.model))?;
-            let fit_s = t_fit.elapsed().as_secs_f64();
-            let t_pred = Instant::now();
-            let pred = model
-                .predict(&x_te)
-                .with_context(|| format!("fold {}: predicting", fold.index))?;
-            let pred = map.to_global(&pred);
-            let predict_s = t_pred.elapsed().as_secs_f64();
-            notes.extend(report.notes);
-            let correct = pred
-                .iter()
-                .zip(&y_te)
-                .filter(|(p, t)| **p == Some(**t))
-                .count();
-            let result = FoldResult {
-                index: fold.index,
-                train_windows: tr.len(),
-                validation_windows: va.len(),
-                test_windows: te.len(),
-                accuracy: correct as f64 / te.len().max(1) as f64,
-                validation_accuracy: report.validation_accuracy,
-                fit_s,
-                predict_s,
-                notes,
-            };
-            Ok((result, y_te.into_iter().zip(pred).collect(), model))
-        })
-        .collect();
+        }
+        let rows = |s: Side| -> Vec<usize> {
+            (0..set.len())
+                .filter(|&i| side[set.windows[i].segment as usize] == s)
+                .collect()
+        };
+        let (mut tr, va, te) = (rows(Side::Train), rows(Side::Validation), rows(Side::Test));
+        // Classical models select nothing on validation data: they train on the whole
+        // training side (train + validation partitions), as the paper's protocol does.
+        if !uses_validation(&args.model) {
+            tr = rows_merged(&tr, &va);
+        }
+        let labels = |r: &[usize]| r.iter().map(|&i| y_all[i]).collect::<Vec<u16>>();
+        let (x_tr, y_tr) = (gather(&x_all, &tr)?, labels(&tr));
+        let groups: Vec<u32> = tr.iter().map(|&i| set.windows[i].segment).collect();
+        let (x_va, y_va) = (gather(&x_all, &va)?, labels(&va));
+        let (x_te, y_te) = (gather(&x_all, &te)?, labels(&te));
+        // A class with no training window (grouped protocol, a class with fewer
+        // recordings than folds) cannot be learned: the model is fitted on the classes
+        // present and never predicts the absent one, which is noted in the results.
+        let map = ClassMap::new(&y_tr, classes.len());
+        let mut notes = map.absent_notes(classes);
+        let y_tr_local = map.to_local(&y_tr);
+        let y_va_local = map.to_local_known(&y_va);
+        let x_va_known = gather(&x_va, &y_va_local.0)?;
+        let mut model = build(&args.model, &blocks, &overrides)?;
+        let bar = is_neural(&args.model).then(|| {
+            let (bar, observer) = crate::progress::epoch_bar(format!("fold {}", fold.index));
+            model.observe(observer);
+            bar
+        });
+        let t_fit = Instant::now();
+        let validation = (!y_va_local.0.is_empty()).then_some((&x_va_known, &y_va_local.1[..]));
+        let report = model
+            .fit_grouped(&x_tr, &y_tr_local, &groups, map.len(), validation)
+            .with_context(|| format!("fold {}: fitting {}", fold.index, args.model))?;
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        let fit_s = t_fit.elapsed().as_secs_f64();
+        let t_pred = Instant::now();
+        let pred = model
+            .predict(&x_te)
+            .with_context(|| format!("fold {}: predicting", fold.index))?;
+        let pred = map.to_global(&pred);
+        let predict_s = t_pred.elapsed().as_secs_f64();
+        let variants = model
+            .variants(&x_te)?
+            .into_iter()
+            .map(|(name, p)| {
+                let pred = map.to_global(&p.argmax_rows());
+                (name, y_te.iter().copied().zip(pred).collect())
+            })
+            .collect();
+        notes.extend(report.notes);
+        let correct = pred
+            .iter()
+            .zip(&y_te)
+            .filter(|(p, t)| **p == Some(**t))
+            .count();
+        let result = FoldResult {
+            index: fold.index,
+            train_windows: tr.len(),
+            validation_windows: va.len(),
+            test_windows: te.len(),
+            accuracy: correct as f64 / te.len().max(1) as f64,
+            validation_accuracy: report.validation_accuracy,
+            fit_s,
+            predict_s,
+            notes,
+        };
+        Ok((
+            result,
+            y_te.into_iter().zip(pred).collect(),
+            variants,
+            model,
+        ))
+    };
+    let fold_runs: Vec<Result<FoldRun>> = if is_neural(&args.model) {
+        split.folds.iter().map(run_fold).collect()
+    } else {
+        split.folds.par_iter().map(run_fold).collect()
+    };
     let mut folds = Vec::new();
     let mut pairs = Vec::new();
     let mut models = Vec::new();
+    let mut variant_pairs: Vec<(String, Pairs, Vec<f64>)> = Vec::new();
     for r in fold_runs {
-        let (f, p, m) = r?;
+        let (f, p, v, m) = r?;
         folds.push(f);
         pairs.extend(p);
         models.push(m);
+        for (name, vp) in v {
+            let acc =
+                vp.iter().filter(|(t, p)| *p == Some(*t)).count() as f64 / vp.len().max(1) as f64;
+            match variant_pairs.iter_mut().find(|e| e.0 == name) {
+                Some(e) => {
+                    e.1.extend(vp);
+                    e.2.push(acc);
+                }
+                None => variant_pairs.push((name, vp, vec![acc])),
+            }
+        }
     }
+    let variants: Vec<VariantResult> = variant_pairs
+        .into_iter()
+        .map(|(name, vp, fold_accuracy)| {
+            let truth: Vec<u16> = vp.iter().map(|p| p.0).collect();
+            let pred: Vec<Option<u16>> = vp.iter().map(|p| p.1).collect();
+            let m = score(classes, &truth, &pred);
+            VariantResult {
+                name,
+                pooled_accuracy: m.accuracy,
+                macro_f1: m.macro_f1,
+                fold_accuracy,
+            }
+        })
+        .collect();
     let folds_s = t.elapsed().as_secs_f64();
     let truth: Vec<u16> = pairs.iter().map(|p| p.0).collect();
     let predicted: Vec<Option<u16>> = pairs.iter().map(|p| p.1).collect();
@@ -364,6 +436,7 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         folds,
         model_size_bytes: models[0].size_bytes(),
         pooled,
+        variants,
         latency,
         timing: Timing {
             load_s,
@@ -431,7 +504,15 @@ fn print_text(out: &mut dyn Write, r: &Report) -> Result<()> {
         r.balancing,
         r.features
     )?;
-    writeln!(out, "  fold    fit   val  test  accuracy   (fit = windows fitted on; classical models fit on train + val)")?;
+    let fitted_on = if uses_validation(&r.model) {
+        "train only; val = early stopping"
+    } else {
+        "classical models fit on train + val"
+    };
+    writeln!(
+        out,
+        "  fold    fit   val  test  accuracy   (fit = windows fitted on: {fitted_on})"
+    )?;
     for f in &r.folds {
         writeln!(
             out,
@@ -462,6 +543,28 @@ fn print_text(out: &mut dyn Write, r: &Report) -> Result<()> {
             "  {:<16} {:>9.3} {:>7.3} {:>6.3} {:>7}",
             c.class, c.precision, c.recall, c.f1, c.support
         )?;
+    }
+    if !r.variants.is_empty() {
+        writeln!(
+            out,
+            "  {:<32} {:>9} {:>9}  per fold",
+            "variant (same test windows)", "accuracy", "macro-F1"
+        )?;
+        for v in &r.variants {
+            let folds: Vec<String> = v
+                .fold_accuracy
+                .iter()
+                .map(|a| format!("{:.1}", 100.0 * a))
+                .collect();
+            writeln!(
+                out,
+                "  {:<32} {:>7.2} % {:>9.3}  {}",
+                v.name,
+                100.0 * v.pooled_accuracy,
+                v.macro_f1,
+                folds.join(" ")
+            )?;
+        }
     }
     if r.pooled.declined > 0 {
         writeln!(out, "  declined to classify: {} windows", r.pooled.declined)?;

@@ -181,6 +181,14 @@ pub fn decode_luma8(data: &[u8]) -> std::result::Result<(u32, u32, Vec<u8>), Str
     Ok((luma.width(), luma.height(), luma.into_raw()))
 }
 
+/// Decodes a stored image to 8-bit RGB: `(width, height, pixels row-major, RGB
+/// interleaved)`.
+pub fn decode_rgb8(data: &[u8]) -> std::result::Result<(u32, u32, Vec<u8>), String> {
+    let img = image::load_from_memory(data).map_err(|e| e.to_string())?;
+    let rgb = img.into_rgb8();
+    Ok((rgb.width(), rgb.height(), rgb.into_raw()))
+}
+
 /// Imports a folder of images.
 pub fn import_image_folder(
     src: &Path,

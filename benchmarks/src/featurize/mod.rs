@@ -1,6 +1,9 @@
 //! Windows → feature rows: binds the models crate's extractors (pure functions over
 //! channel slices) to the dataset's windows, by channel name. One home for "which
-//! channels feed which extractor", shared by every benchmark command.
+//! channels feed which extractor", shared by every benchmark command. The neural presets'
+//! fixed-shape inputs live in [`neural`].
+
+mod neural;
 
 use anyhow::{anyhow, bail, Context, Result};
 use terrabench_dataset::windows::WindowSet;
@@ -11,11 +14,13 @@ use terrabench_models::features::rms::{log_ratios, LogRatioInput};
 use terrabench_models::presets::FeatureKind;
 use terrabench_models::FeatureMatrix;
 
+use neural::{ImageInput, ImuDiffInput, ReflectanceInput, SequenceInput, SpectrogramInput};
+
 /// Most channels one window may have (a fixed stack buffer keeps extraction allocation-free).
 const MAX_CHANNELS: usize = 64;
 
 /// Position of a channel: (index in the window set's sensors, channel index).
-type ChannelRef = (usize, usize);
+pub(crate) type ChannelRef = (usize, usize);
 
 /// A feature extractor bound to a dataset's channels.
 pub struct Featurizer {
@@ -31,9 +36,21 @@ pub struct Featurizer {
     ratio_channels: Vec<ChannelRef>,
     width: usize,
     speed: Vec<f32>,
+    /// Row shape of each feature block (one block except for multimodal rows).
+    blocks: Vec<Vec<usize>>,
+    spectrogram: Option<SpectrogramInput>,
+    sequence: Option<SequenceInput>,
+    reflectance: Option<ReflectanceInput>,
+    imu_diff: Option<ImuDiffInput>,
+    image: Option<ImageInput>,
 }
 
-fn find(ds: &Dataset, sensors: &[SensorKind], kind: SensorKind, name: &str) -> Result<ChannelRef> {
+pub(crate) fn find(
+    ds: &Dataset,
+    sensors: &[SensorKind],
+    kind: SensorKind,
+    name: &str,
+) -> Result<ChannelRef> {
     let s = sensors
         .iter()
         .position(|&k| k == kind)
@@ -76,6 +93,12 @@ impl Featurizer {
             fft_len: 0,
             ratio_channels: Vec::new(),
             speed: Vec::new(),
+            blocks: Vec::new(),
+            spectrogram: None,
+            sequence: None,
+            reflectance: None,
+            imu_diff: None,
+            image: None,
         };
         let ctx = || format!("features {kind:?} on dataset {}", ds.manifest.name);
         if f.all.len() > MAX_CHANNELS {
@@ -129,6 +152,36 @@ impl Featurizer {
                     ds.manifest.name
                 )
             }
+            FeatureKind::Spectrogram { hamming } => {
+                let s = SpectrogramInput::new(ds, &sensors, window_ns, hamming)?;
+                f.blocks.push(s.shape.clone());
+                f.spectrogram = Some(s);
+            }
+            FeatureKind::WheelClockSequence => {
+                let s = SequenceInput::new(ds, &sensors, window_ns)?;
+                f.blocks.push(s.shape.clone());
+                f.sequence = Some(s);
+            }
+            FeatureKind::Reflectance | FeatureKind::Multimodal => {
+                let r = ReflectanceInput::new(ds, &sensors).with_context(ctx)?;
+                f.blocks.push(vec![r.width()]);
+                f.reflectance = Some(r);
+            }
+            FeatureKind::ImuDiff | FeatureKind::ImageTile => {}
+        }
+        if matches!(kind, FeatureKind::ImuDiff | FeatureKind::Multimodal) {
+            f.imu_diff = Some(ImuDiffInput::new(ds, &sensors).with_context(ctx)?);
+            f.blocks.push(vec![ImuDiffInput::WIDTH]);
+        }
+        if matches!(kind, FeatureKind::ImageTile | FeatureKind::Multimodal) {
+            f.image = Some(ImageInput::new(ds, &sensors).with_context(ctx)?);
+            f.blocks
+                .push(terrabench_models::presets::IMAGE_TILE.to_vec());
+        }
+        if f.blocks.is_empty() {
+            f.blocks.push(vec![f.width]);
+        } else {
+            f.width = f.blocks.iter().map(|b| b.iter().product::<usize>()).sum();
         }
         Ok(f)
     }
@@ -141,6 +194,11 @@ impl Featurizer {
     /// Features per window.
     pub fn width(&self) -> usize {
         self.width
+    }
+
+    /// Row shape of each feature block, for [`terrabench_models::presets::build`].
+    pub fn blocks(&self) -> &[Vec<usize>] {
+        &self.blocks
     }
 
     /// Writes the features of window `i` of `set` into `out` (length [`Self::width`]).
@@ -182,6 +240,35 @@ impl Featurizer {
                 out.copy_from_slice(&log_ratios(&input)?);
             }
             FeatureKind::ColourHistogram => unreachable!("refused in new"),
+            FeatureKind::Spectrogram { .. } => self
+                .spectrogram
+                .as_mut()
+                .expect("built in new")
+                .extract_into(set, i, out)?,
+            FeatureKind::WheelClockSequence => self
+                .sequence
+                .as_ref()
+                .expect("built in new")
+                .extract_into(set, i, out)?,
+            FeatureKind::Reflectance
+            | FeatureKind::ImuDiff
+            | FeatureKind::ImageTile
+            | FeatureKind::Multimodal => {
+                let mut rest = out;
+                if let Some(r) = self.reflectance.as_mut() {
+                    let (head, tail) = rest.split_at_mut(r.width());
+                    r.extract_into(set, i, head)?;
+                    rest = tail;
+                }
+                if let Some(d) = &self.imu_diff {
+                    let (head, tail) = rest.split_at_mut(ImuDiffInput::WIDTH);
+                    d.extract_into(set, i, head)?;
+                    rest = tail;
+                }
+                if let Some(im) = &self.image {
+                    im.extract_into(set, i, rest)?;
+                }
+            }
         }
         Ok(())
     }

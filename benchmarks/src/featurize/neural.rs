@@ -1,0 +1,357 @@
+//! Inputs of the neural presets: fixed-shape tensors per window (paper 001's spectrogram
+//! and wheel-clock sequences, paper 004's reflectance, IMU differences and image tiles).
+//!
+//! Windows hold a sample more or less depending on where their edges fall; every tensor
+//! here has a fixed shape, so each channel is cut to `⌊MW · fs⌋` samples and, where a
+//! window has fewer, padded by repeating its last sample (the declared length policy).
+
+use anyhow::{anyhow, bail, Result};
+use terrabench_dataset::importers::image_folder::decode_rgb8;
+use terrabench_dataset::windows::{SensorWindow, WindowSet};
+use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_models::features::imu_diff::{imu_diff_into, PER_STEP, STEPS};
+use terrabench_models::features::spectral::calibrate_into;
+use terrabench_models::features::spectrogram::{Channel, Spectrogram, SpectrogramConfig};
+use terrabench_models::presets::IMAGE_TILE;
+
+use super::{find, ChannelRef};
+
+/// Fraction of the reference span below which a reading counts as dark (paper 004
+/// discards such readings).
+const DARK_FRACTION: f32 = 0.05;
+
+/// Samples of `MW` seconds at `fs` Hz.
+fn fixed_len(window_ns: i64, fs: f64) -> usize {
+    (window_ns as f64 / 1e9 * fs + 1e-9).floor() as usize
+}
+
+/// `x` cut or edge-padded to `n` samples, into `buf`.
+fn fit_len(x: &[f32], n: usize, buf: &mut Vec<f32>) -> Result<()> {
+    let last = *x
+        .last()
+        .ok_or_else(|| anyhow!("window holds no sample of a channel"))?;
+    buf.clear();
+    buf.extend_from_slice(&x[..x.len().min(n)]);
+    buf.resize(n, last);
+    Ok(())
+}
+
+/// IMU + wheel channels of a dataset, in manifest order, with rates.
+fn proprioceptive(ds: &Dataset, sensors: &[SensorKind]) -> Vec<(ChannelRef, f64)> {
+    let mut v = Vec::new();
+    for (s, kind) in sensors.iter().enumerate() {
+        if matches!(kind, SensorKind::Imu | SensorKind::Wheel) {
+            let spec = ds.manifest.sensor(*kind).expect("sensor of the dataset");
+            for c in 0..spec.channels.len() {
+                v.push(((s, c), spec.nominal_rate_hz));
+            }
+        }
+    }
+    v
+}
+
+/// Paper 001's multichannel spectrogram of the IMU and wheel channels.
+pub(super) struct SpectrogramInput {
+    spectrogram: Spectrogram,
+    channels: Vec<(ChannelRef, f64, usize)>,
+    bufs: Vec<Vec<f32>>,
+    pub(super) shape: Vec<usize>,
+}
+
+impl SpectrogramInput {
+    pub(super) fn new(
+        ds: &Dataset,
+        sensors: &[SensorKind],
+        window_ns: i64,
+        hamming: bool,
+    ) -> Result<Self> {
+        let channels: Vec<(ChannelRef, f64, usize)> = proprioceptive(ds, sensors)
+            .into_iter()
+            .map(|(r, fs)| (r, fs, fixed_len(window_ns, fs)))
+            .collect();
+        if channels.is_empty() {
+            bail!(
+                "the spectrogram needs IMU or wheel channels; dataset {} has none",
+                ds.manifest.name
+            );
+        }
+        let spectrogram = Spectrogram::new(SpectrogramConfig {
+            hamming,
+            ..SpectrogramConfig::paper001()
+        })?;
+        let zeros: Vec<Vec<f32>> = channels.iter().map(|c| vec![0.0; c.2]).collect();
+        let probe: Vec<Channel> = channels
+            .iter()
+            .zip(&zeros)
+            .map(|(c, z)| Channel { data: z, fs: c.1 })
+            .collect();
+        let s = spectrogram.shape(&probe).map_err(|e| {
+            anyhow!(
+                "a window of {} s does not fit paper 001's spectrogram (frames of 0.4 s every 0.2 s): {e}",
+                window_ns as f64 / 1e9
+            )
+        })?;
+        Ok(SpectrogramInput {
+            bufs: vec![Vec::new(); channels.len()],
+            channels,
+            spectrogram,
+            shape: vec![s.n_wind, s.n_freq, s.n_channels],
+        })
+    }
+
+    pub(super) fn extract_into(
+        &mut self,
+        set: &WindowSet,
+        i: usize,
+        out: &mut [f32],
+    ) -> Result<()> {
+        for (buf, &((s, c), _, n)) in self.bufs.iter_mut().zip(&self.channels) {
+            fit_len(set.samples(i, s).channel(c), n, buf)?;
+        }
+        let chans: Vec<Channel> = self
+            .bufs
+            .iter()
+            .zip(&self.channels)
+            .map(|(b, c)| Channel { data: b, fs: c.1 })
+            .collect();
+        self.spectrogram.compute_into(&chans, out)?;
+        Ok(())
+    }
+}
+
+/// IMU and wheel channels on the wheel clock, `[T, Nc]`, IMU channels first: each wheel
+/// sample `k` takes the mean of the IMU samples within half a wheel period of its time
+/// (the nearest IMU sample when none is), a box filter that also anti-aliases.
+pub(super) struct SequenceInput {
+    imu: usize,
+    wheel: usize,
+    n_imu: usize,
+    n_wheel: usize,
+    half_period_ns: i64,
+    steps: usize,
+    pub(super) shape: Vec<usize>,
+}
+
+impl SequenceInput {
+    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind], window_ns: i64) -> Result<Self> {
+        let pos = |k: SensorKind| {
+            sensors.iter().position(|&s| s == k).ok_or_else(|| {
+                anyhow!(
+                    "wheel-clock sequences need a {k} sensor; dataset {} has none",
+                    ds.manifest.name
+                )
+            })
+        };
+        let (imu, wheel) = (pos(SensorKind::Imu)?, pos(SensorKind::Wheel)?);
+        let spec = |k| ds.manifest.sensor(k).expect("found above");
+        let fs = spec(SensorKind::Wheel).nominal_rate_hz;
+        let steps = fixed_len(window_ns, fs);
+        if steps < 2 {
+            bail!(
+                "a window of {} s holds under two wheel samples at {fs} Hz",
+                window_ns as f64 / 1e9
+            );
+        }
+        let (n_imu, n_wheel) = (
+            spec(SensorKind::Imu).channels.len(),
+            spec(SensorKind::Wheel).channels.len(),
+        );
+        Ok(SequenceInput {
+            imu,
+            wheel,
+            n_imu,
+            n_wheel,
+            half_period_ns: (0.5e9 / fs) as i64,
+            steps,
+            shape: vec![steps, n_imu + n_wheel],
+        })
+    }
+
+    pub(super) fn extract_into(&self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
+        let (imu, wheel) = (set.samples(i, self.imu), set.samples(i, self.wheel));
+        if imu.is_empty() || wheel.is_empty() {
+            bail!("window {i} holds no IMU or no wheel sample");
+        }
+        let nc = self.n_imu + self.n_wheel;
+        let (ti, tw) = (imu.t_ns(), wheel.t_ns());
+        for k in 0..self.steps {
+            let kw = k.min(tw.len() - 1);
+            let t = tw[kw];
+            let lo = ti.partition_point(|&x| x < t - self.half_period_ns);
+            let hi = ti.partition_point(|&x| x < t + self.half_period_ns);
+            let row = &mut out[k * nc..(k + 1) * nc];
+            for c in 0..self.n_imu {
+                let x = imu.channel(c);
+                row[c] = if hi > lo {
+                    (x[lo..hi].iter().map(|&v| v as f64).sum::<f64>() / (hi - lo) as f64) as f32
+                } else {
+                    x[lo.min(x.len() - 1)]
+                };
+            }
+            for c in 0..self.n_wheel {
+                row[self.n_imu + c] = wheel.channel(c)[kw];
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Calibrated reflectance averaged over the window's readings that are not near dark
+/// (all readings when every one is).
+pub(super) struct ReflectanceInput {
+    sensor: usize,
+    lists: [usize; 3],
+    bands: usize,
+    buf: Vec<f32>,
+}
+
+impl ReflectanceInput {
+    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+        let sensor = sensors
+            .iter()
+            .position(|&s| s == SensorKind::Spectrum)
+            .ok_or_else(|| {
+                anyhow!(
+                    "reflectance features need a spectrum sensor; dataset {} has none",
+                    ds.manifest.name
+                )
+            })?;
+        let spec = ds
+            .manifest
+            .sensor(SensorKind::Spectrum)
+            .expect("found above");
+        let list = |name: &str| {
+            spec.lists
+                .iter()
+                .position(|l| l.name == name)
+                .ok_or_else(|| {
+                    anyhow!(
+                        "spectrum sensor of {} has no {name:?} list",
+                        ds.manifest.name
+                    )
+                })
+        };
+        let lists = [list("values")?, list("dark")?, list("light")?];
+        let bands = spec.lists[lists[0]].width;
+        Ok(ReflectanceInput {
+            sensor,
+            lists,
+            bands,
+            buf: vec![0.0; bands],
+        })
+    }
+
+    pub(super) fn width(&self) -> usize {
+        self.bands
+    }
+
+    pub(super) fn extract_into(
+        &mut self,
+        set: &WindowSet,
+        i: usize,
+        out: &mut [f32],
+    ) -> Result<()> {
+        let w: SensorWindow = set.samples(i, self.sensor);
+        if w.is_empty() {
+            bail!("window {i} holds no spectrum");
+        }
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let mut used = 0usize;
+        for pass in 0..2 {
+            for k in 0..w.len() {
+                let [v, d, l] = self.lists.map(|li| w.list_row(li, k));
+                let cal = calibrate_into(v, d, l, DARK_FRACTION, &mut self.buf)?;
+                if pass == 1 || !cal.near_dark {
+                    out.iter_mut().zip(&self.buf).for_each(|(o, b)| *o += b);
+                    used += 1;
+                }
+            }
+            if used > 0 {
+                break;
+            }
+        }
+        out.iter_mut().for_each(|o| *o /= used as f32);
+        Ok(())
+    }
+}
+
+/// Paper 004's IMU differences over the window's last 11 IMU samples.
+pub(super) struct ImuDiffInput {
+    gyro: [ChannelRef; 3],
+    accel: [ChannelRef; 3],
+    fs: f64,
+}
+
+impl ImuDiffInput {
+    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+        let f = |n: &str| find(ds, sensors, SensorKind::Imu, n);
+        Ok(ImuDiffInput {
+            gyro: [f("wx")?, f("wy")?, f("wz")?],
+            accel: [f("ax")?, f("ay")?, f("az")?],
+            fs: ds
+                .manifest
+                .sensor(SensorKind::Imu)
+                .expect("found above")
+                .nominal_rate_hz,
+        })
+    }
+
+    pub(super) const WIDTH: usize = STEPS * PER_STEP;
+
+    pub(super) fn extract_into(&self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
+        let ch = |r: ChannelRef| set.samples(i, r.0).channel(r.1);
+        imu_diff_into(self.gyro.map(ch), self.accel.map(ch), self.fs, out)?;
+        Ok(())
+    }
+}
+
+/// The window's first macro image, box-downsampled to [`IMAGE_TILE`], values in [0, 1],
+/// `[h, w, 3]` row-major.
+pub(super) struct ImageInput {
+    sensor: usize,
+}
+
+impl ImageInput {
+    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+        let sensor = sensors
+            .iter()
+            .position(|&s| s == SensorKind::Image)
+            .ok_or_else(|| {
+                anyhow!(
+                    "image features need an image sensor; dataset {} has none",
+                    ds.manifest.name
+                )
+            })?;
+        Ok(ImageInput { sensor })
+    }
+
+    pub(super) fn extract_into(&self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
+        let w = set.samples(i, self.sensor);
+        let bytes = w
+            .image(0)
+            .ok_or_else(|| anyhow!("window {i} holds no image"))?;
+        let (iw, ih, px) =
+            decode_rgb8(bytes).map_err(|e| anyhow!("window {i}: image does not decode: {e}"))?;
+        let [th, tw, _] = IMAGE_TILE;
+        let (iw, ih) = (iw as usize, ih as usize);
+        if iw < tw || ih < th {
+            bail!("window {i}: image {iw}×{ih} is smaller than the {tw}×{th} tile");
+        }
+        let (fy, fx) = (ih / th, iw / tw);
+        let norm = 1.0 / (255.0 * (fx * fy) as f32);
+        for y in 0..th {
+            for x in 0..tw {
+                for c in 0..3 {
+                    let mut sum = 0u32;
+                    for dy in 0..fy {
+                        for dx in 0..fx {
+                            sum += px[((y * fy + dy) * iw + x * fx + dx) * 3 + c] as u32;
+                        }
+                    }
+                    out[(y * tw + x) * 3 + c] = sum as f32 * norm;
+                }
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,515 @@
+//! Multimodal fusion (paper 004, VAST, Sec. IV-D and eq. 6).
+//!
+//! A row is the concatenation of one feature block per modality (e.g. spectrum, IMU
+//! differences, image tile); one expert network per modality reads its block.
+//!
+//! - **Product of experts** (eq. 6): `p(c | x) ∝ ∏_m p_m(c | x_m)`, computed as a sum of
+//!   log-probabilities (each clamped at 1e-6) and renormalised.
+//! - **Learned fusion**: an MLP on the concatenated per-modality log-probabilities. Paper
+//!   004 trains it on logits of samples the experts were trained on; here it only ever sees
+//!   *out-of-fold* logits: the training rows are cut into `inner_folds` folds by group
+//!   (recording or segment, stratified by class), each fold's logits come from experts
+//!   trained on the other folds, and the experts used at test time are then trained on all
+//!   training rows. Validation rows (the split file's validation partitions) drive the
+//!   early stopping of experts and heads and are never trained on.
+//! - **Ablation**: [`Classifier::variants`] gives every single modality, the product of
+//!   every subset of two or more modalities, and (learned mode) a head trained for every
+//!   such subset, all from one fit: the rows of paper 004 Tables I–III.
+
+use serde::{Deserialize, Serialize};
+
+use super::{NeuralClassifier, NeuralConfig, Observer, SavedNeural, TrainConfig};
+use crate::classifier::{check_len, validate_training, Classifier, FitReport};
+use crate::error::{ModelError, Result};
+use crate::matrix::{FeatureMatrix, Matrix};
+use crate::neural::nets::Architecture;
+
+/// Floor of probabilities before taking logs.
+const P_FLOOR: f32 = 1e-6;
+
+/// How the experts' outputs are combined.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FusionMode {
+    /// MLP on out-of-fold log-probabilities.
+    Learned,
+    /// Product of experts (paper 004 eq. 6).
+    Product,
+}
+
+/// One modality: its name and its expert (whose input width is the block width).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModalityConfig {
+    /// Modality name (`spectral`, `imu`, `image`).
+    pub name: String,
+    /// The expert network.
+    pub expert: NeuralConfig,
+}
+
+/// A fusion model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FusionConfig {
+    /// Preset name.
+    pub name: String,
+    /// Modalities in row-block order.
+    pub modalities: Vec<ModalityConfig>,
+    /// Combination rule.
+    pub mode: FusionMode,
+    /// Hidden widths of the learned-fusion MLP (paper 004: two layers).
+    pub head_hidden: Vec<usize>,
+    /// Training of the learned-fusion MLP.
+    pub head_train: TrainConfig,
+    /// Inner folds for the out-of-fold logits.
+    pub inner_folds: usize,
+}
+
+impl FusionConfig {
+    fn offsets(&self) -> Vec<usize> {
+        let mut o = vec![0];
+        for m in &self.modalities {
+            o.push(o.last().expect("non-empty") + m.expert.width());
+        }
+        o
+    }
+
+    /// Row width: the sum of the block widths.
+    pub fn width(&self) -> usize {
+        *self.offsets().last().expect("non-empty")
+    }
+
+    fn subset_name(&self, mask: u32) -> String {
+        self.modalities
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| mask >> i & 1 == 1)
+            .map(|(_, m)| m.name.as_str())
+            .collect::<Vec<_>>()
+            .join("+")
+    }
+
+    /// Masks of every subset with two or more modalities, the full set last.
+    fn subsets(&self) -> Vec<u32> {
+        let m = self.modalities.len() as u32;
+        let full = (1u32 << m) - 1;
+        let mut v: Vec<u32> = (1..full).filter(|s| s.count_ones() >= 2).collect();
+        v.sort_by_key(|s| (s.count_ones(), *s));
+        v.push(full);
+        v
+    }
+}
+
+struct FittedFusion {
+    n_classes: usize,
+    experts: Vec<NeuralClassifier>,
+    heads: Vec<(u32, NeuralClassifier)>,
+}
+
+/// Experts plus a fusion rule, behind the [`Classifier`] trait.
+pub struct FusionClassifier {
+    config: FusionConfig,
+    fitted: Option<FittedFusion>,
+    observer: Option<Observer>,
+}
+
+/// Checkpoint of a fusion model.
+#[derive(Serialize, Deserialize)]
+pub(crate) struct SavedFusion {
+    config: FusionConfig,
+    n_classes: usize,
+    experts: Vec<SavedNeural>,
+    heads: Vec<(u32, SavedNeural)>,
+}
+
+/// Columns `range` of `x`.
+fn block(x: &FeatureMatrix, lo: usize, hi: usize) -> Result<FeatureMatrix> {
+    let mut data = Vec::with_capacity(x.rows() * (hi - lo));
+    for r in x.iter_rows() {
+        data.extend_from_slice(&r[lo..hi]);
+    }
+    FeatureMatrix::new(x.rows(), hi - lo, data)
+}
+
+fn rows_of(x: &FeatureMatrix, rows: &[usize]) -> Result<FeatureMatrix> {
+    let mut data = Vec::with_capacity(rows.len() * x.cols());
+    for &r in rows {
+        data.extend_from_slice(x.row(r));
+    }
+    FeatureMatrix::new(rows.len(), x.cols(), data)
+}
+
+/// Concatenated clamped log-probabilities of the modalities in `mask`.
+fn log_features(probs: &[Matrix], mask: u32) -> Result<FeatureMatrix> {
+    let chosen: Vec<&Matrix> = probs
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| mask >> i & 1 == 1)
+        .map(|(_, p)| p)
+        .collect();
+    let n = chosen[0].rows();
+    let width: usize = chosen.iter().map(|p| p.cols()).sum();
+    let mut data = Vec::with_capacity(n * width);
+    for r in 0..n {
+        for p in &chosen {
+            data.extend(p.row(r).iter().map(|&v| v.max(P_FLOOR).ln()));
+        }
+    }
+    FeatureMatrix::new(n, width, data)
+}
+
+/// Normalised product of the experts in `mask` (eq. 6).
+fn product(probs: &[Matrix], mask: u32) -> Result<Matrix> {
+    let mut logp = log_features(probs, mask)?;
+    let k = probs[0].cols();
+    let m = mask.count_ones() as usize;
+    let mut out = Vec::with_capacity(logp.rows() * k);
+    for r in 0..logp.rows() {
+        let row = logp.row_mut(r);
+        out.extend((0..k).map(|c| (0..m).map(|j| row[j * k + c]).sum::<f32>()));
+    }
+    let mut p = Matrix::new(logp.rows(), k, out)?;
+    super::softmax_rows(&mut p);
+    Ok(p)
+}
+
+impl FusionClassifier {
+    /// An unfitted fusion model.
+    pub fn new(config: FusionConfig) -> Result<Self> {
+        if config.modalities.is_empty() || config.modalities.len() > 8 {
+            return Err(ModelError::InvalidParameter(
+                "fusion needs 1 to 8 modalities".into(),
+            ));
+        }
+        if config.mode == FusionMode::Learned && config.inner_folds < 2 {
+            return Err(ModelError::InvalidParameter(
+                "learned fusion needs inner_folds >= 2 for out-of-fold logits".into(),
+            ));
+        }
+        for m in &config.modalities {
+            NeuralClassifier::new(m.expert.clone())?;
+        }
+        Ok(FusionClassifier {
+            config,
+            fitted: None,
+            observer: None,
+        })
+    }
+
+    fn expert(&self, i: usize) -> Result<NeuralClassifier> {
+        let mut e = NeuralClassifier::new(self.config.modalities[i].expert.clone())?;
+        if let Some(o) = &self.observer {
+            e.observe(o.clone());
+        }
+        Ok(e)
+    }
+
+    fn head(&self, mask: u32, n_classes: usize) -> Result<NeuralClassifier> {
+        let mut h = NeuralClassifier::new(NeuralConfig {
+            name: format!(
+                "{} head {}",
+                self.config.name,
+                self.config.subset_name(mask)
+            ),
+            arch: Architecture::Mlp {
+                hidden: self.config.head_hidden.clone(),
+                dropout: 0.0,
+            },
+            input: vec![n_classes * mask.count_ones() as usize],
+            per_channel: false,
+            train: self.config.head_train.clone(),
+        })?;
+        if let Some(o) = &self.observer {
+            h.observe(o.clone());
+        }
+        Ok(h)
+    }
+
+    /// Out-of-fold probabilities of every expert on the training rows (see module docs).
+    fn out_of_fold(
+        &self,
+        blocks: &[FeatureMatrix],
+        labels: &[u16],
+        groups: &[u32],
+        n_classes: usize,
+        val_blocks: &[FeatureMatrix],
+        val_labels: &[u16],
+    ) -> Result<Vec<Matrix>> {
+        // Stratified assignment of groups to inner folds: within each class, groups in id
+        // order take folds 0, 1, 2, ... in turn.
+        let mut first: std::collections::BTreeMap<u32, u16> = Default::default();
+        for (&g, &l) in groups.iter().zip(labels) {
+            first.entry(g).or_insert(l);
+        }
+        let mut by_class: Vec<Vec<u32>> = vec![Vec::new(); n_classes];
+        for (&g, &l) in &first {
+            by_class[l as usize].push(g);
+        }
+        let mut fold_of: std::collections::HashMap<u32, usize> = Default::default();
+        for gs in &by_class {
+            for (i, &g) in gs.iter().enumerate() {
+                fold_of.insert(g, i % self.config.inner_folds);
+            }
+        }
+        let n = labels.len();
+        let mut oof: Vec<Matrix> = (0..blocks.len())
+            .map(|_| Matrix::new(n, n_classes, vec![1.0 / n_classes as f32; n * n_classes]))
+            .collect::<Result<_>>()?;
+        for f in 0..self.config.inner_folds {
+            let (held, fit): (Vec<usize>, Vec<usize>) =
+                (0..n).partition(|&i| fold_of[&groups[i]] == f);
+            if held.is_empty() || fit.is_empty() {
+                continue;
+            }
+            // Classes present in this inner training side, relabelled 0..k'.
+            let mut local = vec![None; n_classes];
+            let mut global = Vec::new();
+            for &i in &fit {
+                let c = labels[i] as usize;
+                if local[c].is_none() {
+                    local[c] = Some(0u16);
+                    global.push(c);
+                }
+            }
+            global.sort_unstable();
+            for (j, &c) in global.iter().enumerate() {
+                local[c] = Some(j as u16);
+            }
+            let y_fit: Vec<u16> = fit
+                .iter()
+                .map(|&i| local[labels[i] as usize].expect("present"))
+                .collect();
+            let val_rows: Vec<usize> = (0..val_labels.len())
+                .filter(|&i| local[val_labels[i] as usize].is_some())
+                .collect();
+            let y_val: Vec<u16> = val_rows
+                .iter()
+                .map(|&i| local[val_labels[i] as usize].expect("filtered"))
+                .collect();
+            for (m, b) in blocks.iter().enumerate() {
+                let mut e = self.expert(m)?;
+                let vb = rows_of(&val_blocks[m], &val_rows)?;
+                e.fit(
+                    &rows_of(b, &fit)?,
+                    &y_fit,
+                    global.len(),
+                    Some((&vb, &y_val)),
+                )?;
+                let p = e.predict_proba(&rows_of(b, &held)?)?;
+                for (r, &i) in held.iter().enumerate() {
+                    let row = oof[m].row_mut(i);
+                    row.iter_mut().for_each(|v| *v = 0.0);
+                    for (j, &c) in global.iter().enumerate() {
+                        row[c] = p.get(r, j);
+                    }
+                }
+            }
+        }
+        Ok(oof)
+    }
+
+    fn expert_probs(&self, x: &FeatureMatrix) -> Result<Vec<Matrix>> {
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        if x.cols() != self.config.width() {
+            return Err(ModelError::FeatureLength {
+                expected: self.config.width(),
+                got: x.cols(),
+            });
+        }
+        let o = self.config.offsets();
+        f.experts
+            .iter()
+            .enumerate()
+            .map(|(m, e)| e.predict_proba(&block(x, o[m], o[m + 1])?))
+            .collect()
+    }
+
+    pub(crate) fn from_saved(s: SavedFusion) -> Result<Self> {
+        Ok(FusionClassifier {
+            fitted: Some(FittedFusion {
+                n_classes: s.n_classes,
+                experts: s
+                    .experts
+                    .into_iter()
+                    .map(NeuralClassifier::from_saved)
+                    .collect::<Result<_>>()?,
+                heads: s
+                    .heads
+                    .into_iter()
+                    .map(|(m, h)| Ok((m, NeuralClassifier::from_saved(h)?)))
+                    .collect::<Result<_>>()?,
+            }),
+            config: s.config,
+            observer: None,
+        })
+    }
+}
+
+impl Classifier for FusionClassifier {
+    fn name(&self) -> &str {
+        &self.config.name
+    }
+
+    fn fit(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        // Without groups every row is its own group.
+        let groups: Vec<u32> = (0..labels.len() as u32).collect();
+        self.fit_grouped(train, labels, &groups, n_classes, validation)
+    }
+
+    fn fit_grouped(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        groups: &[u32],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        let started = std::time::Instant::now();
+        validate_training(train, labels, n_classes)?;
+        check_len("groups", labels.len(), groups.len())?;
+        if train.cols() != self.config.width() {
+            return Err(ModelError::FeatureLength {
+                expected: self.config.width(),
+                got: train.cols(),
+            });
+        }
+        let Some((vx, vy)) = validation.filter(|(vx, _)| vx.rows() > 0) else {
+            return Err(ModelError::InvalidParameter(format!(
+                "{}: the validation set is empty; fusion experts and heads early-stop on the \
+                 split file's validation partitions",
+                self.config.name
+            )));
+        };
+        if vx.cols() != train.cols() {
+            return Err(ModelError::FeatureLength {
+                expected: train.cols(),
+                got: vx.cols(),
+            });
+        }
+        let o = self.config.offsets();
+        let blocks: Vec<FeatureMatrix> = (0..o.len() - 1)
+            .map(|m| block(train, o[m], o[m + 1]))
+            .collect::<Result<_>>()?;
+        let val_blocks: Vec<FeatureMatrix> = (0..o.len() - 1)
+            .map(|m| block(vx, o[m], o[m + 1]))
+            .collect::<Result<_>>()?;
+        let mut notes = Vec::new();
+        let mut experts = Vec::new();
+        for (m, b) in blocks.iter().enumerate() {
+            let mut e = self.expert(m)?;
+            let r = e.fit(b, labels, n_classes, Some((&val_blocks[m], vy)))?;
+            notes.push(format!(
+                "expert {}: validation accuracy {:.3}; {}",
+                self.config.modalities[m].name,
+                r.validation_accuracy.unwrap_or(f64::NAN),
+                r.notes.join("; ")
+            ));
+            experts.push(e);
+        }
+        let mut heads = Vec::new();
+        if self.config.mode == FusionMode::Learned {
+            let oof = self.out_of_fold(&blocks, labels, groups, n_classes, &val_blocks, vy)?;
+            let val_probs: Vec<Matrix> = experts
+                .iter()
+                .zip(&val_blocks)
+                .map(|(e, b)| e.predict_proba(b))
+                .collect::<Result<_>>()?;
+            for mask in self.config.subsets() {
+                let mut h = self.head(mask, n_classes)?;
+                h.fit(
+                    &log_features(&oof, mask)?,
+                    labels,
+                    n_classes,
+                    Some((&log_features(&val_probs, mask)?, vy)),
+                )?;
+                heads.push((mask, h));
+            }
+            notes.push(format!(
+                "learned fusion on out-of-fold logits ({} inner folds by group)",
+                self.config.inner_folds
+            ));
+        }
+        self.fitted = Some(FittedFusion {
+            n_classes,
+            experts,
+            heads,
+        });
+        let train_acc = crate::classifier::accuracy(&self.predict(train)?, labels);
+        let val_acc = crate::classifier::accuracy(&self.predict(vx)?, vy);
+        Ok(FitReport {
+            train_accuracy: train_acc,
+            validation_accuracy: val_acc,
+            iterations: 0,
+            fit_seconds: started.elapsed().as_secs_f64(),
+            notes,
+        })
+    }
+
+    fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
+        let probs = self.expert_probs(x)?;
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        let full = (1u32 << probs.len()) - 1;
+        match self.config.mode {
+            FusionMode::Product => product(&probs, full),
+            FusionMode::Learned => {
+                let (_, head) = f.heads.last().ok_or(ModelError::NotFitted)?;
+                head.predict_proba(&log_features(&probs, full)?)
+            }
+        }
+    }
+
+    fn variants(&self, x: &FeatureMatrix) -> Result<Vec<(String, Matrix)>> {
+        let probs = self.expert_probs(x)?;
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        let mut out: Vec<(String, Matrix)> = self
+            .config
+            .modalities
+            .iter()
+            .zip(&probs)
+            .map(|(m, p)| (m.name.clone(), p.clone()))
+            .collect();
+        for mask in self.config.subsets() {
+            out.push((
+                format!("product {}", self.config.subset_name(mask)),
+                product(&probs, mask)?,
+            ));
+        }
+        for (mask, head) in &f.heads {
+            out.push((
+                format!("learned {}", self.config.subset_name(*mask)),
+                head.predict_proba(&log_features(&probs, *mask)?)?,
+            ));
+        }
+        Ok(out)
+    }
+
+    fn save(&self) -> Result<Vec<u8>> {
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        let saved = SavedFusion {
+            config: self.config.clone(),
+            n_classes: f.n_classes,
+            experts: f.experts.iter().map(|e| e.saved()).collect::<Result<_>>()?,
+            heads: f
+                .heads
+                .iter()
+                .map(|(m, h)| Ok((*m, h.saved()?)))
+                .collect::<Result<_>>()?,
+        };
+        crate::classifier::SavedRef::Fusion(&saved).to_bytes()
+    }
+
+    fn size_bytes(&self) -> usize {
+        self.fitted.as_ref().map_or(0, |f| {
+            f.experts.iter().map(|e| e.size_bytes()).sum::<usize>()
+                + f.heads.iter().map(|(_, h)| h.size_bytes()).sum::<usize>()
+        })
+    }
+
+    fn observe(&mut self, observer: Observer) {
+        self.observer = Some(observer);
+    }
+}

@@ -1,0 +1,398 @@
+//! Neural classifiers in burn (papers 001 and 004) behind the [`Classifier`] trait.
+//!
+//! - [`nets`]: the networks (spectrogram CNN, LSTM, C-LSTM, MLP, image CNN);
+//! - [`train`]: the training loop (AdamW, clipping, plateau LR drop, early stopping on the
+//!   split file's validation partitions, class weights, seeded);
+//! - [`backend`]: the burn device (flex on CPU by default, GPU backends by feature);
+//! - [`fusion`]: learned fusion on out-of-fold logits and product-of-experts fusion
+//!   (paper 004, eq. 6), with modality ablation.
+//!
+//! A [`NeuralClassifier`] reads flat feature rows whose row shape it is built for
+//! ([`NeuralConfig::input`]); it standardises them with statistics of the training rows
+//! only ([`Normalizer`]) and saves its weights with burn's recorder (burnpack bytes inside
+//! the JSON checkpoint of [`Classifier::save`]).
+
+pub mod backend;
+pub mod fusion;
+pub mod nets;
+pub mod train;
+
+use std::path::Path;
+
+use burn::module::Module;
+use burn::store::ModuleRecord;
+use burn::tensor::Bytes;
+use serde::{Deserialize, Serialize};
+
+use crate::classifier::{validate_training, Classifier, FitReport};
+use crate::error::{ModelError, Result};
+use crate::matrix::{FeatureMatrix, Matrix};
+pub use nets::{Architecture, Net};
+use train::Rows;
+pub use train::{EpochReport, Observer, TrainConfig};
+
+/// Everything that defines an unfitted neural model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NeuralConfig {
+    /// Preset name.
+    pub name: String,
+    /// The network.
+    pub arch: Architecture,
+    /// Shape of one feature row (its product is the row width), e.g. `[Nwind, Nfreq, Nc]`.
+    pub input: Vec<usize>,
+    /// Standardise per channel (the last axis of `input`) rather than per feature.
+    pub per_channel: bool,
+    /// Optimiser and stopping rules.
+    pub train: TrainConfig,
+}
+
+impl NeuralConfig {
+    /// Row width `∏ input`.
+    pub fn width(&self) -> usize {
+        self.input.iter().product()
+    }
+}
+
+/// z-scoring with training statistics: element `j` of a row belongs to group `j % period`
+/// (`period` = the channel count for per-channel, the row width for per-feature).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Normalizer {
+    period: usize,
+    mean: Vec<f32>,
+    inv_std: Vec<f32>,
+}
+
+impl Normalizer {
+    /// Fits on the rows of `x` (`n × d`).
+    pub fn fit(x: &FeatureMatrix, period: usize) -> Normalizer {
+        let mut sum = vec![0.0f64; period];
+        let mut sq = vec![0.0f64; period];
+        let mut count = vec![0usize; period];
+        for row in x.iter_rows() {
+            for (j, &v) in row.iter().enumerate() {
+                let g = j % period;
+                sum[g] += v as f64;
+                sq[g] += v as f64 * v as f64;
+                count[g] += 1;
+            }
+        }
+        let mut mean = Vec::with_capacity(period);
+        let mut inv_std = Vec::with_capacity(period);
+        for g in 0..period {
+            let n = count[g].max(1) as f64;
+            let m = sum[g] / n;
+            let var = (sq[g] / n - m * m).max(0.0);
+            mean.push(m as f32);
+            // A constant group carries no information: centre it, do not scale it.
+            inv_std.push(if var > 1e-12 {
+                (1.0 / var.sqrt()) as f32
+            } else {
+                1.0
+            });
+        }
+        Normalizer {
+            period,
+            mean,
+            inv_std,
+        }
+    }
+
+    /// The standardised copy of `x`.
+    pub fn apply(&self, x: &FeatureMatrix) -> Vec<f32> {
+        x.as_slice()
+            .chunks_exact(x.cols().max(1))
+            .flat_map(|row| {
+                row.iter().enumerate().map(|(j, &v)| {
+                    let g = j % self.period;
+                    (v - self.mean[g]) * self.inv_std[g]
+                })
+            })
+            .collect()
+    }
+}
+
+struct Fitted {
+    normalizer: Normalizer,
+    n_classes: usize,
+    net: Net,
+}
+
+/// A burn network behind the [`Classifier`] trait.
+pub struct NeuralClassifier {
+    config: NeuralConfig,
+    fitted: Option<Fitted>,
+    observer: Option<Observer>,
+}
+
+/// The checkpoint: configuration, normaliser and burnpack weights (hex).
+#[derive(Serialize, Deserialize)]
+pub(crate) struct SavedNeural {
+    config: NeuralConfig,
+    normalizer: Normalizer,
+    n_classes: usize,
+    weights_burnpack_hex: String,
+}
+
+fn hex(bytes: &[u8]) -> String {
+    const DIGITS: &[u8; 16] = b"0123456789abcdef";
+    let mut s = String::with_capacity(bytes.len() * 2);
+    for b in bytes {
+        s.push(DIGITS[(b >> 4) as usize] as char);
+        s.push(DIGITS[(b & 15) as usize] as char);
+    }
+    s
+}
+
+fn unhex(s: &str) -> Result<Vec<u8>> {
+    let bad = || ModelError::InvalidParameter("checkpoint weights are not valid hex".into());
+    if s.len() % 2 != 0 {
+        return Err(bad());
+    }
+    s.as_bytes()
+        .chunks_exact(2)
+        .map(|p| {
+            let d = |c: u8| (c as char).to_digit(16).ok_or_else(bad);
+            Ok((d(p[0])? * 16 + d(p[1])?) as u8)
+        })
+        .collect()
+}
+
+impl NeuralClassifier {
+    /// An unfitted model; errors when the input shape does not suit the network.
+    pub fn new(config: NeuralConfig) -> Result<Self> {
+        config.arch.check_input(&config.input)?;
+        Ok(NeuralClassifier {
+            config,
+            fitted: None,
+            observer: None,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &NeuralConfig {
+        &self.config
+    }
+
+    /// Writes the checkpoint ([`Classifier::save`]) to `path`, atomically.
+    pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
+        let bytes = self.save()?;
+        let tmp = path.with_extension("partial");
+        std::fs::write(&tmp, bytes)
+            .and_then(|_| std::fs::rename(&tmp, path))
+            .map_err(|e| ModelError::InvalidParameter(format!("writing {}: {e}", path.display())))
+    }
+
+    /// Loads a checkpoint written for this model's architecture and input shape; a
+    /// checkpoint of another network or shape is refused with both named.
+    pub fn load_checkpoint(&mut self, path: &Path) -> Result<()> {
+        let bytes = std::fs::read(path).map_err(|e| {
+            ModelError::InvalidParameter(format!("reading {}: {e}", path.display()))
+        })?;
+        let saved: crate::classifier::SavedModel = serde_json::from_slice(&bytes).map_err(|e| {
+            ModelError::InvalidParameter(format!(
+                "{} is not a terrabench checkpoint: {e}",
+                path.display()
+            ))
+        })?;
+        let crate::classifier::SavedModel::Neural(saved) = saved else {
+            return Err(ModelError::InvalidParameter(format!(
+                "{} holds a classical model, not a neural network",
+                path.display()
+            )));
+        };
+        let (a, b) = (&saved.config, &self.config);
+        if a.arch != b.arch || a.input != b.input {
+            return Err(ModelError::InvalidParameter(format!(
+                "{}: checkpoint is {} {:?} with input {:?}; this model is {} {:?} with input {:?}",
+                path.display(),
+                a.name,
+                a.arch,
+                a.input,
+                b.name,
+                b.arch,
+                b.input
+            )));
+        }
+        let observer = self.observer.take();
+        *self = Self::from_saved(saved)?;
+        self.observer = observer;
+        Ok(())
+    }
+
+    pub(crate) fn from_saved(saved: SavedNeural) -> Result<Self> {
+        let device = backend::inference_device();
+        let net = Net::init(
+            &saved.config.arch,
+            &saved.config.input,
+            saved.n_classes,
+            &device,
+        )?;
+        let record =
+            ModuleRecord::from_bytes(Bytes::from_bytes_vec(unhex(&saved.weights_burnpack_hex)?))
+                .map_err(|e| ModelError::InvalidParameter(format!("checkpoint weights: {e}")))?;
+        let net = net.try_load_record(record).map_err(|e| {
+            ModelError::InvalidParameter(format!(
+                "checkpoint weights do not fit {} with input {:?}: {e}",
+                saved.config.arch.kind(),
+                saved.config.input
+            ))
+        })?;
+        Ok(NeuralClassifier {
+            config: saved.config,
+            fitted: Some(Fitted {
+                normalizer: saved.normalizer,
+                n_classes: saved.n_classes,
+                net,
+            }),
+            observer: None,
+        })
+    }
+
+    pub(crate) fn saved(&self) -> Result<SavedNeural> {
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        let bytes = f
+            .net
+            .clone()
+            .into_record()
+            .into_bytes()
+            .map_err(|e| ModelError::InvalidParameter(format!("recording weights: {e}")))?;
+        Ok(SavedNeural {
+            config: self.config.clone(),
+            normalizer: f.normalizer.clone(),
+            n_classes: f.n_classes,
+            weights_burnpack_hex: hex(&bytes),
+        })
+    }
+
+    fn check_rows(&self, x: &FeatureMatrix, what: &'static str) -> Result<()> {
+        if x.cols() != self.config.width() {
+            return Err(ModelError::FeatureLength {
+                expected: self.config.width(),
+                got: x.cols(),
+            });
+        }
+        x.check_finite(what)
+    }
+
+    /// Raw logits (`n × n_classes`) of rows `x`.
+    pub fn logits(&self, x: &FeatureMatrix) -> Result<Matrix> {
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        self.check_rows(x, "features")?;
+        let xn = f.normalizer.apply(x);
+        let l = train::logits(&f.net, &xn, x.cols())?;
+        Matrix::new(x.rows(), f.n_classes, l)
+    }
+}
+
+/// Row-wise softmax of logits, in place.
+pub(crate) fn softmax_rows(m: &mut Matrix) {
+    let k = m.cols().max(1);
+    for row in m.as_mut_slice().chunks_exact_mut(k) {
+        let max = row.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let mut sum = 0.0f32;
+        for v in row.iter_mut() {
+            *v = (*v - max).exp();
+            sum += *v;
+        }
+        row.iter_mut().for_each(|v| *v /= sum);
+    }
+}
+
+impl Classifier for NeuralClassifier {
+    fn name(&self) -> &str {
+        &self.config.name
+    }
+
+    fn fit(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
+        validate_training(train, labels, n_classes)?;
+        self.check_rows(train, "training features")?;
+        let (vx, vy) = match validation {
+            Some((vx, vy)) if vx.rows() > 0 => (vx, vy),
+            _ => {
+                return Err(ModelError::InvalidParameter(format!(
+                    "{}: the validation set is empty; neural models early-stop on the split \
+                     file's validation partitions",
+                    self.config.name
+                )))
+            }
+        };
+        crate::classifier::check_len("validation labels", vx.rows(), vy.len())?;
+        self.check_rows(vx, "validation features")?;
+        if let Some(row) = vy.iter().position(|&l| l as usize >= n_classes) {
+            return Err(ModelError::LabelOutOfRange {
+                label: vy[row],
+                row,
+                n_classes,
+            });
+        }
+        let period = if self.config.per_channel {
+            *self.config.input.last().expect("checked rank")
+        } else {
+            self.config.width()
+        };
+        let normalizer = Normalizer::fit(train, period);
+        let (xt, xv) = (normalizer.apply(train), normalizer.apply(vx));
+        let d = train.cols();
+        let trained = train::train(
+            &self.config.arch,
+            &self.config.input,
+            n_classes,
+            &Rows {
+                x: &xt,
+                y: labels,
+                d,
+            },
+            &Rows { x: &xv, y: vy, d },
+            &self.config.train,
+            self.observer.as_ref(),
+        )?;
+        let train_logits = train::logits(&trained.net, &xt, d)?;
+        let (_, train_acc) = train::loss_and_accuracy(&train_logits, labels, n_classes);
+        let best = &trained.history[trained.best_epoch.max(1) - 1];
+        let report = FitReport {
+            train_accuracy: Some(train_acc),
+            validation_accuracy: Some(best.validation_accuracy),
+            iterations: trained.history.len(),
+            fit_seconds: trained.seconds,
+            notes: vec![format!(
+                "{} epochs, best validation loss {:.4} at epoch {} (lr {:.0e})",
+                trained.history.len(),
+                best.validation_loss,
+                trained.best_epoch,
+                best.learning_rate
+            )],
+        };
+        self.fitted = Some(Fitted {
+            normalizer,
+            n_classes,
+            net: trained.net,
+        });
+        Ok(report)
+    }
+
+    fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
+        let mut m = self.logits(x)?;
+        softmax_rows(&mut m);
+        Ok(m)
+    }
+
+    fn save(&self) -> Result<Vec<u8>> {
+        crate::classifier::SavedRef::Neural(&self.saved()?).to_bytes()
+    }
+
+    fn size_bytes(&self) -> usize {
+        self.fitted
+            .as_ref()
+            .map_or(0, |f| f.net.num_params() * std::mem::size_of::<f32>())
+    }
+
+    fn observe(&mut self, observer: Observer) {
+        self.observer = Some(observer);
+    }
+}

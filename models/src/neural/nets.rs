@@ -1,0 +1,342 @@
+//! The burn networks. Every net reads flat feature rows `[batch, d]` and reshapes them to its
+//! own input layout, so one training loop ([`super::train`]) and one record format serve
+//! them all.
+//!
+//! - [`Cnn`]: paper 001 (Vulpi et al., Sec. III-B, Fig. 5): batch norm → Conv2d 3×3 "same"
+//!   → ReLU → fully connected → softmax over the multichannel spectrogram
+//!   `[Nwind, Nfreq, Nc]` (channels become the convolution's input planes).
+//! - [`Lstm`]: paper 001's sequence-to-label LSTM (Nh = 15) over `[T, Nc]`, last hidden
+//!   state → fully connected.
+//! - [`CLstm`]: paper 001's C-LSTM: per time step a convolution over the channel vector
+//!   (filters of size Nc, i.e. a 1×1 Conv1d with Nc input planes) → batch norm → ReLU →
+//!   LSTM → fully connected.
+//! - [`Mlp`]: paper 004 (VAST, Sec. IV) per-modality MLPs (spectral 256-128, IMU 512-256,
+//!   dropout 0.25) and the learned-fusion head.
+//! - [`ImageCnn`]: a small convolutional net on macro-image tiles `[H, W, 3]`, standing in
+//!   for paper 004's ResNet-18 (no pretrained weights are reachable offline).
+
+use burn::nn::conv::{Conv1d, Conv1dConfig, Conv2d, Conv2dConfig};
+use burn::nn::pool::{AdaptiveAvgPool2d, AdaptiveAvgPool2dConfig, MaxPool2d, MaxPool2dConfig};
+use burn::nn::{
+    BatchNorm, BatchNormConfig, Dropout, DropoutConfig, Linear, LinearConfig, Lstm as BurnLstm,
+    LstmConfig, PaddingConfig2d, Relu,
+};
+use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{ModelError, Result};
+
+/// Which network, with its size parameters (serialised with every checkpoint).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "net", rename_all = "kebab-case")]
+pub enum Architecture {
+    /// Spectrogram CNN; input `[n_wind, n_freq, n_channels]`.
+    Cnn {
+        /// Convolution filters (paper 001: 5).
+        filters: usize,
+        /// Dropout before the fully connected layer (0 = none, as in the paper).
+        dropout: f64,
+    },
+    /// LSTM; input `[steps, n_channels]`.
+    Lstm {
+        /// Hidden units Nh (paper 001: 15).
+        hidden: usize,
+    },
+    /// C-LSTM; input `[steps, n_channels]`.
+    CLstm {
+        /// Filters of size Nc applied at every step (paper 001: 5).
+        filters: usize,
+        /// LSTM hidden units (paper 001: 15).
+        hidden: usize,
+    },
+    /// Multi-layer perceptron; input `[d]`.
+    Mlp {
+        /// Hidden layer widths.
+        hidden: Vec<usize>,
+        /// Dropout after each hidden layer.
+        dropout: f64,
+    },
+    /// Small image CNN; input `[height, width, 3]`.
+    ImageCnn {
+        /// Output planes of each conv 3×3 → BN → ReLU → max-pool 2×2 stage.
+        widths: Vec<usize>,
+        /// Dropout before the classifier.
+        dropout: f64,
+    },
+}
+
+impl Architecture {
+    /// The rank of the row shape this net reads (3 for the CNN, 2 for the recurrent nets, 1
+    /// for the MLP, 3 for images).
+    pub fn input_rank(&self) -> usize {
+        match self {
+            Architecture::Cnn { .. } | Architecture::ImageCnn { .. } => 3,
+            Architecture::Lstm { .. } | Architecture::CLstm { .. } => 2,
+            Architecture::Mlp { .. } => 1,
+        }
+    }
+
+    /// Short name for messages.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Architecture::Cnn { .. } => "cnn",
+            Architecture::Lstm { .. } => "lstm",
+            Architecture::CLstm { .. } => "clstm",
+            Architecture::Mlp { .. } => "mlp",
+            Architecture::ImageCnn { .. } => "image-cnn",
+        }
+    }
+
+    /// Checks `shape` against the net; the error says what the net expects.
+    pub fn check_input(&self, shape: &[usize]) -> Result<()> {
+        if shape.len() != self.input_rank() || shape.contains(&0) {
+            return Err(ModelError::InvalidParameter(format!(
+                "{} expects a non-empty input of rank {}, got shape {shape:?}",
+                self.kind(),
+                self.input_rank()
+            )));
+        }
+        if let Architecture::ImageCnn { widths, .. } = self {
+            let shrink = 1usize << widths.len();
+            if shape[2] != 3 || shape[0] < shrink || shape[1] < shrink {
+                return Err(ModelError::InvalidParameter(format!(
+                    "image-cnn expects [h, w, 3] with h, w >= {shrink}, got {shape:?}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Paper 001's spectrogram CNN.
+#[derive(Module, Debug)]
+pub struct Cnn {
+    norm: BatchNorm,
+    conv: Conv2d,
+    relu: Relu,
+    dropout: Dropout,
+    fc: Linear,
+    shape: [usize; 3],
+}
+
+impl Cnn {
+    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let [nw, nf, nc] = self.shape;
+        let b = x.dims()[0];
+        let x = x.reshape([b, nw, nf, nc]).permute([0, 3, 1, 2]);
+        let x = self.relu.forward(self.conv.forward(self.norm.forward(x)));
+        self.fc.forward(self.dropout.forward(x.flatten::<2>(1, 3)))
+    }
+}
+
+/// Paper 001's LSTM (sequence to label).
+#[derive(Module, Debug)]
+pub struct Lstm {
+    lstm: BurnLstm,
+    fc: Linear,
+    shape: [usize; 2],
+}
+
+impl Lstm {
+    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let [t, nc] = self.shape;
+        let b = x.dims()[0];
+        let (_, state) = self.lstm.forward(x.reshape([b, t, nc]), None);
+        self.fc.forward(state.hidden)
+    }
+}
+
+/// Paper 001's C-LSTM.
+#[derive(Module, Debug)]
+pub struct CLstm {
+    conv: Conv1d,
+    norm: BatchNorm,
+    relu: Relu,
+    lstm: BurnLstm,
+    fc: Linear,
+    shape: [usize; 2],
+}
+
+impl CLstm {
+    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let [t, nc] = self.shape;
+        let b = x.dims()[0];
+        // [B, T, Nc] → [B, Nc, T]: a 1-wide Conv1d with Nc input planes is, at every step,
+        // a filter of size Nc over the channel vector.
+        let x = x.reshape([b, t, nc]).swap_dims(1, 2);
+        let x = self.relu.forward(self.norm.forward(self.conv.forward(x)));
+        let (_, state) = self.lstm.forward(x.swap_dims(1, 2), None);
+        self.fc.forward(state.hidden)
+    }
+}
+
+/// Fully connected net with ReLU and dropout between layers.
+#[derive(Module, Debug)]
+pub struct Mlp {
+    layers: Vec<Linear>,
+    relu: Relu,
+    dropout: Dropout,
+}
+
+impl Mlp {
+    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let last = self.layers.len() - 1;
+        let mut x = x;
+        for (i, layer) in self.layers.iter().enumerate() {
+            x = layer.forward(x);
+            if i < last {
+                x = self.dropout.forward(self.relu.forward(x));
+            }
+        }
+        x
+    }
+}
+
+/// One conv 3×3 → BN → ReLU → max-pool 2×2 stage of [`ImageCnn`].
+#[derive(Module, Debug)]
+pub struct ConvStage {
+    conv: Conv2d,
+    norm: BatchNorm,
+    relu: Relu,
+    pool: MaxPool2d,
+}
+
+/// Small CNN on RGB tiles.
+#[derive(Module, Debug)]
+pub struct ImageCnn {
+    stages: Vec<ConvStage>,
+    gap: AdaptiveAvgPool2d,
+    dropout: Dropout,
+    fc: Linear,
+    shape: [usize; 3],
+}
+
+impl ImageCnn {
+    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let [h, w, c] = self.shape;
+        let b = x.dims()[0];
+        let mut x = x.reshape([b, h, w, c]).permute([0, 3, 1, 2]);
+        for s in &self.stages {
+            x = s
+                .pool
+                .forward(s.relu.forward(s.norm.forward(s.conv.forward(x))));
+        }
+        let x = self.gap.forward(x).flatten::<2>(1, 3);
+        self.fc.forward(self.dropout.forward(x))
+    }
+}
+
+/// Any of the nets: the unit the trainer, the recorder and the classifier handle.
+#[derive(Module, Debug)]
+#[allow(clippy::large_enum_variant)]
+pub enum Net {
+    /// [`Cnn`].
+    Cnn(Cnn),
+    /// [`Lstm`].
+    Lstm(Lstm),
+    /// [`CLstm`].
+    CLstm(CLstm),
+    /// [`Mlp`].
+    Mlp(Mlp),
+    /// [`ImageCnn`].
+    ImageCnn(ImageCnn),
+}
+
+fn arr<const N: usize>(shape: &[usize]) -> [usize; N] {
+    std::array::from_fn(|i| shape[i])
+}
+
+impl Net {
+    /// A freshly initialised net for rows of `shape` and `n_classes` outputs, with
+    /// parameters drawn from the device's (seeded) generator.
+    pub fn init(
+        arch: &Architecture,
+        shape: &[usize],
+        n_classes: usize,
+        device: &Device,
+    ) -> Result<Net> {
+        arch.check_input(shape)?;
+        let lstm = |d_in: usize, hidden: usize| LstmConfig::new(d_in, hidden, true).init(device);
+        Ok(match arch {
+            Architecture::Cnn { filters, dropout } => {
+                let [nw, nf, nc] = arr::<3>(shape);
+                Net::Cnn(Cnn {
+                    norm: BatchNormConfig::new(nc).init(device),
+                    conv: Conv2dConfig::new([nc, *filters], [3, 3])
+                        .with_padding(PaddingConfig2d::Same)
+                        .init(device),
+                    relu: Relu::new(),
+                    dropout: DropoutConfig::new(*dropout).init(),
+                    fc: LinearConfig::new(filters * nw * nf, n_classes).init(device),
+                    shape: [nw, nf, nc],
+                })
+            }
+            Architecture::Lstm { hidden } => {
+                let [t, nc] = arr::<2>(shape);
+                Net::Lstm(Lstm {
+                    lstm: lstm(nc, *hidden),
+                    fc: LinearConfig::new(*hidden, n_classes).init(device),
+                    shape: [t, nc],
+                })
+            }
+            Architecture::CLstm { filters, hidden } => {
+                let [t, nc] = arr::<2>(shape);
+                Net::CLstm(CLstm {
+                    conv: Conv1dConfig::new(nc, *filters, 1).init(device),
+                    norm: BatchNormConfig::new(*filters).init(device),
+                    relu: Relu::new(),
+                    lstm: lstm(*filters, *hidden),
+                    fc: LinearConfig::new(*hidden, n_classes).init(device),
+                    shape: [t, nc],
+                })
+            }
+            Architecture::Mlp { hidden, dropout } => {
+                let mut widths = vec![shape[0]];
+                widths.extend(hidden);
+                widths.push(n_classes);
+                Net::Mlp(Mlp {
+                    layers: widths
+                        .windows(2)
+                        .map(|w| LinearConfig::new(w[0], w[1]).init(device))
+                        .collect(),
+                    relu: Relu::new(),
+                    dropout: DropoutConfig::new(*dropout).init(),
+                })
+            }
+            Architecture::ImageCnn { widths, dropout } => {
+                let [h, w, c] = arr::<3>(shape);
+                let mut planes = vec![c];
+                planes.extend(widths);
+                Net::ImageCnn(ImageCnn {
+                    stages: planes
+                        .windows(2)
+                        .map(|p| ConvStage {
+                            conv: Conv2dConfig::new([p[0], p[1]], [3, 3])
+                                .with_padding(PaddingConfig2d::Same)
+                                .init(device),
+                            norm: BatchNormConfig::new(p[1]).init(device),
+                            relu: Relu::new(),
+                            pool: MaxPool2dConfig::new([2, 2]).init(),
+                        })
+                        .collect(),
+                    gap: AdaptiveAvgPool2dConfig::new([1, 1]).init(),
+                    dropout: DropoutConfig::new(*dropout).init(),
+                    fc: LinearConfig::new(*planes.last().expect("input planes"), n_classes)
+                        .init(device),
+                    shape: [h, w, c],
+                })
+            }
+        })
+    }
+
+    /// Logits `[batch, n_classes]` of flat rows `[batch, d]`.
+    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        match self {
+            Net::Cnn(n) => n.forward(x),
+            Net::Lstm(n) => n.forward(x),
+            Net::CLstm(n) => n.forward(x),
+            Net::Mlp(n) => n.forward(x),
+            Net::ImageCnn(n) => n.forward(x),
+        }
+    }
+}

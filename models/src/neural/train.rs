@@ -1,0 +1,306 @@
+//! The one training loop of every net: AdamW, gradient clipping by norm, learning rate
+//! reduced on a validation-loss plateau, early stopping with the best-validation weights
+//! restored, class-weighted cross-entropy, seeded shuffling.
+//!
+//! Paper 001's MATLAB options are the reference (Adam, at most 150 epochs, mini-batch 10,
+//! validation patience 8, gradient threshold 6, learning-rate drop 0.1); the differences
+//! are AdamW's decoupled weight decay and that validation windows come from the split
+//! file's validation partitions, never from windows overlapping training ones.
+//!
+//! Determinism: burn's CPU backend draws initial weights and dropout masks from one
+//! process-wide generator, so a fit holds [`TRAIN_LOCK`] from seeding to the last step:
+//! two fits never interleave their draws, and the same seed gives the same weights.
+//! (A consequence: neural fits run one at a time; each uses the backend's own threads.)
+
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use burn::grad_clipping::GradientClippingConfig;
+use burn::module::Module;
+use burn::nn::loss::CrossEntropyLossConfig;
+use burn::optim::{AdamWConfig, GradientsParams};
+use burn::prelude::*;
+use burn::tensor::TensorData;
+use serde::{Deserialize, Serialize};
+
+use super::backend;
+use super::nets::{Architecture, Net};
+use crate::error::{ModelError, Result};
+use crate::rng::SplitMix64;
+
+/// Serialises neural fits (see the module docs).
+pub(crate) static TRAIN_LOCK: Mutex<()> = Mutex::new(());
+
+/// Optimiser and stopping rules.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    /// Upper bound on epochs (paper 001: 150).
+    pub max_epochs: usize,
+    /// Mini-batch size (paper 001: 10).
+    pub batch_size: usize,
+    /// Initial learning rate.
+    pub learning_rate: f64,
+    /// AdamW decoupled weight decay.
+    pub weight_decay: f32,
+    /// Gradient clipping by L2 norm (paper 001: 6).
+    pub grad_clip_norm: Option<f32>,
+    /// Stop after this many epochs without a lower validation loss (paper 001: 8).
+    pub patience: usize,
+    /// Multiply the learning rate by `plateau_factor` after this many epochs without a lower
+    /// validation loss.
+    pub plateau_patience: usize,
+    /// Learning-rate drop factor (paper 001: 0.1).
+    pub plateau_factor: f64,
+    /// Weight the loss by inverse class frequency (mean weight 1).
+    pub class_weights: bool,
+    /// Seed of weight initialisation, dropout and shuffling.
+    pub seed: u64,
+}
+
+impl TrainConfig {
+    /// Paper 001's options with AdamW at 1e-3 and a plateau drop after 4 epochs.
+    pub fn paper001() -> Self {
+        TrainConfig {
+            max_epochs: 150,
+            batch_size: 10,
+            learning_rate: 1e-3,
+            weight_decay: 1e-4,
+            grad_clip_norm: Some(6.0),
+            patience: 8,
+            plateau_patience: 4,
+            plateau_factor: 0.1,
+            class_weights: true,
+            seed: 21,
+        }
+    }
+}
+
+/// What one epoch did, for progress bars and the fit report.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpochReport {
+    /// 1-based epoch.
+    pub epoch: usize,
+    /// [`TrainConfig::max_epochs`].
+    pub max_epochs: usize,
+    /// Mean (weighted) training loss over the epoch's batches.
+    pub train_loss: f64,
+    /// Training accuracy over the epoch's batches (in training mode: dropout on).
+    pub train_accuracy: f64,
+    /// Unweighted mean cross-entropy on the validation rows.
+    pub validation_loss: f64,
+    /// Accuracy on the validation rows.
+    pub validation_accuracy: f64,
+    /// Learning rate used in this epoch.
+    pub learning_rate: f64,
+}
+
+/// Called after every epoch (progress bars).
+pub type Observer = Arc<dyn Fn(&EpochReport) + Send + Sync>;
+
+/// Rows for training or evaluation: row-major `n × d`, already normalised.
+pub(crate) struct Rows<'a> {
+    pub x: &'a [f32],
+    pub y: &'a [u16],
+    pub d: usize,
+}
+
+impl Rows<'_> {
+    fn n(&self) -> usize {
+        self.y.len()
+    }
+}
+
+/// A trained net (inference mode) and its history.
+pub(crate) struct Trained {
+    pub net: Net,
+    pub history: Vec<EpochReport>,
+    pub best_epoch: usize,
+    pub seconds: f64,
+}
+
+fn tensor_of(rows: &Rows, idx: &[usize], device: &Device) -> Tensor<2> {
+    let mut buf = Vec::with_capacity(idx.len() * rows.d);
+    for &i in idx {
+        buf.extend_from_slice(&rows.x[i * rows.d..(i + 1) * rows.d]);
+    }
+    Tensor::from_data(TensorData::new(buf, [idx.len(), rows.d]), device)
+}
+
+/// Logits of `x` (`n × d`, normalised) from an inference-mode net, in chunks, on the CPU
+/// inference device.
+pub(crate) fn logits(net: &Net, x: &[f32], d: usize) -> Result<Vec<f32>> {
+    let device = backend::inference_device();
+    let n = x.len() / d.max(1);
+    let mut out = Vec::new();
+    const CHUNK: usize = 512;
+    for start in (0..n).step_by(CHUNK) {
+        let end = (start + CHUNK).min(n);
+        let t = Tensor::<2>::from_data(
+            TensorData::new(x[start * d..end * d].to_vec(), [end - start, d]),
+            &device,
+        );
+        let l = net.forward(t).into_data();
+        out.extend(l.try_into_vec::<f32>().map_err(|e| {
+            ModelError::Numerical(format!("reading logits back from the backend: {e:?}"))
+        })?);
+    }
+    Ok(out)
+}
+
+/// Unweighted mean cross-entropy and accuracy of `logits` (`n × k`) against `y`.
+pub(crate) fn loss_and_accuracy(logits: &[f32], y: &[u16], k: usize) -> (f64, f64) {
+    let (mut loss, mut ok) = (0.0f64, 0usize);
+    for (row, &t) in logits.chunks_exact(k).zip(y) {
+        let max = row.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
+        let lse = max
+            + row
+                .iter()
+                .map(|&v| (v as f64 - max).exp())
+                .sum::<f64>()
+                .ln();
+        loss += lse - row[t as usize] as f64;
+        let arg = argmax(row);
+        ok += (arg == t as usize) as usize;
+    }
+    let n = y.len().max(1) as f64;
+    (loss / n, ok as f64 / n)
+}
+
+pub(crate) fn argmax(row: &[f32]) -> usize {
+    let mut best = 0;
+    for (j, &v) in row.iter().enumerate() {
+        if v > row[best] {
+            best = j;
+        }
+    }
+    best
+}
+
+fn class_weights(y: &[u16], k: usize) -> Vec<f32> {
+    let mut counts = vec![0usize; k];
+    for &c in y {
+        counts[c as usize] += 1;
+    }
+    let n = y.len() as f64;
+    counts
+        .iter()
+        .map(|&c| (n / (k as f64 * c.max(1) as f64)) as f32)
+        .collect()
+}
+
+/// Trains `arch` on `train`, early-stopping on `validation` (which must be non-empty).
+pub(crate) fn train(
+    arch: &Architecture,
+    shape: &[usize],
+    n_classes: usize,
+    train: &Rows,
+    validation: &Rows,
+    cfg: &TrainConfig,
+    observer: Option<&Observer>,
+) -> Result<Trained> {
+    if validation.n() == 0 {
+        return Err(ModelError::InvalidParameter(
+            "neural models early-stop on validation windows, and the validation set is empty \
+             (give the split validation partitions, e.g. `split --val-fraction`)"
+                .into(),
+        ));
+    }
+    if cfg.batch_size == 0 || cfg.max_epochs == 0 {
+        return Err(ModelError::InvalidParameter(
+            "batch_size and max_epochs must be >= 1".into(),
+        ));
+    }
+    let started = Instant::now();
+    // A poisoned lock only means another fit panicked; the generator is re-seeded below.
+    let _guard = TRAIN_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let device = backend::training_device();
+    device.seed(cfg.seed);
+    let mut net = Net::init(arch, shape, n_classes, &device)?;
+    let mut optim = AdamWConfig::new()
+        .with_weight_decay(cfg.weight_decay)
+        .with_grad_clipping(cfg.grad_clip_norm.map(GradientClippingConfig::Norm))
+        .init();
+    let weights = cfg.class_weights.then(|| class_weights(train.y, n_classes));
+    let ce = CrossEntropyLossConfig::new()
+        .with_weights(weights)
+        .init(&device);
+    let mut rng = SplitMix64::new(cfg.seed ^ 0x7472_6169_6e21);
+    let mut order: Vec<usize> = (0..train.n()).collect();
+    let mut lr = cfg.learning_rate;
+    let (mut best_loss, mut best_epoch, mut best_net) = (f64::INFINITY, 0, net.valid());
+    let (mut since_best, mut since_drop) = (0usize, 0usize);
+    let mut history = Vec::new();
+    for epoch in 1..=cfg.max_epochs {
+        for i in (1..order.len()).rev() {
+            order.swap(i, rng.below(i + 1));
+        }
+        let (mut loss_sum, mut ok, mut seen) = (0.0f64, 0usize, 0usize);
+        for batch in order.chunks(cfg.batch_size) {
+            // Batch norm needs two rows for batch statistics.
+            if batch.len() < 2 {
+                continue;
+            }
+            let x = tensor_of(train, batch, &device);
+            let targets: Vec<i64> = batch.iter().map(|&i| train.y[i] as i64).collect();
+            let t = Tensor::<1, Int>::from_data(TensorData::new(targets, [batch.len()]), &device);
+            let out = net.forward(x);
+            let pred = out.clone().argmax(1).into_data();
+            let loss = ce.forward(out, t);
+            let loss_value: f32 = loss.clone().into_scalar::<f32>();
+            if !loss_value.is_finite() {
+                return Err(ModelError::Numerical(format!(
+                    "{} training loss became {loss_value} in epoch {epoch}",
+                    arch.kind()
+                )));
+            }
+            loss_sum += loss_value as f64 * batch.len() as f64;
+            seen += batch.len();
+            if let Ok(p) = pred.try_into_vec::<i64>() {
+                ok += p
+                    .iter()
+                    .zip(batch)
+                    .filter(|(p, &i)| **p == train.y[i] as i64)
+                    .count();
+            }
+            let grads = GradientsParams::from_grads(loss.backward(), &net);
+            net = optim.step(lr, net, grads);
+        }
+        let inference = net.valid();
+        let l = logits(&inference, validation.x, validation.d)?;
+        let (val_loss, val_acc) = loss_and_accuracy(&l, validation.y, n_classes);
+        let report = EpochReport {
+            epoch,
+            max_epochs: cfg.max_epochs,
+            train_loss: loss_sum / seen.max(1) as f64,
+            train_accuracy: ok as f64 / seen.max(1) as f64,
+            validation_loss: val_loss,
+            validation_accuracy: val_acc,
+            learning_rate: lr,
+        };
+        if let Some(o) = observer {
+            o(&report);
+        }
+        history.push(report);
+        if val_loss < best_loss {
+            (best_loss, best_epoch, best_net) = (val_loss, epoch, inference);
+            since_best = 0;
+            since_drop = 0;
+        } else {
+            since_best += 1;
+            since_drop += 1;
+            if since_best >= cfg.patience {
+                break;
+            }
+            if since_drop >= cfg.plateau_patience {
+                lr *= cfg.plateau_factor;
+                since_drop = 0;
+            }
+        }
+    }
+    Ok(Trained {
+        net: best_net,
+        history,
+        best_epoch,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
