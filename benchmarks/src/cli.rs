@@ -212,6 +212,9 @@ pub struct BenchArgs {
     /// Neural presets: replace the preset's training seed.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Neural presets: replace the preset's initial learning rate.
+    #[arg(long)]
+    pub learning_rate: Option<f64>,
     /// Window length MW in seconds [default: 1.7; for fmm-/hmm-paper000, W = 128 samples
     /// of the highest-rate sensor].
     #[arg(long)]

@@ -127,6 +127,17 @@ fn modality_train() -> TrainConfig {
     }
 }
 
+/// The recurrent nets learn slowly at paper 001's settings: a higher rate and more
+/// patience (measured on the Vulpi partition task, docs/results.md).
+fn recurrent_train() -> TrainConfig {
+    TrainConfig {
+        learning_rate: 5e-3,
+        patience: 15,
+        plateau_patience: 6,
+        ..TrainConfig::paper001()
+    }
+}
+
 fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
     let (arch, per_channel, train) = match name {
         "cnn-paper001" => (
@@ -150,18 +161,14 @@ fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
                 ..TrainConfig::paper001()
             },
         ),
-        "lstm-paper001" => (
-            Architecture::Lstm { hidden: 15 },
-            true,
-            TrainConfig::paper001(),
-        ),
+        "lstm-paper001" => (Architecture::Lstm { hidden: 15 }, true, recurrent_train()),
         "clstm-paper001" => (
             Architecture::CLstm {
                 filters: 5,
                 hidden: 15,
             },
             true,
-            TrainConfig::paper001(),
+            recurrent_train(),
         ),
         "mlp-spectral" => (
             Architecture::Mlp {
@@ -220,6 +227,8 @@ pub struct Overrides {
     pub max_epochs: Option<usize>,
     /// Replaces [`TrainConfig::seed`].
     pub seed: Option<u64>,
+    /// Replaces [`TrainConfig::learning_rate`].
+    pub learning_rate: Option<f64>,
 }
 
 impl Overrides {
@@ -229,6 +238,9 @@ impl Overrides {
         }
         if let Some(s) = self.seed {
             t.seed = s;
+        }
+        if let Some(lr) = self.learning_rate {
+            t.learning_rate = lr;
         }
     }
 }

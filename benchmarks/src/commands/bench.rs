@@ -223,6 +223,7 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
     let overrides = Overrides {
         max_epochs: args.max_epochs,
         seed: args.seed,
+        learning_rate: args.learning_rate,
     };
     let window_s = args.window_s.unwrap_or(DEFAULT_WINDOW_S);
     let stride_s = args.stride_s.unwrap_or(DEFAULT_STRIDE_S);

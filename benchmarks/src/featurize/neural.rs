@@ -119,15 +119,18 @@ impl SpectrogramInput {
     }
 }
 
-/// IMU and wheel channels on the wheel clock, `[T, Nc]`, IMU channels first: each wheel
-/// sample `k` takes the mean of the IMU samples within half a wheel period of its time
-/// (the nearest IMU sample when none is), a box filter that also anti-aliases.
+/// IMU and wheel channels on the wheel clock, `[T, Nc]`, IMU channels first. Policy:
+/// **decimation** — wheel sample `k` takes the first IMU sample at or after its time (the
+/// last one when none is), like MATLAB's `downsample`. No anti-aliasing filter, on
+/// purpose: vibration above the wheel rate's Nyquist frequency aliases into the sequence
+/// instead of being averaged away, and that energy is what separates the terrains (a box
+/// mean over each wheel period scored 79.6 % against 81.3 % on the Vulpi partition task,
+/// docs/results.md).
 pub(super) struct SequenceInput {
     imu: usize,
     wheel: usize,
     n_imu: usize,
     n_wheel: usize,
-    half_period_ns: i64,
     steps: usize,
     pub(super) shape: Vec<usize>,
 }
@@ -161,7 +164,6 @@ impl SequenceInput {
             wheel,
             n_imu,
             n_wheel,
-            half_period_ns: (0.5e9 / fs) as i64,
             steps,
             shape: vec![steps, n_imu + n_wheel],
         })
@@ -177,19 +179,14 @@ impl SequenceInput {
         for k in 0..self.steps {
             let kw = k.min(tw.len() - 1);
             let t = tw[kw];
-            let lo = ti.partition_point(|&x| x < t - self.half_period_ns);
-            let hi = ti.partition_point(|&x| x < t + self.half_period_ns);
+            let j = ti.partition_point(|&x| x < t).min(ti.len() - 1);
             let row = &mut out[k * nc..(k + 1) * nc];
-            for c in 0..self.n_imu {
-                let x = imu.channel(c);
-                row[c] = if hi > lo {
-                    (x[lo..hi].iter().map(|&v| v as f64).sum::<f64>() / (hi - lo) as f64) as f32
-                } else {
-                    x[lo.min(x.len() - 1)]
-                };
+            let (row_imu, row_wheel) = row.split_at_mut(self.n_imu);
+            for (c, v) in row_imu.iter_mut().enumerate() {
+                *v = imu.channel(c)[j];
             }
-            for c in 0..self.n_wheel {
-                row[self.n_imu + c] = wheel.channel(c)[kw];
+            for (c, v) in row_wheel.iter_mut().enumerate() {
+                *v = wheel.channel(c)[kw];
             }
         }
         Ok(())

@@ -396,3 +396,160 @@ impl Classifier for NeuralClassifier {
         self.observer = Some(observer);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Every neural preset learns separable blobs, round-trips through its checkpoint with
+    //! identical predictions, trains deterministically, and refuses bad input clearly.
+    use super::*;
+    use crate::classifier::load_model;
+    use crate::presets::{build, Overrides, NEURAL_PRESETS};
+    use crate::testdata::blobs;
+
+    /// Row shapes per preset for the blob tests (products: 12, or 12 + 12 + 192).
+    fn blocks(name: &str) -> Vec<Vec<usize>> {
+        match name {
+            "cnn-paper001" | "cnn" => vec![vec![2, 3, 2]],
+            "lstm-paper001" | "clstm-paper001" => vec![vec![3, 4]],
+            "mlp-spectral" | "mlp-imu" => vec![vec![12]],
+            "image-cnn" => vec![vec![8, 8, 3]],
+            _ => vec![vec![12], vec![12], vec![8, 8, 3]],
+        }
+    }
+
+    fn data(name: &str, seed: u64) -> (FeatureMatrix, Vec<u16>) {
+        let d: usize = blocks(name)
+            .iter()
+            .map(|b| b.iter().product::<usize>())
+            .sum();
+        blobs(3, d, 30, 4.0, seed)
+    }
+
+    fn fitted(name: &str) -> (Box<dyn Classifier>, FeatureMatrix, Vec<u16>) {
+        let (x, y) = data(name, 7);
+        let (xv, yv) = data(name, 7);
+        let o = Overrides {
+            max_epochs: Some(12),
+            seed: Some(5),
+            learning_rate: None,
+        };
+        let mut m = build(name, &blocks(name), &o).unwrap();
+        let groups: Vec<u32> = (0..x.rows() as u32).map(|i| i / 5).collect();
+        m.fit_grouped(&x, &y, &groups, 3, Some((&xv, &yv))).unwrap();
+        (m, x, y)
+    }
+
+    #[test]
+    fn every_neural_preset_learns_and_round_trips() {
+        for &name in NEURAL_PRESETS {
+            let (m, x, y) = fitted(name);
+            let acc = crate::classifier::accuracy(&m.predict(&x).unwrap(), &y).unwrap();
+            assert!(acc > 0.8, "{name}: accuracy {acc}");
+            let p = m.predict_proba(&x).unwrap();
+            for row in p.iter_rows() {
+                assert!(
+                    (row.iter().sum::<f32>() - 1.0).abs() < 1e-4,
+                    "{name}: {row:?}"
+                );
+            }
+            let back = load_model(&m.save().unwrap()).unwrap();
+            assert_eq!(back.name(), name);
+            assert_eq!(back.predict_proba(&x).unwrap(), p, "{name}");
+            assert!(m.size_bytes() > 0, "{name}");
+        }
+    }
+
+    #[test]
+    fn same_seed_same_predictions() {
+        for name in ["cnn-paper001", "clstm-paper001"] {
+            let (a, x, _) = fitted(name);
+            let (b, _, _) = fitted(name);
+            assert_eq!(
+                a.predict_proba(&x).unwrap(),
+                b.predict_proba(&x).unwrap(),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn fusion_variants_cover_every_subset() {
+        let (m, x, _) = fitted("fusion-learned");
+        let names: Vec<String> = m.variants(&x).unwrap().into_iter().map(|v| v.0).collect();
+        assert_eq!(
+            names,
+            [
+                "spectral",
+                "imu",
+                "image",
+                "product spectral+imu",
+                "product spectral+image",
+                "product imu+image",
+                "product spectral+imu+image",
+                "learned spectral+imu",
+                "learned spectral+image",
+                "learned imu+image",
+                "learned spectral+imu+image"
+            ]
+        );
+    }
+
+    #[test]
+    fn empty_validation_is_a_clear_error() {
+        for name in ["cnn-paper001", "fusion-product"] {
+            let (x, y) = data(name, 1);
+            let mut m = build(name, &blocks(name), &Overrides::default()).unwrap();
+            let e = m.fit(&x, &y, 3, None).unwrap_err().to_string();
+            assert!(e.contains("validation set is empty"), "{name}: {e}");
+            let empty = FeatureMatrix::new(0, x.cols(), vec![]).unwrap();
+            let e = m
+                .fit(&x, &y, 3, Some((&empty, &[])))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("validation set is empty"), "{name}: {e}");
+        }
+    }
+
+    #[test]
+    fn checkpoint_of_another_model_or_shape_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cnn.json");
+        let (x, y) = data("cnn", 3);
+        let config = |arch: Architecture, input: Vec<usize>| NeuralConfig {
+            name: "t".into(),
+            arch,
+            input,
+            per_channel: true,
+            train: TrainConfig {
+                max_epochs: 2,
+                ..TrainConfig::paper001()
+            },
+        };
+        let cnn = || Architecture::Cnn {
+            filters: 2,
+            dropout: 0.0,
+        };
+        let mut m = NeuralClassifier::new(config(cnn(), vec![2, 3, 2])).unwrap();
+        m.fit(&x, &y, 3, Some((&x, &y))).unwrap();
+        m.save_checkpoint(&path).unwrap();
+        let mut same = NeuralClassifier::new(config(cnn(), vec![2, 3, 2])).unwrap();
+        same.load_checkpoint(&path).unwrap();
+        assert_eq!(
+            same.predict_proba(&x).unwrap(),
+            m.predict_proba(&x).unwrap()
+        );
+        let mut lstm =
+            NeuralClassifier::new(config(Architecture::Lstm { hidden: 4 }, vec![3, 4])).unwrap();
+        let e = lstm.load_checkpoint(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("checkpoint is t Cnn") && e.contains("this model is t Lstm"),
+            "{e}"
+        );
+        let mut wider = NeuralClassifier::new(config(cnn(), vec![3, 2, 2])).unwrap();
+        let e = wider.load_checkpoint(&path).unwrap_err().to_string();
+        assert!(e.contains("[2, 3, 2]") && e.contains("[3, 2, 2]"), "{e}");
+        std::fs::write(&path, b"{\"kind\":\"neural\"}").unwrap();
+        assert!(wider.load_checkpoint(&path).is_err());
+        assert!(m.predict_proba(&FeatureMatrix::zeros(1, 13)).is_err());
+    }
+}

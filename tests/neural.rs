@@ -1,0 +1,191 @@
+//! Neural presets end to end: the CNN trains deterministically on the synthetic `tiny`
+//! preset, `bench` runs neural presets on real and synthetic data, and bad input (a window
+//! shorter than a spectrogram frame, a split without validation partitions) is a clear
+//! error.
+
+use std::path::Path;
+
+use terrabench::featurize::Featurizer;
+use terrabench_dataset::splits::SplitFile;
+use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
+use terrabench_dataset::Dataset;
+use terrabench_e2e::{convert_vulpi, terrabench, terrabench_ok};
+use terrabench_models::presets::{build, preset_features, Overrides};
+use terrabench_models::FeatureMatrix;
+
+fn s(p: &Path) -> String {
+    p.to_str().unwrap().to_string()
+}
+
+/// synth tiny → convert → split (partition 2 s, 2 folds, `val` validation fraction).
+fn tiny(dir: &Path, val: &str) -> (String, String) {
+    let (bags, ds, split) = (dir.join("bags"), dir.join("ds"), dir.join("split.json"));
+    terrabench_ok(&[
+        "synth",
+        "--out",
+        &s(&bags),
+        "--preset",
+        "tiny",
+        "--seed",
+        "3",
+    ]);
+    terrabench_ok(&[
+        "convert",
+        &s(&bags),
+        "--format",
+        "mcap",
+        "--labels",
+        &s(&bags.join("labels.csv")),
+        "--out",
+        &s(&ds),
+    ]);
+    terrabench_ok(&[
+        "split",
+        &s(&ds),
+        "--partition-s",
+        "2",
+        "--folds",
+        "2",
+        "--validation-fraction",
+        val,
+        "--out",
+        &s(&split),
+    ]);
+    (s(&ds), s(&split))
+}
+
+/// Trains `cnn-paper001` on fold 0 of the tiny split and predicts its test windows.
+fn train_and_predict(ds: &Dataset, split: &SplitFile) -> Vec<f32> {
+    let spec = WindowSpec::from_seconds(1.0, 0.25, Balancing::None);
+    let fold = &split.folds[0];
+    let plan = WindowPlan::new(ds, &spec, &fold.train).unwrap();
+    let kind = preset_features("cnn-paper001").unwrap();
+    let mut f = Featurizer::new(kind, ds, plan.length_ns).unwrap();
+    let mut side = |segs| {
+        let set = plan.extract(ds, segs, f.sensors()).unwrap();
+        let y: Vec<u16> = set.windows.iter().map(|w| w.class).collect();
+        (f.matrix(&set).unwrap(), y)
+    };
+    let (xt, yt): (FeatureMatrix, _) = side(&fold.train);
+    let (xv, yv) = side(&fold.validation);
+    let (xs, _) = side(&fold.test);
+    assert!(xv.rows() > 0 && xs.rows() > 0);
+    let overrides = Overrides {
+        max_epochs: Some(4),
+        ..Overrides::default()
+    };
+    let mut m = build("cnn-paper001", f.blocks(), &overrides).unwrap();
+    m.fit(&xt, &yt, ds.manifest.classes.len(), Some((&xv, &yv)))
+        .unwrap();
+    m.predict_proba(&xs).unwrap().into_vec()
+}
+
+#[test]
+fn cnn_twice_with_the_same_seed_gives_identical_predictions() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (ds, split) = tiny(tmp.path(), "0.2");
+    let ds = Dataset::open(Path::new(&ds)).unwrap();
+    let split = SplitFile::read(Path::new(&split)).unwrap();
+    let a = train_and_predict(&ds, &split);
+    let b = train_and_predict(&ds, &split);
+    assert!(!a.is_empty());
+    // Bit for bit, not approximately.
+    assert_eq!(
+        a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        b.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn neural_bench_on_tiny_and_its_bad_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (ds, split) = tiny(tmp.path(), "0.2");
+    let out = terrabench_ok(&[
+        "bench",
+        &ds,
+        "--split",
+        &split,
+        "--model",
+        "cnn",
+        "--window-s",
+        "1",
+        "--stride-s",
+        "0.5",
+        "--max-epochs",
+        "2",
+        "--json",
+    ]);
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(r["model"], "cnn");
+    assert_eq!(r["folds"].as_array().unwrap().len(), 2);
+    // Neural folds fit on training partitions only: validation windows are extra.
+    for f in r["folds"].as_array().unwrap() {
+        assert!(f["validation_windows"].as_u64().unwrap() > 0, "{f}");
+    }
+    assert!(r["latency"]["total_p50_ms"].as_f64().unwrap() > 0.0);
+
+    // Shorter than one 0.4-s spectrogram frame.
+    let e = terrabench(&[
+        "bench",
+        &ds,
+        "--split",
+        &split,
+        "--model",
+        "cnn-paper001",
+        "--window-s",
+        "0.3",
+    ]);
+    assert_ne!(e.code, Some(0));
+    assert!(e.stderr.contains("shorter than one frame"), "{}", e.stderr);
+
+    // No validation partitions: neural presets refuse to train without early stopping.
+    let dir = tmp.path().join("noval");
+    std::fs::create_dir(&dir).unwrap();
+    let (_, split0) = tiny(&dir, "0");
+    let e = terrabench(&[
+        "bench",
+        &ds,
+        "--split",
+        &split0,
+        "--model",
+        "lstm-paper001",
+        "--window-s",
+        "1",
+        "--max-epochs",
+        "1",
+    ]);
+    assert_ne!(e.code, Some(0));
+    assert!(e.stderr.contains("validation set is empty"), "{}", e.stderr);
+
+    // An unknown preset lists the valid ones.
+    let e = terrabench(&["bench", &ds, "--split", &split, "--model", "nope"]);
+    assert!(e.stderr.contains("cnn-paper001"), "{}", e.stderr);
+}
+
+#[test]
+fn cnn_on_vulpi_learns_in_three_epochs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("vulpi");
+    if convert_vulpi(&ds).is_none() {
+        return;
+    }
+    let split = tmp.path().join("split.json");
+    terrabench_ok(&["split", &s(&ds), "--seed", "21", "--out", &s(&split)]);
+    let out = terrabench_ok(&[
+        "bench",
+        &s(&ds),
+        "--split",
+        &s(&split),
+        "--model",
+        "cnn-paper001",
+        "--max-epochs",
+        "3",
+        "--latency-windows",
+        "50",
+        "--json",
+    ]);
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // 91.5 % after 3 epochs when measured; far above chance (25 %).
+    assert!(r["pooled_accuracy"].as_f64().unwrap() > 0.8, "{out}");
+    assert_eq!(r["features"], 7 * 11 * 10);
+}
