@@ -13,6 +13,7 @@
 //! the JSON checkpoint of [`Classifier::save`]).
 
 pub mod backend;
+mod fast;
 pub mod fusion;
 pub mod nets;
 pub mod train;
@@ -115,6 +116,22 @@ struct Fitted {
     normalizer: Normalizer,
     n_classes: usize,
     net: Net,
+    /// Plain-`f32` twin of a recurrent net for small batches ([`fast`]).
+    fast: Option<fast::FastNet>,
+}
+
+/// Batches up to this size take the [`fast`] path when the net has one.
+const FAST_ROWS: usize = 8;
+
+impl Fitted {
+    fn new(normalizer: Normalizer, n_classes: usize, net: Net) -> Result<Fitted> {
+        Ok(Fitted {
+            fast: fast::FastNet::from_net(&net)?,
+            normalizer,
+            n_classes,
+            net,
+        })
+    }
 }
 
 /// A burn network behind the [`Classifier`] trait.
@@ -239,11 +256,7 @@ impl NeuralClassifier {
         })?;
         Ok(NeuralClassifier {
             config: saved.config,
-            fitted: Some(Fitted {
-                normalizer: saved.normalizer,
-                n_classes: saved.n_classes,
-                net,
-            }),
+            fitted: Some(Fitted::new(saved.normalizer, saved.n_classes, net)?),
             observer: None,
         })
     }
@@ -279,7 +292,13 @@ impl NeuralClassifier {
         let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
         self.check_rows(x, "features")?;
         let xn = f.normalizer.apply(x);
-        let l = train::logits(&f.net, &xn, x.cols())?;
+        let l = match &f.fast {
+            Some(fast) if x.rows() <= FAST_ROWS => xn
+                .chunks_exact(x.cols())
+                .flat_map(|row| fast.logits(row))
+                .collect(),
+            _ => train::logits(&f.net, &xn, x.cols())?,
+        };
         Matrix::new(x.rows(), f.n_classes, l)
     }
 }
@@ -368,11 +387,7 @@ impl Classifier for NeuralClassifier {
                 best.learning_rate
             )],
         };
-        self.fitted = Some(Fitted {
-            normalizer,
-            n_classes,
-            net: trained.net,
-        });
+        self.fitted = Some(Fitted::new(normalizer, n_classes, trained.net)?);
         Ok(report)
     }
 
@@ -456,6 +471,23 @@ mod tests {
             assert_eq!(back.name(), name);
             assert_eq!(back.predict_proba(&x).unwrap(), p, "{name}");
             assert!(m.size_bytes() > 0, "{name}");
+        }
+    }
+
+    #[test]
+    fn fast_recurrent_path_matches_burn() {
+        for name in ["lstm-paper001", "clstm-paper001"] {
+            let (m, x, _) = fitted(name);
+            let saved = load_model(&m.save().unwrap()).unwrap();
+            // Whole matrix: burn's forward; one row at a time: the fast path.
+            let burn = saved.predict_proba(&x).unwrap();
+            for r in 0..x.rows() {
+                let one = FeatureMatrix::new(1, x.cols(), x.row(r).to_vec()).unwrap();
+                let p = saved.predict_proba(&one).unwrap();
+                for (a, b) in p.row(0).iter().zip(burn.row(r)) {
+                    assert!((a - b).abs() < 1e-5, "{name} row {r}: {a} vs {b}");
+                }
+            }
         }
     }
 

@@ -132,9 +132,9 @@ impl Cnn {
 /// Paper 001's LSTM (sequence to label).
 #[derive(Module, Debug)]
 pub struct Lstm {
-    lstm: BurnLstm,
-    fc: Linear,
-    shape: [usize; 2],
+    pub(super) lstm: BurnLstm,
+    pub(super) fc: Linear,
+    pub(super) shape: [usize; 2],
 }
 
 impl Lstm {
@@ -149,12 +149,12 @@ impl Lstm {
 /// Paper 001's C-LSTM.
 #[derive(Module, Debug)]
 pub struct CLstm {
-    conv: Conv1d,
-    norm: BatchNorm,
+    pub(super) conv: Conv1d,
+    pub(super) norm: BatchNorm,
     relu: Relu,
-    lstm: BurnLstm,
-    fc: Linear,
-    shape: [usize; 2],
+    pub(super) lstm: BurnLstm,
+    pub(super) fc: Linear,
+    pub(super) shape: [usize; 2],
 }
 
 impl CLstm {

@@ -1,0 +1,229 @@
+//! Small-batch inference of the recurrent nets without the tensor runtime.
+//!
+//! A trained LSTM of paper 001 (Nh = 15, 25 steps) is a few tens of thousands of
+//! multiply-adds, but as burn tensor operations it is ~300 dispatched ops per window, whose
+//! overhead dominates batch-1 latency (the "per-window latency" of paper 001 Table 3). For
+//! rows one at a time, [`FastNet`] runs the same arithmetic on plain `f32` slices with the
+//! weights copied out of the trained module; a unit test checks it against burn's forward.
+//! Gates follow burn's `Lstm`: `i, f, o = σ(x·Wx + bx + h·Wh + bh)`, `g = tanh(…)`,
+//! `c ← f·c + i·g`, `h ← o·tanh(c)`; batch norm uses its running statistics.
+
+use burn::nn::{BatchNorm, Linear, Lstm as BurnLstm};
+use burn::prelude::*;
+
+use super::nets::Net;
+use crate::error::{ModelError, Result};
+
+fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>> {
+    t.into_data()
+        .try_into_vec::<f32>()
+        .map_err(|e| ModelError::Numerical(format!("reading weights: {e:?}")))
+}
+
+/// `y = x·W + b`, `W` row-major `[d_in, d_out]` (burn's in-memory layout).
+pub(crate) struct Dense {
+    w: Vec<f32>,
+    b: Vec<f32>,
+    d_out: usize,
+}
+
+impl Dense {
+    fn new(l: &Linear) -> Result<Dense> {
+        let [_, d_out] = l.weight.val().dims();
+        Ok(Dense {
+            w: to_vec(l.weight.val())?,
+            b: match &l.bias {
+                Some(b) => to_vec(b.val())?,
+                None => vec![0.0; d_out],
+            },
+            d_out,
+        })
+    }
+
+    /// `out += x·W` (no bias).
+    fn mul_add(&self, x: &[f32], out: &mut [f32]) {
+        for (xi, wrow) in x.iter().zip(self.w.chunks_exact(self.d_out)) {
+            for (o, w) in out.iter_mut().zip(wrow) {
+                *o += xi * w;
+            }
+        }
+    }
+}
+
+/// One gate: input and hidden transforms.
+pub(crate) struct Gate {
+    x: Dense,
+    h: Dense,
+}
+
+impl Gate {
+    fn new(g: &burn::nn::GateController) -> Result<Gate> {
+        Ok(Gate {
+            x: Dense::new(&g.input_transform)?,
+            h: Dense::new(&g.hidden_transform)?,
+        })
+    }
+
+    fn pre(&self, x: &[f32], h: &[f32], out: &mut [f32]) {
+        for ((o, a), b) in out.iter_mut().zip(&self.x.b).zip(&self.h.b) {
+            *o = a + b;
+        }
+        self.x.mul_add(x, out);
+        self.h.mul_add(h, out);
+    }
+}
+
+pub(crate) struct FastLstm {
+    /// Input, forget, output and cell gates.
+    gates: [Gate; 4],
+    hidden: usize,
+}
+
+fn sigmoid(v: f32) -> f32 {
+    1.0 / (1.0 + (-v).exp())
+}
+
+impl FastLstm {
+    fn new(l: &BurnLstm) -> Result<FastLstm> {
+        if l.input_forget || l.clip.is_some() {
+            return Err(ModelError::InvalidParameter(
+                "fast path supports the plain LSTM only".into(),
+            ));
+        }
+        let forget = l
+            .forget_gate
+            .as_ref()
+            .ok_or_else(|| ModelError::InvalidParameter("LSTM without forget gate".into()))?;
+        Ok(FastLstm {
+            gates: [
+                Gate::new(&l.input_gate)?,
+                Gate::new(forget)?,
+                Gate::new(&l.output_gate)?,
+                Gate::new(&l.cell_gate)?,
+            ],
+            hidden: l.d_hidden,
+        })
+    }
+
+    /// Final hidden state over `steps` rows of `x` (`[steps, d]`).
+    fn run(&self, x: &[f32], d: usize) -> Vec<f32> {
+        let n = self.hidden;
+        let (mut h, mut c) = (vec![0.0f32; n], vec![0.0f32; n]);
+        let mut pre = [
+            vec![0.0f32; n],
+            vec![0.0f32; n],
+            vec![0.0f32; n],
+            vec![0.0f32; n],
+        ];
+        for xt in x.chunks_exact(d) {
+            for (g, p) in self.gates.iter().zip(pre.iter_mut()) {
+                g.pre(xt, &h, p);
+            }
+            for j in 0..n {
+                let (i, f, o) = (sigmoid(pre[0][j]), sigmoid(pre[1][j]), sigmoid(pre[2][j]));
+                c[j] = f * c[j] + i * pre[3][j].tanh();
+                h[j] = o * c[j].tanh();
+            }
+        }
+        h
+    }
+}
+
+/// Batch norm in inference mode folded to `y = x·scale + shift`.
+fn folded_norm(bn: &BatchNorm) -> Result<(Vec<f32>, Vec<f32>)> {
+    let (gamma, beta) = (to_vec(bn.gamma.val())?, to_vec(bn.beta.val())?);
+    let (mean, var) = (
+        to_vec(bn.running_mean.value())?,
+        to_vec(bn.running_var.value())?,
+    );
+    let scale: Vec<f32> = gamma
+        .iter()
+        .zip(&var)
+        .map(|(g, v)| g / (v + bn.epsilon as f32).sqrt())
+        .collect();
+    let shift = beta
+        .iter()
+        .zip(&mean)
+        .zip(&scale)
+        .map(|((b, m), s)| b - m * s)
+        .collect();
+    Ok((scale, shift))
+}
+
+/// A recurrent net ready for small-batch inference.
+pub(crate) enum FastNet {
+    Lstm {
+        lstm: FastLstm,
+        fc: Dense,
+        channels: usize,
+    },
+    CLstm {
+        /// Conv weights `[filters, channels]` and bias.
+        conv_w: Vec<f32>,
+        conv_b: Vec<f32>,
+        scale: Vec<f32>,
+        shift: Vec<f32>,
+        lstm: FastLstm,
+        fc: Dense,
+        channels: usize,
+    },
+}
+
+impl FastNet {
+    /// The fast twin of `net`, for the recurrent nets; `None` for the others.
+    pub(crate) fn from_net(net: &Net) -> Result<Option<FastNet>> {
+        Ok(match net {
+            Net::Lstm(n) => Some(FastNet::Lstm {
+                lstm: FastLstm::new(&n.lstm)?,
+                fc: Dense::new(&n.fc)?,
+                channels: n.shape[1],
+            }),
+            Net::CLstm(n) => {
+                let (scale, shift) = folded_norm(&n.norm)?;
+                Some(FastNet::CLstm {
+                    conv_w: to_vec(n.conv.weight.val())?,
+                    conv_b: match &n.conv.bias {
+                        Some(b) => to_vec(b.val())?,
+                        None => vec![0.0; scale.len()],
+                    },
+                    scale,
+                    shift,
+                    lstm: FastLstm::new(&n.lstm)?,
+                    fc: Dense::new(&n.fc)?,
+                    channels: n.shape[1],
+                })
+            }
+            _ => None,
+        })
+    }
+
+    /// Logits of one flat row.
+    pub(crate) fn logits(&self, row: &[f32]) -> Vec<f32> {
+        let (h, fc) = match self {
+            FastNet::Lstm { lstm, fc, channels } => (lstm.run(row, *channels), fc),
+            FastNet::CLstm {
+                conv_w,
+                conv_b,
+                scale,
+                shift,
+                lstm,
+                fc,
+                channels,
+            } => {
+                let f = conv_b.len();
+                let mut z = Vec::with_capacity(row.len() / channels * f);
+                for xt in row.chunks_exact(*channels) {
+                    for k in 0..f {
+                        let w = &conv_w[k * channels..(k + 1) * channels];
+                        let v = conv_b[k] + w.iter().zip(xt).map(|(a, b)| a * b).sum::<f32>();
+                        z.push((v * scale[k] + shift[k]).max(0.0));
+                    }
+                }
+                (lstm.run(&z, f), fc)
+            }
+        };
+        let mut out = fc.b.clone();
+        fc.mul_add(&h, &mut out);
+        out
+    }
+}
