@@ -1,0 +1,305 @@
+//! Seconds per training epoch of a neural preset, on fold 0 of a split file, with the
+//! windows and features dumped for a PyTorch re-implementation
+//! (`benchmarks/scripts/torch_epoch_compare.py`, docs/performance.md "Neural training cost").
+//!
+//! ```text
+//! cargo run --release -p terrabench --example epoch_timing -- DATASET SPLIT \
+//!     [--model cnn-paper001|lstm-paper001] [--epochs N] [--dump DIR] [--latency N]
+//! ```
+//!
+//! Windows are cut as `terrabench bench` cuts them (MW 1.7 s, stride 0.1 s, per-class
+//! balancing computed over every segment of the split; fold 0's training side is every
+//! segment in neither its validation nor its test partitions), features come from the
+//! preset's [`Featurizer`], and the model is the preset's network trained for exactly N
+//! epochs (patience and plateau patience set to N so neither early stopping nor a learning
+//! rate drop intervenes). The burn backend is the one `TERRABENCH_BACKEND` selects.
+//!
+//! `--dump DIR` writes `x_train.npy`, `y_train.npy`, `x_val.npy`, `y_val.npy` (float32 rows
+//! of the flat feature layout, uint16 labels) and `meta.json` (row shape, classes, options).
+//! Prints one JSON object on stdout.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::Parser;
+use terrabench::commands::bench::{DEFAULT_STRIDE_S, DEFAULT_WINDOW_S};
+use terrabench::featurize::Featurizer;
+use terrabench_dataset::splits::{Segment, SplitFile};
+use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
+use terrabench_dataset::Dataset;
+use terrabench_models::neural::{
+    backend, Architecture, EpochReport, NeuralClassifier, NeuralConfig, Observer, TrainConfig,
+};
+use terrabench_models::presets::{build, preset_features, Overrides};
+use terrabench_models::{Classifier, FeatureMatrix};
+
+#[derive(Parser)]
+struct Args {
+    /// Converted dataset directory.
+    dataset: PathBuf,
+    /// Split file (`terrabench split`).
+    split: PathBuf,
+    /// Neural preset: cnn-paper001 or lstm-paper001.
+    #[arg(long, default_value = "cnn-paper001")]
+    model: String,
+    /// Epochs to train (no early stop).
+    #[arg(long, default_value_t = 10)]
+    epochs: usize,
+    /// Directory to write the windows' features and labels to (.npy + meta.json).
+    #[arg(long)]
+    dump: Option<PathBuf>,
+    /// Single-window inference latency: number of predictions timed (0 = skip).
+    #[arg(long, default_value_t = 200)]
+    latency: usize,
+}
+
+/// The preset's network and standardisation, with patience = plateau patience = `epochs`.
+/// Mirrors `presets::neural_config` for the two presets this example supports.
+fn config(name: &str, input: &[usize], epochs: usize) -> Result<NeuralConfig> {
+    let arch = match name {
+        "cnn-paper001" => Architecture::Cnn {
+            filters: 5,
+            dropout: 0.0,
+        },
+        "lstm-paper001" => Architecture::Lstm { hidden: 15 },
+        _ => bail!("--model must be cnn-paper001 or lstm-paper001, got {name}"),
+    };
+    Ok(NeuralConfig {
+        name: name.into(),
+        arch,
+        input: input.to_vec(),
+        per_channel: true,
+        train: TrainConfig {
+            max_epochs: epochs,
+            patience: epochs,
+            plateau_patience: epochs,
+            ..TrainConfig::paper001()
+        },
+    })
+}
+
+/// A minimal `.npy` (format 1.0) writer for C-ordered arrays.
+fn write_npy(path: &Path, descr: &str, shape: &[usize], data: &[u8]) -> Result<()> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let shape_s = if dims.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
+    let mut header =
+        format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape_s}, }}");
+    // magic (6) + version (2) + header length (2) + header, padded to 64 bytes with '\n'.
+    let total = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - total % 64) % 64));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + data.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    out.extend_from_slice(data);
+    std::fs::write(path, out).with_context(|| format!("writing {}", path.display()))
+}
+
+fn f32_bytes(x: &[f32]) -> Vec<u8> {
+    x.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+fn u16_bytes(y: &[u16]) -> Vec<u8> {
+    y.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        0.0
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+fn main() -> Result<()> {
+    let args = Args::parse();
+    let kind = preset_features(&args.model)?;
+    let ds = Dataset::open(&args.dataset)?;
+    let split = SplitFile::read(&args.split)?;
+    split.check_dataset(&ds.manifest, &args.split)?;
+    let fold = split.folds.first().context("split file has no fold")?;
+
+    // As `bench`: strides fixed over every segment of the split; fold 0's training side is
+    // every segment outside its validation and test partitions, in split order.
+    let every: Vec<Segment> = split
+        .folds
+        .iter()
+        .flat_map(|f| f.test.iter().cloned())
+        .collect();
+    let plan = WindowPlan::new(
+        &ds,
+        &WindowSpec::from_seconds(DEFAULT_WINDOW_S, DEFAULT_STRIDE_S, Balancing::PerClass),
+        &every,
+    )?;
+    let held: HashSet<&Segment> = fold.validation.iter().chain(&fold.test).collect();
+    let train_segs: Vec<Segment> = every
+        .iter()
+        .filter(|s| !held.contains(s))
+        .cloned()
+        .collect();
+    let val_segs: Vec<Segment> = every
+        .iter()
+        .filter(|s| fold.validation.contains(s))
+        .cloned()
+        .collect();
+
+    let mut featurizer = Featurizer::new(kind, &ds, plan.length_ns)?;
+    let t = Instant::now();
+    let train_set = plan.extract(&ds, &train_segs, featurizer.sensors())?;
+    let val_set = plan.extract(&ds, &val_segs, featurizer.sensors())?;
+    if train_set.is_empty() || val_set.is_empty() {
+        bail!("fold 0 has no training or no validation window");
+    }
+    let x_tr = featurizer.matrix(&train_set)?;
+    let x_va = featurizer.matrix(&val_set)?;
+    let features_s = t.elapsed().as_secs_f64();
+    let blocks = featurizer.blocks().to_vec();
+    // The preset must accept these features (as bench checks).
+    build(
+        &args.model,
+        &blocks,
+        &Overrides {
+            max_epochs: Some(args.epochs),
+            ..Overrides::default()
+        },
+    )?;
+
+    // Local class ids (classes present in training), as bench maps them.
+    let n_global = ds.manifest.classes.len();
+    let mut present = vec![false; n_global];
+    for w in &train_set.windows {
+        present[w.class as usize] = true;
+    }
+    let mut local = vec![None; n_global];
+    let mut k = 0u16;
+    for (c, &p) in present.iter().enumerate() {
+        if p {
+            local[c] = Some(k);
+            k += 1;
+        }
+    }
+    let n_classes = k as usize;
+    let y_tr: Vec<u16> = train_set
+        .windows
+        .iter()
+        .map(|w| local[w.class as usize].expect("present"))
+        .collect();
+    let (va_rows, y_va): (Vec<usize>, Vec<u16>) = val_set
+        .windows
+        .iter()
+        .enumerate()
+        .filter_map(|(i, w)| local[w.class as usize].map(|c| (i, c)))
+        .unzip();
+    let mut va_data = Vec::with_capacity(va_rows.len() * x_va.cols());
+    for &r in &va_rows {
+        va_data.extend_from_slice(x_va.row(r));
+    }
+    let x_va = FeatureMatrix::new(va_rows.len(), x_va.cols(), va_data)?;
+
+    let cfg = config(&args.model, &blocks[0], args.epochs)?;
+    if let Some(dir) = &args.dump {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_npy(
+            &dir.join("x_train.npy"),
+            "<f4",
+            &[x_tr.rows(), x_tr.cols()],
+            &f32_bytes(x_tr.as_slice()),
+        )?;
+        write_npy(
+            &dir.join("y_train.npy"),
+            "<u2",
+            &[y_tr.len()],
+            &u16_bytes(&y_tr),
+        )?;
+        write_npy(
+            &dir.join("x_val.npy"),
+            "<f4",
+            &[x_va.rows(), x_va.cols()],
+            &f32_bytes(x_va.as_slice()),
+        )?;
+        write_npy(
+            &dir.join("y_val.npy"),
+            "<u2",
+            &[y_va.len()],
+            &u16_bytes(&y_va),
+        )?;
+        let meta = serde_json::json!({
+            "model": args.model,
+            "input_shape": blocks[0],
+            "n_classes": n_classes,
+            "classes": ds.manifest.classes.iter().zip(&present)
+                .filter(|(_, &p)| p).map(|(c, _)| c.clone()).collect::<Vec<_>>(),
+            "window_s": DEFAULT_WINDOW_S,
+            "stride_s": DEFAULT_STRIDE_S,
+            "balancing": "per-class",
+            "fold": fold.index,
+            "train": cfg.train,
+        });
+        std::fs::write(dir.join("meta.json"), serde_json::to_vec_pretty(&meta)?)?;
+    }
+
+    let mut model = NeuralClassifier::new(cfg)?;
+    let stamps: Arc<Mutex<Vec<Instant>>> = Arc::new(Mutex::new(Vec::new()));
+    let s = stamps.clone();
+    let observer: Observer = Arc::new(move |_: &EpochReport| {
+        s.lock().unwrap().push(Instant::now());
+    });
+    model.observe(observer);
+    let started = Instant::now();
+    let report = model.fit(&x_tr, &y_tr, n_classes, Some((&x_va, &y_va)))?;
+    let stamps = stamps.lock().unwrap().clone();
+    if report.iterations != args.epochs || stamps.len() != args.epochs {
+        bail!(
+            "ran {} epochs, asked for {}",
+            report.iterations,
+            args.epochs
+        );
+    }
+    let mut epoch_s: Vec<f64> = Vec::with_capacity(stamps.len());
+    let mut prev = started;
+    for &t in &stamps {
+        epoch_s.push((t - prev).as_secs_f64());
+        prev = t;
+    }
+    let total: f64 = epoch_s.iter().sum();
+
+    // Single-window inference (standardise + forward + softmax), one row at a time.
+    let mut lat_us = Vec::new();
+    for i in 0..args.latency {
+        let r = (i * 7919) % x_va.rows();
+        let x = FeatureMatrix::new(1, x_va.cols(), x_va.row(r).to_vec())?;
+        let t0 = Instant::now();
+        std::hint::black_box(model.predict_proba(&x)?);
+        lat_us.push(t0.elapsed().as_secs_f64() * 1e6);
+    }
+
+    let out = serde_json::json!({
+        "framework": "burn",
+        "backend": backend::backend_name(),
+        "model": args.model,
+        "epochs": args.epochs,
+        "train_windows": x_tr.rows(),
+        "validation_windows": x_va.rows(),
+        "input_shape": blocks[0],
+        "n_classes": n_classes,
+        "features_s": features_s,
+        "seconds_per_epoch": total / args.epochs as f64,
+        "median_epoch_s": median(&mut epoch_s.clone()),
+        "epoch_s": epoch_s,
+        "fit_seconds": report.fit_seconds,
+        "validation_accuracy_best": report.validation_accuracy,
+        "latency_median_us": if lat_us.is_empty() { None } else { Some(median(&mut lat_us)) },
+        "threads": std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+    });
+    println!("{out}");
+    Ok(())
+}
