@@ -17,3 +17,7 @@ else:
           f"macroF1={r['pooled']['macro_f1']:.3f} latency_p50={lat['total_p50_ms']:.4f}ms "
           f"p99={lat['total_p99_ms']:.4f}ms (features {lat['features_p50_ms']:.4f}) "
           f"size={r['model_size_bytes']}B total={r['timing']['total_s']:.3f}s")
+    for v in r.get("variants", []):
+        vf = " ".join(f"{100 * a:.1f}" for a in v["fold_accuracy"])
+        print(f"    {v['name']:30} pooled={100 * v['pooled_accuracy']:.2f}% "
+              f"macroF1={v['macro_f1']:.3f} [{vf}]")

@@ -5,13 +5,13 @@
 //! overhead dominates batch-1 latency (the "per-window latency" of paper 001 Table 3). For
 //! rows one at a time, [`FastNet`] runs the same arithmetic on plain `f32` slices with the
 //! weights copied out of the trained module; a unit test checks it against burn's forward.
-//! Gates follow burn's `Lstm`: `i, f, o = σ(x·Wx + bx + h·Wh + bh)`, `g = tanh(…)`,
-//! `c ← f·c + i·g`, `h ← o·tanh(c)`; batch norm uses its running statistics.
+//! Gates follow [`FusedLstm`]: `[i f g o] = x·Wx + b + h·Wh`, `c ← σ(f)·c + σ(i)·tanh(g)`,
+//! `h ← σ(o)·tanh(c)`; batch norm uses its running statistics.
 
-use burn::nn::{BatchNorm, Linear, Lstm as BurnLstm};
+use burn::nn::{BatchNorm, Linear};
 use burn::prelude::*;
 
-use super::nets::Net;
+use super::nets::{FusedLstm, Net};
 use crate::error::{ModelError, Result};
 
 fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>> {
@@ -50,32 +50,10 @@ impl Dense {
     }
 }
 
-/// One gate: input and hidden transforms.
-pub(crate) struct Gate {
-    x: Dense,
-    h: Dense,
-}
-
-impl Gate {
-    fn new(g: &burn::nn::GateController) -> Result<Gate> {
-        Ok(Gate {
-            x: Dense::new(&g.input_transform)?,
-            h: Dense::new(&g.hidden_transform)?,
-        })
-    }
-
-    fn pre(&self, x: &[f32], h: &[f32], out: &mut [f32]) {
-        for ((o, a), b) in out.iter_mut().zip(&self.x.b).zip(&self.h.b) {
-            *o = a + b;
-        }
-        self.x.mul_add(x, out);
-        self.h.mul_add(h, out);
-    }
-}
-
 pub(crate) struct FastLstm {
-    /// Input, forget, output and cell gates.
-    gates: [Gate; 4],
+    /// Input projection `[d_in, 4H]` with bias, recurrent projection `[H, 4H]`.
+    input: Dense,
+    recurrent: Dense,
     hidden: usize,
 }
 
@@ -84,24 +62,11 @@ fn sigmoid(v: f32) -> f32 {
 }
 
 impl FastLstm {
-    fn new(l: &BurnLstm) -> Result<FastLstm> {
-        if l.input_forget || l.clip.is_some() {
-            return Err(ModelError::InvalidParameter(
-                "fast path supports the plain LSTM only".into(),
-            ));
-        }
-        let forget = l
-            .forget_gate
-            .as_ref()
-            .ok_or_else(|| ModelError::InvalidParameter("LSTM without forget gate".into()))?;
+    fn new(l: &FusedLstm) -> Result<FastLstm> {
         Ok(FastLstm {
-            gates: [
-                Gate::new(&l.input_gate)?,
-                Gate::new(forget)?,
-                Gate::new(&l.output_gate)?,
-                Gate::new(&l.cell_gate)?,
-            ],
-            hidden: l.d_hidden,
+            input: Dense::new(&l.input)?,
+            recurrent: Dense::new(&l.recurrent)?,
+            hidden: l.hidden,
         })
     }
 
@@ -109,19 +74,14 @@ impl FastLstm {
     fn run(&self, x: &[f32], d: usize) -> Vec<f32> {
         let n = self.hidden;
         let (mut h, mut c) = (vec![0.0f32; n], vec![0.0f32; n]);
-        let mut pre = [
-            vec![0.0f32; n],
-            vec![0.0f32; n],
-            vec![0.0f32; n],
-            vec![0.0f32; n],
-        ];
+        let mut g = vec![0.0f32; 4 * n];
         for xt in x.chunks_exact(d) {
-            for (g, p) in self.gates.iter().zip(pre.iter_mut()) {
-                g.pre(xt, &h, p);
-            }
+            g.copy_from_slice(&self.input.b);
+            self.input.mul_add(xt, &mut g);
+            self.recurrent.mul_add(&h, &mut g);
             for j in 0..n {
-                let (i, f, o) = (sigmoid(pre[0][j]), sigmoid(pre[1][j]), sigmoid(pre[2][j]));
-                c[j] = f * c[j] + i * pre[3][j].tanh();
+                let (i, f, o) = (sigmoid(g[j]), sigmoid(g[n + j]), sigmoid(g[3 * n + j]));
+                c[j] = f * c[j] + i * g[2 * n + j].tanh();
                 h[j] = o * c[j].tanh();
             }
         }

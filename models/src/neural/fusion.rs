@@ -223,7 +223,11 @@ impl FusionClassifier {
         Ok(h)
     }
 
-    /// Out-of-fold probabilities of every expert on the training rows (see module docs).
+    /// Out-of-fold probabilities of every expert on the training rows (see module docs),
+    /// and which rows are usable: a row whose class is absent from its inner fold's
+    /// training side (a class with a single training recording, held out) cannot get
+    /// a meaningful out-of-fold output, and training the head on it would teach it that
+    /// every expert is wrong about that class.
     fn out_of_fold(
         &self,
         blocks: &[FeatureMatrix],
@@ -232,7 +236,7 @@ impl FusionClassifier {
         n_classes: usize,
         val_blocks: &[FeatureMatrix],
         val_labels: &[u16],
-    ) -> Result<Vec<Matrix>> {
+    ) -> Result<(Vec<Matrix>, Vec<bool>)> {
         // Stratified assignment of groups to inner folds: within each class, groups in id
         // order take folds 0, 1, 2, ... in turn.
         let mut first: std::collections::BTreeMap<u32, u16> = Default::default();
@@ -250,6 +254,7 @@ impl FusionClassifier {
             }
         }
         let n = labels.len();
+        let mut usable = vec![false; n];
         let mut oof: Vec<Matrix> = (0..blocks.len())
             .map(|_| Matrix::new(n, n_classes, vec![1.0 / n_classes as f32; n * n_classes]))
             .collect::<Result<_>>()?;
@@ -277,6 +282,9 @@ impl FusionClassifier {
                 .iter()
                 .map(|&i| local[labels[i] as usize].expect("present"))
                 .collect();
+            for &i in &held {
+                usable[i] = local[labels[i] as usize].is_some();
+            }
             let val_rows: Vec<usize> = (0..val_labels.len())
                 .filter(|&i| local[val_labels[i] as usize].is_some())
                 .collect();
@@ -303,7 +311,7 @@ impl FusionClassifier {
                 }
             }
         }
-        Ok(oof)
+        Ok((oof, usable))
     }
 
     fn expert_probs(&self, x: &FeatureMatrix) -> Result<Vec<Matrix>> {
@@ -412,7 +420,27 @@ impl Classifier for FusionClassifier {
         }
         let mut heads = Vec::new();
         if self.config.mode == FusionMode::Learned {
-            let oof = self.out_of_fold(&blocks, labels, groups, n_classes, &val_blocks, vy)?;
+            let (oof, usable) =
+                self.out_of_fold(&blocks, labels, groups, n_classes, &val_blocks, vy)?;
+            let rows: Vec<usize> = (0..labels.len()).filter(|&i| usable[i]).collect();
+            let head_labels: Vec<u16> = rows.iter().map(|&i| labels[i]).collect();
+            if (0..n_classes).any(|c| !head_labels.contains(&(c as u16))) {
+                return Err(ModelError::InvalidParameter(format!(
+                    "{}: a class has no out-of-fold row (it needs training data in two \
+                     groups); use fusion-product, or a split with more recordings per class",
+                    self.config.name
+                )));
+            }
+            notes.push(format!(
+                "fusion head trained on {} of {} training rows (the rest: class absent from \
+                 their inner fold's training side)",
+                rows.len(),
+                labels.len()
+            ));
+            let oof: Vec<Matrix> = oof
+                .iter()
+                .map(|m| rows_of(m, &rows))
+                .collect::<Result<_>>()?;
             let val_probs: Vec<Matrix> = experts
                 .iter()
                 .zip(&val_blocks)
@@ -422,7 +450,7 @@ impl Classifier for FusionClassifier {
                 let mut h = self.head(mask, n_classes)?;
                 h.fit(
                     &log_features(&oof, mask)?,
-                    labels,
+                    &head_labels,
                     n_classes,
                     Some((&log_features(&val_probs, mask)?, vy)),
                 )?;

@@ -18,8 +18,7 @@
 use burn::nn::conv::{Conv1d, Conv1dConfig, Conv2d, Conv2dConfig};
 use burn::nn::pool::{AdaptiveAvgPool2d, AdaptiveAvgPool2dConfig, MaxPool2d, MaxPool2dConfig};
 use burn::nn::{
-    BatchNorm, BatchNormConfig, Dropout, DropoutConfig, Linear, LinearConfig, Lstm as BurnLstm,
-    LstmConfig, PaddingConfig2d, Relu,
+    BatchNorm, BatchNormConfig, Dropout, DropoutConfig, Linear, LinearConfig, PaddingConfig2d, Relu,
 };
 use burn::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -129,10 +128,57 @@ impl Cnn {
     }
 }
 
+/// An LSTM layer with the four gates fused: one input projection `x·Wx + b` (`d_in → 4H`,
+/// computed for all steps in one matrix product) and one recurrent projection `h·Wh`
+/// (`H → 4H`) per step, gate blocks in the order input, forget, cell, output; returns the
+/// last hidden state. The same equations as burn's `nn::Lstm`
+/// (`c ← σ(f)·c + σ(i)·tanh(g)`, `h ← σ(o)·tanh(c)`, zero initial state) in about half the
+/// tensor operations per step, which is what a 25-step recurrence on small batches costs
+/// (docs/performance.md, "Neural training cost").
+#[derive(Module, Debug)]
+pub struct FusedLstm {
+    pub(super) input: Linear,
+    pub(super) recurrent: Linear,
+    pub(super) hidden: usize,
+}
+
+impl FusedLstm {
+    fn new(d_in: usize, hidden: usize, device: &Device) -> FusedLstm {
+        FusedLstm {
+            input: LinearConfig::new(d_in, 4 * hidden).init(device),
+            recurrent: LinearConfig::new(hidden, 4 * hidden)
+                .with_bias(false)
+                .init(device),
+            hidden,
+        }
+    }
+
+    /// Last hidden state `[B, H]` of `x` `[B, T, d_in]`.
+    fn forward(&self, x: Tensor<3>) -> Tensor<2> {
+        use burn::tensor::activation::sigmoid;
+        let [b, t, _] = x.dims();
+        let n = self.hidden;
+        let device = x.device();
+        let xp = self.input.forward(x);
+        let mut h = Tensor::<2>::zeros([b, n], &device);
+        let mut c = Tensor::<2>::zeros([b, n], &device);
+        for s in 0..t {
+            let g = xp.clone().narrow(1, s, 1).reshape([b, 4 * n]) + self.recurrent.forward(h);
+            let i = sigmoid(g.clone().narrow(1, 0, n));
+            let f = sigmoid(g.clone().narrow(1, n, n));
+            let cand = g.clone().narrow(1, 2 * n, n).tanh();
+            let o = sigmoid(g.narrow(1, 3 * n, n));
+            c = f * c + i * cand;
+            h = o * c.clone().tanh();
+        }
+        h
+    }
+}
+
 /// Paper 001's LSTM (sequence to label).
 #[derive(Module, Debug)]
 pub struct Lstm {
-    pub(super) lstm: BurnLstm,
+    pub(super) lstm: FusedLstm,
     pub(super) fc: Linear,
     pub(super) shape: [usize; 2],
 }
@@ -141,8 +187,7 @@ impl Lstm {
     fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         let [t, nc] = self.shape;
         let b = x.dims()[0];
-        let (_, state) = self.lstm.forward(x.reshape([b, t, nc]), None);
-        self.fc.forward(state.hidden)
+        self.fc.forward(self.lstm.forward(x.reshape([b, t, nc])))
     }
 }
 
@@ -152,7 +197,7 @@ pub struct CLstm {
     pub(super) conv: Conv1d,
     pub(super) norm: BatchNorm,
     relu: Relu,
-    pub(super) lstm: BurnLstm,
+    pub(super) lstm: FusedLstm,
     pub(super) fc: Linear,
     pub(super) shape: [usize; 2],
 }
@@ -165,8 +210,7 @@ impl CLstm {
         // a filter of size Nc over the channel vector.
         let x = x.reshape([b, t, nc]).swap_dims(1, 2);
         let x = self.relu.forward(self.norm.forward(self.conv.forward(x)));
-        let (_, state) = self.lstm.forward(x.swap_dims(1, 2), None);
-        self.fc.forward(state.hidden)
+        self.fc.forward(self.lstm.forward(x.swap_dims(1, 2)))
     }
 }
 
@@ -256,7 +300,7 @@ impl Net {
         device: &Device,
     ) -> Result<Net> {
         arch.check_input(shape)?;
-        let lstm = |d_in: usize, hidden: usize| LstmConfig::new(d_in, hidden, true).init(device);
+        let lstm = |d_in: usize, hidden: usize| FusedLstm::new(d_in, hidden, device);
         Ok(match arch {
             Architecture::Cnn { filters, dropout } => {
                 let [nw, nf, nc] = arr::<3>(shape);
