@@ -123,6 +123,25 @@ fn neural_bench_on_tiny_and_its_bad_input() {
         assert!(f["validation_windows"].as_u64().unwrap() > 0, "{f}");
     }
     assert!(r["latency"]["total_p50_ms"].as_f64().unwrap() > 0.0);
+    // Saved fold models reload and predict.
+    let models = tmp.path().join("models");
+    terrabench_ok(&[
+        "bench",
+        &ds,
+        "--split",
+        &split,
+        "--model",
+        "lstm-paper001",
+        "--window-s",
+        "1",
+        "--max-epochs",
+        "1",
+        "--save-models",
+        &s(&models),
+    ]);
+    let m =
+        terrabench_models::load_model(&std::fs::read(models.join("fold-0.json")).unwrap()).unwrap();
+    assert_eq!(m.name(), "lstm-paper001");
 
     // Shorter than one 0.4-s spectrogram frame.
     let e = terrabench(&[

@@ -3,7 +3,8 @@
 # real Vulpi data (partition and grouped protocols, seed 21, MW 1.7 s), then the
 # multimodal fusion benchmark on the synthetic `default` preset (grouped by recording,
 # 4 folds, MW 2 s, non-overlapping windows). One summary line per run; the JSON reports
-# land in $OUT. About 25 minutes on the 2-core development machine.
+# land in $OUT. About 25 minutes on the 2-core development machine; seed dispersion
+# afterwards with benchmarks/scripts/neural_seeds.sh (about 10 minutes).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 SRC=${SRC:-../shared/data/vulpi}
@@ -25,6 +26,8 @@ done
 $tb synth --out "$OUT/bags" --preset default --seed 21 --force >/dev/null
 $tb convert "$OUT/bags" --format mcap --labels "$OUT/bags/labels.csv" --out "$OUT/synth" --name synth --force >/dev/null
 $tb split "$OUT/synth" --protocol grouped --folds 4 --seed 21 --out "$OUT/synth-grouped.json" --force >/dev/null 2>&1
-$tb bench "$OUT/synth" --split "$OUT/synth-grouped.json" --model fusion-learned \
-  --window-s 2 --stride-s 2 --balancing none --latency-windows 200 --json > "$OUT/fusion-learned.json"
-summary "$OUT/fusion-learned.json"
+for model in fusion-learned fusion-product; do
+  $tb bench "$OUT/synth" --split "$OUT/synth-grouped.json" --model $model \
+    --window-s 2 --stride-s 2 --balancing none --latency-windows 200 --json > "$OUT/$model.json"
+  summary "$OUT/$model.json"
+done

@@ -215,6 +215,10 @@ pub struct BenchArgs {
     /// Neural presets: replace the preset's initial learning rate.
     #[arg(long)]
     pub learning_rate: Option<f64>,
+    /// Write each fold's fitted model to DIR/fold-<i>.json (neural models: burnpack
+    /// weights inside; reload with `terrabench_models::load_model`).
+    #[arg(long, value_name = "DIR")]
+    pub save_models: Option<PathBuf>,
     /// Window length MW in seconds [default: 1.7; for fmm-/hmm-paper000, W = 128 samples
     /// of the highest-rate sensor].
     #[arg(long)]

@@ -394,6 +394,16 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         })
         .collect();
     let folds_s = t.elapsed().as_secs_f64();
+    if let Some(dir) = &args.save_models {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (f, m) in folds.iter().zip(&models) {
+            let path = dir.join(format!("fold-{}.json", f.index));
+            let tmp = path.with_extension("partial");
+            std::fs::write(&tmp, m.save()?)
+                .and_then(|_| std::fs::rename(&tmp, &path))
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
     let truth: Vec<u16> = pairs.iter().map(|p| p.0).collect();
     let predicted: Vec<Option<u16>> = pairs.iter().map(|p| p.1).collect();
     let pooled = score(classes, &truth, &predicted);

@@ -8,10 +8,14 @@
 //! - **Learned fusion**: an MLP on the concatenated per-modality log-probabilities. Paper
 //!   004 trains it on logits of samples the experts were trained on; here it only ever sees
 //!   *out-of-fold* logits: the training rows are cut into `inner_folds` folds by group
-//!   (recording or segment, stratified by class), each fold's logits come from experts
-//!   trained on the other folds, and the experts used at test time are then trained on all
-//!   training rows. Validation rows (the split file's validation partitions) drive the
-//!   early stopping of experts and heads and are never trained on.
+//!   (recording or segment, stratified by class), and each fold's logits come from the
+//!   experts trained on the other folds. At test time each modality's output is the mean
+//!   of those `inner_folds` experts (cross-fitting), so the head sees outputs of the same
+//!   kind of expert it was trained on. (Retraining one expert on all training rows for test
+//!   time was measured and rejected: on the synthetic grouped task its outputs are far
+//!   more confident than the out-of-fold ones and the head, calibrated on the latter,
+//!   fell below the best single modality, 95.6 % against 99.6 %.) Validation rows (the
+//!   split file's validation partitions) drive early stopping and are never trained on.
 //! - **Ablation**: [`Classifier::variants`] gives every single modality, the product of
 //!   every subset of two or more modalities, and (learned mode) a head trained for every
 //!   such subset, all from one fit: the rows of paper 004 Tables I–III.
@@ -98,9 +102,31 @@ impl FusionConfig {
     }
 }
 
+/// One trained expert and the global ids of the classes it was trained on (an inner-fold
+/// expert may lack a class).
+struct Member {
+    classes: Vec<u16>,
+    model: NeuralClassifier,
+}
+
+impl Member {
+    /// Probabilities over all `n_classes` (zero for classes it never saw).
+    fn predict(&self, x: &FeatureMatrix, n_classes: usize) -> Result<Matrix> {
+        let p = self.model.predict_proba(x)?;
+        let mut out = Matrix::zeros(x.rows(), n_classes);
+        for r in 0..x.rows() {
+            for (j, &c) in self.classes.iter().enumerate() {
+                out.row_mut(r)[c as usize] = p.get(r, j);
+            }
+        }
+        Ok(out)
+    }
+}
+
 struct FittedFusion {
     n_classes: usize,
-    experts: Vec<NeuralClassifier>,
+    /// Per modality: one expert (product mode) or the inner-fold experts (learned mode).
+    experts: Vec<Vec<Member>>,
     heads: Vec<(u32, NeuralClassifier)>,
 }
 
@@ -116,7 +142,7 @@ pub struct FusionClassifier {
 pub(crate) struct SavedFusion {
     config: FusionConfig,
     n_classes: usize,
-    experts: Vec<SavedNeural>,
+    experts: Vec<Vec<(Vec<u16>, SavedNeural)>>,
     heads: Vec<(u32, SavedNeural)>,
 }
 
@@ -154,6 +180,18 @@ fn log_features(probs: &[Matrix], mask: u32) -> Result<FeatureMatrix> {
         }
     }
     FeatureMatrix::new(n, width, data)
+}
+
+/// Mean of the members' probabilities on `x`.
+fn ensemble(members: &[Member], x: &FeatureMatrix, n_classes: usize) -> Result<Matrix> {
+    let mut sum = Matrix::zeros(x.rows(), n_classes);
+    for m in members {
+        let p = m.predict(x, n_classes)?;
+        for (a, b) in sum.as_mut_slice().iter_mut().zip(p.as_slice()) {
+            *a += b / members.len() as f32;
+        }
+    }
+    Ok(sum)
 }
 
 /// Normalised product of the experts in `mask` (eq. 6).
@@ -236,7 +274,7 @@ impl FusionClassifier {
         n_classes: usize,
         val_blocks: &[FeatureMatrix],
         val_labels: &[u16],
-    ) -> Result<(Vec<Matrix>, Vec<bool>)> {
+    ) -> Result<(Vec<Matrix>, Vec<bool>, Vec<Vec<Member>>)> {
         // Stratified assignment of groups to inner folds: within each class, groups in id
         // order take folds 0, 1, 2, ... in turn.
         let mut first: std::collections::BTreeMap<u32, u16> = Default::default();
@@ -255,6 +293,7 @@ impl FusionClassifier {
         }
         let n = labels.len();
         let mut usable = vec![false; n];
+        let mut members: Vec<Vec<Member>> = (0..blocks.len()).map(|_| Vec::new()).collect();
         let mut oof: Vec<Matrix> = (0..blocks.len())
             .map(|_| Matrix::new(n, n_classes, vec![1.0 / n_classes as f32; n * n_classes]))
             .collect::<Result<_>>()?;
@@ -301,17 +340,18 @@ impl FusionClassifier {
                     global.len(),
                     Some((&vb, &y_val)),
                 )?;
-                let p = e.predict_proba(&rows_of(b, &held)?)?;
+                let member = Member {
+                    classes: global.iter().map(|&c| c as u16).collect(),
+                    model: e,
+                };
+                let p = member.predict(&rows_of(b, &held)?, n_classes)?;
                 for (r, &i) in held.iter().enumerate() {
-                    let row = oof[m].row_mut(i);
-                    row.iter_mut().for_each(|v| *v = 0.0);
-                    for (j, &c) in global.iter().enumerate() {
-                        row[c] = p.get(r, j);
-                    }
+                    oof[m].row_mut(i).copy_from_slice(p.row(r));
                 }
+                members[m].push(member);
             }
         }
-        Ok((oof, usable))
+        Ok((oof, usable, members))
     }
 
     fn expert_probs(&self, x: &FeatureMatrix) -> Result<Vec<Matrix>> {
@@ -326,7 +366,7 @@ impl FusionClassifier {
         f.experts
             .iter()
             .enumerate()
-            .map(|(m, e)| e.predict_proba(&block(x, o[m], o[m + 1])?))
+            .map(|(m, members)| ensemble(members, &block(x, o[m], o[m + 1])?, f.n_classes))
             .collect()
     }
 
@@ -337,7 +377,17 @@ impl FusionClassifier {
                 experts: s
                     .experts
                     .into_iter()
-                    .map(NeuralClassifier::from_saved)
+                    .map(|members| {
+                        members
+                            .into_iter()
+                            .map(|(classes, m)| {
+                                Ok(Member {
+                                    classes,
+                                    model: NeuralClassifier::from_saved(m)?,
+                                })
+                            })
+                            .collect::<Result<_>>()
+                    })
                     .collect::<Result<_>>()?,
                 heads: s
                     .heads
@@ -406,22 +456,27 @@ impl Classifier for FusionClassifier {
             .map(|m| block(vx, o[m], o[m + 1]))
             .collect::<Result<_>>()?;
         let mut notes = Vec::new();
-        let mut experts = Vec::new();
-        for (m, b) in blocks.iter().enumerate() {
-            let mut e = self.expert(m)?;
-            let r = e.fit(b, labels, n_classes, Some((&val_blocks[m], vy)))?;
-            notes.push(format!(
-                "expert {}: validation accuracy {:.3}; {}",
-                self.config.modalities[m].name,
-                r.validation_accuracy.unwrap_or(f64::NAN),
-                r.notes.join("; ")
-            ));
-            experts.push(e);
-        }
+        let mut experts: Vec<Vec<Member>> = Vec::new();
         let mut heads = Vec::new();
-        if self.config.mode == FusionMode::Learned {
-            let (oof, usable) =
+        if self.config.mode == FusionMode::Product {
+            for (m, b) in blocks.iter().enumerate() {
+                let mut e = self.expert(m)?;
+                let r = e.fit(b, labels, n_classes, Some((&val_blocks[m], vy)))?;
+                notes.push(format!(
+                    "expert {}: validation accuracy {:.3}; {}",
+                    self.config.modalities[m].name,
+                    r.validation_accuracy.unwrap_or(f64::NAN),
+                    r.notes.join("; ")
+                ));
+                experts.push(vec![Member {
+                    classes: (0..n_classes as u16).collect(),
+                    model: e,
+                }]);
+            }
+        } else {
+            let (oof, usable, members) =
                 self.out_of_fold(&blocks, labels, groups, n_classes, &val_blocks, vy)?;
+            experts = members;
             let rows: Vec<usize> = (0..labels.len()).filter(|&i| usable[i]).collect();
             let head_labels: Vec<u16> = rows.iter().map(|&i| labels[i]).collect();
             if (0..n_classes).any(|c| !head_labels.contains(&(c as u16))) {
@@ -444,7 +499,7 @@ impl Classifier for FusionClassifier {
             let val_probs: Vec<Matrix> = experts
                 .iter()
                 .zip(&val_blocks)
-                .map(|(e, b)| e.predict_proba(b))
+                .map(|(e, b)| ensemble(e, b, n_classes))
                 .collect::<Result<_>>()?;
             for mask in self.config.subsets() {
                 let mut h = self.head(mask, n_classes)?;
@@ -457,8 +512,10 @@ impl Classifier for FusionClassifier {
                 heads.push((mask, h));
             }
             notes.push(format!(
-                "learned fusion on out-of-fold logits ({} inner folds by group)",
-                self.config.inner_folds
+                "learned fusion on out-of-fold logits ({} inner folds by group); each \
+                 modality's test output is the mean of its {} inner-fold experts",
+                self.config.inner_folds,
+                experts[0].len()
             ));
         }
         self.fitted = Some(FittedFusion {
@@ -520,7 +577,16 @@ impl Classifier for FusionClassifier {
         let saved = SavedFusion {
             config: self.config.clone(),
             n_classes: f.n_classes,
-            experts: f.experts.iter().map(|e| e.saved()).collect::<Result<_>>()?,
+            experts: f
+                .experts
+                .iter()
+                .map(|members| {
+                    members
+                        .iter()
+                        .map(|m| Ok((m.classes.clone(), m.model.saved()?)))
+                        .collect::<Result<_>>()
+                })
+                .collect::<Result<_>>()?,
             heads: f
                 .heads
                 .iter()
@@ -532,7 +598,11 @@ impl Classifier for FusionClassifier {
 
     fn size_bytes(&self) -> usize {
         self.fitted.as_ref().map_or(0, |f| {
-            f.experts.iter().map(|e| e.size_bytes()).sum::<usize>()
+            f.experts
+                .iter()
+                .flatten()
+                .map(|m| m.model.size_bytes())
+                .sum::<usize>()
                 + f.heads.iter().map(|(_, h)| h.size_bytes()).sum::<usize>()
         })
     }
