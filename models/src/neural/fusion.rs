@@ -102,6 +102,10 @@ impl FusionConfig {
     }
 }
 
+/// Out-of-fold probabilities per modality, which training rows are usable, and the
+/// inner-fold experts per modality.
+type OutOfFold = (Vec<Matrix>, Vec<bool>, Vec<Vec<Member>>);
+
 /// One trained expert and the global ids of the classes it was trained on (an inner-fold
 /// expert may lack a class).
 struct Member {
@@ -274,7 +278,7 @@ impl FusionClassifier {
         n_classes: usize,
         val_blocks: &[FeatureMatrix],
         val_labels: &[u16],
-    ) -> Result<(Vec<Matrix>, Vec<bool>, Vec<Vec<Member>>)> {
+    ) -> Result<OutOfFold> {
         // Stratified assignment of groups to inner folds: within each class, groups in id
         // order take folds 0, 1, 2, ... in turn.
         let mut first: std::collections::BTreeMap<u32, u16> = Default::default();
