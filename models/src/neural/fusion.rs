@@ -251,9 +251,9 @@ impl FusionClassifier {
                 self.config.name,
                 self.config.subset_name(mask)
             ),
-            arch: Architecture::Mlp {
+            arch: Architecture::FusionHead {
+                modalities: mask.count_ones() as usize,
                 hidden: self.config.head_hidden.clone(),
-                dropout: 0.0,
             },
             input: vec![n_classes * mask.count_ones() as usize],
             per_channel: false,

@@ -98,6 +98,15 @@ impl Normalizer {
         }
     }
 
+    /// The identity (mean 0, scale 1) over groups of `period`.
+    pub fn identity(period: usize) -> Normalizer {
+        Normalizer {
+            period,
+            mean: vec![0.0; period],
+            inv_std: vec![1.0; period],
+        }
+    }
+
     /// The standardised copy of `x`.
     pub fn apply(&self, x: &FeatureMatrix) -> Vec<f32> {
         x.as_slice()
@@ -355,7 +364,13 @@ impl Classifier for NeuralClassifier {
         } else {
             self.config.width()
         };
-        let normalizer = Normalizer::fit(train, period);
+        // The fusion head reads log-probabilities whose sum is meaningful (product of
+        // experts): no standardisation.
+        let normalizer = if matches!(self.config.arch, Architecture::FusionHead { .. }) {
+            Normalizer::identity(period)
+        } else {
+            Normalizer::fit(train, period)
+        };
         let (xt, xv) = (normalizer.apply(train), normalizer.apply(vx));
         let d = train.cols();
         let trained = train::train(

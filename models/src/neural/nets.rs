@@ -55,6 +55,16 @@ pub enum Architecture {
         /// Dropout after each hidden layer.
         dropout: f64,
     },
+    /// Learned-fusion head; input `[modalities · classes]` (concatenated per-modality
+    /// log-probabilities): logits = `Σ_m log p_m` (the product of experts, paper 004 eq. 6)
+    /// plus an MLP's correction whose last layer starts at zero, so training starts from
+    /// product fusion and learns where to depart from it. Inputs are not standardised.
+    FusionHead {
+        /// Number of modalities concatenated.
+        modalities: usize,
+        /// Hidden layer widths of the correction MLP.
+        hidden: Vec<usize>,
+    },
     /// Small image CNN; input `[height, width, 3]`.
     ImageCnn {
         /// Output planes of each conv 3×3 → BN → ReLU → max-pool 2×2 stage.
@@ -71,7 +81,7 @@ impl Architecture {
         match self {
             Architecture::Cnn { .. } | Architecture::ImageCnn { .. } => 3,
             Architecture::Lstm { .. } | Architecture::CLstm { .. } => 2,
-            Architecture::Mlp { .. } => 1,
+            Architecture::Mlp { .. } | Architecture::FusionHead { .. } => 1,
         }
     }
 
@@ -82,6 +92,7 @@ impl Architecture {
             Architecture::Lstm { .. } => "lstm",
             Architecture::CLstm { .. } => "clstm",
             Architecture::Mlp { .. } => "mlp",
+            Architecture::FusionHead { .. } => "fusion-head",
             Architecture::ImageCnn { .. } => "image-cnn",
         }
     }
@@ -236,6 +247,26 @@ impl Mlp {
     }
 }
 
+/// See [`Architecture::FusionHead`].
+#[derive(Module, Debug)]
+pub struct FusionHead {
+    mlp: Mlp,
+    modalities: usize,
+}
+
+impl FusionHead {
+    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let [b, d] = x.dims();
+        let k = d / self.modalities;
+        let product = x
+            .clone()
+            .reshape([b, self.modalities, k])
+            .sum_dim(1)
+            .reshape([b, k]);
+        product + self.mlp.forward(x)
+    }
+}
+
 /// One conv 3×3 → BN → ReLU → max-pool 2×2 stage of [`ImageCnn`].
 #[derive(Module, Debug)]
 pub struct ConvStage {
@@ -284,6 +315,8 @@ pub enum Net {
     Mlp(Mlp),
     /// [`ImageCnn`].
     ImageCnn(ImageCnn),
+    /// [`FusionHead`].
+    FusionHead(FusionHead),
 }
 
 fn arr<const N: usize>(shape: &[usize]) -> [usize; N] {
@@ -347,6 +380,34 @@ impl Net {
                     dropout: DropoutConfig::new(*dropout).init(),
                 })
             }
+            Architecture::FusionHead { modalities, hidden } => {
+                if shape[0] != modalities * n_classes {
+                    return Err(ModelError::InvalidParameter(format!(
+                        "fusion head for {modalities} modalities × {n_classes} classes got rows of {}",
+                        shape[0]
+                    )));
+                }
+                let mut widths = vec![shape[0]];
+                widths.extend(hidden);
+                let last = *widths.last().expect("input width");
+                let mut layers: Vec<Linear> = widths
+                    .windows(2)
+                    .map(|w| LinearConfig::new(w[0], w[1]).init(device))
+                    .collect();
+                layers.push(
+                    LinearConfig::new(last, n_classes)
+                        .with_initializer(burn::nn::Initializer::Zeros)
+                        .init(device),
+                );
+                Net::FusionHead(FusionHead {
+                    mlp: Mlp {
+                        layers,
+                        relu: Relu::new(),
+                        dropout: DropoutConfig::new(0.0).init(),
+                    },
+                    modalities: *modalities,
+                })
+            }
             Architecture::ImageCnn { widths, dropout } => {
                 let [h, w, c] = arr::<3>(shape);
                 let mut planes = vec![c];
@@ -381,6 +442,7 @@ impl Net {
             Net::CLstm(n) => n.forward(x),
             Net::Mlp(n) => n.forward(x),
             Net::ImageCnn(n) => n.forward(x),
+            Net::FusionHead(n) => n.forward(x),
         }
     }
 }
