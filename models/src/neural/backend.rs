@@ -1,7 +1,7 @@
 //! Which burn backend the nets run on.
 //!
 //! The default is `flex`, burn's pure-Rust CPU backend (SIMD + rayon): it builds offline and
-//! was the fastest CPU backend on our shapes (docs/performance.md, "Neural backends").
+//! was the fastest CPU backend on our shapes (docs/performance.md, "Neural training cost").
 //! The same model code runs elsewhere by cargo feature and the `TERRABENCH_BACKEND`
 //! environment variable:
 //!
@@ -12,18 +12,30 @@
 //! | `cuda` | `cuda` | `Device::cuda(0)` |
 //! | `wgpu` | `wgpu` | `Device::wgpu(default)` |
 //!
-//! Determinism (same seed → same predictions) is promised on the CPU backends only.
+//! Determinism (same seed → same predictions) is promised on the CPU backends only. A
+//! `TERRABENCH_BACKEND` naming a backend this build lacks falls back to `flex`;
+//! [`backend_name`] says which one runs. The `cuda` and `wgpu` features are not built in
+//! CI or on the development machine (no GPU there): they compile the same model code
+//! against those burn backends but are untested.
 
 use burn::prelude::Device;
 
-/// Name of the selected backend (for results files).
-pub fn backend_name() -> String {
-    std::env::var("TERRABENCH_BACKEND").unwrap_or_else(|_| "flex".into())
+/// Name of the backend that actually runs (for results files).
+pub fn backend_name() -> &'static str {
+    match std::env::var("TERRABENCH_BACKEND").as_deref() {
+        #[cfg(feature = "ndarray")]
+        Ok("ndarray") => "ndarray",
+        #[cfg(feature = "cuda")]
+        Ok("cuda") => "cuda",
+        #[cfg(feature = "wgpu")]
+        Ok("wgpu") => "wgpu",
+        _ => "flex",
+    }
 }
 
 /// The device inference runs on (no autodiff).
 pub fn inference_device() -> Device {
-    match backend_name().as_str() {
+    match backend_name() {
         #[cfg(feature = "ndarray")]
         #[allow(deprecated)]
         "ndarray" => Device::ndarray(),
