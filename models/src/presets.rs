@@ -138,6 +138,16 @@ fn recurrent_train() -> TrainConfig {
     }
 }
 
+/// The C-LSTM's batch norm after the per-step filters wants larger batches: batch 32
+/// raised its fold-mean validation accuracy from 0.751 to 0.762 (the LSTM's fell, 0.833
+/// to 0.808, so it keeps 10).
+fn clstm_train() -> TrainConfig {
+    TrainConfig {
+        batch_size: 32,
+        ..recurrent_train()
+    }
+}
+
 fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
     let (arch, per_channel, train) = match name {
         "cnn-paper001" => (
@@ -168,7 +178,7 @@ fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
                 hidden: 15,
             },
             true,
-            recurrent_train(),
+            clstm_train(),
         ),
         "mlp-spectral" => (
             Architecture::Mlp {
