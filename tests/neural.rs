@@ -123,6 +123,7 @@ fn neural_bench_on_tiny_and_its_bad_input() {
         assert!(f["validation_windows"].as_u64().unwrap() > 0, "{f}");
     }
     assert!(r["latency"]["total_p50_ms"].as_f64().unwrap() > 0.0);
+    assert_eq!(r["timing"]["neural_backend"], "flex");
     // Saved fold models reload and predict.
     let models = tmp.path().join("models");
     terrabench_ok(&[

@@ -65,6 +65,10 @@ struct Timing {
     folds_s: f64,
     total_s: f64,
     threads: usize,
+    /// burn backend the neural presets ran on (`flex` unless `TERRABENCH_BACKEND` picks
+    /// another compiled-in one); absent for classical presets.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    neural_backend: Option<&'static str>,
 }
 
 /// What `bench --json` prints.
@@ -455,6 +459,8 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
             folds_s,
             total_s: started.elapsed().as_secs_f64(),
             threads: rayon::current_num_threads(),
+            neural_backend: is_neural(&args.model)
+                .then(terrabench_models::neural::backend::backend_name),
         },
     };
     if args.json {
