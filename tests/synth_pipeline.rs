@@ -2,7 +2,7 @@
 //! `split` works, and every modality the generator writes arrives in the dataset.
 
 use terrabench_dataset::{Dataset, SensorKind};
-use terrabench_e2e::terrabench_ok;
+use terrabench_e2e::{synth_and_convert, terrabench_ok};
 
 #[test]
 fn synth_convert_split() {
@@ -86,27 +86,7 @@ fn synth_convert_split() {
     );
     // Deterministic: the same seed gives the same dataset content hash.
     let (bags2, ds2) = (tmp.path().join("bags2"), tmp.path().join("ds2"));
-    terrabench_ok(&[
-        "synth",
-        "--out",
-        &s(&bags2),
-        "--preset",
-        "tiny",
-        "--seed",
-        "3",
-    ]);
-    terrabench_ok(&[
-        "convert",
-        &s(&bags2),
-        "--format",
-        "mcap",
-        "--labels",
-        &s(&bags2.join("labels.csv")),
-        "--out",
-        &s(&ds2),
-        "--name",
-        "ds",
-    ]);
+    synth_and_convert(&bags2, &ds2, "tiny", 3);
     assert_eq!(
         Dataset::open(&ds2).unwrap().manifest.content_hash,
         d.manifest.content_hash

@@ -31,7 +31,8 @@ use terrabench_dataset::splits::{Segment, SplitFile};
 use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 use terrabench_dataset::Dataset;
 use terrabench_models::neural::{
-    backend, Architecture, EpochReport, NeuralClassifier, NeuralConfig, Observer, TrainConfig,
+    backend, Architecture, EpochReport, NeuralClassifier, NeuralConfig, Normalization, Observer,
+    TrainConfig,
 };
 use terrabench_models::presets::{build, preset_features, Overrides};
 use terrabench_models::{Classifier, FeatureMatrix};
@@ -71,7 +72,7 @@ fn config(name: &str, input: &[usize], epochs: usize) -> Result<NeuralConfig> {
         name: name.into(),
         arch,
         input: input.to_vec(),
-        per_channel: true,
+        normalization: Normalization::PerChannel,
         train: TrainConfig {
             max_epochs: epochs,
             patience: epochs,

@@ -105,6 +105,32 @@ impl Matrix {
             }),
         }
     }
+    /// The rows `rows` (any order, repeats allowed), as a new matrix.
+    pub fn select_rows(&self, rows: &[usize]) -> Matrix {
+        let mut data = Vec::with_capacity(rows.len() * self.cols);
+        for &r in rows {
+            data.extend_from_slice(self.row(r));
+        }
+        Matrix {
+            rows: rows.len(),
+            cols: self.cols,
+            data,
+        }
+    }
+
+    /// Columns `lo..hi` of every row, as a new matrix.
+    pub fn select_columns(&self, lo: usize, hi: usize) -> Matrix {
+        let mut data = Vec::with_capacity(self.rows * (hi - lo));
+        for r in self.iter_rows() {
+            data.extend_from_slice(&r[lo..hi]);
+        }
+        Matrix {
+            rows: self.rows,
+            cols: hi - lo,
+            data,
+        }
+    }
+
     /// Row-wise argmax (first maximum wins), `None` for an empty row.
     pub fn argmax_rows(&self) -> Vec<Option<u16>> {
         self.iter_rows()

@@ -7,7 +7,7 @@ use crate::classifier::Classifier;
 use crate::error::{ModelError, Result};
 use crate::mixture::{FmmClassifier, HmmClassifier, MixtureConfig};
 use crate::neural::fusion::{FusionClassifier, FusionConfig, FusionMode, ModalityConfig};
-use crate::neural::{Architecture, NeuralClassifier, NeuralConfig, TrainConfig};
+use crate::neural::{Architecture, NeuralClassifier, NeuralConfig, Normalization, TrainConfig};
 use crate::pnn::{Pnn, PnnConfig};
 use crate::svm::{Svm, SvmConfig};
 
@@ -149,13 +149,13 @@ fn clstm_train() -> TrainConfig {
 }
 
 fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
-    let (arch, per_channel, train) = match name {
+    let (arch, normalization, train) = match name {
         "cnn-paper001" => (
             Architecture::Cnn {
                 filters: 5,
                 dropout: 0.0,
             },
-            true,
+            Normalization::PerChannel,
             TrainConfig::paper001(),
         ),
         "cnn" => (
@@ -163,7 +163,7 @@ fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
                 filters: 16,
                 dropout: 0.25,
             },
-            true,
+            Normalization::PerChannel,
             TrainConfig {
                 batch_size: 16,
                 patience: 12,
@@ -171,13 +171,17 @@ fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
                 ..TrainConfig::paper001()
             },
         ),
-        "lstm-paper001" => (Architecture::Lstm { hidden: 15 }, true, recurrent_train()),
+        "lstm-paper001" => (
+            Architecture::Lstm { hidden: 15 },
+            Normalization::PerChannel,
+            recurrent_train(),
+        ),
         "clstm-paper001" => (
             Architecture::CLstm {
                 filters: 5,
                 hidden: 15,
             },
-            true,
+            Normalization::PerChannel,
             clstm_train(),
         ),
         "mlp-spectral" => (
@@ -185,7 +189,7 @@ fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
                 hidden: vec![256, 128],
                 dropout: 0.25,
             },
-            false,
+            Normalization::PerFeature,
             modality_train(),
         ),
         "mlp-imu" => (
@@ -193,7 +197,7 @@ fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
                 hidden: vec![512, 256],
                 dropout: 0.25,
             },
-            false,
+            Normalization::PerFeature,
             modality_train(),
         ),
         "image-cnn" => (
@@ -201,7 +205,7 @@ fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
                 widths: vec![16, 32, 64],
                 dropout: 0.25,
             },
-            true,
+            Normalization::PerChannel,
             TrainConfig {
                 max_epochs: 40,
                 learning_rate: 2e-3,
@@ -214,7 +218,7 @@ fn neural_config(name: &str, input: &[usize]) -> Result<NeuralConfig> {
         name: name.into(),
         arch,
         input: input.to_vec(),
-        per_channel,
+        normalization,
         train,
     })
 }

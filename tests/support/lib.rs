@@ -143,6 +143,34 @@ pub fn terrabench_ok(args: &[&str]) -> String {
     out.stdout
 }
 
+/// `terrabench synth --preset PRESET --seed SEED` into `bags`, then `convert --format mcap`
+/// with its `labels.csv` into `ds`.
+pub fn synth_and_convert(bags: &Path, ds: &Path, preset: &str, seed: u64) {
+    let s = |p: &Path| p.to_str().expect("utf-8 path").to_string();
+    let seed = seed.to_string();
+    terrabench_ok(&[
+        "synth",
+        "--out",
+        &s(bags),
+        "--preset",
+        preset,
+        "--seed",
+        &seed,
+    ]);
+    terrabench_ok(&[
+        "convert",
+        &s(bags),
+        "--format",
+        "mcap",
+        "--labels",
+        &s(&bags.join("labels.csv")),
+        "--out",
+        &s(ds),
+        "--name",
+        "ds",
+    ]);
+}
+
 /// Converts `../shared/data/vulpi` into `out` (csv-runs), or `None` when the data is absent.
 pub fn convert_vulpi(out: &Path) -> Option<PathBuf> {
     let src = shared_data("vulpi")?;

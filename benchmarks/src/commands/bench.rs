@@ -120,14 +120,6 @@ enum Side {
     Test,
 }
 
-pub(crate) fn gather(x: &FeatureMatrix, rows: &[usize]) -> Result<FeatureMatrix> {
-    let mut data = Vec::with_capacity(rows.len() * x.cols());
-    for &r in rows {
-        data.extend_from_slice(x.row(r));
-    }
-    Ok(FeatureMatrix::new(rows.len(), x.cols(), data)?)
-}
-
 /// Class ids of the classes present in a fold's training labels.
 struct ClassMap {
     /// Global class id of each local id.
@@ -292,10 +284,10 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
             tr = rows_merged(&tr, &va);
         }
         let labels = |r: &[usize]| r.iter().map(|&i| y_all[i]).collect::<Vec<u16>>();
-        let (x_tr, y_tr) = (gather(&x_all, &tr)?, labels(&tr));
+        let (x_tr, y_tr) = (x_all.select_rows(&tr), labels(&tr));
         let groups: Vec<u32> = tr.iter().map(|&i| set.windows[i].segment).collect();
-        let (x_va, y_va) = (gather(&x_all, &va)?, labels(&va));
-        let (x_te, y_te) = (gather(&x_all, &te)?, labels(&te));
+        let (x_va, y_va) = (x_all.select_rows(&va), labels(&va));
+        let (x_te, y_te) = (x_all.select_rows(&te), labels(&te));
         // A class with no training window (grouped protocol, a class with fewer
         // recordings than folds) cannot be learned: the model is fitted on the classes
         // present and never predicts the absent one, which is noted in the results.
@@ -303,7 +295,7 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         let mut notes = map.absent_notes(classes);
         let y_tr_local = map.to_local(&y_tr);
         let y_va_local = map.to_local_known(&y_va);
-        let x_va_known = gather(&x_va, &y_va_local.0)?;
+        let x_va_known = x_va.select_rows(&y_va_local.0);
         let mut model = build(&args.model, &blocks, &overrides)?;
         let bar = is_neural(&args.model).then(|| {
             let (bar, observer) = crate::progress::epoch_bar(format!("fold {}", fold.index));

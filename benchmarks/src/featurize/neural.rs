@@ -36,6 +36,22 @@ fn fit_len(x: &[f32], n: usize, buf: &mut Vec<f32>) -> Result<()> {
     Ok(())
 }
 
+/// Position of the `kind` sensor among the window set's `sensors`; the error names what
+/// needed it and the dataset.
+fn sensor_index(
+    ds: &Dataset,
+    sensors: &[SensorKind],
+    kind: SensorKind,
+    what: &str,
+) -> Result<usize> {
+    sensors.iter().position(|&s| s == kind).ok_or_else(|| {
+        anyhow!(
+            "{what} need a {kind} sensor; dataset {} has none",
+            ds.manifest.name
+        )
+    })
+}
+
 /// IMU + wheel channels of a dataset, in manifest order, with rates.
 fn proprioceptive(ds: &Dataset, sensors: &[SensorKind]) -> Vec<(ChannelRef, f64)> {
     let mut v = Vec::new();
@@ -137,14 +153,7 @@ pub(super) struct SequenceInput {
 
 impl SequenceInput {
     pub(super) fn new(ds: &Dataset, sensors: &[SensorKind], window_ns: i64) -> Result<Self> {
-        let pos = |k: SensorKind| {
-            sensors.iter().position(|&s| s == k).ok_or_else(|| {
-                anyhow!(
-                    "wheel-clock sequences need a {k} sensor; dataset {} has none",
-                    ds.manifest.name
-                )
-            })
-        };
+        let pos = |k| sensor_index(ds, sensors, k, "wheel-clock sequences");
         let (imu, wheel) = (pos(SensorKind::Imu)?, pos(SensorKind::Wheel)?);
         let spec = |k| ds.manifest.sensor(k).expect("found above");
         let fs = spec(SensorKind::Wheel).nominal_rate_hz;
@@ -204,15 +213,7 @@ pub(super) struct ReflectanceInput {
 
 impl ReflectanceInput {
     pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
-        let sensor = sensors
-            .iter()
-            .position(|&s| s == SensorKind::Spectrum)
-            .ok_or_else(|| {
-                anyhow!(
-                    "reflectance features need a spectrum sensor; dataset {} has none",
-                    ds.manifest.name
-                )
-            })?;
+        let sensor = sensor_index(ds, sensors, SensorKind::Spectrum, "reflectance features")?;
         let spec = ds
             .manifest
             .sensor(SensorKind::Spectrum)
@@ -310,15 +311,7 @@ pub(super) struct ImageInput {
 
 impl ImageInput {
     pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
-        let sensor = sensors
-            .iter()
-            .position(|&s| s == SensorKind::Image)
-            .ok_or_else(|| {
-                anyhow!(
-                    "image features need an image sensor; dataset {} has none",
-                    ds.manifest.name
-                )
-            })?;
+        let sensor = sensor_index(ds, sensors, SensorKind::Image, "image features")?;
         Ok(ImageInput { sensor })
     }
 

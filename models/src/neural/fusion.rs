@@ -22,7 +22,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{NeuralClassifier, NeuralConfig, Observer, SavedNeural, TrainConfig};
+use super::{NeuralClassifier, NeuralConfig, Normalization, Observer, SavedNeural, TrainConfig};
 use crate::classifier::{check_len, validate_training, Classifier, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
@@ -150,23 +150,6 @@ pub(crate) struct SavedFusion {
     heads: Vec<(u32, SavedNeural)>,
 }
 
-/// Columns `range` of `x`.
-fn block(x: &FeatureMatrix, lo: usize, hi: usize) -> Result<FeatureMatrix> {
-    let mut data = Vec::with_capacity(x.rows() * (hi - lo));
-    for r in x.iter_rows() {
-        data.extend_from_slice(&r[lo..hi]);
-    }
-    FeatureMatrix::new(x.rows(), hi - lo, data)
-}
-
-fn rows_of(x: &FeatureMatrix, rows: &[usize]) -> Result<FeatureMatrix> {
-    let mut data = Vec::with_capacity(rows.len() * x.cols());
-    for &r in rows {
-        data.extend_from_slice(x.row(r));
-    }
-    FeatureMatrix::new(rows.len(), x.cols(), data)
-}
-
 /// Concatenated clamped log-probabilities of the modalities in `mask`.
 fn log_features(probs: &[Matrix], mask: u32) -> Result<FeatureMatrix> {
     let chosen: Vec<&Matrix> = probs
@@ -256,7 +239,7 @@ impl FusionClassifier {
                 hidden: self.config.head_hidden.clone(),
             },
             input: vec![n_classes * mask.count_ones() as usize],
-            per_channel: false,
+            normalization: Normalization::None,
             train: self.config.head_train.clone(),
         })?;
         if let Some(o) = &self.observer {
@@ -337,9 +320,9 @@ impl FusionClassifier {
                 .collect();
             for (m, b) in blocks.iter().enumerate() {
                 let mut e = self.expert(m)?;
-                let vb = rows_of(&val_blocks[m], &val_rows)?;
+                let vb = val_blocks[m].select_rows(&val_rows);
                 e.fit(
-                    &rows_of(b, &fit)?,
+                    &b.select_rows(&fit),
                     &y_fit,
                     global.len(),
                     Some((&vb, &y_val)),
@@ -348,7 +331,7 @@ impl FusionClassifier {
                     classes: global.iter().map(|&c| c as u16).collect(),
                     model: e,
                 };
-                let p = member.predict(&rows_of(b, &held)?, n_classes)?;
+                let p = member.predict(&b.select_rows(&held), n_classes)?;
                 for (r, &i) in held.iter().enumerate() {
                     oof[m].row_mut(i).copy_from_slice(p.row(r));
                 }
@@ -370,7 +353,7 @@ impl FusionClassifier {
         f.experts
             .iter()
             .enumerate()
-            .map(|(m, members)| ensemble(members, &block(x, o[m], o[m + 1])?, f.n_classes))
+            .map(|(m, members)| ensemble(members, &x.select_columns(o[m], o[m + 1]), f.n_classes))
             .collect()
     }
 
@@ -454,11 +437,11 @@ impl Classifier for FusionClassifier {
         }
         let o = self.config.offsets();
         let blocks: Vec<FeatureMatrix> = (0..o.len() - 1)
-            .map(|m| block(train, o[m], o[m + 1]))
-            .collect::<Result<_>>()?;
+            .map(|m| train.select_columns(o[m], o[m + 1]))
+            .collect();
         let val_blocks: Vec<FeatureMatrix> = (0..o.len() - 1)
-            .map(|m| block(vx, o[m], o[m + 1]))
-            .collect::<Result<_>>()?;
+            .map(|m| vx.select_columns(o[m], o[m + 1]))
+            .collect();
         let mut notes = Vec::new();
         let mut experts: Vec<Vec<Member>> = Vec::new();
         let mut heads = Vec::new();
@@ -496,10 +479,7 @@ impl Classifier for FusionClassifier {
                 rows.len(),
                 labels.len()
             ));
-            let oof: Vec<Matrix> = oof
-                .iter()
-                .map(|m| rows_of(m, &rows))
-                .collect::<Result<_>>()?;
+            let oof: Vec<Matrix> = oof.iter().map(|m| m.select_rows(&rows)).collect();
             let val_probs: Vec<Matrix> = experts
                 .iter()
                 .zip(&val_blocks)

@@ -41,10 +41,24 @@ pub struct NeuralConfig {
     pub arch: Architecture,
     /// Shape of one feature row (its product is the row width), e.g. `[Nwind, Nfreq, Nc]`.
     pub input: Vec<usize>,
-    /// Standardise per channel (the last axis of `input`) rather than per feature.
-    pub per_channel: bool,
+    /// How rows are standardised before the net sees them.
+    pub normalization: Normalization,
     /// Optimiser and stopping rules.
     pub train: TrainConfig,
+}
+
+/// Standardisation of a net's input rows, with statistics of the training rows only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Normalization {
+    /// One mean and scale per channel, the last axis of the row shape (spectrograms,
+    /// sequences, image planes).
+    PerChannel,
+    /// One mean and scale per feature (flat vectors).
+    PerFeature,
+    /// Rows as they are (the fusion head: its log-probabilities sum to the product of
+    /// experts only unscaled).
+    None,
 }
 
 impl NeuralConfig {
@@ -98,12 +112,12 @@ impl Normalizer {
         }
     }
 
-    /// The identity (mean 0, scale 1) over groups of `period`.
-    pub fn identity(period: usize) -> Normalizer {
+    /// The identity (mean 0, scale 1).
+    pub fn identity() -> Normalizer {
         Normalizer {
-            period,
-            mean: vec![0.0; period],
-            inv_std: vec![1.0; period],
+            period: 1,
+            mean: vec![0.0],
+            inv_std: vec![1.0],
         }
     }
 
@@ -359,17 +373,12 @@ impl Classifier for NeuralClassifier {
                 n_classes,
             });
         }
-        let period = if self.config.per_channel {
-            *self.config.input.last().expect("checked rank")
-        } else {
-            self.config.width()
-        };
-        // The fusion head reads log-probabilities whose sum is meaningful (product of
-        // experts): no standardisation.
-        let normalizer = if matches!(self.config.arch, Architecture::FusionHead { .. }) {
-            Normalizer::identity(period)
-        } else {
-            Normalizer::fit(train, period)
+        let normalizer = match self.config.normalization {
+            Normalization::PerChannel => {
+                Normalizer::fit(train, *self.config.input.last().expect("checked rank"))
+            }
+            Normalization::PerFeature => Normalizer::fit(train, self.config.width()),
+            Normalization::None => Normalizer::identity(),
         };
         let (xt, xv) = (normalizer.apply(train), normalizer.apply(vx));
         let d = train.cols();
@@ -566,7 +575,7 @@ mod tests {
             name: "t".into(),
             arch,
             input,
-            per_channel: true,
+            normalization: Normalization::PerChannel,
             train: TrainConfig {
                 max_epochs: 2,
                 ..TrainConfig::paper001()

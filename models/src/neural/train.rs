@@ -188,7 +188,8 @@ fn class_weights(y: &[u16], k: usize) -> Vec<f32> {
         .collect()
 }
 
-/// Trains `arch` on `train`, early-stopping on `validation` (which must be non-empty).
+/// Trains `arch` on `train`, early-stopping on `validation` (non-empty: the caller,
+/// [`super::NeuralClassifier`], refuses an empty one with its name in the message).
 pub(crate) fn train(
     arch: &Architecture,
     shape: &[usize],
@@ -198,13 +199,6 @@ pub(crate) fn train(
     cfg: &TrainConfig,
     observer: Option<&Observer>,
 ) -> Result<Trained> {
-    if validation.n() == 0 {
-        return Err(ModelError::InvalidParameter(
-            "neural models early-stop on validation windows, and the validation set is empty \
-             (give the split validation partitions, e.g. `split --val-fraction`)"
-                .into(),
-        ));
-    }
     if cfg.batch_size == 0 || cfg.max_epochs == 0 {
         return Err(ModelError::InvalidParameter(
             "batch_size and max_epochs must be >= 1".into(),
