@@ -131,11 +131,7 @@ fn main() -> Result<()> {
 
     // As `bench`: strides fixed over every segment of the split; fold 0's training side is
     // every segment outside its validation and test partitions, in split order.
-    let every: Vec<Segment> = split
-        .folds
-        .iter()
-        .flat_map(|f| f.test.iter().cloned())
-        .collect();
+    let every: Vec<Segment> = split.segments();
     let plan = WindowPlan::new(
         &ds,
         &WindowSpec::from_seconds(DEFAULT_WINDOW_S, DEFAULT_STRIDE_S, Balancing::PerClass),

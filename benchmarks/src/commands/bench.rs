@@ -235,11 +235,7 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         BalancingArg::PerClass => Balancing::PerClass,
         BalancingArg::None => Balancing::None,
     };
-    let every: Vec<Segment> = split
-        .folds
-        .iter()
-        .flat_map(|f| f.test.iter().cloned())
-        .collect();
+    let every: Vec<Segment> = split.segments();
     let plan = WindowPlan::new(
         &ds,
         &WindowSpec::from_seconds(window_s, stride_s, balancing),

@@ -249,6 +249,15 @@ pub(crate) type Assignment = (
 );
 
 impl SplitFile {
+    /// Every segment of the split once, in fold order (each segment is in exactly one test
+    /// fold): what windows are cut from before folds pick their sides.
+    pub fn segments(&self) -> Vec<Segment> {
+        self.folds
+            .iter()
+            .flat_map(|f| f.test.iter().cloned())
+            .collect()
+    }
+
     /// SHA-256 of the compact JSON of this file with `split_hash` empty.
     pub fn compute_hash(&self) -> String {
         let mut blank = self.clone();
