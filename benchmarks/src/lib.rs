@@ -7,7 +7,6 @@
 pub mod cli;
 pub mod commands;
 pub mod featurize;
-pub mod metrics;
 mod progress;
 
 use std::io::Write;

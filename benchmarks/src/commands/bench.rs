@@ -21,7 +21,7 @@ use terrabench_models::{Classifier, FeatureMatrix};
 
 use crate::cli::{BalancingArg, BenchArgs};
 use crate::featurize::Featurizer;
-use crate::metrics::{score, Metrics};
+use terrabench_leaderboards::scoring::{score, Metrics};
 
 /// Paper 001's best moving window MW (s).
 pub const DEFAULT_WINDOW_S: f64 = 1.7;

@@ -22,7 +22,7 @@ use terrabench_models::presets::{preset, preset_features};
 use super::bench::{measure_latency, Latency};
 use crate::cli::BenchArgs;
 use crate::featurize::Featurizer;
-use crate::metrics::{score, Metrics};
+use terrabench_leaderboards::scoring::{score, Metrics};
 
 /// Paper 000's snapshot width W in clock samples.
 pub const PAPER000_W_SAMPLES: f64 = 128.0;

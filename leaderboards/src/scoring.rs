@@ -2,10 +2,10 @@
 //! recall, specificity, precision, F1; confusion matrix). A declined window (no class)
 //! counts as an error for accuracy and recall and is kept in its own confusion column.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Per-class figures.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct ClassMetrics {
     /// Class name.
     pub class: String,
@@ -22,7 +22,7 @@ pub struct ClassMetrics {
 }
 
 /// Metrics of one set of predictions.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Metrics {
     /// Windows scored.
     pub windows: usize,

@@ -1,0 +1,245 @@
+//! `results.json`, schema version 1 (documented field by field in `docs/results-format.md`):
+//! one file per run directory, one [`EntryResult`] per (model, window length) of the run.
+//!
+//! Everything except the `timing` objects (and [`Provenance::hostname`]) is a pure
+//! function of the benchmark, the models' seeds and the code version, so a sharded run
+//! merged and an unsharded run give the same bytes there.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::bootstrap::Interval;
+use crate::error::{Error, Result};
+use crate::scoring::Metrics;
+
+/// Value of [`ResultsFile::schema`].
+pub const RESULTS_SCHEMA: &str = "terrabench-results";
+
+/// Newest `results.json` schema version this build writes and reads.
+pub const RESULTS_SCHEMA_VERSION: u32 = 1;
+
+/// What a benchmark is: enough to recompute its id and to know which truth applies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BenchmarkInfo {
+    /// Benchmark id: `sha256:` hash of dataset content hash + split hash + task hash.
+    pub id: String,
+    /// Task name (from the task file).
+    pub task: String,
+    /// Hash of the task's benchmark-defining part (docs/tasks.md).
+    pub task_hash: String,
+    /// Dataset name and version from its manifest.
+    pub dataset: String,
+    /// Dataset version.
+    pub dataset_version: String,
+    /// Dataset content hash.
+    pub dataset_content_hash: String,
+    /// Split file's own hash.
+    pub split_hash: String,
+    /// Split protocol (`partition`, `grouped`).
+    pub protocol: String,
+    /// Number of folds.
+    pub folds: usize,
+    /// Class names in dataset order.
+    pub classes: Vec<String>,
+    /// Window lengths (s) of the task.
+    pub window_s: Vec<f64>,
+    /// Base stride (s).
+    pub stride_s: f64,
+    /// Stride policy (`per-class` or `none`).
+    pub balancing: String,
+}
+
+/// Scores of one set of predictions: per fold, pooled, and their dispersion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scores {
+    /// Metrics over every test window of every fold.
+    pub pooled: Metrics,
+    /// Metrics of each fold's test windows, in fold order.
+    pub folds: Vec<Metrics>,
+    /// Mean of the per-fold accuracies.
+    pub fold_accuracy_mean: f64,
+    /// Population standard deviation of the per-fold accuracies.
+    pub fold_accuracy_std: f64,
+    /// 95 % intervals from a bootstrap over recordings.
+    pub ci: ConfidenceIntervals,
+}
+
+/// Bootstrap confidence intervals (percentile method, resampling whole recordings).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConfidenceIntervals {
+    /// Coverage, 0.95.
+    pub level: f64,
+    /// Bootstrap resamples.
+    pub resamples: usize,
+    /// Seed of the resampling generator.
+    pub seed: u64,
+    /// Resampling unit: `recording`.
+    pub unit: String,
+    /// Pooled accuracy interval.
+    pub accuracy: Interval,
+    /// Macro-F1 interval.
+    pub macro_f1: Interval,
+}
+
+/// Per-window latency, single-threaded, batch 1 (milliseconds).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Latency {
+    /// Windows timed.
+    pub windows: usize,
+    /// Feature extraction, median.
+    pub features_p50_ms: f64,
+    /// Feature extraction, 99th percentile.
+    pub features_p99_ms: f64,
+    /// Classification, median.
+    pub classify_p50_ms: f64,
+    /// Classification, 99th percentile.
+    pub classify_p99_ms: f64,
+    /// Features + classification, median.
+    pub total_p50_ms: f64,
+    /// Features + classification, 99th percentile.
+    pub total_p99_ms: f64,
+}
+
+/// Wall-clock figures of one entry; the only part of an entry that differs run to run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct EntryTiming {
+    /// Fit time of each fold (s), in fold order.
+    pub fit_s: Vec<f64>,
+    /// Prediction time of each fold's test windows (s).
+    pub predict_s: Vec<f64>,
+    /// Latency of fold 0's model (absent for external predictions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latency: Option<Latency>,
+}
+
+/// A named alternative prediction of a composite model (fusion modality subset), scored
+/// on the same windows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VariantScores {
+    /// Variant name, e.g. `product spectral+image`.
+    pub name: String,
+    /// Pooled metrics.
+    pub pooled: Metrics,
+    /// Per-fold accuracy.
+    pub fold_accuracy: Vec<f64>,
+}
+
+/// One (model, window length) of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EntryResult {
+    /// Entry name, unique in the run: the model name, plus `@<window>s` in multi-window tasks.
+    pub name: String,
+    /// Model preset (or the external model's name).
+    pub model: String,
+    /// Window length (s).
+    pub window_s: f64,
+    /// Prediction file, relative to the run directory.
+    pub predictions: String,
+    /// `sha256:` of the prediction file's bytes.
+    pub predictions_sha256: String,
+    /// Training seed (neural presets) or `null`.
+    #[serde(default)]
+    pub seed: Option<u64>,
+    /// Scores recomputed from the prediction file by [`crate::evaluate::evaluate`].
+    pub scores: Scores,
+    /// Fusion ablation (empty for ordinary models).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub variants: Vec<VariantScores>,
+    /// Fitted model size of fold 0 (bytes), when known.
+    #[serde(default)]
+    pub model_size_bytes: Option<usize>,
+    /// Per-fold notes of the fit (absent classes, chosen σ, early stopping epoch, ...).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+    /// Wall-clock figures.
+    pub timing: EntryTiming,
+}
+
+/// Hardware the run used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Hardware {
+    /// CPU model name (`/proc/cpuinfo`), or `unknown`.
+    pub cpu: String,
+    /// Logical cores available.
+    pub cores: usize,
+    /// Physical memory (GiB), when known.
+    pub memory_gib: Option<f64>,
+    /// `std::env::consts::OS`.
+    pub os: String,
+    /// `std::env::consts::ARCH`.
+    pub arch: String,
+}
+
+/// Where a result came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// terrabench package version.
+    pub terrabench_version: String,
+    /// Code version: git commit (with `-dirty` when the tree had changes), or `unknown`.
+    pub code_version: String,
+    /// Seeds that fixed the run (split seed, training seeds, bootstrap seed), by name.
+    pub seeds: std::collections::BTreeMap<String, u64>,
+    /// Hardware.
+    pub hardware: Hardware,
+    /// Worker threads (rayon) of the run.
+    pub threads: usize,
+    /// burn backend of the neural presets (`flex`, ...), when any ran.
+    #[serde(default)]
+    pub neural_backend: Option<String>,
+    /// Who produced the predictions: `terrabench` (built-in runner) or `external`.
+    pub producer: String,
+}
+
+/// A whole `results.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResultsFile {
+    /// Always [`RESULTS_SCHEMA`].
+    pub schema: String,
+    /// [`RESULTS_SCHEMA_VERSION`] when written by this build.
+    pub schema_version: u32,
+    /// The benchmark.
+    pub benchmark: BenchmarkInfo,
+    /// One entry per (model, window length).
+    pub entries: Vec<EntryResult>,
+    /// Where it came from.
+    pub provenance: Provenance,
+}
+
+impl ResultsFile {
+    /// Reads and checks `path`: refuses another schema, a newer version, bad JSON.
+    pub fn read(path: &Path) -> Result<ResultsFile> {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        // Version first, so a newer file with fields we do not know gets the right error.
+        let head: serde_json::Value = serde_json::from_slice(&bytes)
+            .map_err(|e| Error::format(path, format!("not JSON: {e}")))?;
+        if head.get("schema").and_then(|s| s.as_str()) != Some(RESULTS_SCHEMA) {
+            return Err(Error::format(
+                path,
+                format!("not a terrabench results file (schema is not {RESULTS_SCHEMA:?})"),
+            ));
+        }
+        let found = head
+            .get("schema_version")
+            .and_then(|v| v.as_u64())
+            .ok_or_else(|| Error::format(path, "schema_version missing"))? as u32;
+        if found > RESULTS_SCHEMA_VERSION {
+            return Err(Error::NewerSchema {
+                path: path.to_path_buf(),
+                found,
+                supported: RESULTS_SCHEMA_VERSION,
+            });
+        }
+        serde_json::from_value(head).map_err(|e| Error::format(path, e.to_string()))
+    }
+
+    /// Writes `path` atomically (pretty JSON, trailing newline).
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let mut bytes = serde_json::to_vec_pretty(self).expect("results serialize");
+        bytes.push(b'\n');
+        crate::write_atomic(path, &bytes)
+    }
+}
