@@ -41,6 +41,17 @@ pub enum Command {
     /// predict; prints pooled and per-fold accuracy, per-class precision / recall / F1,
     /// timings and per-window latency.
     Bench(BenchArgs),
+    /// Check a task for leakage: test windows sharing raw samples with training or
+    /// validation windows, non-training-only normalization, recordings on two sides of a
+    /// grouped fold. `bench TASK` runs it first and refuses to score a failing task.
+    Audit(AuditArgs),
+    /// Join the shard run directories of one task into one run and score it.
+    Merge(MergeArgs),
+    /// Verified leaderboards: submit a run (re-scored), render a board.
+    Leaderboard(LeaderboardArgs),
+    /// The whole pipeline on synthetic data: synthesize the default recordings, convert,
+    /// split, audit, benchmark every model, render the board, print where it is.
+    Demo(DemoArgs),
     /// Generate physics-based synthetic multimodal recordings (IMU, wheels, odometry,
     /// spectra, macro images) as ROS 2 bags plus labels.csv: data for the whole pipeline
     /// with no download. Deterministic by seed.
@@ -196,16 +207,29 @@ pub struct SplitArgs {
 /// Arguments of `bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Dataset folder (made by `convert`).
+    /// A task file (`*.toml`, docs/tasks.md), or a dataset folder (flag form: then
+    /// --split and --model say what runs, as an ad-hoc task).
+    #[arg(value_name = "TASK|DATASET")]
     pub dataset: PathBuf,
-    /// Split file (made by `split` for this dataset).
+    /// Flag form: split file (made by `split` for this dataset).
     #[arg(long)]
-    pub split: PathBuf,
-    /// Model preset. Classical: svm-paper001, svm-paper000, pnn-paper003, fmm-paper000,
-    /// hmm-paper000. Neural (burn): cnn-paper001, cnn, lstm-paper001, clstm-paper001,
-    /// mlp-spectral, mlp-imu, image-cnn, fusion-learned, fusion-product.
+    pub split: Option<PathBuf>,
+    /// Flag form: model preset. Classical: svm-paper001, svm-paper000, pnn-paper003,
+    /// fmm-paper000, hmm-paper000. Neural (burn): cnn-paper001, cnn, lstm-paper001,
+    /// clstm-paper001, mlp-spectral, mlp-imu, image-cnn, fusion-learned, fusion-product.
     #[arg(long)]
-    pub model: String,
+    pub model: Option<String>,
+    /// Run directory to write: per-window predictions (Parquet), results.json (schema
+    /// v1, docs/results-format.md) and the per-fold units. Required with a task file.
+    #[arg(long, value_name = "RUN_DIR")]
+    pub out: Option<PathBuf>,
+    /// Run only shard I of N of the run matrix (entries × folds); join the shards'
+    /// RUN_DIRs with `terrabench merge`.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+    /// Replace an existing RUN_DIR.
+    #[arg(long)]
+    pub force: bool,
     /// Neural presets: replace the preset's maximum number of epochs.
     #[arg(long)]
     pub max_epochs: Option<usize>,
@@ -235,9 +259,108 @@ pub struct BenchArgs {
     /// batch 1, single thread).
     #[arg(long, default_value_t = 500)]
     pub latency_windows: usize,
-    /// Print results as JSON (with `pooled_accuracy` as a fraction).
+    /// Print results as JSON (flag form: the fold report with `pooled_accuracy` as a
+    /// fraction; task form: results.json).
     #[arg(long)]
     pub json: bool,
+}
+
+/// Parses `I/N` with `I < N`.
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("{s:?}: expected I/N, e.g. 0/2"))?;
+    let i: usize = i
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?}: I is not a number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?}: N is not a number"))?;
+    if n == 0 || i >= n {
+        return Err(format!("{s:?}: need 0 <= I < N"));
+    }
+    Ok((i, n))
+}
+
+/// Arguments of `audit`.
+#[derive(Debug, clap::Args)]
+pub struct AuditArgs {
+    /// Task file.
+    pub task: PathBuf,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// Shard run directories (`bench TASK --shard i/n --out DIR`), every shard once.
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Run directory to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Replace an existing output directory.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Arguments of `leaderboard`.
+#[derive(Debug, clap::Args)]
+pub struct LeaderboardArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: LeaderboardAction,
+}
+
+/// `leaderboard` actions.
+#[derive(Debug, Subcommand)]
+pub enum LeaderboardAction {
+    /// Re-score a run's prediction files against the fixed split and add its entries to a
+    /// board: accepted only if the benchmark id matches, every test window is present
+    /// exactly once with valid probabilities, and the claimed metrics equal the re-scored
+    /// ones. Renders the board afterwards.
+    Submit(SubmitArgs),
+    /// Write the board's README.md and index.html (SVG plots) again.
+    Render(RenderArgs),
+}
+
+/// Arguments of `leaderboard submit`.
+#[derive(Debug, clap::Args)]
+pub struct SubmitArgs {
+    /// Run directory (with results.json and predictions/).
+    pub run: PathBuf,
+    /// Board folder (created on the first submission).
+    #[arg(long)]
+    pub board: PathBuf,
+    /// Task file the truth is derived from [default: the one the run recorded].
+    #[arg(long)]
+    pub task: Option<PathBuf>,
+}
+
+/// Arguments of `leaderboard render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Board folder.
+    pub board: PathBuf,
+}
+
+/// Arguments of `demo`.
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// Output folder: recordings, dataset, split, task, run and board.
+    #[arg(long, default_value = "out/demo")]
+    pub out: PathBuf,
+    /// Synthetic preset (`default`: 8 classes, the demo; `tiny`: seconds, for tests).
+    #[arg(long, default_value = "default")]
+    pub preset: String,
+    /// Neural presets: maximum epochs [default: the demo task's, chosen to finish in
+    /// under 10 minutes on 2 cores].
+    #[arg(long)]
+    pub max_epochs: Option<usize>,
 }
 
 /// Stride policies on the command line.

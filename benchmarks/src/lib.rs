@@ -8,6 +8,9 @@ pub mod cli;
 pub mod commands;
 pub mod featurize;
 mod progress;
+pub mod provenance;
+pub mod runner;
+pub mod task;
 
 use std::io::Write;
 
@@ -21,6 +24,10 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         cli::Command::Split(args) => commands::split::run(&args, out),
         cli::Command::Bench(args) => commands::bench::run(&args, out),
         cli::Command::Synth(args) => commands::synth::run(&args, out),
+        cli::Command::Audit(args) => commands::audit::run(&args, out),
+        cli::Command::Merge(args) => commands::merge::run(&args, out),
+        cli::Command::Leaderboard(args) => commands::leaderboard::run(&args, out),
+        cli::Command::Demo(args) => commands::demo::run(&args, out),
     }
 }
 

@@ -224,6 +224,11 @@ pub struct WindowSet<'a> {
 }
 
 impl<'a> WindowSet<'a> {
+    /// The dataset the windows were cut from.
+    pub fn dataset(&self) -> &'a Dataset {
+        self.dataset
+    }
+
     /// Number of windows.
     pub fn len(&self) -> usize {
         self.windows.len()

@@ -38,4 +38,3 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<()> {
             source,
         })
 }
-

@@ -222,10 +222,10 @@ impl ResultsFile {
                 format!("not a terrabench results file (schema is not {RESULTS_SCHEMA:?})"),
             ));
         }
-        let found = head
-            .get("schema_version")
-            .and_then(|v| v.as_u64())
-            .ok_or_else(|| Error::format(path, "schema_version missing"))? as u32;
+        let found =
+            head.get("schema_version")
+                .and_then(|v| v.as_u64())
+                .ok_or_else(|| Error::format(path, "schema_version missing"))? as u32;
         if found > RESULTS_SCHEMA_VERSION {
             return Err(Error::NewerSchema {
                 path: path.to_path_buf(),

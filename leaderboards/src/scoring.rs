@@ -38,7 +38,65 @@ pub struct Metrics {
     pub confusion: Vec<Vec<usize>>,
 }
 
-/// Scores `predicted` against `truth` for `classes`.
+/// `a / b`, 0 when `b` is 0 (the zero-division rule of every ratio here, as
+/// scikit-learn's `zero_division=0`).
+fn ratio(a: usize, b: usize) -> f64 {
+    if b == 0 {
+        0.0
+    } else {
+        a as f64 / b as f64
+    }
+}
+
+/// Precision, recall and F1 of one class from its true positives, support (windows of
+/// the class) and windows predicted as it.
+fn precision_recall_f1(tp: usize, support: usize, predicted: usize) -> (f64, f64, f64) {
+    let precision = ratio(tp, predicted);
+    let recall = ratio(tp, support);
+    let f1 = if precision + recall == 0.0 {
+        0.0
+    } else {
+        2.0 * precision * recall / (precision + recall)
+    };
+    (precision, recall, f1)
+}
+
+/// Accuracy and macro-F1 of the windows `idx` (repeats allowed) of `truth` /
+/// `predicted` with `k` classes, without building a [`Metrics`] (the bootstrap calls this
+/// a thousand times per interval). Accuracy is [`score`]'s on that subset; macro-F1
+/// averages over the classes the subset holds (true or predicted), which equals
+/// [`score`]'s whenever every class appears.
+pub fn accuracy_and_macro_f1(
+    k: usize,
+    truth: &[u16],
+    predicted: &[Option<u16>],
+    idx: &[usize],
+) -> (f64, f64) {
+    let (mut tp, mut support, mut pred) = (vec![0usize; k], vec![0usize; k], vec![0usize; k]);
+    for &i in idx {
+        let t = truth[i] as usize;
+        support[t] += 1;
+        if let Some(p) = predicted[i] {
+            pred[p as usize] += 1;
+            if p as usize == t {
+                tp[t] += 1;
+            }
+        }
+    }
+    let correct: usize = tp.iter().sum();
+    // Macro over the classes the resample holds (true or predicted), scikit-learn's
+    // default label set: a resample that happens to draw no recording of a class would
+    // otherwise score that class's F1 as 0 and drag the interval far below the point.
+    let seen: Vec<usize> = (0..k).filter(|&c| support[c] + pred[c] > 0).collect();
+    let f1: f64 = seen
+        .iter()
+        .map(|&c| precision_recall_f1(tp[c], support[c], pred[c]).2)
+        .sum();
+    (ratio(correct, idx.len()), f1 / seen.len().max(1) as f64)
+}
+
+/// Scores `predicted` against `truth` for `classes` (paper 001 §IV): `truth[i]` and
+/// `predicted[i]` index `classes`; `None` is a declined window.
 pub fn score(classes: &[String], truth: &[u16], predicted: &[Option<u16>]) -> Metrics {
     let k = classes.len();
     let mut confusion = vec![vec![0usize; k + 1]; k];
@@ -55,14 +113,7 @@ pub fn score(classes: &[String], truth: &[u16], predicted: &[Option<u16>]) -> Me
             let predicted_c: usize = (0..k).map(|t| confusion[t][c]).sum();
             let fp = predicted_c - tp;
             let negatives = n - support;
-            let ratio = |a: usize, b: usize| if b == 0 { 0.0 } else { a as f64 / b as f64 };
-            let precision = ratio(tp, predicted_c);
-            let recall = ratio(tp, support);
-            let f1 = if precision + recall == 0.0 {
-                0.0
-            } else {
-                2.0 * precision * recall / (precision + recall)
-            };
+            let (precision, recall, f1) = precision_recall_f1(tp, support, predicted_c);
             ClassMetrics {
                 class: classes[c].clone(),
                 support,
@@ -75,11 +126,7 @@ pub fn score(classes: &[String], truth: &[u16], predicted: &[Option<u16>]) -> Me
         .collect();
     Metrics {
         windows: n,
-        accuracy: if n == 0 {
-            0.0
-        } else {
-            correct as f64 / n as f64
-        },
+        accuracy: ratio(correct, n),
         macro_f1: per_class.iter().map(|c| c.f1).sum::<f64>() / k.max(1) as f64,
         declined: confusion.iter().map(|r| r[k]).sum(),
         per_class,
@@ -90,6 +137,20 @@ pub fn score(classes: &[String], truth: &[u16], predicted: &[Option<u16>]) -> Me
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn subset_summary_agrees_with_score() {
+        let classes: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+        let truth = [0u16, 0, 1, 2, 2, 1, 0];
+        let pred = [Some(0), None, Some(1), Some(1), Some(2), Some(0), Some(0)];
+        let idx = [0usize, 2, 2, 3, 5, 6, 6];
+        let (t, p): (Vec<u16>, Vec<Option<u16>>) = idx.iter().map(|&i| (truth[i], pred[i])).unzip();
+        let m = score(&classes, &t, &p);
+        assert_eq!(
+            accuracy_and_macro_f1(3, &truth, &pred, &idx),
+            (m.accuracy, m.macro_f1)
+        );
+    }
 
     #[test]
     fn hand_computed_example() {

@@ -6,21 +6,25 @@
 //! validation / test rows by segment, so no window crosses a segment and no feature is
 //! computed twice. Normalization happens inside the models, on training rows only.
 
-use std::collections::HashMap;
 use std::io::Write;
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
-use terrabench_dataset::splits::{Segment, SplitFile};
-use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
+use terrabench_dataset::splits::SplitFile;
+use terrabench_dataset::windows::Balancing;
 use terrabench_dataset::Dataset;
+use terrabench_leaderboards::results::Latency;
 use terrabench_models::presets::{build, is_neural, preset_features, Overrides};
 use terrabench_models::{Classifier, FeatureMatrix};
 
 use crate::cli::{BalancingArg, BenchArgs};
 use crate::featurize::Featurizer;
+use crate::runner::{
+    run_fold, uses_validation, variant_scores, FoldInputs, FoldOutput, FoldVariants, Prepared,
+};
 use terrabench_leaderboards::scoring::{score, Metrics};
 
 /// Paper 001's best moving window MW (s).
@@ -43,18 +47,6 @@ struct FoldResult {
     fit_s: f64,
     predict_s: f64,
     notes: Vec<String>,
-}
-
-/// Per-window latency, single-threaded, batch 1 (milliseconds).
-#[derive(Debug, Serialize)]
-pub(crate) struct Latency {
-    pub(crate) windows: usize,
-    pub(crate) features_p50_ms: f64,
-    pub(crate) features_p99_ms: f64,
-    pub(crate) classify_p50_ms: f64,
-    pub(crate) classify_p99_ms: f64,
-    pub(crate) total_p50_ms: f64,
-    pub(crate) total_p99_ms: f64,
 }
 
 /// Wall-clock phases of the run (seconds).
@@ -109,96 +101,24 @@ struct VariantResult {
 /// (truth, decision) pairs.
 type Pairs = Vec<(u16, Option<u16>)>;
 
-/// A fold's result, its pairs, its variants' pairs and its fitted model.
-type FoldRun = (FoldResult, Pairs, Vec<(String, Pairs)>, Box<dyn Classifier>);
-
-/// Which side of a fold a segment is on.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Side {
-    Train,
-    Validation,
-    Test,
-}
-
-/// Class ids of the classes present in a fold's training labels.
-struct ClassMap {
-    /// Global class id of each local id.
-    global: Vec<u16>,
-    /// Local id of each global class, if present.
-    local: Vec<Option<u16>>,
-}
-
-impl ClassMap {
-    fn new(labels: &[u16], n_classes: usize) -> ClassMap {
-        let mut present = vec![false; n_classes];
-        for &l in labels {
-            present[l as usize] = true;
-        }
-        let global: Vec<u16> = (0..n_classes as u16)
-            .filter(|&c| present[c as usize])
-            .collect();
-        let mut local = vec![None; n_classes];
-        for (i, &g) in global.iter().enumerate() {
-            local[g as usize] = Some(i as u16);
-        }
-        ClassMap { global, local }
-    }
-
-    fn len(&self) -> usize {
-        self.global.len()
-    }
-
-    fn to_local(&self, labels: &[u16]) -> Vec<u16> {
-        labels
-            .iter()
-            .map(|&l| self.local[l as usize].expect("training labels define the map"))
-            .collect()
-    }
-
-    /// Rows whose class is known to the model, and their local labels.
-    fn to_local_known(&self, labels: &[u16]) -> (Vec<usize>, Vec<u16>) {
-        labels
-            .iter()
-            .enumerate()
-            .filter_map(|(i, &l)| self.local[l as usize].map(|c| (i, c)))
-            .unzip()
-    }
-
-    fn to_global(&self, pred: &[Option<u16>]) -> Vec<Option<u16>> {
-        pred.iter()
-            .map(|p| p.map(|c| self.global[c as usize]))
-            .collect()
-    }
-
-    fn absent_notes(&self, classes: &[String]) -> Vec<String> {
-        (0..classes.len())
-            .filter(|&c| self.local[c].is_none())
-            .map(|c| {
-                format!(
-                    "class {} has no training window in this fold: never predicted",
-                    classes[c]
-                )
-            })
-            .collect()
-    }
-}
-
 /// Paper 000's clustering presets are scored without folds (see `bench_unsupervised`).
 pub(crate) fn is_unsupervised(preset: &str) -> bool {
     matches!(preset, "fmm-paper000" | "hmm-paper000")
 }
 
-/// Whether a preset selects hyper-parameters or stops early on the validation
-/// partitions: the neural ones do; the classical presets do not (PNN picks σ by
-/// leave-one-partition-out).
-fn uses_validation(preset: &str) -> bool {
-    is_neural(preset)
+/// The flag form's split and model, checked present.
+pub(crate) struct Flags<'a> {
+    pub(crate) args: &'a BenchArgs,
+    pub(crate) split: &'a Path,
+    pub(crate) model: &'a str,
 }
 
-fn rows_merged(a: &[usize], b: &[usize]) -> Vec<usize> {
-    let mut v: Vec<usize> = a.iter().chain(b).copied().collect();
-    v.sort_unstable();
-    v
+/// The stride policy a `--balancing` flag names.
+pub(crate) fn balancing_of(arg: BalancingArg) -> Balancing {
+    match arg {
+        BalancingArg::PerClass => Balancing::PerClass,
+        BalancingArg::None => Balancing::None,
+    }
 }
 
 fn percentile_ms(sorted_ns: &[u64], q: f64) -> f64 {
@@ -209,13 +129,41 @@ fn percentile_ms(sorted_ns: &[u64], q: f64) -> f64 {
     sorted_ns[i] as f64 / 1e6
 }
 
-/// Runs `bench`.
+/// Runs `bench`: a task file, or the flag form (an ad-hoc task of one model).
 pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
-    if is_unsupervised(&args.model) {
-        return super::bench_unsupervised::run(args, out);
+    if is_task_file(&args.dataset) {
+        if args.split.is_some() || args.model.is_some() {
+            bail!(
+                "{} is a task file: its [split] and [[models]] say what runs; drop --split / --model",
+                args.dataset.display()
+            );
+        }
+        return super::run_task::run(args, out);
     }
+    let (Some(split), Some(model)) = (args.split.as_deref(), args.model.as_deref()) else {
+        bail!(
+            "bench DATASET needs --split SPLIT and --model PRESET (or give a task file: bench TASK.toml)"
+        );
+    };
+    let flags = Flags { args, split, model };
+    if args.out.is_some() || args.shard.is_some() {
+        return super::run_task::run_flags(&flags, out);
+    }
+    if is_unsupervised(model) {
+        return super::bench_unsupervised::run(&flags, out);
+    }
+    run_flags(&flags, out)
+}
+
+/// Whether the `bench` target is a task file rather than a dataset folder.
+pub(crate) fn is_task_file(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "toml")
+}
+
+fn run_flags(flags: &Flags, out: &mut dyn Write) -> Result<()> {
+    let args = flags.args;
     let started = Instant::now();
-    let kind = preset_features(&args.model)?;
+    let kind = preset_features(flags.model)?;
     let overrides = Overrides {
         max_epochs: args.max_epochs,
         seed: args.seed,
@@ -224,31 +172,22 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
     let window_s = args.window_s.unwrap_or(DEFAULT_WINDOW_S);
     let stride_s = args.stride_s.unwrap_or(DEFAULT_STRIDE_S);
     let ds = Dataset::open(&args.dataset)?;
-    let split = SplitFile::read(&args.split)?;
-    split.check_dataset(&ds.manifest, &args.split)?;
+    let split = SplitFile::read(flags.split)?;
+    split.check_dataset(&ds.manifest, flags.split)?;
     let classes = &ds.manifest.classes;
     let load_s = started.elapsed().as_secs_f64();
 
     // Windows and features of every segment, once.
     let t = Instant::now();
-    let balancing = match args.balancing {
-        BalancingArg::PerClass => Balancing::PerClass,
-        BalancingArg::None => Balancing::None,
-    };
-    let every: Vec<Segment> = split.segments();
-    let plan = WindowPlan::new(
-        &ds,
-        &WindowSpec::from_seconds(window_s, stride_s, balancing),
-        &every,
-    )?;
+    let balancing = balancing_of(args.balancing);
+    let sensors: Vec<_> = ds.manifest.sensors.iter().map(|s| s.kind).collect();
+    let prepared = Prepared::new(&ds, &split, &sensors, window_s, stride_s, balancing)?;
+    let plan = &prepared.plan;
+    let set = &prepared.set;
     let mut featurizer = Featurizer::new(kind, &ds, plan.length_ns)?;
-    let set = plan.extract(&ds, &every, featurizer.sensors())?;
-    if set.is_empty() {
-        bail!("no window of {window_s} s fits in the split's segments");
-    }
-    let x_all = featurizer.matrix(&set).context("computing features")?;
+    let x_all = featurizer.matrix(set).context("computing features")?;
     // Fails early on a preset that does not suit the features (shape, block count).
-    build(&args.model, featurizer.blocks(), &overrides)?;
+    build(flags.model, featurizer.blocks(), &overrides)?;
     let y_all: Vec<u16> = set.windows.iter().map(|w| w.class).collect();
     let windows_and_features_s = t.elapsed().as_secs_f64();
 
@@ -256,133 +195,57 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
     // the backend's threads, and fits must not interleave their random draws, see
     // terrabench_models::neural::train).
     let t = Instant::now();
-    let index: HashMap<&Segment, usize> = every.iter().enumerate().map(|(i, s)| (s, i)).collect();
     let blocks = featurizer.blocks().to_vec();
-    let run_fold = |fold: &terrabench_dataset::splits::Fold| -> Result<FoldRun> {
-        let mut side = vec![Side::Train; every.len()];
-        for (list, s) in [
-            (&fold.validation, Side::Validation),
-            (&fold.test, Side::Test),
-        ] {
-            for seg in list {
-                side[index[seg]] = s;
-            }
-        }
-        let rows = |s: Side| -> Vec<usize> {
-            (0..set.len())
-                .filter(|&i| side[set.windows[i].segment as usize] == s)
-                .collect()
-        };
-        let (mut tr, va, te) = (rows(Side::Train), rows(Side::Validation), rows(Side::Test));
-        // Classical models select nothing on validation data: they train on the whole
-        // training side (train + validation partitions), as the paper's protocol does.
-        if !uses_validation(&args.model) {
-            tr = rows_merged(&tr, &va);
-        }
-        let labels = |r: &[usize]| r.iter().map(|&i| y_all[i]).collect::<Vec<u16>>();
-        let (x_tr, y_tr) = (x_all.select_rows(&tr), labels(&tr));
-        let groups: Vec<u32> = tr.iter().map(|&i| set.windows[i].segment).collect();
-        let (x_va, y_va) = (x_all.select_rows(&va), labels(&va));
-        let (x_te, y_te) = (x_all.select_rows(&te), labels(&te));
-        // A class with no training window (grouped protocol, a class with fewer
-        // recordings than folds) cannot be learned: the model is fitted on the classes
-        // present and never predicts the absent one, which is noted in the results.
-        let map = ClassMap::new(&y_tr, classes.len());
-        let mut notes = map.absent_notes(classes);
-        let y_tr_local = map.to_local(&y_tr);
-        let y_va_local = map.to_local_known(&y_va);
-        let x_va_known = x_va.select_rows(&y_va_local.0);
-        let mut model = build(&args.model, &blocks, &overrides)?;
-        let bar = is_neural(&args.model).then(|| {
-            let (bar, observer) = crate::progress::epoch_bar(format!("fold {}", fold.index));
-            model.observe(observer);
-            bar
-        });
-        let t_fit = Instant::now();
-        let validation = (!y_va_local.0.is_empty()).then_some((&x_va_known, &y_va_local.1[..]));
-        let report = model
-            .fit_grouped(&x_tr, &y_tr_local, &groups, map.len(), validation)
-            .with_context(|| format!("fold {}: fitting {}", fold.index, args.model))?;
-        if let Some(bar) = bar {
-            bar.finish_and_clear();
-        }
-        let fit_s = t_fit.elapsed().as_secs_f64();
-        let t_pred = Instant::now();
-        let pred = model
-            .predict(&x_te)
-            .with_context(|| format!("fold {}: predicting", fold.index))?;
-        let pred = map.to_global(&pred);
-        let predict_s = t_pred.elapsed().as_secs_f64();
-        let variants = model
-            .variants(&x_te)?
-            .into_iter()
-            .map(|(name, p)| {
-                let pred = map.to_global(&p.argmax_rows());
-                (name, y_te.iter().copied().zip(pred).collect())
-            })
-            .collect();
-        notes.extend(report.notes);
-        let correct = pred
+    let inputs = FoldInputs {
+        prepared: &prepared,
+        x: &x_all,
+        y: &y_all,
+        blocks: &blocks,
+        classes,
+    };
+    let one = |(pos, fold): (usize, &terrabench_dataset::splits::Fold)| {
+        run_fold(&inputs, fold, pos, flags.model, &overrides)
+    };
+    let fold_runs: Vec<Result<FoldOutput>> = if is_neural(flags.model) {
+        split.folds.iter().enumerate().map(one).collect()
+    } else {
+        split.folds.par_iter().enumerate().map(one).collect()
+    };
+    let mut folds = Vec::new();
+    let mut pairs: Pairs = Vec::new();
+    let mut models = Vec::new();
+    let mut fold_variants: Vec<FoldVariants> = Vec::new();
+    for r in fold_runs {
+        let o = r?;
+        let y_te: Vec<u16> = o.test_rows.iter().map(|&i| y_all[i]).collect();
+        let correct = o
+            .decisions
             .iter()
             .zip(&y_te)
             .filter(|(p, t)| **p == Some(**t))
             .count();
-        let result = FoldResult {
-            index: fold.index,
-            train_windows: tr.len(),
-            validation_windows: va.len(),
-            test_windows: te.len(),
-            accuracy: correct as f64 / te.len().max(1) as f64,
-            validation_accuracy: report.validation_accuracy,
-            fit_s,
-            predict_s,
-            notes,
-        };
-        Ok((
-            result,
-            y_te.into_iter().zip(pred).collect(),
-            variants,
-            model,
-        ))
-    };
-    let fold_runs: Vec<Result<FoldRun>> = if is_neural(&args.model) {
-        split.folds.iter().map(run_fold).collect()
-    } else {
-        split.folds.par_iter().map(run_fold).collect()
-    };
-    let mut folds = Vec::new();
-    let mut pairs = Vec::new();
-    let mut models = Vec::new();
-    let mut variant_pairs: Vec<(String, Pairs, Vec<f64>)> = Vec::new();
-    for r in fold_runs {
-        let (f, p, v, m) = r?;
-        folds.push(f);
-        pairs.extend(p);
-        models.push(m);
-        for (name, vp) in v {
-            let acc =
-                vp.iter().filter(|(t, p)| *p == Some(*t)).count() as f64 / vp.len().max(1) as f64;
-            match variant_pairs.iter_mut().find(|e| e.0 == name) {
-                Some(e) => {
-                    e.1.extend(vp);
-                    e.2.push(acc);
-                }
-                None => variant_pairs.push((name, vp, vec![acc])),
-            }
-        }
+        folds.push(FoldResult {
+            index: o.fold,
+            train_windows: o.fit_windows,
+            validation_windows: o.validation_windows,
+            test_windows: y_te.len(),
+            accuracy: correct as f64 / y_te.len().max(1) as f64,
+            validation_accuracy: o.validation_accuracy,
+            fit_s: o.fit_s,
+            predict_s: o.predict_s,
+            notes: o.notes,
+        });
+        pairs.extend(y_te.iter().copied().zip(o.decisions));
+        fold_variants.push((y_te, o.variants));
+        models.push(o.model);
     }
-    let variants: Vec<VariantResult> = variant_pairs
+    let variants: Vec<VariantResult> = variant_scores(&fold_variants, classes)
         .into_iter()
-        .map(|(name, vp, fold_accuracy)| {
-            let truth: Vec<u16> = vp.iter().map(|p| p.0).collect();
-            let pred: Vec<Option<u16>> = vp.iter().map(|p| p.1).collect();
-            let m = score(classes, &truth, &pred);
-            VariantResult {
-                name,
-                pooled_accuracy: m.accuracy,
-                macro_f1: m.macro_f1,
-                fold_accuracy,
-            }
+        .map(|v| VariantResult {
+            name: v.name,
+            pooled_accuracy: v.pooled.accuracy,
+            macro_f1: v.pooled.macro_f1,
+            fold_accuracy: v.fold_accuracy,
         })
         .collect();
     let folds_s = t.elapsed().as_secs_f64();
@@ -407,7 +270,7 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         .install(|| {
             measure_latency(
                 &mut featurizer,
-                &set,
+                set,
                 models[0].as_ref(),
                 args.latency_windows,
             )
@@ -419,7 +282,7 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         / (accs.len().max(2) - 1) as f64)
         .sqrt();
     let report = Report {
-        model: args.model.clone(),
+        model: flags.model.to_string(),
         dataset: format!("{} {}", ds.manifest.name, ds.manifest.version),
         dataset_content_hash: ds.manifest.content_hash.clone(),
         split_hash: split.split_hash.clone(),
@@ -447,7 +310,7 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
             folds_s,
             total_s: started.elapsed().as_secs_f64(),
             threads: rayon::current_num_threads(),
-            neural_backend: is_neural(&args.model)
+            neural_backend: is_neural(flags.model)
                 .then(terrabench_models::neural::backend::backend_name),
         },
     };

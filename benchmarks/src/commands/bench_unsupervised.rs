@@ -19,9 +19,9 @@ use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 use terrabench_dataset::Dataset;
 use terrabench_models::presets::{preset, preset_features};
 
-use super::bench::{measure_latency, Latency};
-use crate::cli::BenchArgs;
+use super::bench::{measure_latency, Flags};
 use crate::featurize::Featurizer;
+use terrabench_leaderboards::results::Latency;
 use terrabench_leaderboards::scoring::{score, Metrics};
 
 /// Paper 000's snapshot width W in clock samples.
@@ -53,12 +53,13 @@ struct Report {
 }
 
 /// Runs the unsupervised protocol.
-pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
+pub(crate) fn run(flags: &Flags, out: &mut dyn Write) -> Result<()> {
+    let args = flags.args;
     let started = Instant::now();
-    let kind = preset_features(&args.model)?;
+    let kind = preset_features(flags.model)?;
     let ds = Dataset::open(&args.dataset)?;
-    let split = SplitFile::read(&args.split)?;
-    split.check_dataset(&ds.manifest, &args.split)?;
+    let split = SplitFile::read(flags.split)?;
+    split.check_dataset(&ds.manifest, flags.split)?;
     let clock_hz = ds
         .manifest
         .clock_sensor()
@@ -84,12 +85,12 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
     let x = featurizer.matrix(&set).context("computing features")?;
     let y: Vec<u16> = set.windows.iter().map(|w| w.class).collect();
 
-    let mut model = preset(&args.model)?;
+    let mut model = preset(flags.model)?;
     let t = Instant::now();
     // One time series: the recordings concatenated in order (paper 000).
     model
         .fit(&x, &y, ds.manifest.classes.len(), None)
-        .with_context(|| format!("fitting {}", args.model))?;
+        .with_context(|| format!("fitting {}", flags.model))?;
     let fit_s = t.elapsed().as_secs_f64();
     let unscreened_pred = model.predict_proba(&x)?.argmax_rows();
     let screened_pred = model.predict(&x)?;
@@ -108,7 +109,7 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         .build()?
         .install(|| measure_latency(&mut featurizer, &set, model.as_ref(), args.latency_windows))?;
     let report = Report {
-        model: args.model.clone(),
+        model: flags.model.to_string(),
         dataset: format!("{} {}", ds.manifest.name, ds.manifest.version),
         dataset_content_hash: ds.manifest.content_hash.clone(),
         split_hash: split.split_hash.clone(),

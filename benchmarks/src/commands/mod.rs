@@ -1,9 +1,14 @@
 //! One module per subcommand.
 
+pub mod audit;
 pub mod bench;
 mod bench_unsupervised;
 pub mod convert;
+pub mod demo;
 pub mod inspect;
+pub mod leaderboard;
+pub mod merge;
+mod run_task;
 pub mod split;
 pub mod synth;
 

@@ -73,16 +73,29 @@ pub(crate) fn find(
 }
 
 impl Featurizer {
-    /// Binds `kind` to the channels of `ds` for windows of `window_ns`.
+    /// Binds `kind` to the channels of every sensor of `ds` for windows of `window_ns`.
     pub fn new(kind: FeatureKind, ds: &Dataset, window_ns: i64) -> Result<Featurizer> {
         let sensors: Vec<SensorKind> = ds.manifest.sensors.iter().map(|s| s.kind).collect();
-        let all: Vec<ChannelRef> = ds
-            .manifest
-            .sensors
-            .iter()
-            .enumerate()
-            .flat_map(|(s, spec)| (0..spec.channels.len()).map(move |c| (s, c)))
-            .collect();
+        Self::with_sensors(kind, ds, &sensors, window_ns)
+    }
+
+    /// Binds `kind` to the channels of `sensors` (a task's sensor list, in the order the
+    /// window set carries them) for windows of `window_ns`.
+    pub fn with_sensors(
+        kind: FeatureKind,
+        ds: &Dataset,
+        sensors: &[SensorKind],
+        window_ns: i64,
+    ) -> Result<Featurizer> {
+        let sensors = sensors.to_vec();
+        let mut all: Vec<ChannelRef> = Vec::new();
+        for (s, &k) in sensors.iter().enumerate() {
+            let spec = ds
+                .manifest
+                .sensor(k)
+                .ok_or_else(|| anyhow!("dataset {} has no {k} sensor", ds.manifest.name))?;
+            all.extend((0..spec.channels.len()).map(|c| (s, c)));
+        }
         let mut f = Featurizer {
             kind,
             sensors: sensors.clone(),

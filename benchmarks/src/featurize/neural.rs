@@ -206,7 +206,11 @@ impl SequenceInput {
 /// (all readings when every one is).
 pub(super) struct ReflectanceInput {
     sensor: usize,
-    lists: [usize; 3],
+    /// The `values` list.
+    values: usize,
+    /// The `dark` and `light` reference lists of raw spectrometer counts; `None` when the
+    /// values are already reflectance (spectral libraries such as earthlib).
+    references: Option<[usize; 2]>,
     bands: usize,
     buf: Vec<f32>,
 }
@@ -229,11 +233,17 @@ impl ReflectanceInput {
                     )
                 })
         };
-        let lists = [list("values")?, list("dark")?, list("light")?];
-        let bands = spec.lists[lists[0]].width;
+        let values = list("values")?;
+        let references = if spec.lists[values].unit == "reflectance" {
+            None
+        } else {
+            Some([list("dark")?, list("light")?])
+        };
+        let bands = spec.lists[values].width;
         Ok(ReflectanceInput {
             sensor,
-            lists,
+            values,
+            references,
             bands,
             buf: vec![0.0; bands],
         })
@@ -254,10 +264,20 @@ impl ReflectanceInput {
             bail!("window {i} holds no spectrum");
         }
         out.iter_mut().for_each(|v| *v = 0.0);
+        let Some([dark, light]) = self.references else {
+            // Already reflectance: the mean spectrum of the window.
+            for k in 0..w.len() {
+                out.iter_mut()
+                    .zip(w.list_row(self.values, k))
+                    .for_each(|(o, v)| *o += v);
+            }
+            out.iter_mut().for_each(|o| *o /= w.len() as f32);
+            return Ok(());
+        };
         let mut used = 0usize;
         for pass in 0..2 {
             for k in 0..w.len() {
-                let [v, d, l] = self.lists.map(|li| w.list_row(li, k));
+                let [v, d, l] = [self.values, dark, light].map(|li| w.list_row(li, k));
                 let cal = calibrate_into(v, d, l, DARK_FRACTION, &mut self.buf)?;
                 if pass == 1 || !cal.near_dark {
                     out.iter_mut().zip(&self.buf).for_each(|(o, b)| *o += b);

@@ -1,0 +1,13 @@
+//! `terrabench merge RUN_DIR... --out DIR`: joins the shards of one run.
+
+use std::io::Write;
+
+use anyhow::Result;
+
+use crate::cli::MergeArgs;
+
+/// Runs `merge`.
+pub fn run(args: &MergeArgs, out: &mut dyn Write) -> Result<()> {
+    let results = crate::runner::run::merge(&args.runs, &args.out, args.force)?;
+    super::run_task::print_summary(out, &results, &args.out)
+}

@@ -1,0 +1,393 @@
+//! The benchmark runner: from a task's windows to per-window predictions and scored
+//! results. One engine for both forms of `bench` (a task file, or the flag form's ad-hoc
+//! task) and for `demo`:
+//!
+//! - [`Prepared`]: the windows of one window length, cut once from every segment of the
+//!   split (each segment is in exactly one test fold), with each window's test fold, and
+//!   the [`Truth`] they define;
+//! - [`run_fold`]: one model preset on one fold: features gathered by segment side, fitted
+//!   on the training rows only (normalization inside the models, on those rows), early
+//!   stopping on the validation rows, predictions on the test rows;
+//! - [`audit`]: the leakage checks that must pass before anything is scored;
+//! - [`run`]: the run matrix (entries × folds) with sharding, unit files and the final
+//!   `results.json` through `terrabench_leaderboards::evaluate`, the same scorer boards use.
+
+pub mod audit;
+pub mod run;
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use terrabench_dataset::splits::{Fold, Segment, SplitFile};
+use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSet, WindowSpec};
+use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_leaderboards::results::VariantScores;
+use terrabench_leaderboards::scoring::score;
+use terrabench_leaderboards::truth::{Truth, TruthWindow};
+use terrabench_models::presets::{build, is_neural, Overrides};
+use terrabench_models::{Classifier, FeatureMatrix, Matrix};
+
+/// Which side of a fold a segment is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// Fitted on.
+    Train,
+    /// Early stopping / selection (never overlapping training, by the split file).
+    Validation,
+    /// Scored.
+    Test,
+}
+
+/// The windows of one window length over every segment of a split.
+pub struct Prepared<'a> {
+    /// Every segment of the split, once, in split order (window `segment` indexes this).
+    pub segments: Vec<Segment>,
+    /// The strides fixed for the benchmark.
+    pub plan: WindowPlan,
+    /// The windows, in segment order then time: window id = index.
+    pub set: WindowSet<'a>,
+    /// Test fold of each window.
+    pub test_fold: Vec<u32>,
+    /// Side of each segment in each fold: `sides[fold][segment]`.
+    pub sides: Vec<Vec<Side>>,
+}
+
+impl<'a> Prepared<'a> {
+    /// Cuts the windows of `window_s` (stride and balancing as given) carrying `sensors`.
+    pub fn new(
+        ds: &'a Dataset,
+        split: &SplitFile,
+        sensors: &[SensorKind],
+        window_s: f64,
+        stride_s: f64,
+        balancing: Balancing,
+    ) -> Result<Prepared<'a>> {
+        let segments = split.segments();
+        let plan = WindowPlan::new(
+            ds,
+            &WindowSpec::from_seconds(window_s, stride_s, balancing),
+            &segments,
+        )?;
+        let set = plan.extract(ds, &segments, sensors)?;
+        if set.is_empty() {
+            anyhow::bail!("no window of {window_s} s fits in the split's segments");
+        }
+        let index: HashMap<&Segment, usize> =
+            segments.iter().enumerate().map(|(i, s)| (s, i)).collect();
+        let mut sides = Vec::with_capacity(split.folds.len());
+        let mut segment_test_fold = vec![u32::MAX; segments.len()];
+        for fold in &split.folds {
+            let mut side = vec![Side::Train; segments.len()];
+            for seg in &fold.validation {
+                side[index[seg]] = Side::Validation;
+            }
+            for seg in &fold.test {
+                side[index[seg]] = Side::Test;
+                segment_test_fold[index[seg]] = fold.index as u32;
+            }
+            sides.push(side);
+        }
+        let test_fold = set
+            .windows
+            .iter()
+            .map(|w| segment_test_fold[w.segment as usize])
+            .collect();
+        Ok(Prepared {
+            segments,
+            plan,
+            set,
+            test_fold,
+            sides,
+        })
+    }
+
+    /// Window rows on `side` of fold `fold` (position in the split's fold list).
+    pub fn rows(&self, fold: usize, side: Side) -> Vec<usize> {
+        let sides = &self.sides[fold];
+        (0..self.set.len())
+            .filter(|&i| sides[self.set.windows[i].segment as usize] == side)
+            .collect()
+    }
+
+    /// The truth these windows define: every window is a test window of one fold.
+    pub fn truth(&self, benchmark_id: &str, window_s: f64) -> Truth {
+        let ds = self.set.dataset();
+        let m = &ds.manifest;
+        Truth {
+            benchmark_id: benchmark_id.to_string(),
+            dataset_content_hash: m.content_hash.clone(),
+            classes: m.classes.clone(),
+            folds: self.sides.len(),
+            window_s,
+            windows: self
+                .set
+                .windows
+                .iter()
+                .zip(&self.test_fold)
+                .enumerate()
+                .map(|(id, (w, &fold))| TruthWindow {
+                    id: id as u32,
+                    fold,
+                    recording: m.recordings[w.recording as usize].id.clone(),
+                    start_ns: w.start_ns,
+                    end_ns: w.end_ns,
+                    label: w.class,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Class ids of the classes present in a fold's training labels.
+pub struct ClassMap {
+    /// Global class id of each local id.
+    global: Vec<u16>,
+    /// Local id of each global class, if present.
+    local: Vec<Option<u16>>,
+}
+
+impl ClassMap {
+    /// The map of the classes present in `labels` (global ids `0..n_classes`).
+    pub fn new(labels: &[u16], n_classes: usize) -> ClassMap {
+        let mut present = vec![false; n_classes];
+        for &l in labels {
+            present[l as usize] = true;
+        }
+        let global: Vec<u16> = (0..n_classes as u16)
+            .filter(|&c| present[c as usize])
+            .collect();
+        let mut local = vec![None; n_classes];
+        for (i, &g) in global.iter().enumerate() {
+            local[g as usize] = Some(i as u16);
+        }
+        ClassMap { global, local }
+    }
+
+    /// Classes the model is fitted on.
+    pub fn len(&self) -> usize {
+        self.global.len()
+    }
+
+    /// Whether no class is present.
+    pub fn is_empty(&self) -> bool {
+        self.global.is_empty()
+    }
+
+    fn to_local(&self, labels: &[u16]) -> Vec<u16> {
+        labels
+            .iter()
+            .map(|&l| self.local[l as usize].expect("training labels define the map"))
+            .collect()
+    }
+
+    /// Rows whose class is known to the model, and their local labels.
+    fn to_local_known(&self, labels: &[u16]) -> (Vec<usize>, Vec<u16>) {
+        labels
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &l)| self.local[l as usize].map(|c| (i, c)))
+            .unzip()
+    }
+
+    fn to_global(&self, pred: &[Option<u16>]) -> Vec<Option<u16>> {
+        pred.iter()
+            .map(|p| p.map(|c| self.global[c as usize]))
+            .collect()
+    }
+
+    /// Probabilities over the local classes → over every global class (absent ones 0).
+    fn proba_to_global(&self, p: &Matrix, n_classes: usize) -> Vec<Vec<f32>> {
+        (0..p.rows())
+            .map(|r| {
+                let mut row = vec![0.0f32; n_classes];
+                for (l, &v) in p.row(r).iter().enumerate() {
+                    row[self.global[l] as usize] = v;
+                }
+                row
+            })
+            .collect()
+    }
+
+    fn absent_notes(&self, classes: &[String]) -> Vec<String> {
+        (0..classes.len())
+            .filter(|&c| self.local[c].is_none())
+            .map(|c| {
+                format!(
+                    "class {} has no training window in this fold: never predicted",
+                    classes[c]
+                )
+            })
+            .collect()
+    }
+}
+
+/// Whether a preset selects hyper-parameters or stops early on the validation
+/// partitions: the neural ones do; the classical presets do not (PNN picks σ by
+/// leave-one-partition-out) and train on the whole training side.
+pub fn uses_validation(preset: &str) -> bool {
+    is_neural(preset)
+}
+
+/// What one fold of one model produced.
+pub struct FoldOutput {
+    /// Fold index (the split file's).
+    pub fold: usize,
+    /// Windows fitted on (train, plus validation for models that select nothing on it).
+    pub fit_windows: usize,
+    /// Validation windows.
+    pub validation_windows: usize,
+    /// Test window rows (window ids), ascending.
+    pub test_rows: Vec<usize>,
+    /// Decision per test row (global class ids; `None` = declined).
+    pub decisions: Vec<Option<u16>>,
+    /// Probabilities per test row over every class of the dataset.
+    pub probabilities: Vec<Vec<f32>>,
+    /// Named variants' decisions on the same rows (fusion ablation).
+    pub variants: Variants,
+    /// Validation accuracy the fit reported.
+    pub validation_accuracy: Option<f64>,
+    /// Fit time (s).
+    pub fit_s: f64,
+    /// Prediction time of the test rows (s).
+    pub predict_s: f64,
+    /// Remarks of the fit.
+    pub notes: Vec<String>,
+    /// The fitted model.
+    pub model: Box<dyn Classifier>,
+}
+
+/// Everything a fold needs besides the fold itself.
+pub struct FoldInputs<'p, 'a> {
+    /// The windows.
+    pub prepared: &'p Prepared<'a>,
+    /// Feature rows of every window.
+    pub x: &'p FeatureMatrix,
+    /// Class of every window.
+    pub y: &'p [u16],
+    /// Feature block shapes (for building the preset).
+    pub blocks: &'p [Vec<usize>],
+    /// Class names.
+    pub classes: &'p [String],
+}
+
+/// Fits `preset` on fold `fold_pos` (position in the split's fold list) and predicts its
+/// test windows. Neural presets show an epoch bar labelled with the fold.
+pub fn run_fold(
+    inputs: &FoldInputs,
+    fold: &Fold,
+    fold_pos: usize,
+    preset: &str,
+    overrides: &Overrides,
+) -> Result<FoldOutput> {
+    let p = inputs.prepared;
+    let (mut tr, va, te) = (
+        p.rows(fold_pos, Side::Train),
+        p.rows(fold_pos, Side::Validation),
+        p.rows(fold_pos, Side::Test),
+    );
+    if !uses_validation(preset) {
+        tr.extend_from_slice(&va);
+        tr.sort_unstable();
+    }
+    let labels = |r: &[usize]| r.iter().map(|&i| inputs.y[i]).collect::<Vec<u16>>();
+    let (x_tr, y_tr) = (inputs.x.select_rows(&tr), labels(&tr));
+    let groups: Vec<u32> = tr.iter().map(|&i| p.set.windows[i].segment).collect();
+    let (x_va, y_va) = (inputs.x.select_rows(&va), labels(&va));
+    let x_te = inputs.x.select_rows(&te);
+    // A class with no training window (grouped protocol, a class with fewer recordings
+    // than folds) cannot be learned: the model is fitted on the classes present and never
+    // predicts the absent one, which is noted in the results.
+    let map = ClassMap::new(&y_tr, inputs.classes.len());
+    let mut notes = map.absent_notes(inputs.classes);
+    let y_tr_local = map.to_local(&y_tr);
+    let y_va_local = map.to_local_known(&y_va);
+    let x_va_known = x_va.select_rows(&y_va_local.0);
+    let mut model = build(preset, inputs.blocks, overrides)?;
+    let bar = is_neural(preset).then(|| {
+        let (bar, observer) = crate::progress::epoch_bar(format!("fold {}", fold.index));
+        model.observe(observer);
+        bar
+    });
+    let t_fit = Instant::now();
+    let validation = (!y_va_local.0.is_empty()).then_some((&x_va_known, &y_va_local.1[..]));
+    let report = model
+        .fit_grouped(&x_tr, &y_tr_local, &groups, map.len(), validation)
+        .with_context(|| format!("fold {}: fitting {preset}", fold.index))?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let fit_s = t_fit.elapsed().as_secs_f64();
+    let t_pred = Instant::now();
+    let proba = model
+        .predict_proba(&x_te)
+        .with_context(|| format!("fold {}: predicting", fold.index))?;
+    let decisions = map.to_global(
+        &model
+            .predict(&x_te)
+            .with_context(|| format!("fold {}: predicting", fold.index))?,
+    );
+    let predict_s = t_pred.elapsed().as_secs_f64();
+    let variants = model
+        .variants(&x_te)?
+        .into_iter()
+        .map(|(name, v)| (name, map.to_global(&v.argmax_rows())))
+        .collect();
+    notes.extend(report.notes);
+    Ok(FoldOutput {
+        fold: fold.index,
+        fit_windows: tr.len(),
+        validation_windows: va.len(),
+        probabilities: map.proba_to_global(&proba, inputs.classes.len()),
+        test_rows: te,
+        decisions,
+        variants,
+        validation_accuracy: report.validation_accuracy,
+        fit_s,
+        predict_s,
+        notes,
+        model,
+    })
+}
+
+/// Named variants' decisions on a fold's test windows.
+pub type Variants = Vec<(String, Vec<Option<u16>>)>;
+
+/// One fold's test labels and its variants' decisions on those windows.
+pub type FoldVariants = (Vec<u16>, Variants);
+
+/// Pools each named variant over the folds (in fold order) and scores it: pooled metrics
+/// and per-fold accuracy. The fusion ablation table of both `bench` forms.
+pub fn variant_scores(folds: &[FoldVariants], classes: &[String]) -> Vec<VariantScores> {
+    let mut names: Vec<&str> = Vec::new();
+    for (_, variants) in folds {
+        for (name, _) in variants.iter() {
+            if !names.contains(&name.as_str()) {
+                names.push(name);
+            }
+        }
+    }
+    names
+        .into_iter()
+        .map(|name| {
+            let (mut truth, mut decided, mut fold_accuracy) = (Vec::new(), Vec::new(), Vec::new());
+            for (labels, variants) in folds {
+                if let Some((_, dec)) = variants.iter().find(|v| v.0 == name) {
+                    let correct = labels
+                        .iter()
+                        .zip(dec)
+                        .filter(|(t, d)| **d == Some(**t))
+                        .count();
+                    fold_accuracy.push(correct as f64 / labels.len().max(1) as f64);
+                    truth.extend_from_slice(labels);
+                    decided.extend_from_slice(dec);
+                }
+            }
+            VariantScores {
+                name: name.to_string(),
+                pooled: score(classes, &truth, &decided),
+                fold_accuracy,
+            }
+        })
+        .collect()
+}

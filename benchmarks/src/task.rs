@@ -1,0 +1,347 @@
+//! Task files (TOML, `docs/tasks.md`): what a benchmark is (dataset, split file, sensors,
+//! window lengths, stride, balancing, alignment and normalization policies) and what runs
+//! on it (model presets, epochs, seeds).
+//!
+//! The **benchmark id** is `sha256(dataset content hash, split hash, task hash)`, where the
+//! task hash covers the benchmark-defining part only: windows, sensors and policies. Paths,
+//! the task's name and its model list are left out on purpose, so the same benchmark keeps
+//! its id when files move, and entries from different task files (a new model, an external
+//! classifier) land on the same board when, and only when, they were scored on the same
+//! windows of the same data.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use terrabench_dataset::hash::{json_hash, sha256_hex};
+use terrabench_dataset::splits::SplitFile;
+use terrabench_dataset::windows::Balancing;
+use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_leaderboards::results::BenchmarkInfo;
+use terrabench_models::presets::{preset_features, Overrides};
+
+/// How each sensor's samples are assigned to a window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Alignment {
+    /// Every sample with `start ≤ t < end` of each sensor, at its native rate (no
+    /// resampling; models that need one clock declare their own policy, e.g. the LSTM's
+    /// decimation to the wheel clock).
+    NativeInterval,
+}
+
+/// Where normalization statistics come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Normalization {
+    /// Fitted by each model on its fold's training rows only (the only policy the runner
+    /// accepts; `audit` refuses any other).
+    TrainingOnly,
+    /// Statistics over every window, test included: leaks, refused by `audit`. Parsed so
+    /// the refusal names it instead of failing on an unknown word.
+    Global,
+}
+
+/// `[dataset]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DatasetSection {
+    /// Dataset folder, relative to the task file.
+    pub path: PathBuf,
+    /// Command that makes the dataset, shown when it is absent.
+    #[serde(default)]
+    pub make: Option<String>,
+}
+
+/// `[split]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SplitSection {
+    /// Split file, relative to the task file.
+    pub path: PathBuf,
+    /// Command that makes the split file, shown when it is absent.
+    #[serde(default)]
+    pub make: Option<String>,
+}
+
+/// `[windows]`: the benchmark-defining part (hashed into the benchmark id).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindowsSection {
+    /// Window lengths MW (s); one entry per model and length.
+    pub length_s: Vec<f64>,
+    /// Base stride ST (s).
+    pub stride_s: f64,
+    /// Stride policy.
+    #[serde(default = "default_balancing")]
+    pub balancing: Balancing,
+    /// Sensors every window must carry (at ≥ 90 % of their nominal samples) and models
+    /// may read; default: every sensor of the dataset.
+    #[serde(default)]
+    pub sensors: Vec<SensorKind>,
+    /// Sample-to-window policy.
+    #[serde(default = "default_alignment")]
+    pub alignment: Alignment,
+    /// Normalization policy.
+    #[serde(default = "default_normalization")]
+    pub normalization: Normalization,
+}
+
+fn default_balancing() -> Balancing {
+    Balancing::PerClass
+}
+fn default_alignment() -> Alignment {
+    Alignment::NativeInterval
+}
+fn default_normalization() -> Normalization {
+    Normalization::TrainingOnly
+}
+
+/// One `[[models]]` entry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// Model preset (`terrabench bench --help` lists them).
+    pub preset: String,
+    /// Entry name [default: the preset].
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Neural presets: maximum epochs instead of the preset's.
+    #[serde(default)]
+    pub max_epochs: Option<usize>,
+    /// Neural presets: initial learning rate instead of the preset's.
+    #[serde(default)]
+    pub learning_rate: Option<f64>,
+    /// Neural presets: training seeds, one entry each [default: the preset's seed].
+    #[serde(default)]
+    pub seeds: Vec<u64>,
+}
+
+/// A parsed task file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskFile {
+    /// Task name (board title).
+    pub name: String,
+    /// One-line description.
+    #[serde(default)]
+    pub description: String,
+    /// The dataset.
+    pub dataset: DatasetSection,
+    /// The split file.
+    pub split: SplitSection,
+    /// Windows and policies.
+    pub windows: WindowsSection,
+    /// What runs.
+    #[serde(default)]
+    pub models: Vec<ModelSpec>,
+}
+
+/// One (model, seed, window length) of a task: an entry of its results.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EntrySpec {
+    /// Unique entry name.
+    pub name: String,
+    /// Preset.
+    pub preset: String,
+    /// Index into [`TaskFile::windows`]`.length_s`.
+    pub window: usize,
+    /// Window length (s).
+    pub window_s: f64,
+    /// Training overrides.
+    pub overrides: Overrides,
+}
+
+/// A task with its dataset and split opened and checked against each other.
+pub struct Task {
+    /// The task file as parsed.
+    pub file: TaskFile,
+    /// Absolute path of the task file (`None` for an ad-hoc task from `bench` flags).
+    pub path: Option<PathBuf>,
+    /// The dataset.
+    pub dataset: Dataset,
+    /// The split.
+    pub split: SplitFile,
+    /// Sensors of the windows, resolved (the task's list or all of the dataset's).
+    pub sensors: Vec<SensorKind>,
+    /// What the benchmark is, with its id.
+    pub benchmark: BenchmarkInfo,
+}
+
+impl TaskFile {
+    /// Reads and parses `path`.
+    pub fn read(path: &Path) -> Result<TaskFile> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading task file {}", path.display()))?;
+        let file: TaskFile =
+            toml::from_str(&text).with_context(|| format!("task file {}", path.display()))?;
+        file.check()
+            .with_context(|| format!("task file {}", path.display()))?;
+        Ok(file)
+    }
+
+    fn check(&self) -> Result<()> {
+        let w = &self.windows;
+        if w.length_s.is_empty() {
+            bail!("[windows] length_s is empty");
+        }
+        for &l in &w.length_s {
+            if !(l.is_finite() && l > 0.0) {
+                bail!("[windows] length_s has {l}: window lengths must be positive");
+            }
+        }
+        if !(w.stride_s.is_finite() && w.stride_s > 0.0) {
+            bail!("[windows] stride_s is {}: it must be positive", w.stride_s);
+        }
+        for m in &self.models {
+            preset_features(&m.preset)
+                .map_err(|e| anyhow!("[[models]] preset {:?}: {e}", m.preset))?;
+        }
+        let names: Vec<String> = self.entries().into_iter().map(|e| e.name).collect();
+        for (i, n) in names.iter().enumerate() {
+            if names[..i].contains(n) {
+                bail!("[[models]] entry name {n:?} appears twice: give one a `name`");
+            }
+        }
+        Ok(())
+    }
+
+    /// Every entry of the run matrix: models × seeds × window lengths, in file order.
+    pub fn entries(&self) -> Vec<EntrySpec> {
+        let multi_window = self.windows.length_s.len() > 1;
+        let mut out = Vec::new();
+        for m in &self.models {
+            let base = m.name.clone().unwrap_or_else(|| m.preset.clone());
+            let seeds: Vec<Option<u64>> = if m.seeds.is_empty() {
+                vec![None]
+            } else {
+                m.seeds.iter().map(|&s| Some(s)).collect()
+            };
+            for seed in &seeds {
+                for (wi, &w) in self.windows.length_s.iter().enumerate() {
+                    let mut name = base.clone();
+                    if let (Some(s), true) = (seed, seeds.len() > 1) {
+                        name.push_str(&format!("-s{s}"));
+                    }
+                    if multi_window {
+                        name.push_str(&format!("@{w}s"));
+                    }
+                    out.push(EntrySpec {
+                        name,
+                        preset: m.preset.clone(),
+                        window: wi,
+                        window_s: w,
+                        overrides: Overrides {
+                            max_epochs: m.max_epochs,
+                            seed: *seed,
+                            learning_rate: m.learning_rate,
+                        },
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The hashed, benchmark-defining part of a task.
+#[derive(Serialize)]
+struct Defining<'a> {
+    windows: &'a WindowsSection,
+    sensors: &'a [SensorKind],
+}
+
+impl Task {
+    /// Reads the task file at `path` and opens its dataset and split.
+    pub fn open(path: &Path) -> Result<Task> {
+        let file = TaskFile::read(path)?;
+        let abs = std::fs::canonicalize(path)
+            .with_context(|| format!("resolving task file {}", path.display()))?;
+        let base = abs.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Task::from_file(file, Some(abs), &base)
+    }
+
+    /// Opens the dataset and split of `file`, resolving relative paths against `base`.
+    pub fn from_file(file: TaskFile, path: Option<PathBuf>, base: &Path) -> Result<Task> {
+        let what = path.as_ref().map_or("ad-hoc task".to_string(), |p| {
+            format!("task {}", p.display())
+        });
+        let ds_path = base.join(&file.dataset.path);
+        if !ds_path.join("dataset.json").exists() {
+            let hint = file
+                .dataset
+                .make
+                .as_ref()
+                .map_or(String::new(), |m| format!("; make it with `{m}`"));
+            bail!(
+                "{what}: dataset {} is absent (no dataset.json){hint}",
+                ds_path.display()
+            );
+        }
+        let split_path = base.join(&file.split.path);
+        if !split_path.exists() {
+            let hint = file
+                .split
+                .make
+                .as_ref()
+                .map_or(String::new(), |m| format!("; make it with `{m}`"));
+            bail!(
+                "{what}: split file {} is missing{hint}",
+                split_path.display()
+            );
+        }
+        let dataset = Dataset::open(&ds_path).with_context(|| what.clone())?;
+        let split = SplitFile::read(&split_path).with_context(|| what.clone())?;
+        split
+            .check_dataset(&dataset.manifest, &split_path)
+            .with_context(|| what.clone())?;
+        let sensors: Vec<SensorKind> = if file.windows.sensors.is_empty() {
+            dataset.manifest.sensors.iter().map(|s| s.kind).collect()
+        } else {
+            for &k in &file.windows.sensors {
+                if dataset.manifest.sensor(k).is_none() {
+                    bail!(
+                        "{what}: [windows] sensors names {k}, which dataset {} does not have",
+                        dataset.manifest.name
+                    );
+                }
+            }
+            file.windows.sensors.clone()
+        };
+        let task_hash = json_hash(&Defining {
+            windows: &file.windows,
+            sensors: &sensors,
+        });
+        let m = &dataset.manifest;
+        let id = sha256_hex(
+            format!("{}\n{}\n{}\n", m.content_hash, split.split_hash, task_hash).as_bytes(),
+        );
+        let benchmark = BenchmarkInfo {
+            id,
+            task: file.name.clone(),
+            task_hash,
+            dataset: m.name.clone(),
+            dataset_version: m.version.clone(),
+            dataset_content_hash: m.content_hash.clone(),
+            split_hash: split.split_hash.clone(),
+            protocol: split.params.protocol.name().to_string(),
+            folds: split.folds.len(),
+            classes: m.classes.clone(),
+            window_s: file.windows.length_s.clone(),
+            stride_s: file.windows.stride_s,
+            balancing: match file.windows.balancing {
+                Balancing::PerClass => "per-class",
+                Balancing::None => "none",
+            }
+            .to_string(),
+        };
+        Ok(Task {
+            file,
+            path,
+            dataset,
+            split,
+            sensors,
+            benchmark,
+        })
+    }
+}

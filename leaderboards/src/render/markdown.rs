@@ -1,0 +1,311 @@
+//! The board as GitHub-flavoured Markdown (`README.md`): the benchmark, the ranked entries,
+//! the paired comparisons, per-entry per-class figures and how to reproduce or submit.
+//!
+//! Every string taken from the board is escaped for Markdown tables ([`escape`]), so an
+//! entry or class name with `|`, `<`, `&`, `*` or `_` cannot break the layout.
+
+use std::fmt::Write as _;
+
+use super::{class_name, comparison_cells, declined, entry_cells, fixed, secs, SUBMIT_COMMAND};
+use crate::board::BoardFile;
+
+/// Escapes `s` for inline Markdown (inside a table cell): HTML-significant characters
+/// become character references, Markdown punctuation gets a backslash, `|` becomes `\|`
+/// and line breaks become spaces.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for ch in s.chars() {
+        match ch {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '|' => out.push_str("\\|"),
+            '\\' | '`' | '*' | '_' | '[' | ']' | '#' | '~' => {
+                out.push('\\');
+                out.push(ch);
+            }
+            '\n' | '\r' | '\t' => out.push(' '),
+            _ => out.push(ch),
+        }
+    }
+    out
+}
+
+/// `s` as inline code when it can be (hashes, ids), else escaped text.
+fn code(s: &str) -> String {
+    if s.is_empty() || s.contains('`') || s.contains(['\n', '\r']) {
+        escape(s)
+    } else {
+        format!("`{}`", s.replace('|', "\\|"))
+    }
+}
+
+/// GitHub's heading anchor of a heading text (lower case, spaces to `-`, punctuation
+/// dropped) — used for the links from the ranking to the per-class sections.
+fn anchor(text: &str) -> String {
+    text.chars()
+        .filter_map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' {
+                Some(c.to_lowercase().collect::<String>())
+            } else if c == ' ' {
+                Some("-".into())
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// Heading of the per-class section of the entry at `rank`.
+fn entry_heading(rank: usize, name: &str) -> String {
+    format!("{rank}. {name}")
+}
+
+/// Renders the whole `README.md`.
+pub fn render_markdown(board: &BoardFile) -> String {
+    let b = &board.benchmark;
+    let mut out = String::new();
+    let _ = writeln!(out, "# Leaderboard: {}\n", escape(&b.task));
+    let _ = writeln!(
+        out,
+        "Entries on benchmark {} ({} {}, {} protocol, {} folds), ranked by pooled accuracy \
+         over every test window of every fold. Intervals are 95 % percentile intervals of a \
+         bootstrap over recordings; every entry was re-scored by the board from its \
+         prediction file. Generated from `board.json`; do not edit by hand.\n",
+        code(&b.id),
+        escape(&b.dataset),
+        escape(&b.dataset_version),
+        escape(&b.protocol),
+        b.folds
+    );
+
+    // Benchmark.
+    out.push_str("## Benchmark\n\n| | |\n|---|---|\n");
+    let windows: Vec<String> = b
+        .window_s
+        .iter()
+        .map(|w| format!("{} s", secs(*w)))
+        .collect();
+    let classes: Vec<String> = b.classes.iter().map(|c| escape(c)).collect();
+    let rows: [(&str, String); 12] = [
+        ("benchmark id", code(&b.id)),
+        (
+            "task",
+            format!("{} (task hash {})", escape(&b.task), code(&b.task_hash)),
+        ),
+        (
+            "dataset",
+            format!("{} {}", escape(&b.dataset), escape(&b.dataset_version)),
+        ),
+        ("dataset content hash", code(&b.dataset_content_hash)),
+        ("split hash", code(&b.split_hash)),
+        ("protocol", escape(&b.protocol)),
+        ("folds", b.folds.to_string()),
+        (
+            "classes",
+            format!("{} ({})", classes.join(", "), b.classes.len()),
+        ),
+        ("window lengths (MW)", windows.join(", ")),
+        ("stride", format!("{} s", secs(b.stride_s))),
+        ("balancing", escape(&b.balancing)),
+        ("entries", board.entries.len().to_string()),
+    ];
+    for (k, v) in rows {
+        let _ = writeln!(out, "| {k} | {v} |");
+    }
+    out.push('\n');
+
+    // Ranking.
+    out.push_str("## Ranking\n\n");
+    if board.entries.is_empty() {
+        let _ = writeln!(out, "No entries yet. Submit one with `{SUBMIT_COMMAND}`.\n");
+    } else {
+        out.push_str(
+            "| rank | entry | model | MW (s) | accuracy % [95 % CI] | macro-F1 [95 % CI] \
+             | per-fold accuracy % (mean ± std) | latency p50 / p99 (ms) | model size \
+             | training | producer / code |\n\
+             |---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|\n",
+        );
+        for (i, e) in board.entries.iter().enumerate() {
+            let c = entry_cells(i + 1, e);
+            let name = escape(&e.name);
+            let link = anchor(&entry_heading(i + 1, &e.name));
+            let acc = if i == 0 {
+                format!("**{}**", c.accuracy)
+            } else {
+                c.accuracy
+            };
+            let _ = writeln!(
+                out,
+                "| {} | [{name}](#{link}) | {} | {} | {acc} {} | {} {} | {} | {} | {} | {} | {} / {} |",
+                c.rank,
+                escape(&e.model),
+                c.window,
+                c.accuracy_ci,
+                c.macro_f1,
+                c.macro_f1_ci,
+                c.folds,
+                c.latency,
+                c.size,
+                c.training,
+                escape(&c.producer),
+                code(&c.code),
+            );
+        }
+        out.push_str(
+            "\nLatency: features + classification per window, single thread, batch 1 \
+             (— when the run did not report it, e.g. external predictions). Training: total \
+             fit time over folds as the run reported it.\n\n",
+        );
+    }
+
+    // Comparisons.
+    out.push_str("## Paired comparisons\n\n");
+    if board.comparisons.is_empty() {
+        out.push_str("No paired comparisons: they need two entries at one window length.\n\n");
+    } else {
+        out.push_str(
+            "At each window length, the best entry against every other on the same test \
+             windows: accuracy difference in percentage points with its 95 % interval \
+             (paired bootstrap over recordings), the windows only one of the two gets right \
+             and McNemar's exact two-sided p-value.\n\n\
+             | a | vs b | MW (s) | windows | accuracy a / b % | difference (pp) [95 % CI] \
+             | only a correct | only b correct | McNemar p |\n\
+             |---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        );
+        for cmp in &board.comparisons {
+            let c = comparison_cells(cmp);
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | {} {} | {} | {} | {} |",
+                escape(&cmp.a),
+                escape(&cmp.b),
+                c.window,
+                c.windows,
+                c.accuracies,
+                c.difference,
+                c.difference_ci,
+                c.only_a,
+                c.only_b,
+                c.p
+            );
+        }
+        out.push('\n');
+    }
+
+    // Per class.
+    if !board.entries.is_empty() {
+        out.push_str("## Per class\n\nPooled over every fold's test windows.\n\n");
+    }
+    for (i, e) in board.entries.iter().enumerate() {
+        let m = &e.scores.pooled;
+        let _ = writeln!(out, "### {}\n", escape(&entry_heading(i + 1, &e.name)));
+        let mut note = format!(
+            "Model {}, MW = {} s, {} windows, accuracy {} %, macro-F1 {}",
+            escape(&e.model),
+            secs(e.window_s),
+            m.windows,
+            super::pct(m.accuracy),
+            fixed(m.macro_f1, 3)
+        );
+        let d = declined(m);
+        if d > 0 {
+            let _ = write!(note, ", {d} declined (counted as errors)");
+        }
+        let _ = writeln!(out, "{note}.\n");
+        out.push_str(
+            "| class | precision | recall | specificity | F1 | support |\n\
+             |---|---:|---:|---:|---:|---:|\n",
+        );
+        for (ci, pc) in m.per_class.iter().enumerate() {
+            let name = if pc.class.is_empty() {
+                class_name(board, m, ci)
+            } else {
+                pc.class.clone()
+            };
+            let _ = writeln!(
+                out,
+                "| {} | {} | {} | {} | {} | {} |",
+                escape(&name),
+                fixed(pc.precision, 3),
+                fixed(pc.recall, 3),
+                fixed(pc.specificity, 3),
+                fixed(pc.f1, 3),
+                pc.support
+            );
+        }
+        out.push('\n');
+    }
+
+    // Reproduce.
+    out.push_str("## Reproduce and submit\n\n");
+    let _ = writeln!(
+        out,
+        "Every entry's prediction file is kept under `predictions/` with its SHA-256 in \
+         `board.json`. To add or replace entries, run the benchmark (any producer) and submit \
+         the run directory; the board re-scores the predictions against the benchmark's \
+         truth and refuses edited metrics:\n\n```sh\n{SUBMIT_COMMAND}\n```\n\n\
+         `index.html` in this folder shows the same tables with plots (confusion matrices, \
+         accuracy vs window length and latency, per-fold dispersion)."
+    );
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixtures;
+    use super::*;
+
+    #[test]
+    fn escapes_table_breakers() {
+        assert_eq!(escape("a|b"), "a\\|b");
+        assert_eq!(escape("<x> & y"), "&lt;x&gt; &amp; y");
+        assert_eq!(escape("DIRT_ROAD*"), "DIRT\\_ROAD\\*");
+        assert_eq!(code("sha256:ab|c"), "`sha256:ab\\|c`");
+        assert_eq!(code("a`b"), "a\\`b");
+    }
+
+    #[test]
+    fn markdown_has_every_section_and_escapes_names() {
+        let board = fixtures::multi_window();
+        let md = render_markdown(&board);
+        assert!(md.starts_with("# Leaderboard: vulpi &lt;terrain&gt; &amp; co\n"));
+        for h in [
+            "## Benchmark",
+            "## Ranking",
+            "## Paired comparisons",
+            "## Per class",
+            "## Reproduce and submit",
+        ] {
+            assert!(md.contains(h), "{h}");
+        }
+        assert!(md.contains(SUBMIT_COMMAND));
+        assert!(md.contains("PLOUGHED &amp; wet"));
+        assert!(md.contains("&lt;UNPLOUGHED&gt;"));
+        assert!(!md.contains("<UNPLOUGHED>"));
+        assert!(md.contains("pnn \"&lt;b&gt;\" &amp; co@1.7s"));
+        // One ranking row per entry, each with the table's column count.
+        let rows: Vec<&str> = md
+            .lines()
+            .filter(|l| l.starts_with("| ") && l.contains("](#"))
+            .collect();
+        assert_eq!(rows.len(), board.entries.len());
+        for r in rows {
+            assert_eq!(r.matches(" | ").count() + 1, 11, "{r}");
+        }
+        // The entry without latency shows a dash, the declined windows are noted.
+        assert!(md.contains("| — |"));
+        assert!(md.contains("declined (counted as errors)"));
+        assert_eq!(md, render_markdown(&board.clone()));
+    }
+
+    #[test]
+    fn empty_board_renders() {
+        let mut board = fixtures::single_window_no_latency();
+        board.entries.clear();
+        board.comparisons.clear();
+        let md = render_markdown(&board);
+        assert!(md.contains("No entries yet"));
+        assert!(md.contains("No paired comparisons"));
+    }
+}

@@ -1,0 +1,373 @@
+//! The task runner end to end on the synthetic `tiny` preset: task file → audit → bench →
+//! run directory (predictions + results.json) → leaderboard; sharded + merged runs equal
+//! an unsharded run; the audit refuses leaky tasks; bad task input gets clear errors.
+
+use std::path::{Path, PathBuf};
+
+use terrabench_dataset::splits::{Protocol, SplitFile};
+use terrabench_e2e::{synth_and_convert, terrabench, terrabench_ok};
+
+fn s(p: &Path) -> String {
+    p.to_str().expect("utf-8 path").to_string()
+}
+
+/// synth tiny → convert → partition split, and a task file over them with `models`.
+fn tiny_task(dir: &Path, models: &str) -> PathBuf {
+    let (bags, ds, split) = (dir.join("bags"), dir.join("ds"), dir.join("split.json"));
+    synth_and_convert(&bags, &ds, "tiny", 3);
+    terrabench_ok(&[
+        "split",
+        &s(&ds),
+        "--partition-s",
+        "2",
+        "--folds",
+        "2",
+        "--validation-fraction",
+        "0.2",
+        "--out",
+        &s(&split),
+    ]);
+    write_task(dir, "ds", "split.json", models)
+}
+
+fn write_task(dir: &Path, ds: &str, split: &str, models: &str) -> PathBuf {
+    let task = dir.join("task.toml");
+    std::fs::write(
+        &task,
+        format!(
+            "name = \"tiny\"\n[dataset]\npath = \"{ds}\"\n[split]\npath = \"{split}\"\n\
+             [windows]\nlength_s = [1.0]\nstride_s = 0.5\n{models}"
+        ),
+    )
+    .unwrap();
+    task
+}
+
+const MODELS: &str = "[[models]]\npreset = \"svm-paper001\"\n\n[[models]]\npreset = \"cnn-paper001\"\nmax_epochs = 2\n";
+
+fn results(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("results.json")).unwrap()).unwrap()
+}
+
+/// results.json without its timing objects (the only run-to-run difference).
+fn without_timing(mut v: serde_json::Value) -> String {
+    for e in v["entries"].as_array_mut().unwrap() {
+        e.as_object_mut().unwrap().remove("timing");
+    }
+    serde_json::to_string_pretty(&v).unwrap()
+}
+
+#[test]
+fn task_run_writes_predictions_results_and_a_board() {
+    let tmp = tempfile::tempdir().unwrap();
+    let task = tiny_task(tmp.path(), MODELS);
+    let audit = terrabench_ok(&["audit", &s(&task)]);
+    assert!(audit.contains("audit passed"), "{audit}");
+    let run = tmp.path().join("run");
+    terrabench_ok(&["bench", &s(&task), "--out", &s(&run)]);
+    let r = results(&run);
+    assert_eq!(r["schema"], "terrabench-results");
+    assert_eq!(r["schema_version"], 1);
+    let entries = r["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), 2);
+    for e in entries {
+        let acc = e["scores"]["pooled"]["accuracy"].as_f64().unwrap();
+        let ci = &e["scores"]["ci"]["accuracy"];
+        assert!(
+            ci["lo"].as_f64().unwrap() <= acc && acc <= ci["hi"].as_f64().unwrap(),
+            "{e}"
+        );
+        assert_eq!(e["scores"]["folds"].as_array().unwrap().len(), 2);
+        assert!(run.join(e["predictions"].as_str().unwrap()).exists());
+    }
+    let p = &r["provenance"];
+    assert_eq!(p["producer"], "terrabench");
+    assert!(p["code_version"].as_str().unwrap().len() >= 7);
+    assert!(p["hardware"]["cores"].as_u64().unwrap() >= 1);
+    assert_eq!(p["neural_backend"], "flex");
+    // Every window of the benchmark is a test window exactly once across the folds.
+    let windows: u64 = entries[0]["scores"]["folds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["windows"].as_u64().unwrap())
+        .sum();
+    assert_eq!(
+        windows,
+        entries[0]["scores"]["pooled"]["windows"].as_u64().unwrap()
+    );
+
+    // A board accepts it with the same (re-scored) numbers and renders it.
+    let board = tmp.path().join("board");
+    let out = terrabench_ok(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
+    assert!(out.contains("accepted: svm-paper001"), "{out}");
+    let b: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(board.join("board.json")).unwrap()).unwrap();
+    assert_eq!(b["benchmark"]["id"], r["benchmark"]["id"]);
+    for e in entries {
+        let on_board = b["entries"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["name"] == e["name"])
+            .expect("every entry on the board");
+        assert_eq!(on_board["scores"], e["scores"]);
+    }
+    assert!(board.join("index.html").exists() && board.join("README.md").exists());
+
+    // Edited metrics in results.json are caught at submission.
+    let mut edited = r.clone();
+    edited["entries"][0]["scores"]["pooled"]["accuracy"] = serde_json::json!(0.999);
+    std::fs::write(
+        run.join("results.json"),
+        serde_json::to_vec(&edited).unwrap(),
+    )
+    .unwrap();
+    let bad = terrabench(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
+    assert_ne!(bad.code, Some(0));
+    assert!(
+        bad.stderr.contains("rejected") && bad.stderr.contains("accuracy"),
+        "{}",
+        bad.stderr
+    );
+
+    // A results file of a newer schema is refused by name.
+    edited["schema_version"] = serde_json::json!(99);
+    std::fs::write(
+        run.join("results.json"),
+        serde_json::to_vec(&edited).unwrap(),
+    )
+    .unwrap();
+    let newer = terrabench(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
+    assert!(
+        newer.stderr.contains("schema version 99 is newer"),
+        "{}",
+        newer.stderr
+    );
+}
+
+#[test]
+fn sharded_and_merged_equals_unsharded() {
+    let tmp = tempfile::tempdir().unwrap();
+    let task = tiny_task(tmp.path(), MODELS);
+    let whole = tmp.path().join("whole");
+    terrabench_ok(&["bench", &s(&task), "--out", &s(&whole)]);
+    let shards: Vec<PathBuf> = (0..2)
+        .map(|i| tmp.path().join(format!("shard-{i}")))
+        .collect();
+    for (i, dir) in shards.iter().enumerate() {
+        let out = terrabench_ok(&[
+            "bench",
+            &s(&task),
+            "--shard",
+            &format!("{i}/2"),
+            "--out",
+            &s(dir),
+        ]);
+        assert!(out.contains(&format!("shard {i}/2")), "{out}");
+        assert!(
+            !dir.join("results.json").exists(),
+            "a shard is not scored alone"
+        );
+    }
+    // Merging needs every shard.
+    let partial = terrabench(&["merge", &s(&shards[0]), "--out", &s(&tmp.path().join("p"))]);
+    assert!(
+        partial.stderr.contains("shard 1/2 is missing"),
+        "{}",
+        partial.stderr
+    );
+    let merged = tmp.path().join("merged");
+    terrabench_ok(&[
+        "merge",
+        &s(&shards[0]),
+        &s(&shards[1]),
+        "--out",
+        &s(&merged),
+    ]);
+    assert_eq!(
+        without_timing(results(&merged)),
+        without_timing(results(&whole))
+    );
+    for e in results(&whole)["entries"].as_array().unwrap() {
+        let rel = e["predictions"].as_str().unwrap();
+        assert_eq!(
+            std::fs::read(whole.join(rel)).unwrap(),
+            std::fs::read(merged.join(rel)).unwrap(),
+            "{rel}: prediction files identical"
+        );
+    }
+}
+
+#[test]
+fn audit_refuses_leaky_tasks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let task = tiny_task(tmp.path(), MODELS);
+    // Normalization over every window.
+    let text = std::fs::read_to_string(&task).unwrap();
+    let global = tmp.path().join("global.toml");
+    std::fs::write(
+        &global,
+        text.replace(
+            "stride_s = 0.5",
+            "stride_s = 0.5\nnormalization = \"global\"",
+        ),
+    )
+    .unwrap();
+    let out = terrabench(&["audit", &s(&global)]);
+    assert!(
+        out.stderr.contains("normalization") && out.stderr.contains("training-only"),
+        "{}",
+        out.stderr
+    );
+    let bench = terrabench(&["bench", &s(&global), "--out", &s(&tmp.path().join("r"))]);
+    assert_ne!(bench.code, Some(0), "bench audits first");
+    assert!(!tmp.path().join("r").exists(), "nothing written");
+
+    // A partition split relabelled as grouped (hash recomputed, so it is "intact"): its
+    // recordings sit on both sides of a fold, which the audit refuses.
+    let mut split = SplitFile::read(&tmp.path().join("split.json")).unwrap();
+    split.params.protocol = Protocol::Grouped;
+    split.split_hash = split.compute_hash();
+    split.write(&tmp.path().join("mixed.json")).unwrap();
+    let mixed = write_task(tmp.path(), "ds", "mixed.json", MODELS);
+    let out = terrabench(&["audit", &s(&mixed)]);
+    assert!(
+        out.stderr.contains("recording") && out.stderr.contains("in both train and"),
+        "{}",
+        out.stderr
+    );
+}
+
+#[test]
+fn bad_task_input_gets_clear_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let task = tiny_task(tmp.path(), MODELS);
+    let run = |t: &Path| terrabench(&["bench", &s(t), "--out", &s(&tmp.path().join("r"))]);
+
+    let missing = write_task(tmp.path(), "ds", "nope.json", MODELS);
+    let out = run(&missing);
+    assert!(
+        out.stderr.contains("split file")
+            && out.stderr.contains("nope.json")
+            && out.stderr.contains("missing"),
+        "{}",
+        out.stderr
+    );
+
+    // A split of another dataset version: the tiny recordings generated with another seed.
+    let other = tmp.path().join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    synth_and_convert(&other.join("bags"), &other.join("ds"), "tiny", 4);
+    terrabench_ok(&[
+        "split",
+        &s(&other.join("ds")),
+        "--partition-s",
+        "2",
+        "--folds",
+        "2",
+        "--out",
+        &s(&other.join("split.json")),
+    ]);
+    let foreign = write_task(tmp.path(), "ds", "other/split.json", MODELS);
+    let out = run(&foreign);
+    assert!(
+        out.stderr.contains("split was made for dataset"),
+        "{}",
+        out.stderr
+    );
+
+    let unknown = write_task(
+        tmp.path(),
+        "ds",
+        "split.json",
+        "[[models]]\npreset = \"svm-paper999\"\n",
+    );
+    let out = run(&unknown);
+    assert!(out.stderr.contains("svm-paper999"), "{}", out.stderr);
+
+    let typo = write_task(
+        tmp.path(),
+        "ds",
+        "split.json",
+        "[[models]]\npreset = \"svm-paper001\"\nmax_epoch = 3\n",
+    );
+    let out = run(&typo);
+    assert!(out.stderr.contains("max_epoch"), "{}", out.stderr);
+    assert!(!tmp.path().join("r").exists(), "no partial output");
+    let _ = task;
+}
+
+#[test]
+fn demo_runs_the_whole_pipeline_on_the_tiny_preset() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("demo");
+    let log = terrabench_ok(&[
+        "demo",
+        "--preset",
+        "tiny",
+        "--max-epochs",
+        "1",
+        "--out",
+        &s(&out),
+    ]);
+    for step in [
+        "synthesize",
+        "convert",
+        "split",
+        "audit",
+        "benchmark",
+        "leaderboard",
+    ] {
+        assert!(
+            log.contains(&format!("== {step}:")),
+            "{step} missing:\n{log}"
+        );
+    }
+    assert!(log.contains("audit passed"), "{log}");
+    let board: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("board/board.json")).unwrap()).unwrap();
+    let task: toml::Value =
+        toml::from_str(&std::fs::read_to_string(out.join("task.toml")).unwrap()).unwrap();
+    let models = task["models"].as_array().unwrap();
+    let entries = board["entries"].as_array().unwrap();
+    assert_eq!(
+        entries.len(),
+        models.len(),
+        "every model of the task is on the board"
+    );
+    let html = std::fs::read_to_string(out.join("board/index.html")).unwrap();
+    for e in entries {
+        assert!(html.contains(e["name"].as_str().unwrap()), "{e}");
+    }
+}
+
+#[test]
+fn flag_form_with_out_runs_an_ad_hoc_task_with_the_same_scores() {
+    let tmp = tempfile::tempdir().unwrap();
+    tiny_task(tmp.path(), MODELS);
+    let (ds, split) = (s(&tmp.path().join("ds")), s(&tmp.path().join("split.json")));
+    let flags = [
+        "bench",
+        &ds,
+        "--split",
+        &split,
+        "--model",
+        "svm-paper001",
+        "--window-s",
+        "1",
+        "--stride-s",
+        "0.5",
+    ];
+    let report: serde_json::Value =
+        serde_json::from_str(&terrabench_ok(&[&flags[..], &["--json"]].concat())).unwrap();
+    let run = tmp.path().join("adhoc");
+    terrabench_ok(&[&flags[..], &["--out", &s(&run)]].concat());
+    let r = results(&run);
+    let entries = r["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), 1);
+    assert_eq!(
+        entries[0]["scores"]["pooled"], report["pooled"],
+        "one scorer for both forms"
+    );
+}
