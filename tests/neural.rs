@@ -9,7 +9,7 @@ use terrabench::featurize::Featurizer;
 use terrabench_dataset::splits::SplitFile;
 use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 use terrabench_dataset::Dataset;
-use terrabench_e2e::{convert_vulpi, synth_and_convert, terrabench, terrabench_ok};
+use terrabench_e2e::{convert_vulpi, terrabench, terrabench_ok, tiny_partition};
 use terrabench_models::presets::{build, preset_features, Overrides};
 use terrabench_models::FeatureMatrix;
 
@@ -19,20 +19,7 @@ fn s(p: &Path) -> String {
 
 /// synth tiny → convert → split (partition 2 s, 2 folds, `val` validation fraction).
 fn tiny(dir: &Path, val: &str) -> (String, String) {
-    let (bags, ds, split) = (dir.join("bags"), dir.join("ds"), dir.join("split.json"));
-    synth_and_convert(&bags, &ds, "tiny", 3);
-    terrabench_ok(&[
-        "split",
-        &s(&ds),
-        "--partition-s",
-        "2",
-        "--folds",
-        "2",
-        "--validation-fraction",
-        val,
-        "--out",
-        &s(&split),
-    ]);
+    let (ds, split) = tiny_partition(dir, val);
     (s(&ds), s(&split))
 }
 

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use terrabench_dataset::splits::{Protocol, SplitFile};
-use terrabench_e2e::{synth_and_convert, terrabench, terrabench_ok};
+use terrabench_e2e::{synth_and_convert, terrabench, terrabench_ok, tiny_partition};
 
 fn s(p: &Path) -> String {
     p.to_str().expect("utf-8 path").to_string()
@@ -13,20 +13,7 @@ fn s(p: &Path) -> String {
 
 /// synth tiny → convert → partition split, and a task file over them with `models`.
 fn tiny_task(dir: &Path, models: &str) -> PathBuf {
-    let (bags, ds, split) = (dir.join("bags"), dir.join("ds"), dir.join("split.json"));
-    synth_and_convert(&bags, &ds, "tiny", 3);
-    terrabench_ok(&[
-        "split",
-        &s(&ds),
-        "--partition-s",
-        "2",
-        "--folds",
-        "2",
-        "--validation-fraction",
-        "0.2",
-        "--out",
-        &s(&split),
-    ]);
+    tiny_partition(dir, "0.2");
     write_task(dir, "ds", "split.json", models)
 }
 
@@ -370,4 +357,42 @@ fn flag_form_with_out_runs_an_ad_hoc_task_with_the_same_scores() {
         entries[0]["scores"]["pooled"], report["pooled"],
         "one scorer for both forms"
     );
+}
+
+#[test]
+fn a_rust_classifier_of_ones_own_runs_through_the_runner_and_the_board() {
+    let tmp = tempfile::tempdir().unwrap();
+    let task = tiny_task(tmp.path(), MODELS);
+    // `cargo test` builds the workspace's examples next to the binary.
+    let example = terrabench_e2e::terrabench_bin()
+        .with_file_name("examples")
+        .join(format!("custom_classifier{}", std::env::consts::EXE_SUFFIX));
+    if !example.exists() {
+        let msg = format!("{} is not built (cargo test builds it)", example.display());
+        assert!(std::env::var_os("CI").is_none(), "{msg}");
+        eprintln!("SKIPPED: {msg}");
+        return;
+    }
+    let run = tmp.path().join("knn");
+    let out = std::process::Command::new(&example)
+        .args([s(&task), s(&run)])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("knn-moments: pooled accuracy"));
+    let r = results(&run);
+    assert_eq!(r["entries"][0]["model"], "knn-moments");
+    assert!(
+        r["entries"][0]["timing"]["latency"]["total_p50_ms"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    let board = tmp.path().join("board");
+    let out = terrabench_ok(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
+    assert!(out.contains("accepted: knn-moments"), "{out}");
 }

@@ -45,6 +45,12 @@ pub enum Command {
     /// validation windows, non-training-only normalization, recordings on two sides of a
     /// grouped fold. `bench TASK` runs it first and refuses to score a failing task.
     Audit(AuditArgs),
+    /// Export a task's windows (every fold's train / validation / test, raw samples or
+    /// features, as Parquet, plus task.json) for classifiers trained outside terrabench.
+    Export(ExportArgs),
+    /// Score predictions made outside terrabench (Parquet or CSV keyed by window id)
+    /// exactly as a built-in model's: writes a run directory `leaderboard submit` accepts.
+    Score(ScoreArgs),
     /// Join the shard run directories of one task into one run and score it.
     Merge(MergeArgs),
     /// Verified leaderboards: submit a run (re-scored), render a board.
@@ -346,6 +352,58 @@ pub struct SubmitArgs {
 pub struct RenderArgs {
     /// Board folder.
     pub board: PathBuf,
+}
+
+/// Arguments of `export`.
+#[derive(Debug, clap::Args)]
+pub struct ExportArgs {
+    /// Task file.
+    pub task: PathBuf,
+    /// Folder to write: fold-<k>/{train,validation,test}.parquet and task.json. Refused if
+    /// it exists, unless --force.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// `raw` (every sensor channel as a fixed-size list at its native rate) or a feature
+    /// extractor: moments, fft-band, rms-log-ratios, spectrogram, spectrogram-hamming,
+    /// wheel-clock-sequence, reflectance, imu-diff, image-tile, multimodal.
+    #[arg(long, default_value = "raw")]
+    pub features: String,
+    /// Window length to export, for tasks with several [default: the task's only one].
+    #[arg(long)]
+    pub window_s: Option<f64>,
+    /// Replace an existing output folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Print task.json and the export's size and time as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `score`.
+#[derive(Debug, clap::Args)]
+pub struct ScoreArgs {
+    /// Task file the predictions were made for.
+    pub task: PathBuf,
+    /// Prediction file (.parquet or .csv): window_id, fold, then p_<class> columns or a
+    /// `predicted` class name (docs/external.md).
+    #[arg(long)]
+    pub predictions: PathBuf,
+    /// Run directory to write (results.json, the prediction file, run.json); submit it
+    /// with `leaderboard submit`.
+    #[arg(long, value_name = "RUN_DIR")]
+    pub out: PathBuf,
+    /// Entry name [default: the file's model metadata, else its file stem].
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Window length the predictions are for, in tasks with several.
+    #[arg(long)]
+    pub window_s: Option<f64>,
+    /// Replace an existing RUN_DIR.
+    #[arg(long)]
+    pub force: bool,
+    /// Print results.json.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `demo`.

@@ -26,6 +26,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         cli::Command::Synth(args) => commands::synth::run(&args, out),
         cli::Command::Audit(args) => commands::audit::run(&args, out),
         cli::Command::Merge(args) => commands::merge::run(&args, out),
+        cli::Command::Export(args) => commands::export::run(&args, out),
+        cli::Command::Score(args) => commands::score::run(&args, out),
         cli::Command::Leaderboard(args) => commands::leaderboard::run(&args, out),
         cli::Command::Demo(args) => commands::demo::run(&args, out),
     }

@@ -96,38 +96,12 @@ impl BoardFile {
 
     /// Reads and checks `path`: refuses another schema, a newer version, bad JSON.
     pub fn read(path: &Path) -> Result<BoardFile> {
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        // Version first, so a newer file with fields we do not know gets the right error.
-        let head: serde_json::Value = serde_json::from_slice(&bytes)
-            .map_err(|e| Error::format(path, format!("not JSON: {e}")))?;
-        if head.get("schema").and_then(|s| s.as_str()) != Some(BOARD_SCHEMA) {
-            return Err(Error::format(
-                path,
-                format!("not a terrabench board file (schema is not {BOARD_SCHEMA:?})"),
-            ));
-        }
-        let found = head
-            .get("schema_version")
-            .and_then(|v| v.as_u64())
-            .ok_or_else(|| Error::format(path, "schema_version missing"))?;
-        if found > u64::from(BOARD_SCHEMA_VERSION) {
-            return Err(Error::NewerSchema {
-                path: path.to_path_buf(),
-                found: u32::try_from(found).unwrap_or(u32::MAX),
-                supported: BOARD_SCHEMA_VERSION,
-            });
-        }
-        serde_json::from_value(head).map_err(|e| Error::format(path, e.to_string()))
+        crate::read_versioned(path, BOARD_SCHEMA, BOARD_SCHEMA_VERSION)
     }
 
     /// Writes `path` atomically (pretty JSON, trailing newline).
     pub fn write(&self, path: &Path) -> Result<()> {
-        let mut bytes = serde_json::to_vec_pretty(self).expect("board serializes");
-        bytes.push(b'\n');
-        crate::write_atomic(path, &bytes)
+        crate::write_json(path, self)
     }
 }
 
@@ -475,7 +449,7 @@ mod tests {
         ));
         std::fs::write(&path, r#"{"schema": "other", "schema_version": 1}"#).unwrap();
         let e = BoardFile::read(&path).unwrap_err().to_string();
-        assert!(e.contains("not a terrabench board file"), "{e}");
+        assert!(e.contains("not a terrabench-board file"), "{e}");
         std::fs::write(&path, "{").unwrap();
         assert!(BoardFile::read(&path)
             .unwrap_err()

@@ -38,3 +38,44 @@ pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<()> {
             source,
         })
 }
+
+/// Reads a versioned JSON document (`results.json`, `board.json`): checks its `schema`
+/// tag and refuses a `schema_version` newer than `supported` by name, before parsing the
+/// rest (a newer file may carry fields this build does not know).
+pub(crate) fn read_versioned<T: serde::de::DeserializeOwned>(
+    path: &std::path::Path,
+    schema: &str,
+    supported: u32,
+) -> Result<T> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let head: serde_json::Value = serde_json::from_slice(&bytes)
+        .map_err(|e| Error::format(path, format!("not JSON: {e}")))?;
+    if head.get("schema").and_then(|s| s.as_str()) != Some(schema) {
+        return Err(Error::format(
+            path,
+            format!("not a {schema} file (its schema is not {schema:?})"),
+        ));
+    }
+    let found = head
+        .get("schema_version")
+        .and_then(|v| v.as_u64())
+        .ok_or_else(|| Error::format(path, "schema_version missing"))?;
+    if found > u64::from(supported) {
+        return Err(Error::NewerSchema {
+            path: path.to_path_buf(),
+            found: u32::try_from(found).unwrap_or(u32::MAX),
+            supported,
+        });
+    }
+    serde_json::from_value(head).map_err(|e| Error::format(path, e.to_string()))
+}
+
+/// Writes `value` as pretty JSON with a trailing newline, atomically.
+pub(crate) fn write_json<T: serde::Serialize>(path: &std::path::Path, value: &T) -> Result<()> {
+    let mut bytes = serde_json::to_vec_pretty(value).expect("result documents serialize");
+    bytes.push(b'\n');
+    write_atomic(path, &bytes)
+}

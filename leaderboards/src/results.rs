@@ -10,7 +10,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::bootstrap::Interval;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::scoring::Metrics;
 
 /// Value of [`ResultsFile::schema`].
@@ -209,37 +209,11 @@ pub struct ResultsFile {
 impl ResultsFile {
     /// Reads and checks `path`: refuses another schema, a newer version, bad JSON.
     pub fn read(path: &Path) -> Result<ResultsFile> {
-        let bytes = std::fs::read(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        // Version first, so a newer file with fields we do not know gets the right error.
-        let head: serde_json::Value = serde_json::from_slice(&bytes)
-            .map_err(|e| Error::format(path, format!("not JSON: {e}")))?;
-        if head.get("schema").and_then(|s| s.as_str()) != Some(RESULTS_SCHEMA) {
-            return Err(Error::format(
-                path,
-                format!("not a terrabench results file (schema is not {RESULTS_SCHEMA:?})"),
-            ));
-        }
-        let found =
-            head.get("schema_version")
-                .and_then(|v| v.as_u64())
-                .ok_or_else(|| Error::format(path, "schema_version missing"))? as u32;
-        if found > RESULTS_SCHEMA_VERSION {
-            return Err(Error::NewerSchema {
-                path: path.to_path_buf(),
-                found,
-                supported: RESULTS_SCHEMA_VERSION,
-            });
-        }
-        serde_json::from_value(head).map_err(|e| Error::format(path, e.to_string()))
+        crate::read_versioned(path, RESULTS_SCHEMA, RESULTS_SCHEMA_VERSION)
     }
 
     /// Writes `path` atomically (pretty JSON, trailing newline).
     pub fn write(&self, path: &Path) -> Result<()> {
-        let mut bytes = serde_json::to_vec_pretty(self).expect("results serialize");
-        bytes.push(b'\n');
-        crate::write_atomic(path, &bytes)
+        crate::write_json(path, self)
     }
 }

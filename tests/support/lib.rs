@@ -171,6 +171,27 @@ pub fn synth_and_convert(bags: &Path, ds: &Path, preset: &str, seed: u64) {
     ]);
 }
 
+/// synth `tiny` (seed 3) → convert → partition split (2 s partitions, 2 folds, validation
+/// fraction `val`) in `dir/{bags,ds,split.json}`; returns the dataset and split paths.
+pub fn tiny_partition(dir: &Path, val: &str) -> (PathBuf, PathBuf) {
+    let (bags, ds, split) = (dir.join("bags"), dir.join("ds"), dir.join("split.json"));
+    synth_and_convert(&bags, &ds, "tiny", 3);
+    let s = |p: &Path| p.to_str().expect("utf-8 path").to_string();
+    terrabench_ok(&[
+        "split",
+        &s(&ds),
+        "--partition-s",
+        "2",
+        "--folds",
+        "2",
+        "--validation-fraction",
+        val,
+        "--out",
+        &s(&split),
+    ]);
+    (ds, split)
+}
+
 /// Converts `../shared/data/vulpi` into `out` (csv-runs), or `None` when the data is absent.
 pub fn convert_vulpi(out: &Path) -> Option<PathBuf> {
     let src = shared_data("vulpi")?;

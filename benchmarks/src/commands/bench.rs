@@ -23,7 +23,8 @@ use terrabench_models::{Classifier, FeatureMatrix};
 use crate::cli::{BalancingArg, BenchArgs};
 use crate::featurize::Featurizer;
 use crate::runner::{
-    run_fold, uses_validation, variant_scores, FoldInputs, FoldOutput, FoldVariants, Prepared,
+    run_fold, uses_validation, variant_scores, FoldInputs, FoldOutput, FoldVariants, ModelSource,
+    Prepared,
 };
 use terrabench_leaderboards::scoring::{score, Metrics};
 
@@ -203,8 +204,9 @@ fn run_flags(flags: &Flags, out: &mut dyn Write) -> Result<()> {
         blocks: &blocks,
         classes,
     };
+    let source = ModelSource::preset(flags.model, &overrides)?;
     let one = |(pos, fold): (usize, &terrabench_dataset::splits::Fold)| {
-        run_fold(&inputs, fold, pos, flags.model, &overrides)
+        run_fold(&inputs, fold, pos, flags.model, &source)
     };
     let fold_runs: Vec<Result<FoldOutput>> = if is_neural(flags.model) {
         split.folds.iter().enumerate().map(one).collect()

@@ -5,10 +5,12 @@ pub mod bench;
 mod bench_unsupervised;
 pub mod convert;
 pub mod demo;
+pub mod export;
 pub mod inspect;
 pub mod leaderboard;
 pub mod merge;
 mod run_task;
+pub mod score;
 pub mod split;
 pub mod synth;
 
@@ -20,4 +22,26 @@ pub(crate) fn print_json<T: serde::Serialize>(
     serde_json::to_writer_pretty(&mut *out, value)?;
     writeln!(out)?;
     Ok(())
+}
+
+/// Index of `window_s` among the task's window lengths; `None` picks the only one.
+pub(crate) fn window_index(
+    task: &crate::task::Task,
+    window_s: Option<f64>,
+) -> anyhow::Result<usize> {
+    let lengths = &task.file.windows.length_s;
+    match window_s {
+        None if lengths.len() == 1 => Ok(0),
+        None => anyhow::bail!(
+            "the task has several window lengths {lengths:?}: choose one with --window-s"
+        ),
+        Some(w) => lengths
+            .iter()
+            .position(|&l| (l - w).abs() < 1e-9)
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--window-s {w} is not one of the task's window lengths {lengths:?}"
+                )
+            }),
+    }
 }

@@ -153,9 +153,14 @@ pub(crate) fn print_summary(out: &mut dyn Write, r: &ResultsFile, run_dir: &Path
             .latency
             .as_ref()
             .map_or("—".to_string(), |l| format!("{:.4}", l.total_p50_ms));
+        let fit = if e.timing.fit_s.is_empty() {
+            "—".to_string()
+        } else {
+            format!("{:.1}", e.timing.fit_s.iter().sum::<f64>())
+        };
         writeln!(
             out,
-            "  {:<28} {:>6} {:>7.2}% {:>7.2}–{:>6.2} % {:>8.3} {:>7.2} ± {:>5.2} {:>10} {:>8.1}",
+            "  {:<28} {:>6} {:>7.2}% {:>7.2}–{:>6.2} % {:>8.3} {:>7.2} ± {:>5.2} {:>10} {:>8}",
             e.name,
             e.window_s,
             100.0 * s.pooled.accuracy,
@@ -165,7 +170,7 @@ pub(crate) fn print_summary(out: &mut dyn Write, r: &ResultsFile, run_dir: &Path
             100.0 * s.fold_accuracy_mean,
             100.0 * s.fold_accuracy_std,
             lat,
-            e.timing.fit_s.iter().sum::<f64>()
+            fit
         )?;
         for v in &e.variants {
             writeln!(

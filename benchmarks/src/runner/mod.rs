@@ -13,7 +13,9 @@
 //!   `results.json` through `terrabench_leaderboards::evaluate`, the same scorer boards use.
 
 pub mod audit;
+pub mod export;
 pub mod run;
+pub mod score;
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -25,7 +27,7 @@ use terrabench_dataset::{Dataset, SensorKind};
 use terrabench_leaderboards::results::VariantScores;
 use terrabench_leaderboards::scoring::score;
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
-use terrabench_models::presets::{build, is_neural, Overrides};
+use terrabench_models::presets::{build, is_neural, preset_features, FeatureKind, Overrides};
 use terrabench_models::{Classifier, FeatureMatrix, Matrix};
 
 /// Which side of a fold a segment is on.
@@ -229,6 +231,52 @@ pub fn uses_validation(preset: &str) -> bool {
     is_neural(preset)
 }
 
+/// Makes a fresh, unfitted model from the feature block shapes (called once per fold).
+pub type ModelFactory<'f> = dyn Fn(&[Vec<usize>]) -> Result<Box<dyn Classifier>> + Sync + 'f;
+
+/// What an entry runs: which features feed it and how to make its model. Presets come
+/// from [`ModelSource::preset`]; a model of one's own implements
+/// [`terrabench_models::Classifier`] and comes in through [`ModelSource::custom`]
+/// (`benchmarks/examples/custom_classifier.rs`).
+pub struct ModelSource<'f> {
+    /// Features computed for every window.
+    pub features: FeatureKind,
+    /// Fit on the training partitions only and hand the validation partitions to `fit`
+    /// (early stopping, selection); otherwise fit on training + validation.
+    pub uses_validation: bool,
+    /// Iterative trainer: folds run one after the other with an epoch bar.
+    pub iterative: bool,
+    /// The factory.
+    pub make: Box<ModelFactory<'f>>,
+}
+
+impl<'f> ModelSource<'f> {
+    /// A model preset of `terrabench_models::presets` with training overrides.
+    pub fn preset(name: &str, overrides: &Overrides) -> Result<ModelSource<'f>> {
+        let features = preset_features(name)?;
+        let (name, overrides) = (name.to_string(), overrides.clone());
+        Ok(ModelSource {
+            features,
+            uses_validation: uses_validation(&name),
+            iterative: is_neural(&name),
+            make: Box::new(move |blocks| Ok(build(&name, blocks, &overrides)?)),
+        })
+    }
+
+    /// A classifier of one's own, fitted on training + validation windows.
+    pub fn custom(
+        features: FeatureKind,
+        make: impl Fn() -> Box<dyn Classifier> + Sync + 'f,
+    ) -> ModelSource<'f> {
+        ModelSource {
+            features,
+            uses_validation: false,
+            iterative: false,
+            make: Box::new(move |_| Ok(make())),
+        }
+    }
+}
+
 /// What one fold of one model produced.
 pub struct FoldOutput {
     /// Fold index (the split file's).
@@ -271,14 +319,14 @@ pub struct FoldInputs<'p, 'a> {
     pub classes: &'p [String],
 }
 
-/// Fits `preset` on fold `fold_pos` (position in the split's fold list) and predicts its
-/// test windows. Neural presets show an epoch bar labelled with the fold.
+/// Fits the model `name` of `source` on fold `fold_pos` (position in the split's fold
+/// list) and predicts its test windows. Iterative trainers show an epoch bar.
 pub fn run_fold(
     inputs: &FoldInputs,
     fold: &Fold,
     fold_pos: usize,
-    preset: &str,
-    overrides: &Overrides,
+    name: &str,
+    source: &ModelSource,
 ) -> Result<FoldOutput> {
     let p = inputs.prepared;
     let (mut tr, va, te) = (
@@ -286,7 +334,7 @@ pub fn run_fold(
         p.rows(fold_pos, Side::Validation),
         p.rows(fold_pos, Side::Test),
     );
-    if !uses_validation(preset) {
+    if !source.uses_validation {
         tr.extend_from_slice(&va);
         tr.sort_unstable();
     }
@@ -303,8 +351,8 @@ pub fn run_fold(
     let y_tr_local = map.to_local(&y_tr);
     let y_va_local = map.to_local_known(&y_va);
     let x_va_known = x_va.select_rows(&y_va_local.0);
-    let mut model = build(preset, inputs.blocks, overrides)?;
-    let bar = is_neural(preset).then(|| {
+    let mut model = (source.make)(inputs.blocks)?;
+    let bar = source.iterative.then(|| {
         let (bar, observer) = crate::progress::epoch_bar(format!("fold {}", fold.index));
         model.observe(observer);
         bar
@@ -313,7 +361,7 @@ pub fn run_fold(
     let validation = (!y_va_local.0.is_empty()).then_some((&x_va_known, &y_va_local.1[..]));
     let report = model
         .fit_grouped(&x_tr, &y_tr_local, &groups, map.len(), validation)
-        .with_context(|| format!("fold {}: fitting {preset}", fold.index))?;
+        .with_context(|| format!("fold {}: fitting {name}", fold.index))?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }

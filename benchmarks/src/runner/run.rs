@@ -32,9 +32,9 @@ use terrabench_leaderboards::results::{
     RESULTS_SCHEMA_VERSION,
 };
 use terrabench_leaderboards::truth::Truth;
-use terrabench_models::presets::{build, is_neural, preset_features};
+use terrabench_models::presets::is_neural;
 
-use super::{run_fold, FoldInputs, Prepared};
+use super::{run_fold, FoldInputs, ModelSource, Prepared};
 use crate::featurize::Featurizer;
 use crate::task::{EntrySpec, Task};
 
@@ -142,7 +142,7 @@ fn unit_path(dir: &Path, entry: &str, fold: usize) -> PathBuf {
         .join(format!("fold-{fold}.json"))
 }
 
-fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
+pub(crate) fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     if let Some(parent) = path.parent() {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("creating {}", parent.display()))?;
@@ -158,7 +158,7 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 }
 
 /// A staging folder next to `out`, renamed onto it by [`publish`].
-fn staging(out: &Path, force: bool) -> Result<PathBuf> {
+pub(crate) fn staging(out: &Path, force: bool) -> Result<PathBuf> {
     if out.exists() && !force {
         bail!(
             "{} exists: choose another --out or pass --force to replace it",
@@ -182,7 +182,7 @@ fn staging(out: &Path, force: bool) -> Result<PathBuf> {
     Ok(stage)
 }
 
-fn publish(stage: &Path, out: &Path) -> Result<()> {
+pub(crate) fn publish(stage: &Path, out: &Path) -> Result<()> {
     if out.exists() {
         std::fs::remove_dir_all(out).with_context(|| format!("replacing {}", out.display()))?;
     }
@@ -200,8 +200,27 @@ fn unit_bar(len: u64) -> ProgressBar {
     bar
 }
 
-/// Runs `task` (or its shard) into `out`. Returns the results when the run is whole.
+/// Runs `task` (or its shard) into `out`, its `[[models]]` being presets. Returns the
+/// results when the run is whole.
 pub fn run(task: &Task, out: &Path, opts: &RunOptions) -> Result<Option<ResultsFile>> {
+    // Every preset is checked before anything runs.
+    for e in task.file.entries() {
+        ModelSource::preset(&e.preset, &e.overrides)
+            .with_context(|| format!("entry {}", e.name))?;
+    }
+    run_with(task, out, opts, &|e: &EntrySpec| {
+        ModelSource::preset(&e.preset, &e.overrides)
+    })
+}
+
+/// Like [`run`], with each entry's model made by `sources` (a model of one's own under
+/// the entry's `preset` name; `benchmarks/examples/custom_classifier.rs`).
+pub fn run_with(
+    task: &Task,
+    out: &Path,
+    opts: &RunOptions,
+    sources: &dyn for<'e> Fn(&'e EntrySpec) -> Result<ModelSource<'e>>,
+) -> Result<Option<ResultsFile>> {
     let prepared = prepare(task)?;
     super::audit::audit(task, &prepared)?;
     let entries = task.file.entries();
@@ -225,7 +244,8 @@ pub fn run(task: &Task, out: &Path, opts: &RunOptions) -> Result<Option<ResultsF
             }
             bar.set_message(spec.name.clone());
             let p = &prepared[spec.window].1;
-            for unit in run_entry(task, p, spec, &folds, opts.latency_windows, &bar)? {
+            let source = sources(spec)?;
+            for unit in run_entry(task, p, spec, &source, &folds, opts.latency_windows, &bar)? {
                 write_json(&unit_path(&stage, &spec.name, unit.fold), &unit)?;
             }
         }
@@ -265,17 +285,22 @@ fn run_entry(
     task: &Task,
     p: &Prepared,
     spec: &EntrySpec,
+    source: &ModelSource,
     folds: &[usize],
     latency_windows: usize,
     bar: &ProgressBar,
 ) -> Result<Vec<UnitFile>> {
-    let kind = preset_features(&spec.preset)?;
-    let mut featurizer =
-        Featurizer::with_sensors(kind, &task.dataset, &task.sensors, p.plan.length_ns)?;
+    let mut featurizer = Featurizer::with_sensors(
+        source.features,
+        &task.dataset,
+        &task.sensors,
+        p.plan.length_ns,
+    )?;
     let x = featurizer
         .matrix(&p.set)
         .with_context(|| format!("{}: computing features", spec.name))?;
-    build(&spec.preset, featurizer.blocks(), &spec.overrides)?;
+    // Fails early on a model that does not suit the features (shape, block count).
+    (source.make)(featurizer.blocks()).with_context(|| format!("entry {}", spec.name))?;
     let y: Vec<u16> = p.set.windows.iter().map(|w| w.class).collect();
     let blocks = featurizer.blocks().to_vec();
     let inputs = FoldInputs {
@@ -287,14 +312,14 @@ fn run_entry(
     };
     let one = |&f: &usize| {
         let fold = &task.split.folds[f];
-        let out = run_fold(&inputs, fold, f, &spec.preset, &spec.overrides)
+        let out = run_fold(&inputs, fold, f, &spec.preset, source)
             .with_context(|| format!("entry {}", spec.name));
         bar.inc(1);
         out
     };
     // Classical folds in parallel; neural ones in turn (each fit uses the backend's
     // threads, and fits must not interleave their random draws).
-    let outputs: Vec<Result<super::FoldOutput>> = if is_neural(&spec.preset) {
+    let outputs: Vec<Result<super::FoldOutput>> = if source.iterative {
         folds.iter().map(one).collect()
     } else {
         folds.par_iter().map(one).collect()

@@ -1,0 +1,49 @@
+//! `terrabench export TASK --out DIR [--features raw|NAME]`.
+
+use std::io::Write;
+
+use anyhow::Result;
+
+use crate::cli::ExportArgs;
+use crate::runner::export::{export, parse_features};
+use crate::task::Task;
+
+/// Runs `export`.
+pub fn run(args: &ExportArgs, out: &mut dyn Write) -> Result<()> {
+    let task = Task::open(&args.task)?;
+    let window = super::window_index(&task, args.window_s)?;
+    let features = parse_features(&args.features)?.map(|k| (k, args.features.as_str()));
+    let summary = export(&task, &args.out, features, window, args.force)?;
+    if args.json {
+        return super::print_json(out, &summary);
+    }
+    let t = &summary.task;
+    writeln!(
+        out,
+        "exported {} (benchmark {}) to {}: MW {} s, {} features, {} folds, {:.1} MB in {:.2} s",
+        t.task,
+        t.benchmark_id,
+        args.out.display(),
+        t.window_s,
+        t.features,
+        t.folds.len(),
+        summary.bytes as f64 / 1e6,
+        summary.seconds
+    )?;
+    for f in &t.folds {
+        writeln!(
+            out,
+            "  fold {}: train {} / validation {} / test {} windows",
+            f.fold, f.train.1, f.validation.1, f.test.1
+        )?;
+    }
+    for s in &t.skipped {
+        writeln!(out, "  not exported: {s}")?;
+    }
+    writeln!(
+        out,
+        "  predict every fold's test windows, then: terrabench score {} --predictions FILE --out RUN_DIR",
+        args.task.display()
+    )?;
+    Ok(())
+}

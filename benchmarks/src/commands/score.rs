@@ -1,0 +1,36 @@
+//! `terrabench score TASK --predictions FILE --out RUN_DIR`.
+
+use std::io::Write;
+
+use anyhow::Result;
+use terrabench_leaderboards::predictions::read;
+
+use crate::cli::ScoreArgs;
+use crate::runner::score::score_external;
+use crate::task::Task;
+
+/// Runs `score`.
+pub fn run(args: &ScoreArgs, out: &mut dyn Write) -> Result<()> {
+    let task = Task::open(&args.task)?;
+    let window = super::window_index(&task, args.window_s)?;
+    let name = match &args.name {
+        Some(n) => n.clone(),
+        None => read(&args.predictions)?.meta.model.unwrap_or_else(|| {
+            args.predictions
+                .file_stem()
+                .map_or("external".into(), |s| s.to_string_lossy().into_owned())
+        }),
+    };
+    let results = score_external(
+        &task,
+        &args.predictions,
+        &args.out,
+        &name,
+        window,
+        args.force,
+    )?;
+    if args.json {
+        return super::print_json(out, &results);
+    }
+    super::run_task::print_summary(out, &results, &args.out)
+}

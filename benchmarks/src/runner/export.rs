@@ -1,0 +1,434 @@
+//! `terrabench export TASK --out DIR`: a task's windows for classifiers trained outside
+//! the suite (`docs/external.md`). For every fold, `fold-<k>/{train,validation,test}.parquet`
+//! with `window_id`, `recording`, `start_ns`, `end_ns`, `label` and then either the raw
+//! samples (one fixed-size list column per sensor channel at its native rate) or the
+//! feature rows of one extractor, plus `task.json` (benchmark id, classes, columns, rates).
+//!
+//! The windows are the runner's: the same cut, the same ids, the same folds, so a
+//! prediction file keyed by these ids is scored exactly like a built-in model's.
+//! Windows carry slightly different sample counts (≥ 90 % coverage); a raw column holds
+//! the first `samples` of each window, `samples` being the fewest any window of the task
+//! has for that sensor, stated in `task.json`.
+
+use std::fs::File;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{anyhow, bail, Context, Result};
+use arrow_array::{
+    ArrayRef, FixedSizeListArray, Float32Array, Int64Array, RecordBatch, StringArray, UInt32Array,
+};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::properties::WriterProperties;
+use serde::Serialize;
+use terrabench_models::presets::FeatureKind;
+
+use super::{Prepared, Side};
+use crate::featurize::Featurizer;
+use crate::task::Task;
+
+/// Value of [`ExportFile::schema`].
+pub const EXPORT_SCHEMA: &str = "terrabench-export";
+
+/// What `--features` accepts besides `raw`, and the extractor each name means.
+pub const FEATURE_NAMES: [(&str, FeatureKind); 10] = [
+    ("moments", FeatureKind::Moments),
+    ("fft-band", FeatureKind::FftBand),
+    ("rms-log-ratios", FeatureKind::RmsLogRatios),
+    ("spectrogram", FeatureKind::Spectrogram { hamming: false }),
+    (
+        "spectrogram-hamming",
+        FeatureKind::Spectrogram { hamming: true },
+    ),
+    ("wheel-clock-sequence", FeatureKind::WheelClockSequence),
+    ("reflectance", FeatureKind::Reflectance),
+    ("imu-diff", FeatureKind::ImuDiff),
+    ("image-tile", FeatureKind::ImageTile),
+    ("multimodal", FeatureKind::Multimodal),
+];
+
+/// The extractor `name` means (`None` for `raw`).
+pub fn parse_features(name: &str) -> Result<Option<FeatureKind>> {
+    if name == "raw" {
+        return Ok(None);
+    }
+    FEATURE_NAMES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|&(_, k)| Some(k))
+        .ok_or_else(|| {
+            let names: Vec<&str> = FEATURE_NAMES.iter().map(|(n, _)| *n).collect();
+            anyhow!(
+                "unknown --features {name:?}: use raw or one of {}",
+                names.join(", ")
+            )
+        })
+}
+
+/// One data column of the export.
+#[derive(Debug, Serialize)]
+pub struct ColumnInfo {
+    /// Column name: `<sensor>.<channel>` (raw) or `features`.
+    pub name: String,
+    /// Sensor (raw columns).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<String>,
+    /// Nominal rate (Hz) of the sensor (raw columns).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_hz: Option<f64>,
+    /// Unit of the values.
+    pub unit: String,
+    /// Values per row: samples × width (raw) or the feature count.
+    pub length: usize,
+    /// Samples per window (raw columns).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
+    /// Values per sample (1 for scalar channels; bands for spectra).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub width: Option<usize>,
+    /// Row shape of each feature block (feature columns), e.g. `[[7, 11, 10]]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub blocks: Option<Vec<Vec<usize>>>,
+}
+
+/// Files and window counts of one fold.
+#[derive(Debug, Serialize)]
+pub struct FoldFiles {
+    /// Fold index.
+    pub fold: usize,
+    /// `fold-<k>/train.parquet`, ... relative to the export folder, with row counts.
+    pub train: (String, usize),
+    /// Validation windows (whole partitions carved from the training side).
+    pub validation: (String, usize),
+    /// Test windows: predict these.
+    pub test: (String, usize),
+}
+
+/// `task.json` of an export.
+#[derive(Debug, Serialize)]
+pub struct ExportFile {
+    /// Always [`EXPORT_SCHEMA`].
+    pub schema: String,
+    /// 1.
+    pub schema_version: u32,
+    /// Benchmark id the prediction file must be for.
+    pub benchmark_id: String,
+    /// Task name.
+    pub task: String,
+    /// Dataset name, version and content hash.
+    pub dataset: String,
+    /// Dataset version.
+    pub dataset_version: String,
+    /// Dataset content hash.
+    pub dataset_content_hash: String,
+    /// Class names in order: the `p_<class>` columns of a prediction file.
+    pub classes: Vec<String>,
+    /// Window length (s).
+    pub window_s: f64,
+    /// `raw` or the feature extractor's name.
+    pub features: String,
+    /// Data columns after the five id columns.
+    pub columns: Vec<ColumnInfo>,
+    /// Per fold.
+    pub folds: Vec<FoldFiles>,
+    /// Sensors that are not exported raw (images: use `--features image-tile`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub skipped: Vec<String>,
+}
+
+/// What an export wrote.
+#[derive(Debug, Serialize)]
+pub struct ExportSummary {
+    /// The `task.json` written.
+    pub task: ExportFile,
+    /// Bytes written (all Parquet files + task.json).
+    pub bytes: u64,
+    /// Wall-clock time of windows, columns and files (s).
+    pub seconds: f64,
+}
+
+/// A data column over every window of the task, before selection by fold and side.
+struct Column {
+    field: Field,
+    length: usize,
+    values: Vec<f32>,
+}
+
+/// Where a raw column's values come from in a sensor window.
+#[derive(Clone, Copy)]
+enum Raw {
+    /// A scalar channel.
+    Channel(usize),
+    /// A list (spectrum) of `width` values per sample.
+    List(usize),
+}
+
+fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo>, Vec<String>)> {
+    let (mut cols, mut infos, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
+    let n = p.set.len();
+    for (si, &kind) in p.set.sensors.iter().enumerate() {
+        let spec = task
+            .dataset
+            .manifest
+            .sensor(kind)
+            .expect("the task checked its sensors");
+        if spec.images {
+            skipped.push(format!(
+                "{kind}: images are not exported raw (use --features image-tile)"
+            ));
+            continue;
+        }
+        let samples = (0..n)
+            .map(|i| p.set.samples(i, si).len())
+            .min()
+            .unwrap_or(0);
+        let sources = spec
+            .channels
+            .iter()
+            .enumerate()
+            .map(|(c, ch)| (Raw::Channel(c), &ch.name, &ch.unit, 1))
+            .chain(
+                spec.lists
+                    .iter()
+                    .enumerate()
+                    .map(|(l, list)| (Raw::List(l), &list.name, &list.unit, list.width)),
+            );
+        for (source, name, unit, width) in sources {
+            let name = format!("{kind}.{name}");
+            let length = samples * width;
+            let mut values = Vec::with_capacity(n * length);
+            for i in 0..n {
+                let w = p.set.samples(i, si);
+                match source {
+                    Raw::Channel(c) => values.extend_from_slice(&w.channel(c)[..samples]),
+                    Raw::List(l) => {
+                        for k in 0..samples {
+                            values.extend_from_slice(w.list_row(l, k));
+                        }
+                    }
+                }
+            }
+            infos.push(ColumnInfo {
+                name: name.clone(),
+                sensor: Some(kind.to_string()),
+                rate_hz: Some(spec.nominal_rate_hz),
+                unit: unit.clone(),
+                length,
+                samples: Some(samples),
+                width: Some(width),
+                blocks: None,
+            });
+            cols.push(Column {
+                field: list_field(&name, length),
+                length,
+                values,
+            });
+        }
+    }
+    Ok((cols, infos, skipped))
+}
+
+fn list_field(name: &str, length: usize) -> Field {
+    Field::new(
+        name,
+        DataType::FixedSizeList(
+            Arc::new(Field::new("item", DataType::Float32, false)),
+            length as i32,
+        ),
+        false,
+    )
+}
+
+/// Exports the windows of `task` at window length index `window` into `out`.
+pub fn export(
+    task: &Task,
+    out: &Path,
+    features: Option<(FeatureKind, &str)>,
+    window: usize,
+    force: bool,
+) -> Result<ExportSummary> {
+    let started = Instant::now();
+    let window_s = *task
+        .file
+        .windows
+        .length_s
+        .get(window)
+        .ok_or_else(|| anyhow!("the task has no window length #{window}"))?;
+    let w = &task.file.windows;
+    let prepared = vec![(
+        window_s,
+        Prepared::new(
+            &task.dataset,
+            &task.split,
+            &task.sensors,
+            window_s,
+            w.stride_s,
+            w.balancing,
+        )?,
+    )];
+    // The exported folds are as leak-free as the runner's.
+    super::audit::audit(task, &prepared)?;
+    let p = &prepared[0].1;
+    let (cols, infos, skipped) = match features {
+        None => raw_columns(task, p)?,
+        Some((kind, name)) => {
+            let mut f =
+                Featurizer::with_sensors(kind, &task.dataset, &task.sensors, p.plan.length_ns)?;
+            let x = f
+                .matrix(&p.set)
+                .with_context(|| format!("computing {name} features"))?;
+            let length = x.cols();
+            let info = ColumnInfo {
+                name: "features".into(),
+                sensor: None,
+                rate_hz: None,
+                unit: name.to_string(),
+                length,
+                samples: None,
+                width: None,
+                blocks: Some(f.blocks().to_vec()),
+            };
+            let col = Column {
+                field: list_field("features", length),
+                length,
+                values: x.as_slice().to_vec(),
+            };
+            (vec![col], vec![info], Vec::new())
+        }
+    };
+    if cols.is_empty() {
+        bail!("nothing to export: the task's sensors have no raw channels (try --features)");
+    }
+    let stage = super::run::staging(out, force)?;
+    let result = (|| -> Result<ExportSummary> {
+        let m = &task.dataset.manifest;
+        let mut folds = Vec::new();
+        let mut bytes = 0u64;
+        for (fi, fold) in task.split.folds.iter().enumerate() {
+            let dir = format!("fold-{}", fold.index);
+            std::fs::create_dir_all(stage.join(&dir))?;
+            let mut files = Vec::new();
+            for (side, name) in [
+                (Side::Train, "train"),
+                (Side::Validation, "validation"),
+                (Side::Test, "test"),
+            ] {
+                let rows = p.rows(fi, side);
+                let rel = format!("{dir}/{name}.parquet");
+                bytes += write_rows(&stage.join(&rel), task, p, &cols, &rows)?;
+                files.push((rel, rows.len()));
+            }
+            let mut files = files.into_iter();
+            folds.push(FoldFiles {
+                fold: fold.index,
+                train: files.next().expect("three sides"),
+                validation: files.next().expect("three sides"),
+                test: files.next().expect("three sides"),
+            });
+        }
+        let file = ExportFile {
+            schema: EXPORT_SCHEMA.into(),
+            schema_version: 1,
+            benchmark_id: task.benchmark.id.clone(),
+            task: task.file.name.clone(),
+            dataset: m.name.clone(),
+            dataset_version: m.version.clone(),
+            dataset_content_hash: m.content_hash.clone(),
+            classes: m.classes.clone(),
+            window_s,
+            features: features.map_or("raw".to_string(), |(_, n)| n.to_string()),
+            columns: infos,
+            folds,
+            skipped,
+        };
+        let mut json = serde_json::to_vec_pretty(&file)?;
+        json.push(b'\n');
+        bytes += json.len() as u64;
+        std::fs::write(stage.join("task.json"), json)?;
+        Ok(ExportSummary {
+            task: file,
+            bytes,
+            seconds: 0.0,
+        })
+    })();
+    match result {
+        Ok(mut summary) => {
+            super::run::publish(&stage, out)?;
+            summary.seconds = started.elapsed().as_secs_f64();
+            Ok(summary)
+        }
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&stage);
+            Err(e)
+        }
+    }
+}
+
+fn write_rows(
+    path: &Path,
+    task: &Task,
+    p: &Prepared,
+    cols: &[Column],
+    rows: &[usize],
+) -> Result<u64> {
+    let m = &task.dataset.manifest;
+    let mut fields = vec![
+        Field::new("window_id", DataType::UInt32, false),
+        Field::new("recording", DataType::Utf8, false),
+        Field::new("start_ns", DataType::Int64, false),
+        Field::new("end_ns", DataType::Int64, false),
+        Field::new("label", DataType::Utf8, false),
+    ];
+    let win = |i: usize| &p.set.windows[i];
+    let mut arrays: Vec<ArrayRef> = vec![
+        Arc::new(UInt32Array::from_iter_values(
+            rows.iter().map(|&i| i as u32),
+        )),
+        Arc::new(StringArray::from_iter_values(
+            rows.iter()
+                .map(|&i| &m.recordings[win(i).recording as usize].id),
+        )),
+        Arc::new(Int64Array::from_iter_values(
+            rows.iter().map(|&i| win(i).start_ns),
+        )),
+        Arc::new(Int64Array::from_iter_values(
+            rows.iter().map(|&i| win(i).end_ns),
+        )),
+        Arc::new(StringArray::from_iter_values(
+            rows.iter().map(|&i| &m.classes[win(i).class as usize]),
+        )),
+    ];
+    for c in cols {
+        let mut values = Vec::with_capacity(rows.len() * c.length);
+        for &i in rows {
+            values.extend_from_slice(&c.values[i * c.length..(i + 1) * c.length]);
+        }
+        let DataType::FixedSizeList(item, size) = c.field.data_type() else {
+            unreachable!("list_field makes fixed-size lists")
+        };
+        arrays.push(Arc::new(FixedSizeListArray::try_new(
+            item.clone(),
+            *size,
+            Arc::new(Float32Array::from(values)),
+            None,
+        )?));
+        fields.push(c.field.clone());
+    }
+    let schema = Arc::new(Schema::new(fields));
+    let batch = RecordBatch::try_new(schema.clone(), arrays)?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(
+            ZstdLevel::try_new(1).expect("valid level"),
+        ))
+        .set_created_by(format!("terrabench {}", env!("CARGO_PKG_VERSION")))
+        .set_dictionary_enabled(false)
+        .build();
+    let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut writer = ArrowWriter::try_new(file, schema, Some(props))?;
+    writer.write(&batch)?;
+    writer.close()?;
+    Ok(std::fs::metadata(path)?.len())
+}
