@@ -302,8 +302,7 @@ pub fn export(
     if cols.is_empty() {
         bail!("nothing to export: the task's sensors have no raw channels (try --features)");
     }
-    let stage = super::run::staging(out, force)?;
-    let result = (|| -> Result<ExportSummary> {
+    super::run::in_staging(out, force, |stage| -> Result<ExportSummary> {
         let m = &task.dataset.manifest;
         let mut folds = Vec::new();
         let mut bytes = 0u64;
@@ -351,20 +350,9 @@ pub fn export(
         Ok(ExportSummary {
             task: file,
             bytes,
-            seconds: 0.0,
+            seconds: started.elapsed().as_secs_f64(),
         })
-    })();
-    match result {
-        Ok(mut summary) => {
-            super::run::publish(&stage, out)?;
-            summary.seconds = started.elapsed().as_secs_f64();
-            Ok(summary)
-        }
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&stage);
-            Err(e)
-        }
-    }
+    })
 }
 
 fn write_rows(

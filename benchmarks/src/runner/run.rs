@@ -158,7 +158,7 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 }
 
 /// A staging folder next to `out`, renamed onto it by [`publish`].
-pub(crate) fn staging(out: &Path, force: bool) -> Result<PathBuf> {
+fn staging(out: &Path, force: bool) -> Result<PathBuf> {
     if out.exists() && !force {
         bail!(
             "{} exists: choose another --out or pass --force to replace it",
@@ -182,7 +182,28 @@ pub(crate) fn staging(out: &Path, force: bool) -> Result<PathBuf> {
     Ok(stage)
 }
 
-pub(crate) fn publish(stage: &Path, out: &Path) -> Result<()> {
+/// Runs `write` on a fresh staging folder next to `out` and renames it onto `out` when
+/// `write` succeeds; on failure the staging folder is removed, so `out` is never
+/// half-written.
+pub(crate) fn in_staging<T>(
+    out: &Path,
+    force: bool,
+    write: impl FnOnce(&Path) -> Result<T>,
+) -> Result<T> {
+    let stage = staging(out, force)?;
+    match write(&stage) {
+        Ok(r) => {
+            publish(&stage, out)?;
+            Ok(r)
+        }
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&stage);
+            Err(e)
+        }
+    }
+}
+
+fn publish(stage: &Path, out: &Path) -> Result<()> {
     if out.exists() {
         std::fs::remove_dir_all(out).with_context(|| format!("replacing {}", out.display()))?;
     }
@@ -234,8 +255,7 @@ pub fn run_with(
         .filter(|(u, _)| opts.shard.is_none_or(|(i, n)| u % n == i))
         .map(|(_, x)| x)
         .collect();
-    let stage = staging(out, opts.force)?;
-    let result = (|| -> Result<Option<ResultsFile>> {
+    in_staging(out, opts.force, |stage| -> Result<Option<ResultsFile>> {
         let bar = unit_bar(units.len() as u64);
         for (e, spec) in entries.iter().enumerate() {
             let folds: Vec<usize> = units.iter().filter(|u| u.0 == e).map(|u| u.1).collect();
@@ -246,7 +266,7 @@ pub fn run_with(
             let p = &prepared[spec.window].1;
             let source = sources(spec)?;
             for unit in run_entry(task, p, spec, &source, &folds, opts.latency_windows, &bar)? {
-                write_json(&unit_path(&stage, &spec.name, unit.fold), &unit)?;
+                write_json(&unit_path(stage, &spec.name, unit.fold), &unit)?;
             }
         }
         bar.finish_and_clear();
@@ -266,18 +286,8 @@ pub fn run_with(
             return Ok(None);
         }
         let truths = truths(task, &prepared);
-        finalize(task, &truths, &stage).map(Some)
-    })();
-    match result {
-        Ok(r) => {
-            publish(&stage, out)?;
-            Ok(r)
-        }
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&stage);
-            Err(e)
-        }
-    }
+        finalize(task, &truths, stage).map(Some)
+    })
 }
 
 /// Runs `folds` (positions in the split's fold list) of one entry.
@@ -564,8 +574,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<ResultsFile> {
         bail!("shard {i}/{n} is missing: merge needs every shard");
     }
     let task = reopen(first)?;
-    let stage = staging(out, force)?;
-    let result = (|| -> Result<ResultsFile> {
+    in_staging(out, force, |stage| -> Result<ResultsFile> {
         let mut units = Vec::new();
         for (r, d) in runs.iter().zip(dirs) {
             for key in &r.units {
@@ -586,16 +595,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<ResultsFile> {
         write_json(&stage.join("run.json"), &run_file)?;
         let prepared = prepare(&task)?;
         let truths = truths(&task, &prepared);
-        finalize(&task, &truths, &stage)
-    })();
-    match result {
-        Ok(r) => {
-            publish(&stage, out)?;
-            Ok(r)
-        }
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&stage);
-            Err(e)
-        }
-    }
+        finalize(&task, &truths, stage)
+    })
 }

@@ -15,7 +15,7 @@ use terrabench_leaderboards::results::{
     EntryResult, EntryTiming, ResultsFile, RESULTS_SCHEMA, RESULTS_SCHEMA_VERSION,
 };
 
-use super::run::{prepare, provenance, publish, staging, write_json, RunFile, RUN_SCHEMA};
+use super::run::{in_staging, prepare, provenance, write_json, RunFile, RUN_SCHEMA};
 use crate::task::Task;
 
 /// Scores `predictions` for window length index `window` of `task` as entry `name`,
@@ -41,8 +41,7 @@ pub fn score_external(
         e.to_string_lossy().to_lowercase()
     });
     let rel = format!("predictions/{name}.{ext}");
-    let stage = staging(out, force)?;
-    let result = (|| -> Result<ResultsFile> {
+    in_staging(out, force, |stage| -> Result<ResultsFile> {
         std::fs::create_dir_all(stage.join("predictions"))?;
         let bytes = std::fs::read(predictions)
             .with_context(|| format!("reading {}", predictions.display()))?;
@@ -85,15 +84,5 @@ pub fn score_external(
             },
         )?;
         Ok(results)
-    })();
-    match result {
-        Ok(r) => {
-            publish(&stage, out)?;
-            Ok(r)
-        }
-        Err(e) => {
-            let _ = std::fs::remove_dir_all(&stage);
-            Err(e)
-        }
-    }
+    })
 }
