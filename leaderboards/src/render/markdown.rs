@@ -235,6 +235,22 @@ pub fn render_markdown(board: &BoardFile) -> String {
             );
         }
         out.push('\n');
+        if !e.variants.is_empty() {
+            out.push_str(
+                "Fusion ablation (as the run reported it, not re-scored):\n\n\
+                 | variant | accuracy % | macro-F1 |\n|---|---:|---:|\n",
+            );
+            for v in &e.variants {
+                let _ = writeln!(
+                    out,
+                    "| {} | {} | {} |",
+                    escape(&v.name),
+                    super::pct(v.pooled.accuracy),
+                    fixed(v.pooled.macro_f1, 3)
+                );
+            }
+            out.push('\n');
+        }
     }
 
     // Reproduce.
@@ -280,6 +296,21 @@ mod tests {
             assert!(md.contains(h), "{h}");
         }
         assert!(md.contains(SUBMIT_COMMAND));
+        assert!(
+            !md.contains("Fusion ablation"),
+            "no variants, no ablation table"
+        );
+        let mut fused = board.clone();
+        let pooled = fused.entries[0].scores.pooled.clone();
+        fused.entries[0].variants = vec![crate::results::VariantScores {
+            name: "product spectral+image".into(),
+            pooled,
+            fold_accuracy: vec![0.5],
+        }];
+        let md_fused = render_markdown(&fused);
+        assert!(
+            md_fused.contains("Fusion ablation") && md_fused.contains("| product spectral+image |")
+        );
         assert!(md.contains("PLOUGHED &amp; wet"));
         assert!(md.contains("&lt;UNPLOUGHED&gt;"));
         assert!(!md.contains("<UNPLOUGHED>"));
