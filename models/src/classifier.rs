@@ -66,6 +66,14 @@ pub trait Classifier: Send + Sync {
         Ok(self.predict_proba(x)?.argmax_rows())
     }
 
+    /// Probabilities and decisions of the same rows, from one pass where the model can
+    /// (what a benchmark writes into its prediction files). The default calls both
+    /// methods; models whose decision is the argmax, or that compute both together,
+    /// override it so the rows are predicted once.
+    fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
+        Ok((self.predict_proba(x)?, self.predict(x)?))
+    }
+
     /// Serialises the fitted model (JSON bytes, tagged with its kind; see [`load_model`]).
     fn save(&self) -> Result<Vec<u8>>;
 
@@ -220,6 +228,13 @@ pub(crate) fn validation_accuracy<C: Classifier + ?Sized>(
     }
 }
 
+/// `(p, argmax of p)`: [`Classifier::predict_with_proba`] of a model whose decision is
+/// the most probable class.
+pub(crate) fn with_argmax(p: Matrix) -> (Matrix, Vec<Option<u16>>) {
+    let d = p.argmax_rows();
+    (p, d)
+}
+
 #[cfg(test)]
 mod tests {
     //! The contract of the trait, checked on every preset.
@@ -250,6 +265,9 @@ mod tests {
             assert_eq!(back.name(), name);
             assert_eq!(back.predict_proba(&x).unwrap(), p, "{name}");
             assert_eq!(back.predict(&x).unwrap(), m.predict(&x).unwrap(), "{name}");
+            // One pass gives what the two methods give.
+            let both = (p.clone(), m.predict(&x).unwrap());
+            assert_eq!(m.predict_with_proba(&x).unwrap(), both, "{name}");
             assert!(m.size_bytes() > 0, "{name}");
         }
     }

@@ -381,6 +381,32 @@ impl Pnn {
     }
 }
 
+/// Class posteriors (softmax of the log densities, uniform where every density is 0) of
+/// rows of `k` log densities.
+fn posteriors(ld: &[f64], k: usize) -> Result<Matrix> {
+    let mut out = Vec::with_capacity(ld.len());
+    for row in ld.chunks_exact(k) {
+        let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        if !m.is_finite() {
+            out.extend(std::iter::repeat_n(1.0 / k as f32, k));
+            continue;
+        }
+        let s: f64 = row.iter().map(|v| (v - m).exp()).sum();
+        out.extend(row.iter().map(|v| ((v - m).exp() / s) as f32));
+    }
+    Matrix::new(ld.len() / k.max(1), k, out)
+}
+
+/// The most probable class of each row, or `None` below the reject threshold.
+fn decisions(ld: &[f64], f: &Fitted) -> Vec<Option<u16>> {
+    ld.chunks_exact(f.n_classes)
+        .map(|row| {
+            let w = argmax(row);
+            (row[w].is_finite() && row[w] >= f.log_reject).then_some(w as u16)
+        })
+        .collect()
+}
+
 impl Classifier for Pnn {
     fn name(&self) -> &str {
         &self.config.name
@@ -409,29 +435,17 @@ impl Classifier for Pnn {
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
         let (ld, f) = self.log_densities(x)?;
-        let k = f.n_classes;
-        let mut out = Vec::with_capacity(ld.len());
-        for row in ld.chunks_exact(k) {
-            let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            if !m.is_finite() {
-                out.extend(std::iter::repeat_n(1.0 / k as f32, k));
-                continue;
-            }
-            let s: f64 = row.iter().map(|v| (v - m).exp()).sum();
-            out.extend(row.iter().map(|v| ((v - m).exp() / s) as f32));
-        }
-        Matrix::new(x.rows(), k, out)
+        posteriors(&ld, f.n_classes)
     }
 
     fn predict(&self, x: &FeatureMatrix) -> Result<Vec<Option<u16>>> {
         let (ld, f) = self.log_densities(x)?;
-        Ok(ld
-            .chunks_exact(f.n_classes)
-            .map(|row| {
-                let w = argmax(row);
-                (row[w].is_finite() && row[w] >= f.log_reject).then_some(w as u16)
-            })
-            .collect())
+        Ok(decisions(&ld, f))
+    }
+
+    fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
+        let (ld, f) = self.log_densities(x)?;
+        Ok((posteriors(&ld, f.n_classes)?, decisions(&ld, f)))
     }
 
     fn save(&self) -> Result<Vec<u8>> {

@@ -18,10 +18,10 @@ use terrabench_dataset::windows::Balancing;
 use terrabench_dataset::Dataset;
 use terrabench_leaderboards::results::Latency;
 use terrabench_models::presets::{build, is_neural, preset_features, Overrides};
-use terrabench_models::{Classifier, FeatureMatrix};
 
 use crate::cli::{BalancingArg, BenchArgs};
 use crate::featurize::Featurizer;
+use crate::runner::latency::measure_latency;
 use crate::runner::{
     run_fold, uses_validation, variant_scores, FoldInputs, FoldOutput, FoldVariants, ModelSource,
     Prepared,
@@ -120,14 +120,6 @@ pub(crate) fn balancing_of(arg: BalancingArg) -> Balancing {
         BalancingArg::PerClass => Balancing::PerClass,
         BalancingArg::None => Balancing::None,
     }
-}
-
-fn percentile_ms(sorted_ns: &[u64], q: f64) -> f64 {
-    if sorted_ns.is_empty() {
-        return 0.0;
-    }
-    let i = ((sorted_ns.len() - 1) as f64 * q).round() as usize;
-    sorted_ns[i] as f64 / 1e6
 }
 
 /// Runs `bench`: a task file, or the flag form (an ad-hoc task of one model).
@@ -266,17 +258,12 @@ fn run_flags(flags: &Flags, out: &mut dyn Write) -> Result<()> {
     let pooled = score(classes, &truth, &predicted);
 
     // Latency of fold 0's model, one window at a time, on one thread.
-    let latency = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()?
-        .install(|| {
-            measure_latency(
-                &mut featurizer,
-                set,
-                models[0].as_ref(),
-                args.latency_windows,
-            )
-        })?;
+    let latency = measure_latency(
+        &mut featurizer,
+        set,
+        models[0].as_ref(),
+        args.latency_windows,
+    )?;
 
     let accs: Vec<f64> = folds.iter().map(|f| f.accuracy).collect();
     let mean = accs.iter().sum::<f64>() / accs.len() as f64;
@@ -320,45 +307,6 @@ fn run_flags(flags: &Flags, out: &mut dyn Write) -> Result<()> {
         return super::print_json(out, &report);
     }
     print_text(out, &report)
-}
-
-pub(crate) fn measure_latency(
-    featurizer: &mut Featurizer,
-    set: &terrabench_dataset::windows::WindowSet,
-    model: &dyn Classifier,
-    n: usize,
-) -> Result<Latency> {
-    let n = n.min(set.len());
-    let step = (set.len() / n.max(1)).max(1);
-    let mut row = vec![0.0f32; featurizer.width()];
-    let (mut feat_ns, mut cls_ns, mut total_ns) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
-    for i in (0..set.len()).step_by(step).take(n) {
-        let t0 = Instant::now();
-        featurizer.extract_into(set, i, &mut row)?;
-        let t1 = Instant::now();
-        let x = FeatureMatrix::new(1, row.len(), row.clone())?;
-        std::hint::black_box(model.predict_proba(&x)?);
-        let t2 = Instant::now();
-        feat_ns.push((t1 - t0).as_nanos() as u64);
-        cls_ns.push((t2 - t1).as_nanos() as u64);
-        total_ns.push((t2 - t0).as_nanos() as u64);
-    }
-    for v in [&mut feat_ns, &mut cls_ns, &mut total_ns] {
-        v.sort_unstable();
-    }
-    Ok(Latency {
-        windows: total_ns.len(),
-        features_p50_ms: percentile_ms(&feat_ns, 0.5),
-        features_p99_ms: percentile_ms(&feat_ns, 0.99),
-        classify_p50_ms: percentile_ms(&cls_ns, 0.5),
-        classify_p99_ms: percentile_ms(&cls_ns, 0.99),
-        total_p50_ms: percentile_ms(&total_ns, 0.5),
-        total_p99_ms: percentile_ms(&total_ns, 0.99),
-    })
 }
 
 fn print_text(out: &mut dyn Write, r: &Report) -> Result<()> {

@@ -19,8 +19,9 @@ use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 use terrabench_dataset::Dataset;
 use terrabench_models::presets::{preset, preset_features};
 
-use super::bench::{measure_latency, Flags};
+use super::bench::Flags;
 use crate::featurize::Featurizer;
+use crate::runner::latency::measure_latency;
 use terrabench_leaderboards::results::Latency;
 use terrabench_leaderboards::scoring::{score, Metrics};
 
@@ -104,10 +105,7 @@ pub(crate) fn run(flags: &Flags, out: &mut dyn Write) -> Result<()> {
         &kept.iter().map(|&i| y[i]).collect::<Vec<_>>(),
         &kept.iter().map(|&i| screened_pred[i]).collect::<Vec<_>>(),
     );
-    let latency = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()?
-        .install(|| measure_latency(&mut featurizer, &set, model.as_ref(), args.latency_windows))?;
+    let latency = measure_latency(&mut featurizer, &set, model.as_ref(), args.latency_windows)?;
     let report = Report {
         model: flags.model.to_string(),
         dataset: format!("{} {}", ds.manifest.name, ds.manifest.version),

@@ -3,7 +3,6 @@
 use std::io::Write;
 
 use anyhow::Result;
-use terrabench_leaderboards::predictions::read;
 
 use crate::cli::ScoreArgs;
 use crate::runner::score::score_external;
@@ -13,19 +12,11 @@ use crate::task::Task;
 pub fn run(args: &ScoreArgs, out: &mut dyn Write) -> Result<()> {
     let task = Task::open(&args.task)?;
     let window = super::window_index(&task, args.window_s)?;
-    let name = match &args.name {
-        Some(n) => n.clone(),
-        None => read(&args.predictions)?.meta.model.unwrap_or_else(|| {
-            args.predictions
-                .file_stem()
-                .map_or("external".into(), |s| s.to_string_lossy().into_owned())
-        }),
-    };
     let results = score_external(
         &task,
         &args.predictions,
         &args.out,
-        &name,
+        args.name.as_deref(),
         window,
         args.force,
     )?;

@@ -14,6 +14,7 @@
 
 pub mod audit;
 pub mod export;
+pub mod latency;
 pub mod run;
 pub mod score;
 
@@ -367,14 +368,10 @@ pub fn run_fold(
     }
     let fit_s = t_fit.elapsed().as_secs_f64();
     let t_pred = Instant::now();
-    let proba = model
-        .predict_proba(&x_te)
+    let (proba, decisions) = model
+        .predict_with_proba(&x_te)
         .with_context(|| format!("fold {}: predicting", fold.index))?;
-    let decisions = map.to_global(
-        &model
-            .predict(&x_te)
-            .with_context(|| format!("fold {}: predicting", fold.index))?,
-    );
+    let decisions = map.to_global(&decisions);
     let predict_s = t_pred.elapsed().as_secs_f64();
     let variants = model
         .variants(&x_te)?

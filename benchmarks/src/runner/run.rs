@@ -34,6 +34,7 @@ use terrabench_leaderboards::results::{
 use terrabench_leaderboards::truth::Truth;
 use terrabench_models::presets::is_neural;
 
+use super::latency::measure_latency;
 use super::{run_fold, FoldInputs, ModelSource, Prepared};
 use crate::featurize::Featurizer;
 use crate::task::{EntrySpec, Task};
@@ -338,19 +339,12 @@ fn run_entry(
     for o in outputs {
         let o = o?;
         let latency = if o.fold == task.split.folds[0].index {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(1)
-                    .build()?
-                    .install(|| {
-                        crate::commands::bench::measure_latency(
-                            &mut featurizer,
-                            &p.set,
-                            o.model.as_ref(),
-                            latency_windows,
-                        )
-                    })?,
-            )
+            Some(measure_latency(
+                &mut featurizer,
+                &p.set,
+                o.model.as_ref(),
+                latency_windows,
+            )?)
         } else {
             None
         };

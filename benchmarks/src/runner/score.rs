@@ -18,13 +18,13 @@ use terrabench_leaderboards::results::{
 use super::run::{in_staging, prepare, provenance, write_json, RunFile, RUN_SCHEMA};
 use crate::task::Task;
 
-/// Scores `predictions` for window length index `window` of `task` as entry `name`,
-/// writing `out`.
+/// Scores `predictions` for window length index `window` of `task`, writing `out`. The
+/// entry is called `name`, else the file's model metadata, else its file stem.
 pub fn score_external(
     task: &Task,
     predictions: &Path,
     out: &Path,
-    name: &str,
+    name: Option<&str>,
     window: usize,
     force: bool,
 ) -> Result<ResultsFile> {
@@ -35,6 +35,13 @@ pub fn score_external(
         .ok_or_else(|| anyhow!("the task has no window length #{window}"))?;
     let truth = p.truth(&task.benchmark.id, *window_s);
     let set = read(predictions)?;
+    let name = match (name, &set.meta.model) {
+        (Some(n), _) => n.to_string(),
+        (None, Some(m)) => m.clone(),
+        (None, None) => predictions
+            .file_stem()
+            .map_or("external".into(), |s| s.to_string_lossy().into_owned()),
+    };
     let source = predictions.display().to_string();
     let evaluation = evaluate(&truth, &set, &source)?;
     let ext = predictions.extension().map_or("parquet".to_string(), |e| {
@@ -54,8 +61,8 @@ pub fn score_external(
             schema_version: RESULTS_SCHEMA_VERSION,
             benchmark: task.benchmark.clone(),
             entries: vec![EntryResult {
-                name: name.to_string(),
-                model: set.meta.model.clone().unwrap_or_else(|| name.to_string()),
+                name: name.clone(),
+                model: set.meta.model.clone().unwrap_or_else(|| name.clone()),
                 window_s: *window_s,
                 predictions: rel.clone(),
                 predictions_sha256: terrabench_dataset::hash::sha256_hex(&bytes),

@@ -1015,39 +1015,7 @@ fn benchmark(out: &mut String, board: &BoardFile) {
          dataset content, the split file and the task.</p>\n<table class=\"kv\">\n",
     );
     let code = |s: &str| format!("<code>{}</code>", escape(s));
-    let rows = [
-        ("benchmark id", code(&b.id)),
-        (
-            "task",
-            format!("{} (task hash {})", escape(&b.task), code(&b.task_hash)),
-        ),
-        (
-            "dataset",
-            format!("{} {}", escape(&b.dataset), escape(&b.dataset_version)),
-        ),
-        ("dataset content hash", code(&b.dataset_content_hash)),
-        ("split hash", code(&b.split_hash)),
-        ("protocol", escape(&b.protocol)),
-        ("folds", b.folds.to_string()),
-        (
-            "classes",
-            b.classes
-                .iter()
-                .map(|c| escape(c))
-                .collect::<Vec<_>>()
-                .join(", "),
-        ),
-        (
-            "window lengths (MW)",
-            b.window_s
-                .iter()
-                .map(|w| format!("{} s", secs(*w)))
-                .collect::<Vec<_>>()
-                .join(", "),
-        ),
-        ("stride", format!("{} s", secs(b.stride_s))),
-        ("balancing", escape(&b.balancing)),
-    ];
+    let rows = super::benchmark_rows(b, &escape, &code);
     for (k, v) in rows {
         let _ = writeln!(out, "<tr><th>{k}</th><td>{v}</td></tr>");
     }

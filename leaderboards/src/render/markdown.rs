@@ -81,35 +81,13 @@ pub fn render_markdown(board: &BoardFile) -> String {
 
     // Benchmark.
     out.push_str("## Benchmark\n\n| | |\n|---|---|\n");
-    let windows: Vec<String> = b
-        .window_s
-        .iter()
-        .map(|w| format!("{} s", secs(*w)))
-        .collect();
-    let classes: Vec<String> = b.classes.iter().map(|c| escape(c)).collect();
-    let rows: [(&str, String); 12] = [
-        ("benchmark id", code(&b.id)),
-        (
-            "task",
-            format!("{} (task hash {})", escape(&b.task), code(&b.task_hash)),
-        ),
-        (
-            "dataset",
-            format!("{} {}", escape(&b.dataset), escape(&b.dataset_version)),
-        ),
-        ("dataset content hash", code(&b.dataset_content_hash)),
-        ("split hash", code(&b.split_hash)),
-        ("protocol", escape(&b.protocol)),
-        ("folds", b.folds.to_string()),
-        (
-            "classes",
-            format!("{} ({})", classes.join(", "), b.classes.len()),
-        ),
-        ("window lengths (MW)", windows.join(", ")),
-        ("stride", format!("{} s", secs(b.stride_s))),
-        ("balancing", escape(&b.balancing)),
-        ("entries", board.entries.len().to_string()),
-    ];
+    let mut rows = super::benchmark_rows(b, &escape, &code);
+    for (k, v) in &mut rows {
+        if *k == "classes" {
+            *v = format!("{v} ({})", b.classes.len());
+        }
+    }
+    rows.push(("entries", board.entries.len().to_string()));
     for (k, v) in rows {
         let _ = writeln!(out, "| {k} | {v} |");
     }

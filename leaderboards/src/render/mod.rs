@@ -68,6 +68,43 @@ pub(crate) fn signed_pp(x: f64) -> String {
 
 /// A configuration value in seconds (window length, stride): up to three decimals, trailing
 /// zeros dropped (`1.7`, `0.25`, `3`).
+/// The benchmark table's rows, the same in both renderings: `text` escapes plain values
+/// for the target markup and `code` marks hashes.
+pub(crate) fn benchmark_rows(
+    b: &crate::results::BenchmarkInfo,
+    text: &dyn Fn(&str) -> String,
+    code: &dyn Fn(&str) -> String,
+) -> Vec<(&'static str, String)> {
+    let list = |items: Vec<String>| items.join(", ");
+    vec![
+        ("benchmark id", code(&b.id)),
+        (
+            "task",
+            format!("{} (task hash {})", text(&b.task), code(&b.task_hash)),
+        ),
+        (
+            "dataset",
+            format!("{} {}", text(&b.dataset), text(&b.dataset_version)),
+        ),
+        ("dataset content hash", code(&b.dataset_content_hash)),
+        ("split hash", code(&b.split_hash)),
+        ("protocol", text(&b.protocol)),
+        ("folds", b.folds.to_string()),
+        ("classes", list(b.classes.iter().map(|c| text(c)).collect())),
+        (
+            "window lengths (MW)",
+            list(
+                b.window_s
+                    .iter()
+                    .map(|w| format!("{} s", secs(*w)))
+                    .collect(),
+            ),
+        ),
+        ("stride", format!("{} s", secs(b.stride_s))),
+        ("balancing", text(&b.balancing)),
+    ]
+}
+
 pub(crate) fn secs(x: f64) -> String {
     if !x.is_finite() {
         return NONE.into();

@@ -531,6 +531,10 @@ impl Classifier for FusionClassifier {
         }
     }
 
+    fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
+        Ok(crate::classifier::with_argmax(self.predict_proba(x)?))
+    }
+
     fn variants(&self, x: &FeatureMatrix) -> Result<Vec<(String, Matrix)>> {
         let probs = self.expert_probs(x)?;
         let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;

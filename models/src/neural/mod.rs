@@ -421,6 +421,10 @@ impl Classifier for NeuralClassifier {
         Ok(m)
     }
 
+    fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
+        Ok(crate::classifier::with_argmax(self.predict_proba(x)?))
+    }
+
     fn save(&self) -> Result<Vec<u8>> {
         crate::classifier::SavedRef::Neural(&self.saved()?).to_bytes()
     }
@@ -495,6 +499,9 @@ mod tests {
             assert_eq!(back.name(), name);
             assert_eq!(back.predict_proba(&x).unwrap(), p, "{name}");
             assert!(m.size_bytes() > 0, "{name}");
+            // One pass gives what the two methods give.
+            let both = (p.clone(), m.predict(&x).unwrap());
+            assert_eq!(m.predict_with_proba(&x).unwrap(), both, "{name}");
         }
     }
 

@@ -647,6 +647,10 @@ impl Classifier for Svm {
         Ok(self.scores_and_decisions(x)?.1)
     }
 
+    fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
+        self.scores_and_decisions(x)
+    }
+
     fn save(&self) -> Result<Vec<u8>> {
         SavedRef::Svm(self).to_bytes()
     }
