@@ -12,6 +12,7 @@ use burn::nn::{BatchNorm, Linear};
 use burn::prelude::*;
 
 use super::nets::{FusedLstm, Net};
+use super::recurrence;
 use crate::error::{ModelError, Result};
 
 fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>> {
@@ -51,41 +52,38 @@ impl Dense {
 }
 
 pub(crate) struct FastLstm {
-    /// Input projection `[d_in, 4H]` with bias, recurrent projection `[H, 4H]`.
+    /// Input projection `[d_in, 4H]` with bias; recurrent weights `[H, 4H]` row-major.
     input: Dense,
-    recurrent: Dense,
+    recurrent: Vec<f32>,
     hidden: usize,
-}
-
-fn sigmoid(v: f32) -> f32 {
-    1.0 / (1.0 + (-v).exp())
 }
 
 impl FastLstm {
     fn new(l: &FusedLstm) -> Result<FastLstm> {
         Ok(FastLstm {
             input: Dense::new(&l.input)?,
-            recurrent: Dense::new(&l.recurrent)?,
+            recurrent: to_vec(l.recurrent.weight.val())?,
             hidden: l.hidden,
         })
     }
 
-    /// Final hidden state over `steps` rows of `x` (`[steps, d]`).
+    /// Final hidden state over `steps` rows of `x` (`[steps, d]`): the input projection of
+    /// every step, then the training kernel's recurrence ([`recurrence::forward`]).
     fn run(&self, x: &[f32], d: usize) -> Vec<f32> {
-        let n = self.hidden;
-        let (mut h, mut c) = (vec![0.0f32; n], vec![0.0f32; n]);
-        let mut g = vec![0.0f32; 4 * n];
+        let g4 = 4 * self.hidden;
+        let steps = x.len() / d;
+        let mut xp = Vec::with_capacity(steps * g4);
         for xt in x.chunks_exact(d) {
-            g.copy_from_slice(&self.input.b);
-            self.input.mul_add(xt, &mut g);
-            self.recurrent.mul_add(&h, &mut g);
-            for j in 0..n {
-                let (i, f, o) = (sigmoid(g[j]), sigmoid(g[n + j]), sigmoid(g[3 * n + j]));
-                c[j] = f * c[j] + i * g[2 * n + j].tanh();
-                h[j] = o * c[j].tanh();
-            }
+            let start = xp.len();
+            xp.extend_from_slice(&self.input.b);
+            self.input.mul_add(xt, &mut xp[start..]);
         }
-        h
+        let dims = recurrence::Dims {
+            batch: 1,
+            steps,
+            hidden: self.hidden,
+        };
+        recurrence::forward(&xp, &self.recurrent, dims, false).0
     }
 }
 

@@ -16,6 +16,7 @@ pub mod backend;
 mod fast;
 pub mod fusion;
 pub mod nets;
+mod recurrence;
 pub mod train;
 
 use std::path::Path;

@@ -140,12 +140,12 @@ impl Cnn {
 }
 
 /// An LSTM layer with the four gates fused: one input projection `x·Wx + b` (`d_in → 4H`,
-/// computed for all steps in one matrix product) and one recurrent projection `h·Wh`
-/// (`H → 4H`) per step, gate blocks in the order input, forget, cell, output; returns the
-/// last hidden state. The same equations as burn's `nn::Lstm`
-/// (`c ← σ(f)·c + σ(i)·tanh(g)`, `h ← σ(o)·tanh(c)`, zero initial state) in about half the
-/// tensor operations per step, which is what a 25-step recurrence on small batches costs
-/// (docs/performance.md, "Neural training cost").
+/// computed for all steps in one matrix product) and the recurrence over the projections as
+/// one backend operation with a handwritten backward pass ([`super::recurrence`]), gate
+/// blocks in the order input, forget, cell, output; returns the last hidden state. The same
+/// equations as burn's `nn::Lstm` (`c ← σ(f)·c + σ(i)·tanh(g)`, `h ← σ(o)·tanh(c)`, zero
+/// initial state) without its per-step tensor operations, whose overhead is what a 25-step
+/// recurrence on small batches costs (docs/performance.md, "Neural training cost").
 #[derive(Module, Debug)]
 pub struct FusedLstm {
     pub(super) input: Linear,
@@ -154,7 +154,7 @@ pub struct FusedLstm {
 }
 
 impl FusedLstm {
-    fn new(d_in: usize, hidden: usize, device: &Device) -> FusedLstm {
+    pub(super) fn new(d_in: usize, hidden: usize, device: &Device) -> FusedLstm {
         FusedLstm {
             input: LinearConfig::new(d_in, 4 * hidden).init(device),
             recurrent: LinearConfig::new(hidden, 4 * hidden)
@@ -165,7 +165,14 @@ impl FusedLstm {
     }
 
     /// Last hidden state `[B, H]` of `x` `[B, T, d_in]`.
-    fn forward(&self, x: Tensor<3>) -> Tensor<2> {
+    pub(super) fn forward(&self, x: Tensor<3>) -> Tensor<2> {
+        super::recurrence::lstm_last_hidden(self.input.forward(x), self.recurrent.weight.val())
+    }
+
+    /// [`FusedLstm::forward`] written with burn's tensor operations, step by step: the
+    /// reference the fused operation and its backward pass are tested against.
+    #[cfg(test)]
+    pub(super) fn forward_composed(&self, x: Tensor<3>) -> Tensor<2> {
         use burn::tensor::activation::sigmoid;
         let [b, t, _] = x.dims();
         let n = self.hidden;
