@@ -19,6 +19,7 @@
 //! assert_eq!((p.rows(), p.cols()), (4, 2));
 //! ```
 
+pub mod classes;
 pub mod classifier;
 pub mod error;
 pub mod features;
@@ -31,6 +32,7 @@ pub mod rng;
 pub mod standardize;
 pub mod svm;
 
+pub use classes::ClassMap;
 pub use classifier::{load_model, Classifier, FitReport};
 pub use error::{ModelError, Result};
 pub use matrix::{FeatureMatrix, Matrix};

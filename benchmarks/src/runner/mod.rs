@@ -29,7 +29,8 @@ use terrabench_leaderboards::results::VariantScores;
 use terrabench_leaderboards::scoring::score;
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
 use terrabench_models::presets::{build, is_neural, preset_features, FeatureKind, Overrides};
-use terrabench_models::{Classifier, FeatureMatrix, Matrix};
+use terrabench_models::ClassMap;
+use terrabench_models::{Classifier, FeatureMatrix};
 
 /// Which side of a fold a segment is on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -142,87 +143,16 @@ impl<'a> Prepared<'a> {
     }
 }
 
-/// Class ids of the classes present in a fold's training labels.
-pub struct ClassMap {
-    /// Global class id of each local id.
-    global: Vec<u16>,
-    /// Local id of each global class, if present.
-    local: Vec<Option<u16>>,
-}
-
-impl ClassMap {
-    /// The map of the classes present in `labels` (global ids `0..n_classes`).
-    pub fn new(labels: &[u16], n_classes: usize) -> ClassMap {
-        let mut present = vec![false; n_classes];
-        for &l in labels {
-            present[l as usize] = true;
-        }
-        let global: Vec<u16> = (0..n_classes as u16)
-            .filter(|&c| present[c as usize])
-            .collect();
-        let mut local = vec![None; n_classes];
-        for (i, &g) in global.iter().enumerate() {
-            local[g as usize] = Some(i as u16);
-        }
-        ClassMap { global, local }
-    }
-
-    /// Classes the model is fitted on.
-    pub fn len(&self) -> usize {
-        self.global.len()
-    }
-
-    /// Whether no class is present.
-    pub fn is_empty(&self) -> bool {
-        self.global.is_empty()
-    }
-
-    fn to_local(&self, labels: &[u16]) -> Vec<u16> {
-        labels
-            .iter()
-            .map(|&l| self.local[l as usize].expect("training labels define the map"))
-            .collect()
-    }
-
-    /// Rows whose class is known to the model, and their local labels.
-    fn to_local_known(&self, labels: &[u16]) -> (Vec<usize>, Vec<u16>) {
-        labels
-            .iter()
-            .enumerate()
-            .filter_map(|(i, &l)| self.local[l as usize].map(|c| (i, c)))
-            .unzip()
-    }
-
-    fn to_global(&self, pred: &[Option<u16>]) -> Vec<Option<u16>> {
-        pred.iter()
-            .map(|p| p.map(|c| self.global[c as usize]))
-            .collect()
-    }
-
-    /// Probabilities over the local classes → over every global class (absent ones 0).
-    fn proba_to_global(&self, p: &Matrix, n_classes: usize) -> Vec<Vec<f32>> {
-        (0..p.rows())
-            .map(|r| {
-                let mut row = vec![0.0f32; n_classes];
-                for (l, &v) in p.row(r).iter().enumerate() {
-                    row[self.global[l] as usize] = v;
-                }
-                row
-            })
-            .collect()
-    }
-
-    fn absent_notes(&self, classes: &[String]) -> Vec<String> {
-        (0..classes.len())
-            .filter(|&c| self.local[c].is_none())
-            .map(|c| {
-                format!(
-                    "class {} has no training window in this fold: never predicted",
-                    classes[c]
-                )
-            })
-            .collect()
-    }
+/// Notes for the classes a fold's training side lacks.
+fn absent_notes(map: &ClassMap, classes: &[String]) -> Vec<String> {
+    map.absent()
+        .map(|c| {
+            format!(
+                "class {} has no training window in this fold: never predicted",
+                classes[c as usize]
+            )
+        })
+        .collect()
 }
 
 /// Whether a preset selects hyper-parameters or stops early on the validation
@@ -348,7 +278,7 @@ pub fn run_fold(
     // than folds) cannot be learned: the model is fitted on the classes present and never
     // predicts the absent one, which is noted in the results.
     let map = ClassMap::new(&y_tr, inputs.classes.len());
-    let mut notes = map.absent_notes(inputs.classes);
+    let mut notes = absent_notes(&map, inputs.classes);
     let y_tr_local = map.to_local(&y_tr);
     let y_va_local = map.to_local_known(&y_va);
     let x_va_known = x_va.select_rows(&y_va_local.0);
@@ -383,7 +313,10 @@ pub fn run_fold(
         fold: fold.index,
         fit_windows: tr.len(),
         validation_windows: va.len(),
-        probabilities: map.proba_to_global(&proba, inputs.classes.len()),
+        probabilities: {
+            let p = map.widen(&proba, inputs.classes.len());
+            (0..p.rows()).map(|r| p.row(r).to_vec()).collect()
+        },
         test_rows: te,
         decisions,
         variants,

@@ -23,6 +23,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{NeuralClassifier, NeuralConfig, Normalization, Observer, SavedNeural, TrainConfig};
+use crate::classes::ClassMap;
 use crate::classifier::{check_len, validate_training, Classifier, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
@@ -106,24 +107,17 @@ impl FusionConfig {
 /// inner-fold experts per modality.
 type OutOfFold = (Vec<Matrix>, Vec<bool>, Vec<Vec<Member>>);
 
-/// One trained expert and the global ids of the classes it was trained on (an inner-fold
-/// expert may lack a class).
+/// One trained expert and the classes it was trained on (an inner-fold expert may lack a
+/// class).
 struct Member {
-    classes: Vec<u16>,
+    classes: ClassMap,
     model: NeuralClassifier,
 }
 
 impl Member {
     /// Probabilities over all `n_classes` (zero for classes it never saw).
     fn predict(&self, x: &FeatureMatrix, n_classes: usize) -> Result<Matrix> {
-        let p = self.model.predict_proba(x)?;
-        let mut out = Matrix::zeros(x.rows(), n_classes);
-        for r in 0..x.rows() {
-            for (j, &c) in self.classes.iter().enumerate() {
-                out.row_mut(r)[c as usize] = p.get(r, j);
-            }
-        }
-        Ok(out)
+        Ok(self.classes.widen(&self.model.predict_proba(x)?, n_classes))
     }
 }
 
@@ -291,44 +285,19 @@ impl FusionClassifier {
                 continue;
             }
             // Classes present in this inner training side, relabelled 0..k'.
-            let mut local = vec![None; n_classes];
-            let mut global = Vec::new();
-            for &i in &fit {
-                let c = labels[i] as usize;
-                if local[c].is_none() {
-                    local[c] = Some(0u16);
-                    global.push(c);
-                }
-            }
-            global.sort_unstable();
-            for (j, &c) in global.iter().enumerate() {
-                local[c] = Some(j as u16);
-            }
-            let y_fit: Vec<u16> = fit
-                .iter()
-                .map(|&i| local[labels[i] as usize].expect("present"))
-                .collect();
+            let fit_labels: Vec<u16> = fit.iter().map(|&i| labels[i]).collect();
+            let map = ClassMap::new(&fit_labels, n_classes);
+            let y_fit = map.to_local(&fit_labels);
             for &i in &held {
-                usable[i] = local[labels[i] as usize].is_some();
+                usable[i] = map.local(labels[i]).is_some();
             }
-            let val_rows: Vec<usize> = (0..val_labels.len())
-                .filter(|&i| local[val_labels[i] as usize].is_some())
-                .collect();
-            let y_val: Vec<u16> = val_rows
-                .iter()
-                .map(|&i| local[val_labels[i] as usize].expect("filtered"))
-                .collect();
+            let (val_rows, y_val) = map.to_local_known(val_labels);
             for (m, b) in blocks.iter().enumerate() {
                 let mut e = self.expert(m)?;
                 let vb = val_blocks[m].select_rows(&val_rows);
-                e.fit(
-                    &b.select_rows(&fit),
-                    &y_fit,
-                    global.len(),
-                    Some((&vb, &y_val)),
-                )?;
+                e.fit(&b.select_rows(&fit), &y_fit, map.len(), Some((&vb, &y_val)))?;
                 let member = Member {
-                    classes: global.iter().map(|&c| c as u16).collect(),
+                    classes: map.clone(),
                     model: e,
                 };
                 let p = member.predict(&b.select_rows(&held), n_classes)?;
@@ -369,7 +338,7 @@ impl FusionClassifier {
                             .into_iter()
                             .map(|(classes, m)| {
                                 Ok(Member {
-                                    classes,
+                                    classes: ClassMap::from_present(classes, s.n_classes),
                                     model: NeuralClassifier::from_saved(m)?,
                                 })
                             })
@@ -456,7 +425,7 @@ impl Classifier for FusionClassifier {
                     r.notes.join("; ")
                 ));
                 experts.push(vec![Member {
-                    classes: (0..n_classes as u16).collect(),
+                    classes: ClassMap::from_present((0..n_classes as u16).collect(), n_classes),
                     model: e,
                 }]);
             }
@@ -571,7 +540,7 @@ impl Classifier for FusionClassifier {
                 .map(|members| {
                     members
                         .iter()
-                        .map(|m| Ok((m.classes.clone(), m.model.saved()?)))
+                        .map(|m| Ok((m.classes.globals().to_vec(), m.model.saved()?)))
                         .collect::<Result<_>>()
                 })
                 .collect::<Result<_>>()?,
