@@ -1,10 +1,12 @@
 //! Small-batch inference of the recurrent nets without the tensor runtime.
 //!
 //! A trained LSTM of paper 001 (Nh = 15, 25 steps) is a few tens of thousands of
-//! multiply-adds, but as burn tensor operations it is ~300 dispatched ops per window, whose
-//! overhead dominates batch-1 latency (the "per-window latency" of paper 001 Table 3). For
-//! rows one at a time, [`FastNet`] runs the same arithmetic on plain `f32` slices with the
-//! weights copied out of the trained module; a unit test checks it against burn's forward.
+//! multiply-adds; through burn, a window still costs tensor creation, the input projection,
+//! the recurrence operation's host round trip and the classifier, whose fixed overhead
+//! dominates batch-1 latency (the "per-window latency" of paper 001 Table 3). For rows one
+//! at a time, [`FastNet`] runs the same arithmetic on plain `f32` slices with the weights
+//! copied out of the trained module (the recurrence is the training kernel's,
+//! [`recurrence::forward`]); a unit test checks it against burn's forward.
 //! Gates follow [`FusedLstm`]: `[i f g o] = x·Wx + b + h·Wh`, `c ← σ(f)·c + σ(i)·tanh(g)`,
 //! `h ← σ(o)·tanh(c)`; batch norm uses its running statistics.
 
