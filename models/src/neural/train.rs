@@ -8,7 +8,7 @@
 //! file's validation partitions, never from windows overlapping training ones.
 //!
 //! Determinism: burn's CPU backend draws initial weights and dropout masks from one
-//! process-wide generator, so a fit holds [`TRAIN_LOCK`] from seeding to the last step:
+//! process-wide generator, so a fit holds `TRAIN_LOCK` from seeding to the last step:
 //! two fits never interleave their draws, and the same seed gives the same weights.
 //! (A consequence: neural fits run one at a time; each uses the backend's own threads.)
 
