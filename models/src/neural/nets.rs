@@ -141,8 +141,9 @@ impl Cnn {
 
 /// An LSTM layer with the four gates fused: one input projection `x·Wx + b` (`d_in → 4H`,
 /// computed for all steps in one matrix product) and the recurrence over the projections as
-/// one backend operation with a handwritten backward pass (`models/src/neural/recurrence.rs`), gate
-/// blocks in the order input, forget, cell, output; returns the last hidden state. The same
+/// one backend operation with a handwritten backward pass
+/// (`models/src/neural/recurrence.rs`), gate blocks in the order input, forget, cell,
+/// output; returns the last hidden state. The same
 /// equations as burn's `nn::Lstm` (`c ← σ(f)·c + σ(i)·tanh(g)`, `h ← σ(o)·tanh(c)`, zero
 /// initial state) without its per-step tensor operations, whose overhead is what a 25-step
 /// recurrence on small batches costs (docs/performance.md, "Neural training cost").
