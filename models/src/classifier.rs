@@ -74,6 +74,18 @@ pub trait Classifier: Send + Sync {
         Ok((self.predict_proba(x)?, self.predict(x)?))
     }
 
+    /// [`Classifier::predict_with_proba`] and [`Classifier::variants`] of the same rows (what
+    /// a benchmark fold records). The default calls both; a composite model overrides it so
+    /// its parts predict the rows once for all of them.
+    fn predict_with_variants(&self, x: &FeatureMatrix) -> Result<Predictions> {
+        let (proba, decisions) = self.predict_with_proba(x)?;
+        Ok(Predictions {
+            proba,
+            decisions,
+            variants: self.variants(x)?,
+        })
+    }
+
     /// Serialises the fitted model (JSON bytes, tagged with its kind; see [`load_model`]).
     fn save(&self) -> Result<Vec<u8>>;
 
@@ -91,6 +103,18 @@ pub trait Classifier: Send + Sync {
     fn variants(&self, _x: &FeatureMatrix) -> Result<Vec<(String, Matrix)>> {
         Ok(Vec::new())
     }
+}
+
+/// Everything a model predicts for a set of rows: see
+/// [`Classifier::predict_with_variants`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Predictions {
+    /// `n × n_classes` probabilities.
+    pub proba: Matrix,
+    /// Hard decisions (`None`: declined).
+    pub decisions: Vec<Option<u16>>,
+    /// [`Classifier::variants`]: named probabilities of a composite model's parts.
+    pub variants: Vec<(String, Matrix)>,
 }
 
 /// Serialised form of every model kind (tag `kind`, payload `model`).
@@ -268,6 +292,9 @@ mod tests {
             // One pass gives what the two methods give.
             let both = (p.clone(), m.predict(&x).unwrap());
             assert_eq!(m.predict_with_proba(&x).unwrap(), both, "{name}");
+            let all = m.predict_with_variants(&x).unwrap();
+            assert_eq!((all.proba, all.decisions), both, "{name}");
+            assert_eq!(all.variants, m.variants(&x).unwrap(), "{name}");
             assert!(m.size_bytes() > 0, "{name}");
         }
     }

@@ -33,7 +33,7 @@ pub mod standardize;
 pub mod svm;
 
 pub use classes::ClassMap;
-pub use classifier::{load_model, Classifier, FitReport};
+pub use classifier::{load_model, Classifier, FitReport, Predictions};
 pub use error::{ModelError, Result};
 pub use matrix::{FeatureMatrix, Matrix};
 

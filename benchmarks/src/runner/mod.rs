@@ -228,7 +228,7 @@ pub struct FoldOutput {
     pub validation_accuracy: Option<f64>,
     /// Fit time (s).
     pub fit_s: f64,
-    /// Prediction time of the test rows (s).
+    /// Prediction time of the test rows, variants included (s).
     pub predict_s: f64,
     /// Remarks of the fit.
     pub notes: Vec<String>,
@@ -298,13 +298,13 @@ pub fn run_fold(
     }
     let fit_s = t_fit.elapsed().as_secs_f64();
     let t_pred = Instant::now();
-    let (proba, decisions) = model
-        .predict_with_proba(&x_te)
+    let predicted = model
+        .predict_with_variants(&x_te)
         .with_context(|| format!("fold {}: predicting", fold.index))?;
-    let decisions = map.to_global(&decisions);
     let predict_s = t_pred.elapsed().as_secs_f64();
-    let variants = model
-        .variants(&x_te)?
+    let (proba, decisions) = (predicted.proba, map.to_global(&predicted.decisions));
+    let variants = predicted
+        .variants
         .into_iter()
         .map(|(name, v)| (name, map.to_global(&v.argmax_rows())))
         .collect();

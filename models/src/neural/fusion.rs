@@ -24,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{NeuralClassifier, NeuralConfig, Normalization, Observer, SavedNeural, TrainConfig};
 use crate::classes::ClassMap;
-use crate::classifier::{check_len, validate_training, Classifier, FitReport};
+use crate::classifier::{check_len, validate_training, Classifier, FitReport, Predictions};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use crate::neural::nets::Architecture;
@@ -326,6 +326,45 @@ impl FusionClassifier {
             .collect()
     }
 
+    /// The fused probabilities from the experts' `probs` (the configured fusion rule over
+    /// every modality).
+    fn fused(&self, probs: &[Matrix]) -> Result<Matrix> {
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        let full = (1u32 << probs.len()) - 1;
+        match self.config.mode {
+            FusionMode::Product => product(probs, full),
+            FusionMode::Learned => {
+                let (_, head) = f.heads.last().ok_or(ModelError::NotFitted)?;
+                head.predict_proba(&log_features(probs, full)?)
+            }
+        }
+    }
+
+    /// [`Classifier::variants`] from the experts' `probs`.
+    fn variants_of(&self, probs: &[Matrix]) -> Result<Vec<(String, Matrix)>> {
+        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        let mut out: Vec<(String, Matrix)> = self
+            .config
+            .modalities
+            .iter()
+            .zip(probs)
+            .map(|(m, p)| (m.name.clone(), p.clone()))
+            .collect();
+        for mask in self.config.subsets() {
+            out.push((
+                format!("product {}", self.config.subset_name(mask)),
+                product(probs, mask)?,
+            ));
+        }
+        for (mask, head) in &f.heads {
+            out.push((
+                format!("learned {}", self.config.subset_name(*mask)),
+                head.predict_proba(&log_features(probs, *mask)?)?,
+            ));
+        }
+        Ok(out)
+    }
+
     pub(crate) fn from_saved(s: SavedFusion) -> Result<Self> {
         Ok(FusionClassifier {
             fitted: Some(FittedFusion {
@@ -488,16 +527,7 @@ impl Classifier for FusionClassifier {
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
-        let probs = self.expert_probs(x)?;
-        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
-        let full = (1u32 << probs.len()) - 1;
-        match self.config.mode {
-            FusionMode::Product => product(&probs, full),
-            FusionMode::Learned => {
-                let (_, head) = f.heads.last().ok_or(ModelError::NotFitted)?;
-                head.predict_proba(&log_features(&probs, full)?)
-            }
-        }
+        self.fused(&self.expert_probs(x)?)
     }
 
     fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
@@ -505,28 +535,17 @@ impl Classifier for FusionClassifier {
     }
 
     fn variants(&self, x: &FeatureMatrix) -> Result<Vec<(String, Matrix)>> {
+        self.variants_of(&self.expert_probs(x)?)
+    }
+
+    fn predict_with_variants(&self, x: &FeatureMatrix) -> Result<Predictions> {
         let probs = self.expert_probs(x)?;
-        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
-        let mut out: Vec<(String, Matrix)> = self
-            .config
-            .modalities
-            .iter()
-            .zip(&probs)
-            .map(|(m, p)| (m.name.clone(), p.clone()))
-            .collect();
-        for mask in self.config.subsets() {
-            out.push((
-                format!("product {}", self.config.subset_name(mask)),
-                product(&probs, mask)?,
-            ));
-        }
-        for (mask, head) in &f.heads {
-            out.push((
-                format!("learned {}", self.config.subset_name(*mask)),
-                head.predict_proba(&log_features(&probs, *mask)?)?,
-            ));
-        }
-        Ok(out)
+        let (proba, decisions) = crate::classifier::with_argmax(self.fused(&probs)?);
+        Ok(Predictions {
+            proba,
+            decisions,
+            variants: self.variants_of(&probs)?,
+        })
     }
 
     fn save(&self) -> Result<Vec<u8>> {

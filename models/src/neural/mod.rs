@@ -539,7 +539,15 @@ mod tests {
     #[test]
     fn fusion_variants_cover_every_subset() {
         let (m, x, _) = fitted("fusion-learned");
-        let names: Vec<String> = m.variants(&x).unwrap().into_iter().map(|v| v.0).collect();
+        let variants = m.variants(&x).unwrap();
+        // One pass over the experts gives what the separate calls give.
+        let all = m.predict_with_variants(&x).unwrap();
+        assert_eq!(all.variants, variants);
+        assert_eq!(
+            (all.proba, all.decisions),
+            m.predict_with_proba(&x).unwrap()
+        );
+        let names: Vec<String> = variants.into_iter().map(|v| v.0).collect();
         assert_eq!(
             names,
             [
