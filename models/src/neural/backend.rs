@@ -15,8 +15,11 @@
 //! Determinism (same seed → same predictions) is promised on the CPU backends only. A
 //! `TERRABENCH_BACKEND` naming a backend this build lacks falls back to `flex`;
 //! [`backend_name`] says which one runs. The `cuda` and `wgpu` features are not built in
-//! CI or on the development machine (no GPU there): they compile the same model code
-//! against those burn backends but are untested.
+//! CI (no GPU there): they compile the same model code against those burn backends
+//! (`cargo check -p terrabench-models --features wgpu` passes, which fetches the wgpu
+//! crates from crates.io; `cuda` was not checked) but are untested. The LSTM recurrence
+//! (`recurrence.rs`) runs on the host on every backend, so on a GPU it copies its operands
+//! to the host and back on every call.
 
 use burn::prelude::Device;
 
