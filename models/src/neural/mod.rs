@@ -262,12 +262,18 @@ impl NeuralClassifier {
 
     pub(crate) fn from_saved(saved: SavedNeural) -> Result<Self> {
         let device = backend::inference_device();
-        let net = Net::init(
-            &saved.config.arch,
-            &saved.config.input,
-            saved.n_classes,
-            &device,
-        )?;
+        // The placeholder weights (replaced by the record below) come from burn's
+        // process-wide generator: drawing them while another thread's seeded fit runs would
+        // change that fit's draws (train.rs, "Determinism").
+        let net = {
+            let _guard = train::TRAIN_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+            Net::init(
+                &saved.config.arch,
+                &saved.config.input,
+                saved.n_classes,
+                &device,
+            )?
+        };
         let record =
             ModuleRecord::from_bytes(Bytes::from_bytes_vec(unhex(&saved.weights_burnpack_hex)?))
                 .map_err(|e| ModelError::InvalidParameter(format!("checkpoint weights: {e}")))?;

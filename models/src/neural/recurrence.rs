@@ -307,6 +307,7 @@ mod tests {
     use burn::tensor::Distribution;
 
     use super::super::nets::FusedLstm;
+    use super::super::train::TRAIN_LOCK;
     use super::*;
 
     fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
@@ -324,6 +325,12 @@ mod tests {
         }
     }
 
+    /// Holds the training lock: the weights and inputs are drawn from burn's process-wide
+    /// generator, which a seeded fit in a parallel test must not share (`train.rs`).
+    fn lock() -> std::sync::MutexGuard<'static, ()> {
+        TRAIN_LOCK.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     /// A layer, an input and the loss weights, on `device`.
     fn setup(device: &Device) -> (FusedLstm, Tensor<3>, Tensor<2>) {
         let lstm = FusedLstm::new(10, 15, device);
@@ -334,6 +341,7 @@ mod tests {
 
     #[test]
     fn forward_matches_the_composed_tensor_ops() {
+        let _lock = lock();
         let device = Device::flex();
         let (lstm, x, _) = setup(&device);
         let fused = values(lstm.forward(x.clone()));
@@ -349,6 +357,7 @@ mod tests {
     /// operations, for the input and for all three parameter tensors.
     #[test]
     fn backward_matches_autodiff_through_the_composed_ops() {
+        let _lock = lock();
         let device = Device::flex().autodiff();
         let (lstm, x, r) = setup(&device);
         let x = x.require_grad();
@@ -393,6 +402,7 @@ mod tests {
 
     #[test]
     fn a_sequence_of_one_step_and_a_batch_of_one() {
+        let _lock = lock();
         let device = Device::flex();
         let lstm = FusedLstm::new(3, 2, &device);
         let x = Tensor::<3>::random([1, 1, 3], Distribution::Normal(0.0, 1.0), &device);

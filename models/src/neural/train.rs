@@ -10,7 +10,9 @@
 //! Determinism: burn's CPU backend draws initial weights and dropout masks from one
 //! process-wide generator, so a fit holds `TRAIN_LOCK` from seeding to the last step:
 //! two fits never interleave their draws, and the same seed gives the same weights.
-//! (A consequence: neural fits run one at a time; each uses the backend's own threads.)
+//! Loading a checkpoint (whose placeholder weights are drawn before the record replaces
+//! them) takes the lock too. (A consequence: neural fits run one at a time; each uses the
+//! backend's own threads.)
 
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
