@@ -45,8 +45,6 @@ pub enum Side {
 
 /// The windows of one window length over every segment of a split.
 pub struct Prepared<'a> {
-    /// Every segment of the split, once, in split order (window `segment` indexes this).
-    pub segments: Vec<Segment>,
     /// The strides fixed for the benchmark.
     pub plan: WindowPlan,
     /// The windows, in segment order then time: window id = index.
@@ -98,7 +96,6 @@ impl<'a> Prepared<'a> {
             .map(|w| segment_test_fold[w.segment as usize])
             .collect();
         Ok(Prepared {
-            segments,
             plan,
             set,
             test_fold,

@@ -32,7 +32,8 @@ use terrabench_leaderboards::results::{
     RESULTS_SCHEMA_VERSION,
 };
 use terrabench_leaderboards::truth::Truth;
-use terrabench_models::presets::is_neural;
+use terrabench_models::presets::{is_neural, FeatureKind};
+use terrabench_models::FeatureMatrix;
 
 use super::latency::measure_latency;
 use super::{run_fold, FoldInputs, ModelSource, Prepared};
@@ -258,6 +259,9 @@ pub fn run_with(
         .collect();
     in_staging(out, opts.force, |stage| -> Result<Option<ResultsFile>> {
         let bar = unit_bar(units.len() as u64);
+        // The last entry's features: consecutive entries with the same extractor and window
+        // length (two recurrent nets, two fusion rules, seeds of one model) share them.
+        let mut features: Option<Features> = None;
         for (e, spec) in entries.iter().enumerate() {
             let folds: Vec<usize> = units.iter().filter(|u| u.0 == e).map(|u| u.1).collect();
             if folds.is_empty() {
@@ -266,7 +270,14 @@ pub fn run_with(
             bar.set_message(spec.name.clone());
             let p = &prepared[spec.window].1;
             let source = sources(spec)?;
-            for unit in run_entry(task, p, spec, &source, &folds, opts.latency_windows, &bar)? {
+            let reuse = features
+                .as_ref()
+                .is_some_and(|f| f.kind == source.features && f.window == spec.window);
+            if !reuse {
+                features = Some(Features::compute(task, p, spec, source.features)?);
+            }
+            let f = features.as_mut().expect("computed above");
+            for unit in run_entry(task, spec, &source, f, &folds, opts.latency_windows, &bar)? {
                 write_json(&unit_path(stage, &spec.name, unit.fold), &unit)?;
             }
         }
@@ -291,32 +302,56 @@ pub fn run_with(
     })
 }
 
-/// Runs `folds` (positions in the split's fold list) of one entry.
+/// One extractor's features of one window length's windows, with the featurizer that
+/// made them (reused for the latency measurement).
+struct Features<'p> {
+    kind: FeatureKind,
+    window: usize,
+    prepared: &'p Prepared<'p>,
+    featurizer: Featurizer,
+    x: FeatureMatrix,
+}
+
+impl<'p> Features<'p> {
+    fn compute(task: &Task, p: &'p Prepared, spec: &EntrySpec, kind: FeatureKind) -> Result<Self> {
+        let mut featurizer =
+            Featurizer::with_sensors(kind, &task.dataset, &task.sensors, p.plan.length_ns)?;
+        let x = featurizer
+            .matrix(&p.set)
+            .with_context(|| format!("{}: computing features", spec.name))?;
+        Ok(Features {
+            kind,
+            window: spec.window,
+            prepared: p,
+            featurizer,
+            x,
+        })
+    }
+}
+
+/// Runs `folds` (positions in the split's fold list) of one entry on `features`.
 fn run_entry(
     task: &Task,
-    p: &Prepared,
     spec: &EntrySpec,
     source: &ModelSource,
+    features: &mut Features,
     folds: &[usize],
     latency_windows: usize,
     bar: &ProgressBar,
 ) -> Result<Vec<UnitFile>> {
-    let mut featurizer = Featurizer::with_sensors(
-        source.features,
-        &task.dataset,
-        &task.sensors,
-        p.plan.length_ns,
-    )?;
-    let x = featurizer
-        .matrix(&p.set)
-        .with_context(|| format!("{}: computing features", spec.name))?;
+    let Features {
+        prepared: p,
+        featurizer,
+        x,
+        ..
+    } = features;
     // Fails early on a model that does not suit the features (shape, block count).
     (source.make)(featurizer.blocks()).with_context(|| format!("entry {}", spec.name))?;
     let y: Vec<u16> = p.set.windows.iter().map(|w| w.class).collect();
     let blocks = featurizer.blocks().to_vec();
     let inputs = FoldInputs {
         prepared: p,
-        x: &x,
+        x,
         y: &y,
         blocks: &blocks,
         classes: &task.dataset.manifest.classes,
@@ -340,7 +375,7 @@ fn run_entry(
         let o = o?;
         let latency = if o.fold == task.split.folds[0].index {
             Some(measure_latency(
-                &mut featurizer,
+                featurizer,
                 &p.set,
                 o.model.as_ref(),
                 latency_windows,
