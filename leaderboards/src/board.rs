@@ -27,7 +27,7 @@ pub const PREDICTIONS_DIR: &str = "predictions";
 pub const RESULTS_JSON: &str = "results.json";
 
 /// Window lengths closer than this (s) are the same window length.
-const WINDOW_EPS: f64 = 1e-9;
+pub(crate) const WINDOW_EPS: f64 = 1e-9;
 
 /// Value of [`BoardFile::schema`].
 pub const BOARD_SCHEMA: &str = "terrabench-board";
@@ -278,24 +278,21 @@ pub fn submit(
         }
         let set = crate::predictions::read(&path)?;
         let eval = evaluate(truth, &set, &path.display().to_string())?;
+        // The claimed figures went through JSON text and back, which is exact with
+        // serde_json's `float_roundtrip` feature (workspace Cargo.toml).
         let claimed = serde_json::to_value(&entry.scores).expect("scores serialize");
-        // The claimed figures went through JSON text and back; put the recomputed ones
-        // through the same trip, so that however serde_json parses floats (exactly only
-        // with its `float_roundtrip` feature) both sides are parsed alike.
-        let reparsed: Scores = serde_json::to_string(&eval.scores)
-            .and_then(|text| serde_json::from_str(&text))
-            .map_err(|e| reject(format!("recomputed scores do not serialize: {e}")))?;
-        let recomputed = serde_json::to_value(&reparsed).expect("scores serialize");
+        let recomputed = serde_json::to_value(&eval.scores).expect("scores serialize");
         if let Some((at, c, r)) = first_difference(&claimed, &recomputed, "") {
             return Err(reject(format!(
                 "results.json claims {at} = {c}, recomputed from the predictions: {r}"
             )));
         }
+        // `predictions::read` accepted the file, so it ends in `.parquet` or `.csv`.
         let ext = rel
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase)
-            .unwrap_or_else(|| "parquet".into());
+            .unwrap_or_default();
         let stored = format!("{PREDICTIONS_DIR}/{}.{ext}", sanitize_name(name));
         let clash = verified
             .iter()

@@ -6,6 +6,7 @@
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
+use terrabench_dataset::splits::rng::SplitRng;
 
 /// Bootstrap resamples used for every interval the suite reports.
 pub const DEFAULT_RESAMPLES: usize = 1000;
@@ -22,23 +23,10 @@ pub struct Interval {
     pub hi: f64,
 }
 
-/// SplitMix64 (Steele, Lea & Flood 2014): tiny, fast, and the same stream on every
-/// platform, which is all a reproducible bootstrap needs.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `0..n` (`n > 0`), by the multiply-high reduction.
-    fn below(&mut self, n: usize) -> usize {
-        ((self.next_u64() as u128 * n as u128) >> 64) as usize
-    }
+/// Uniform in `0..n` (`n > 0`) from the split files' SplitMix64 stream, by the
+/// multiply-high reduction (no rejection step: the resamples stay what they were).
+fn below(rng: &mut SplitRng, n: usize) -> usize {
+    ((rng.next_u64() as u128 * n as u128) >> 64) as usize
 }
 
 /// Quantile `q` of sorted `v` by linear interpolation between closest ranks (numpy's
@@ -69,6 +57,19 @@ pub fn recording_bootstrap(
     level: f64,
     stat: impl Fn(&[usize]) -> f64,
 ) -> Interval {
+    let [i] = recording_bootstrap_n(groups, resamples, seed, level, |idx| [stat(idx)]);
+    i
+}
+
+/// [`recording_bootstrap`] of `N` statistics computed together on the same resamples: each
+/// interval equals what [`recording_bootstrap`] gives for that statistic alone.
+pub fn recording_bootstrap_n<const N: usize>(
+    groups: &[u32],
+    resamples: usize,
+    seed: u64,
+    level: f64,
+    stat: impl Fn(&[usize]) -> [f64; N],
+) -> [Interval; N] {
     let mut members: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
     for (i, &g) in groups.iter().enumerate() {
         members.entry(g).or_default().push(i);
@@ -76,26 +77,28 @@ pub fn recording_bootstrap(
     let members: Vec<Vec<usize>> = members.into_values().collect();
     if members.len() < 2 || resamples == 0 {
         let all: Vec<usize> = (0..groups.len()).collect();
-        let v = stat(&all);
-        return Interval { lo: v, hi: v };
+        return stat(&all).map(|v| Interval { lo: v, hi: v });
     }
-    let mut rng = SplitMix64(seed);
+    let mut rng = SplitRng::new(seed);
     let mut idx = Vec::with_capacity(groups.len() * 2);
-    let mut values: Vec<f64> = (0..resamples)
-        .map(|_| {
-            idx.clear();
-            for _ in 0..members.len() {
-                idx.extend_from_slice(&members[rng.below(members.len())]);
-            }
-            stat(&idx)
-        })
-        .collect();
-    values.sort_by(f64::total_cmp);
-    let tail = (1.0 - level.clamp(0.0, 1.0)) / 2.0;
-    Interval {
-        lo: quantile(&values, tail),
-        hi: quantile(&values, 1.0 - tail),
+    let mut values: [Vec<f64>; N] = std::array::from_fn(|_| Vec::with_capacity(resamples));
+    for _ in 0..resamples {
+        idx.clear();
+        for _ in 0..members.len() {
+            idx.extend_from_slice(&members[below(&mut rng, members.len())]);
+        }
+        for (v, x) in values.iter_mut().zip(stat(&idx)) {
+            v.push(x);
+        }
     }
+    let tail = (1.0 - level.clamp(0.0, 1.0)) / 2.0;
+    values.map(|mut v| {
+        v.sort_by(f64::total_cmp);
+        Interval {
+            lo: quantile(&v, tail),
+            hi: quantile(&v, 1.0 - tail),
+        }
+    })
 }
 
 #[cfg(test)]
@@ -109,7 +112,7 @@ mod tests {
     #[test]
     fn splitmix_matches_reference_stream() {
         // First outputs for seed 0 from the reference C implementation (Vigna).
-        let mut r = SplitMix64(0);
+        let mut r = SplitRng::new(0);
         assert_eq!(r.next_u64(), 0xe220_a839_7b1d_cdaf);
         assert_eq!(r.next_u64(), 0x6e78_9e6a_a1b9_65f4);
     }
@@ -159,11 +162,22 @@ mod tests {
     }
 
     #[test]
+    fn statistics_together_equal_statistics_alone() {
+        let groups: Vec<u32> = (0..120).map(|i| i / 8).collect();
+        let x: Vec<f64> = (0..120).map(|i| ((i * 13) % 7) as f64).collect();
+        let max = |idx: &[usize]| idx.iter().map(|&i| x[i]).fold(f64::MIN, f64::max);
+        let [a, b] =
+            recording_bootstrap_n(&groups, 300, 5, 0.9, |idx| [mean_of(&x)(idx), max(idx)]);
+        assert_eq!(a, recording_bootstrap(&groups, 300, 5, 0.9, mean_of(&x)));
+        assert_eq!(b, recording_bootstrap(&groups, 300, 5, 0.9, max));
+    }
+
+    #[test]
     fn coverage_is_roughly_nominal() {
         // Groups with independent N(0, 1)-ish means: the 95 % interval of the mean should
         // contain the true mean 0 in most of 100 experiments (cluster bootstrap with 20
         // groups under-covers slightly; demand at least 85 %).
-        let mut rng = SplitMix64(42);
+        let mut rng = SplitRng::new(42);
         let mut u = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
         let mut covered = 0;
         for trial in 0..100 {

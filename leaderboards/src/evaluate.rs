@@ -10,7 +10,7 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use crate::bootstrap::{recording_bootstrap, DEFAULT_RESAMPLES, DEFAULT_SEED};
+use crate::bootstrap::{recording_bootstrap_n, DEFAULT_RESAMPLES, DEFAULT_SEED};
 use crate::error::{Error, Result};
 use crate::predictions::PredictionSet;
 use crate::results::{ConfidenceIntervals, Scores};
@@ -79,7 +79,7 @@ pub fn decisions(truth: &Truth, set: &PredictionSet, source: &str) -> Result<Vec
         }
     }
     if let Some(w) = meta.window_s {
-        if (w - truth.window_s).abs() > 1e-9 {
+        if (w - truth.window_s).abs() > crate::board::WINDOW_EPS {
             return Err(Error::rejected(format!(
                 "{source}: made for {w} s windows, this truth has {} s windows",
                 truth.window_s
@@ -311,11 +311,12 @@ pub fn scores(truth: &Truth, decisions: &[Option<u16>]) -> Scores {
     let groups = recording_groups(truth);
     let k = truth.classes.len();
     let level = 0.95;
-    let interval = |pick: fn((f64, f64)) -> f64| {
-        recording_bootstrap(&groups, DEFAULT_RESAMPLES, DEFAULT_SEED, level, |idx| {
-            pick(accuracy_and_macro_f1(k, &labels, decisions, idx))
-        })
-    };
+    // Both intervals from one pass over the same resamples.
+    let [accuracy, macro_f1] =
+        recording_bootstrap_n(&groups, DEFAULT_RESAMPLES, DEFAULT_SEED, level, |idx| {
+            let (a, f) = accuracy_and_macro_f1(k, &labels, decisions, idx);
+            [a, f]
+        });
     Scores {
         pooled,
         folds,
@@ -326,8 +327,8 @@ pub fn scores(truth: &Truth, decisions: &[Option<u16>]) -> Scores {
             resamples: DEFAULT_RESAMPLES,
             seed: DEFAULT_SEED,
             unit: "recording".into(),
-            accuracy: interval(|(a, _)| a),
-            macro_f1: interval(|(_, f)| f),
+            accuracy,
+            macro_f1,
         },
     }
 }

@@ -18,7 +18,7 @@ use std::fmt::Write as _;
 
 use super::svg::{self, c, escape, Frame, Linear, Log, Tick};
 use super::{
-    class_name, comparison_cells, declined, entry_cells, entry_windows, fixed, models, pct, secs,
+    class_name, comparison_cells, entry_cells, entry_windows, fixed, models, pct, secs,
     SUBMIT_COMMAND,
 };
 use crate::board::{BoardEntry, BoardFile};
@@ -785,7 +785,7 @@ fn fig_dispersion(out: &mut String, board: &BoardFile) {
 fn fig_confusion(out: &mut String, board: &BoardFile, rank: usize, e: &BoardEntry) {
     let m = &e.scores.pooled;
     let k = m.confusion.len();
-    let show_declined = declined(m) > 0;
+    let show_declined = m.declined > 0;
     let cols = k + usize::from(show_declined);
     let names: Vec<String> = (0..k)
         .map(|i| svg::ellipsize(&class_name(board, m, i), 18))
@@ -952,7 +952,7 @@ fn per_entry(out: &mut String, board: &BoardFile) {
             pct(m.accuracy),
             fixed(m.macro_f1, 3)
         );
-        let d = declined(m);
+        let d = m.declined;
         if d > 0 {
             let _ = write!(sub, " · {d} declined");
         }
@@ -1140,7 +1140,7 @@ mod tests {
         let with = board
             .entries
             .iter()
-            .position(|e| super::declined(&e.scores.pooled) > 0)
+            .position(|e| e.scores.pooled.declined > 0)
             .expect("fixture declines");
         for (i, _) in board.entries.iter().enumerate() {
             let start = page

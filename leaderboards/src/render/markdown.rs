@@ -6,7 +6,7 @@
 
 use std::fmt::Write as _;
 
-use super::{class_name, comparison_cells, declined, entry_cells, fixed, secs, SUBMIT_COMMAND};
+use super::{class_name, comparison_cells, entry_cells, fixed, secs, SUBMIT_COMMAND};
 use crate::board::BoardFile;
 
 /// Escapes `s` for inline Markdown (inside a table cell): HTML-significant characters
@@ -186,7 +186,7 @@ pub fn render_markdown(board: &BoardFile) -> String {
             super::pct(m.accuracy),
             fixed(m.macro_f1, 3)
         );
-        let d = declined(m);
+        let d = m.declined;
         if d > 0 {
             let _ = write!(note, ", {d} declined (counted as errors)");
         }

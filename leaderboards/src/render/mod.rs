@@ -66,8 +66,6 @@ pub(crate) fn signed_pp(x: f64) -> String {
     }
 }
 
-/// A configuration value in seconds (window length, stride): up to three decimals, trailing
-/// zeros dropped (`1.7`, `0.25`, `3`).
 /// The benchmark table's rows, the same in both renderings: `text` escapes plain values
 /// for the target markup and `code` marks hashes.
 pub(crate) fn benchmark_rows(
@@ -105,6 +103,8 @@ pub(crate) fn benchmark_rows(
     ]
 }
 
+/// A configuration value in seconds (window length, stride): up to three decimals, trailing
+/// zeros dropped (`1.7`, `0.25`, `3`).
 pub(crate) fn secs(x: f64) -> String {
     if !x.is_finite() {
         return NONE.into();
@@ -137,7 +137,6 @@ pub(crate) fn bytes(n: usize) -> String {
     }
     match u {
         0 => format!("{n} B"),
-        _ if v >= 100.0 => format!("{} {}", svg::num(v, 0), units[u]),
         _ if v >= 10.0 => format!("{} {}", svg::num(v, 0), units[u]),
         _ => format!("{} {}", svg::num(v, 1), units[u]),
     }
@@ -193,15 +192,6 @@ pub(crate) fn class_name(board: &BoardFile, m: &Metrics, i: usize) -> String {
         .or_else(|| m.per_class.get(i).map(|c| &c.class))
         .cloned()
         .unwrap_or_else(|| format!("#{i}"))
-}
-
-/// Declined windows of `m` (the confusion matrix's last column), counted from the matrix.
-pub(crate) fn declined(m: &Metrics) -> usize {
-    let k = m.confusion.len();
-    m.confusion
-        .iter()
-        .map(|row| row.get(k).copied().unwrap_or(0))
-        .sum()
 }
 
 /// Distinct window lengths of the board's entries, ascending.
