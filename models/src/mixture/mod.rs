@@ -232,6 +232,11 @@ impl Classifier for FmmClassifier {
         Ok(decide(&self.posteriors(x)?, c, self.config.tau, x.rows()).1)
     }
 
+    fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
+        let (c, _) = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
+        Ok(decide(&self.posteriors(x)?, c, self.config.tau, x.rows()))
+    }
+
     fn save(&self) -> Result<Vec<u8>> {
         SavedRef::Fmm(self).to_bytes()
     }
@@ -402,6 +407,10 @@ impl Classifier for HmmClassifier {
 
     fn predict(&self, x: &FeatureMatrix) -> Result<Vec<Option<u16>>> {
         Ok(self.predict_sequences(x, &one_sequence(x.rows()))?.1)
+    }
+
+    fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
+        self.predict_sequences(x, &one_sequence(x.rows()))
     }
 
     fn save(&self) -> Result<Vec<u8>> {

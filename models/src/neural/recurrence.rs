@@ -123,7 +123,7 @@ pub(crate) fn forward(
 
 /// Back-propagation through time: from `∂L/∂h_T` (`[batch, H]`) to `∂L/∂xp`
 /// (`[batch, steps, 4H]`) and `∂L/∂Wh` (`[H, 4H]`).
-pub(crate) fn backward(tape: &Tape, dh_last: &[f32]) -> (Vec<f32>, Vec<f32>) {
+pub(crate) fn backward(tape: &Tape, dh_last: Vec<f32>) -> (Vec<f32>, Vec<f32>) {
     let Dims {
         batch,
         steps,
@@ -133,13 +133,14 @@ pub(crate) fn backward(tape: &Tape, dh_last: &[f32]) -> (Vec<f32>, Vec<f32>) {
     let state = batch * n;
     let mut dxp = vec![0.0f32; batch * steps * g4];
     let mut dwh = vec![0.0f32; n * g4];
-    let mut dh = dh_last.to_vec();
+    let mut dh = dh_last;
+    // Every element is written before it is read (each step overwrites all of it).
     let mut dh_prev = vec![0.0f32; state];
     let mut dc = vec![0.0f32; state];
-    let mut da = vec![0.0f32; g4];
     for t in (0..steps).rev() {
-        dh_prev.fill(0.0);
         for b in 0..batch {
+            let row = (b * steps + t) * g4;
+            let da = &mut dxp[row..row + g4];
             let a = &tape.gates[(t * batch + b) * g4..(t * batch + b + 1) * g4];
             let c_now = &tape.cells[(t + 1) * state + b * n..(t + 1) * state + (b + 1) * n];
             let c_before = &tape.cells[t * state + b * n..t * state + (b + 1) * n];
@@ -154,15 +155,14 @@ pub(crate) fn backward(tape: &Tape, dh_last: &[f32]) -> (Vec<f32>, Vec<f32>) {
                 da[3 * n + j] = dhj * tc * o * (1.0 - o);
                 dc[b * n + j] = dcj * f;
             }
-            let row = (b * steps + t) * g4;
-            dxp[row..row + g4].copy_from_slice(&da);
+            let da = &dxp[row..row + g4];
             let h_before = &tape.hiddens[t * state + b * n..t * state + (b + 1) * n];
             for k in 0..n {
                 let wrow = &tape.wh[k * g4..(k + 1) * g4];
                 let dwrow = &mut dwh[k * g4..(k + 1) * g4];
                 let hk = h_before[k];
                 let mut acc = 0.0f32;
-                for ((dw, w), d) in dwrow.iter_mut().zip(wrow).zip(&da) {
+                for ((dw, w), d) in dwrow.iter_mut().zip(wrow).zip(da) {
                     *dw += hk * d;
                     acc += w * d;
                 }
@@ -257,7 +257,7 @@ impl<B: Backend> Backward<B, 2> for LstmBackward {
         let device = grad.device();
         let (dh, _) = to_host::<B>(grad);
         let tape = ops.state;
-        let (dxp, dwh) = backward(&tape, &dh);
+        let (dxp, dwh) = backward(&tape, dh);
         let Dims {
             batch,
             steps,
