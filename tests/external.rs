@@ -5,12 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
+use terrabench_e2e::path_str as s;
 use terrabench_e2e::{python_has, repo_root, run_python, shared_data, terrabench, terrabench_ok};
 use terrabench_leaderboards::predictions::read_parquet;
-
-fn s(p: &Path) -> String {
-    p.to_str().expect("utf-8 path").to_string()
-}
 
 /// Vulpi converted as the shipped tasks expect (`--name vulpi`, so the committed split
 /// matches), and a copy of `vulpi-partition.toml` pointing at it with only the SVM.

@@ -6,30 +6,14 @@
 //! declined window is given to scikit-learn.
 
 use serde_json::{json, Value};
+use terrabench_dataset::splits::rng::SplitRng;
 use terrabench_e2e::{python_has, run_python};
 use terrabench_leaderboards::scoring::{score, Metrics};
-
-/// SplitMix64, inline: the test needs a reproducible stream and nothing else.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    fn below(&mut self, n: u64) -> u64 {
-        ((self.next() as u128 * n as u128) >> 64) as u64
-    }
-}
 
 /// `n` windows of `k` classes (class `absent`, if any, never true); decisions right
 /// about 60 % of the time, declined about 10 %, never the class `k - 1`.
 fn case(seed: u64, n: usize, k: u16, absent: Option<u16>) -> (Vec<u16>, Vec<Option<u16>>) {
-    let mut rng = Rng(seed);
+    let mut rng = SplitRng::new(seed);
     let truth: Vec<u16> = (0..n)
         .map(|_| loop {
             let t = rng.below(k as u64) as u16;

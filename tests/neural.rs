@@ -9,13 +9,10 @@ use terrabench::featurize::Featurizer;
 use terrabench_dataset::splits::SplitFile;
 use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 use terrabench_dataset::Dataset;
+use terrabench_e2e::path_str as s;
 use terrabench_e2e::{convert_vulpi, terrabench, terrabench_ok, tiny_partition};
 use terrabench_models::presets::{build, preset_features, Overrides};
 use terrabench_models::FeatureMatrix;
-
-fn s(p: &Path) -> String {
-    p.to_str().unwrap().to_string()
-}
 
 /// synth tiny → convert → split (partition 2 s, 2 folds, `val` validation fraction).
 fn tiny(dir: &Path, val: &str) -> (String, String) {

@@ -5,11 +5,8 @@
 use std::path::{Path, PathBuf};
 
 use terrabench_dataset::splits::{Protocol, SplitFile};
+use terrabench_e2e::path_str as s;
 use terrabench_e2e::{synth_and_convert, terrabench, terrabench_ok, tiny_partition};
-
-fn s(p: &Path) -> String {
-    p.to_str().expect("utf-8 path").to_string()
-}
 
 /// synth tiny → convert → partition split, and a task file over them with `models`.
 fn tiny_task(dir: &Path, models: &str) -> PathBuf {
@@ -229,7 +226,7 @@ fn audit_refuses_leaky_tasks() {
 #[test]
 fn bad_task_input_gets_clear_errors() {
     let tmp = tempfile::tempdir().unwrap();
-    let task = tiny_task(tmp.path(), MODELS);
+    tiny_partition(tmp.path(), "0.2");
     let run = |t: &Path| terrabench(&["bench", &s(t), "--out", &s(&tmp.path().join("r"))]);
 
     let missing = write_task(tmp.path(), "ds", "nope.json", MODELS);
@@ -282,7 +279,6 @@ fn bad_task_input_gets_clear_errors() {
     let out = run(&typo);
     assert!(out.stderr.contains("max_epoch"), "{}", out.stderr);
     assert!(!tmp.path().join("r").exists(), "no partial output");
-    let _ = task;
 }
 
 #[test]
@@ -332,8 +328,8 @@ fn demo_runs_the_whole_pipeline_on_the_tiny_preset() {
 #[test]
 fn flag_form_with_out_runs_an_ad_hoc_task_with_the_same_scores() {
     let tmp = tempfile::tempdir().unwrap();
-    tiny_task(tmp.path(), MODELS);
-    let (ds, split) = (s(&tmp.path().join("ds")), s(&tmp.path().join("split.json")));
+    let (ds, split) = tiny_partition(tmp.path(), "0.2");
+    let (ds, split) = (s(&ds), s(&split));
     let flags = [
         "bench",
         &ds,

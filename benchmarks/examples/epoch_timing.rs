@@ -28,14 +28,14 @@ use clap::Parser;
 use terrabench::commands::bench::{DEFAULT_STRIDE_S, DEFAULT_WINDOW_S};
 use terrabench::featurize::Featurizer;
 use terrabench_dataset::splits::{Segment, SplitFile};
-use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
+use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSet, WindowSpec};
 use terrabench_dataset::Dataset;
 use terrabench_models::neural::{
     backend, Architecture, EpochReport, NeuralClassifier, NeuralConfig, Normalization, Observer,
     TrainConfig,
 };
 use terrabench_models::presets::{build, preset_features, Overrides};
-use terrabench_models::{Classifier, FeatureMatrix};
+use terrabench_models::{ClassMap, Classifier, FeatureMatrix};
 
 #[derive(Parser)]
 struct Args {
@@ -171,36 +171,13 @@ fn main() -> Result<()> {
     )?;
 
     // Local class ids (classes present in training), as bench maps them.
-    let n_global = ds.manifest.classes.len();
-    let mut present = vec![false; n_global];
-    for w in &train_set.windows {
-        present[w.class as usize] = true;
-    }
-    let mut local = vec![None; n_global];
-    let mut k = 0u16;
-    for (c, &p) in present.iter().enumerate() {
-        if p {
-            local[c] = Some(k);
-            k += 1;
-        }
-    }
-    let n_classes = k as usize;
-    let y_tr: Vec<u16> = train_set
-        .windows
-        .iter()
-        .map(|w| local[w.class as usize].expect("present"))
-        .collect();
-    let (va_rows, y_va): (Vec<usize>, Vec<u16>) = val_set
-        .windows
-        .iter()
-        .enumerate()
-        .filter_map(|(i, w)| local[w.class as usize].map(|c| (i, c)))
-        .unzip();
-    let mut va_data = Vec::with_capacity(va_rows.len() * x_va.cols());
-    for &r in &va_rows {
-        va_data.extend_from_slice(x_va.row(r));
-    }
-    let x_va = FeatureMatrix::new(va_rows.len(), x_va.cols(), va_data)?;
+    let labels = |set: &WindowSet| set.windows.iter().map(|w| w.class).collect::<Vec<u16>>();
+    let tr_labels = labels(&train_set);
+    let map = ClassMap::new(&tr_labels, ds.manifest.classes.len());
+    let n_classes = map.len();
+    let y_tr = map.to_local(&tr_labels);
+    let (va_rows, y_va) = map.to_local_known(&labels(&val_set));
+    let x_va = x_va.select_rows(&va_rows);
 
     let cfg = config(&args.model, &blocks[0], args.epochs)?;
     if let Some(dir) = &args.dump {
@@ -233,8 +210,8 @@ fn main() -> Result<()> {
             "model": args.model,
             "input_shape": blocks[0],
             "n_classes": n_classes,
-            "classes": ds.manifest.classes.iter().zip(&present)
-                .filter(|(_, &p)| p).map(|(c, _)| c.clone()).collect::<Vec<_>>(),
+            "classes": map.globals().iter()
+                .map(|&c| ds.manifest.classes[c as usize].clone()).collect::<Vec<_>>(),
             "window_s": DEFAULT_WINDOW_S,
             "stride_s": DEFAULT_STRIDE_S,
             "balancing": "per-class",

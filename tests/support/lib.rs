@@ -143,10 +143,15 @@ pub fn terrabench_ok(args: &[&str]) -> String {
     out.stdout
 }
 
+/// `p` as a command-line argument (test paths are UTF-8).
+pub fn path_str(p: &Path) -> String {
+    p.to_str().expect("utf-8 path").to_string()
+}
+
 /// `terrabench synth --preset PRESET --seed SEED` into `bags`, then `convert --format mcap`
 /// with its `labels.csv` into `ds`.
 pub fn synth_and_convert(bags: &Path, ds: &Path, preset: &str, seed: u64) {
-    let s = |p: &Path| p.to_str().expect("utf-8 path").to_string();
+    let s = path_str;
     let seed = seed.to_string();
     terrabench_ok(&[
         "synth",
@@ -176,7 +181,7 @@ pub fn synth_and_convert(bags: &Path, ds: &Path, preset: &str, seed: u64) {
 pub fn tiny_partition(dir: &Path, val: &str) -> (PathBuf, PathBuf) {
     let (bags, ds, split) = (dir.join("bags"), dir.join("ds"), dir.join("split.json"));
     synth_and_convert(&bags, &ds, "tiny", 3);
-    let s = |p: &Path| p.to_str().expect("utf-8 path").to_string();
+    let s = path_str;
     terrabench_ok(&[
         "split",
         &s(&ds),
