@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every shipped task (benchmarks/tasks/) and publishes its board in leaderboards/:
 # converts the Vulpi recordings of paper 001 (needs ../shared/data/vulpi), runs the Vulpi
-# partition, grouped and MW-sweep tasks, the earthlib spectra and the synthetic demo, and submits each run to a
+# partition, grouped and MW-sweep tasks, the earthlib spectra, the synthetic demo and paper
+# 000's visual track on the demo's data, and submits each run to a
 # fresh board (--force: the published board is replaced whole; re-scored from the
 # prediction files, then rendered), then reproduces entries of each board from their
 # recipes (`leaderboard reproduce`: byte-identical prediction files, docs/trust.md).
@@ -16,7 +17,7 @@ if [ ! -d "$SRC" ]; then
   echo "error: $SRC is absent: the Vulpi tasks need the Vulpi recordings (see README, 'Data')" >&2
   exit 1
 fi
-BOARDS=${BOARDS:-vulpi-partition vulpi-grouped vulpi-mw-sweep earthlib-spectra synth-default}
+BOARDS=${BOARDS:-vulpi-partition vulpi-grouped vulpi-mw-sweep earthlib-spectra synth-default synth-visual}
 # TB=path/to/terrabench uses that binary; otherwise it is built (--workspace: the feature
 # set the tests build with, so nothing is rebuilt twice).
 if [ -z "${TB:-}" ]; then
@@ -36,11 +37,15 @@ declare -A REPRODUCE=(
   [vulpi-mw-sweep]="svm-paper001@1s"
   [earthlib-spectra]="mlp-spectral"
   [synth-default]="svm-paper001 fusion-product"
+  [synth-visual]="fmm-paper000 svm-paper000"
 )
 for task in $BOARDS; do
   if [ "$task" = synth-default ]; then
     $tb demo --out out/demo
     run=out/demo/run
+  elif [ "$task" = synth-visual ] && [ ! -d out/demo/dataset ]; then
+    echo "error: synth-visual runs on the demo's dataset: publish synth-default first (or run terrabench demo)" >&2
+    exit 1
   else
     run="$OUT/runs/$task"
     $tb bench "benchmarks/tasks/$task.toml" --out "$run" --force

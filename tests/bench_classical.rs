@@ -266,9 +266,11 @@ fn bad_bench_input_gives_clear_errors() {
         ],
         "no window of 9 s fits",
     );
-    // Paper 000's visual SVM is not a benchmark preset yet: not offered at all.
-    fail(
-        &["bench", d, "--split", p, "--model", "svm-paper000"],
-        "invalid value 'svm-paper000' for '--model <PRESET>'",
-    );
+    // Paper 000's visual track needs images: Vulpi has none.
+    for model in ["svm-paper000", "svm-paper000-labels"] {
+        fail(
+            &["bench", d, "--split", p, "--model", model],
+            "image features need image data; dataset vulpi has no image sensor",
+        );
+    }
 }

@@ -21,6 +21,7 @@ pub mod predictions;
 pub mod render;
 pub mod results;
 pub mod scoring;
+pub mod seeds;
 pub mod truth;
 
 pub use error::{Error, Result};

@@ -346,7 +346,11 @@ mod tests {
     #[test]
     fn bad_input_is_an_error_not_a_panic() {
         let (x, y) = blobs(2, 3, 10, 5.0, 3);
-        for mut m in classical() {
+        // svm-paper000 reads two column blocks (3 + visual): its own module checks it.
+        for mut m in classical()
+            .into_iter()
+            .filter(|m| m.name() != "svm-paper000")
+        {
             let name = m.name().to_string();
             assert!(
                 matches!(m.predict_proba(&x), Err(ModelError::NotFitted)),

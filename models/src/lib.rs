@@ -7,7 +7,8 @@
 //! - [`Classifier`]: the interface every model implements (fit, predict probabilities,
 //!   save/load, size), shared with the neural models;
 //! - [`svm`], [`pnn`], [`mixture`]: SMO support vector machines (papers 000, 001), the
-//!   probabilistic neural network (paper 003), Gaussian mixtures and HMMs (paper 000);
+//!   probabilistic neural network (paper 003), Gaussian mixtures and HMMs (paper 000),
+//!   and [`self_supervised`]: paper 000's visual SVM trained on the clusters' labels;
 //! - [`presets`]: the named configurations the benchmarks run ([`presets::Preset`]:
 //!   `svm-paper001`, `cnn`, ...), and [`registry`]: every saved model kind, for
 //!   [`load_model`].
@@ -35,6 +36,7 @@ pub mod presets;
 pub mod progress;
 pub mod registry;
 pub mod rng;
+pub mod self_supervised;
 pub mod standardize;
 pub mod svm;
 

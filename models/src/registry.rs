@@ -9,6 +9,7 @@ use crate::mixture::{FmmClassifier, HmmClassifier, FMM_KIND, HMM_KIND};
 use crate::neural::fusion::FusionClassifier;
 use crate::neural::NeuralClassifier;
 use crate::pnn::Pnn;
+use crate::self_supervised::SelfSupervisedSvm;
 use crate::svm::Svm;
 
 /// Restores a model written by [`Classifier::save`].
@@ -19,13 +20,14 @@ pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
         crate::pnn::SAVED_KIND => Box::new(saved.model::<Pnn>()?),
         FMM_KIND => Box::new(saved.model::<FmmClassifier>()?),
         HMM_KIND => Box::new(saved.model::<HmmClassifier>()?),
+        crate::self_supervised::SAVED_KIND => Box::new(saved.model::<SelfSupervisedSvm>()?),
         crate::neural::SAVED_KIND => Box::new(NeuralClassifier::from_saved(saved.model()?)?),
         crate::neural::fusion::SAVED_KIND => {
             Box::new(FusionClassifier::from_saved(saved.model()?)?)
         }
         other => {
             return Err(ModelError::InvalidParameter(format!(
-                "unknown saved model kind {other:?} (svm, pnn, fmm, hmm, neural, fusion)"
+                "unknown saved model kind {other:?} (svm, pnn, fmm, hmm, self-supervised-svm, neural, fusion)"
             )))
         }
     })

@@ -3,6 +3,7 @@
 //! channels feed which extractor", shared by every benchmark command. The neural presets'
 //! fixed-shape inputs live in [`neural`].
 
+mod colour;
 mod neural;
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -10,10 +11,11 @@ use terrabench_dataset::windows::WindowSet;
 use terrabench_dataset::{Dataset, SensorKind};
 use terrabench_models::features::fft_band::{FftBand, FftBandConfig};
 use terrabench_models::features::moments::{moments_into, MOMENTS_PER_CHANNEL};
-use terrabench_models::features::rms::{log_ratios, LogRatioInput};
+use terrabench_models::features::rms::{log_ratios, LogRatioInput, RMS_LOG_RATIOS};
 use terrabench_models::presets::FeatureKind;
 use terrabench_models::FeatureMatrix;
 
+use colour::ColourInput;
 use neural::{ImageInput, ImuDiffInput, ReflectanceInput, SequenceInput, SpectrogramInput};
 
 /// Most channels one window may have (a fixed stack buffer keeps extraction allocation-free).
@@ -43,6 +45,7 @@ pub struct Featurizer {
     reflectance: Option<ReflectanceInput>,
     imu_diff: Option<ImuDiffInput>,
     image: Option<ImageInput>,
+    colour: Option<ColourInput>,
 }
 
 pub(crate) fn find(
@@ -127,6 +130,7 @@ impl Featurizer {
             reflectance: None,
             imu_diff: None,
             image: None,
+            colour: None,
         };
         let ctx = || format!("features {kind} on dataset {}", ds.manifest.name);
         if f.all.len() > MAX_CHANNELS {
@@ -152,7 +156,7 @@ impl Featurizer {
         match self.kind {
             FeatureKind::Moments => self.width = MOMENTS_PER_CHANNEL * self.all.len(),
             FeatureKind::FftBand => self.bind_fft_band(ds, window_ns)?,
-            FeatureKind::RmsLogRatios => {
+            FeatureKind::RmsLogRatios | FeatureKind::RmsAndColour => {
                 // Wheel speeds: Vulpi's CSV columns, or the ROS 2 JointState names of
                 // the synthetic bags (only log ratios are used: the unit cancels out of
                 // the clustering, an affine change of the feature).
@@ -167,13 +171,15 @@ impl Featurizer {
                 .iter()
                 .map(|&(k, n)| find_any(ds, &sensors, k, n))
                 .collect::<Result<_>>()?;
-                self.width = 3;
+                self.width = RMS_LOG_RATIOS;
+                if self.kind == FeatureKind::RmsAndColour {
+                    self.colour = Some(ColourInput::new(ds, &sensors)?);
+                    self.blocks = vec![vec![RMS_LOG_RATIOS], vec![ColourInput::WIDTH]];
+                }
             }
             FeatureKind::ColourHistogram => {
-                bail!(
-                    "colour-histogram features need image windows; dataset {} has no image sensor",
-                    ds.manifest.name
-                )
+                self.colour = Some(ColourInput::new(ds, &sensors)?);
+                self.width = ColourInput::WIDTH;
             }
             FeatureKind::Spectrogram { hamming } => {
                 let s = SpectrogramInput::new(ds, &sensors, window_ns, hamming)?;
@@ -265,22 +271,13 @@ impl Featurizer {
                     .expect("built in new")
                     .extract_into(&slices, out)?;
             }
-            FeatureKind::RmsLogRatios => {
-                let r = &self.ratio_channels;
-                let (vl, vr) = (ch(r[4]), ch(r[5]));
-                self.speed.clear();
-                self.speed
-                    .extend(vl.iter().zip(vr).map(|(a, b)| 0.5 * (a + b)));
-                let input = LogRatioInput {
-                    roll_rate: ch(r[0]),
-                    pitch_rate: ch(r[1]),
-                    ax: ch(r[2]),
-                    ay: ch(r[3]),
-                    speed: &self.speed,
-                };
-                out.copy_from_slice(&log_ratios(&input)?);
+            FeatureKind::RmsLogRatios => self.log_ratios_into(set, i, out)?,
+            FeatureKind::ColourHistogram => self.colour_into(set, i, out)?,
+            FeatureKind::RmsAndColour => {
+                let (head, tail) = out.split_at_mut(RMS_LOG_RATIOS);
+                self.log_ratios_into(set, i, head)?;
+                self.colour_into(set, i, tail)?;
             }
-            FeatureKind::ColourHistogram => unreachable!("refused in new"),
             FeatureKind::Spectrogram { .. } => self
                 .spectrogram
                 .as_mut()
@@ -312,6 +309,33 @@ impl Featurizer {
             }
         }
         Ok(())
+    }
+
+    /// Paper 000's three RMS log-ratios of window `i` into `out`.
+    fn log_ratios_into(&mut self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
+        let ch = |r: ChannelRef| set.samples(i, r.0).channel(r.1);
+        let r = &self.ratio_channels;
+        let (vl, vr) = (ch(r[4]), ch(r[5]));
+        self.speed.clear();
+        self.speed
+            .extend(vl.iter().zip(vr).map(|(a, b)| 0.5 * (a + b)));
+        let input = LogRatioInput {
+            roll_rate: ch(r[0]),
+            pitch_rate: ch(r[1]),
+            ax: ch(r[2]),
+            ay: ch(r[3]),
+            speed: &self.speed,
+        };
+        out.copy_from_slice(&log_ratios(&input)?);
+        Ok(())
+    }
+
+    /// Paper 000's colour histogram of window `i`'s first image into `out`.
+    fn colour_into(&mut self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
+        self.colour
+            .as_mut()
+            .expect("built in new")
+            .extract_into(set, i, out)
     }
 
     /// Feature matrix of all windows of `set`.

@@ -46,7 +46,7 @@ fn sensor_index(
 ) -> Result<usize> {
     sensors.iter().position(|&s| s == kind).ok_or_else(|| {
         anyhow!(
-            "{what} need a {kind} sensor; dataset {} has none",
+            "{what} need {kind} data; dataset {} has no {kind} sensor",
             ds.manifest.name
         )
     })
@@ -323,30 +323,56 @@ impl ImuDiffInput {
     }
 }
 
-/// The window's first macro image, box-downsampled to [`IMAGE_TILE`], values in [0, 1],
-/// `[h, w, 3]` row-major.
-pub(super) struct ImageInput {
+/// The first macro image of a window: the image sensor's position in the window set.
+pub(super) struct FirstImage {
     sensor: usize,
 }
 
-impl ImageInput {
+impl FirstImage {
     pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
         let sensor = sensor_index(ds, sensors, SensorKind::Image, "image features")?;
-        Ok(ImageInput { sensor })
+        Ok(FirstImage { sensor })
     }
 
-    pub(super) fn extract_into(&self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
-        let w = set.samples(i, self.sensor);
-        let bytes = w
+    /// Width, height and RGB bytes of window `i`'s first image, refused when smaller
+    /// than `min_w × min_h` (`what` names the use in the message).
+    pub(super) fn decode(
+        &self,
+        set: &WindowSet,
+        i: usize,
+        (min_w, min_h): (usize, usize),
+        what: &str,
+    ) -> Result<(usize, usize, Vec<u8>)> {
+        let bytes = set
+            .samples(i, self.sensor)
             .image(0)
             .ok_or_else(|| anyhow!("window {i} holds no image"))?;
         let (iw, ih, px) =
             decode_rgb8(bytes).map_err(|e| anyhow!("window {i}: image does not decode: {e}"))?;
-        let [th, tw, _] = IMAGE_TILE;
         let (iw, ih) = (iw as usize, ih as usize);
-        if iw < tw || ih < th {
-            bail!("window {i}: image {iw}×{ih} is smaller than the {tw}×{th} tile");
+        if iw < min_w || ih < min_h {
+            bail!("window {i}: image {iw}×{ih} is smaller than the {min_w}×{min_h} {what}");
         }
+        Ok((iw, ih, px))
+    }
+}
+
+/// The window's first macro image, box-downsampled to [`IMAGE_TILE`], values in [0, 1],
+/// `[h, w, 3]` row-major.
+pub(super) struct ImageInput {
+    image: FirstImage,
+}
+
+impl ImageInput {
+    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+        Ok(ImageInput {
+            image: FirstImage::new(ds, sensors)?,
+        })
+    }
+
+    pub(super) fn extract_into(&self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
+        let [th, tw, _] = IMAGE_TILE;
+        let (iw, ih, px) = self.image.decode(set, i, (tw, th), "tile")?;
         let (fy, fx) = (ih / th, iw / tw);
         let norm = 1.0 / (255.0 * (fx * fy) as f32);
         for y in 0..th {

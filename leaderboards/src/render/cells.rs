@@ -386,3 +386,59 @@ pub(crate) fn variant_cells(v: &VariantScores) -> VariantCells {
         macro_f1: fixed(v.pooled.macro_f1, 3),
     }
 }
+
+/// What the seed table says, above it in both renderings.
+pub(crate) const SEEDS_NOTE: &str = "Each model over its training seeds (a task's \
+    `seeds = [...]`: one entry per seed): mean ± sample standard deviation of the seeds' \
+    pooled accuracies, ranked by the mean, with every seed's figure. A model run with one \
+    seed is labelled as one draw.";
+
+/// One row of the seed table.
+pub(crate) struct SeedCells {
+    pub rank: String,
+    pub name: String,
+    pub model: String,
+    pub window: String,
+    pub seeds: String,
+    pub accuracy: String,
+    pub macro_f1: String,
+    pub per_seed: String,
+}
+
+/// The seed table's rows ([`crate::seeds::seed_groups`]), best mean first.
+pub(crate) fn seed_cells(board: &BoardFile) -> Vec<SeedCells> {
+    crate::seeds::seed_groups(&board.entries)
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let n = g.seeds.len();
+            let one = n == 1;
+            SeedCells {
+                rank: (i + 1).to_string(),
+                name: g.name.clone(),
+                model: g.model.clone(),
+                window: secs(g.window_s),
+                seeds: if one {
+                    "1 (one draw)".into()
+                } else {
+                    n.to_string()
+                },
+                accuracy: if one {
+                    pct(g.accuracy_mean)
+                } else {
+                    format!("{} ± {}", pct(g.accuracy_mean), pct(g.accuracy_sd))
+                },
+                macro_f1: fixed(g.macro_f1_mean, 3),
+                per_seed: g
+                    .seeds
+                    .iter()
+                    .map(|s| match s.seed {
+                        Some(seed) => format!("seed {seed}: {}", pct(s.accuracy)),
+                        None => format!("preset's seed: {}", pct(s.accuracy)),
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            }
+        })
+        .collect()
+}

@@ -8,7 +8,8 @@ use std::fmt::Write as _;
 
 use super::cells::{
     benchmark_rows, class_cells, comparison_cells, comparisons_note, entry_cells, history_rows,
-    summary_cells, variant_cells, verification_note, CLAIMED_NOTE, LEVELS_LEGEND, P_METHOD,
+    seed_cells, summary_cells, variant_cells, verification_note, CLAIMED_NOTE, LEVELS_LEGEND,
+    P_METHOD, SEEDS_NOTE,
 };
 use super::SUBMIT_COMMAND;
 use crate::board::{BoardEntry, BoardFile};
@@ -71,6 +72,7 @@ pub fn render_markdown(board: &BoardFile) -> String {
     intro(&mut out, board);
     benchmark(&mut out, board);
     ranking(&mut out, board);
+    seeds(&mut out, board);
     comparisons(&mut out, board);
     per_class(&mut out, board);
     history(&mut out, board);
@@ -166,6 +168,34 @@ fn ranking(out: &mut String, board: &BoardFile) {
         let _ = writeln!(out, "- **{level}**: {what}");
     }
     let _ = writeln!(out, "\n{CLAIMED_NOTE}\n");
+}
+
+/// Each model over its training seeds, ranked by the mean.
+fn seeds(out: &mut String, board: &BoardFile) {
+    if board.entries.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "## Models over training seeds\n\n{SEEDS_NOTE}\n\n\
+         | rank | model entry | model | MW (s) | seeds | accuracy % (mean ± sd) | macro-F1 (mean) \
+         | per seed (accuracy %) |\n|---:|---|---|---:|---:|---:|---:|---|"
+    );
+    for c in seed_cells(board) {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            c.rank,
+            escape(&c.name),
+            escape(&c.model),
+            c.window,
+            c.seeds,
+            c.accuracy,
+            c.macro_f1,
+            escape(&c.per_seed)
+        );
+    }
+    out.push('\n');
 }
 
 /// The paired comparisons table.

@@ -53,6 +53,9 @@ pub fn rms_into(channels: &[&[f32]], out: &mut [f32]) -> Result<()> {
     Ok(())
 }
 
+/// Features per window of [`log_ratios`] (paper 000's three log RMS ratios).
+pub const RMS_LOG_RATIOS: usize = 3;
+
 /// The channels paper 000's log ratios need, for one window.
 #[derive(Clone, Copy, Debug)]
 pub struct LogRatioInput<'a> {
@@ -70,7 +73,7 @@ pub struct LogRatioInput<'a> {
 
 /// `[ln(RMS ωx / RMS ay), ln(RMS ωy / RMS ax), ln(RMS ax / mean|v|)]`, RMS about the
 /// window mean ([`rms_ac`]).
-pub fn log_ratios(input: &LogRatioInput) -> Result<[f32; 3]> {
+pub fn log_ratios(input: &LogRatioInput) -> Result<[f32; RMS_LOG_RATIOS]> {
     for (c, x) in [
         input.roll_rate,
         input.pitch_rate,

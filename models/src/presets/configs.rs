@@ -6,12 +6,14 @@
 use super::{Overrides, Preset};
 use crate::classifier::Classifier;
 use crate::error::{ModelError, Result};
+use crate::features::rms::RMS_LOG_RATIOS;
 use crate::mixture::{Clustering, FmmClassifier, HmmClassifier, MixtureConfig};
 use crate::neural::fusion::{
     FusionClassifier, FusionConfig, FusionMode, ModalityConfig, TestExperts,
 };
 use crate::neural::{Architecture, NeuralClassifier, NeuralConfig, Normalization, TrainConfig};
 use crate::pnn::{Pnn, PnnConfig};
+use crate::self_supervised::{SelfSupervisedConfig, SelfSupervisedSvm};
 use crate::svm::{Svm, SvmConfig};
 
 /// Training options of paper 004's per-modality networks (our choice of optimiser values;
@@ -150,6 +152,14 @@ pub(super) fn build(
     Ok(match preset {
         Preset::SvmPaper001 => Box::new(Svm::new(SvmConfig::paper001())),
         Preset::PnnPaper003 => Box::new(Pnn::new(PnnConfig::paper003())),
+        Preset::SvmPaper000 => Box::new(SelfSupervisedSvm::new(SelfSupervisedConfig::paper000(
+            preset.name(),
+            RMS_LOG_RATIOS,
+        ))),
+        Preset::SvmPaper000Labels => Box::new(Svm::new(SvmConfig {
+            name: preset.name().into(),
+            ..SvmConfig::paper000()
+        })),
         Preset::FmmPaper000 | Preset::HmmPaper000 => clustering(preset)
             .expect("a clustering preset")
             .into_classifier(),

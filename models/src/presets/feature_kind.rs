@@ -16,8 +16,12 @@ pub enum FeatureKind {
     FftBand,
     /// [`crate::features::rms`]: paper 000's three log RMS ratios over W = 128 samples.
     RmsLogRatios,
-    /// [`crate::features::colour`]: 8×8×8 RGB histogram of a 32×32 patch (paper 000).
+    /// [`crate::features::colour`]: 8×8×8 RGB histogram (pixel counts) of the central
+    /// [`COLOUR_PATCH`]×[`COLOUR_PATCH`] patch of the window's first macro image (paper 000).
     ColourHistogram,
+    /// Paper 000's visual track: the three RMS log-ratios, then the colour histogram
+    /// (the proprioceptive block labels the visual one, [`crate::self_supervised`]).
+    RmsAndColour,
     /// [`crate::features::spectrogram`]: paper 001's multichannel spectrogram of the IMU and
     /// wheel channels, `[Nwind, Nfreq, Nc]`, optionally Hamming-windowed.
     Spectrogram {
@@ -42,12 +46,17 @@ pub enum FeatureKind {
 /// Shape of the image tiles of [`FeatureKind::ImageTile`].
 pub const IMAGE_TILE: [usize; 3] = [32, 32, 3];
 
-/// Every extractor that can be computed from windows, with its name. The colour histogram
-/// is not among them yet: no pipeline cuts image patches for it.
-const NAMES: [(&str, FeatureKind); 10] = [
+/// Side of the square image patch [`FeatureKind::ColourHistogram`] counts (paper 000's
+/// 32 × 32 pixels).
+pub const COLOUR_PATCH: usize = 32;
+
+/// Every extractor that can be computed from windows, with its name.
+const NAMES: [(&str, FeatureKind); 12] = [
     ("moments", FeatureKind::Moments),
     ("fft-band", FeatureKind::FftBand),
     ("rms-log-ratios", FeatureKind::RmsLogRatios),
+    ("colour-histogram", FeatureKind::ColourHistogram),
+    ("rms-log-ratios+colour-histogram", FeatureKind::RmsAndColour),
     ("spectrogram", FeatureKind::Spectrogram { hamming: false }),
     (
         "spectrogram-hamming",
@@ -68,16 +77,11 @@ impl FeatureKind {
 
     /// The extractor's name (`moments`, `fft-band`, ...).
     pub fn name(self) -> &'static str {
-        match self {
-            FeatureKind::ColourHistogram => "colour-histogram",
-            k => {
-                NAMES
-                    .iter()
-                    .find(|(_, n)| *n == k)
-                    .expect("every other kind is named")
-                    .0
-            }
-        }
+        NAMES
+            .iter()
+            .find(|(_, n)| *n == self)
+            .expect("every kind is named")
+            .0
     }
 }
 
@@ -114,6 +118,5 @@ mod tests {
         for k in FeatureKind::computable() {
             assert_eq!(k.name().parse::<FeatureKind>().unwrap(), k);
         }
-        assert!("colour-histogram".parse::<FeatureKind>().is_err());
     }
 }

@@ -14,7 +14,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-pub use feature_kind::{FeatureKind, IMAGE_TILE};
+pub use feature_kind::{FeatureKind, COLOUR_PATCH, IMAGE_TILE};
 
 use crate::classifier::Classifier;
 use crate::error::{ModelError, Result};
@@ -32,6 +32,12 @@ pub enum Preset {
     FmmPaper000,
     /// Paper 000's Gaussian HMM on RMS log-ratios (clustering, no labels).
     HmmPaper000,
+    /// Paper 000's visual track: the colour-histogram SVM trained on the labels the
+    /// proprioceptive clustering gives (no ground truth).
+    SvmPaper000,
+    /// The same colour-histogram SVM trained on the true labels (the visual track's upper
+    /// bound).
+    SvmPaper000Labels,
     /// Paper 001's spectrogram CNN.
     CnnPaper001,
     /// The improved spectrogram CNN (Hamming frames, 16 filters, dropout).
@@ -64,6 +70,10 @@ pub enum Training {
     /// Clusters fitted without labels; training labels only name the clusters afterwards
     /// (Hungarian matching, paper 000). Also runs paper 000's no-fold protocol.
     Unsupervised,
+    /// Fitted on training + validation with labels made by clustering another modality
+    /// (paper 000's visual track: the proprioceptive clusters label the images); the true
+    /// training labels only name the clusters.
+    SelfSupervised,
 }
 
 impl Training {
@@ -73,13 +83,14 @@ impl Training {
             Training::Supervised => "train + validation",
             Training::EarlyStopping => "train; early stopping on validation",
             Training::Unsupervised => "clusters, no labels",
+            Training::SelfSupervised => "train + validation, labelled by clusters",
         }
     }
 }
 
 /// Name, training, features and description of every preset, in the order `--help` and
 /// the README list them.
-const TABLE: [(Preset, &str, Training, &str); 13] = [
+const TABLE: [(Preset, &str, Training, &str); 15] = [
     (
         Preset::SvmPaper001,
         "svm-paper001",
@@ -103,6 +114,18 @@ const TABLE: [(Preset, &str, Training, &str); 13] = [
         "hmm-paper000",
         Training::Unsupervised,
         "paper 000: Gaussian HMM clustering of RMS log-ratios (no labels)",
+    ),
+    (
+        Preset::SvmPaper000,
+        "svm-paper000",
+        Training::SelfSupervised,
+        "paper 000: colour-histogram SVM (one-vs-all, RBF σ = 7, C = 50) trained on the FMM clusters of the RMS log-ratios (no ground truth)",
+    ),
+    (
+        Preset::SvmPaper000Labels,
+        "svm-paper000-labels",
+        Training::Supervised,
+        "paper 000's colour-histogram SVM trained on the true labels (the visual track's upper bound)",
     ),
     (
         Preset::CnnPaper001,
@@ -162,8 +185,8 @@ const TABLE: [(Preset, &str, Training, &str); 13] = [
 
 impl Preset {
     /// Every preset, in listing order.
-    pub const ALL: [Preset; 13] = {
-        let mut all = [Preset::SvmPaper001; 13];
+    pub const ALL: [Preset; 15] = {
+        let mut all = [Preset::SvmPaper001; 15];
         let mut i = 0;
         while i < TABLE.len() {
             all[i] = TABLE[i].0;
@@ -216,6 +239,8 @@ impl Preset {
             Preset::SvmPaper001 => FeatureKind::Moments,
             Preset::PnnPaper003 => FeatureKind::FftBand,
             Preset::FmmPaper000 | Preset::HmmPaper000 => FeatureKind::RmsLogRatios,
+            Preset::SvmPaper000 => FeatureKind::RmsAndColour,
+            Preset::SvmPaper000Labels => FeatureKind::ColourHistogram,
             Preset::CnnPaper001 => FeatureKind::Spectrogram { hamming: false },
             Preset::Cnn => FeatureKind::Spectrogram { hamming: true },
             Preset::LstmPaper001 | Preset::ClstmPaper001 => FeatureKind::WheelClockSequence,
@@ -359,10 +384,6 @@ mod tests {
         for p in Preset::ALL {
             assert!(e.contains(p.name()), "{e}");
         }
-        assert!(
-            "svm-paper000".parse::<Preset>().is_err(),
-            "not implemented as a benchmark preset: not in the list"
-        );
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! SVM hyper-parameters ([`SvmConfig`]) and the named configurations of papers 000 and 001
 //! (the [module docs](super) give the sources and the MATLAB correspondence).
 
+use super::grid::SvmGrid;
 use super::kernel::{GammaSpec, KernelKind, MATLAB_AUTO_SEED};
 use crate::error::{ModelError, Result};
 use serde::{Deserialize, Serialize};
@@ -44,6 +45,10 @@ pub struct SvmConfig {
     /// Kernel cache budget in MiB: the full Gram is precomputed when it fits, else rows
     /// are computed on demand with a FIFO row cache of this size.
     pub cache_mb: usize,
+    /// Grid search over C and the RBF width on held-out training groups before the fit
+    /// ([`super::grid`]); `c` and `gamma` above are then replaced by the chosen values.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<SvmGrid>,
 }
 
 impl Default for SvmConfig {
@@ -59,6 +64,7 @@ impl Default for SvmConfig {
             standardize_per_machine: false,
             eps: 1e-3,
             cache_mb: 256,
+            grid: None,
         }
     }
 }
@@ -96,9 +102,11 @@ impl SvmConfig {
             ..Self::default()
         }
     }
-    /// Paper 000 (Section IV): one-vs-all, RBF of width σ = 7, C = 50, decline to classify;
-    /// features unscaled (feed colour histograms as counts, see
-    /// [`crate::features::colour::rgb_histogram_into`]).
+    /// Paper 000 (Sections IV–V): one-vs-all RBF with decline to classify, features
+    /// unscaled (colour histograms as counts, see
+    /// [`crate::features::colour::rgb_histogram_into`]), C and the width chosen by the
+    /// paper's grid search on the training data ([`SvmGrid::paper000`], whose first
+    /// candidate is the paper's result C = 50, σ = 7; the fields below).
     pub fn paper000() -> Self {
         Self {
             name: "svm-paper000".into(),
@@ -108,6 +116,7 @@ impl SvmConfig {
             coef0: 0.0,
             multiclass: Multiclass::OneVsAll,
             standardize: false,
+            grid: Some(SvmGrid::paper000()),
             ..Self::default()
         }
     }

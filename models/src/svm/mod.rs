@@ -54,11 +54,13 @@
 
 mod config;
 mod fit;
+pub mod grid;
 pub mod kernel;
 mod model;
 mod smo;
 
 pub use config::{Multiclass, SvmConfig};
+pub use grid::SvmGrid;
 pub use kernel::{
     matlab_auto_scale, GammaSpec, Kernel, KernelKind, MATLAB_AUTO_SAMPLE, MATLAB_AUTO_SEED,
 };
@@ -139,9 +141,33 @@ impl Classifier for Svm {
         n_classes: usize,
         validation: Option<(&FeatureMatrix, &[u16])>,
     ) -> Result<FitReport> {
+        // Without groups every row is its own group.
+        let rows: Vec<u32> = (0..train.rows() as u32).collect();
+        self.fit_grouped(train, labels, &rows, n_classes, validation)
+    }
+
+    /// Fits; with a [`SvmConfig::grid`], C and the RBF width are first chosen on held-out
+    /// `groups` of the training rows ([`grid::select`]).
+    fn fit_grouped(
+        &mut self,
+        train: &FeatureMatrix,
+        labels: &[u16],
+        groups: &[u32],
+        n_classes: usize,
+        validation: Option<(&FeatureMatrix, &[u16])>,
+    ) -> Result<FitReport> {
         self.config.check()?;
-        let fit = Fit::start(train, labels, None, n_classes)?;
-        let out = fit::fit(&self.config, train, labels, n_classes)?;
+        let fit = Fit::start(train, labels, Some(groups), n_classes)?;
+        let (config, note) = match &self.config.grid {
+            Some(g) => {
+                let choice = grid::select(&self.config, g, train, labels, groups, n_classes)?;
+                let note = choice.note();
+                (choice.config, Some(note))
+            }
+            None => (self.config.clone(), None),
+        };
+        let mut out = fit::fit(&config, train, labels, n_classes)?;
+        out.notes.extend(note);
         self.fitted = Some(out.fitted);
         // No training-accuracy pass: predicting the training set costs as much as the fit.
         fit.report(self, None, validation, out.iterations, out.notes)

@@ -201,6 +201,7 @@ mod tests {
         let x = FeatureMatrix::new(30, 1, xs).unwrap();
         let mut m = Svm::new(SvmConfig {
             gamma: GammaSpec::RbfWidth(1.0),
+            grid: None,
             ..SvmConfig::paper000()
         });
         m.fit(&x, &y, 3, None).unwrap();

@@ -45,6 +45,7 @@ pub fn render_html(board: &BoardFile) -> String {
     sections::header(&mut out, board);
     out.push_str("<main class=\"wrap\">\n");
     sections::ranking(&mut out, board);
+    sections::seeds(&mut out, board);
     sections::comparisons(&mut out, board);
     figures::figures(&mut out, board);
     entries::per_entry(&mut out, board);

@@ -1,4 +1,4 @@
-//! The page's text sections: the title band, the ranking and paired-comparison tables,
+//! The page's text sections: the title band, the ranking, seed and paired-comparison tables,
 //! the benchmark's definition and how to reproduce or submit. Their cells are the
 //! Markdown board's ([`crate::render::cells`]), escaped for HTML.
 
@@ -8,7 +8,7 @@ use super::colour;
 use crate::board::BoardFile;
 use crate::render::cells::{
     benchmark_rows, comparison_cells, comparisons_note, entry_cells, history_rows, protocol,
-    CLAIMED_NOTE, LEVELS_LEGEND, P_METHOD,
+    seed_cells, CLAIMED_NOTE, LEVELS_LEGEND, P_METHOD, SEEDS_NOTE,
 };
 use crate::render::svg::{self, escape};
 use crate::render::{models, secs, SUBMIT_COMMAND};
@@ -49,6 +49,7 @@ pub(super) fn header(out: &mut String, board: &BoardFile) {
     out.push_str("</ul>\n<nav class=\"toc\">");
     let mut toc = vec![
         ("ranking", "Ranking"),
+        ("seeds", "Over seeds"),
         ("comparisons", "Paired comparisons"),
         ("figures", "Figures"),
         ("entries", "Per entry"),
@@ -139,6 +140,40 @@ pub(super) fn ranking(out: &mut String, board: &BoardFile) {
         "</dl>\n<p class=\"note\">{}</p>\n</section>",
         escape(CLAIMED_NOTE)
     );
+}
+
+/// Each model over its training seeds, ranked by the mean.
+pub(super) fn seeds(out: &mut String, board: &BoardFile) {
+    if board.entries.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "<section class=\"card\" id=\"seeds\">\n<h2>Models over training seeds</h2>\n\
+         <p class=\"lead\">{}</p>\n<div class=\"scroll\"><table class=\"data\" id=\"seeds-table\">\n\
+         <thead><tr><th class=\"n\">rank</th><th>model entry</th><th>model</th>\
+         <th class=\"n\">MW (s)</th><th class=\"n\">seeds</th>\
+         <th class=\"n\">accuracy %<br>mean ± sd</th><th class=\"n\">macro-F1<br>mean</th>\
+         <th>per seed (accuracy %)</th></tr></thead>\n<tbody>",
+        escape(SEEDS_NOTE)
+    );
+    for c in seed_cells(board) {
+        let _ = writeln!(
+            out,
+            "<tr><td class=\"n\">{}</td><td class=\"entry\">{}</td><td>{}</td>\
+             <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
+             <td class=\"n\">{}</td><td>{}</td></tr>",
+            c.rank,
+            escape(&c.name),
+            escape(&c.model),
+            c.window,
+            c.seeds,
+            c.accuracy,
+            c.macro_f1,
+            escape(&c.per_seed)
+        );
+    }
+    out.push_str("</tbody></table></div>\n</section>\n");
 }
 
 /// The paired comparisons table.
