@@ -5,21 +5,12 @@
 //! variant). Vulpi's refusal (no images) is in `bench_classical.rs`.
 
 use serde_json::Value;
-use terrabench_e2e::{path_str, terrabench_ok, tiny_partition};
+use terrabench_e2e::{flag_bench, strs, terrabench_ok, tiny_partition};
 
+/// The flag form's one entry (1-s windows, `--json`).
 fn entry(ds: &std::path::Path, split: &std::path::Path, model: &str) -> Value {
-    let args = [
-        "bench",
-        &path_str(ds),
-        "--split",
-        &path_str(split),
-        "--model",
-        model,
-        "--window-s",
-        "1",
-        "--json",
-    ];
-    let r: Value = serde_json::from_str(&terrabench_ok(&args)).expect("results.json");
+    let args = flag_bench(ds, split, model, &["--json"]);
+    let r: Value = serde_json::from_str(&terrabench_ok(&strs(&args))).expect("results.json");
     r["entries"][0].clone()
 }
 
