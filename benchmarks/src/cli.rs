@@ -79,6 +79,21 @@ pub enum Command {
     /// spectra, macro images) as ROS 2 bags plus labels.csv: data for the whole pipeline
     /// with no download. Deterministic by seed.
     Synth(SynthArgs),
+    /// Paper 002 on synthetic scenes (`synth --preset scenes`): colour clustering (SLIC,
+    /// DBSCAN, unique renumbering) in J'a'b' and in L*a*b*, traversal costs from the IMU;
+    /// scored by adjusted Rand index against the mask and Spearman correlation of the
+    /// learned costs with the true ISO 8608 roughness.
+    Scenes(ScenesArgs),
+}
+
+/// Arguments of `scenes`.
+#[derive(Debug, clap::Args)]
+pub struct ScenesArgs {
+    /// Folder written by `terrabench synth --preset scenes`.
+    pub scenes: PathBuf,
+    /// Print the results as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Arguments of `synth`.
@@ -87,7 +102,8 @@ pub struct SynthArgs {
     /// Folder to create (bags + labels.csv). Refused if it exists, unless --force.
     #[arg(long)]
     pub out: PathBuf,
-    /// `tiny` (3 classes, seconds; for tests) or `default` (8 classes, the demo).
+    /// `tiny` (3 classes, seconds; for tests), `default` (8 classes, the demo) or
+    /// `scenes` (10 terrain mosaics with masks and IMU runs, for `terrabench scenes`).
     #[arg(long, default_value = "default")]
     pub preset: String,
     /// Seed: the same seed gives byte-identical bags.

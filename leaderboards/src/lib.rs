@@ -12,6 +12,7 @@
 //! models with the same [`evaluate::evaluate`] that a board uses to re-score a
 //! submission, so a board's numbers and a run's numbers have one home.
 
+pub mod agreement;
 pub mod board;
 pub mod bootstrap;
 pub mod compare;

@@ -8,6 +8,8 @@
 //!   save/load, size), shared with the neural models;
 //! - [`svm`], [`pnn`], [`mixture`]: SMO support vector machines (papers 000, 001), the
 //!   probabilistic neural network (paper 003), Gaussian mixtures and HMMs (paper 000);
+//! - [`segmentation`]: paper 002's colour clustering of terrain images (SLIC, DBSCAN over
+//!   superpixels, unique renumbering) and per-class traversal costs;
 //! - [`presets`]: the named configurations the benchmarks run ([`presets::Preset`]:
 //!   `svm-paper001`, `cnn`, ...), and [`registry`]: every saved model kind, for
 //!   [`load_model`].
@@ -35,6 +37,7 @@ pub mod presets;
 pub mod progress;
 pub mod registry;
 pub mod rng;
+pub mod segmentation;
 pub mod standardize;
 pub mod svm;
 

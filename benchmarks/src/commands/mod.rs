@@ -12,6 +12,7 @@ pub mod export;
 pub mod inspect;
 pub mod leaderboard;
 pub mod merge;
+pub mod scenes;
 pub mod score;
 pub mod slurm;
 pub mod split;
@@ -25,6 +26,7 @@ pub fn run(cli: crate::cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         Command::Split(args) => split::run(&args, out),
         Command::Bench(args) => bench::run(&args, out),
         Command::Synth(args) => synth::run(&args, out),
+        Command::Scenes(args) => scenes::run(&args, out),
         Command::Audit(args) => audit::run(&args, out),
         Command::Merge(args) => merge::run(&args, out),
         Command::Slurm(args) => slurm::run(&args, out),

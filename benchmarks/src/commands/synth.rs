@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use serde::Serialize;
-use terrabench_dataset::synth::{generate, generate_hours, Preset};
+use terrabench_dataset::synth::{generate, generate_hours, scenes, Preset};
 
 use crate::cli::SynthArgs;
 use crate::progress::Bars;
@@ -27,6 +27,9 @@ struct Summary<'a> {
 /// Runs `synth`.
 pub fn run(args: &SynthArgs, out: &mut dyn Write) -> Result<()> {
     let started = Instant::now();
+    if args.preset == "scenes" {
+        return synth_scenes(args, started, out);
+    }
     let preset: Preset = args.preset.parse().map_err(anyhow::Error::msg)?;
     let summary = match args.hours {
         None => generate(&args.out, preset, args.seed, args.force, &Bars::default())?,
@@ -65,6 +68,29 @@ pub fn run(args: &SynthArgs, out: &mut dyn Write) -> Result<()> {
         s.out,
         s.out,
         s.out
+    )?;
+    Ok(())
+}
+
+/// `synth --preset scenes`: paper 002's scenes (`terrabench_dataset::synth::scenes`).
+fn synth_scenes(args: &SynthArgs, started: Instant, out: &mut dyn Write) -> Result<()> {
+    if args.hours.is_some() {
+        anyhow::bail!("--hours grows the default preset; drop it for --preset scenes");
+    }
+    let m = scenes::generate(&args.out, args.seed, scenes::N_SCENES, args.force)?;
+    let terrains: usize = m.scenes.iter().map(|s| s.terrains.len()).sum();
+    if args.json {
+        return super::print_json(out, &m);
+    }
+    writeln!(
+        out,
+        "wrote {} scenes ({}×{} px, {terrains} terrains with an IMU run each) to {} in {:.1} s\n  next: terrabench scenes {}",
+        m.scenes.len(),
+        scenes::SIZE,
+        scenes::SIZE,
+        args.out.display(),
+        started.elapsed().as_secs_f64(),
+        args.out.display()
     )?;
     Ok(())
 }

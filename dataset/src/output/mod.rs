@@ -37,6 +37,9 @@ pub enum OutputKind {
     Dataset,
     /// A folder of synthetic bags (`synth`), marked by `synth.json`.
     Recordings,
+    /// A folder of synthetic terrain scenes (`synth --preset scenes`), marked by
+    /// `scenes.json`.
+    Scenes,
     /// A split file (`split`): one JSON file of format `terrabench-split`.
     Split,
     /// A run directory (`bench`, `merge`, `score`), marked by `run.json`.
@@ -56,6 +59,7 @@ impl OutputKind {
         match self {
             OutputKind::Dataset => "dataset.json",
             OutputKind::Recordings => "synth.json",
+            OutputKind::Scenes => "scenes.json",
             OutputKind::Split => "",
             OutputKind::Run => "run.json",
             OutputKind::Export => "task.json",
@@ -69,6 +73,7 @@ impl OutputKind {
         match self {
             OutputKind::Dataset => "a dataset",
             OutputKind::Recordings => "a folder of synthetic recordings",
+            OutputKind::Scenes => "a folder of synthetic scenes",
             OutputKind::Split => "a split file",
             OutputKind::Run => "a run directory",
             OutputKind::Export => "an export",

@@ -25,6 +25,7 @@
 
 pub mod presets;
 pub mod random;
+pub mod scenes;
 pub mod sensors;
 pub mod spectra;
 pub mod terrain;
@@ -122,27 +123,62 @@ fn stream(seed: u64, run: usize, what: &str) -> Rng {
     Rng::stream(seed, &[tag("run"), run as u64, tag(what)])
 }
 
-/// Simulates one run of a plan (see the module documentation for the pipeline).
-pub fn simulate(plan: &RunPlan, seed: u64) -> Recording {
-    let i = plan.index;
-    let veh = vehicle::Vehicle::for_run(&mut stream(seed, i, "vehicle"));
-    let duration = plan.duration_s();
-    let steps = (duration * vehicle::SIM_HZ).round() as usize;
-    let mut motion = vehicle::drive(&mut stream(seed, i, "drive"), steps);
-    let at_step = |t: f64| ((t * vehicle::SIM_HZ) as usize).min(steps - 1);
+/// The mechanical part of one run: the robot, its motion with the body response,
+/// the ground of each segment (with its drawn ISO 8608 level `g0`), the labels and the
+/// height profile. [`simulate`] samples every sensor from it; the scene generator
+/// ([`scenes`]) samples only the IMU.
+pub struct Driven {
+    /// The run's robot.
+    pub vehicle: vehicle::Vehicle,
+    /// Motion and body response at [`vehicle::SIM_HZ`].
+    pub motion: vehicle::Motion,
+    /// Ground of each planned segment.
+    pub grounds: Vec<SegmentGround>,
+    /// Label intervals.
+    pub labels: Vec<Label>,
+    /// Left and right height profiles.
+    pub profile: terrain::Profile,
+}
 
-    let (grounds, labels) = segment_grounds(plan, &mut stream(seed, i, "ground"), |t| {
-        motion.s[at_step(t)]
-    });
+/// Drives a plan: `stream(what)` gives the random stream of each stage (`"vehicle"`,
+/// `"drive"`, `"ground"`, `"profile"`), so callers choose their own stream family.
+pub fn drive_plan(plan: &RunPlan, stream: &dyn Fn(&str) -> Rng) -> Driven {
+    let veh = vehicle::Vehicle::for_run(&mut stream("vehicle"));
+    let steps = (plan.duration_s() * vehicle::SIM_HZ).round() as usize;
+    let mut motion = vehicle::drive(&mut stream("drive"), steps);
+    let at_step = |t: f64| ((t * vehicle::SIM_HZ) as usize).min(steps - 1);
+    let (grounds, labels) = segment_grounds(plan, &mut stream("ground"), |t| motion.s[at_step(t)]);
     let margin = veh.wheelbase;
     let profile = terrain::synthesize(
-        &mut stream(seed, i, "profile"),
+        &mut stream("profile"),
         &grounds,
         -margin,
         motion.s[steps - 1] + margin,
         veh.track,
     );
     vehicle::integrate(&veh, &profile, &grounds, &mut motion);
+    Driven {
+        vehicle: veh,
+        motion,
+        grounds,
+        labels,
+        profile,
+    }
+}
+
+/// Simulates one run of a plan (see the module documentation for the pipeline).
+pub fn simulate(plan: &RunPlan, seed: u64) -> Recording {
+    let i = plan.index;
+    let duration = plan.duration_s();
+    let Driven {
+        vehicle: veh,
+        motion,
+        grounds,
+        labels,
+        profile,
+    } = drive_plan(plan, &|what| stream(seed, i, what));
+    let steps = motion.len();
+    let at_step = |t: f64| ((t * vehicle::SIM_HZ) as usize).min(steps - 1);
 
     let start_ns = (START_S + 3600 * i as i64) * 1_000_000_000;
     let imu = sensors::imu(&mut stream(seed, i, "imu"), &motion, start_ns);

@@ -15,7 +15,7 @@ pub const SIZE: usize = 64;
 pub const PIXEL_M: f64 = 0.002;
 
 /// Hash-based lattice value noise in [0, 1), smooth (smoothstep interpolation).
-fn value_noise(seed: u64, x: f64, y: f64) -> f64 {
+pub(crate) fn value_noise(seed: u64, x: f64, y: f64) -> f64 {
     let h = |i: i64, j: i64| {
         let mut z = seed
             ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
@@ -34,7 +34,7 @@ fn value_noise(seed: u64, x: f64, y: f64) -> f64 {
 
 /// Fractal Brownian motion: `octaves` of value noise, each at twice the frequency and
 /// `gain` times the amplitude of the previous; result roughly in [−0.5, 0.5].
-fn fbm(seed: u64, x: f64, y: f64, octaves: u32, gain: f64) -> f64 {
+pub(crate) fn fbm(seed: u64, x: f64, y: f64, octaves: u32, gain: f64) -> f64 {
     let (mut sum, mut amp, mut f, mut norm) = (0.0, 1.0, 1.0, 0.0);
     for o in 0..octaves {
         sum += amp * (value_noise(seed.wrapping_add(o as u64 * 7919), x * f, y * f) - 0.5);
@@ -101,7 +101,7 @@ impl Look {
     }
 
     /// Linear RGB (0–255 scale) of pixel (x, y) for the image seeded `seed`.
-    fn pixel(&self, seed: u64, x: f64, y: f64, along_m: f64) -> [f64; 3] {
+    pub(crate) fn pixel(&self, seed: u64, x: f64, y: f64, along_m: f64) -> [f64; 3] {
         let b = self.base;
         match self.terrain {
             Terrain::Asphalt => {

@@ -5,6 +5,9 @@
 //! - Paper 002 (eq. 6 and Sec. III-A): CAM16-UCS `J'a'b'` (Li et al. 2017) of sRGB pixels,
 //!   patch means, and the chromatic difference `ΔE = sqrt(Δa'² + Δb'²)` (J' ignored
 //!   against illumination changes).
+//! - Paper 002 (Sec. III-A, Fig. 2): the traditional alternative, CIE L*a*b* (D65 white)
+//!   with the Euclidean CIE76 `ΔE*ab`, as `colour.convert(RGB, 'sRGB', 'CIE Lab')` of
+//!   colour-science 0.4.7 computes it (times 100: colour-science scales L* to 0–1).
 //!
 //! The CAM16 viewing conditions match `colour.convert(RGB, 'sRGB', 'CAM16UCS')` of
 //! colour-science 0.4.7: sRGB (IEC 61966-2-1 decoding, matrix
@@ -137,14 +140,7 @@ impl Cam16Ucs {
 
     /// CAM16-UCS of an sRGB colour with components in `[0, 1]`.
     pub fn from_srgb(&self, rgb: [f64; 3]) -> [f64; 3] {
-        let lin = rgb.map(|v| {
-            if v <= 0.04045 {
-                v / 12.92
-            } else {
-                ((v + 0.055) / 1.055).powf(2.4)
-            }
-        });
-        self.from_xyz(mul(&SRGB_TO_XYZ, lin).map(|v| v * 100.0))
+        self.from_xyz(srgb_to_xyz(rgb))
     }
 
     /// Mean `J'a'b'` of a patch of interleaved 8-bit RGB pixels (`len` a non-zero multiple
@@ -166,6 +162,42 @@ impl Cam16Ucs {
         let n = (pixels.len() / 3) as f64;
         Ok(s.map(|v| v / n))
     }
+}
+
+/// CIE XYZ (Y of the white = 100) of an sRGB colour with components in `[0, 1]`
+/// (IEC 61966-2-1 decoding, then the sRGB matrix of the module docs).
+pub fn srgb_to_xyz(rgb: [f64; 3]) -> [f64; 3] {
+    let lin = rgb.map(|v| {
+        if v <= 0.04045 {
+            v / 12.92
+        } else {
+            ((v + 0.055) / 1.055).powf(2.4)
+        }
+    });
+    mul(&SRGB_TO_XYZ, lin).map(|v| v * 100.0)
+}
+
+/// CIE 1976 L*a*b* of an sRGB colour with components in `[0, 1]`, white D65
+/// (x, y = 0.3127, 0.3290), L* in 0–100: `f(t) = t^(1/3)` above (24/116)³, else
+/// `(841/108) t + 16/116`.
+pub fn lab_from_srgb(rgb: [f64; 3]) -> [f64; 3] {
+    let (x, y) = (0.3127, 0.3290);
+    let white = [x / y * 100.0, 100.0, (1.0 - x - y) / y * 100.0];
+    let xyz = srgb_to_xyz(rgb);
+    let f = |t: f64| {
+        if t > (24.0f64 / 116.0).powi(3) {
+            t.cbrt()
+        } else {
+            841.0 / 108.0 * t + 16.0 / 116.0
+        }
+    };
+    let [fx, fy, fz] = [0, 1, 2].map(|i| f(xyz[i] / white[i]));
+    [116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)]
+}
+
+/// CIE76 colour difference `ΔE*ab`: the Euclidean distance of two L*a*b* values.
+pub fn cie76_delta_e(p: [f64; 3], q: [f64; 3]) -> f64 {
+    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
 }
 
 /// Chromatic difference `sqrt(Δa'² + Δb'²)` of two `J'a'b'` values (paper 002).
@@ -200,5 +232,21 @@ mod tests {
         let red = c.from_srgb([1.0, 0.0, 0.0]);
         assert!(red[1] > 20.0, "{red:?}");
         assert!(c.patch_mean(&[]).is_err());
+    }
+
+    #[test]
+    fn lab_of_white_black_and_red() {
+        let w = lab_from_srgb([1.0, 1.0, 1.0]);
+        assert!(
+            (w[0] - 100.0).abs() < 1e-2 && w[1].abs() < 0.1 && w[2].abs() < 0.1,
+            "{w:?}"
+        );
+        assert_eq!(lab_from_srgb([0.0; 3]), [0.0; 3]);
+        let red = lab_from_srgb([1.0, 0.0, 0.0]);
+        assert!(
+            (red[0] - 53.2).abs() < 0.2 && (red[1] - 80.1).abs() < 0.3,
+            "{red:?}"
+        );
+        assert_eq!(cie76_delta_e([0.0, 3.0, 0.0], [0.0, 0.0, 4.0]), 5.0);
     }
 }

@@ -1,0 +1,215 @@
+//! Paper 002 on synthetic scenes, end to end and against independent references:
+//! `synth --preset scenes` → `scenes DIR --json` gives sane, deterministic scores; the
+//! L*a*b* conversion matches colour-science, our SLIC agrees with scikit-image's on the
+//! same image in the same colour space, and ARI / Spearman match scikit-learn / scipy.
+
+use std::path::Path;
+
+use serde_json::{json, Value};
+use terrabench_dataset::synth::scenes::{generate, read_scenes, Scene};
+use terrabench_e2e::{path_str, python_has, run_python_json, terrabench_ok};
+use terrabench_leaderboards::agreement::{adjusted_rand_index, spearman};
+use terrabench_models::features::colour::lab_from_srgb;
+use terrabench_models::segmentation::slic::slic;
+use terrabench_models::segmentation::{segment, ColourImage, ColourSpace, Params};
+
+fn scenes_json(dir: &Path) -> Value {
+    let out = terrabench_ok(&["scenes", &path_str(dir), "--json"]);
+    serde_json::from_str(&out).expect("scenes --json prints JSON")
+}
+
+fn without_seconds(mut v: Value) -> Value {
+    for variant in v["variants"].as_array_mut().unwrap() {
+        variant.as_object_mut().unwrap().remove("seconds");
+    }
+    v.as_object_mut().unwrap().remove("scenes_dir");
+    v
+}
+
+#[test]
+fn scenes_benchmark_is_sane_and_deterministic() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    for dir in [&a, &b] {
+        terrabench_ok(&[
+            "synth",
+            "--preset",
+            "scenes",
+            "--out",
+            &path_str(dir),
+            "--seed",
+            "21",
+        ]);
+    }
+    let (ra, rb) = (scenes_json(&a), scenes_json(&b));
+    assert_eq!(
+        without_seconds(ra.clone()),
+        without_seconds(rb),
+        "same seed, same scores"
+    );
+    assert_eq!(ra["scenes"], 10);
+    let terrains = ra["terrains"].as_u64().unwrap();
+    assert!(
+        (30..=50).contains(&terrains),
+        "3-5 terrains per scene: {terrains}"
+    );
+    let variants = ra["variants"].as_array().unwrap();
+    assert_eq!(variants.len(), 2);
+    for v in variants {
+        let ari = v["ari_mean"].as_f64().unwrap();
+        // Far above chance (ARI ≈ 0), short of perfect: textures are noisy on purpose.
+        assert!(ari > 0.2 && ari < 1.0, "{}: ARI {ari}", v["label"]);
+        assert!(v["ari_min"].as_f64().unwrap() >= -1.0);
+        for s in v["scenes"].as_array().unwrap() {
+            assert!(s["classes"].as_u64().unwrap() >= 1);
+            assert_eq!(
+                s["terrain_costs"].as_array().unwrap().len() as u64,
+                s["terrains"].as_u64().unwrap()
+            );
+        }
+        let rho = v["cost_spearman_g0"].as_f64().unwrap();
+        assert!((-1.0..=1.0).contains(&rho));
+    }
+    // The IMU alone ranks the terrains' roughness: eq. 12 grows with G_d(n0).
+    let own = ra["imu_only_spearman_g0"].as_f64().unwrap();
+    assert!(own > 0.5, "IMU-only cost vs G_d(n0): {own}");
+    let table = terrabench_ok(&["scenes", &path_str(&a)]);
+    assert!(
+        table.contains("J'a'b'") && table.contains("L*a*b*"),
+        "{table}"
+    );
+}
+
+#[test]
+fn scenes_command_rejects_a_folder_that_is_not_scenes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = terrabench_e2e::terrabench(&["scenes", &path_str(tmp.path())]);
+    assert_ne!(out.code, Some(0));
+    assert!(out.stderr.contains("scenes.json"), "{}", out.stderr);
+}
+
+/// One generated scene (seed 4) and its pipeline outputs in both colour spaces.
+fn sample_scene(dir: &Path) -> Scene {
+    generate(&dir.join("s"), 4, 1, false).unwrap();
+    read_scenes(&dir.join("s")).unwrap().remove(0)
+}
+
+/// The SLIC job for the Python reference: J'a'b' as its two chromatic channels (eq. 1's
+/// ΔE is their Euclidean distance), L*a*b* as three.
+fn slic_job(img: &ColourImage, p: &Params) -> Value {
+    let channels: Vec<f64> = match img.space {
+        ColourSpace::Cam16Ucs => img.px.iter().flat_map(|c| [c[1], c[2]]).collect(),
+        ColourSpace::Lab => img.px.iter().flat_map(|c| *c).collect(),
+    };
+    json!({"width": img.width, "height": img.height,
+           "channels": if img.space == ColourSpace::Lab { 3 } else { 2 },
+           "pixels": channels, "k": p.k, "p": p.p, "iterations": p.iterations})
+}
+
+#[test]
+fn pipeline_matches_colour_science_skimage_sklearn_and_scipy() {
+    if !python_has(&["numpy", "scipy", "sklearn", "skimage", "colour"]) {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = sample_scene(tmp.path());
+    let n = scene.entry.size;
+    let params = Params::paper002();
+    let steps = [0.0, 0.03, 0.2, 0.45, 0.7, 0.95, 1.0];
+    let mut rgb = Vec::new();
+    for &r in &steps {
+        for &g in &steps {
+            for &b in &steps {
+                rgb.push([r, g, b]);
+            }
+        }
+    }
+    let imgs: Vec<ColourImage> = ColourSpace::ALL
+        .iter()
+        .map(|&s| ColourImage::from_rgb8(&scene.rgb, n, n, s).unwrap())
+        .collect();
+    let ours: Vec<Vec<u32>> = imgs
+        .iter()
+        .map(|img| {
+            slic(img, params.k, params.p, params.iterations)
+                .unwrap()
+                .labels
+        })
+        .collect();
+    let mask: Vec<u32> = scene.mask.iter().map(|&v| v as u32).collect();
+    let classes: Vec<Vec<u32>> = imgs
+        .iter()
+        .map(|img| segment(img, &params).unwrap().classes)
+        .collect();
+    let ari_pairs = vec![
+        (mask.clone(), classes[0].clone()),
+        (mask.clone(), classes[1].clone()),
+        (vec![0, 0, 1, 1, 2, 2], vec![1, 1, 0, 0, 0, 3]),
+        (vec![7, 7, 7], vec![7, 7, 7]),
+    ];
+    let rho_pairs = vec![
+        (
+            vec![1.5, 1.5, 3.0, 2.0, 9.0, 0.1],
+            vec![2.0, 3.0, 1.0, 4.0, 6.0, 5.0],
+        ),
+        (vec![1.0, 2.0, 3.0], vec![4.0, 4.0, 4.0]),
+        (vec![0.3, 0.2, 0.2, 0.9, 0.1], vec![1.0, 2.0, 2.0, 8.0, 0.0]),
+    ];
+    let r = run_python_json(
+        "ref_scenes.py",
+        &json!({
+            "rgb": rgb,
+            "slic": imgs.iter().map(|img| slic_job(img, &params)).collect::<Vec<_>>(),
+            "ari": ari_pairs,
+            "spearman": rho_pairs,
+        }),
+    );
+    for (c, want) in rgb.iter().zip(r["lab"].as_array().unwrap()) {
+        let got = lab_from_srgb(*c);
+        for k in 0..3 {
+            let w = want[k].as_f64().unwrap();
+            assert!(
+                (got[k] - w).abs() <= 1e-9 * w.abs().max(1.0),
+                "L*a*b* {c:?}[{k}]: rust {} vs colour {w}",
+                got[k]
+            );
+        }
+    }
+    for ((img, ours), theirs) in imgs.iter().zip(&ours).zip(r["slic"].as_array().unwrap()) {
+        let theirs: Vec<u32> = theirs
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap() as u32)
+            .collect();
+        let agree = adjusted_rand_index(ours, &theirs).unwrap();
+        // Same distance and grid; the implementations differ in connectivity
+        // enforcement (skimage: pieces below half the average size; Achanta: a quarter)
+        // and in tie-breaking, so labels near borders differ. Two 4 × 4-pixel tilings of
+        // a 240 × 240 image that are merely shifted score low (sklearn: 0.20 shifted by
+        // 2 px both ways, 0.47 one way), so 0.7 asks for the same superpixels nearly
+        // everywhere.
+        assert!(agree > 0.7, "{:?}: ARI(ours, skimage) = {agree}", img.space);
+        let spread = |l: &[u32]| l.iter().copied().max().unwrap() as f64 + 1.0;
+        let ratio = spread(ours) / spread(&theirs);
+        assert!(
+            (0.85..1.15).contains(&ratio),
+            "{:?}: superpixel counts differ: {ratio}",
+            img.space
+        );
+    }
+    for ((a, b), want) in ari_pairs.iter().zip(r["ari"].as_array().unwrap()) {
+        let got = adjusted_rand_index(a, b).unwrap();
+        assert_eq!(got, want.as_f64().unwrap(), "ARI vs scikit-learn");
+    }
+    for ((x, y), want) in rho_pairs.iter().zip(r["spearman"].as_array().unwrap()) {
+        let got = spearman(x, y).unwrap();
+        match want.as_f64() {
+            Some(w) => assert!(
+                (got.unwrap() - w).abs() < 1e-12,
+                "rho rust {got:?} vs scipy {w}"
+            ),
+            None => assert_eq!(got, None, "scipy: undefined"),
+        }
+    }
+}
