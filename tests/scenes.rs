@@ -10,7 +10,7 @@ use terrabench_dataset::synth::scenes::{generate, read_scenes, Scene};
 use terrabench_e2e::{path_str, python_has, run_python_json, terrabench_ok};
 use terrabench_leaderboards::agreement::{adjusted_rand_index, spearman};
 use terrabench_models::features::colour::lab_from_srgb;
-use terrabench_models::segmentation::slic::slic;
+use terrabench_models::segmentation::slic::{slic, slic_variant, SlicVariant};
 use terrabench_models::segmentation::{segment, ColourImage, ColourSpace, Params};
 
 fn scenes_json(dir: &Path) -> Value {
@@ -106,6 +106,29 @@ fn slic_job(img: &ColourImage, p: &Params) -> Value {
            "pixels": channels, "k": p.k, "p": p.p, "iterations": p.iterations})
 }
 
+/// Pixels on a border of `truth` (right or lower neighbour differs) that are on a border
+/// of `labels` too, over all border pixels of `truth`: boundary recall, no tolerance
+/// (with one pixel of tolerance any 4-pixel tiling scores above 0.9).
+fn recall(labels: &[u32], truth: &[u32], w: usize) -> f64 {
+    let h = truth.len() / w;
+    let border = |l: &[u32], x: usize, y: usize| {
+        let i = y * w + x;
+        (x + 1 < w && l[i] != l[i + 1]) || (y + 1 < h && l[i] != l[i + w])
+    };
+    let (mut hit, mut total) = (0usize, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            if !border(truth, x, y) {
+                continue;
+            }
+            total += 1;
+            let near = border(labels, x, y);
+            hit += near as usize;
+        }
+    }
+    hit as f64 / total.max(1) as f64
+}
+
 #[test]
 fn pipeline_matches_colour_science_skimage_sklearn_and_scipy() {
     if !python_has(&["numpy", "scipy", "sklearn", "skimage", "colour"]) {
@@ -132,6 +155,15 @@ fn pipeline_matches_colour_science_skimage_sklearn_and_scipy() {
         .iter()
         .map(|img| {
             slic(img, params.k, params.p, params.iterations)
+                .unwrap()
+                .labels
+        })
+        .collect();
+    let as_skimage: Vec<Vec<u32>> = imgs
+        .iter()
+        .map(|img| {
+            let v = SlicVariant::SCIKIT_IMAGE;
+            slic_variant(img, params.k, params.p, params.iterations, v)
                 .unwrap()
                 .labels
         })
@@ -175,27 +207,41 @@ fn pipeline_matches_colour_science_skimage_sklearn_and_scipy() {
             );
         }
     }
-    for ((img, ours), theirs) in imgs.iter().zip(&ours).zip(r["slic"].as_array().unwrap()) {
+    let grid: Vec<u32> = (0..n * n)
+        .map(|i| ((i / n / 4) * n + (i % n) / 4) as u32)
+        .collect();
+    for (i, theirs) in r["slic"].as_array().unwrap().iter().enumerate() {
         let theirs: Vec<u32> = theirs
             .as_array()
             .unwrap()
             .iter()
             .map(|v| v.as_u64().unwrap() as u32)
             .collect();
-        let agree = adjusted_rand_index(ours, &theirs).unwrap();
-        // Same distance and grid; the implementations differ in connectivity
-        // enforcement (skimage: pieces below half the average size; Achanta: a quarter)
-        // and in tie-breaking, so labels near borders differ. Two 4 × 4-pixel tilings of
-        // a 240 × 240 image that are merely shifted score low (sklearn: 0.20 shifted by
-        // 2 px both ways, 0.47 one way), so 0.7 asks for the same superpixels nearly
-        // everywhere.
-        assert!(agree > 0.7, "{:?}: ARI(ours, skimage) = {agree}", img.space);
-        let spread = |l: &[u32]| l.iter().copied().max().unwrap() as f64 + 1.0;
-        let ratio = spread(ours) / spread(&theirs);
+        let space = imgs[i].space;
+        // Run as scikit-image does (4S × 4S window, centre colours starting at 0) ours is
+        // the same algorithm: measured ARI 0.9998 (J'a'b') and 0.985 (L*a*b*); what is
+        // left differs in connectivity enforcement (skimage merges pieces below half the
+        // average size, Achanta a quarter) and ties, hence 0.97.
+        let same = adjusted_rand_index(&as_skimage[i], &theirs).unwrap();
         assert!(
-            (0.85..1.15).contains(&ratio),
-            "{:?}: superpixel counts differ: {ratio}",
-            img.space
+            same > 0.97,
+            "{space:?}: ARI(ours as skimage, skimage) = {same}"
+        );
+        // Achanta's initialisation (centres at their pixel's colour) converges to other
+        // superpixels (ARI ≈ 0.6 against skimage's) of the same quality: both recall the
+        // mask's borders alike, far above a plain 4-pixel grid (measured, seed 4: ours
+        // 0.893 / skimage 0.805 / grid 0.420 in J'a'b', 0.976 / 0.968 / 0.420 in L*a*b*).
+        let (ours_r, theirs_r) = (recall(&ours[i], &mask, n), recall(&theirs, &mask, n));
+        eprintln!("{space:?}: ARI(ours as skimage, skimage) {same}, boundary recall ours {ours_r}, skimage {theirs_r}, 4-px grid {}", recall(&grid, &mask, n));
+        assert!(
+            ours_r >= theirs_r - 0.02 && ours_r > recall(&grid, &mask, n) + 0.3,
+            "{space:?}: boundary recall {ours_r} vs skimage {theirs_r}"
+        );
+        let count = |l: &[u32]| l.iter().copied().max().unwrap() as f64 + 1.0;
+        let ratio = count(&ours[i]) / count(&theirs);
+        assert!(
+            (0.9..1.1).contains(&ratio),
+            "{space:?}: superpixel counts differ: {ratio}"
         );
     }
     for ((a, b), want) in ari_pairs.iter().zip(r["ari"].as_array().unwrap()) {

@@ -69,13 +69,50 @@ struct Centre {
     c: [f64; 3],
 }
 
+/// Where two SLIC implementations differ while computing the same distance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlicVariant {
+    /// Search window ±`reach`·S around each centre.
+    pub reach: f64,
+    /// Start each centre at its pixel's colour (Achanta et al.) or at colour 0
+    /// (scikit-image).
+    pub colour_from_pixel: bool,
+}
+
+impl SlicVariant {
+    /// Achanta et al.'s (and paper 002's): a 2S × 2S window, centres start at their
+    /// pixel's colour.
+    pub const ACHANTA: SlicVariant = SlicVariant {
+        reach: 1.0,
+        colour_from_pixel: true,
+    };
+    /// scikit-image 0.26's `slic`: a 4S × 4S window, centre colours start at 0 (so the
+    /// first assignment weighs colour magnitude). For the golden test only.
+    pub const SCIKIT_IMAGE: SlicVariant = SlicVariant {
+        reach: 2.0,
+        colour_from_pixel: false,
+    };
+}
+
 /// SLIC superpixels of `img` with `k` pixels per superpixel on average, priority `p`
-/// (eq. 5) and `iterations` assignment/update rounds (module docs).
+/// (eq. 5) and `iterations` assignment/update rounds (module docs), as Achanta et al.
 pub fn slic(img: &ColourImage, k: f64, p: f64, iterations: usize) -> Result<Superpixels> {
+    slic_variant(img, k, p, iterations, SlicVariant::ACHANTA)
+}
+
+/// [`slic`] as `variant` does it.
+pub fn slic_variant(
+    img: &ColourImage,
+    k: f64,
+    p: f64,
+    iterations: usize,
+    variant: SlicVariant,
+) -> Result<Superpixels> {
+    let reach = variant.reach;
     let (w, h) = (img.width, img.height);
-    if w * h == 0 || img.px.len() != w * h || !(k >= 1.0 && k.is_finite()) {
+    if w * h == 0 || img.px.len() != w * h || !(k >= 1.0 && k.is_finite()) || !(reach > 0.0) {
         return Err(ModelError::InvalidParameter(format!(
-            "SLIC needs a non-empty image and k ≥ 1 (got {w}×{h}, {} pixels, k = {k})",
+            "SLIC needs a non-empty image, k ≥ 1 and reach > 0 (got {w}×{h}, {} pixels, k = {k}, reach = {reach})",
             img.px.len()
         )));
     }
@@ -98,13 +135,18 @@ pub fn slic(img: &ColourImage, k: f64, p: f64, iterations: usize) -> Result<Supe
                 (i % nx) as f64 * sx + sx / 2.0,
                 (i / nx) as f64 * sy + sy / 2.0,
             );
-            let c = img.px[(y as usize).min(h - 1) * w + (x as usize).min(w - 1)];
+            let c = if variant.colour_from_pixel {
+                img.px[(y as usize).min(h - 1) * w + (x as usize).min(w - 1)]
+            } else {
+                [0.0; 3]
+            };
             Centre { x, y, c }
         })
         .collect();
-    // S of eq. 5 for the K centres actually placed; the search window is ±S.
+    // S of eq. 5 for the K centres actually placed; the search window is ±reach·S.
     let s = ((w * h) as f64 / centres.len() as f64).sqrt();
     let weight = (p / s).powi(2);
+    let win = reach * s;
     let mut labels: Vec<u32> = (0..w * h)
         .map(|i| {
             let (gx, gy) = (
@@ -116,28 +158,42 @@ pub fn slic(img: &ColourImage, k: f64, p: f64, iterations: usize) -> Result<Supe
         .collect();
     let mut dist = vec![f64::INFINITY; w * h];
     for _ in 0..iterations {
-        dist.iter_mut().for_each(|d| *d = f64::INFINITY);
-        for (ci, ctr) in centres.iter().enumerate() {
-            let x0 = (ctr.x - s).floor().max(0.0) as usize;
-            let x1 = ((ctr.x + s).ceil() as usize).min(w);
-            let y0 = (ctr.y - s).floor().max(0.0) as usize;
-            let y1 = ((ctr.y + s).ceil() as usize).min(h);
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    let i = y * w + x;
-                    let ds2 = (x as f64 - ctr.x).powi(2) + (y as f64 - ctr.y).powi(2);
-                    let d = img.space.delta_e2(img.px[i], ctr.c) + ds2 * weight;
-                    if d < dist[i] {
-                        dist[i] = d;
-                        labels[i] = ci as u32;
-                    }
-                }
-            }
-        }
+        assign(img, &centres, weight, win, &mut labels, &mut dist);
         update_centres(img, &labels, &mut centres);
     }
     let (labels, n) = enforce_connectivity(&labels, w, h, (w * h) / centres.len() / 4);
     Ok(Superpixels { labels, n })
+}
+
+/// Assigns every pixel within ±`win` of a centre to the nearest one by eq. 5's
+/// `D² = ΔE² + d_s² · weight` (`weight` = (p/S)²).
+fn assign(
+    img: &ColourImage,
+    centres: &[Centre],
+    weight: f64,
+    win: f64,
+    labels: &mut [u32],
+    dist: &mut [f64],
+) {
+    let (w, h) = (img.width, img.height);
+    dist.iter_mut().for_each(|d| *d = f64::INFINITY);
+    for (ci, ctr) in centres.iter().enumerate() {
+        let x0 = (ctr.x - win).floor().max(0.0) as usize;
+        let x1 = ((ctr.x + win).ceil() as usize).min(w);
+        let y0 = (ctr.y - win).floor().max(0.0) as usize;
+        let y1 = ((ctr.y + win).ceil() as usize).min(h);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let i = y * w + x;
+                let ds2 = (x as f64 - ctr.x).powi(2) + (y as f64 - ctr.y).powi(2);
+                let d = img.space.delta_e2(img.px[i], ctr.c) + ds2 * weight;
+                if d < dist[i] {
+                    dist[i] = d;
+                    labels[i] = ci as u32;
+                }
+            }
+        }
+    }
 }
 
 /// Moves every centre to the mean colour and position of its pixels (a centre that lost
