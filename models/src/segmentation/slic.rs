@@ -53,11 +53,7 @@ impl RegionStats {
 pub fn region_means(img: &ColourImage, labels: &[u32], n: usize) -> Vec<RegionStats> {
     let mut stats = vec![RegionStats::default(); n];
     for (c, &l) in img.px.iter().zip(labels) {
-        let s = &mut stats[l as usize];
-        for k in 0..3 {
-            s.sum[k] += c[k];
-        }
-        s.count += 1;
+        stats[l as usize].merge(&RegionStats { sum: *c, count: 1 });
     }
     stats
 }
@@ -110,7 +106,12 @@ pub fn slic_variant(
 ) -> Result<Superpixels> {
     let reach = variant.reach;
     let (w, h) = (img.width, img.height);
-    if w * h == 0 || img.px.len() != w * h || !(k >= 1.0 && k.is_finite()) || !(reach > 0.0) {
+    if w * h == 0
+        || img.px.len() != w * h
+        || !(k >= 1.0 && k.is_finite())
+        || reach.is_nan()
+        || reach <= 0.0
+    {
         return Err(ModelError::InvalidParameter(format!(
             "SLIC needs a non-empty image, k ≥ 1 and reach > 0 (got {w}×{h}, {} pixels, k = {k}, reach = {reach})",
             img.px.len()
