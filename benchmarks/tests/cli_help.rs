@@ -102,9 +102,18 @@ fn bench_help_and_the_readme_list_exactly_the_presets() {
             "bench --help lacks {entry:?}:\n{text}"
         );
     }
-    assert!(
-        !text.contains("svm-paper000"),
-        "a preset that does not exist is listed"
+    // The `--model` list holds exactly the presets, in order.
+    let section = &text[text.find("--model <PRESET>").expect("--model is documented")..];
+    let end = section[1..].find("\n      -").map_or(section.len(), |e| e + 1);
+    let listed: Vec<&str> = section[..end]
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("- "))
+        .filter_map(|l| l.split_once(':').map(|(n, _)| n.trim()))
+        .collect();
+    assert_eq!(
+        listed,
+        Preset::ALL.map(Preset::name),
+        "a preset that does not exist is listed, or one is missing"
     );
     let readme =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
