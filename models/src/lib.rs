@@ -8,6 +8,7 @@
 //!   save/load, size), shared with the neural models;
 //! - [`svm`], [`pnn`], [`mixture`]: SMO support vector machines (papers 000, 001), the
 //!   probabilistic neural network (paper 003), Gaussian mixtures and HMMs (paper 000);
+//! - [`minirocket`]: MiniRocket + ridge, the time-series classification baseline;
 //! - [`presets`]: the named configurations the benchmarks run ([`presets::Preset`]:
 //!   `svm-paper001`, `cnn`, ...), and [`registry`]: every saved model kind, for
 //!   [`load_model`].
@@ -28,6 +29,7 @@ pub mod classifier;
 pub mod error;
 pub mod features;
 pub mod matrix;
+pub mod minirocket;
 pub mod mixture;
 pub mod neural;
 pub mod pnn;

@@ -5,6 +5,7 @@
 
 use crate::classifier::{Classifier, Envelope};
 use crate::error::{ModelError, Result};
+use crate::minirocket::MiniRocket;
 use crate::mixture::{FmmClassifier, HmmClassifier, FMM_KIND, HMM_KIND};
 use crate::neural::fusion::FusionClassifier;
 use crate::neural::NeuralClassifier;
@@ -17,6 +18,7 @@ pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
     Ok(match saved.kind.as_str() {
         crate::svm::SAVED_KIND => Box::new(saved.model::<Svm>()?),
         crate::pnn::SAVED_KIND => Box::new(saved.model::<Pnn>()?),
+        crate::minirocket::SAVED_KIND => Box::new(saved.model::<MiniRocket>()?),
         FMM_KIND => Box::new(saved.model::<FmmClassifier>()?),
         HMM_KIND => Box::new(saved.model::<HmmClassifier>()?),
         crate::neural::SAVED_KIND => Box::new(NeuralClassifier::from_saved(saved.model()?)?),
@@ -25,8 +27,8 @@ pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
         }
         other => {
             return Err(ModelError::InvalidParameter(format!(
-                "unknown saved model kind {other:?} (svm, pnn, fmm, hmm, neural, fusion)"
-            )))
+            "unknown saved model kind {other:?} (svm, pnn, minirocket, fmm, hmm, neural, fusion)"
+        )))
         }
     })
 }

@@ -24,6 +24,17 @@ impl Standardizer {
     /// Fits on `x`; `scale = false` keeps the columns as they are (no centring either) but
     /// still drops constant ones. Errors when every column is constant or `x` is empty.
     pub fn fit(x: &FeatureMatrix, scale: bool) -> Result<Self> {
+        Self::fit_ddof(x, scale, 1)
+    }
+
+    /// Like [`Standardizer::fit`] with the *population* standard deviation (n, as
+    /// scikit-learn's `StandardScaler`), for pipelines checked against scikit-learn.
+    pub fn fit_population(x: &FeatureMatrix) -> Result<Self> {
+        Self::fit_ddof(x, true, 0)
+    }
+
+    /// The fit with standard deviations over `n − ddof`.
+    fn fit_ddof(x: &FeatureMatrix, scale: bool, ddof: usize) -> Result<Self> {
         let (n, d) = (x.rows(), x.cols());
         if n == 0 {
             return Err(ModelError::EmptyTrainingSet);
@@ -42,7 +53,7 @@ impl Standardizer {
                 *s += e * e;
             }
         }
-        let denom = (n.max(2) - 1) as f64;
+        let denom = (n.max(2) - ddof) as f64;
         let mut keep = Vec::new();
         let (mut km, mut ks) = (Vec::new(), Vec::new());
         for j in 0..d {

@@ -3,6 +3,7 @@
 //! channels feed which extractor", shared by every benchmark command. The neural presets'
 //! fixed-shape inputs live in [`neural`].
 
+mod imu_clock;
 mod neural;
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -14,6 +15,7 @@ use terrabench_models::features::rms::{log_ratios, LogRatioInput};
 use terrabench_models::presets::FeatureKind;
 use terrabench_models::FeatureMatrix;
 
+use imu_clock::ImuClockInput;
 use neural::{ImageInput, ImuDiffInput, ReflectanceInput, SequenceInput, SpectrogramInput};
 
 /// Most channels one window may have (a fixed stack buffer keeps extraction allocation-free).
@@ -40,6 +42,7 @@ pub struct Featurizer {
     blocks: Vec<Vec<usize>>,
     spectrogram: Option<SpectrogramInput>,
     sequence: Option<SequenceInput>,
+    imu_clock: Option<ImuClockInput>,
     reflectance: Option<ReflectanceInput>,
     imu_diff: Option<ImuDiffInput>,
     image: Option<ImageInput>,
@@ -124,6 +127,7 @@ impl Featurizer {
             blocks: Vec::new(),
             spectrogram: None,
             sequence: None,
+            imu_clock: None,
             reflectance: None,
             imu_diff: None,
             image: None,
@@ -184,6 +188,11 @@ impl Featurizer {
                 let s = SequenceInput::new(ds, &sensors, window_ns)?;
                 self.blocks.push(s.shape.clone());
                 self.sequence = Some(s);
+            }
+            FeatureKind::ImuClockSequence => {
+                let s = ImuClockInput::new(ds, &sensors, window_ns)?;
+                self.blocks.push(s.shape.clone());
+                self.imu_clock = Some(s);
             }
             FeatureKind::Reflectance | FeatureKind::Multimodal => {
                 let r = ReflectanceInput::new(ds, &sensors)?;
@@ -288,6 +297,11 @@ impl Featurizer {
                 .extract_into(set, i, out)?,
             FeatureKind::WheelClockSequence => self
                 .sequence
+                .as_ref()
+                .expect("built in new")
+                .extract_into(set, i, out)?,
+            FeatureKind::ImuClockSequence => self
+                .imu_clock
                 .as_ref()
                 .expect("built in new")
                 .extract_into(set, i, out)?,

@@ -21,7 +21,7 @@ use super::{find, ChannelRef};
 const DARK_FRACTION: f32 = 0.05;
 
 /// Samples of `MW` seconds at `fs` Hz.
-fn fixed_len(window_ns: i64, fs: f64) -> usize {
+pub(super) fn fixed_len(window_ns: i64, fs: f64) -> usize {
     (window_ns as f64 / 1e9 * fs + 1e-9).floor() as usize
 }
 
@@ -38,7 +38,7 @@ fn fit_len(x: &[f32], n: usize, buf: &mut Vec<f32>) -> Result<()> {
 
 /// Position of the `kind` sensor among the window set's `sensors`; the error names what
 /// needed it and the dataset.
-fn sensor_index(
+pub(super) fn sensor_index(
     ds: &Dataset,
     sensors: &[SensorKind],
     kind: SensorKind,

@@ -6,6 +6,7 @@
 use super::{Overrides, Preset};
 use crate::classifier::Classifier;
 use crate::error::{ModelError, Result};
+use crate::minirocket::{MiniRocket, MiniRocketConfig};
 use crate::mixture::{Clustering, FmmClassifier, HmmClassifier, MixtureConfig};
 use crate::neural::fusion::{
     FusionClassifier, FusionConfig, FusionMode, ModalityConfig, TestExperts,
@@ -150,6 +151,7 @@ pub(super) fn build(
     Ok(match preset {
         Preset::SvmPaper001 => Box::new(Svm::new(SvmConfig::paper001())),
         Preset::PnnPaper003 => Box::new(Pnn::new(PnnConfig::paper003())),
+        Preset::MiniRocket => Box::new(minirocket(blocks, overrides)?),
         Preset::FmmPaper000 | Preset::HmmPaper000 => clustering(preset)
             .expect("a clustering preset")
             .into_classifier(),
@@ -161,6 +163,25 @@ pub(super) fn build(
             Box::new(NeuralClassifier::new(config)?)
         }
     })
+}
+
+/// MiniRocket with aeon's defaults for rows of the one `[T, C]` block (univariate rows
+/// when no shape is given); `overrides.seed` replaces its seed.
+fn minirocket(blocks: &[Vec<usize>], overrides: &Overrides) -> Result<MiniRocket> {
+    let input = match blocks {
+        [] => None,
+        [b] if b.len() == 2 => Some([b[0], b[1]]),
+        _ => {
+            return Err(ModelError::InvalidParameter(format!(
+                "minirocket reads one [T, C] block, got {blocks:?}"
+            )))
+        }
+    };
+    let mut config = MiniRocketConfig::default_for(Preset::MiniRocket.name(), input);
+    if let Some(seed) = overrides.seed {
+        config.seed = seed;
+    }
+    Ok(MiniRocket::new(config))
 }
 
 /// Paper 000's clustering models (ε = 1e-3, τ = 0.7) for the FMM and HMM presets, `None`

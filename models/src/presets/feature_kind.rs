@@ -27,6 +27,10 @@ pub enum FeatureKind {
     /// IMU and wheel channels on the wheel clock, `[T, Nc]` (paper 001's LSTM input; the
     /// IMU is block-averaged over each wheel sample period).
     WheelClockSequence,
+    /// The raw IMU channels at the IMU clock, `[T, Nc]`, followed by the wheel channels
+    /// (when the windows carry them) linearly interpolated onto the IMU sample times
+    /// (MiniRocket's input).
+    ImuClockSequence,
     /// Calibrated reflectance, averaged over the window's readings, `[bands]` (paper 004).
     Reflectance,
     /// [`crate::features::imu_diff`]: paper 004's 10 consecutive IMU samples with
@@ -44,7 +48,7 @@ pub const IMAGE_TILE: [usize; 3] = [32, 32, 3];
 
 /// Every extractor that can be computed from windows, with its name. The colour histogram
 /// is not among them yet: no pipeline cuts image patches for it.
-const NAMES: [(&str, FeatureKind); 10] = [
+const NAMES: [(&str, FeatureKind); 11] = [
     ("moments", FeatureKind::Moments),
     ("fft-band", FeatureKind::FftBand),
     ("rms-log-ratios", FeatureKind::RmsLogRatios),
@@ -54,6 +58,7 @@ const NAMES: [(&str, FeatureKind); 10] = [
         FeatureKind::Spectrogram { hamming: true },
     ),
     ("wheel-clock-sequence", FeatureKind::WheelClockSequence),
+    ("imu-clock-sequence", FeatureKind::ImuClockSequence),
     ("reflectance", FeatureKind::Reflectance),
     ("imu-diff", FeatureKind::ImuDiff),
     ("image-tile", FeatureKind::ImageTile),

@@ -32,6 +32,8 @@ pub enum Preset {
     FmmPaper000,
     /// Paper 000's Gaussian HMM on RMS log-ratios (clustering, no labels).
     HmmPaper000,
+    /// MiniRocket + ridge (Dempster et al. 2021) on the raw channels at the IMU clock.
+    MiniRocket,
     /// Paper 001's spectrogram CNN.
     CnnPaper001,
     /// The improved spectrogram CNN (Hamming frames, 16 filters, dropout).
@@ -56,7 +58,8 @@ pub enum Preset {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Training {
     /// Fitted on training + validation; selects nothing on validation (PNN picks σ by
-    /// leave-one-partition-out inside the training rows).
+    /// leave-one-partition-out inside the training rows, MiniRocket's ridge its α by
+    /// leave-one-out).
     Supervised,
     /// Fitted on training only, epoch by epoch, with early stopping and learning-rate
     /// decay on the validation partitions.
@@ -79,7 +82,7 @@ impl Training {
 
 /// Name, training, features and description of every preset, in the order `--help` and
 /// the README list them.
-const TABLE: [(Preset, &str, Training, &str); 13] = [
+const TABLE: [(Preset, &str, Training, &str); 14] = [
     (
         Preset::SvmPaper001,
         "svm-paper001",
@@ -103,6 +106,12 @@ const TABLE: [(Preset, &str, Training, &str); 13] = [
         "hmm-paper000",
         Training::Unsupervised,
         "paper 000: Gaussian HMM clustering of RMS log-ratios (no labels)",
+    ),
+    (
+        Preset::MiniRocket,
+        "minirocket",
+        Training::Supervised,
+        "MiniRocket (Dempster et al. 2021; 9,996 PPV features, aeon's defaults) + standardized ridge, alpha by leave-one-out",
     ),
     (
         Preset::CnnPaper001,
@@ -162,8 +171,8 @@ const TABLE: [(Preset, &str, Training, &str); 13] = [
 
 impl Preset {
     /// Every preset, in listing order.
-    pub const ALL: [Preset; 13] = {
-        let mut all = [Preset::SvmPaper001; 13];
+    pub const ALL: [Preset; 14] = {
+        let mut all = [Preset::SvmPaper001; 14];
         let mut i = 0;
         while i < TABLE.len() {
             all[i] = TABLE[i].0;
@@ -216,6 +225,7 @@ impl Preset {
             Preset::SvmPaper001 => FeatureKind::Moments,
             Preset::PnnPaper003 => FeatureKind::FftBand,
             Preset::FmmPaper000 | Preset::HmmPaper000 => FeatureKind::RmsLogRatios,
+            Preset::MiniRocket => FeatureKind::ImuClockSequence,
             Preset::CnnPaper001 => FeatureKind::Spectrogram { hamming: false },
             Preset::Cnn => FeatureKind::Spectrogram { hamming: true },
             Preset::LstmPaper001 | Preset::ClstmPaper001 => FeatureKind::WheelClockSequence,
