@@ -240,7 +240,8 @@ impl Preset {
     /// block, as [`Preset::features`] produces them: one block for every preset but the
     /// fusion ones, which read reflectance, IMU differences and image tile), with
     /// `overrides` applied to the neural presets' training options. Classical presets
-    /// ignore the shapes and the overrides.
+    /// ignore the shapes and the overrides, but for `minirocket`, which reads its `[T, C]`
+    /// block shape and takes `overrides.seed`.
     pub fn build(
         self,
         blocks: &[Vec<usize>],
