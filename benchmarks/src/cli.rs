@@ -285,7 +285,7 @@ pub struct BenchArgs {
     /// Neural presets: replace the preset's maximum number of epochs.
     #[arg(long)]
     pub max_epochs: Option<usize>,
-    /// Neural presets: replace the preset's training seed.
+    /// Neural presets and minirocket: replace the preset's seed (training; MiniRocket's draws).
     #[arg(long)]
     pub seed: Option<u64>,
     /// Neural presets: replace the preset's initial learning rate.
