@@ -11,6 +11,7 @@
 //!   and [`self_supervised`]: paper 000's visual SVM trained on the clusters' labels;
 //! - [`segmentation`]: paper 002's colour clustering of terrain images (SLIC, DBSCAN over
 //!   superpixels, unique renumbering) and per-class traversal costs;
+//! - [`minirocket`]: MiniRocket + ridge, the time-series classification baseline;
 //! - [`presets`]: the named configurations the benchmarks run ([`presets::Preset`]:
 //!   `svm-paper001`, `cnn`, ...), and [`registry`]: every saved model kind, for
 //!   [`load_model`].
@@ -31,6 +32,7 @@ pub mod classifier;
 pub mod error;
 pub mod features;
 pub mod matrix;
+pub mod minirocket;
 pub mod mixture;
 pub mod neural;
 pub mod pnn;

@@ -31,6 +31,10 @@ pub enum FeatureKind {
     /// IMU and wheel channels on the wheel clock, `[T, Nc]` (paper 001's LSTM input; the
     /// IMU is block-averaged over each wheel sample period).
     WheelClockSequence,
+    /// The raw IMU channels at the IMU clock, `[T, Nc]`, followed by the wheel channels
+    /// (when the windows carry them) linearly interpolated onto the IMU sample times
+    /// (MiniRocket's input).
+    ImuClockSequence,
     /// Calibrated reflectance, averaged over the window's readings, `[bands]` (paper 004).
     Reflectance,
     /// [`crate::features::imu_diff`]: paper 004's 10 consecutive IMU samples with
@@ -51,7 +55,7 @@ pub const IMAGE_TILE: [usize; 3] = [32, 32, 3];
 pub const COLOUR_PATCH: usize = 32;
 
 /// Every extractor that can be computed from windows, with its name.
-const NAMES: [(&str, FeatureKind); 12] = [
+const NAMES: [(&str, FeatureKind); 13] = [
     ("moments", FeatureKind::Moments),
     ("fft-band", FeatureKind::FftBand),
     ("rms-log-ratios", FeatureKind::RmsLogRatios),
@@ -63,6 +67,7 @@ const NAMES: [(&str, FeatureKind); 12] = [
         FeatureKind::Spectrogram { hamming: true },
     ),
     ("wheel-clock-sequence", FeatureKind::WheelClockSequence),
+    ("imu-clock-sequence", FeatureKind::ImuClockSequence),
     ("reflectance", FeatureKind::Reflectance),
     ("imu-diff", FeatureKind::ImuDiff),
     ("image-tile", FeatureKind::ImageTile),

@@ -38,6 +38,8 @@ pub enum Preset {
     /// The same colour-histogram SVM trained on the true labels (the visual track's upper
     /// bound).
     SvmPaper000Labels,
+    /// MiniRocket + ridge (Dempster et al. 2021) on the raw channels at the IMU clock.
+    MiniRocket,
     /// Paper 001's spectrogram CNN.
     CnnPaper001,
     /// The improved spectrogram CNN (Hamming frames, 16 filters, dropout).
@@ -62,7 +64,8 @@ pub enum Preset {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Training {
     /// Fitted on training + validation; selects nothing on validation (PNN picks σ by
-    /// leave-one-partition-out inside the training rows).
+    /// leave-one-partition-out inside the training rows, MiniRocket's ridge its α by
+    /// leave-one-out).
     Supervised,
     /// Fitted on training only, epoch by epoch, with early stopping and learning-rate
     /// decay on the validation partitions.
@@ -90,7 +93,7 @@ impl Training {
 
 /// Name, training, features and description of every preset, in the order `--help` and
 /// the README list them.
-const TABLE: [(Preset, &str, Training, &str); 15] = [
+const TABLE: [(Preset, &str, Training, &str); 16] = [
     (
         Preset::SvmPaper001,
         "svm-paper001",
@@ -126,6 +129,12 @@ const TABLE: [(Preset, &str, Training, &str); 15] = [
         "svm-paper000-labels",
         Training::Supervised,
         "paper 000's colour-histogram SVM trained on the true labels (the visual track's upper bound)",
+    ),
+    (
+        Preset::MiniRocket,
+        "minirocket",
+        Training::Supervised,
+        "MiniRocket (Dempster et al. 2021; 9,996 PPV features, aeon's defaults) + standardized ridge, alpha by leave-one-out",
     ),
     (
         Preset::CnnPaper001,
@@ -185,8 +194,8 @@ const TABLE: [(Preset, &str, Training, &str); 15] = [
 
 impl Preset {
     /// Every preset, in listing order.
-    pub const ALL: [Preset; 15] = {
-        let mut all = [Preset::SvmPaper001; 15];
+    pub const ALL: [Preset; 16] = {
+        let mut all = [Preset::SvmPaper001; 16];
         let mut i = 0;
         while i < TABLE.len() {
             all[i] = TABLE[i].0;
@@ -241,6 +250,7 @@ impl Preset {
             Preset::FmmPaper000 | Preset::HmmPaper000 => FeatureKind::RmsLogRatios,
             Preset::SvmPaper000 => FeatureKind::RmsAndColour,
             Preset::SvmPaper000Labels => FeatureKind::ColourHistogram,
+            Preset::MiniRocket => FeatureKind::ImuClockSequence,
             Preset::CnnPaper001 => FeatureKind::Spectrogram { hamming: false },
             Preset::Cnn => FeatureKind::Spectrogram { hamming: true },
             Preset::LstmPaper001 | Preset::ClstmPaper001 => FeatureKind::WheelClockSequence,
@@ -255,7 +265,8 @@ impl Preset {
     /// block, as [`Preset::features`] produces them: one block for every preset but the
     /// fusion ones, which read reflectance, IMU differences and image tile), with
     /// `overrides` applied to the neural presets' training options. Classical presets
-    /// ignore the shapes and the overrides.
+    /// ignore the shapes and the overrides, but for `minirocket`, which reads its `[T, C]`
+    /// block shape and takes `overrides.seed`.
     pub fn build(
         self,
         blocks: &[Vec<usize>],
