@@ -103,8 +103,12 @@ fn bench_help_and_the_readme_list_exactly_the_presets() {
         );
     }
     // The `--model` list holds exactly the presets, in order.
-    let section = &text[text.find("--model <PRESET>").expect("--model is documented")..];
-    let end = section[1..].find("\n      -").map_or(section.len(), |e| e + 1);
+    let section = &text[text
+        .find("--model <PRESET>")
+        .expect("--model is documented")..];
+    let end = section[1..]
+        .find("\n      -")
+        .map_or(section.len(), |e| e + 1);
     let listed: Vec<&str> = section[..end]
         .lines()
         .filter_map(|l| l.trim().strip_prefix("- "))
