@@ -91,9 +91,8 @@ pub fn seed_groups(entries: &[BoardEntry]) -> Vec<SeedGroup> {
         g.seeds
             .sort_by(|a, b| a.seed.cmp(&b.seed).then(a.entry.cmp(&b.entry)));
         let acc: Vec<f64> = g.seeds.iter().map(|s| s.accuracy).collect();
-        let (mean, sd) = mean_sd(&acc);
-        g.accuracy_mean = mean;
-        g.accuracy_sd = if acc.len() > 1 { sd } else { 0.0 };
+        // One seed: sd 0 (`mean_sd` divides by max(n − 1, 1)).
+        (g.accuracy_mean, g.accuracy_sd) = mean_sd(&acc);
         g.macro_f1_mean = mean_sd(&g.seeds.iter().map(|s| s.macro_f1).collect::<Vec<_>>()).0;
     }
     groups.sort_by(|a, b| {

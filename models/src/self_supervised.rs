@@ -91,8 +91,8 @@ impl SelfSupervisedSvm {
         }
     }
 
-    /// The proprioceptive and the visual block of `x`.
-    fn blocks(&self, x: &FeatureMatrix) -> Result<(FeatureMatrix, FeatureMatrix)> {
+    /// Width of the proprioceptive block, after checking that `x` has a visual block too.
+    fn split_at(&self, x: &FeatureMatrix) -> Result<usize> {
         let p = self.config.proprio_width;
         if p == 0 || x.cols() <= p {
             return Err(ModelError::InvalidParameter(format!(
@@ -101,7 +101,17 @@ impl SelfSupervisedSvm {
                 x.cols()
             )));
         }
-        Ok((x.select_columns(0, p), x.select_columns(p, x.cols())))
+        Ok(p)
+    }
+
+    /// The proprioceptive block of `x` (its first columns).
+    fn proprio(&self, x: &FeatureMatrix) -> Result<FeatureMatrix> {
+        Ok(x.select_columns(0, self.split_at(x)?))
+    }
+
+    /// The visual block of `x` (the columns after the proprioceptive ones).
+    fn visual_block(&self, x: &FeatureMatrix) -> Result<FeatureMatrix> {
+        Ok(x.select_columns(self.split_at(x)?, x.cols()))
     }
 
     fn fitted(&self) -> Result<&Fitted> {
@@ -111,8 +121,7 @@ impl SelfSupervisedSvm {
     /// The SVM's probabilities and decisions over every class, from the visual block.
     fn visual(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
         let f = self.fitted()?;
-        let (_, visual) = self.blocks(x)?;
-        let (p, d) = f.svm.predict_with_proba(&visual)?;
+        let (p, d) = f.svm.predict_with_proba(&self.visual_block(x)?)?;
         let named = f.named();
         Ok((named.widen(&p, f.n_classes), named.to_global(&d)))
     }
@@ -147,7 +156,7 @@ impl Classifier for SelfSupervisedSvm {
         validation: Option<(&FeatureMatrix, &[u16])>,
     ) -> Result<FitReport> {
         let fit = Fit::start(train, labels, Some(groups), n_classes)?;
-        let (proprio, visual) = self.blocks(train)?;
+        let (proprio, visual) = (self.proprio(train)?, self.visual_block(train)?);
         // The true labels name the clusters (Hungarian matching) and nothing else.
         let mut clusters = FmmClassifier::new(self.config.clustering.clone());
         let cluster_fit = clusters.fit(&proprio, labels, n_classes, None)?;
@@ -194,9 +203,9 @@ impl Classifier for SelfSupervisedSvm {
             100.0 * agreement
         )];
         notes.extend(svm_fit.notes);
-        let train_accuracy = accuracy(&self.predict(train)?, labels);
+        // No training-accuracy pass: predicting the training set costs an SVM fit's worth.
         let iterations = cluster_fit.iterations + svm_fit.iterations;
-        fit.report(self, train_accuracy, validation, iterations, notes)
+        fit.report(self, None, validation, iterations, notes)
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
@@ -214,8 +223,7 @@ impl Classifier for SelfSupervisedSvm {
     /// The proprioceptive clusters alone on the same rows ([`CLUSTERS_VARIANT`]): what the
     /// labels the SVM learned from would say.
     fn variants(&self, x: &FeatureMatrix) -> Result<Vec<(String, Matrix)>> {
-        let (proprio, _) = self.blocks(x)?;
-        let p = self.fitted()?.clusters.predict_proba(&proprio)?;
+        let p = self.fitted()?.clusters.predict_proba(&self.proprio(x)?)?;
         Ok(vec![(CLUSTERS_VARIANT.to_string(), p)])
     }
 
