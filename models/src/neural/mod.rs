@@ -4,6 +4,7 @@
 //! - [`train`]: the training loop (AdamW, clipping, plateau LR drop, early stopping on the
 //!   split file's validation partitions, class weights, seeded);
 //! - [`backend`]: the burn device (flex on CPU by default, GPU backends by feature);
+//! - [`ensemble`]: seed ensembles of one network (mean log-probabilities);
 //! - [`fusion`]: learned fusion on out-of-fold logits and product-of-experts fusion
 //!   (paper 004, eq. 6), with modality ablation.
 //!
@@ -13,6 +14,7 @@
 //! the JSON checkpoint of [`Classifier::save`]).
 
 pub mod backend;
+pub mod ensemble;
 mod fast;
 pub mod fusion;
 pub mod nets;
@@ -389,7 +391,7 @@ mod tests {
     /// Row shapes per preset for the blob tests (products: 12, or 12 + 12 + 192).
     fn blocks(name: &str) -> Vec<Vec<usize>> {
         match name {
-            "cnn-paper001" | "cnn" => vec![vec![2, 3, 2]],
+            "cnn-paper001" | "cnn" | "cnn-ensemble" => vec![vec![2, 3, 2]],
             "lstm-paper001" | "clstm-paper001" => vec![vec![3, 4]],
             "mlp-spectral" | "mlp-imu" => vec![vec![12]],
             "image-cnn" => vec![vec![8, 8, 3]],

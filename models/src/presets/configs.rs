@@ -9,6 +9,7 @@ use crate::error::{ModelError, Result};
 use crate::features::rms::RMS_LOG_RATIOS;
 use crate::minirocket::{MiniRocket, MiniRocketConfig};
 use crate::mixture::{Clustering, FmmClassifier, HmmClassifier, MixtureConfig};
+use crate::neural::ensemble::{EnsembleConfig, SeedEnsemble};
 use crate::neural::fusion::{
     FusionClassifier, FusionConfig, FusionMode, ModalityConfig, TestExperts,
 };
@@ -166,12 +167,44 @@ pub(super) fn build(
             .expect("a clustering preset")
             .into_classifier(),
         Preset::FusionLearned | Preset::FusionProduct => fusion(preset, blocks, overrides)?,
+        Preset::CnnEnsemble => {
+            need_blocks(preset, blocks, 1)?;
+            Box::new(SeedEnsemble::new(ensemble_config(
+                &blocks[0],
+                CNN_ENSEMBLE_SIZE,
+                overrides,
+            )?)?)
+        }
         _ => {
             need_blocks(preset, blocks, 1)?;
             let mut config = neural_config(preset, &blocks[0])?;
             overrides.apply(&mut config.train);
             Box::new(NeuralClassifier::new(config)?)
         }
+    })
+}
+
+/// Members of `cnn-ensemble`. The sizes admitted before any run were those whose
+/// estimated batch-1 latency (features 0.013 ms + 0.026 ms per `cnn` net, docs/results.md
+/// "Latency and size") stays under the 0.1 ms: 1 to 3. Among them the Vulpi
+/// partition task's validation partitions preferred 3 (fold-mean validation accuracy over
+/// seeds 21–25: 0.9652 / 0.9674 / 0.9676 for 1 / 2 / 3 members; 4 members, not admitted,
+/// 0.9689; `ensemble_sizes` example, docs/results.md "What was selected on what").
+pub const CNN_ENSEMBLE_SIZE: usize = 3;
+
+/// A seed ensemble of `size` [`Preset::Cnn`] nets for rows of shape `input`, named
+/// `cnn-ensemble`; `overrides` apply to every member (`seed` is member 0's).
+pub fn ensemble_config(
+    input: &[usize],
+    size: usize,
+    overrides: &Overrides,
+) -> Result<EnsembleConfig> {
+    let mut member = neural_config(Preset::Cnn, input)?;
+    overrides.apply(&mut member.train);
+    Ok(EnsembleConfig {
+        name: Preset::CnnEnsemble.name().into(),
+        member,
+        size,
     })
 }
 

@@ -14,6 +14,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+pub use configs::{ensemble_config, CNN_ENSEMBLE_SIZE};
 pub use feature_kind::{FeatureKind, COLOUR_PATCH, IMAGE_TILE};
 
 use crate::classifier::Classifier;
@@ -44,6 +45,9 @@ pub enum Preset {
     CnnPaper001,
     /// The improved spectrogram CNN (Hamming frames, 16 filters, dropout).
     Cnn,
+    /// A seed ensemble of [`Preset::Cnn`] (mean log-probabilities); its size was chosen
+    /// on the validation partitions.
+    CnnEnsemble,
     /// Paper 001's LSTM on the wheel-clock sequence.
     LstmPaper001,
     /// Paper 001's convolutional LSTM on the wheel-clock sequence.
@@ -93,7 +97,7 @@ impl Training {
 
 /// Name, training, features and description of every preset, in the order `--help` and
 /// the README list them.
-const TABLE: [(Preset, &str, Training, &str); 16] = [
+const TABLE: [(Preset, &str, Training, &str); 17] = [
     (
         Preset::SvmPaper001,
         "svm-paper001",
@@ -149,6 +153,12 @@ const TABLE: [(Preset, &str, Training, &str); 16] = [
         "spectrogram CNN, Hamming frames, 16 filters, dropout 0.25",
     ),
     (
+        Preset::CnnEnsemble,
+        "cnn-ensemble",
+        Training::EarlyStopping,
+        "seed ensemble of 3 `cnn` nets (mean log-probabilities; size chosen on validation)",
+    ),
+    (
         Preset::LstmPaper001,
         "lstm-paper001",
         Training::EarlyStopping,
@@ -194,8 +204,8 @@ const TABLE: [(Preset, &str, Training, &str); 16] = [
 
 impl Preset {
     /// Every preset, in listing order.
-    pub const ALL: [Preset; 16] = {
-        let mut all = [Preset::SvmPaper001; 16];
+    pub const ALL: [Preset; 17] = {
+        let mut all = [Preset::SvmPaper001; 17];
         let mut i = 0;
         while i < TABLE.len() {
             all[i] = TABLE[i].0;
@@ -252,7 +262,7 @@ impl Preset {
             Preset::SvmPaper000Labels => FeatureKind::ColourHistogram,
             Preset::MiniRocket => FeatureKind::ImuClockSequence,
             Preset::CnnPaper001 => FeatureKind::Spectrogram { hamming: false },
-            Preset::Cnn => FeatureKind::Spectrogram { hamming: true },
+            Preset::Cnn | Preset::CnnEnsemble => FeatureKind::Spectrogram { hamming: true },
             Preset::LstmPaper001 | Preset::ClstmPaper001 => FeatureKind::WheelClockSequence,
             Preset::MlpSpectral => FeatureKind::Reflectance,
             Preset::MlpImu => FeatureKind::ImuDiff,
