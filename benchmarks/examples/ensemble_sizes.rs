@@ -5,9 +5,11 @@
 //! validation partitions. The members of an ensemble of `k` are the first `k` of the
 //! larger one (`models/src/neural/ensemble.rs`), so one fit per fold measures every size.
 //! Only validation figures are printed: the test side of these runs is never read.
+//! `--mixup ALPHA` trains the members with mixup (`TrainConfig::mixup_alpha`), the
+//! candidate member design compared the same way.
 //!
 //! ```sh
-//! cargo run --release -p terrabench --example ensemble_sizes -- TASK.toml RUN_DIR MAX SEED...
+//! cargo run --release -p terrabench --example ensemble_sizes -- TASK.toml RUN_DIR MAX [--mixup ALPHA] SEED...
 //! ```
 
 use std::path::PathBuf;
@@ -19,8 +21,9 @@ use terrabench::task::{EntrySpec, ModelRef, ModelSpec, Task};
 use terrabench_models::neural::ensemble::{prefix_accuracies, SeedEnsemble};
 use terrabench_models::presets::{ensemble_config, Preset};
 
-/// An ensemble of `max` `cnn` nets with the entry's overrides (its seed is member 0's).
-fn source(spec: &EntrySpec, max: usize) -> Result<ModelSource<'_>> {
+/// An ensemble of `max` `cnn` nets with the entry's overrides (its seed is member 0's),
+/// trained with mixup of `alpha` when given.
+fn source(spec: &EntrySpec, max: usize, alpha: Option<f64>) -> Result<ModelSource<'_>> {
     let overrides = spec.overrides.clone();
     Ok(ModelSource {
         features: Preset::CnnEnsemble.features(),
@@ -30,17 +33,24 @@ fn source(spec: &EntrySpec, max: usize) -> Result<ModelSource<'_>> {
             let [input] = blocks else {
                 bail!("cnn-ensemble reads one feature block, got {blocks:?}");
             };
-            Ok(Box::new(SeedEnsemble::new(ensemble_config(
-                input, max, &overrides,
-            )?)?))
+            let mut config = ensemble_config(input, max, &overrides)?;
+            config.member.train.mixup_alpha = alpha;
+            Ok(Box::new(SeedEnsemble::new(config)?))
         }),
     })
 }
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [task_path, out, max, seeds @ ..] = &args[..] else {
-        bail!("usage: ensemble_sizes TASK.toml RUN_DIR MAX SEED...");
+    let usage = "usage: ensemble_sizes TASK.toml RUN_DIR MAX [--mixup ALPHA] SEED...";
+    let [task_path, out, max, rest @ ..] = &args[..] else {
+        bail!(usage);
+    };
+    let (alpha, seeds) = match rest {
+        [flag, a, seeds @ ..] if flag == "--mixup" => {
+            (Some(a.parse::<f64>().context("--mixup: a number")?), seeds)
+        }
+        seeds => (None, seeds),
     };
     let max: usize = max.parse().context("MAX: a number of members")?;
     let seeds: Vec<u64> = seeds
@@ -48,18 +58,21 @@ fn main() -> Result<()> {
         .map(|s| s.parse().with_context(|| format!("seed {s:?}")))
         .collect::<Result<_>>()?;
     if max == 0 || seeds.is_empty() {
-        bail!("usage: ensemble_sizes TASK.toml RUN_DIR MAX SEED... (MAX ≥ 1, one seed or more)");
+        bail!("{usage} (MAX ≥ 1, one seed or more)");
     }
     let mut task = Task::open(&PathBuf::from(task_path))?;
     task.file.models = vec![ModelSpec {
-        preset: ModelRef::Custom(format!("cnn-ensemble-{max}")),
+        preset: ModelRef::Custom(match alpha {
+            Some(a) => format!("cnn-ensemble-{max}-mixup-{a}"),
+            None => format!("cnn-ensemble-{max}"),
+        }),
         name: None,
         max_epochs: None,
         learning_rate: None,
         seeds: seeds.clone(),
     }];
     let source: &dyn for<'e> Fn(&'e EntrySpec) -> Result<ModelSource<'e>> =
-        &|spec| source(spec, max);
+        &|spec| source(spec, max, alpha);
     let opts = RunOptions {
         latency_windows: 10,
         // RUN_DIR is this example's own output: a previous run of it is replaced.

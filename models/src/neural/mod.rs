@@ -468,6 +468,34 @@ mod tests {
     }
 
     #[test]
+    fn mixup_learns_deterministically() {
+        let (x, y) = blobs(3, 12, 30, 4.0, 7);
+        let fit = || {
+            let config = NeuralConfig {
+                name: "mixup".into(),
+                arch: Architecture::Cnn {
+                    filters: 4,
+                    dropout: 0.0,
+                },
+                input: vec![2, 3, 2],
+                normalization: Normalization::PerChannel,
+                train: TrainConfig {
+                    max_epochs: 12,
+                    mixup_alpha: Some(0.2),
+                    ..TrainConfig::paper001()
+                },
+            };
+            let mut m = NeuralClassifier::new(config).unwrap();
+            m.fit(&x, &y, 3, Some((&x, &y))).unwrap();
+            m
+        };
+        let (a, b) = (fit(), fit());
+        let acc = crate::classifier::accuracy(&a.predict(&x).unwrap(), &y).unwrap();
+        assert!(acc > 0.8, "accuracy {acc}");
+        assert_eq!(a.predict_proba(&x).unwrap(), b.predict_proba(&x).unwrap());
+    }
+
+    #[test]
     fn fusion_variants_cover_every_subset() {
         let (m, x, _) = fitted("fusion-learned");
         let variants = m.variants(&x).unwrap();

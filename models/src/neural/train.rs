@@ -58,6 +58,12 @@ pub struct TrainConfig {
     pub class_weights: bool,
     /// Seed of weight initialisation, dropout and shuffling.
     pub seed: u64,
+    /// Mixup (Zhang et al. 2018): each mini-batch is mixed with a permutation of itself,
+    /// `x = λ·x_a + (1 − λ)·x_b`, and the loss is `λ·CE(y_a) + (1 − λ)·CE(y_b)`, with one
+    /// `λ ~ Beta(α, α)` per batch; `None` trains on the rows as they are. Absent from the
+    /// JSON form when off, so configurations without it keep their hashes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mixup_alpha: Option<f64>,
 }
 
 impl TrainConfig {
@@ -74,6 +80,7 @@ impl TrainConfig {
             plateau_factor: 0.1,
             class_weights: true,
             seed: 21,
+            mixup_alpha: None,
         }
     }
 }
@@ -249,6 +256,9 @@ struct Stepper<'a> {
     optim: ModuleOptimizer,
     ce: CrossEntropyLoss,
     device: Device,
+    /// Mixup's α and its own generator (separate from shuffling, so a fit without mixup
+    /// keeps its draws).
+    mixup: Option<(f64, SplitMix64)>,
 }
 
 impl<'a> Stepper<'a> {
@@ -274,6 +284,9 @@ impl<'a> Stepper<'a> {
             optim,
             ce,
             device,
+            mixup: cfg
+                .mixup_alpha
+                .map(|a| (a, SplitMix64::new(cfg.seed ^ 0x6d69_7875_7021))),
         }
     }
 
@@ -298,12 +311,38 @@ impl<'a> Stepper<'a> {
                 continue;
             }
             let x = tensor_of(train, batch, &self.device);
-            let targets: Vec<i64> = batch.iter().map(|&i| train.y[i] as i64).collect();
-            let t =
-                Tensor::<1, Int>::from_data(TensorData::new(targets, [batch.len()]), &self.device);
-            let out = net.forward(x);
-            let pred = out.clone().argmax(1).into_data();
-            let loss = self.ce.forward(out, t);
+            let targets = |rows: &[usize]| {
+                let t: Vec<i64> = rows.iter().map(|&i| train.y[i] as i64).collect();
+                Tensor::<1, Int>::from_data(TensorData::new(t, [rows.len()]), &self.device)
+            };
+            let (out, loss) = match &mut self.mixup {
+                None => {
+                    let out = net.forward(x);
+                    let loss = self.ce.forward(out.clone(), targets(batch));
+                    (out, loss)
+                }
+                Some((alpha, rng)) => {
+                    let lambda = beta_symmetric(*alpha, rng);
+                    let mut partner = batch.to_vec();
+                    for i in (1..partner.len()).rev() {
+                        partner.swap(i, rng.below(i + 1));
+                    }
+                    let xb = tensor_of(train, &partner, &self.device);
+                    let mixed = x.mul_scalar(lambda).add(xb.mul_scalar(1.0 - lambda));
+                    let out = net.forward(mixed);
+                    let loss = self
+                        .ce
+                        .forward(out.clone(), targets(batch))
+                        .mul_scalar(lambda)
+                        .add(
+                            self.ce
+                                .forward(out.clone(), targets(&partner))
+                                .mul_scalar(1.0 - lambda),
+                        );
+                    (out, loss)
+                }
+            };
+            let pred = out.argmax(1).into_data();
             let loss_value: f32 = loss.clone().into_scalar::<f32>();
             if !loss_value.is_finite() {
                 return Err(ModelError::Numerical(format!(
@@ -324,6 +363,19 @@ impl<'a> Stepper<'a> {
             net = self.optim.step(lr, net, grads);
         }
         Ok((net, seen))
+    }
+}
+
+/// A draw of `Beta(α, α)` by Jöhnk's method (exact for any α > 0; mixup's α is small,
+/// where it accepts quickly): `x = u^{1/α}`, `y = v^{1/α}`, accepted when `x + y ≤ 1`,
+/// giving `x / (x + y)`.
+fn beta_symmetric(alpha: f64, rng: &mut SplitMix64) -> f64 {
+    loop {
+        let x = rng.next_f64().powf(1.0 / alpha);
+        let y = rng.next_f64().powf(1.0 / alpha);
+        if x + y <= 1.0 && x + y > 0.0 {
+            return x / (x + y);
+        }
     }
 }
 
@@ -381,5 +433,36 @@ impl Schedule {
             self.since_drop = 0;
         }
         Verdict::Continue
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn beta_draws_are_symmetric_and_concentrate_at_the_ends_for_small_alpha() {
+        let mut rng = SplitMix64::new(3);
+        let draws: Vec<f64> = (0..20_000).map(|_| beta_symmetric(0.2, &mut rng)).collect();
+        assert!(draws.iter().all(|&x| (0.0..=1.0).contains(&x)));
+        let mean = draws.iter().sum::<f64>() / draws.len() as f64;
+        assert!((mean - 0.5).abs() < 0.01, "mean {mean}");
+        // Var of Beta(α, α) = 1 / (4 (2α + 1)) = 0.1786 at α = 0.2.
+        let var = draws.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / draws.len() as f64;
+        assert!((var - 1.0 / (4.0 * 1.4)).abs() < 0.005, "variance {var}");
+    }
+
+    #[test]
+    fn mixup_off_leaves_the_configuration_json_as_it_was() {
+        let plain = serde_json::to_value(TrainConfig::paper001()).unwrap();
+        assert!(plain.get("mixup_alpha").is_none());
+        let back: TrainConfig = serde_json::from_value(plain).unwrap();
+        assert_eq!(back, TrainConfig::paper001());
+        let mixed = TrainConfig {
+            mixup_alpha: Some(0.2),
+            ..TrainConfig::paper001()
+        };
+        let json = serde_json::to_value(&mixed).unwrap();
+        assert_eq!(json["mixup_alpha"], 0.2);
     }
 }
