@@ -1,10 +1,38 @@
 //! SHA-256 helpers: shard checksums and the content hashes of manifests and split files.
 
+use std::fs::File;
+use std::io::Read;
+use std::path::Path;
+
 use sha2::{Digest, Sha256};
 
 /// Lower-case hex SHA-256 of `bytes`, prefixed `sha256:` (the form stored in files).
 pub fn sha256_hex(bytes: &[u8]) -> String {
-    let digest = Sha256::digest(bytes);
+    prefixed_hex(&Sha256::digest(bytes))
+}
+
+/// Size in bytes and SHA-256 (as [`sha256_hex`] gives it) of the file at `path`, read in
+/// 1 MiB blocks so a shard of any size is hashed in bounded memory.
+pub fn sha256_file(path: &Path) -> std::io::Result<(u64, String)> {
+    let mut file = File::open(path)?;
+    let mut hasher = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    let mut len = 0u64;
+    loop {
+        let n = match file.read(&mut buf) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        hasher.update(&buf[..n]);
+        len += n as u64;
+    }
+    Ok((len, prefixed_hex(&hasher.finalize())))
+}
+
+/// `sha256:` followed by the lower-case hex of `digest`.
+fn prefixed_hex(digest: &[u8]) -> String {
     let mut out = String::with_capacity(7 + 64);
     out.push_str("sha256:");
     for b in digest {
@@ -29,6 +57,19 @@ mod tests {
         assert_eq!(
             super::sha256_hex(b"abc"),
             "sha256:ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+
+    #[test]
+    fn streamed_file_hash_is_the_in_memory_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f");
+        // Longer than one read block, and not a multiple of it.
+        let bytes: Vec<u8> = (0..(3 << 20) + 17).map(|i| (i % 251) as u8).collect();
+        std::fs::write(&path, &bytes).unwrap();
+        assert_eq!(
+            super::sha256_file(&path).unwrap(),
+            (bytes.len() as u64, super::sha256_hex(&bytes))
         );
     }
 }

@@ -1,7 +1,8 @@
 //! # terrabench-dataset
 //!
 //! The first stage of terrabench: robot recordings become a versioned dataset folder
-//! (format v1: `dataset.json` + one Parquet shard per sensor at its native rate), fixed
+//! (format v2: `dataset.json` + one Parquet shard per sensor at its native rate, each
+//! recording in row groups of its own, indexed in the manifest), fixed
 //! split files assign its segments to train / validation / test per fold, and windows are
 //! cut from those segments for feature extraction.
 //!

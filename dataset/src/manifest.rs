@@ -1,4 +1,4 @@
-//! `dataset.json`: the manifest of a dataset folder (format v1, `docs/dataset-format.md`).
+//! `dataset.json`: the manifest of a dataset folder (format v2, `docs/dataset-format.md`).
 //!
 //! The manifest names the classes, the sensors with their nominal rates, units and
 //! channels, every recording with its time span and sources, the label intervals, and
@@ -17,8 +17,10 @@ use crate::time::{ns_to_seconds, period_ns};
 
 /// Value of [`Manifest::format`].
 pub const FORMAT_NAME: &str = "terrabench-dataset";
-/// Version of the dataset format this crate writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// Version of the dataset format this crate writes and reads. Version 2 added the
+/// per-recording row-group index of every shard ([`ShardInfo::index`]); version 1
+/// datasets are refused with the command that converts them again.
+pub const FORMAT_VERSION: u32 = 2;
 /// File name of the manifest inside a dataset folder.
 pub const MANIFEST_FILE: &str = "dataset.json";
 
@@ -200,6 +202,24 @@ pub struct ShardInfo {
     pub bytes: u64,
     /// SHA-256 of the file.
     pub sha256: String,
+    /// Where each recording's rows are, in recording order: every recording with samples
+    /// of this sensor has its own row groups, so a reader fetches one recording by
+    /// reading only those (format v2; absent from v1 manifests).
+    #[serde(default)]
+    pub index: Vec<ShardRecording>,
+}
+
+/// The rows of one recording in a shard (format v2): row groups `[start, end)` that hold
+/// only this recording's rows, and those rows `[start, end)` counted from the start of
+/// the file.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardRecording {
+    /// Recording id.
+    pub recording: String,
+    /// Row-group indices `[start, end)` in the Parquet file.
+    pub row_groups: (u64, u64),
+    /// Row numbers `[start, end)` in the Parquet file.
+    pub rows: (u64, u64),
 }
 
 /// A source file the importer left out, and why (`--skip-incomplete`).
@@ -375,23 +395,21 @@ impl Manifest {
     pub fn read(dir: &Path) -> Result<Manifest> {
         let path = dir.join(MANIFEST_FILE);
         let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-        let manifest: Manifest = serde_json::from_slice(&bytes)
-            .map_err(|e| Error::invalid(&path, format!("not a dataset manifest: {e}")))?;
-        if manifest.format != FORMAT_NAME {
+        let not_manifest =
+            |e: serde_json::Error| Error::invalid(&path, format!("not a dataset manifest: {e}"));
+        // Format and version first, so a manifest of another version is named as such
+        // rather than failing on the fields that differ.
+        let header: Header = serde_json::from_slice(&bytes).map_err(not_manifest)?;
+        if header.format != FORMAT_NAME {
             return Err(Error::invalid(
                 &path,
-                format!("format is {:?}, expected {FORMAT_NAME:?}", manifest.format),
+                format!("format is {:?}, expected {FORMAT_NAME:?}", header.format),
             ));
         }
-        if manifest.format_version != FORMAT_VERSION {
-            return Err(Error::invalid(
-                &path,
-                format!(
-                    "format version {} is not supported (this terrabench reads version {FORMAT_VERSION})",
-                    manifest.format_version
-                ),
-            ));
+        if header.format_version != FORMAT_VERSION {
+            return Err(Error::invalid(&path, version_refusal(dir, &header)));
         }
+        let manifest: Manifest = serde_json::from_slice(&bytes).map_err(not_manifest)?;
         let expected = manifest.compute_hash();
         if manifest.content_hash != expected {
             return Err(Error::invalid(
@@ -408,6 +426,7 @@ impl Manifest {
 
     /// Structural checks every manifest must pass; returns what is wrong.
     pub fn validate(&self) -> std::result::Result<(), String> {
+        self.validate_index()?;
         if self.recordings.windows(2).any(|w| w[0].id >= w[1].id) {
             return Err("recordings are not sorted by unique id".into());
         }
@@ -434,5 +453,101 @@ impl Manifest {
             }
         }
         Ok(())
+    }
+}
+
+impl Manifest {
+    /// Checks every shard's row-group index against the recordings: each recording with
+    /// samples of the shard's sensor has exactly one entry, in recording order, with as
+    /// many rows as the manifest's sample count; rows and row groups follow each other
+    /// from 0 with no gap and the rows add up to the shard's. Whether the row groups hold
+    /// those rows is checked against the Parquet footer when the dataset is opened.
+    fn validate_index(&self) -> std::result::Result<(), String> {
+        for shard in &self.shards {
+            let kind = shard.sensor;
+            let with: Vec<(&str, u64)> = self
+                .recordings
+                .iter()
+                .filter_map(|r| r.sensors.get(&kind).map(|s| (r.id.as_str(), s.samples)))
+                .filter(|(_, n)| *n > 0)
+                .collect();
+            let (mut row, mut group) = (0u64, 0u64);
+            let mut entries = shard.index.iter();
+            for (id, samples) in &with {
+                let Some(e) = entries.next() else {
+                    return Err(format!(
+                        "shard {}: recording {id:?} has {kind} samples, the shard's index \
+                         does not list it",
+                        shard.path
+                    ));
+                };
+                if e.recording != *id {
+                    return Err(format!(
+                        "shard {}: {kind} rows of recording {:?}, which the manifest does not \
+                         list with a {kind} sensor (or not at this place: index out of \
+                         recording order)",
+                        shard.path, e.recording
+                    ));
+                }
+                if e.rows.1.checked_sub(e.rows.0) != Some(*samples) {
+                    return Err(format!(
+                        "shard {}: recording {id:?}: {} {kind} samples, the manifest says \
+                         {samples}",
+                        shard.path,
+                        e.rows.1.saturating_sub(e.rows.0)
+                    ));
+                }
+                if e.rows.0 != row || e.row_groups.0 != group || e.row_groups.1 <= e.row_groups.0 {
+                    return Err(format!(
+                        "shard {}: index entry of {id:?} (row groups {:?}, rows {:?}) does not \
+                         follow the previous one (row group {group}, row {row})",
+                        shard.path, e.row_groups, e.rows
+                    ));
+                }
+                row = e.rows.1;
+                group = e.row_groups.1;
+            }
+            if let Some(e) = entries.next() {
+                return Err(format!(
+                    "shard {}: {kind} rows of recording {:?}, which the manifest does not list \
+                     with a {kind} sensor",
+                    shard.path, e.recording
+                ));
+            }
+            if row != shard.rows {
+                return Err(format!(
+                    "shard {}: the index covers {row} rows, the manifest says {}",
+                    shard.path, shard.rows
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The first two fields of a manifest, read before the rest.
+#[derive(Deserialize)]
+struct Header {
+    format: String,
+    format_version: u32,
+}
+
+/// Why a manifest of another format version is refused, with the command that converts
+/// its sources again (the manifest says which importer made it).
+fn version_refusal(dir: &Path, header: &Header) -> String {
+    let v = header.format_version;
+    if v < FORMAT_VERSION {
+        format!(
+            "dataset format v{v} is no longer read (this terrabench reads v{FORMAT_VERSION}, \
+             which indexes every shard by recording): convert its sources again with \
+             `terrabench convert SOURCE --out {} --force` (same --format and options as \
+             before; docs/dataset-format.md, \"Migrating from v1\")",
+            dir.display()
+        )
+    } else {
+        format!(
+            "dataset format v{v} is newer than this terrabench, which reads \
+             v{FORMAT_VERSION}: use a newer terrabench"
+        )
     }
 }

@@ -9,7 +9,7 @@
 
 use std::fs::File;
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::{
@@ -18,16 +18,18 @@ use arrow_array::{
 };
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-use parquet::arrow::ArrowWriter;
+use parquet::arrow::{ArrowWriter, ProjectionMask};
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
 
 use crate::error::{Error, Result};
-use crate::manifest::SensorKind;
+use crate::manifest::{SensorKind, ShardRecording};
 
-/// Rows per Parquet row group (and per Arrow batch when writing).
-const ROW_GROUP_ROWS: usize = 256 * 1024;
+/// Rows per Parquet row group at most (and per Arrow batch when writing and reading).
+/// Fixed, never derived from a memory budget: row groups, and so the shard bytes, depend
+/// on the data alone. A recording starts a new row group.
+pub const ROW_GROUP_ROWS: usize = 64 * 1024;
 
 /// The rows of one recording inside a [`SensorTable`].
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -246,48 +248,146 @@ impl SensorTable {
     }
 }
 
-/// Writes `table` to `path` as Parquet; returns the number of bytes written.
-pub fn write_shard(path: &Path, table: &SensorTable) -> Result<u64> {
-    let schema = table.schema();
-    let mut props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(
-            ZstdLevel::try_new(1).expect("valid level"),
-        ))
-        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
-        .set_created_by(format!("terrabench-dataset {}", env!("CARGO_PKG_VERSION")))
-        // Dictionaries only pay off for the recording id (and image format); for samples
-        // they are wasted work.
-        .set_dictionary_enabled(false)
-        .set_column_dictionary_enabled(ColumnPath::from("recording"), true);
-    if table.images.is_some() {
-        // Encoded images are compressed already: zstd would spend time for nothing.
-        props = props
-            .set_column_dictionary_enabled(ColumnPath::from("format"), true)
-            .set_column_compression(ColumnPath::from("data"), Compression::UNCOMPRESSED);
-    }
-    let file = File::create(path).map_err(|e| Error::io(path, e))?;
-    let parquet_err =
-        |e: parquet::errors::ParquetError| Error::invalid(path, format!("writing Parquet: {e}"));
-    let mut writer =
-        ArrowWriter::try_new(file, schema.clone(), Some(props.build())).map_err(parquet_err)?;
-    let mut start = 0;
-    loop {
-        let end = (start + ROW_GROUP_ROWS).min(table.len());
-        let columns = table
-            .columns(start, end)
-            .map_err(|e| Error::invalid(path, format!("building Arrow columns: {e}")))?;
-        let batch = RecordBatch::try_new(schema.clone(), columns)
-            .map_err(|e| Error::invalid(path, format!("building Arrow batch: {e}")))?;
-        writer.write(&batch).map_err(parquet_err)?;
-        if end == table.len() {
-            break;
+/// A shard as written: its size and the index of its recordings (format v2).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WrittenShard {
+    /// Rows written.
+    pub rows: u64,
+    /// Size of the file in bytes.
+    pub bytes: u64,
+    /// Where each recording's rows are, in recording order.
+    pub index: Vec<ShardRecording>,
+}
+
+/// Writes a shard recording by recording: each recording's rows become row groups of
+/// their own, of [`ROW_GROUP_ROWS`] rows (the last one shorter), so a reader fetches one
+/// recording by reading only its row groups. Row groups depend on the rows alone, never
+/// on how the rows were handed over, so the same data gives the same bytes whether it
+/// comes as one table or one recording at a time.
+pub struct ShardWriter {
+    path: PathBuf,
+    schema: Arc<Schema>,
+    writer: ArrowWriter<File>,
+    index: Vec<ShardRecording>,
+    rows: u64,
+}
+
+impl ShardWriter {
+    /// Creates the shard file at `path` for tables with the columns of `layout` (a table
+    /// of the sensor, whose rows are not written).
+    pub fn create(path: &Path, layout: &SensorTable) -> Result<ShardWriter> {
+        let schema = layout.schema();
+        let mut props = WriterProperties::builder()
+            .set_compression(Compression::ZSTD(
+                ZstdLevel::try_new(1).expect("valid level"),
+            ))
+            .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
+            .set_created_by(format!("terrabench-dataset {}", env!("CARGO_PKG_VERSION")))
+            // Dictionaries only pay off for the recording id (and image format); for
+            // samples they are wasted work.
+            .set_dictionary_enabled(false)
+            .set_column_dictionary_enabled(ColumnPath::from("recording"), true);
+        if layout.images.is_some() {
+            // Encoded images are compressed already: zstd would spend time for nothing.
+            props = props
+                .set_column_dictionary_enabled(ColumnPath::from("format"), true)
+                .set_column_compression(ColumnPath::from("data"), Compression::UNCOMPRESSED);
         }
-        start = end;
+        let file = File::create(path).map_err(|e| Error::io(path, e))?;
+        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props.build()))
+            .map_err(|e| parquet_error(path, e))?;
+        Ok(ShardWriter {
+            path: path.to_path_buf(),
+            schema,
+            writer,
+            index: Vec::new(),
+            rows: 0,
+        })
     }
-    let file = writer.into_inner().map_err(parquet_err)?;
-    file.sync_all().map_err(|e| Error::io(path, e))?;
-    let bytes = file.metadata().map_err(|e| Error::io(path, e))?.len();
-    Ok(bytes)
+
+    /// Appends every recording of `table` (same columns as the layout the writer was
+    /// created with), each as its own row groups. Recording ids must come in increasing
+    /// order across calls.
+    pub fn append(&mut self, table: &SensorTable) -> Result<()> {
+        if table.schema() != self.schema {
+            return Err(Error::invalid(
+                &self.path,
+                format!("{} table with other columns than the shard's", table.kind),
+            ));
+        }
+        for rec in &table.recordings {
+            if rec.rows.is_empty() {
+                continue;
+            }
+            if let Some(last) = self.index.last() {
+                if last.recording.as_str() >= rec.id.as_str() {
+                    return Err(Error::invalid(
+                        &self.path,
+                        format!(
+                            "recording {:?} written after {:?}: recordings must come in id order",
+                            rec.id, last.recording
+                        ),
+                    ));
+                }
+            }
+            let first_group = self.writer.flushed_row_groups().len() as u64;
+            let first_row = self.rows;
+            let mut start = rec.rows.start;
+            while start < rec.rows.end {
+                let end = (start + ROW_GROUP_ROWS).min(rec.rows.end);
+                let columns = table.columns(start, end).map_err(|e| {
+                    Error::invalid(&self.path, format!("building Arrow columns: {e}"))
+                })?;
+                let batch = RecordBatch::try_new(self.schema.clone(), columns).map_err(|e| {
+                    Error::invalid(&self.path, format!("building Arrow batch: {e}"))
+                })?;
+                self.writer
+                    .write(&batch)
+                    .map_err(|e| parquet_error(&self.path, e))?;
+                // Close the row group here: it never holds rows of the next recording.
+                self.writer
+                    .flush()
+                    .map_err(|e| parquet_error(&self.path, e))?;
+                start = end;
+            }
+            self.rows += rec.rows.len() as u64;
+            self.index.push(ShardRecording {
+                recording: rec.id.clone(),
+                row_groups: (first_group, self.writer.flushed_row_groups().len() as u64),
+                rows: (first_row, self.rows),
+            });
+        }
+        Ok(())
+    }
+
+    /// Writes the footer, syncs the file to disk and returns what was written.
+    pub fn finish(self) -> Result<WrittenShard> {
+        let path = self.path;
+        let file = self
+            .writer
+            .into_inner()
+            .map_err(|e| parquet_error(&path, e))?;
+        file.sync_all().map_err(|e| Error::io(&path, e))?;
+        let bytes = file.metadata().map_err(|e| Error::io(&path, e))?.len();
+        Ok(WrittenShard {
+            rows: self.rows,
+            bytes,
+            index: self.index,
+        })
+    }
+}
+
+/// An error of the Parquet writer on `path`.
+fn parquet_error(path: &Path, e: parquet::errors::ParquetError) -> Error {
+    Error::invalid(path, format!("writing Parquet: {e}"))
+}
+
+/// Writes `table` to `path` as Parquet, each recording in row groups of its own
+/// ([`ShardWriter`]).
+pub fn write_shard(path: &Path, table: &SensorTable) -> Result<WrittenShard> {
+    let mut writer = ShardWriter::create(path, table)?;
+    writer.append(table)?;
+    writer.finish()
 }
 
 /// What a shard must contain, from the manifest.
@@ -301,6 +401,8 @@ pub struct ShardLayout<'a> {
     pub lists: &'a [(String, usize)],
     /// Whether image columns follow.
     pub images: bool,
+    /// Decode only `recording` and `t_ns` (what [`crate::store::check_table`] needs).
+    pub stamps_only: bool,
 }
 
 fn downcast<'a, T: 'static>(
@@ -320,13 +422,46 @@ fn downcast<'a, T: 'static>(
 /// Reads a shard written by [`write_shard`], checking its columns against the manifest
 /// and its row order.
 pub fn read_shard(path: &Path, layout: &ShardLayout) -> Result<SensorTable> {
+    read_shard_row_groups(path, layout, None)
+}
+
+/// Number of rows of each row group of the Parquet file at `path`, from its footer (no
+/// data is decoded).
+pub fn row_group_rows(path: &Path) -> Result<Vec<u64>> {
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| Error::invalid(path, format!("not a readable Parquet file: {e}")))?;
+    Ok(builder
+        .metadata()
+        .row_groups()
+        .iter()
+        .map(|g| g.num_rows().max(0) as u64)
+        .collect())
+}
+
+/// Reads the row groups `row_groups` (all of them with `None`) of a shard written by
+/// [`write_shard`], checking its columns against the manifest and its row order. With
+/// `layout.stamps_only`, only the `recording` and `t_ns` columns are decoded: the table
+/// has its recordings and stamps, and no channel values.
+pub fn read_shard_row_groups(
+    path: &Path,
+    layout: &ShardLayout,
+    row_groups: Option<Vec<usize>>,
+) -> Result<SensorTable> {
     let file = File::open(path).map_err(|e| Error::io(path, e))?;
     let bad = |m: String| Error::invalid(path, m);
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+    let mut builder = ParquetRecordBatchReaderBuilder::try_new(file)
         .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?
-        .with_batch_size(ROW_GROUP_ROWS)
-        .build()
-        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
+        .with_batch_size(ROW_GROUP_ROWS);
+    if let Some(groups) = row_groups {
+        let have = builder.metadata().num_row_groups();
+        if let Some(g) = groups.iter().find(|&&g| g >= have) {
+            return Err(bad(format!(
+                "row group {g} does not exist (the file has {have}; dataset.json disagrees)"
+            )));
+        }
+        builder = builder.with_row_groups(groups);
+    }
     let mut table = SensorTable::new(layout.kind, layout.channels.to_vec());
     table.lists = layout
         .lists
@@ -340,12 +475,32 @@ pub fn read_shard(path: &Path, layout: &ShardLayout) -> Result<SensorTable> {
     if layout.images {
         table.images = Some(ImageColumn::new());
     }
-    let expected: Vec<String> = table
+    let mut expected: Vec<String> = table
         .schema()
         .fields()
         .iter()
         .map(|f| f.name().clone())
         .collect();
+    // The file's columns are checked by name in the footer's schema, whatever is decoded.
+    let file_columns: Vec<String> = builder
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect();
+    if file_columns != expected {
+        return Err(bad(format!(
+            "columns are {file_columns:?}, the manifest says {expected:?}"
+        )));
+    }
+    if layout.stamps_only {
+        let mask = ProjectionMask::roots(builder.parquet_schema(), [0, 1]);
+        builder = builder.with_projection(mask);
+        expected.truncate(2);
+    }
+    let reader = builder
+        .build()
+        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?;
     for batch in reader {
         let batch = batch.map_err(|e| bad(format!("reading Parquet: {e}")))?;
         let names: Vec<&String> = batch
@@ -363,7 +518,11 @@ pub fn read_shard(path: &Path, layout: &ShardLayout) -> Result<SensorTable> {
                 "columns are {names:?}, the manifest says {expected:?}"
             )));
         }
-        append_batch(&mut table, &batch, path)?;
+        if layout.stamps_only {
+            append_stamps(&mut table, &batch, path)?;
+        } else {
+            append_batch(&mut table, &batch, path)?;
+        }
     }
     for rec in &table.recordings {
         if table.t_ns[rec.rows.clone()]
@@ -379,12 +538,18 @@ pub fn read_shard(path: &Path, layout: &ShardLayout) -> Result<SensorTable> {
     Ok(table)
 }
 
-/// Appends one record batch (columns already checked by name) to `table`.
-fn append_batch(table: &mut SensorTable, batch: &RecordBatch, path: &Path) -> Result<()> {
+/// Appends the `recording` and `t_ns` columns of one record batch to `table`.
+fn append_stamps(table: &mut SensorTable, batch: &RecordBatch, path: &Path) -> Result<()> {
     let ids: &StringArray = downcast(batch, 0, path, "Utf8")?;
     let t: &Int64Array = downcast(batch, 1, path, "Int64")?;
     append_recording_ids(table, ids, path)?;
     table.t_ns.extend_from_slice(t.values());
+    Ok(())
+}
+
+/// Appends one record batch (columns already checked by name) to `table`.
+fn append_batch(table: &mut SensorTable, batch: &RecordBatch, path: &Path) -> Result<()> {
+    append_stamps(table, batch, path)?;
     let mut col = 2;
     for out in table.channels.iter_mut() {
         let values: &Float32Array = downcast(batch, col, path, "Float32")?;
@@ -508,6 +673,7 @@ mod tests {
             channels: &t.channel_names,
             lists: &lists,
             images: true,
+            stamps_only: false,
         };
         assert_eq!(read_shard(&path, &layout).unwrap(), t);
     }

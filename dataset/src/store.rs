@@ -6,19 +6,22 @@
 //! half-written dataset.
 //!
 //! Opening trusts nothing the manifest says about the shards (a manifest can be edited
-//! and re-hashed): every shard's size and SHA-256 are checked ([`verify_shards`]), and
-//! every loaded table must agree with
+//! and re-hashed): every shard's size and SHA-256 are checked, and its row groups against
+//! the manifest's per-recording index ([`Dataset::open_manifest`]), and every loaded
+//! table must agree with
 //! the manifest ([`check_table`]): the same recordings, the same sample counts and spans,
 //! and a sampling rate within [`crate::importers::RATE_TOLERANCE`] of the nominal one.
 
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::hash::sha256_hex;
+use crate::hash::sha256_file;
 use crate::importers::{inferred_rate_hz, RATE_TOLERANCE};
 use crate::manifest::{Manifest, SensorKind, SensorSpec, ShardInfo, MANIFEST_FILE};
 use crate::output::{write_json_atomic, Output, OutputKind};
-use crate::shards::{read_shard, write_shard, SensorTable, ShardLayout};
+use crate::shards::{
+    read_shard_row_groups, row_group_rows, write_shard, SensorTable, ShardLayout, WrittenShard,
+};
 
 /// Folder inside a dataset holding the Parquet shards.
 pub const SHARDS_DIR: &str = "shards";
@@ -28,7 +31,8 @@ pub const SHARDS_DIR: &str = "shards";
 pub struct Dataset {
     /// Folder the dataset was read from.
     pub root: PathBuf,
-    /// The verified manifest.
+    /// The verified manifest (of the whole dataset, also when only some recordings were
+    /// loaded: [`Dataset::open_recordings`]).
     pub manifest: Manifest,
     /// Sensor tables, in the manifest's sensor order.
     pub tables: Vec<SensorTable>,
@@ -36,42 +40,55 @@ pub struct Dataset {
 
 impl Dataset {
     /// Opens a dataset folder: reads the manifest, verifies every shard's size and
-    /// SHA-256 against it ([`verify_shards`]), loads the shards and checks each against
-    /// the manifest ([`check_table`]).
+    /// SHA-256 against it ([`Dataset::open_manifest`]), loads the shards and checks each
+    /// against the manifest ([`check_table`]).
     pub fn open(root: &Path) -> Result<Dataset> {
-        let manifest = verify_shards(root)?;
-        let mut tables = Vec::with_capacity(manifest.sensors.len());
-        for spec in &manifest.sensors {
-            let shard = shard_of(root, &manifest, spec.kind)?;
-            let path = root.join(&shard.path);
-            let names: Vec<String> = spec.channels.iter().map(|c| c.name.clone()).collect();
-            let lists: Vec<(String, usize)> = spec
-                .lists
-                .iter()
-                .map(|l| (l.name.clone(), l.width))
-                .collect();
-            let layout = ShardLayout {
-                kind: spec.kind,
-                channels: &names,
-                lists: &lists,
-                images: spec.images,
-            };
-            let table = read_shard(&path, &layout)?;
-            if table.len() as u64 != shard.rows {
-                return Err(Error::invalid(
-                    &path,
-                    format!("{} rows, the manifest says {}", table.len(), shard.rows),
-                ));
+        let manifest = Dataset::open_manifest(root)?;
+        load(root, manifest, None)
+    }
+
+    /// Reads and checks the manifest of the dataset at `root` without decoding any
+    /// shard: format, version and content hash ([`Manifest::read`]), every shard's size
+    /// and SHA-256 (read in bounded memory), and its row groups against the manifest's
+    /// per-recording index (from the Parquet footer).
+    pub fn open_manifest(root: &Path) -> Result<Manifest> {
+        verify_shards(root)
+    }
+
+    /// [`Dataset::open_manifest`], then checks every recording's stamps against the
+    /// manifest ([`check_table`]: sample counts, first and last stamps, sampling rate)
+    /// one recording at a time, decoding only the `recording` and `t_ns` columns of its
+    /// row groups: the checks of [`Dataset::open`] in memory bounded by the largest
+    /// recording, for commands that need only the manifest (`split`).
+    pub fn verify(root: &Path) -> Result<Manifest> {
+        let manifest = Dataset::open_manifest(root)?;
+        for rec in &manifest.recordings {
+            let only = std::collections::BTreeSet::from([rec.id.as_str()]);
+            for spec in &manifest.sensors {
+                read_checked(root, &manifest, spec, Some(&only), true)?;
             }
-            check_table(&manifest, spec, &table)
-                .map_err(|m| Error::invalid(&path, format!("{m} (dataset.json disagrees)")))?;
-            tables.push(table);
         }
-        Ok(Dataset {
-            root: root.to_path_buf(),
-            manifest,
-            tables,
-        })
+        Ok(manifest)
+    }
+
+    /// Opens the dataset at `root` like [`Dataset::open`] but loads only the recordings
+    /// `ids`, reading only their row groups: the tables hold just those recordings (a
+    /// sensor none of them has gives an empty table), checked against the manifest as
+    /// [`Dataset::open`] checks all of them. The manifest stays the whole dataset's. An
+    /// id the manifest does not list is a usage error.
+    pub fn open_recordings(root: &Path, ids: &[&str]) -> Result<Dataset> {
+        let manifest = Dataset::open_manifest(root)?;
+        let mut only = std::collections::BTreeSet::new();
+        for id in ids {
+            if manifest.recording_index(id).is_none() {
+                return Err(Error::Usage(format!(
+                    "{}: dataset has no recording {id:?}",
+                    root.display()
+                )));
+            }
+            only.insert(*id);
+        }
+        load(root, manifest, Some(&only))
     }
 
     /// Index of a sensor's table, or a usage error naming the sensors the dataset has.
@@ -95,6 +112,77 @@ impl Dataset {
     }
 }
 
+/// Recording ids a load is restricted to (`None`: all of them).
+type Only<'a> = Option<&'a std::collections::BTreeSet<&'a str>>;
+
+/// Loads the tables of the verified `manifest` (all recordings, or those of `only`).
+fn load(root: &Path, manifest: Manifest, only: Only) -> Result<Dataset> {
+    let mut tables = Vec::with_capacity(manifest.sensors.len());
+    for spec in &manifest.sensors {
+        tables.push(read_checked(root, &manifest, spec, only, false)?);
+    }
+    Ok(Dataset {
+        root: root.to_path_buf(),
+        manifest,
+        tables,
+    })
+}
+
+/// Reads the table of `spec` (the row groups of the recordings of `only`, or all) and
+/// checks it against the manifest ([`check_table`]); with `stamps_only`, only its
+/// recordings and stamps.
+fn read_checked(
+    root: &Path,
+    manifest: &Manifest,
+    spec: &SensorSpec,
+    only: Only,
+    stamps_only: bool,
+) -> Result<SensorTable> {
+    let shard = shard_of(root, manifest, spec.kind)?;
+    let path = root.join(&shard.path);
+    let names: Vec<String> = spec.channels.iter().map(|c| c.name.clone()).collect();
+    let lists: Vec<(String, usize)> = spec
+        .lists
+        .iter()
+        .map(|l| (l.name.clone(), l.width))
+        .collect();
+    let layout = ShardLayout {
+        kind: spec.kind,
+        channels: &names,
+        lists: &lists,
+        images: spec.images,
+        stamps_only,
+    };
+    let (groups, rows) = match only {
+        None => (None, shard.rows),
+        Some(ids) => {
+            let chosen: Vec<_> = shard
+                .index
+                .iter()
+                .filter(|e| ids.contains(e.recording.as_str()))
+                .collect();
+            let groups = chosen
+                .iter()
+                .flat_map(|e| e.row_groups.0 as usize..e.row_groups.1 as usize)
+                .collect();
+            (
+                Some(groups),
+                chosen.iter().map(|e| e.rows.1 - e.rows.0).sum(),
+            )
+        }
+    };
+    let table = read_shard_row_groups(&path, &layout, groups)?;
+    if table.len() as u64 != rows {
+        return Err(Error::invalid(
+            &path,
+            format!("{} rows, the manifest says {rows}", table.len()),
+        ));
+    }
+    check_recordings(manifest, spec, &table, only)
+        .map_err(|m| Error::invalid(&path, format!("{m} (dataset.json disagrees)")))?;
+    Ok(table)
+}
+
 /// The manifest's shard entry of sensor `kind`.
 fn shard_of<'m>(root: &Path, manifest: &'m Manifest, kind: SensorKind) -> Result<&'m ShardInfo> {
     manifest
@@ -110,7 +198,8 @@ fn shard_of<'m>(root: &Path, manifest: &'m Manifest, kind: SensorKind) -> Result
 }
 
 /// Reads the manifest of the dataset at `root` and checks every shard's size and SHA-256
-/// against it, before anything is decoded.
+/// against it (streamed: memory does not grow with the shard), then its row groups
+/// against the manifest's index (Parquet footer), before anything is decoded.
 fn verify_shards(root: &Path) -> Result<Manifest> {
     if !root.is_dir() {
         return Err(Error::invalid(
@@ -122,14 +211,13 @@ fn verify_shards(root: &Path) -> Result<Manifest> {
     for spec in &manifest.sensors {
         let shard = shard_of(root, &manifest, spec.kind)?;
         let path = root.join(&shard.path);
-        let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-        if bytes.len() as u64 != shard.bytes {
+        let (len, digest) = sha256_file(&path).map_err(|e| Error::io(&path, e))?;
+        if len != shard.bytes {
             return Err(Error::invalid(
                 &path,
-                format!("{} bytes, the manifest says {}", bytes.len(), shard.bytes),
+                format!("{len} bytes, the manifest says {}", shard.bytes),
             ));
         }
-        let digest = sha256_hex(&bytes);
         if digest != shard.sha256 {
             return Err(Error::invalid(
                 &path,
@@ -139,8 +227,42 @@ fn verify_shards(root: &Path) -> Result<Manifest> {
                 ),
             ));
         }
+        check_row_groups(&path, shard)?;
     }
     Ok(manifest)
+}
+
+/// Checks the shard's index against its Parquet footer: the row groups of each entry
+/// hold exactly its rows, and the index covers every row group.
+fn check_row_groups(path: &Path, shard: &ShardInfo) -> Result<()> {
+    let groups = row_group_rows(path)?;
+    let covered = shard.index.last().map_or(0, |e| e.row_groups.1);
+    if covered != groups.len() as u64 {
+        return Err(Error::invalid(
+            path,
+            format!(
+                "{} row groups, the index of dataset.json covers {covered}",
+                groups.len()
+            ),
+        ));
+    }
+    for e in &shard.index {
+        let held: u64 = groups[e.row_groups.0 as usize..e.row_groups.1 as usize]
+            .iter()
+            .sum();
+        if held != e.rows.1 - e.rows.0 {
+            return Err(Error::invalid(
+                path,
+                format!(
+                    "row groups {:?} of recording {:?} hold {held} rows, dataset.json says {}",
+                    e.row_groups,
+                    e.recording,
+                    e.rows.1 - e.rows.0
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Checks that the table of `spec` agrees with the manifest: its recordings are exactly
@@ -154,12 +276,24 @@ pub fn check_table(
     spec: &SensorSpec,
     table: &SensorTable,
 ) -> std::result::Result<(), String> {
+    check_recordings(manifest, spec, table, None)
+}
+
+/// [`check_table`] for a table loaded with only the recordings of `only` (all with
+/// `None`): the manifest's other recordings are not expected in it.
+fn check_recordings(
+    manifest: &Manifest,
+    spec: &SensorSpec,
+    table: &SensorTable,
+    only: Only,
+) -> std::result::Result<(), String> {
     let kind = spec.kind;
     let mut spans: std::collections::BTreeMap<&str, &crate::manifest::SensorSpan> = manifest
         .recordings
         .iter()
         .filter_map(|r| r.sensors.get(&kind).map(|span| (r.id.as_str(), span)))
         .filter(|(_, span)| span.samples > 0)
+        .filter(|(id, _)| only.is_none_or(|ids| ids.contains(id)))
         .collect();
     for rec in &table.recordings {
         let Some(span) = spans.remove(rec.id.as_str()) else {
@@ -236,20 +370,205 @@ pub fn write_dataset_into(
 
     manifest.shards.clear();
     for table in tables {
-        let rel = format!("{SHARDS_DIR}/{}.parquet", table.kind);
+        let rel = shard_path(table.kind);
         let path = tmp.join(&rel);
-        let bytes = write_shard(&path, table)?;
-        let content = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-        manifest.shards.push(ShardInfo {
-            sensor: table.kind,
-            path: rel,
-            rows: table.len() as u64,
-            bytes,
-            sha256: sha256_hex(&content),
-        });
+        let written = write_shard(&path, table)?;
+        manifest
+            .shards
+            .push(shard_info(&path, rel, table.kind, written)?);
     }
     manifest.content_hash = manifest.compute_hash();
     write_json_atomic(&tmp.join(MANIFEST_FILE), &manifest)?;
     output.publish()?;
     Ok(manifest)
+}
+
+/// Path of the shard of `kind`, relative to the dataset folder.
+pub fn shard_path(kind: SensorKind) -> String {
+    format!("{SHARDS_DIR}/{kind}.parquet")
+}
+
+/// The manifest's entry of a shard written at `path` (`rel` inside the dataset): its
+/// rows, index and size as written, and its SHA-256 (streamed from the file).
+pub fn shard_info(
+    path: &Path,
+    rel: String,
+    kind: SensorKind,
+    written: WrittenShard,
+) -> Result<ShardInfo> {
+    let (bytes, sha256) = sha256_file(path).map_err(|e| Error::io(path, e))?;
+    debug_assert_eq!(bytes, written.bytes);
+    Ok(ShardInfo {
+        sensor: kind,
+        path: rel,
+        rows: written.rows,
+        bytes,
+        sha256,
+        index: written.index,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::importers::assemble::{append_rows, Assembly};
+    use crate::manifest::{Channel, ImportInfo, FORMAT_VERSION};
+    use crate::shards::{row_group_rows, ShardWriter, ROW_GROUP_ROWS};
+
+    /// A two-sensor dataset: recording `a` long enough for two IMU row groups, `b` and
+    /// `c` short, `c` without wheel samples.
+    fn toy(dir: &Path) -> Manifest {
+        let lens = [("a", ROW_GROUP_ROWS + 10, 4), ("b", 300, 30), ("c", 200, 0)];
+        let mut imu = SensorTable::new(SensorKind::Imu, vec!["ax".into()]);
+        let mut wheel = SensorTable::new(SensorKind::Wheel, vec!["v".into()]);
+        for (id, n_imu, n_wheel) in lens {
+            append_rows(&mut imu, id, (0..n_imu as i64).map(|i| i * 10_000_000));
+            imu.channels[0].extend((0..n_imu).map(|i| i as f32));
+            append_rows(&mut wheel, id, (0..n_wheel as i64).map(|i| i * 100_000_000));
+            wheel.channels[0].extend((0..n_wheel).map(|i| -(i as f32)));
+        }
+        let ch = |n: &str| {
+            vec![Channel {
+                name: n.into(),
+                unit: "1".into(),
+            }]
+        };
+        let sensors = vec![
+            SensorSpec::scalar(SensorKind::Imu, 100.0, ch("ax")),
+            SensorSpec::scalar(SensorKind::Wheel, 10.0, ch("v")),
+        ];
+        let mut asm = Assembly::new(sensors, vec![imu, wheel]);
+        for (id, _, _) in lens {
+            asm.add_recording(id, Vec::new());
+        }
+        let imported = asm.finish(
+            "toy",
+            "1",
+            Vec::new(),
+            ImportInfo::new("toy", Vec::new(), Vec::new()),
+        );
+        write_dataset(dir, false, imported.manifest, &imported.tables).unwrap()
+    }
+
+    #[test]
+    fn every_recording_has_its_own_row_groups_in_the_index() {
+        let tmp = tempfile::tempdir().unwrap();
+        let ds = tmp.path().join("ds");
+        let m = toy(&ds);
+        assert_eq!(m.format_version, FORMAT_VERSION);
+        let imu = &m.shards[0];
+        let got: Vec<_> = imu
+            .index
+            .iter()
+            .map(|e| (e.recording.as_str(), e.row_groups, e.rows))
+            .collect();
+        let n = ROW_GROUP_ROWS as u64;
+        assert_eq!(
+            got,
+            [
+                ("a", (0, 2), (0, n + 10)),
+                ("b", (2, 3), (n + 10, n + 310)),
+                ("c", (3, 4), (n + 310, n + 510)),
+            ]
+        );
+        let groups = row_group_rows(&ds.join(&imu.path)).unwrap();
+        assert_eq!(groups, [n, 10, 300, 200]);
+        // `c` has no wheel samples and no wheel index entry.
+        assert_eq!(m.shards[1].index.len(), 2);
+        assert_eq!(Dataset::open_manifest(&ds).unwrap(), m);
+        assert_eq!(Dataset::verify(&ds).unwrap(), m);
+    }
+
+    #[test]
+    fn chosen_recordings_load_alone_and_equal_the_full_tables_rows() {
+        let tmp = tempfile::tempdir().unwrap();
+        let ds = tmp.path().join("ds");
+        toy(&ds);
+        let full = Dataset::open(&ds).unwrap();
+        let part = Dataset::open_recordings(&ds, &["c", "b"]).unwrap();
+        assert_eq!(part.manifest, full.manifest);
+        for (p, f) in part.tables.iter().zip(&full.tables) {
+            let ids: Vec<&str> = p.recordings.iter().map(|r| r.id.as_str()).collect();
+            let want: Vec<&str> = f
+                .recordings
+                .iter()
+                .map(|r| r.id.as_str())
+                .filter(|id| *id != "a")
+                .collect();
+            assert_eq!(ids, want);
+            let lo = f.rows_of("b").unwrap().start;
+            assert_eq!(p.t_ns, f.t_ns[lo..]);
+            assert_eq!(p.channels[0], f.channels[0][lo..]);
+        }
+        // Only `c`: no wheel rows, an empty wheel table.
+        let c = Dataset::open_recordings(&ds, &["c"]).unwrap();
+        assert!(c.tables[1].is_empty());
+        assert_eq!(c.tables[0].len(), 200);
+        let err = Dataset::open_recordings(&ds, &["nope"]).unwrap_err();
+        assert!(err.to_string().contains("no recording \"nope\""), "{err}");
+    }
+
+    #[test]
+    fn a_shard_written_recording_by_recording_is_byte_identical() {
+        let tmp = tempfile::tempdir().unwrap();
+        let ds = tmp.path().join("ds");
+        toy(&ds);
+        let full = Dataset::open(&ds).unwrap();
+        for table in &full.tables {
+            let path = tmp.path().join(format!("{}.parquet", table.kind));
+            let mut w = ShardWriter::create(&path, table).unwrap();
+            for rec in &table.recordings {
+                let mut one = table.clone();
+                one.recordings = vec![rec.clone()];
+                w.append(&one).unwrap();
+            }
+            let written = w.finish().unwrap();
+            let shard = &full.manifest.shards[full.table_index(table.kind).unwrap()];
+            assert_eq!(written.index, shard.index);
+            assert_eq!(
+                std::fs::read(&path).unwrap(),
+                std::fs::read(ds.join(&shard.path)).unwrap()
+            );
+        }
+    }
+
+    #[test]
+    fn version_1_is_refused_with_the_command_that_converts_it() {
+        let tmp = tempfile::tempdir().unwrap();
+        let ds = tmp.path().join("ds");
+        toy(&ds);
+        let path = ds.join(MANIFEST_FILE);
+        let mut doc: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        doc["format_version"] = 1.into();
+        std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+        let err = Dataset::open_manifest(&ds).unwrap_err().to_string();
+        assert!(err.contains("format v1"), "{err}");
+        assert!(err.contains("terrabench convert SOURCE --out"), "{err}");
+    }
+
+    #[test]
+    fn an_index_that_disagrees_with_the_row_groups_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let ds = tmp.path().join("ds");
+        let mut m = toy(&ds);
+        // Move a row from `b` to `a` in the index and manifest alike: the manifest is
+        // consistent, the footer is not.
+        m.shards[0].index[0].rows.1 += 1;
+        m.shards[0].index[1].rows.0 += 1;
+        m.recordings[0]
+            .sensors
+            .get_mut(&SensorKind::Imu)
+            .unwrap()
+            .samples += 1;
+        m.recordings[1]
+            .sensors
+            .get_mut(&SensorKind::Imu)
+            .unwrap()
+            .samples -= 1;
+        m.content_hash = m.compute_hash();
+        write_json_atomic(&ds.join(MANIFEST_FILE), &m).unwrap();
+        let err = Dataset::open_manifest(&ds).unwrap_err().to_string();
+        assert!(err.contains("imu.parquet") && err.contains("hold"), "{err}");
+    }
 }

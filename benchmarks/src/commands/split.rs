@@ -42,8 +42,9 @@ struct Summary<'a> {
 pub fn run(args: &SplitArgs, out: &mut dyn Write) -> Result<()> {
     let output = Output::begin(&args.out, OutputKind::Split, &[&args.dataset], args.force)?;
     // The split needs only the manifest, but never of a dataset that fails its checks:
-    // `Dataset::open` verifies every shard and its agreement with the manifest.
-    let manifest = Dataset::open(&args.dataset)?.manifest;
+    // `Dataset::verify` checks every shard's checksum and index, then each recording's
+    // stamps one recording at a time, without loading the sample values.
+    let manifest = Dataset::verify(&args.dataset)?;
     let protocol = match args.protocol {
         ProtocolArg::Partition => Protocol::Partition {
             partition_s: args.partition_s,

@@ -2,7 +2,7 @@
 //! plus one [`crate::SensorTable`] per sensor, validated in memory; nothing is written
 //! until [`crate::write_dataset`] assembles the folder atomically.
 
-mod assemble;
+pub(crate) mod assemble;
 pub(crate) mod bags;
 pub mod classes;
 pub mod csv;
