@@ -275,16 +275,34 @@ fn print_text(out: &mut dyn Write, summary: &Summary) -> Result<()> {
     Ok(())
 }
 
-/// Total size of the converted source files.
+/// Total size of the converted source files, each file counted once (a spectral
+/// library is the source of every one of its spectra).
 fn source_bytes(src: &std::path::Path, manifest: &terrabench_dataset::Manifest) -> u64 {
     if src.is_file() {
         return std::fs::metadata(src).map_or(0, |m| m.len());
     }
-    manifest
-        .recordings
-        .iter()
-        .flat_map(|r| &r.sources)
-        .filter_map(|f| std::fs::metadata(src.join(&f.path)).ok())
+    let paths = manifest.recordings.iter().flat_map(|r| &r.sources);
+    distinct_bytes(src, paths.map(|f| f.path.as_str()))
+}
+
+/// Summed sizes of the distinct files `paths` (relative to `src`); missing files count 0.
+fn distinct_bytes<'p>(src: &std::path::Path, paths: impl Iterator<Item = &'p str>) -> u64 {
+    let distinct: std::collections::BTreeSet<&str> = paths.collect();
+    distinct
+        .into_iter()
+        .filter_map(|p| std::fs::metadata(src.join(p)).ok())
         .map(|m| m.len())
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_source_shared_by_many_recordings_is_counted_once() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("library.sli"), [0u8; 100]).unwrap();
+        std::fs::write(dir.path().join("other.csv"), [0u8; 7]).unwrap();
+        let paths = ["library.sli", "library.sli", "other.csv", "library.sli", "gone"];
+        assert_eq!(super::distinct_bytes(dir.path(), paths.into_iter()), 107);
+    }
 }
