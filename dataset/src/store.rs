@@ -364,21 +364,34 @@ pub fn write_dataset_into(
     mut manifest: Manifest,
     tables: &[SensorTable],
 ) -> Result<Manifest> {
+    create_shards_dir(&output)?;
     let tmp = output.stage();
-    let shards_dir = tmp.join(SHARDS_DIR);
-    std::fs::create_dir(&shards_dir).map_err(|e| Error::io(&shards_dir, e))?;
-
-    manifest.shards.clear();
+    let mut shards = Vec::with_capacity(tables.len());
     for table in tables {
         let rel = shard_path(table.kind);
         let path = tmp.join(&rel);
         let written = write_shard(&path, table)?;
-        manifest
-            .shards
-            .push(shard_info(&path, rel, table.kind, written)?);
+        shards.push(shard_info(&path, rel, table.kind, written)?);
     }
+    manifest.shards = shards;
+    publish_dataset(output, manifest)
+}
+
+/// Creates the shards folder in `output`'s staging folder and returns its path, for
+/// importers that write shards as they go ([`crate::shards::ShardWriter`] at
+/// `stage/`[`shard_path`]).
+pub fn create_shards_dir(output: &Output) -> Result<PathBuf> {
+    let dir = output.stage().join(SHARDS_DIR);
+    std::fs::create_dir(&dir).map_err(|e| Error::io(&dir, e))?;
+    Ok(dir)
+}
+
+/// Completes a dataset whose shards are written in `output`'s staging folder and listed
+/// in `manifest.shards` ([`shard_info`]): fills in the content hash, writes
+/// `dataset.json` and publishes the folder.
+pub fn publish_dataset(output: Output, mut manifest: Manifest) -> Result<Manifest> {
     manifest.content_hash = manifest.compute_hash();
-    write_json_atomic(&tmp.join(MANIFEST_FILE), &manifest)?;
+    write_json_atomic(&output.stage().join(MANIFEST_FILE), &manifest)?;
     output.publish()?;
     Ok(manifest)
 }

@@ -1,4 +1,6 @@
-//! `terrabench convert`: source recordings → dataset folder (format v1), atomically.
+//! `terrabench convert`: source recordings → dataset folder (format v2), atomically. Bags
+//! (`--format mcap`, `ros1-bag`) are streamed into the shards one recording at a time;
+//! the other importers build their tables in memory and write them at the end.
 
 use std::io::Write;
 use std::path::Path;
@@ -8,11 +10,11 @@ use anyhow::Result;
 use serde::Serialize;
 use terrabench_dataset::importers::classes::ClassSelection;
 use terrabench_dataset::importers::detect::{detect_bag_format, FileKind};
-use terrabench_dataset::importers::Imported;
 use terrabench_dataset::importers::{
-    import_csv_runs, import_mcap, import_ros1, BagOptions, CsvRunsOptions, Labels, Ros1Options,
+    import_csv_runs, import_mcap_into, import_ros1_into, BagOptions, CsvRunsOptions, Labels,
+    Ros1Options,
 };
-use terrabench_dataset::manifest::{ShardInfo, Skipped};
+use terrabench_dataset::manifest::{Manifest, ShardInfo, Skipped};
 use terrabench_dataset::output::{Output, OutputKind};
 use terrabench_dataset::write_dataset_into;
 
@@ -43,6 +45,9 @@ struct Summary<'a> {
     input_bytes: u64,
     elapsed_s: f64,
     throughput_mb_per_s: f64,
+    /// Peak resident set size of the conversion (`VmHWM`; absent off Linux).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    peak_rss_bytes: Option<u64>,
 }
 
 /// Runs `convert`.
@@ -73,10 +78,12 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
     if args.salvage && format != SourceFormat::Ros1Bag {
         anyhow::bail!("--salvage applies to --format ros1-bag only");
     }
-    let imported = import(args, format, &dataset_name(args), &Bars::default())?;
-    warn_skipped(&imported.manifest);
-    let input_bytes = source_bytes(&args.src, &imported.manifest);
-    let manifest = write_dataset_into(output, imported.manifest, &imported.tables)?;
+    let manifest = import(args, format, &dataset_name(args), &Bars::default(), output)?;
+    if bag {
+        // The in-memory importers warn before writing (`import`).
+        warn_skipped(&manifest);
+    }
+    let input_bytes = source_bytes(&args.src, &manifest);
     let elapsed_s = started.elapsed().as_secs_f64();
     let summary = Summary {
         out: args.out.display().to_string(),
@@ -90,6 +97,7 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
         input_bytes,
         elapsed_s,
         throughput_mb_per_s: input_bytes as f64 / 1e6 / elapsed_s,
+        peak_rss_bytes: crate::provenance::peak_rss_bytes(),
     };
     if args.json {
         return super::print_json(out, &summary);
@@ -141,19 +149,22 @@ fn bag_options(args: &ConvertArgs, name: String, version: String) -> BagOptions 
     }
 }
 
-/// Reads the source with the importer of `format` (`--format`, resolved).
+/// Reads the source with the importer of `format` (`--format`, resolved) and writes the
+/// dataset into `output`: bags streamed recording by recording, the other formats
+/// imported in memory first.
 fn import(
     args: &ConvertArgs,
     format: SourceFormat,
     name: &str,
     progress: &Bars,
-) -> Result<Imported> {
+    output: Output,
+) -> Result<Manifest> {
     let (name, version) = (name.to_string(), args.dataset_version.clone());
     let classes = ClassSelection {
         only: args.classes.clone(),
         exclude: args.exclude_class.clone(),
     };
-    Ok(match format {
+    let imported = match format {
         SourceFormat::Auto => unreachable!("resolved by resolve_format"),
         SourceFormat::CsvRuns => {
             let opts = CsvRunsOptions {
@@ -164,13 +175,16 @@ fn import(
             };
             import_csv_runs(&args.src, &opts, progress)?
         }
-        SourceFormat::Mcap => import_mcap(&args.src, &bag_options(args, name, version), progress)?,
+        SourceFormat::Mcap => {
+            let opts = bag_options(args, name, version);
+            return Ok(import_mcap_into(&args.src, &opts, output, progress)?);
+        }
         SourceFormat::Ros1Bag => {
             let opts = Ros1Options {
                 bag: bag_options(args, name, version),
                 salvage: args.salvage,
             };
-            import_ros1(&args.src, &opts, progress)?
+            return Ok(import_ros1_into(&args.src, &opts, output, progress)?);
         }
         SourceFormat::UsgsAscii => import_usgs_ascii(&args.src, &UsgsOptions::new(name, version))?,
         SourceFormat::EnviSli => import_envi_sli(&args.src, &envi_options(args, name)?)?,
@@ -194,7 +208,13 @@ fn import(
             };
             import_per_sample(&args.src, &opts, progress)?
         }
-    })
+    };
+    warn_skipped(&imported.manifest);
+    Ok(write_dataset_into(
+        output,
+        imported.manifest,
+        &imported.tables,
+    )?)
 }
 
 fn envi_options(args: &ConvertArgs, name: String) -> Result<EnviSliOptions> {
@@ -272,6 +292,9 @@ fn print_text(out: &mut dyn Write, summary: &Summary) -> Result<()> {
         summary.elapsed_s,
         summary.throughput_mb_per_s
     )?;
+    if let Some(rss) = summary.peak_rss_bytes {
+        writeln!(out, "  peak RSS {:.1} MB", rss as f64 / 1e6)?;
+    }
     Ok(())
 }
 

@@ -9,7 +9,8 @@ use std::ops::Range;
 
 use super::Imported;
 use crate::manifest::{
-    ImportInfo, LabelInterval, ListSpec, Manifest, Recording, SensorSpan, SensorSpec, SourceFile,
+    ImportInfo, LabelInterval, ListSpec, Manifest, Recording, SensorKind, SensorSpan, SensorSpec,
+    SourceFile,
 };
 use crate::shards::{ImageColumn, ListColumn, RecordingRows, SensorTable};
 
@@ -41,7 +42,6 @@ impl Assembly {
     /// returns that span `[start_ns, end_ns)`.
     pub fn add_recording(&mut self, id: &str, sources: Vec<SourceFile>) -> (i64, i64) {
         let mut spans = BTreeMap::new();
-        let (mut start, mut end) = (i64::MAX, i64::MIN);
         for (spec, table) in self.sensors.iter().zip(&self.tables) {
             let Some(rows) = table.rows_of(id) else {
                 continue;
@@ -58,8 +58,25 @@ impl Assembly {
                     last_ns: last,
                 },
             );
-            start = start.min(first);
-            end = end.max(last + spec.period_ns());
+        }
+        self.add_recording_spans(id, sources, spans)
+    }
+
+    /// Adds the recording `id` whose samples lie at `spans` per sensor (every sensor of
+    /// `spans` must be one of the assembly's), for importers that write the rows as they
+    /// go and keep only the spans; returns its span `[start_ns, end_ns)`.
+    pub fn add_recording_spans(
+        &mut self,
+        id: &str,
+        sources: Vec<SourceFile>,
+        spans: BTreeMap<SensorKind, SensorSpan>,
+    ) -> (i64, i64) {
+        let (mut start, mut end) = (i64::MAX, i64::MIN);
+        for spec in &self.sensors {
+            if let Some(span) = spans.get(&spec.kind) {
+                start = start.min(span.first_ns);
+                end = end.max(span.last_ns + spec.period_ns());
+            }
         }
         self.recordings.push(Recording {
             id: id.to_string(),
@@ -172,7 +189,6 @@ pub(crate) fn add_images(spec: &mut SensorSpec, table: &mut SensorTable) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::manifest::SensorKind;
 
     #[test]
     fn spans_cover_every_sensor_and_one_period_more() {

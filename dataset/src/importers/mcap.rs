@@ -24,11 +24,12 @@ use super::bags::samples::{
     push_compressed_image, push_imu, push_joints, push_raw_image, push_spectrum, push_twist,
     Samples,
 };
-use super::bags::{import_bags, Bag, BagFormat, BagOptions, TopicsFile};
+use super::bags::{import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile};
 use super::detect::{kind_of, FileKind};
 use super::Imported;
 use crate::error::{Error, Result};
-use crate::manifest::SensorKind;
+use crate::manifest::{Manifest, SensorKind};
+use crate::output::Output;
 use crate::progress::Progress;
 use crate::ros2::{
     self, CompressedImage, Image, Imu, JointState, Odometry, RosMessage, Spectrum, TwistStamped,
@@ -42,6 +43,34 @@ pub type McapOptions = BagOptions;
 
 /// Imports one bag or a folder of bags.
 pub fn import_mcap(src: &Path, opts: &McapOptions, progress: &dyn Progress) -> Result<Imported> {
+    check_options(opts)?;
+    import_bags(src, opts, &mcap_format(), progress)
+}
+
+/// Imports one bag or a folder of bags like [`import_mcap`], streaming: one bag at a time
+/// is decoded and its rows written into `output`'s staging folder, which is published at
+/// the end (memory follows the largest bag, not the archive); the files are the same.
+pub fn import_mcap_into(
+    src: &Path,
+    opts: &McapOptions,
+    output: Output,
+    progress: &dyn Progress,
+) -> Result<Manifest> {
+    check_options(opts)?;
+    import_bags_into(src, opts, &mcap_format(), output, progress)
+}
+
+/// The MCAP container for the shared bag importer.
+fn mcap_format() -> BagFormat<'static> {
+    BagFormat {
+        name: FORMAT,
+        extension: "mcap",
+        decode: &decode_bag,
+    }
+}
+
+/// Refuses `--topics` options that apply to ROS 1 bags only.
+fn check_options(opts: &McapOptions) -> Result<()> {
     if let Some(path) = &opts.topics {
         if let Some(topic) = super::bags::read_topics(path)?.first_with_fields() {
             return Err(Error::invalid(
@@ -50,12 +79,7 @@ pub fn import_mcap(src: &Path, opts: &McapOptions, progress: &dyn Progress) -> R
             ));
         }
     }
-    let format = BagFormat {
-        name: FORMAT,
-        extension: "mcap",
-        decode: &decode_bag,
-    };
-    import_bags(src, opts, &format, progress)
+    Ok(())
 }
 
 /// Reads the bag at `path` (`rel` relative to the source) with the topic overrides.

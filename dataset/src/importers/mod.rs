@@ -24,8 +24,8 @@ use crate::shards::SensorTable;
 
 pub use bags::{BagOptions, Labels};
 pub use csv_runs::{import_csv_runs, CsvRunsOptions};
-pub use mcap::{import_mcap, McapOptions};
-pub use ros1::{import_ros1, Ros1Options};
+pub use mcap::{import_mcap, import_mcap_into, McapOptions};
+pub use ros1::{import_ros1, import_ros1_into, Ros1Options};
 
 /// What an importer produces: a manifest still missing `shards` and `content_hash`
 /// (filled in by [`crate::write_dataset`]), and the sensor tables.
@@ -56,15 +56,23 @@ pub fn nominal_rate_hz(sources: &[(&Path, &[i64])], what: &str) -> Result<f64> {
         .filter(|(_, t)| t.len() >= 2)
         .map(|(p, t)| (inferred_rate_hz(t), *p))
         .collect();
+    let first = sources.first().map_or(Path::new("."), |s| s.0);
+    consensus_rate_hz(&rates, first, what)
+}
+
+/// [`nominal_rate_hz`] from each source's inferred rate (sources with two samples or
+/// more), for importers that keep only a summary of each file; `first` is the first
+/// source's path, named when no source has two samples.
+pub(crate) fn consensus_rate_hz(rates: &[(f64, &Path)], first: &Path, what: &str) -> Result<f64> {
     if rates.is_empty() {
-        let path = sources.first().map_or(Path::new("."), |s| s.0);
+        let path = first;
         return Err(Error::invalid(
             path,
             format!("{what}: fewer than two samples, cannot infer a rate"),
         ));
     }
     let consensus = median(rates.iter().map(|r| r.0).collect());
-    for &(rate, path) in &rates {
+    for &(rate, path) in rates {
         if ((rate - consensus) / consensus).abs() > RATE_TOLERANCE {
             return Err(Error::invalid(
                 path,

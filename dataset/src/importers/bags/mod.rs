@@ -13,6 +13,7 @@
 pub(crate) mod bag;
 mod labels;
 pub(crate) mod samples;
+mod stream;
 mod tables;
 pub(crate) mod topics;
 
@@ -23,7 +24,8 @@ use rayon::prelude::*;
 use super::detect::{find_files, sniff};
 use super::Imported;
 use crate::error::{Error, Result};
-use crate::manifest::Salvaged;
+use crate::manifest::{Manifest, Salvaged};
+use crate::output::Output;
 use crate::progress::Progress;
 pub(crate) use bag::Bag;
 use labels::read_labels;
@@ -74,12 +76,13 @@ pub(crate) fn import_bags(
     format: &BagFormat,
     progress: &dyn Progress,
 ) -> Result<Imported> {
-    let bags = discover(src, format.extension)?;
+    let mut bags = discover(src, format.extension)?;
     let overrides = match &opts.topics {
         Some(path) => Some((path, read_topics(path)?)),
         None => None,
     };
     let labels = read_labels(&opts.labels, &bags)?;
+    sort_by_recording(src, &mut bags)?;
 
     progress.start(bags.len() as u64, "decoding bags");
     let decoded: Vec<Result<Bag>> = bags
@@ -92,17 +95,8 @@ pub(crate) fn import_bags(
         .collect();
     progress.finish();
     let mut decoded: Vec<Bag> = decoded.into_iter().collect::<Result<_>>()?;
-    decoded.sort_by(|a, b| a.id.cmp(&b.id));
     if let Some((path, file)) = &overrides {
         bag::check_topics_used(file, path, &decoded)?;
-    }
-    for w in decoded.windows(2) {
-        if w[0].id == w[1].id {
-            return Err(Error::invalid(
-                src,
-                format!("two bags give the recording id {:?}", w[0].id),
-            ));
-        }
     }
     let salvaged: Vec<Salvaged> = decoded
         .iter_mut()
@@ -111,6 +105,54 @@ pub(crate) fn import_bags(
     let mut imported = tables::assemble(src, opts, format.name, decoded, labels)?;
     imported.manifest.import.salvaged = salvaged;
     Ok(imported)
+}
+
+/// Imports like [`import_bags`], but streams: one bag (one recording) is decoded at a
+/// time, in recording id order, and its rows are written to the shards in `output`'s
+/// staging folder before the next is read (`stream`); the dataset is then published.
+/// Peak memory follows the largest bag (times the decoding threads), not the archive,
+/// and the files are byte-identical to [`import_bags`] + [`crate::write_dataset_into`].
+pub(crate) fn import_bags_into(
+    src: &Path,
+    opts: &BagOptions,
+    format: &BagFormat,
+    output: Output,
+    progress: &dyn Progress,
+) -> Result<Manifest> {
+    let mut bags = discover(src, format.extension)?;
+    let overrides = match &opts.topics {
+        Some(path) => Some((path, read_topics(path)?)),
+        None => None,
+    };
+    let labels = read_labels(&opts.labels, &bags)?;
+    sort_by_recording(src, &mut bags)?;
+    stream::stream_bags(
+        src,
+        opts,
+        format,
+        &bags,
+        overrides.as_ref(),
+        &labels,
+        output,
+        progress,
+    )
+}
+
+/// Sorts the bags (relative path, path) by recording id, refusing two bags with the same
+/// id: each bag is one recording, its id from its path ([`recording_id`]), so the order
+/// and the duplicates are known before anything is decoded.
+fn sort_by_recording(src: &Path, bags: &mut [(String, PathBuf)]) -> Result<()> {
+    bags.sort_by_cached_key(|(rel, _)| recording_id(rel));
+    for w in bags.windows(2) {
+        let id = recording_id(&w[0].0);
+        if id == recording_id(&w[1].0) {
+            return Err(Error::invalid(
+                src,
+                format!("two bags give the recording id {id:?}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Files `*.<extension>` under `src` as (path relative to `src`, or the file name, and

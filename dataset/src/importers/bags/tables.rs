@@ -42,21 +42,50 @@ pub(super) fn assemble(
     let mut assembly = Assembly::new(sensors, tables);
     let mut skipped = Vec::new();
     for b in &bags {
-        let source = SourceFile {
-            path: b.rel.clone(),
-            sha256: b.sha256.clone(),
-        };
-        let span = assembly.add_recording(&b.id, vec![source]);
-        for l in labels.get(&b.rel).into_iter().flatten() {
-            match clip(b.base_ns, span, (l.start, l.end)) {
-                Some((lo, hi)) => assembly.label(&b.id, lo, hi, &l.class),
-                None => skipped.push(outside(opts, &b.rel, b.base_ns, span, l)),
-            }
+        let span = assembly.add_recording(&b.id, vec![source_of(b)]);
+        label_bag(&mut assembly, opts, &labels, b, span, &mut skipped);
+    }
+    Ok(finish(assembly, opts, format, &bags, skipped))
+}
+
+/// The source file entry of bag `b`.
+pub(super) fn source_of(b: &Bag) -> SourceFile {
+    SourceFile {
+        path: b.rel.clone(),
+        sha256: b.sha256.clone(),
+    }
+}
+
+/// Adds the sidecar's labels of bag `b` (whose recording spans `span`), clipped to the
+/// span; a label wholly outside it goes to `skipped`.
+pub(super) fn label_bag(
+    assembly: &mut Assembly,
+    opts: &BagOptions,
+    labels: &BagLabels,
+    b: &Bag,
+    span: (i64, i64),
+    skipped: &mut Vec<Skipped>,
+) {
+    for l in labels.get(&b.rel).into_iter().flatten() {
+        match clip(b.base_ns, span, (l.start, l.end)) {
+            Some((lo, hi)) => assembly.label(&b.id, lo, hi, &l.class),
+            None => skipped.push(outside(opts, &b.rel, b.base_ns, span, l)),
         }
     }
+}
+
+/// The import of the assembled recordings and labels: classes from the labels, the
+/// bags' topics and what was skipped.
+pub(super) fn finish(
+    assembly: Assembly,
+    opts: &BagOptions,
+    format: &str,
+    bags: &[Bag],
+    skipped: Vec<Skipped>,
+) -> Imported {
     let classes = assembly.label_classes();
-    let import = ImportInfo::new(format, skipped, merge_topics(&bags));
-    Ok(assembly.finish(&opts.name, &opts.version, classes, import))
+    let import = ImportInfo::new(format, skipped, merge_topics(bags));
+    assembly.finish(&opts.name, &opts.version, classes, import)
 }
 
 /// The report of label `l` of bag `rel`, which lies wholly outside the bag's span: left
@@ -93,19 +122,7 @@ fn sensor_layout(
         .collect();
     let first = &with[0].sensors[&kind];
     for b in &with {
-        let s = &b.sensors[&kind];
-        if s.channels != first.channels
-            || s.list_width != first.list_width
-            || s.wavelengths != first.wavelengths
-        {
-            return Err(Error::invalid(
-                src.join(&b.rel),
-                format!(
-                    "sensor {kind} has channels {:?}, the first bag has {:?}",
-                    s.channels, first.channels
-                ),
-            ));
-        }
+        check_channels(src, b, kind, first)?;
     }
     let rate_sources: Vec<(PathBuf, &[i64])> = with
         .iter()
@@ -116,9 +133,63 @@ fn sensor_layout(
         .map(|(p, t)| (p.as_path(), *t))
         .collect();
     let rate = nominal_rate_hz(&refs_for_rate, kind.name())?;
+    let flags = LayoutFlags {
+        orientation: with.iter().all(|b| b.sensors[&kind].orientation_valid),
+        references: with.iter().all(|b| b.sensors[&kind].refs_present),
+    };
+    Ok(layout(kind, first, flags, rate))
+}
+
+/// Which optional values a sensor keeps: they are stored only when every message of every
+/// bag had them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct LayoutFlags {
+    /// Imu: the orientation (4 values after the 6 rates and accelerations).
+    pub orientation: bool,
+    /// Spectrum: the dark and light references.
+    pub references: bool,
+}
+
+impl LayoutFlags {
+    /// The flags still true once bag samples `s` of `kind` are seen too.
+    pub(super) fn with(self, kind: SensorKind, s: &Samples) -> LayoutFlags {
+        LayoutFlags {
+            orientation: self.orientation && (kind != SensorKind::Imu || s.orientation_valid),
+            references: self.references && (kind != SensorKind::Spectrum || s.refs_present),
+        }
+    }
+}
+
+/// Refuses bag `b` when its samples of `kind` have other channels, list width or
+/// wavelengths than `first` (the first bag's with this sensor).
+pub(super) fn check_channels(src: &Path, b: &Bag, kind: SensorKind, first: &Samples) -> Result<()> {
+    let s = &b.sensors[&kind];
+    if s.channels != first.channels
+        || s.list_width != first.list_width
+        || s.wavelengths != first.wavelengths
+    {
+        return Err(Error::invalid(
+            src.join(&b.rel),
+            format!(
+                "sensor {kind} has channels {:?}, the first bag has {:?}",
+                s.channels, first.channels
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The spec (at `rate`) and empty table of sensor `kind` laid out after `first` (the
+/// first bag's samples) and `flags`, and how many scalar values each sample was decoded
+/// with.
+pub(super) fn layout(
+    kind: SensorKind,
+    first: &Samples,
+    flags: LayoutFlags,
+    rate: f64,
+) -> (SensorSpec, SensorTable, usize) {
     // Imu without orientation keeps 6 of its 10 decoded values.
-    let keep_orientation = with.iter().all(|b| b.sensors[&kind].orientation_valid);
-    let stored = if kind == SensorKind::Imu && !keep_orientation {
+    let stored = if kind == SensorKind::Imu && !flags.orientation {
         6
     } else {
         first.channels.len()
@@ -134,8 +205,7 @@ fn sensor_layout(
     let mut spec = SensorSpec::scalar(kind, rate, channels);
     let mut table = SensorTable::new(kind, names);
     if kind == SensorKind::Spectrum {
-        let refs = with.iter().all(|b| b.sensors[&kind].refs_present);
-        let lists: &[(&str, &str)] = if refs {
+        let lists: &[(&str, &str)] = if flags.references {
             &[
                 ("values", "counts"),
                 ("dark", "counts"),
@@ -150,7 +220,7 @@ fn sensor_layout(
     if kind == SensorKind::Image {
         add_images(&mut spec, &mut table);
     }
-    Ok((spec, table, first.channels.len()))
+    (spec, table, first.channels.len())
 }
 
 /// Moves every bag's samples of `kind` (`decoded` scalar values per sample) into the
@@ -160,15 +230,21 @@ fn fill_table(table: &mut SensorTable, kind: SensorKind, decoded: usize, bags: &
         let Some(s) = b.sensors.get_mut(&kind) else {
             continue;
         };
-        append_rows(table, &b.id, s.t_ns.iter().copied());
-        extend_interleaved(&mut table.channels, &s.scalars, decoded);
-        for (out, src_list) in table.lists.iter_mut().zip(&s.lists) {
-            out.values.extend_from_slice(src_list);
-        }
-        if let Some(img) = table.images.as_mut() {
-            img.append(&s.images);
-        }
+        append_samples(table, &b.id, s, decoded);
         *s = Samples::default();
+    }
+}
+
+/// Appends the samples `s` of recording `id` (`decoded` scalar values per sample) to the
+/// table as that recording's rows.
+pub(super) fn append_samples(table: &mut SensorTable, id: &str, s: &Samples, decoded: usize) {
+    append_rows(table, id, s.t_ns.iter().copied());
+    extend_interleaved(&mut table.channels, &s.scalars, decoded);
+    for (out, src_list) in table.lists.iter_mut().zip(&s.lists) {
+        out.values.extend_from_slice(src_list);
+    }
+    if let Some(img) = table.images.as_mut() {
+        img.append(&s.images);
     }
 }
 

@@ -22,11 +22,12 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::bags::bag::MessageMeta;
-use super::bags::{import_bags, Bag, BagFormat, BagOptions, TopicsFile};
+use super::bags::{import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile};
 use super::detect::{kind_of, FileKind};
 use super::Imported;
 use crate::error::{Error, Result};
-use crate::manifest::Salvaged;
+use crate::manifest::{Manifest, Salvaged};
+use crate::output::Output;
 use crate::progress::Progress;
 use extract::Extractor;
 use msgdef::Schema;
@@ -56,6 +57,28 @@ pub fn import_ros1(src: &Path, opts: &Ros1Options, progress: &dyn Progress) -> R
         decode: &decode,
     };
     import_bags(src, &opts.bag, &format, progress)
+}
+
+/// Imports one ROS 1 bag or a folder of them like [`import_ros1`], streaming: one bag at a
+/// time is decoded and its rows written into `output`'s staging folder, which is
+/// published at the end (memory follows the largest bag, not the archive); the files are
+/// the same.
+pub fn import_ros1_into(
+    src: &Path,
+    opts: &Ros1Options,
+    output: Output,
+    progress: &dyn Progress,
+) -> Result<Manifest> {
+    let salvage = opts.salvage;
+    let decode = move |rel: &str, path: &Path, overrides: Option<&TopicsFile>| {
+        decode_bag(rel, path, overrides, salvage)
+    };
+    let format = BagFormat {
+        name: FORMAT,
+        extension: "bag",
+        decode: &decode,
+    };
+    import_bags_into(src, &opts.bag, &format, output, progress)
 }
 
 /// Per connection, decided on its first mapped message: its schema and extractor.

@@ -1,0 +1,246 @@
+//! Streaming conversion of bags: one bag (one recording) decoded at a time, in recording
+//! id order, its rows appended to per-sensor shard writers in the output's staging folder
+//! and then dropped, so peak memory follows the largest bag, not the archive. What spans
+//! recordings is kept as a small summary per bag (each sensor's inferred rate and span,
+//! the topics) and checked at the end exactly as the in-memory import checks it
+//! ([`super::import_bags`]): the same channels in every bag, one nominal rate agreed by
+//! all of them, labels clipped to each bag's span, every `--topics` topic used.
+//!
+//! The shard bytes equal the in-memory import's: [`ShardWriter`] gives each recording its
+//! own row groups whatever the batches it is fed, and the column set is the one the whole
+//! archive gives. That set depends on every bag (an Imu keeps its orientation, a spectrum
+//! its references, only when every message of every bag had them), so the writers start
+//! with the columns the bags seen so far allow; a later bag that lacks them starts the
+//! conversion again with fewer columns (at most once per sensor with optional values).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use super::bag::{check_topics_used, Bag};
+use super::labels::BagLabels;
+use super::samples::Samples;
+use super::tables::{
+    append_samples, check_channels, finish, label_bag, layout, source_of, LayoutFlags,
+};
+use super::{BagFormat, BagOptions, TopicsFile};
+use crate::error::{Error, Result};
+use crate::importers::assemble::Assembly;
+use crate::importers::{consensus_rate_hz, inferred_rate_hz};
+use crate::manifest::{Manifest, Salvaged, SensorKind, SensorSpan, SensorSpec};
+use crate::output::Output;
+use crate::progress::Progress;
+use crate::shards::{SensorTable, ShardWriter};
+use crate::store::{create_shards_dir, publish_dataset, shard_info, shard_path};
+
+/// One sensor being written: its layout (from the first bag that has it) and its writer.
+struct SensorStream {
+    /// The first bag's samples, emptied of values: the channels every bag must have.
+    first: Samples,
+    /// Spec at rate 0 (the rate is agreed at the end).
+    spec: SensorSpec,
+    /// An empty table with the shard's columns.
+    template: SensorTable,
+    /// Scalar values per decoded sample.
+    decoded: usize,
+    /// Writer of `shards/<kind>.parquet` in the staging folder.
+    writer: ShardWriter,
+    /// Inferred rate and path of every bag with two samples or more.
+    rates: Vec<(f64, PathBuf)>,
+    /// Path of the first bag with this sensor.
+    first_path: PathBuf,
+}
+
+/// Why a pass stopped before its end.
+enum Stop {
+    /// A bag lacks optional values the writers store: start again with these flags.
+    Fewer(BTreeMap<SensorKind, LayoutFlags>),
+    /// A real error.
+    Failed(Error),
+}
+
+impl From<Error> for Stop {
+    fn from(e: Error) -> Self {
+        Stop::Failed(e)
+    }
+}
+
+/// Imports the bags `bags` (relative path, path; the source's, already sorted by
+/// recording id and unique) into `output`, one bag at a time (as many at once as rayon
+/// has threads), and publishes the dataset.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn stream_bags(
+    src: &Path,
+    opts: &BagOptions,
+    format: &BagFormat,
+    bags: &[(String, PathBuf)],
+    overrides: Option<&(&PathBuf, TopicsFile)>,
+    labels: &BagLabels,
+    output: Output,
+    progress: &dyn Progress,
+) -> Result<Manifest> {
+    let shards_dir = create_shards_dir(&output)?;
+    let stage = output.stage().to_path_buf();
+    let mut flags: BTreeMap<SensorKind, LayoutFlags> = BTreeMap::new();
+    loop {
+        match pass(src, format, bags, overrides, &stage, &flags, progress) {
+            Ok((streams, done)) => {
+                progress.finish();
+                let (mut done, spans): (Vec<Bag>, Vec<_>) = done.into_iter().unzip();
+                if let Some((path, file)) = overrides {
+                    check_topics_used(file, path, &done)?;
+                }
+                let salvaged: Vec<Salvaged> =
+                    done.iter_mut().filter_map(|b| b.salvaged.take()).collect();
+                let mut manifest =
+                    assemble(opts, format.name, streams, &stage, &done, spans, labels)?;
+                manifest.import.salvaged = salvaged;
+                return publish_dataset(output, manifest);
+            }
+            Err(Stop::Fewer(fewer)) => {
+                progress.finish();
+                flags = fewer;
+                // Start again: the staging folder's shards are rewritten from scratch.
+                std::fs::remove_dir_all(&shards_dir).map_err(|e| Error::io(&shards_dir, e))?;
+                std::fs::create_dir(&shards_dir).map_err(|e| Error::io(&shards_dir, e))?;
+            }
+            Err(Stop::Failed(e)) => return Err(e),
+        }
+    }
+}
+
+/// A decoded bag with its samples dropped, and the span of each of its sensors.
+type Done = (Bag, BTreeMap<SensorKind, SensorSpan>);
+
+/// One pass over the bags with the optional values of `flags` (all kept for a sensor
+/// not in it): every bag decoded, checked and written.
+fn pass(
+    src: &Path,
+    format: &BagFormat,
+    bags: &[(String, PathBuf)],
+    overrides: Option<&(&PathBuf, TopicsFile)>,
+    stage: &Path,
+    flags: &BTreeMap<SensorKind, LayoutFlags>,
+    progress: &dyn Progress,
+) -> std::result::Result<(BTreeMap<SensorKind, SensorStream>, Vec<Done>), Stop> {
+    let all = LayoutFlags {
+        orientation: true,
+        references: true,
+    };
+    let mut streams: BTreeMap<SensorKind, SensorStream> = BTreeMap::new();
+    let mut done = Vec::with_capacity(bags.len());
+    progress.start(bags.len() as u64, "decoding bags");
+    let at_once = rayon::current_num_threads().max(1);
+    for chunk in bags.chunks(at_once) {
+        let decoded: Vec<Result<Bag>> = chunk
+            .par_iter()
+            .map(|(rel, path)| {
+                let bag = (format.decode)(rel, path, overrides.map(|o| &o.1));
+                progress.inc(1);
+                bag
+            })
+            .collect();
+        for bag in decoded {
+            let mut bag = bag?;
+            let path = src.join(&bag.rel);
+            // Optional values this bag lacks and the writers store: another pass.
+            let mut fewer = flags.clone();
+            for (kind, s) in &bag.sensors {
+                let now = *flags.get(kind).unwrap_or(&all);
+                if now.with(*kind, s) != now {
+                    fewer.insert(*kind, now.with(*kind, s));
+                }
+            }
+            if &fewer != flags {
+                return Err(Stop::Fewer(fewer));
+            }
+            let mut spans = BTreeMap::new();
+            for (kind, s) in bag.sensors.iter_mut() {
+                let stream = match streams.entry(*kind) {
+                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+                    std::collections::btree_map::Entry::Vacant(e) => {
+                        let (spec, template, decoded) =
+                            layout(*kind, s, *flags.get(kind).unwrap_or(&all), 0.0);
+                        let writer =
+                            ShardWriter::create(&stage.join(shard_path(*kind)), &template)?;
+                        e.insert(SensorStream {
+                            first: Samples {
+                                channels: s.channels.clone(),
+                                list_width: s.list_width,
+                                wavelengths: s.wavelengths.clone(),
+                                ..Samples::default()
+                            },
+                            spec,
+                            template,
+                            decoded,
+                            writer,
+                            rates: Vec::new(),
+                            first_path: path.clone(),
+                        })
+                    }
+                };
+                let mut table = stream.template.clone();
+                append_samples(&mut table, &bag.id, s, stream.decoded);
+                stream.writer.append(&table)?;
+                if s.t_ns.len() >= 2 {
+                    stream.rates.push((inferred_rate_hz(&s.t_ns), path.clone()));
+                }
+                if let (Some(&first_ns), Some(&last_ns)) = (s.t_ns.first(), s.t_ns.last()) {
+                    spans.insert(
+                        *kind,
+                        SensorSpan {
+                            samples: s.t_ns.len() as u64,
+                            first_ns,
+                            last_ns,
+                        },
+                    );
+                }
+            }
+            for kind in bag.sensors.keys() {
+                check_channels(src, &bag, *kind, &streams[kind].first)?;
+            }
+            // Only the summary stays.
+            bag.sensors.clear();
+            done.push((bag, spans));
+        }
+    }
+    Ok((streams, done))
+}
+
+/// The manifest of the written shards and the bags' summaries: one nominal rate per
+/// sensor agreed by every bag, one recording per bag with its labels.
+fn assemble(
+    opts: &BagOptions,
+    format: &str,
+    streams: BTreeMap<SensorKind, SensorStream>,
+    stage: &Path,
+    bags: &[Bag],
+    spans: Vec<BTreeMap<SensorKind, SensorSpan>>,
+    labels: &BagLabels,
+) -> Result<Manifest> {
+    let mut sensors = Vec::with_capacity(streams.len());
+    let mut shards = Vec::with_capacity(streams.len());
+    for (kind, stream) in streams {
+        let rates: Vec<(f64, &Path)> = stream
+            .rates
+            .iter()
+            .map(|(r, p)| (*r, p.as_path()))
+            .collect();
+        let mut spec = stream.spec;
+        spec.nominal_rate_hz = consensus_rate_hz(&rates, &stream.first_path, kind.name())?;
+        sensors.push(spec);
+        let rel = shard_path(kind);
+        let written = stream.writer.finish()?;
+        shards.push(shard_info(&stage.join(&rel), rel, kind, written)?);
+    }
+    let mut assembly = Assembly::new(sensors, Vec::new());
+    let mut skipped = Vec::new();
+    for (b, spans) in bags.iter().zip(spans) {
+        let span = assembly.add_recording_spans(&b.id, vec![source_of(b)], spans);
+        label_bag(&mut assembly, opts, labels, b, span, &mut skipped);
+    }
+    let mut manifest = finish(assembly, opts, format, bags, skipped).manifest;
+    manifest.shards = shards;
+    Ok(manifest)
+}

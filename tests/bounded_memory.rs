@@ -1,0 +1,244 @@
+//! Streaming bag conversion (issue 19): `convert --format mcap` writes the same bytes as
+//! the in-memory import, restarts with fewer columns when a later bag lacks optional
+//! values, and its peak memory follows the largest recording, not the archive: 3 seeds of
+//! the synthetic default (about 400 MB of bags) convert under a virtual-memory limit the
+//! in-memory path exceeds, peak under 400 MB RSS, within 30 % of the 1-seed peak.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use terrabench_dataset::importers::{import_mcap, BagOptions, Labels};
+use terrabench_dataset::ros2::{self, Header, Imu, RosMessage, Time, Vector3};
+use terrabench_dataset::{write_dataset, Dataset, NoProgress, SensorKind};
+use terrabench_e2e::path_str as s;
+use terrabench_e2e::{synth, terrabench_bin, terrabench_ok};
+
+/// Every file of the dataset folder `ds` (relative path → bytes).
+fn files(ds: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for dir in [ds.to_path_buf(), ds.join("shards")] {
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                let rel = p.strip_prefix(ds).unwrap().to_string_lossy().into_owned();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// `convert SRC --format mcap --out OUT` (the streaming path) with `extra` flags, and the
+/// in-memory import of the same source written by `write_dataset` into `mem`; asserts
+/// both folders hold the same bytes.
+fn same_as_in_memory(src: &Path, labels: Labels, extra: &[&str], out: &Path, mem: &Path) {
+    let mut args = vec!["convert", src.to_str().unwrap(), "--format", "mcap"];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&["--name", "ds", "--out", out.to_str().unwrap()]);
+    terrabench_ok(&args);
+    let opts = BagOptions {
+        name: "ds".into(),
+        version: "1.0.0".into(),
+        topics: None,
+        labels,
+    };
+    let imported = import_mcap(src, &opts, &NoProgress).unwrap();
+    write_dataset(mem, false, imported.manifest, &imported.tables).unwrap();
+    let (a, b) = (files(out), files(mem));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "same files"
+    );
+    for (name, bytes) in &a {
+        assert!(
+            bytes == &b[name],
+            "{name} differs from the in-memory import's"
+        );
+    }
+}
+
+#[test]
+fn streamed_conversion_is_byte_identical_to_the_in_memory_import() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bags = tmp.path().join("bags");
+    synth(&bags, "tiny", 7);
+    let labels = bags.join("labels.csv");
+    same_as_in_memory(
+        &bags,
+        Labels::Csv(labels.clone()),
+        &["--labels", &s(&labels)],
+        &tmp.path().join("streamed"),
+        &tmp.path().join("in-memory"),
+    );
+}
+
+/// A 100 Hz IMU-only bag of 200 messages, with an orientation in every message or in
+/// none (covariance[0] = -1 marks it missing).
+fn imu_bag(path: &Path, orientation: bool) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::WriteOptions::new()
+        .profile("ros2")
+        .create(file)
+        .unwrap();
+    let schema = w
+        .add_schema(Imu::NAME, "ros2msg", Imu::schema().as_bytes())
+        .unwrap();
+    let ch = w
+        .add_channel(schema, "/imu", "cdr", &BTreeMap::new())
+        .unwrap();
+    for k in 0..200u32 {
+        let t = 1_700_000_000_000_000_000i64 + k as i64 * 10_000_000;
+        let mut orientation_covariance = [0.0; 9];
+        if !orientation {
+            orientation_covariance[0] = -1.0;
+        }
+        let imu = Imu {
+            header: Header {
+                stamp: Time::from_ns(t),
+                frame_id: "imu".into(),
+            },
+            orientation_covariance,
+            angular_velocity: Vector3 {
+                x: k as f64,
+                y: 0.5,
+                z: -0.5,
+            },
+            linear_acceleration: Vector3 {
+                x: 0.1,
+                y: 0.2,
+                z: 9.8,
+            },
+            ..Default::default()
+        };
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: k,
+            log_time: t as u64,
+            publish_time: t as u64,
+        };
+        w.write_to_known_channel(&header, &ros2::encode(&imu))
+            .unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn a_later_bag_without_orientation_gives_the_in_memory_columns() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bags = tmp.path().join("bags");
+    std::fs::create_dir(&bags).unwrap();
+    // `a` (written first) has an orientation, `b` has none: the shard must keep 6 columns.
+    imu_bag(&bags.join("a.mcap"), true);
+    imu_bag(&bags.join("b.mcap"), false);
+    let out = tmp.path().join("streamed");
+    same_as_in_memory(
+        &bags,
+        Labels::Whole("grass".into()),
+        &["--label", "grass"],
+        &out,
+        &tmp.path().join("in-memory"),
+    );
+    let ds = Dataset::open(&out).unwrap();
+    assert_eq!(ds.table(SensorKind::Imu).unwrap().channels.len(), 6);
+}
+
+/// Peak RSS (bytes) and wall time of `convert --format mcap` of `src` (with its
+/// `labels.csv`) into `out`, run under `ulimit -v limit_kb` with two decoding threads.
+fn convert_limited(src: &Path, out: &Path, limit_kb: u64) -> (u64, f64) {
+    let cmd = format!(
+        "ulimit -v {limit_kb} && exec \"$0\" convert \"$1\" --format mcap --labels \"$1/labels.csv\" \
+         --out \"$2\" --json"
+    );
+    let run = Command::new("bash")
+        .args(["-c", &cmd])
+        .arg(terrabench_bin())
+        .arg(src)
+        .arg(out)
+        // Each thread adds a stack and a malloc arena to the virtual size: fix the count.
+        .env("RAYON_NUM_THREADS", "2")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "convert of {} under ulimit -v {limit_kb} failed: {}",
+        src.display(),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    (
+        summary["peak_rss_bytes"]
+            .as_u64()
+            .expect("peak RSS on Linux"),
+        summary["elapsed_s"].as_f64().unwrap(),
+    )
+}
+
+/// `seeds` of the synthetic default in `dir/seedN/` with one `labels.csv` naming
+/// `seedN/<bag>`.
+fn default_seeds(dir: &Path, seeds: &[u64]) -> PathBuf {
+    std::fs::create_dir(dir).unwrap();
+    let mut labels = String::from("bag,start_s,end_s,terrain\n");
+    for &seed in seeds {
+        let sub = dir.join(format!("seed{seed}"));
+        synth(&sub, "default", seed);
+        let own = sub.join("labels.csv");
+        let text = std::fs::read_to_string(&own).unwrap();
+        for line in text.lines().skip(1) {
+            labels.push_str(&format!("seed{seed}/{line}\n"));
+        }
+        std::fs::remove_file(own).unwrap();
+    }
+    std::fs::write(dir.join("labels.csv"), labels).unwrap();
+    dir.to_path_buf()
+}
+
+#[test]
+fn convert_peak_memory_follows_the_largest_bag_not_the_archive() {
+    let tmp = tempfile::tempdir().unwrap();
+    let three = default_seeds(&tmp.path().join("three"), &[1, 2, 3]);
+    let one = tmp.path().join("one");
+    std::fs::create_dir_all(one.join("seed1")).unwrap();
+    for e in std::fs::read_dir(three.join("seed1")).unwrap() {
+        let p = e.unwrap().path();
+        std::fs::hard_link(&p, one.join("seed1").join(p.file_name().unwrap())).unwrap();
+    }
+    let labels = std::fs::read_to_string(three.join("labels.csv")).unwrap();
+    let seed1: String = labels
+        .lines()
+        .filter(|l| !l.starts_with("seed2/") && !l.starts_with("seed3/"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(one.join("labels.csv"), seed1).unwrap();
+
+    // 625 MB of address space: enough for the streaming path with two threads, well
+    // short of what the in-memory path needs for 3 seeds (over 1 GB resident).
+    let limit_kb = 625_000;
+    let (rss1, s1) = convert_limited(&one, &tmp.path().join("ds1"), limit_kb);
+    let (rss3, s3) = convert_limited(&three, &tmp.path().join("ds3"), limit_kb);
+    let mb = |b: u64| b as f64 / 1e6;
+    eprintln!(
+        "convert peak RSS: 1 seed {:.1} MB ({s1:.2} s), 3 seeds {:.1} MB ({s3:.2} s)",
+        mb(rss1),
+        mb(rss3)
+    );
+    assert!(rss3 < 400_000_000, "3 seeds peak at {:.1} MB", mb(rss3));
+    let growth = (rss3 as f64 - rss1 as f64) / rss1 as f64;
+    assert!(
+        growth.abs() < 0.30,
+        "peak RSS 1 seed {:.1} MB, 3 seeds {:.1} MB: {:.0} % apart",
+        mb(rss1),
+        mb(rss3),
+        growth * 100.0
+    );
+    // The 3-seed dataset is whole: every recording of the 3 seeds, opened and checked.
+    let ds = Dataset::open_manifest(&tmp.path().join("ds3")).unwrap();
+    assert_eq!(
+        ds.recordings.len(),
+        3 * Dataset::open_manifest(&tmp.path().join("ds1"))
+            .unwrap()
+            .recordings
+            .len()
+    );
+}
