@@ -9,10 +9,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use terrabench_dataset::importers::{import_mcap, BagOptions, Labels};
-use terrabench_dataset::ros2::{self, Header, Imu, RosMessage, Time, Vector3};
+use terrabench_dataset::ros2::{self, Header, Imu, JointState, RosMessage, Time, Vector3};
 use terrabench_dataset::{write_dataset, Dataset, NoProgress, SensorKind};
 use terrabench_e2e::path_str as s;
-use terrabench_e2e::{synth, terrabench_bin, terrabench_ok};
+use terrabench_e2e::{synth, terrabench, terrabench_bin, terrabench_ok};
 
 /// Every file of the dataset folder `ds` (relative path → bytes).
 fn files(ds: &Path) -> BTreeMap<String, Vec<u8>> {
@@ -77,6 +77,12 @@ fn streamed_conversion_is_byte_identical_to_the_in_memory_import() {
 /// A 100 Hz IMU-only bag of 200 messages, with an orientation in every message or in
 /// none (covariance[0] = -1 marks it missing).
 fn imu_bag(path: &Path, orientation: bool) {
+    bag(path, orientation, 10_000_000, None);
+}
+
+/// An IMU bag of 200 messages every `period_ns`, with or without orientation, and with
+/// `joints` a JointState topic of those joints on every fifth message.
+fn bag(path: &Path, orientation: bool, period_ns: i64, joints: Option<&[&str]>) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     let mut w = mcap::WriteOptions::new()
         .profile("ros2")
@@ -88,8 +94,14 @@ fn imu_bag(path: &Path, orientation: bool) {
     let ch = w
         .add_channel(schema, "/imu", "cdr", &BTreeMap::new())
         .unwrap();
+    let js_schema = w
+        .add_schema(JointState::NAME, "ros2msg", JointState::schema().as_bytes())
+        .unwrap();
+    let js_ch = w
+        .add_channel(js_schema, "/wheels", "cdr", &BTreeMap::new())
+        .unwrap();
     for k in 0..200u32 {
-        let t = 1_700_000_000_000_000_000i64 + k as i64 * 10_000_000;
+        let t = 1_700_000_000_000_000_000i64 + k as i64 * period_ns;
         let mut orientation_covariance = [0.0; 9];
         if !orientation {
             orientation_covariance[0] = -1.0;
@@ -120,6 +132,26 @@ fn imu_bag(path: &Path, orientation: bool) {
         };
         w.write_to_known_channel(&header, &ros2::encode(&imu))
             .unwrap();
+        if let Some(joints) = joints.filter(|_| k % 5 == 0) {
+            let js = JointState {
+                header: Header {
+                    stamp: Time::from_ns(t),
+                    frame_id: "base".into(),
+                },
+                name: joints.iter().map(|j| j.to_string()).collect(),
+                velocity: vec![0.5; joints.len()],
+                effort: vec![2.0; joints.len()],
+                ..Default::default()
+            };
+            let header = mcap::records::MessageHeader {
+                channel_id: js_ch,
+                sequence: k,
+                log_time: t as u64,
+                publish_time: t as u64,
+            };
+            w.write_to_known_channel(&header, &ros2::encode(&js))
+                .unwrap();
+        }
     }
     w.finish().unwrap();
 }
@@ -142,6 +174,55 @@ fn a_later_bag_without_orientation_gives_the_in_memory_columns() {
     );
     let ds = Dataset::open(&out).unwrap();
     assert_eq!(ds.table(SensorKind::Imu).unwrap().channels.len(), 6);
+}
+
+/// `convert BAGS --format mcap --label grass --out OUT` fails with `expect` in its
+/// message and leaves no `OUT`.
+fn refused(bags: &Path, out: &Path, expect: &str) {
+    let r = terrabench(&[
+        "convert",
+        &s(bags),
+        "--format",
+        "mcap",
+        "--label",
+        "grass",
+        "--out",
+        &s(out),
+    ]);
+    assert_ne!(r.code, Some(0), "converted {}", bags.display());
+    assert!(r.stderr.contains(expect), "no {expect:?} in\n{}", r.stderr);
+    assert!(!out.exists(), "nothing published");
+}
+
+#[test]
+fn checks_across_bags_still_refuse_while_streaming() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("never");
+    // Other joints in the second bag: its wheel channels differ from the first bag's.
+    let joints = tmp.path().join("joints");
+    std::fs::create_dir(&joints).unwrap();
+    bag(
+        &joints.join("a.mcap"),
+        true,
+        10_000_000,
+        Some(&["left", "right"]),
+    );
+    bag(&joints.join("b.mcap"), true, 10_000_000, Some(&["l", "r"]));
+    refused(&joints, &out, "b.mcap: sensor wheel has channels");
+    // A bag sampled at half the others' rate, found only after two bags were written.
+    let rates = tmp.path().join("rates");
+    std::fs::create_dir(&rates).unwrap();
+    for name in ["a", "b", "c"] {
+        imu_bag(&rates.join(format!("{name}.mcap")), true);
+    }
+    bag(&rates.join("d.mcap"), true, 20_000_000, None);
+    refused(&rates, &out, "differs from the other imu files");
+    // Two bags that give one recording id, refused before any is decoded.
+    let twice = tmp.path().join("twice");
+    std::fs::create_dir_all(twice.join("a")).unwrap();
+    imu_bag(&twice.join("a.mcap"), true);
+    imu_bag(&twice.join("a/a.mcap"), true);
+    refused(&twice, &out, "two bags give the recording id \"a\"");
 }
 
 /// Peak RSS (bytes) and wall time of `convert --format mcap` of `src` (with its

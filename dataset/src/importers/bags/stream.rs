@@ -155,6 +155,12 @@ fn pass(
             if &fewer != flags {
                 return Err(Stop::Fewer(fewer));
             }
+            // Channels against the first bag's, before any row of this bag is written.
+            for kind in bag.sensors.keys() {
+                if let Some(stream) = streams.get(kind) {
+                    check_channels(src, &bag, *kind, &stream.first)?;
+                }
+            }
             let mut spans = BTreeMap::new();
             for (kind, s) in bag.sensors.iter_mut() {
                 let stream = match streams.entry(*kind) {
@@ -196,9 +202,6 @@ fn pass(
                         },
                     );
                 }
-            }
-            for kind in bag.sensors.keys() {
-                check_channels(src, &bag, *kind, &streams[kind].first)?;
             }
             // Only the summary stays.
             bag.sensors.clear();
