@@ -157,23 +157,27 @@ fn bag(path: &Path, orientation: bool, period_ns: i64, joints: Option<&[&str]>) 
 }
 
 #[test]
-fn a_later_bag_without_orientation_gives_the_in_memory_columns() {
+fn a_bag_without_orientation_gives_the_in_memory_columns_in_either_order() {
     let tmp = tempfile::tempdir().unwrap();
-    let bags = tmp.path().join("bags");
-    std::fs::create_dir(&bags).unwrap();
-    // `a` (written first) has an orientation, `b` has none: the shard must keep 6 columns.
-    imu_bag(&bags.join("a.mcap"), true);
-    imu_bag(&bags.join("b.mcap"), false);
-    let out = tmp.path().join("streamed");
-    same_as_in_memory(
-        &bags,
-        Labels::Whole("grass".into()),
-        &["--label", "grass"],
-        &out,
-        &tmp.path().join("in-memory"),
-    );
-    let ds = Dataset::open(&out).unwrap();
-    assert_eq!(ds.table(SensorKind::Imu).unwrap().channels.len(), 6);
+    // `a` is written first. With an orientation in `a` only, the shard started with 10
+    // columns must end with 6 (a second pass); with one in `b` only, it has 6 from the
+    // start.
+    for (name, a_has, b_has) in [("first", true, false), ("second", false, true)] {
+        let bags = tmp.path().join(name);
+        std::fs::create_dir(&bags).unwrap();
+        imu_bag(&bags.join("a.mcap"), a_has);
+        imu_bag(&bags.join("b.mcap"), b_has);
+        let out = tmp.path().join(format!("{name}-streamed"));
+        same_as_in_memory(
+            &bags,
+            Labels::Whole("grass".into()),
+            &["--label", "grass"],
+            &out,
+            &tmp.path().join(format!("{name}-in-memory")),
+        );
+        let ds = Dataset::open(&out).unwrap();
+        assert_eq!(ds.table(SensorKind::Imu).unwrap().channels.len(), 6);
+    }
 }
 
 /// `convert BAGS --format mcap --label grass --out OUT` fails with `expect` in its

@@ -54,8 +54,9 @@ struct SensorStream {
 
 /// Why a pass stopped before its end.
 enum Stop {
-    /// A bag lacks optional values the writers store: start again with these flags.
-    Fewer(BTreeMap<SensorKind, LayoutFlags>),
+    /// A bag lacks optional values the writers store: start again with the flags as
+    /// they are now.
+    Fewer,
     /// A real error.
     Failed(Error),
 }
@@ -84,7 +85,7 @@ pub(super) fn stream_bags(
     let stage = output.stage().to_path_buf();
     let mut flags: BTreeMap<SensorKind, LayoutFlags> = BTreeMap::new();
     loop {
-        match pass(src, format, bags, overrides, &stage, &flags, progress) {
+        match pass(src, format, bags, overrides, &stage, &mut flags, progress) {
             Ok((streams, done)) => {
                 progress.finish();
                 let (mut done, spans): (Vec<Bag>, Vec<_>) = done.into_iter().unzip();
@@ -98,9 +99,8 @@ pub(super) fn stream_bags(
                 manifest.import.salvaged = salvaged;
                 return publish_dataset(output, manifest);
             }
-            Err(Stop::Fewer(fewer)) => {
+            Err(Stop::Fewer) => {
                 progress.finish();
-                flags = fewer;
                 // Start again: the staging folder's shards are rewritten from scratch.
                 std::fs::remove_dir_all(&shards_dir).map_err(|e| Error::io(&shards_dir, e))?;
                 std::fs::create_dir(&shards_dir).map_err(|e| Error::io(&shards_dir, e))?;
@@ -114,14 +114,16 @@ pub(super) fn stream_bags(
 type Done = (Bag, BTreeMap<SensorKind, SensorSpan>);
 
 /// One pass over the bags with the optional values of `flags` (all kept for a sensor
-/// not in it): every bag decoded, checked and written.
+/// not in it): every bag decoded, checked and written. A bag without values that no
+/// writer stores yet only updates `flags`; one without values a writer already stores
+/// updates them and stops the pass ([`Stop::Fewer`]).
 fn pass(
     src: &Path,
     format: &BagFormat,
     bags: &[(String, PathBuf)],
     overrides: Option<&(&PathBuf, TopicsFile)>,
     stage: &Path,
-    flags: &BTreeMap<SensorKind, LayoutFlags>,
+    flags: &mut BTreeMap<SensorKind, LayoutFlags>,
     progress: &dyn Progress,
 ) -> std::result::Result<(BTreeMap<SensorKind, SensorStream>, Vec<Done>), Stop> {
     let all = LayoutFlags {
@@ -144,16 +146,18 @@ fn pass(
         for bag in decoded {
             let mut bag = bag?;
             let path = src.join(&bag.rel);
-            // Optional values this bag lacks and the writers store: another pass.
-            let mut fewer = flags.clone();
+            // Optional values this bag lacks: fewer columns from now on, and another
+            // pass when a writer already stores them.
+            let mut again = false;
             for (kind, s) in &bag.sensors {
                 let now = *flags.get(kind).unwrap_or(&all);
                 if now.with(*kind, s) != now {
-                    fewer.insert(*kind, now.with(*kind, s));
+                    flags.insert(*kind, now.with(*kind, s));
+                    again |= streams.contains_key(kind);
                 }
             }
-            if &fewer != flags {
-                return Err(Stop::Fewer(fewer));
+            if again {
+                return Err(Stop::Fewer);
             }
             // Channels against the first bag's, before any row of this bag is written.
             for kind in bag.sensors.keys() {
