@@ -86,6 +86,8 @@ fn pyarrow_reads_every_shard_and_values_equal_the_csv() {
         "values differ from the CSV's float32: {report}"
     );
     assert_eq!(report["shards"]["imu"]["compression"], "ZSTD");
+    // 18 recordings with both sensors, each read alone through the v2 index.
+    assert_eq!(report["indexed_recordings"], 2 * 18);
 }
 
 #[test]

@@ -1,7 +1,10 @@
 """Independent check of a csv-runs dataset with pyarrow: every shard readable, checksums
 as in dataset.json, schema (recording: string, t_ns: int64, channels: float32), rows
 sorted by (recording, t_ns), and every value equal to the source CSV's to float32
-precision, timestamps to the nanosecond (decimal arithmetic, no float detour).
+precision, timestamps to the nanosecond (decimal arithmetic, no float detour). Format v2:
+each recording's rows read alone through the manifest's index (`read_row_groups` of its
+row groups) hold only that recording, are the rows the index names, and no row group
+holds two recordings.
 
 usage: check_shards.py DATASET SRC  -> prints a JSON report on stdout
 """
@@ -48,6 +51,21 @@ def main() -> None:
         assert keys == sorted(keys), f"{path}: rows not sorted by (recording, t_ns)"
         compression = meta.row_group(0).column(0).compression
         report["shards"][shard["sensor"]] = {"rows": table.num_rows, "compression": compression}
+
+        # The v2 index, read back by pyarrow: one recording's row groups are its rows.
+        parquet = pq.ParquetFile(path)
+        covered = 0
+        for entry in shard["index"]:
+            g0, g1 = entry["row_groups"]
+            r0, r1 = entry["rows"]
+            assert g0 == covered, f"{path}: index skips row groups at {entry}"
+            part = parquet.read_row_groups(list(range(g0, g1)))
+            assert set(part.column("recording").to_pylist()) == {entry["recording"]}, entry
+            assert part.num_rows == r1 - r0, entry
+            assert part.column("t_ns").to_pylist() == t[r0:r1].tolist(), entry
+            covered = g1
+        assert covered == meta.num_row_groups, f"{path}: {meta.num_row_groups} row groups, index covers {covered}"
+        report["indexed_recordings"] = report.get("indexed_recordings", 0) + len(shard["index"])
 
         for recording in manifest["recordings"]:
             rid = recording["id"]
