@@ -325,7 +325,13 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("library.sli"), [0u8; 100]).unwrap();
         std::fs::write(dir.path().join("other.csv"), [0u8; 7]).unwrap();
-        let paths = ["library.sli", "library.sli", "other.csv", "library.sli", "gone"];
+        let paths = [
+            "library.sli",
+            "library.sli",
+            "other.csv",
+            "library.sli",
+            "gone",
+        ];
         assert_eq!(super::distinct_bytes(dir.path(), paths.into_iter()), 107);
     }
 }
