@@ -76,14 +76,11 @@ pub(crate) fn import_bags(
     format: &BagFormat,
     progress: &dyn Progress,
 ) -> Result<Imported> {
-    let mut bags = discover(src, format.extension)?;
-    let overrides = match &opts.topics {
-        Some(path) => Some((path, read_topics(path)?)),
-        None => None,
-    };
-    let labels = read_labels(&opts.labels, &bags)?;
-    sort_by_recording(src, &mut bags)?;
-
+    let Plan {
+        bags,
+        overrides,
+        labels,
+    } = plan(src, opts, format)?;
     progress.start(bags.len() as u64, "decoding bags");
     let decoded: Vec<Result<Bag>> = bags
         .par_iter()
@@ -119,13 +116,11 @@ pub(crate) fn import_bags_into(
     output: Output,
     progress: &dyn Progress,
 ) -> Result<Manifest> {
-    let mut bags = discover(src, format.extension)?;
-    let overrides = match &opts.topics {
-        Some(path) => Some((path, read_topics(path)?)),
-        None => None,
-    };
-    let labels = read_labels(&opts.labels, &bags)?;
-    sort_by_recording(src, &mut bags)?;
+    let Plan {
+        bags,
+        overrides,
+        labels,
+    } = plan(src, opts, format)?;
     stream::stream_bags(
         src,
         opts,
@@ -136,6 +131,31 @@ pub(crate) fn import_bags_into(
         output,
         progress,
     )
+}
+
+/// What an import reads before decoding any bag: the bags sorted by recording id, the
+/// `--topics` overrides (with their file), and the labels.
+struct Plan<'o> {
+    bags: Vec<(String, PathBuf)>,
+    overrides: Option<(&'o PathBuf, TopicsFile)>,
+    labels: labels::BagLabels,
+}
+
+/// Finds the bags of `format` under `src`, reads the `--topics` file and the labels, and
+/// sorts the bags by recording id (refusing two with the same id).
+fn plan<'o>(src: &Path, opts: &'o BagOptions, format: &BagFormat) -> Result<Plan<'o>> {
+    let mut bags = discover(src, format.extension)?;
+    let overrides = match &opts.topics {
+        Some(path) => Some((path, read_topics(path)?)),
+        None => None,
+    };
+    let labels = read_labels(&opts.labels, &bags)?;
+    sort_by_recording(src, &mut bags)?;
+    Ok(Plan {
+        bags,
+        overrides,
+        labels,
+    })
 }
 
 /// Sorts the bags (relative path, path) by recording id, refusing two bags with the same

@@ -47,16 +47,9 @@ pub struct Ros1Options {
 
 /// Imports one ROS 1 bag or a folder of them.
 pub fn import_ros1(src: &Path, opts: &Ros1Options, progress: &dyn Progress) -> Result<Imported> {
-    let salvage = opts.salvage;
-    let decode = move |rel: &str, path: &Path, overrides: Option<&TopicsFile>| {
-        decode_bag(rel, path, overrides, salvage)
-    };
-    let format = BagFormat {
-        name: FORMAT,
-        extension: "bag",
-        decode: &decode,
-    };
-    import_bags(src, &opts.bag, &format, progress)
+    with_format(opts.salvage, |format| {
+        import_bags(src, &opts.bag, format, progress)
+    })
 }
 
 /// Imports one ROS 1 bag or a folder of them like [`import_ros1`], streaming: one bag at a
@@ -69,16 +62,21 @@ pub fn import_ros1_into(
     output: Output,
     progress: &dyn Progress,
 ) -> Result<Manifest> {
-    let salvage = opts.salvage;
+    with_format(opts.salvage, |format| {
+        import_bags_into(src, &opts.bag, format, output, progress)
+    })
+}
+
+/// Runs `f` with the ROS 1 container format (salvaging truncated bags when `salvage`).
+fn with_format<T>(salvage: bool, f: impl FnOnce(&BagFormat) -> T) -> T {
     let decode = move |rel: &str, path: &Path, overrides: Option<&TopicsFile>| {
         decode_bag(rel, path, overrides, salvage)
     };
-    let format = BagFormat {
+    f(&BagFormat {
         name: FORMAT,
         extension: "bag",
         decode: &decode,
-    };
-    import_bags_into(src, &opts.bag, &format, output, progress)
+    })
 }
 
 /// Per connection, decided on its first mapped message: its schema and extractor.
