@@ -2,7 +2,9 @@
 //! the in-memory import, restarts with fewer columns when a later bag lacks optional
 //! values, and its peak memory follows the largest recording, not the archive: 3 seeds of
 //! the synthetic default (about 400 MB of bags) convert under a virtual-memory limit the
-//! in-memory path exceeds, peak under 400 MB RSS, within 30 % of the 1-seed peak.
+//! in-memory path exceeds, peak under 400 MB RSS, within 30 % of the 1-seed peak; and
+//! `bench --model svm-paper001`, which reads one recording at a time, keeps the same
+//! bounds on those datasets.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -279,8 +281,95 @@ fn default_seeds(dir: &Path, seeds: &[u64]) -> PathBuf {
     dir.to_path_buf()
 }
 
+/// The task of `svm-paper001` on `ds` with 2 s windows and stride (`dir/task.toml`),
+/// after splitting `ds` into 4 grouped folds (`dir/split.json`).
+fn svm_task(ds: &Path, dir: &Path) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let split = dir.join("split.json");
+    terrabench_ok(&[
+        "split",
+        &s(ds),
+        "--protocol",
+        "grouped",
+        "--folds",
+        "4",
+        "--seed",
+        "21",
+        "--out",
+        &s(&split),
+    ]);
+    let task = dir.join("task.toml");
+    let toml = format!(
+        "name = \"bounded\"\n[dataset]\npath = {:?}\n[split]\npath = {:?}\n[windows]\n\
+         length_s = [2.0]\nstride_s = 2.0\n[[models]]\npreset = \"svm-paper001\"\n",
+        s(ds),
+        s(&split)
+    );
+    std::fs::write(&task, toml).unwrap();
+    task
+}
+
+/// Peak RSS (bytes) of `bench TASK` (`results.json`'s `timing.peak_rss_bytes`) and of
+/// `export TASK --features moments` (`--json`'s `peak_rss_bytes`), with two worker threads.
+fn bench_and_export_peaks(task: &Path, dir: &Path) -> (u64, u64) {
+    let run = |args: &[&str]| {
+        let out = Command::new(terrabench_bin())
+            .args(args)
+            .env("RAYON_NUM_THREADS", "2")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "terrabench {args:?} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.stdout
+    };
+    let run_dir = dir.join("run");
+    run(&["bench", &s(task), "--out", &s(&run_dir)]);
+    let results: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run_dir.join("results.json")).unwrap()).unwrap();
+    let bench = results["timing"]["peak_rss_bytes"]
+        .as_u64()
+        .expect("peak RSS on Linux");
+    let summary = run(&[
+        "export",
+        &s(task),
+        "--features",
+        "moments",
+        "--json",
+        "--out",
+        &s(&dir.join("export")),
+    ]);
+    let summary: serde_json::Value = serde_json::from_slice(&summary).unwrap();
+    let export = summary["peak_rss_bytes"]
+        .as_u64()
+        .expect("peak RSS on Linux");
+    (bench, export)
+}
+
+/// Asserts the 3-seed peak is under 400 MB and within 30 % of the 1-seed peak.
+fn bounded(what: &str, rss1: u64, rss3: u64) {
+    let mb = |b: u64| b as f64 / 1e6;
+    assert!(
+        rss3 < 400_000_000,
+        "{what}: 3 seeds peak at {:.1} MB",
+        mb(rss3)
+    );
+    let growth = (rss3 as f64 - rss1 as f64) / rss1 as f64;
+    assert!(
+        growth.abs() < 0.30,
+        "{what}: peak RSS 1 seed {:.1} MB, 3 seeds {:.1} MB: {:.0} % apart",
+        mb(rss1),
+        mb(rss3),
+        growth * 100.0
+    );
+}
+
+/// Conversion and `bench` alike (issue 19): peak memory follows the largest recording,
+/// not the dataset.
 #[test]
-fn convert_peak_memory_follows_the_largest_bag_not_the_archive() {
+fn convert_and_bench_peak_memory_follow_the_largest_recording() {
     let tmp = tempfile::tempdir().unwrap();
     let three = default_seeds(&tmp.path().join("three"), &[1, 2, 3]);
     let one = tmp.path().join("one");
@@ -308,15 +397,7 @@ fn convert_peak_memory_follows_the_largest_bag_not_the_archive() {
         mb(rss1),
         mb(rss3)
     );
-    assert!(rss3 < 400_000_000, "3 seeds peak at {:.1} MB", mb(rss3));
-    let growth = (rss3 as f64 - rss1 as f64) / rss1 as f64;
-    assert!(
-        growth.abs() < 0.30,
-        "peak RSS 1 seed {:.1} MB, 3 seeds {:.1} MB: {:.0} % apart",
-        mb(rss1),
-        mb(rss3),
-        growth * 100.0
-    );
+    bounded("convert", rss1, rss3);
     // The 3-seed dataset is whole: every recording of the 3 seeds, opened and checked.
     let ds = Dataset::open_manifest(&tmp.path().join("ds3")).unwrap();
     assert_eq!(
@@ -326,4 +407,30 @@ fn convert_peak_memory_follows_the_largest_bag_not_the_archive() {
             .recordings
             .len()
     );
+
+    // bench and export read one recording at a time and keep windows and features only:
+    // the data path's peak stays within 30 % (export: no model), bench's under 400 MB
+    // (it grows further with the SVM's kernel matrices, quadratic in training windows).
+    let (bench1, export1) = bench_and_export_peaks(
+        &svm_task(&tmp.path().join("ds1"), &tmp.path().join("t1")),
+        &tmp.path().join("t1"),
+    );
+    let (bench3, export3) = bench_and_export_peaks(
+        &svm_task(&tmp.path().join("ds3"), &tmp.path().join("t3")),
+        &tmp.path().join("t3"),
+    );
+    eprintln!(
+        "svm-paper001 peak RSS: bench 1 seed {:.1} MB, 3 seeds {:.1} MB; export --features \
+         moments 1 seed {:.1} MB, 3 seeds {:.1} MB",
+        mb(bench1),
+        mb(bench3),
+        mb(export1),
+        mb(export3)
+    );
+    assert!(
+        bench3 < 400_000_000,
+        "bench: 3 seeds peak at {:.1} MB",
+        mb(bench3)
+    );
+    bounded("export --features moments", export1, export3);
 }

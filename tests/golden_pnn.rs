@@ -15,7 +15,7 @@
 use std::path::Path;
 
 use serde_json::{json, Value};
-use terrabench::featurize::Featurizer;
+use terrabench::runner::features;
 use terrabench::runner::run::prepare;
 use terrabench::task::Task;
 use terrabench_e2e::{convert_vulpi, python_has, repo_root, run_python_json};
@@ -197,14 +197,7 @@ fn vulpi_partition(dir: &Path) -> Option<Problem> {
     let task = Task::open(&task_path).unwrap();
     let prepared = prepare(&task).unwrap();
     let (_, p) = &prepared[0];
-    let mut f = Featurizer::with_sensors(
-        FeatureKind::FftBand,
-        &task.dataset,
-        &task.sensors,
-        p.plan.length_ns,
-    )
-    .unwrap();
-    let x = f.matrix(&p.set).unwrap();
+    let (_, x) = features(&task, p, FeatureKind::FftBand).unwrap();
     let folds = (0..task.split.folds.len())
         .map(|k| {
             let rows = p.fold_rows(k, false);
@@ -213,9 +206,9 @@ fn vulpi_partition(dir: &Path) -> Option<Problem> {
         .collect();
     Some(Problem {
         x,
-        y: p.set.windows.iter().map(|w| w.class).collect(),
-        groups: p.set.windows.iter().map(|w| w.segment).collect(),
-        n_classes: task.dataset.manifest.classes.len(),
+        y: p.windows.iter().map(|w| w.class).collect(),
+        groups: p.windows.iter().map(|w| w.segment).collect(),
+        n_classes: task.manifest.classes.len(),
         folds,
     })
 }

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use terrabench_dataset::hash::{json_hash, sha256_hex};
 use terrabench_dataset::splits::SplitFile;
 use terrabench_dataset::windows::Balancing;
-use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_dataset::{Dataset, Manifest, SensorKind};
 use terrabench_leaderboards::results::BenchmarkInfo;
 use terrabench_models::presets::{Overrides, Preset};
 
@@ -246,14 +246,20 @@ pub struct EntrySpec {
     pub overrides: Overrides,
 }
 
-/// A task with its dataset and split opened and checked against each other.
+/// A task with its dataset and split opened and checked against each other. The
+/// dataset is verified up front ([`Dataset::verify`]: shard sizes and checksums, row-group
+/// index, every recording's stamps against the manifest, one recording at a time); its
+/// samples are read recording by recording when needed
+/// ([`Task::each_recording`]), so no command holds the whole dataset through a task.
 pub struct Task {
     /// The task file as parsed.
     pub file: TaskFile,
     /// Absolute path of the task file (`None` for an ad-hoc task from `bench` flags).
     pub path: Option<PathBuf>,
-    /// The dataset.
-    pub dataset: Dataset,
+    /// The dataset folder.
+    pub root: PathBuf,
+    /// The dataset's verified manifest.
+    pub manifest: Manifest,
     /// The split.
     pub split: SplitFile,
     /// Where the split file was read from.
@@ -357,9 +363,45 @@ impl Task {
     /// The files this task reads (task file, dataset folder, split file): what no output
     /// of a command running it may replace, contain or sit inside.
     pub fn inputs(&self) -> Vec<&Path> {
-        let mut inputs: Vec<&Path> = vec![&self.dataset.root, &self.split_path];
+        let mut inputs: Vec<&Path> = vec![&self.root, &self.split_path];
         inputs.extend(self.path.as_deref());
         inputs
+    }
+
+    /// Runs `f(recording, index in the manifest)` on each recording the task's dataset
+    /// lists (manifest order) for which `wanted(index)` holds, loaded alone
+    /// ([`Dataset::load_recordings`]: only its row groups, checked against the manifest)
+    /// and dropped before the next: memory follows the largest recording, not the
+    /// dataset. With `stamps_only`, only its stamps are decoded ([`Dataset::load_stamps`]).
+    pub fn each_recording(
+        &self,
+        wanted: &dyn Fn(usize) -> bool,
+        stamps_only: bool,
+        mut f: impl FnMut(&Dataset, usize) -> Result<()>,
+    ) -> Result<()> {
+        for (r, rec) in self.manifest.recordings.iter().enumerate() {
+            if !wanted(r) {
+                continue;
+            }
+            let load = match stamps_only {
+                true => Dataset::load_stamps,
+                false => Dataset::load_recordings,
+            };
+            let part = load(&self.root, self.manifest.clone(), &[&rec.id]).with_context(|| {
+                format!(
+                    "loading recording {:?} of dataset {}",
+                    rec.id,
+                    self.root.display()
+                )
+            })?;
+            f(&part, r)?;
+        }
+        Ok(())
+    }
+
+    /// Loads the task's whole dataset (what `export` of raw samples needs).
+    pub fn load_dataset(&self) -> Result<Dataset> {
+        Ok(Dataset::open(&self.root)?)
     }
 
     /// Reads the task file at `path` and opens its dataset and split.
@@ -400,17 +442,20 @@ impl Task {
                 bail!("{what}: {name} {} is missing{hint}", p.display());
             }
         }
-        let dataset = Dataset::open(&ds_path).with_context(|| what.clone())?;
+        // Checked as `Dataset::open` checks it (every recording's stamps against the
+        // manifest), one recording at a time, before the split is compared with it.
+        let manifest = Dataset::verify(&ds_path).with_context(|| what.clone())?;
         let split = SplitFile::read(&split_path).with_context(|| what.clone())?;
         split
-            .check_dataset(&dataset.manifest, &split_path)
+            .check_dataset(&manifest, &split_path)
             .with_context(|| what.clone())?;
-        let sensors = resolve_sensors(&file, &dataset).with_context(|| what.clone())?;
-        let benchmark = benchmark_info(&file, &dataset, &split, &sensors);
+        let sensors = resolve_sensors(&file, &manifest).with_context(|| what.clone())?;
+        let benchmark = benchmark_info(&file, &manifest, &split, &sensors);
         Ok(Task {
             file,
             path,
-            dataset,
+            root: ds_path,
+            manifest,
             split,
             split_path,
             sensors,
@@ -420,15 +465,15 @@ impl Task {
 }
 
 /// The task's sensor list, or every sensor of the dataset; each checked to exist.
-fn resolve_sensors(file: &TaskFile, dataset: &Dataset) -> Result<Vec<SensorKind>> {
+fn resolve_sensors(file: &TaskFile, manifest: &Manifest) -> Result<Vec<SensorKind>> {
     if file.windows.sensors.is_empty() {
-        return Ok(dataset.manifest.sensors.iter().map(|s| s.kind).collect());
+        return Ok(manifest.sensors.iter().map(|s| s.kind).collect());
     }
     for &k in &file.windows.sensors {
-        if dataset.manifest.sensor(k).is_none() {
+        if manifest.sensor(k).is_none() {
             bail!(
                 "[windows] sensors names {k}, which dataset {} does not have",
-                dataset.manifest.name
+                manifest.name
             );
         }
     }
@@ -439,7 +484,7 @@ fn resolve_sensors(file: &TaskFile, dataset: &Dataset) -> Result<Vec<SensorKind>
 /// hash)`.
 fn benchmark_info(
     file: &TaskFile,
-    dataset: &Dataset,
+    m: &Manifest,
     split: &SplitFile,
     sensors: &[SensorKind],
 ) -> BenchmarkInfo {
@@ -447,7 +492,6 @@ fn benchmark_info(
         windows: &file.windows,
         sensors,
     });
-    let m = &dataset.manifest;
     let id =
         sha256_hex(format!("{}\n{}\n{}\n", m.content_hash, split.split_hash, task_hash).as_bytes());
     BenchmarkInfo {

@@ -144,32 +144,72 @@ struct Block {
 
 /// Hashes every sensor's samples and reports every pair of recordings sharing a block.
 pub fn scan(ds: &Dataset) -> ContentScan {
-    let mut pairs: BTreeMap<(u32, u32), Vec<SharedBlock>> = BTreeMap::new();
-    let (mut samples, mut blocks) = (0u64, 0u64);
-    for table in &ds.tables {
-        let mut kept: Vec<Block> = table
-            .recordings
-            .par_iter()
-            .filter_map(|rr| {
-                let r = ds.manifest.recording_index(&rr.id)?;
-                Some(recording_blocks(table, rr.rows.clone(), r as u32))
-            })
-            .flatten()
-            .collect();
-        samples += table.len() as u64;
-        blocks += kept.len() as u64;
-        kept.sort_unstable_by_key(|b| (b.hash, b.span.recording, b.span.start_ns));
-        for same in kept.chunk_by(|x, y| x.hash == y.hash) {
-            add_shared(&mut pairs, table.kind, same);
+    let mut scanner = Scanner::new(&ds.manifest);
+    scanner.add(ds);
+    scanner.finish()
+}
+
+/// [`scan`] fed part by part: datasets holding some of the recordings each
+/// ([`Dataset::open_recordings`]), added in manifest order, give the same scan as the
+/// whole dataset while only the kept blocks stay in memory.
+#[derive(Debug)]
+pub struct Scanner {
+    /// Per sensor (the manifest's order): its kind and the blocks kept so far.
+    kept: Vec<(SensorKind, Vec<Block>)>,
+    samples: u64,
+}
+
+impl Scanner {
+    /// An empty scan of the dataset of `manifest`.
+    pub fn new(manifest: &Manifest) -> Scanner {
+        Scanner {
+            kept: manifest
+                .sensors
+                .iter()
+                .map(|s| (s.kind, Vec::new()))
+                .collect(),
+            samples: 0,
         }
     }
-    ContentScan {
-        samples,
-        blocks,
-        pairs: pairs
-            .into_iter()
-            .map(|((a, b), blocks)| SharedPair { a, b, blocks })
-            .collect(),
+
+    /// Hashes the samples of `part` (recordings not added before, each whole).
+    pub fn add(&mut self, part: &Dataset) {
+        for table in &part.tables {
+            let Some((_, kept)) = self.kept.iter_mut().find(|(k, _)| *k == table.kind) else {
+                continue;
+            };
+            let blocks: Vec<Vec<Block>> = table
+                .recordings
+                .par_iter()
+                .filter_map(|rr| {
+                    let r = part.manifest.recording_index(&rr.id)?;
+                    Some(recording_blocks(table, rr.rows.clone(), r as u32))
+                })
+                .collect();
+            kept.extend(blocks.into_iter().flatten());
+            self.samples += table.len() as u64;
+        }
+    }
+
+    /// Every pair of recordings sharing a block.
+    pub fn finish(self) -> ContentScan {
+        let mut pairs: BTreeMap<(u32, u32), Vec<SharedBlock>> = BTreeMap::new();
+        let mut blocks = 0u64;
+        for (kind, mut kept) in self.kept {
+            blocks += kept.len() as u64;
+            kept.sort_unstable_by_key(|b| (b.hash, b.span.recording, b.span.start_ns));
+            for same in kept.chunk_by(|x, y| x.hash == y.hash) {
+                add_shared(&mut pairs, kind, same);
+            }
+        }
+        ContentScan {
+            samples: self.samples,
+            blocks,
+            pairs: pairs
+                .into_iter()
+                .map(|((a, b), blocks)| SharedPair { a, b, blocks })
+                .collect(),
+        }
     }
 }
 

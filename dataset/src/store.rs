@@ -44,7 +44,7 @@ impl Dataset {
     /// against the manifest ([`check_table`]).
     pub fn open(root: &Path) -> Result<Dataset> {
         let manifest = Dataset::open_manifest(root)?;
-        load(root, manifest, None)
+        load(root, manifest, None, false)
     }
 
     /// Reads and checks the manifest of the dataset at `root` without decoding any
@@ -78,17 +78,22 @@ impl Dataset {
     /// id the manifest does not list is a usage error.
     pub fn open_recordings(root: &Path, ids: &[&str]) -> Result<Dataset> {
         let manifest = Dataset::open_manifest(root)?;
-        let mut only = std::collections::BTreeSet::new();
-        for id in ids {
-            if manifest.recording_index(id).is_none() {
-                return Err(Error::Usage(format!(
-                    "{}: dataset has no recording {id:?}",
-                    root.display()
-                )));
-            }
-            only.insert(*id);
-        }
-        load(root, manifest, Some(&only))
+        Dataset::load_recordings(root, manifest, ids)
+    }
+
+    /// [`Dataset::open_recordings`] with a `manifest` that [`Dataset::open_manifest`]
+    /// returned for `root` earlier in this process (its shard checksums are not hashed
+    /// again): for readers that load a dataset recording by recording. The tables are
+    /// still checked against the manifest (rows, sample counts, spans, rates).
+    pub fn load_recordings(root: &Path, manifest: Manifest, ids: &[&str]) -> Result<Dataset> {
+        load_chosen(root, manifest, ids, false)
+    }
+
+    /// [`Dataset::load_recordings`] decoding only the `recording` and `t_ns` columns:
+    /// tables with stamps and no values, enough to cut windows
+    /// ([`crate::windows::WindowPlan::extract`]) but not to read them.
+    pub fn load_stamps(root: &Path, manifest: Manifest, ids: &[&str]) -> Result<Dataset> {
+        load_chosen(root, manifest, ids, true)
     }
 
     /// Index of a sensor's table, or a usage error naming the sensors the dataset has.
@@ -115,11 +120,33 @@ impl Dataset {
 /// Recording ids a load is restricted to (`None`: all of them).
 type Only<'a> = Option<&'a std::collections::BTreeSet<&'a str>>;
 
-/// Loads the tables of the verified `manifest` (all recordings, or those of `only`).
-fn load(root: &Path, manifest: Manifest, only: Only) -> Result<Dataset> {
+/// The recordings `ids` of the verified `manifest` (their stamps only with
+/// `stamps_only`); an id the manifest does not list is a usage error.
+fn load_chosen(
+    root: &Path,
+    manifest: Manifest,
+    ids: &[&str],
+    stamps_only: bool,
+) -> Result<Dataset> {
+    let mut only = std::collections::BTreeSet::new();
+    for id in ids {
+        if manifest.recording_index(id).is_none() {
+            return Err(Error::Usage(format!(
+                "{}: dataset has no recording {id:?}",
+                root.display()
+            )));
+        }
+        only.insert(*id);
+    }
+    load(root, manifest, Some(&only), stamps_only)
+}
+
+/// Loads the tables of the verified `manifest` (all recordings, or those of `only`; their
+/// stamps only with `stamps_only`).
+fn load(root: &Path, manifest: Manifest, only: Only, stamps_only: bool) -> Result<Dataset> {
     let mut tables = Vec::with_capacity(manifest.sensors.len());
     for spec in &manifest.sensors {
-        tables.push(read_checked(root, &manifest, spec, only, false)?);
+        tables.push(read_checked(root, &manifest, spec, only, stamps_only)?);
     }
     Ok(Dataset {
         root: root.to_path_buf(),
@@ -519,6 +546,21 @@ mod tests {
         assert_eq!(c.tables[0].len(), 200);
         let err = Dataset::open_recordings(&ds, &["nope"]).unwrap_err();
         assert!(err.to_string().contains("no recording \"nope\""), "{err}");
+    }
+
+    #[test]
+    fn a_content_scan_fed_recording_by_recording_equals_the_whole_datasets() {
+        let tmp = tempfile::tempdir().unwrap();
+        let ds = tmp.path().join("ds");
+        let m = toy(&ds);
+        let whole = crate::duplicates::scan(&Dataset::open(&ds).unwrap());
+        // The recordings' IMU values are ramps from 0: they share blocks.
+        assert!(!whole.pairs.is_empty());
+        let mut scanner = crate::duplicates::Scanner::new(&m);
+        for rec in &m.recordings {
+            scanner.add(&Dataset::load_recordings(&ds, m.clone(), &[&rec.id]).unwrap());
+        }
+        assert_eq!(scanner.finish(), whole);
     }
 
     #[test]

@@ -16,7 +16,7 @@
 use std::ops::Range;
 
 use crate::error::{Error, Result};
-use crate::manifest::SensorKind;
+use crate::manifest::{Manifest, SensorKind};
 use crate::shards::SensorTable;
 use crate::splits::Segment;
 use crate::store::Dataset;
@@ -84,13 +84,22 @@ impl WindowPlan {
     /// Fixes the strides: the base stride for every class, or paper 001's per-class
     /// strides computed over `reference` segments (use every segment of the split).
     pub fn new(dataset: &Dataset, spec: &WindowSpec, reference: &[Segment]) -> Result<WindowPlan> {
+        WindowPlan::for_manifest(&dataset.manifest, spec, reference)
+    }
+
+    /// [`WindowPlan::new`] from the manifest alone (strides need no sample).
+    pub fn for_manifest(
+        manifest: &Manifest,
+        spec: &WindowSpec,
+        reference: &[Segment],
+    ) -> Result<WindowPlan> {
         if spec.length_ns <= 0 || spec.stride_ns <= 0 {
             return Err(Error::Usage(format!(
                 "window length and stride must be positive (got {} ns and {} ns)",
                 spec.length_ns, spec.stride_ns
             )));
         }
-        let clock = dataset.manifest.clock_sensor();
+        let clock = manifest.clock_sensor();
         let period = clock.map(|s| s.period_ns()).unwrap_or(1).max(1);
         for (what, ns) in [
             ("window length", spec.length_ns),
@@ -105,12 +114,12 @@ impl WindowPlan {
                 )));
             }
         }
-        let classes = &dataset.manifest.classes;
+        let classes = &manifest.classes;
         let mut class_stride_ns = vec![spec.stride_ns; classes.len()];
         if spec.balancing == Balancing::PerClass {
             let mut counts = vec![0i64; classes.len()];
             for seg in reference {
-                let c = class_of(dataset, seg)?;
+                let c = class_of(manifest, seg)?;
                 counts[c] += windows_in(seg.len_ns(), spec.length_ns, spec.stride_ns);
             }
             if let Some(&n_min) = counts.iter().filter(|&&n| n > 0).min() {
@@ -132,12 +141,30 @@ impl WindowPlan {
     /// How many windows [`WindowPlan::extract`] would consider in `segments` (before the
     /// coverage check drops any), computed without cutting them.
     pub fn count(&self, dataset: &Dataset, segments: &[Segment]) -> Result<u64> {
+        self.count_in(&dataset.manifest, segments)
+    }
+
+    /// [`WindowPlan::count`] from the manifest alone.
+    pub fn count_in(&self, manifest: &Manifest, segments: &[Segment]) -> Result<u64> {
         let mut n = 0u64;
         for seg in segments {
-            let stride = self.class_stride_ns[class_of(dataset, seg)?];
+            let stride = self.class_stride_ns[class_of(manifest, seg)?];
             n = n.saturating_add(windows_in(seg.len_ns(), self.length_ns, stride).max(0) as u64);
         }
         Ok(n)
+    }
+
+    /// Refuses a plan that would cut more than [`MAX_WINDOWS`] windows in `segments`.
+    pub fn check_count(&self, manifest: &Manifest, segments: &[Segment]) -> Result<()> {
+        let n = self.count_in(manifest, segments)?;
+        if n > MAX_WINDOWS {
+            return Err(Error::Usage(format!(
+                "windows of {} s would cut {n} windows (more than {MAX_WINDOWS}): use a longer \
+                 stride",
+                self.length_ns as f64 / 1e9
+            )));
+        }
+        Ok(())
     }
 
     /// Extracts the windows of `segments` for `sensors`, in segment order. Refuses, before
@@ -148,14 +175,7 @@ impl WindowPlan {
         segments: &[Segment],
         sensors: &[SensorKind],
     ) -> Result<WindowSet<'a>> {
-        let n = self.count(dataset, segments)?;
-        if n > MAX_WINDOWS {
-            return Err(Error::Usage(format!(
-                "windows of {} s would cut {n} windows (more than {MAX_WINDOWS}): use a longer \
-                 stride",
-                self.length_ns as f64 / 1e9
-            )));
-        }
+        self.check_count(&dataset.manifest, segments)?;
         let tables: Vec<usize> = sensors
             .iter()
             .map(|&k| dataset.table_index(k))
@@ -175,7 +195,7 @@ impl WindowPlan {
             ranges: Vec::new(),
         };
         for (si, seg) in segments.iter().enumerate() {
-            let class = class_of(dataset, seg)?;
+            let class = class_of(&dataset.manifest, seg)?;
             let recording = dataset
                 .manifest
                 .recording_index(&seg.recording)
@@ -220,8 +240,8 @@ impl WindowPlan {
     }
 }
 
-fn class_of(dataset: &Dataset, seg: &Segment) -> Result<usize> {
-    dataset.manifest.class_index(&seg.class).ok_or_else(|| {
+fn class_of(manifest: &Manifest, seg: &Segment) -> Result<usize> {
+    manifest.class_index(&seg.class).ok_or_else(|| {
         Error::Usage(format!(
             "segment has class {:?}, not in the dataset",
             seg.class

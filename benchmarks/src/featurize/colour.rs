@@ -5,7 +5,7 @@
 
 use anyhow::Result;
 use terrabench_dataset::windows::WindowSet;
-use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_dataset::{Manifest, SensorKind};
 use terrabench_models::features::colour::{rgb_histogram_into, HIST_BINS};
 use terrabench_models::presets::COLOUR_PATCH;
 
@@ -18,7 +18,7 @@ pub(super) struct ColourInput {
 }
 
 impl ColourInput {
-    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+    pub(super) fn new(ds: &Manifest, sensors: &[SensorKind]) -> Result<Self> {
         Ok(ColourInput {
             image: FirstImage::new(ds, sensors)?,
             patch: Vec::with_capacity(COLOUR_PATCH * COLOUR_PATCH * 3),

@@ -10,7 +10,7 @@
 
 use anyhow::{bail, Result};
 use terrabench_dataset::windows::{SensorWindow, WindowSet};
-use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_dataset::{Manifest, SensorKind};
 
 use super::neural::{fixed_len, sensor_index};
 
@@ -25,10 +25,10 @@ pub(super) struct ImuClockInput {
 }
 
 impl ImuClockInput {
-    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind], window_ns: i64) -> Result<Self> {
+    pub(super) fn new(ds: &Manifest, sensors: &[SensorKind], window_ns: i64) -> Result<Self> {
         let imu = sensor_index(ds, sensors, SensorKind::Imu, "imu-clock sequences")?;
         let wheel = sensors.iter().position(|&s| s == SensorKind::Wheel);
-        let spec = |k| ds.manifest.sensor(k).expect("a sensor of the windows");
+        let spec = |k| ds.sensor(k).expect("a sensor of the windows");
         let fs = spec(SensorKind::Imu).nominal_rate_hz;
         let steps = fixed_len(window_ns, fs);
         if steps == 0 {

@@ -9,7 +9,7 @@ mod neural;
 
 use anyhow::{anyhow, bail, Context, Result};
 use terrabench_dataset::windows::WindowSet;
-use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_dataset::{Dataset, Manifest, SensorKind};
 use terrabench_models::features::fft_band::{FftBand, FftBandConfig};
 use terrabench_models::features::moments::{moments_into, MOMENTS_PER_CHANNEL};
 use terrabench_models::features::rms::{log_ratios, LogRatioInput, RMS_LOG_RATIOS};
@@ -52,7 +52,7 @@ pub struct Featurizer {
 }
 
 pub(crate) fn find(
-    ds: &Dataset,
+    ds: &Manifest,
     sensors: &[SensorKind],
     kind: SensorKind,
     name: &str,
@@ -63,7 +63,7 @@ pub(crate) fn find(
 /// The first of `names` that `kind` has (one channel known under several names, e.g. a
 /// CSV column and a ROS 2 joint name).
 pub(crate) fn find_any(
-    ds: &Dataset,
+    ds: &Manifest,
     sensors: &[SensorKind],
     kind: SensorKind,
     names: &[&str],
@@ -73,7 +73,6 @@ pub(crate) fn find_any(
         .position(|&k| k == kind)
         .ok_or_else(|| anyhow!("no {kind} sensor"))?;
     let spec = ds
-        .manifest
         .sensor(kind)
         .ok_or_else(|| anyhow!("dataset has no {kind} sensor"))?;
     let c = names
@@ -108,13 +107,23 @@ impl Featurizer {
         sensors: &[SensorKind],
         window_ns: i64,
     ) -> Result<Featurizer> {
+        Self::for_manifest(kind, &ds.manifest, sensors, window_ns)
+    }
+
+    /// [`Featurizer::with_sensors`] from the dataset's manifest alone (binding reads no
+    /// sample), for windows cut from its recordings one part at a time.
+    pub fn for_manifest(
+        kind: FeatureKind,
+        ds: &Manifest,
+        sensors: &[SensorKind],
+        window_ns: i64,
+    ) -> Result<Featurizer> {
         let sensors = sensors.to_vec();
         let mut all: Vec<ChannelRef> = Vec::new();
         for (s, &k) in sensors.iter().enumerate() {
             let spec = ds
-                .manifest
                 .sensor(k)
-                .ok_or_else(|| anyhow!("dataset {} has no {k} sensor", ds.manifest.name))?;
+                .ok_or_else(|| anyhow!("dataset {} has no {k} sensor", ds.name))?;
             all.extend((0..spec.channels.len()).map(|c| (s, c)));
         }
         let mut f = Featurizer {
@@ -136,11 +145,11 @@ impl Featurizer {
             image: None,
             colour: None,
         };
-        let ctx = || format!("features {kind} on dataset {}", ds.manifest.name);
+        let ctx = || format!("features {kind} on dataset {}", ds.name);
         if f.all.len() > MAX_CHANNELS {
             bail!(
                 "{}: {} channels, moments support at most {MAX_CHANNELS}",
-                ds.manifest.name,
+                ds.name,
                 f.all.len()
             );
         }
@@ -155,7 +164,7 @@ impl Featurizer {
 
     /// Binds the extractor of `self.kind` to `ds`'s channels (by name) and sets its width
     /// or its feature blocks.
-    fn bind(&mut self, ds: &Dataset, window_ns: i64) -> Result<()> {
+    fn bind(&mut self, ds: &Manifest, window_ns: i64) -> Result<()> {
         let sensors = self.sensors.clone();
         match self.kind {
             FeatureKind::Moments => self.width = MOMENTS_PER_CHANNEL * self.all.len(),
@@ -220,17 +229,13 @@ impl Featurizer {
     }
 
     /// Paper 003's FFT band of az, wy, wx at the IMU's native window length.
-    fn bind_fft_band(&mut self, ds: &Dataset, window_ns: i64) -> Result<()> {
+    fn bind_fft_band(&mut self, ds: &Manifest, window_ns: i64) -> Result<()> {
         let imu = SensorKind::Imu;
         self.fft_channels = ["az", "wy", "wx"]
             .iter()
             .map(|n| find(ds, &self.sensors, imu, n))
             .collect::<Result<_>>()?;
-        let rate = ds
-            .manifest
-            .sensor(imu)
-            .expect("found above")
-            .nominal_rate_hz;
+        let rate = ds.sensor(imu).expect("found above").nominal_rate_hz;
         self.fft_len = (rate * window_ns as f64 / 1e9).round() as usize;
         let config = FftBandConfig {
             n_fft: Some(self.fft_len),
@@ -352,20 +357,24 @@ impl Featurizer {
             .extract_into(set, i, out)
     }
 
-    /// Feature matrix of all windows of `set`.
-    pub fn matrix(&mut self, set: &WindowSet) -> Result<FeatureMatrix> {
-        let bytes = (set.len() as u64).saturating_mul(self.width as u64 * 4);
+    /// Zeroed feature rows for `n` windows, refused beyond [`MAX_FEATURE_BYTES`].
+    pub fn zero_rows(&self, n: usize) -> Result<Vec<f32>> {
+        let bytes = (n as u64).saturating_mul(self.width as u64 * 4);
         if bytes > MAX_FEATURE_BYTES {
             bail!(
-                "{} windows × {} features would take {:.1} GB of memory (more than {} GB): \
+                "{n} windows × {} features would take {:.1} GB of memory (more than {} GB): \
                  use a longer stride or fewer windows",
-                set.len(),
                 self.width,
                 bytes as f64 / 1e9,
                 MAX_FEATURE_BYTES / 1_000_000_000
             );
         }
-        let mut data = vec![0.0f32; set.len() * self.width];
+        Ok(vec![0.0f32; n * self.width])
+    }
+
+    /// Feature matrix of all windows of `set`.
+    pub fn matrix(&mut self, set: &WindowSet) -> Result<FeatureMatrix> {
+        let mut data = self.zero_rows(set.len())?;
         for (i, row) in data
             .chunks_exact_mut(self.width.max(1))
             .enumerate()

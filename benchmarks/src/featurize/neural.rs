@@ -8,7 +8,7 @@
 use anyhow::{anyhow, bail, Result};
 use terrabench_dataset::importers::image_folder::decode_rgb8;
 use terrabench_dataset::windows::{SensorWindow, WindowSet};
-use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_dataset::{Manifest, SensorKind};
 use terrabench_models::features::imu_diff::{imu_diff_into, PER_STEP, STEPS};
 use terrabench_models::features::spectral::calibrate_into;
 use terrabench_models::features::spectrogram::{Channel, Spectrogram, SpectrogramConfig};
@@ -39,7 +39,7 @@ fn fit_len(x: &[f32], n: usize, buf: &mut Vec<f32>) -> Result<()> {
 /// Position of the `kind` sensor among the window set's `sensors`; the error names what
 /// needed it and the dataset.
 pub(super) fn sensor_index(
-    ds: &Dataset,
+    ds: &Manifest,
     sensors: &[SensorKind],
     kind: SensorKind,
     what: &str,
@@ -47,17 +47,17 @@ pub(super) fn sensor_index(
     sensors.iter().position(|&s| s == kind).ok_or_else(|| {
         anyhow!(
             "{what} need {kind} data; dataset {} has no {kind} sensor",
-            ds.manifest.name
+            ds.name
         )
     })
 }
 
 /// IMU + wheel channels of a dataset, in manifest order, with rates.
-fn proprioceptive(ds: &Dataset, sensors: &[SensorKind]) -> Vec<(ChannelRef, f64)> {
+fn proprioceptive(ds: &Manifest, sensors: &[SensorKind]) -> Vec<(ChannelRef, f64)> {
     let mut v = Vec::new();
     for (s, kind) in sensors.iter().enumerate() {
         if matches!(kind, SensorKind::Imu | SensorKind::Wheel) {
-            let spec = ds.manifest.sensor(*kind).expect("sensor of the dataset");
+            let spec = ds.sensor(*kind).expect("sensor of the dataset");
             for c in 0..spec.channels.len() {
                 v.push(((s, c), spec.nominal_rate_hz));
             }
@@ -76,7 +76,7 @@ pub(super) struct SpectrogramInput {
 
 impl SpectrogramInput {
     pub(super) fn new(
-        ds: &Dataset,
+        ds: &Manifest,
         sensors: &[SensorKind],
         window_ns: i64,
         hamming: bool,
@@ -88,7 +88,7 @@ impl SpectrogramInput {
         if channels.is_empty() {
             bail!(
                 "the spectrogram needs IMU or wheel channels; dataset {} has none",
-                ds.manifest.name
+                ds.name
             );
         }
         let spectrogram = Spectrogram::new(SpectrogramConfig {
@@ -152,10 +152,10 @@ pub(super) struct SequenceInput {
 }
 
 impl SequenceInput {
-    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind], window_ns: i64) -> Result<Self> {
+    pub(super) fn new(ds: &Manifest, sensors: &[SensorKind], window_ns: i64) -> Result<Self> {
         let pos = |k| sensor_index(ds, sensors, k, "wheel-clock sequences");
         let (imu, wheel) = (pos(SensorKind::Imu)?, pos(SensorKind::Wheel)?);
-        let spec = |k| ds.manifest.sensor(k).expect("found above");
+        let spec = |k| ds.sensor(k).expect("found above");
         let fs = spec(SensorKind::Wheel).nominal_rate_hz;
         let steps = fixed_len(window_ns, fs);
         if steps < 2 {
@@ -216,22 +216,14 @@ pub(super) struct ReflectanceInput {
 }
 
 impl ReflectanceInput {
-    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+    pub(super) fn new(ds: &Manifest, sensors: &[SensorKind]) -> Result<Self> {
         let sensor = sensor_index(ds, sensors, SensorKind::Spectrum, "reflectance features")?;
-        let spec = ds
-            .manifest
-            .sensor(SensorKind::Spectrum)
-            .expect("found above");
+        let spec = ds.sensor(SensorKind::Spectrum).expect("found above");
         let list = |name: &str| {
             spec.lists
                 .iter()
                 .position(|l| l.name == name)
-                .ok_or_else(|| {
-                    anyhow!(
-                        "spectrum sensor of {} has no {name:?} list",
-                        ds.manifest.name
-                    )
-                })
+                .ok_or_else(|| anyhow!("spectrum sensor of {} has no {name:?} list", ds.name))
         };
         let values = list("values")?;
         let references = if spec.lists[values].unit == "reflectance" {
@@ -301,13 +293,12 @@ pub(super) struct ImuDiffInput {
 }
 
 impl ImuDiffInput {
-    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+    pub(super) fn new(ds: &Manifest, sensors: &[SensorKind]) -> Result<Self> {
         let f = |n: &str| find(ds, sensors, SensorKind::Imu, n);
         Ok(ImuDiffInput {
             gyro: [f("wx")?, f("wy")?, f("wz")?],
             accel: [f("ax")?, f("ay")?, f("az")?],
             fs: ds
-                .manifest
                 .sensor(SensorKind::Imu)
                 .expect("found above")
                 .nominal_rate_hz,
@@ -329,7 +320,7 @@ pub(super) struct FirstImage {
 }
 
 impl FirstImage {
-    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+    pub(super) fn new(ds: &Manifest, sensors: &[SensorKind]) -> Result<Self> {
         let sensor = sensor_index(ds, sensors, SensorKind::Image, "image features")?;
         Ok(FirstImage { sensor })
     }
@@ -364,7 +355,7 @@ pub(super) struct ImageInput {
 }
 
 impl ImageInput {
-    pub(super) fn new(ds: &Dataset, sensors: &[SensorKind]) -> Result<Self> {
+    pub(super) fn new(ds: &Manifest, sensors: &[SensorKind]) -> Result<Self> {
         Ok(ImageInput {
             image: FirstImage::new(ds, sensors)?,
         })

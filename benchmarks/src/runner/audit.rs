@@ -114,7 +114,7 @@ pub fn audit(task: &Task, prepared: &[(f64, Prepared)]) -> Result<AuditReport> {
         .verify()
         .map_err(|e| anyhow!("audit of {what}: split file is not intact: {e}"))?;
     let cut = split
-        .check_against(&task.dataset.manifest)
+        .check_against(&task.manifest)
         .map_err(|e| anyhow!("audit of {what}: the split does not match the dataset: {e}"))?;
     if task.file.windows.normalization != Normalization::TrainingOnly {
         bail!(
@@ -184,18 +184,24 @@ fn audit_windows(task: &Task, window_s: f64, p: &Prepared, at: &str) -> Result<A
     }
     Ok(AuditWindow {
         window_s,
-        windows: p.set.len(),
+        windows: p.len(),
         folds,
     })
 }
 
-/// Hashes the dataset's raw samples ([`duplicates::scan`]) and refuses a pair of
-/// recordings sharing content where one copy is tested and the other fitted on in some
-/// fold. Returns the other sharing pairs and the check's line for the report.
+/// Hashes the dataset's raw samples recording by recording ([`duplicates::Scanner`])
+/// and refuses a pair of recordings sharing content where one copy is tested and the
+/// other fitted on in some fold. Returns the other sharing pairs and the check's line for
+/// the report.
 fn check_content(task: &Task) -> Result<(Vec<SharedContent>, String)> {
     let started = Instant::now();
-    let m = &task.dataset.manifest;
-    let scan = duplicates::scan(&task.dataset);
+    let m = &task.manifest;
+    let mut scanner = duplicates::Scanner::new(m);
+    task.each_recording(&|_| true, false, |part, _| {
+        scanner.add(part);
+        Ok(())
+    })?;
+    let scan = scanner.finish();
     let sides = FoldSides::new(&task.split);
     let id = |r: u32| m.recordings[r as usize].id.clone();
     let mut shared = Vec::new();
@@ -233,7 +239,7 @@ fn check_content(task: &Task) -> Result<(Vec<SharedContent>, String)> {
          samples of {} sensors hashed, {} blocks compared, in {:.0} ms; {} pairs share \
          content on one side only)",
         scan.samples,
-        task.dataset.tables.len(),
+        m.sensors.len(),
         scan.blocks,
         started.elapsed().as_secs_f64() * 1e3,
         shared.len()
@@ -257,12 +263,12 @@ fn check_overlaps(task: &Task, p: &Prepared, at: &str, sides: [&[usize]; 3]) -> 
     let [tr, va, te] = sides;
     let spans = |rows: &[usize]| {
         SpanIndex::new(rows.iter().map(|&i| {
-            let w = &p.set.windows[i];
+            let w = &p.windows[i];
             (w.recording, w.start_ns, w.end_ns, ())
         }))
     };
     let (train, validation) = (spans(tr), spans(va));
-    let recordings = &task.dataset.manifest.recordings;
+    let recordings = &task.manifest.recordings;
     for (checked, against, names) in [
         (
             te,
@@ -272,7 +278,7 @@ fn check_overlaps(task: &Task, p: &Prepared, at: &str, sides: [&[usize]; 3]) -> 
         (va, [&train, &train], ["validation", "training", "training"]),
     ] {
         for &i in checked {
-            let w = &p.set.windows[i];
+            let w = &p.windows[i];
             for (side, name) in against.iter().zip(&names[1..]) {
                 let first = side.overlapping(&w.recording, w.start_ns, w.end_ns).next();
                 if let Some(&(s, e, ())) = first {
@@ -293,14 +299,14 @@ fn check_overlaps(task: &Task, p: &Prepared, at: &str, sides: [&[usize]; 3]) -> 
 
 /// Grouped protocol: every recording is on one side of the fold.
 fn check_grouped(task: &Task, p: &Prepared, at: &str, sides: [&[usize]; 3]) -> Result<()> {
-    let recordings = &task.dataset.manifest.recordings;
+    let recordings = &task.manifest.recordings;
     let mut side_of: HashMap<u32, Side> = HashMap::new();
     for (list, side) in sides
         .iter()
         .zip([Side::Train, Side::Validation, Side::Test])
     {
         for &i in *list {
-            let r = p.set.windows[i].recording;
+            let r = p.windows[i].recording;
             if let Some(&other) = side_of.get(&r) {
                 if other != side {
                     bail!(

@@ -28,8 +28,7 @@ use terrabench_models::presets::FeatureKind;
 
 use terrabench_dataset::output::{Output, OutputKind};
 
-use super::{Prepared, Side};
-use crate::featurize::Featurizer;
+use super::{features, Prepared, Side};
 use crate::task::Task;
 
 /// Value of [`ExportFile::schema`].
@@ -115,6 +114,8 @@ pub struct ExportSummary {
     pub bytes: u64,
     /// Wall-clock time of windows, columns and files (s).
     pub seconds: f64,
+    /// Peak resident memory of the process so far (bytes; `None` off Linux).
+    pub peak_rss_bytes: Option<u64>,
 }
 
 /// A data column over every window of the task, before selection by fold and side.
@@ -133,12 +134,21 @@ enum Raw {
     List(usize),
 }
 
+/// The raw columns of every window of `p` (from the whole dataset, loaded for them).
 fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo>, Vec<String>)> {
     let (mut cols, mut infos, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
-    let n = p.set.len();
-    for (si, &kind) in p.set.sensors.iter().enumerate() {
+    let ds = task.load_dataset()?;
+    let set = p.plan.extract(&ds, &p.segments, &p.sensors)?;
+    if set.windows != p.windows {
+        bail!(
+            "{}: the dataset's windows differ from the ones cut before (it changed during the \
+             export?)",
+            task.root.display()
+        );
+    }
+    let n = set.len();
+    for (si, &kind) in set.sensors.iter().enumerate() {
         let spec = task
-            .dataset
             .manifest
             .sensor(kind)
             .expect("the task checked its sensors");
@@ -148,10 +158,7 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
             ));
             continue;
         }
-        let samples = (0..n)
-            .map(|i| p.set.samples(i, si).len())
-            .min()
-            .unwrap_or(0);
+        let samples = (0..n).map(|i| set.samples(i, si).len()).min().unwrap_or(0);
         let sources = spec
             .channels
             .iter()
@@ -168,7 +175,7 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
             let length = samples * width;
             let mut values = Vec::with_capacity(n * length);
             for i in 0..n {
-                let w = p.set.samples(i, si);
+                let w = set.samples(i, si);
                 match source {
                     Raw::Channel(c) => values.extend_from_slice(&w.channel(c)[..samples]),
                     Raw::List(l) => {
@@ -226,18 +233,7 @@ pub fn export(
         .length_s
         .get(window)
         .ok_or_else(|| anyhow!("the task has no window length #{window}"))?;
-    let w = &task.file.windows;
-    let prepared = vec![(
-        window_s,
-        Prepared::new(
-            &task.dataset,
-            &task.split,
-            &task.sensors,
-            window_s,
-            w.stride_s,
-            w.balancing,
-        )?,
-    )];
+    let prepared = vec![(window_s, Prepared::new(task, window_s)?)];
     // The exported folds are as leak-free as the runner's.
     super::audit::audit(task, &prepared)?;
     let p = &prepared[0].1;
@@ -250,7 +246,7 @@ pub fn export(
     }
     let stage = output.stage();
     let (folds, mut bytes) = write_folds(task, p, &cols, stage)?;
-    let m = &task.dataset.manifest;
+    let m = &task.manifest;
     let file = ExportFile {
         schema: EXPORT_SCHEMA.into(),
         schema_version: 1,
@@ -275,6 +271,7 @@ pub fn export(
         task: file,
         bytes,
         seconds: started.elapsed().as_secs_f64(),
+        peak_rss_bytes: crate::provenance::peak_rss_bytes(),
     })
 }
 
@@ -284,10 +281,7 @@ fn feature_columns(
     p: &Prepared,
     kind: FeatureKind,
 ) -> Result<(Vec<Column>, Vec<ColumnInfo>, Vec<String>)> {
-    let mut f = Featurizer::with_sensors(kind, &task.dataset, &task.sensors, p.plan.length_ns)?;
-    let x = f
-        .matrix(&p.set)
-        .with_context(|| format!("computing {kind} features"))?;
+    let (f, x) = features(task, p, kind).with_context(|| format!("computing {kind} features"))?;
     let length = x.cols();
     let info = ColumnInfo {
         name: "features".into(),
@@ -349,7 +343,7 @@ fn write_rows(
     cols: &[Column],
     rows: &[usize],
 ) -> Result<u64> {
-    let m = &task.dataset.manifest;
+    let m = &task.manifest;
     let mut fields = vec![
         Field::new("window_id", DataType::UInt32, false),
         Field::new("recording", DataType::Utf8, false),
@@ -357,7 +351,7 @@ fn write_rows(
         Field::new("end_ns", DataType::Int64, false),
         Field::new("label", DataType::Utf8, false),
     ];
-    let win = |i: usize| &p.set.windows[i];
+    let win = |i: usize| &p.windows[i];
     let mut arrays: Vec<ArrayRef> = vec![
         Arc::new(UInt32Array::from_iter_values(
             rows.iter().map(|&i| i as u32),

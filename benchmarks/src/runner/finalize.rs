@@ -92,7 +92,7 @@ fn entry_result(
     truth: &Truth,
     units: &[UnitFile],
 ) -> Result<EntryResult> {
-    let classes = &task.dataset.manifest.classes;
+    let classes = &task.manifest.classes;
     let set = prediction_set(task, spec, truth, units);
     let rel = format!("predictions/{}.parquet", spec.name);
     let path = dir.join(&rel);
@@ -143,7 +143,7 @@ fn prediction_set(
     truth: &Truth,
     units: &[UnitFile],
 ) -> PredictionSet {
-    let classes = &task.dataset.manifest.classes;
+    let classes = &task.manifest.classes;
     let mut rows = Vec::new();
     for u in units {
         for (k, &id) in u.test_ids.iter().enumerate() {
@@ -164,7 +164,7 @@ fn prediction_set(
     PredictionSet {
         meta: PredictionsMeta {
             benchmark_id: Some(task.benchmark.id.clone()),
-            dataset_content_hash: Some(task.dataset.manifest.content_hash.clone()),
+            dataset_content_hash: Some(task.manifest.content_hash.clone()),
             model: Some(spec.preset.name().to_string()),
             window_s: Some(spec.window_s),
             classes: classes.clone(),

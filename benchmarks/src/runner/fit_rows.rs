@@ -23,7 +23,7 @@ pub struct FoldRows {
     pub test: Vec<usize>,
 }
 
-impl Prepared<'_> {
+impl Prepared {
     /// The rows of fold `fold_pos` (position in the split's fold list): `fit` is its
     /// training rows, plus its validation rows unless the model `uses_validation` (early
     /// stopping on them instead).
@@ -67,7 +67,7 @@ pub fn check_fit_rows(
         )
     };
     let (validation, test) = (set(&[&fold.validation]), set(&[&fold.test]));
-    let segment_of = |i: usize| &p.segments[p.set.windows[i].segment as usize];
+    let segment_of = |i: usize| &p.segments[p.windows[i].segment as usize];
     for (what, list, allowed, name) in [
         ("fit", &rows.fit, &fitted, fitted_name),
         ("validation", &rows.validation, &validation, "validation"),
@@ -89,7 +89,7 @@ pub fn check_fit_rows(
             }
         }
     }
-    let expected = (0..p.set.len())
+    let expected = (0..p.len())
         .filter(|&i| fitted.contains(segment_of(i)))
         .count();
     if rows.fit.len() != expected || rows.fit.windows(2).any(|w| w[0] >= w[1]) {

@@ -38,14 +38,17 @@ use anyhow::{Context, Result};
 use terrabench_dataset::output::{Output, OutputKind};
 pub use terrabench_dataset::splits::Side;
 use terrabench_dataset::splits::{Fold, Segment, SplitFile};
-use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSet, WindowSpec};
-use terrabench_dataset::{Dataset, SensorKind};
+use terrabench_dataset::windows::{Window, WindowPlan, WindowSet, WindowSpec};
+use terrabench_dataset::{Manifest, SensorKind};
 use terrabench_leaderboards::results::VariantScores;
 use terrabench_leaderboards::scoring::score;
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
 use terrabench_models::presets::{FeatureKind, Overrides, Preset};
 use terrabench_models::ClassMap;
 use terrabench_models::{Classifier, FeatureMatrix};
+
+use crate::featurize::Featurizer;
+use crate::task::Task;
 
 /// Writes an output of `kind` at `out` for a command reading `inputs`: claims it first
 /// ([`Output::begin`]: locked, refused if it would replace an input or something that is
@@ -64,46 +67,58 @@ pub fn write_output<T>(
     Ok(value)
 }
 
-/// The windows of one window length over every segment of a split.
-pub struct Prepared<'a> {
+/// The windows of one window length over every segment of a split: what they are
+/// (segment, recording, span, label, test fold), not their samples. The windows are cut
+/// recording by recording ([`Task::each_recording`]), and so are their features
+/// ([`features`]): nothing holds the dataset's samples.
+pub struct Prepared {
     /// The strides fixed for the benchmark.
     pub plan: WindowPlan,
     /// Every segment of the split once, in fold order ([`SplitFile::segments`]): what
     /// windows' `segment` indices point into.
     pub segments: Vec<Segment>,
+    /// Sensors every window carries (the task's), in the order of their window sets.
+    pub sensors: Vec<SensorKind>,
     /// The windows, in segment order then time: window id = index.
-    pub set: WindowSet<'a>,
+    pub windows: Vec<Window>,
     /// Test fold of each window.
     pub test_fold: Vec<u32>,
     /// Side of each segment in each fold: `sides[fold][segment]`.
     pub sides: Vec<Vec<Side>>,
 }
 
-impl<'a> Prepared<'a> {
-    /// Cuts the windows of `window_s` (stride and balancing as given) carrying `sensors`.
+impl Prepared {
+    /// Cuts the windows of `window_s` of `task` (its stride, balancing and sensors).
     /// Every segment must be on exactly one side of every fold: a segment a fold does not
     /// list is refused, never taken as training data.
-    pub fn new(
-        ds: &'a Dataset,
-        split: &SplitFile,
-        sensors: &[SensorKind],
-        window_s: f64,
-        stride_s: f64,
-        balancing: Balancing,
-    ) -> Result<Prepared<'a>> {
-        let segments = split.segments();
-        let (sides, segment_test_fold) = fold_sides(split, &segments)?;
-        let cut = || -> Result<(WindowPlan, WindowSet<'a>)> {
-            let plan = WindowPlan::new(
-                ds,
-                &WindowSpec::from_seconds(window_s, stride_s, balancing),
+    pub fn new(task: &Task, window_s: f64) -> Result<Prepared> {
+        let w = &task.file.windows;
+        let segments = task.split.segments();
+        let (sides, segment_test_fold) = fold_sides(&task.split, &segments)?;
+        let cut = || -> Result<(WindowPlan, Vec<Window>)> {
+            let spec = WindowSpec::from_seconds(window_s, w.stride_s, w.balancing);
+            let plan = WindowPlan::for_manifest(&task.manifest, &spec, &segments)?;
+            plan.check_count(&task.manifest, &segments)?;
+            let mut windows = Vec::new();
+            // Cutting needs the stamps only.
+            cut_each(
+                task,
+                &plan,
                 &segments,
+                &task.sensors,
+                &|_| true,
+                true,
+                |set| {
+                    windows.extend_from_slice(&set.windows);
+                    Ok(())
+                },
             )?;
-            let set = plan.extract(ds, &segments, sensors)?;
-            Ok((plan, set))
+            // Recording by recording → segment order (stable: time order within each).
+            windows.sort_by_key(|w| w.segment);
+            Ok((plan, windows))
         };
-        let (plan, set) = cut().with_context(|| format!("cutting windows of {window_s} s"))?;
-        if set.is_empty() {
+        let (plan, windows) = cut().with_context(|| format!("cutting windows of {window_s} s"))?;
+        if windows.is_empty() {
             let longest = segments.iter().map(Segment::len_ns).max().unwrap_or(0);
             anyhow::bail!(
                 "no window of {window_s} s fits in the split's segments (the longest is {} s{})",
@@ -115,32 +130,76 @@ impl<'a> Prepared<'a> {
                 }
             );
         }
-        let test_fold = set
-            .windows
+        let test_fold = windows
             .iter()
             .map(|w| segment_test_fold[w.segment as usize])
             .collect();
         Ok(Prepared {
             plan,
             segments,
-            set,
+            sensors: task.sensors.clone(),
+            windows,
             test_fold,
             sides,
         })
     }
 
+    /// Number of windows.
+    pub fn len(&self) -> usize {
+        self.windows.len()
+    }
+
+    /// True when there is no window ([`Prepared::new`] refuses that).
+    pub fn is_empty(&self) -> bool {
+        self.windows.is_empty()
+    }
+
     /// Window rows on `side` of fold `fold` (position in the split's fold list).
     pub fn rows(&self, fold: usize, side: Side) -> Vec<usize> {
         let sides = &self.sides[fold];
-        (0..self.set.len())
-            .filter(|&i| sides[self.set.windows[i].segment as usize] == side)
+        (0..self.windows.len())
+            .filter(|&i| sides[self.windows[i].segment as usize] == side)
             .collect()
     }
 
+    /// Calls `f(set, i, id)` for every window of the recordings `wanted` picks (by
+    /// manifest index), recording by recording: `set` is the recording's window set and
+    /// `i` the window's index in it, `id` its index in [`Prepared::windows`].
+    pub fn each_window(
+        &self,
+        task: &Task,
+        wanted: &dyn Fn(usize) -> bool,
+        mut f: impl FnMut(&WindowSet, usize, usize) -> Result<()>,
+    ) -> Result<()> {
+        // Next window id of each segment (all of a segment's windows are in one set).
+        let mut next = vec![usize::MAX; self.segments.len()];
+        for (id, w) in self.windows.iter().enumerate().rev() {
+            next[w.segment as usize] = id;
+        }
+        cut_each(
+            task,
+            &self.plan,
+            &self.segments,
+            &self.sensors,
+            wanted,
+            false,
+            |set| {
+                for (i, w) in set.windows.iter().enumerate() {
+                    let id = next[w.segment as usize];
+                    if self.windows.get(id) != Some(w) {
+                        let rec = &task.manifest.recordings[w.recording as usize].id;
+                        anyhow::bail!("recording {rec}: windows differ from the ones cut before");
+                    }
+                    next[w.segment as usize] += 1;
+                    f(set, i, id)?;
+                }
+                Ok(())
+            },
+        )
+    }
+
     /// The truth these windows define: every window is a test window of one fold.
-    pub fn truth(&self, benchmark_id: &str, window_s: f64) -> Truth {
-        let ds = self.set.dataset();
-        let m = &ds.manifest;
+    pub fn truth(&self, m: &Manifest, benchmark_id: &str, window_s: f64) -> Truth {
         Truth {
             benchmark_id: benchmark_id.to_string(),
             dataset_content_hash: m.content_hash.clone(),
@@ -148,7 +207,6 @@ impl<'a> Prepared<'a> {
             folds: self.sides.len(),
             window_s,
             windows: self
-                .set
                 .windows
                 .iter()
                 .zip(&self.test_fold)
@@ -164,6 +222,61 @@ impl<'a> Prepared<'a> {
                 .collect(),
         }
     }
+}
+
+/// The features of extractor `kind` of every window of `p`, computed recording by
+/// recording ([`Prepared::each_window`]) into their rows (window id = row), with the
+/// featurizer that made them: the same matrix as over the whole dataset's window set,
+/// holding one recording's samples at a time.
+pub fn features(
+    task: &Task,
+    p: &Prepared,
+    kind: FeatureKind,
+) -> Result<(Featurizer, FeatureMatrix)> {
+    let mut f = Featurizer::for_manifest(kind, &task.manifest, &p.sensors, p.plan.length_ns)?;
+    let width = f.width();
+    let mut data = f.zero_rows(p.len())?;
+    p.each_window(task, &|_| true, |set, i, id| {
+        f.extract_into(set, i, &mut data[id * width..(id + 1) * width])
+    })?;
+    let x = FeatureMatrix::new(p.len(), width, data)?;
+    Ok((f, x))
+}
+
+/// Cuts the windows of `plan` in `segments` carrying `sensors`, one recording of `task`
+/// at a time (those `wanted` picks by manifest index, and only those with a segment;
+/// decoding only their stamps with `stamps_only`), and calls `f` with each recording's
+/// window set, whose windows' `segment` indices point into `segments`.
+fn cut_each(
+    task: &Task,
+    plan: &WindowPlan,
+    segments: &[Segment],
+    sensors: &[SensorKind],
+    wanted: &dyn Fn(usize) -> bool,
+    stamps_only: bool,
+    mut f: impl FnMut(&WindowSet) -> Result<()>,
+) -> Result<()> {
+    let m = &task.manifest;
+    let mut of_recording: Vec<Vec<usize>> = vec![Vec::new(); m.recordings.len()];
+    for (i, seg) in segments.iter().enumerate() {
+        let r = m.recording_index(&seg.recording).ok_or_else(|| {
+            anyhow::anyhow!(
+                "segment {seg} names recording {:?}, not in the dataset",
+                seg.recording
+            )
+        })?;
+        of_recording[r].push(i);
+    }
+    let wanted = |r: usize| !of_recording[r].is_empty() && wanted(r);
+    task.each_recording(&wanted, stamps_only, |part, r| {
+        let own = &of_recording[r];
+        let chosen: Vec<Segment> = own.iter().map(|&i| segments[i].clone()).collect();
+        let mut set = plan.extract(part, &chosen, sensors)?;
+        for w in &mut set.windows {
+            w.segment = own[w.segment as usize] as u32;
+        }
+        f(&set)
+    })
 }
 
 /// The side of every segment (`segments`, the split's test lists in fold order) in every
@@ -303,9 +416,9 @@ pub struct FoldOutput {
 }
 
 /// Everything a fold needs besides the fold itself.
-pub struct FoldInputs<'p, 'a> {
+pub struct FoldInputs<'p> {
     /// The windows.
-    pub prepared: &'p Prepared<'a>,
+    pub prepared: &'p Prepared,
     /// Feature rows of every window.
     pub x: &'p FeatureMatrix,
     /// Class of every window.
@@ -337,7 +450,7 @@ pub fn run_fold(
     } = rows;
     let labels = |r: &[usize]| r.iter().map(|&i| inputs.y[i]).collect::<Vec<u16>>();
     let (x_tr, y_tr) = (inputs.x.select_rows(&tr), labels(&tr));
-    let groups: Vec<u32> = tr.iter().map(|&i| p.set.windows[i].segment).collect();
+    let groups: Vec<u32> = tr.iter().map(|&i| p.windows[i].segment).collect();
     let (x_va, y_va) = (inputs.x.select_rows(&va), labels(&va));
     let x_te = inputs.x.select_rows(&te);
     // A class with no training window (grouped protocol, a class with fewer recordings

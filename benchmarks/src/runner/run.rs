@@ -20,10 +20,10 @@ use terrabench_models::presets::FeatureKind;
 use terrabench_models::FeatureMatrix;
 
 use super::finalize::finalize;
-use super::latency::measure_latency;
+use super::latency::measure_latency_of;
 use super::resume::{verified_units, write_unit, AbortHook, CODE_VERSION};
 use super::units::{unit_key, write_json, RunFile, UnitFile, RUN_SCHEMA};
-use super::{run_fold, FoldInputs, ModelSource, Prepared};
+use super::{features, run_fold, FoldInputs, ModelSource, Prepared};
 use crate::featurize::Featurizer;
 use crate::task::{EntrySpec, Task};
 
@@ -47,21 +47,11 @@ pub struct RunOptions {
 }
 
 /// The windows of every window length of `task`, cut once.
-pub fn prepare(task: &Task) -> Result<Vec<(f64, Prepared<'_>)>> {
+pub fn prepare(task: &Task) -> Result<Vec<(f64, Prepared)>> {
     let w = &task.file.windows;
     w.length_s
         .iter()
-        .map(|&l| {
-            Prepared::new(
-                &task.dataset,
-                &task.split,
-                &task.sensors,
-                l,
-                w.stride_s,
-                w.balancing,
-            )
-            .map(|p| (l, p))
-        })
+        .map(|&l| Prepared::new(task, l).map(|p| (l, p)))
         .collect()
 }
 
@@ -69,7 +59,7 @@ pub fn prepare(task: &Task) -> Result<Vec<(f64, Prepared<'_>)>> {
 pub fn truths(task: &Task, prepared: &[(f64, Prepared)]) -> Vec<Truth> {
     prepared
         .iter()
-        .map(|(w, p)| p.truth(&task.benchmark.id, *w))
+        .map(|(w, p)| p.truth(&task.manifest, &task.benchmark.id, *w))
         .collect()
 }
 
@@ -192,7 +182,7 @@ pub fn run_with(
 /// What every unit of a run shares.
 struct Matrix<'r> {
     task: &'r Task,
-    prepared: &'r [(f64, Prepared<'r>)],
+    prepared: &'r [(f64, Prepared)],
     opts: &'r RunOptions,
     save_models: Option<&'r Path>,
     sources: &'r dyn for<'e> Fn(&'e EntrySpec) -> Result<ModelSource<'e>>,
@@ -311,17 +301,14 @@ fn write_checkpoint_index(
 struct Features<'p> {
     kind: FeatureKind,
     window: usize,
-    prepared: &'p Prepared<'p>,
+    prepared: &'p Prepared,
     featurizer: Featurizer,
     x: FeatureMatrix,
 }
 
 impl<'p> Features<'p> {
     fn compute(task: &Task, p: &'p Prepared, spec: &EntrySpec, kind: FeatureKind) -> Result<Self> {
-        let mut featurizer =
-            Featurizer::with_sensors(kind, &task.dataset, &task.sensors, p.plan.length_ns)?;
-        let x = featurizer
-            .matrix(&p.set)
+        let (featurizer, x) = features(task, p, kind)
             .with_context(|| format!("{}: computing features", spec.name))?;
         Ok(Features {
             kind,
@@ -357,9 +344,10 @@ impl EntryRun<'_> {
             // Latency of fold 0's model, one window at a time, on one thread.
             let latency = if o.fold == self.task.split.folds[0].index {
                 let m = o.model.as_ref();
-                Some(measure_latency(
+                Some(measure_latency_of(
                     featurizer,
-                    &p.set,
+                    self.task,
+                    p,
                     m,
                     self.latency_windows,
                 )?)
@@ -385,19 +373,13 @@ impl EntryRun<'_> {
         let blocks = features.featurizer.blocks().to_vec();
         // Fails early on a model that does not suit the features (shape, block count).
         (source.make)(&blocks).with_context(|| format!("entry {}", spec.name))?;
-        let y: Vec<u16> = features
-            .prepared
-            .set
-            .windows
-            .iter()
-            .map(|w| w.class)
-            .collect();
+        let y: Vec<u16> = features.prepared.windows.iter().map(|w| w.class).collect();
         let inputs = FoldInputs {
             prepared: features.prepared,
             x: &features.x,
             y: &y,
             blocks: &blocks,
-            classes: &task.dataset.manifest.classes,
+            classes: &task.manifest.classes,
         };
         let one = |&f: &usize| {
             let fold = &task.split.folds[f];

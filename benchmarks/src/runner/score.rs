@@ -40,7 +40,7 @@ pub fn score_external(
     let (window_s, p) = prepared
         .get(window)
         .ok_or_else(|| anyhow!("the task has no window length #{window}"))?;
-    let truth = p.truth(&task.benchmark.id, *window_s);
+    let truth = p.truth(&task.manifest, &task.benchmark.id, *window_s);
     let set = read(predictions)?;
     let name = match (name, &set.meta.model) {
         (Some(n), _) => n.to_string(),
