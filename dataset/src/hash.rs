@@ -1,7 +1,7 @@
 //! SHA-256 helpers: shard checksums and the content hashes of manifests and split files.
 
 use std::fs::File;
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::Path;
 
 use sha2::{Digest, Sha256};
@@ -29,6 +29,43 @@ pub fn sha256_file(path: &Path) -> std::io::Result<(u64, String)> {
         len += n as u64;
     }
     Ok((len, prefixed_hex(&hasher.finalize())))
+}
+
+/// A writer that hashes what it passes on: a shard's size and SHA-256 as it is written,
+/// without reading the file back.
+pub struct HashingWriter<W> {
+    inner: W,
+    hasher: Sha256,
+    len: u64,
+}
+
+impl<W: Write> HashingWriter<W> {
+    /// Wraps `inner`.
+    pub fn new(inner: W) -> Self {
+        HashingWriter {
+            inner,
+            hasher: Sha256::new(),
+            len: 0,
+        }
+    }
+
+    /// The inner writer, the bytes written and their SHA-256 (as [`sha256_hex`] gives it).
+    pub fn finish(self) -> (W, u64, String) {
+        (self.inner, self.len, prefixed_hex(&self.hasher.finalize()))
+    }
+}
+
+impl<W: Write> Write for HashingWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hasher.update(&buf[..n]);
+        self.len += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
 }
 
 /// `sha256:` followed by the lower-case hex of `digest`.
@@ -69,6 +106,22 @@ mod tests {
         std::fs::write(&path, &bytes).unwrap();
         assert_eq!(
             super::sha256_file(&path).unwrap(),
+            (bytes.len() as u64, super::sha256_hex(&bytes))
+        );
+    }
+
+    #[test]
+    fn hashing_writer_gives_the_hash_of_what_it_wrote() {
+        use std::io::Write;
+        let bytes: Vec<u8> = (0..100_000).map(|i| (i % 253) as u8).collect();
+        let mut w = super::HashingWriter::new(Vec::new());
+        for chunk in bytes.chunks(777) {
+            w.write_all(chunk).unwrap();
+        }
+        let (inner, len, digest) = w.finish();
+        assert_eq!(inner, bytes);
+        assert_eq!(
+            (len, digest),
             (bytes.len() as u64, super::sha256_hex(&bytes))
         );
     }

@@ -24,6 +24,7 @@ use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
 
 use crate::error::{Error, Result};
+use crate::hash::HashingWriter;
 use crate::manifest::{SensorKind, ShardRecording};
 
 /// Rows per Parquet row group at most (and per Arrow batch when writing and reading).
@@ -255,6 +256,8 @@ pub struct WrittenShard {
     pub rows: u64,
     /// Size of the file in bytes.
     pub bytes: u64,
+    /// SHA-256 of the file's bytes, hashed as they were written.
+    pub sha256: String,
     /// Where each recording's rows are, in recording order.
     pub index: Vec<ShardRecording>,
 }
@@ -267,7 +270,7 @@ pub struct WrittenShard {
 pub struct ShardWriter {
     path: PathBuf,
     schema: Arc<Schema>,
-    writer: ArrowWriter<File>,
+    writer: ArrowWriter<HashingWriter<File>>,
     index: Vec<ShardRecording>,
     rows: u64,
 }
@@ -294,8 +297,12 @@ impl ShardWriter {
                 .set_column_compression(ColumnPath::from("data"), Compression::UNCOMPRESSED);
         }
         let file = File::create(path).map_err(|e| Error::io(path, e))?;
-        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props.build()))
-            .map_err(|e| parquet_error(path, e))?;
+        let writer = ArrowWriter::try_new(
+            HashingWriter::new(file),
+            schema.clone(),
+            Some(props.build()),
+        )
+        .map_err(|e| parquet_error(path, e))?;
         Ok(ShardWriter {
             path: path.to_path_buf(),
             schema,
@@ -363,15 +370,16 @@ impl ShardWriter {
     /// Writes the footer, syncs the file to disk and returns what was written.
     pub fn finish(self) -> Result<WrittenShard> {
         let path = self.path;
-        let file = self
+        let hashed = self
             .writer
             .into_inner()
             .map_err(|e| parquet_error(&path, e))?;
+        let (file, bytes, sha256) = hashed.finish();
         file.sync_all().map_err(|e| Error::io(&path, e))?;
-        let bytes = file.metadata().map_err(|e| Error::io(&path, e))?.len();
         Ok(WrittenShard {
             rows: self.rows,
             bytes,
+            sha256,
             index: self.index,
         })
     }

@@ -398,7 +398,7 @@ pub fn write_dataset_into(
         let rel = shard_path(table.kind);
         let path = tmp.join(&rel);
         let written = write_shard(&path, table)?;
-        shards.push(shard_info(&path, rel, table.kind, written)?);
+        shards.push(shard_info(rel, table.kind, written));
     }
     manifest.shards = shards;
     publish_dataset(output, manifest)
@@ -428,24 +428,17 @@ pub fn shard_path(kind: SensorKind) -> String {
     format!("{SHARDS_DIR}/{kind}.parquet")
 }
 
-/// The manifest's entry of a shard written at `path` (`rel` inside the dataset): its
-/// rows, index and size as written, and its SHA-256 (streamed from the file).
-pub fn shard_info(
-    path: &Path,
-    rel: String,
-    kind: SensorKind,
-    written: WrittenShard,
-) -> Result<ShardInfo> {
-    let (bytes, sha256) = sha256_file(path).map_err(|e| Error::io(path, e))?;
-    debug_assert_eq!(bytes, written.bytes);
-    Ok(ShardInfo {
+/// The manifest's entry of a shard written at `rel` inside the dataset: its rows, index,
+/// size and SHA-256 as the writer counted and hashed them.
+pub fn shard_info(rel: String, kind: SensorKind, written: WrittenShard) -> ShardInfo {
+    ShardInfo {
         sensor: kind,
         path: rel,
         rows: written.rows,
-        bytes,
-        sha256,
+        bytes: written.bytes,
+        sha256: written.sha256,
         index: written.index,
-    })
+    }
 }
 
 #[cfg(test)]

@@ -117,32 +117,47 @@ impl SeedEnsemble {
         })
     }
 
-    /// The mean log-probabilities of the first `k` members on `x`, renormalised (one member:
-    /// its own probabilities).
-    fn predict_first(&self, k: usize, x: &FeatureMatrix) -> Result<Matrix> {
-        let members = self.members.get(..k).filter(|m| !m.is_empty());
-        let members = members.ok_or(ModelError::NotFitted)?;
-        if let [one] = members {
-            // The single network's own softmax, bit for bit.
-            return one.predict_proba(x);
-        }
-        let mut mean: Option<Matrix> = None;
-        for m in members {
-            let logp = log_softmax(m.logits(x)?);
-            match &mut mean {
-                None => mean = Some(logp),
-                Some(acc) => acc
-                    .as_mut_slice()
-                    .iter_mut()
-                    .zip(logp.as_slice())
-                    .for_each(|(a, b)| *a += b),
+    /// Probabilities on `x` of the first `k` members for every `k` (`every_prefix`) or
+    /// only for all of them, from one forward pass per member: the mean of their
+    /// log-probabilities, renormalised; one member gives its own probabilities, bit for bit.
+    fn probas(&self, x: &FeatureMatrix, every_prefix: bool) -> Result<Vec<Matrix>> {
+        let last = self
+            .members
+            .len()
+            .checked_sub(1)
+            .ok_or(ModelError::NotFitted)?;
+        let mut sum: Option<Matrix> = None;
+        let mut out = Vec::new();
+        for (i, m) in self.members.iter().enumerate() {
+            let logits = m.logits(x)?;
+            if i == 0 && (every_prefix || last == 0) {
+                let mut p = logits.clone();
+                softmax_rows(&mut p);
+                out.push(p);
+            }
+            if last == 0 {
+                break;
+            }
+            let logp = log_softmax(logits);
+            let sum = match &mut sum {
+                None => sum.insert(logp),
+                Some(acc) => {
+                    acc.as_mut_slice()
+                        .iter_mut()
+                        .zip(logp.as_slice())
+                        .for_each(|(a, b)| *a += b);
+                    acc
+                }
+            };
+            if i > 0 && (every_prefix || i == last) {
+                let mut mean = sum.clone();
+                let n = (i + 1) as f32;
+                mean.as_mut_slice().iter_mut().for_each(|v| *v /= n);
+                softmax_rows(&mut mean);
+                out.push(mean);
             }
         }
-        let mut mean = mean.expect("at least one member");
-        let n = members.len() as f32;
-        mean.as_mut_slice().iter_mut().for_each(|v| *v /= n);
-        softmax_rows(&mut mean);
-        Ok(mean)
+        Ok(out)
     }
 }
 
@@ -190,10 +205,11 @@ impl Classifier for SeedEnsemble {
             self.members.push(member);
         }
         let (vx, vy) = validation.expect("the members checked it is there");
-        let prefix = (1..=self.config.size)
-            .map(|k| {
-                let decisions = self.predict_first(k, vx)?.argmax_rows();
-                accuracy(&decisions, vy).ok_or_else(|| {
+        let prefix = self
+            .probas(vx, true)?
+            .into_iter()
+            .map(|p| {
+                accuracy(&p.argmax_rows(), vy).ok_or_else(|| {
                     ModelError::InvalidParameter("the validation set is empty".into())
                 })
             })
@@ -214,7 +230,10 @@ impl Classifier for SeedEnsemble {
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
-        self.predict_first(self.members.len(), x)
+        Ok(self
+            .probas(x, false)?
+            .pop()
+            .expect("one matrix for all members"))
     }
 
     fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {

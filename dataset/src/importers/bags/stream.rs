@@ -94,8 +94,7 @@ pub(super) fn stream_bags(
                 }
                 let salvaged: Vec<Salvaged> =
                     done.iter_mut().filter_map(|b| b.salvaged.take()).collect();
-                let mut manifest =
-                    assemble(opts, format.name, streams, &stage, &done, spans, labels)?;
+                let mut manifest = assemble(opts, format.name, streams, &done, spans, labels)?;
                 manifest.import.salvaged = salvaged;
                 return publish_dataset(output, manifest);
             }
@@ -221,7 +220,6 @@ fn assemble(
     opts: &BagOptions,
     format: &str,
     streams: BTreeMap<SensorKind, SensorStream>,
-    stage: &Path,
     bags: &[Bag],
     spans: Vec<BTreeMap<SensorKind, SensorSpan>>,
     labels: &BagLabels,
@@ -239,7 +237,7 @@ fn assemble(
         sensors.push(spec);
         let rel = shard_path(kind);
         let written = stream.writer.finish()?;
-        shards.push(shard_info(&stage.join(&rel), rel, kind, written)?);
+        shards.push(shard_info(rel, kind, written));
     }
     let mut assembly = Assembly::new(sensors, Vec::new());
     let mut skipped = Vec::new();
