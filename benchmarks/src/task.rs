@@ -379,15 +379,18 @@ impl Task {
         stamps_only: bool,
         mut f: impl FnMut(&Dataset, usize) -> Result<()>,
     ) -> Result<()> {
+        let load = match stamps_only {
+            true => Dataset::load_stamps,
+            false => Dataset::load_recordings,
+        };
+        // One copy of the manifest travels through every recording's `Dataset` and back
+        // (a copy per recording would make the pass quadratic in the recordings).
+        let mut manifest = self.manifest.clone();
         for (r, rec) in self.manifest.recordings.iter().enumerate() {
             if !wanted(r) {
                 continue;
             }
-            let load = match stamps_only {
-                true => Dataset::load_stamps,
-                false => Dataset::load_recordings,
-            };
-            let part = load(&self.root, self.manifest.clone(), &[&rec.id]).with_context(|| {
+            let part = load(&self.root, manifest, &[&rec.id]).with_context(|| {
                 format!(
                     "loading recording {:?} of dataset {}",
                     rec.id,
@@ -395,6 +398,7 @@ impl Task {
                 )
             })?;
             f(&part, r)?;
+            manifest = part.manifest;
         }
         Ok(())
     }
