@@ -18,14 +18,19 @@ use terrabench_e2e::{synth, terrabench, terrabench_bin, terrabench_ok};
 
 /// Every file of the dataset folder `ds` (relative path → bytes).
 fn files(ds: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = dir_files(ds, ds);
+    out.append(&mut dir_files(ds, &ds.join("shards")));
+    out
+}
+
+/// The files directly in `dir` (path relative to `root` → bytes).
+fn dir_files(root: &Path, dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
-    for dir in [ds.to_path_buf(), ds.join("shards")] {
-        for e in std::fs::read_dir(&dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_file() {
-                let rel = p.strip_prefix(ds).unwrap().to_string_lossy().into_owned();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_file() {
+            let rel = p.strip_prefix(root).unwrap().to_string_lossy().into_owned();
+            out.insert(rel, std::fs::read(&p).unwrap());
         }
     }
     out
@@ -234,15 +239,21 @@ fn checks_across_bags_still_refuse_while_streaming() {
 /// Peak RSS (bytes) and wall time of `convert --format mcap` of `src` (with its
 /// `labels.csv`) into `out`, run under `ulimit -v limit_kb` with two decoding threads.
 fn convert_limited(src: &Path, out: &Path, limit_kb: u64) -> (u64, f64) {
+    convert_limited_with(src, out, limit_kb, &[])
+}
+
+/// [`convert_limited`] with `extra` arguments.
+fn convert_limited_with(src: &Path, out: &Path, limit_kb: u64, extra: &[&str]) -> (u64, f64) {
     let cmd = format!(
         "ulimit -v {limit_kb} && exec \"$0\" convert \"$1\" --format mcap --labels \"$1/labels.csv\" \
-         --out \"$2\" --json"
+         --out \"$2\" --json \"${{@:3}}\""
     );
     let run = Command::new("bash")
         .args(["-c", &cmd])
         .arg(terrabench_bin())
         .arg(src)
         .arg(out)
+        .args(extra)
         // Each thread adds a stack and a malloc arena to the virtual size: fix the count.
         .env("RAYON_NUM_THREADS", "2")
         .output()
@@ -309,9 +320,14 @@ fn svm_task(ds: &Path, dir: &Path) -> PathBuf {
     task
 }
 
-/// Peak RSS (bytes) of `bench TASK` (`results.json`'s `timing.peak_rss_bytes`) and of
-/// `export TASK --features moments` (`--json`'s `peak_rss_bytes`), with two worker threads.
-fn bench_and_export_peaks(task: &Path, dir: &Path) -> (u64, u64) {
+/// The budget `bench` runs under in [`bench_and_export_peaks`]: above what the 1-seed run
+/// needs, below what the 3-seed run takes without one (about 60 and 115 MB).
+const BENCH_BUDGET: &str = "64M";
+
+/// Peak RSS (bytes) of `bench TASK` (`results.json`'s `timing.peak_rss_bytes`), of the same
+/// under `--max-memory` [`BENCH_BUDGET`] (asserting the same predictions), and of `export
+/// TASK --features moments` (`--json`'s `peak_rss_bytes`), with two worker threads.
+fn bench_and_export_peaks(task: &Path, dir: &Path) -> (u64, u64, u64) {
     let run = |args: &[&str]| {
         let out = Command::new(terrabench_bin())
             .args(args)
@@ -325,13 +341,38 @@ fn bench_and_export_peaks(task: &Path, dir: &Path) -> (u64, u64) {
         );
         out.stdout
     };
-    let run_dir = dir.join("run");
+    let peak = |run_dir: &Path| {
+        let results: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(run_dir.join("results.json")).unwrap()).unwrap();
+        let timing = &results["timing"];
+        (
+            timing["peak_rss_bytes"]
+                .as_u64()
+                .expect("peak RSS on Linux"),
+            timing["max_memory_bytes"].as_u64(),
+        )
+    };
+    let (run_dir, budgeted) = (dir.join("run"), dir.join("run-budget"));
     run(&["bench", &s(task), "--out", &s(&run_dir)]);
-    let results: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(run_dir.join("results.json")).unwrap()).unwrap();
-    let bench = results["timing"]["peak_rss_bytes"]
-        .as_u64()
-        .expect("peak RSS on Linux");
+    run(&[
+        "bench",
+        &s(task),
+        "--max-memory",
+        BENCH_BUDGET,
+        "--out",
+        &s(&budgeted),
+    ]);
+    let (bench, none) = peak(&run_dir);
+    let (bench_budget, budget) = peak(&budgeted);
+    assert_eq!((none, budget), (None, Some(64 << 20)));
+    // The budget shrinks the kernel cache, never the fit: the same prediction files.
+    let predictions = |d: &Path| dir_files(d, &d.join("predictions"));
+    assert_eq!(
+        predictions(&run_dir),
+        predictions(&budgeted),
+        "{}",
+        task.display()
+    );
     let summary = run(&[
         "export",
         &s(task),
@@ -345,7 +386,7 @@ fn bench_and_export_peaks(task: &Path, dir: &Path) -> (u64, u64) {
     let export = summary["peak_rss_bytes"]
         .as_u64()
         .expect("peak RSS on Linux");
-    (bench, export)
+    (bench, bench_budget, export)
 }
 
 /// Asserts the 3-seed peak is under 400 MB and within 30 % of the 1-seed peak.
@@ -408,24 +449,59 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
             .len()
     );
 
+    // A budget admitting one bag at a time gives the same bytes with less memory; one
+    // that cannot hold the largest bag is refused before anything is written.
+    let budgeted = tmp.path().join("ds1-budget");
+    let (rss_budget, _) = convert_limited_with(&one, &budgeted, limit_kb, &["--max-memory", "40M"]);
+    assert_eq!(files(&budgeted), files(&tmp.path().join("ds1")));
+    assert!(rss_budget < rss1, "budgeted {rss_budget} against {rss1}");
+    let refused = terrabench(&[
+        "convert",
+        &s(&one),
+        "--format",
+        "mcap",
+        "--labels",
+        &s(&one.join("labels.csv")),
+        "--max-memory",
+        "16M",
+        "--out",
+        &s(&tmp.path().join("ds1-refused")),
+    ]);
+    let err = &refused.stderr;
+    assert_eq!(refused.code, Some(1), "{err}");
+    assert!(
+        err.contains("memory budget exceeded: decoding ") && err.contains(".mcap needs about"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("ds1-refused").exists());
+
     // bench and export read one recording at a time and keep windows and features only:
     // the data path's peak stays within 30 % (export: no model), bench's under 400 MB
-    // (it grows further with the SVM's kernel matrices, quadratic in training windows).
-    let (bench1, export1) = bench_and_export_peaks(
+    // (it grows further with the SVM's kernel matrices, quadratic in training windows),
+    // and within 30 % too under one memory budget, which caps those matrices.
+    let (bench1, budget1, export1) = bench_and_export_peaks(
         &svm_task(&tmp.path().join("ds1"), &tmp.path().join("t1")),
         &tmp.path().join("t1"),
     );
-    let (bench3, export3) = bench_and_export_peaks(
+    let (bench3, budget3, export3) = bench_and_export_peaks(
         &svm_task(&tmp.path().join("ds3"), &tmp.path().join("t3")),
         &tmp.path().join("t3"),
     );
     eprintln!(
-        "svm-paper001 peak RSS: bench 1 seed {:.1} MB, 3 seeds {:.1} MB; export --features \
-         moments 1 seed {:.1} MB, 3 seeds {:.1} MB",
+        "svm-paper001 peak RSS: bench 1 seed {:.1} MB, 3 seeds {:.1} MB; with --max-memory \
+         {BENCH_BUDGET} {:.1} and {:.1} MB; export --features moments 1 seed {:.1} MB, 3 \
+         seeds {:.1} MB",
         mb(bench1),
         mb(bench3),
+        mb(budget1),
+        mb(budget3),
         mb(export1),
         mb(export3)
+    );
+    bounded(
+        &format!("bench --max-memory {BENCH_BUDGET}"),
+        budget1,
+        budget3,
     );
     assert!(
         bench3 < 400_000_000,

@@ -35,6 +35,19 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// Memory budget for the command (e.g. 512M, 2G; powers of 1024). Commands keep their
+    /// peak resident memory within it by doing less at once (fewer bags decoded together,
+    /// a smaller SVM kernel cache), never by computing anything differently, and stop
+    /// before they start when what they must hold (a feature matrix, a bag being decoded)
+    /// cannot fit. Recorded in results.json's timing. Unset: no limit.
+    #[arg(
+        long,
+        global = true,
+        env = "TERRABENCH_MAX_MEMORY",
+        value_name = "SIZE",
+        value_parser = terrabench_dataset::budget::parse_size
+    )]
+    pub max_memory: Option<u64>,
 }
 
 /// The subcommands.

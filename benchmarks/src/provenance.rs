@@ -94,14 +94,7 @@ pub fn actor() -> terrabench_leaderboards::board::Actor {
     }
 }
 
-/// This process's peak resident set size in bytes (`VmHWM` of `/proc/self/status`), or
-/// `None` off Linux or when it cannot be read.
-pub fn peak_rss_bytes() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
+pub use terrabench_dataset::budget::peak_rss_bytes;
 
 #[cfg(test)]
 mod tests {
@@ -112,13 +105,5 @@ mod tests {
         assert_eq!(civil_from_days(0), (1970, 1, 1));
         assert_eq!(civil_from_days(11_016), (2000, 2, 29));
         assert_eq!(civil_from_days(20_803), (2026, 12, 16));
-    }
-
-    #[test]
-    fn peak_rss_is_read_on_linux() {
-        if cfg!(target_os = "linux") {
-            let rss = super::peak_rss_bytes().expect("VmHWM on Linux");
-            assert!(rss > 1 << 20, "{rss} bytes");
-        }
     }
 }

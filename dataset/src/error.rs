@@ -55,6 +55,10 @@ pub enum Error {
     /// A request does not fit the dataset or split (unknown sensor, bad parameter, ...).
     #[error("{0}")]
     Usage(String),
+    /// A run would need more memory than the budget set by `--max-memory` leaves
+    /// ([`crate::budget`]).
+    #[error("memory budget exceeded: {0}")]
+    MemoryBudget(String),
 }
 
 impl Error {

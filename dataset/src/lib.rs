@@ -38,6 +38,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod budget;
 pub mod duplicates;
 pub mod error;
 pub mod hash;

@@ -259,6 +259,10 @@ pub struct RunTiming {
     /// dataset, windows, features and models included. `None` where it cannot be read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub peak_rss_bytes: Option<u64>,
+    /// The memory budget the run was given (`--max-memory`, bytes), if any. It never
+    /// changes results, only how much the run did at once.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_memory_bytes: Option<u64>,
 }
 
 impl ResultsFile {

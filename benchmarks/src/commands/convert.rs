@@ -48,6 +48,9 @@ struct Summary<'a> {
     /// Peak resident set size of the conversion (`VmHWM`; absent off Linux).
     #[serde(skip_serializing_if = "Option::is_none")]
     peak_rss_bytes: Option<u64>,
+    /// The memory budget it ran under (`--max-memory`), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_memory_bytes: Option<u64>,
 }
 
 /// Runs `convert`.
@@ -78,6 +81,16 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
     if args.salvage && format != SourceFormat::Ros1Bag {
         anyhow::bail!("--salvage applies to --format ros1-bag only");
     }
+    if !bag {
+        // Only the bag importers stream; the others hold their input's values at once.
+        terrabench_dataset::budget::check(
+            &format!(
+                "converting {} (this format is imported in memory)",
+                args.src.display()
+            ),
+            tree_bytes(&args.src).saturating_mul(IN_MEMORY_BYTES_PER_INPUT_BYTE),
+        )?;
+    }
     let manifest = import(args, format, &dataset_name(args), &Bars::default(), output)?;
     if bag {
         // The in-memory importers warn before writing (`import`).
@@ -98,6 +111,7 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
         elapsed_s,
         throughput_mb_per_s: input_bytes as f64 / 1e6 / elapsed_s,
         peak_rss_bytes: crate::provenance::peak_rss_bytes(),
+        max_memory_bytes: terrabench_dataset::budget::max_memory(),
     };
     if args.json {
         return super::print_json(out, &summary);
@@ -293,7 +307,10 @@ fn print_text(out: &mut dyn Write, summary: &Summary) -> Result<()> {
         summary.throughput_mb_per_s
     )?;
     if let Some(rss) = summary.peak_rss_bytes {
-        writeln!(out, "  peak RSS {:.1} MB", rss as f64 / 1e6)?;
+        let budget = summary.max_memory_bytes.map_or(String::new(), |b| {
+            format!(" (budget {:.1} MB)", b as f64 / 1e6)
+        });
+        writeln!(out, "  peak RSS {:.1} MB{budget}", rss as f64 / 1e6)?;
     }
     Ok(())
 }
@@ -306,6 +323,27 @@ fn source_bytes(src: &std::path::Path, manifest: &terrabench_dataset::Manifest) 
     }
     let paths = manifest.recordings.iter().flat_map(|r| &r.sources);
     distinct_bytes(src, paths.map(|f| f.path.as_str()))
+}
+
+/// Resident bytes per input byte budgeted for the importers that hold their whole input
+/// (every format but the bags): decoded values plus the tables built from them.
+const IN_MEMORY_BYTES_PER_INPUT_BYTE: u64 = 3;
+
+/// Bytes of the file `path`, or of every file under the folder `path` (links not
+/// followed; unreadable entries count 0: the importer reports them).
+fn tree_bytes(path: &std::path::Path) -> u64 {
+    let Ok(meta) = std::fs::symlink_metadata(path) else {
+        return 0;
+    };
+    if !meta.is_dir() {
+        return meta.len();
+    }
+    std::fs::read_dir(path).map_or(0, |entries| {
+        entries
+            .filter_map(|e| e.ok())
+            .map(|e| tree_bytes(&e.path()))
+            .sum()
+    })
 }
 
 /// Summed sizes of the distinct files `paths` (relative to `src`); missing files count 0.

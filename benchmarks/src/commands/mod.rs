@@ -20,7 +20,8 @@ pub mod synth;
 
 /// Runs one command, writing its normal output to `out`.
 pub fn run(cli: crate::cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
-    match cli.command {
+    terrabench_dataset::budget::set_max_memory(cli.max_memory);
+    let done = match cli.command {
         Command::Convert(args) => convert::run(&args, out),
         Command::Inspect(args) => inspect::run(&args, out),
         Command::Split(args) => split::run(&args, out),
@@ -34,7 +35,11 @@ pub fn run(cli: crate::cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         Command::Score(args) => score::run(&args, out),
         Command::Leaderboard(args) => leaderboard::run(&args, out),
         Command::Demo(args) => demo::run(&args, out),
+    };
+    if let Some(warning) = terrabench_dataset::budget::overrun_warning() {
+        eprintln!("warning: {warning}");
     }
+    done
 }
 
 /// Parses `args` (including the program name) and runs them.

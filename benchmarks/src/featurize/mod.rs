@@ -369,6 +369,13 @@ impl Featurizer {
                 MAX_FEATURE_BYTES / 1_000_000_000
             );
         }
+        terrabench_dataset::budget::check(
+            &format!(
+                "the feature matrix of {n} windows × {} features",
+                self.width
+            ),
+            bytes,
+        )?;
         Ok(vec![0.0f32; n * self.width])
     }
 

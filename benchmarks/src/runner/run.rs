@@ -166,6 +166,7 @@ pub fn run_with(
             let timing = RunTiming {
                 total_s: started.elapsed().as_secs_f64(),
                 peak_rss_bytes: crate::provenance::peak_rss_bytes(),
+                max_memory_bytes: terrabench_dataset::budget::max_memory(),
             };
             let truths = truths(task, &prepared);
             Some(finalize(task, &entries, &truths, stage, Some(timing))?)

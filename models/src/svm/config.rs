@@ -42,8 +42,10 @@ pub struct SvmConfig {
     pub standardize_per_machine: bool,
     /// SMO stopping tolerance (LIBSVM's 1e-3).
     pub eps: f64,
-    /// Kernel cache budget in MiB: the full Gram is precomputed when it fits, else rows
-    /// are computed on demand with a FIFO row cache of this size.
+    /// Kernel cache budget in MiB: the full Gram is precomputed when it fits, else tiles of
+    /// rows are computed on demand in an LRU cache of this size. Both give the same
+    /// kernel values bit for bit, so this (and `--max-memory`, which can lower it) changes
+    /// the speed and memory of a fit, never its result.
     pub cache_mb: usize,
     /// Grid search over C and the RBF width on held-out training groups before the fit
     /// ([`super::grid`]); `c` and `gamma` above are then replaced by the chosen values.

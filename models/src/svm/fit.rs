@@ -23,13 +23,12 @@ struct BinaryProblem {
     signs: Vec<i8>,
 }
 
-/// One solved binary problem: its own transform (per-machine standardisation only), its
-/// training rows as the kernel saw them (per-machine configurations only), kernel and
-/// SMO solution.
+/// One solved binary problem: its kernel and SMO solution and, in per-machine
+/// configurations, the machine already made with its own block (its support vectors
+/// only: the training rows are dropped as soon as the problem is solved, so a fit never
+/// holds every machine's rows at once) and the constant columns its standardiser dropped.
 struct BinaryFit {
-    scaler: Option<Standardizer>,
-    rows: Option<Vec<f64>>,
-    kernel: Kernel,
+    own: Option<(Machine, Block, usize)>,
     sol: Solution,
 }
 
@@ -179,12 +178,13 @@ fn solve_binary(
         coef0: cfg.coef0,
     };
     let sol = smo_solve(cfg, &rows, d, &p.signs, kernel);
-    Ok(BinaryFit {
-        scaler,
-        rows: cfg.per_machine().then_some(rows),
-        kernel,
-        sol,
-    })
+    let own = cfg.per_machine().then(|| {
+        let own = scaler.unwrap_or_else(|| global.scaler.clone());
+        let dropped = train.cols() - own.n_out();
+        let (machine, block) = own_block(own, kernel, k, p, &sol, &rows);
+        (machine, block, dropped)
+    });
+    Ok(BinaryFit { own, sol })
 }
 
 /// A machine's training rows `idx`, transformed: by its own standardiser (returned) under
@@ -214,17 +214,23 @@ fn machine_rows(
     }
 }
 
-/// SMO on rows `x` (`m × d`) with signs `y`: the whole `Q` by one GEMM when it fits
-/// `cache_mb`, else rows on demand with a FIFO cache of that size.
+/// SMO on rows `x` (`m × d`) with signs `y`: the whole `Q` by one GEMM when it fits the
+/// kernel cache ([`SvmConfig::cache_mb`], lowered under a memory budget to this thread's
+/// share, [`terrabench_dataset::budget::cache_share`]), else tiles of rows on demand in a
+/// cache of that size. Both give the same `Q` bit for bit, so the budget changes the
+/// speed, never the fit.
 fn smo_solve(cfg: &SvmConfig, x: &[f64], d: usize, y: &[i8], kernel: Kernel) -> Solution {
     let m = y.len();
-    let budget = cfg.cache_mb * (1 << 20);
+    let budget = terrabench_dataset::budget::cache_share(
+        cfg.cache_mb * (1 << 20),
+        rayon::current_num_threads(),
+    );
     let max_iter = 10_000_000usize.max(100 * m);
     if m * m * 8 <= budget {
         let mut q = DenseQ::new(kernel.gram(x, d), y);
         smo::solve(&mut q, y, cfg.c, cfg.c, cfg.eps, max_iter)
     } else {
-        let mut q = CachedQ::new(x, d, y, kernel, budget / (8 * m).max(1));
+        let mut q = CachedQ::new(x, d, y, kernel, budget);
         smo::solve(&mut q, y, cfg.c, cfg.c, cfg.eps, max_iter)
     }
 }
@@ -246,7 +252,7 @@ fn assemble(
     let mut iterations = 0;
     // Global: one pool over the rows of `z`, shared by every machine.
     let mut shared = PoolBuilder::new(if per_machine { 0 } else { train.rows() }, global.d);
-    for (k, (fit, p)) in solved.into_iter().zip(problems).enumerate() {
+    for (fit, p) in solved.into_iter().zip(problems) {
         iterations += fit.sol.iterations;
         if !fit.sol.converged {
             notes.push(format!(
@@ -254,29 +260,19 @@ fn assemble(
                 p.pos, p.neg
             ));
         }
-        let BinaryFit {
-            scaler,
-            rows,
-            kernel,
-            sol,
-        } = fit;
-        match rows {
+        match fit.own {
             // Per machine: its own pool over its own (transformed) rows.
-            Some(rows) => {
-                let own = scaler.unwrap_or_else(|| global.scaler.clone());
-                if own.n_out() < train.cols() && cfg.standardize_per_machine {
+            Some((machine, block, dropped)) => {
+                if dropped > 0 && cfg.standardize_per_machine {
                     notes.push(format!(
-                        "machine {} vs {:?}: dropped {} constant feature(s)",
-                        p.pos,
-                        p.neg,
-                        train.cols() - own.n_out()
+                        "machine {} vs {:?}: dropped {dropped} constant feature(s)",
+                        p.pos, p.neg,
                     ));
                 }
-                let (machine, block) = own_block(own, kernel, k, p, &sol, &rows);
                 machines.push(machine);
                 blocks.push(block);
             }
-            None => machines.push(shared.machine(p, &sol, |r| p.rows[r], &global.z)),
+            None => machines.push(shared.machine(p, &fit.sol, |r| p.rows[r], &global.z)),
         }
     }
     if !per_machine {
@@ -375,7 +371,7 @@ mod tests {
     use crate::testdata::blobs;
 
     #[test]
-    fn linear_separable_is_fitted_exactly_and_kernels_agree_with_cached_rows() {
+    fn linear_separable_is_fitted_exactly_and_cached_tiles_give_the_same_fit() {
         let (x, y) = blobs(3, 2, 30, 8.0, 2);
         for kernel in every_kind(3) {
             let cfg = SvmConfig {
@@ -386,7 +382,8 @@ mod tests {
             };
             let mut dense = Svm::new(cfg.clone());
             dense.fit(&x, &y, 3, None).unwrap();
-            // A zero cache forces on-demand rows with a 2-row FIFO: same solution.
+            // A zero cache forces tiles on demand, two at a time: the same fit, bit for
+            // bit, whatever the cache holds.
             let mut cached = Svm::new(SvmConfig { cache_mb: 0, ..cfg });
             let r = cached.fit(&x, &y, 3, Some((&x, &y))).unwrap();
             assert!(r.validation_accuracy.unwrap() > 0.97, "{kernel:?} {r:?}");
@@ -394,12 +391,10 @@ mod tests {
                 dense.decision_function(&x).unwrap(),
                 cached.decision_function(&x).unwrap(),
             );
-            for (u, v) in a.as_slice().iter().zip(b.as_slice()) {
-                assert!(
-                    (u - v).abs() < 1e-3 * (1.0 + u.abs()),
-                    "{kernel:?}: {u} vs {v}"
-                );
-            }
+            let bits = |m: &crate::matrix::Matrix| -> Vec<u32> {
+                m.as_slice().iter().map(|v| v.to_bits()).collect()
+            };
+            assert_eq!(bits(&a), bits(&b), "{kernel:?}");
         }
     }
 

@@ -252,22 +252,18 @@ impl Kernel {
     /// problems.
     pub fn gram(&self, x: &[f64], d: usize) -> Vec<f64> {
         let n = x.len() / d.max(1);
-        let mut out = vec![0.0f64; n * n];
-        if n == 0 {
-            return out;
-        }
-        // X is row-major n × d, i.e. column-major d × n: Xᵀ as a faer view, no copy.
-        let xt = faer::MatRef::from_column_major_slice(x, d, n);
-        let g = faer::MatMut::from_column_major_slice_mut(&mut out, n, n);
-        faer::linalg::matmul::matmul(
-            g,
-            faer::Accum::Replace,
-            xt.transpose(),
-            xt,
-            1.0,
-            faer::Par::Seq,
-        );
-        // G is symmetric, so its column-major storage is also row-major.
+        let mut out = dot_rows(x, d, 0..n);
+        let norms: Vec<f64> = (0..n).map(|i| out[i * n + i]).collect();
+        self.apply(&mut out, &norms, &norms);
+        out
+    }
+
+    /// Applies the kernel in place to `out`, a block of dot products (rows × `col_norms.len()`,
+    /// row-major) whose rows have squared norms `row_norms` and columns `col_norms` (used by
+    /// the RBF kernel only). The one place the kernel function meets a Gram block, so the
+    /// whole Gram ([`Kernel::gram`]) and its row tiles ([`super::smo`]'s cache) agree bit
+    /// for bit.
+    pub(crate) fn apply(&self, out: &mut [f64], row_norms: &[f64], col_norms: &[f64]) {
         let (gamma, coef0) = (self.gamma, self.coef0);
         match self.kind {
             KernelKind::Linear => {}
@@ -290,15 +286,14 @@ impl Kernel {
                     .for_each(|v| *v = ipow(gamma * *v + coef0, degree)),
             },
             KernelKind::Rbf => {
-                let norms: Vec<f64> = (0..n).map(|i| out[i * n + i]).collect();
-                for (row, &ni) in out.chunks_exact_mut(n).zip(&norms) {
-                    for (v, &nj) in row.iter_mut().zip(&norms) {
+                let n = col_norms.len().max(1);
+                for (row, &ni) in out.chunks_exact_mut(n).zip(row_norms) {
+                    for (v, &nj) in row.iter_mut().zip(col_norms) {
                         *v = (-gamma * (ni + nj - 2.0 * *v).max(0.0)).exp();
                     }
                 }
             }
         }
-        out
     }
 
     /// Row-by-row Gram (parallel over rows, plain dot products); the reference that
@@ -317,6 +312,42 @@ impl Kernel {
     }
 }
 
+/// Dot products of the rows `rows` of `x` (`n × d`, row-major) with every row of `x`:
+/// a `rows.len() × n` row-major block, by one faer GEMM.
+///
+/// faer gives each element the same bits whatever the number of rows in the block, as long
+/// as the block has at least [`MIN_TILE_ROWS`] rows or is the whole matrix (with fewer
+/// rows it takes a matrix-vector path that sums in another order; measured on faer
+/// 0.24.4 for n up to 4,100 and d up to 600, and kept by the unit test
+/// `tiles_equal_the_whole_gram`). That is what lets a tiled kernel cache reproduce the
+/// whole Gram exactly.
+pub(crate) fn dot_rows(x: &[f64], d: usize, rows: std::ops::Range<usize>) -> Vec<f64> {
+    let n = x.len() / d.max(1);
+    let b = rows.len();
+    let mut out = vec![0.0f64; b * n];
+    if b == 0 || n == 0 {
+        return out;
+    }
+    // X is row-major n × d, i.e. column-major d × n: Xᵀ as a faer view, no copy; the
+    // output, row-major b × n, is column-major n × b = X · X_rowsᵀ.
+    let xt = faer::MatRef::from_column_major_slice(x, d, n);
+    let xb = faer::MatRef::from_column_major_slice(&x[rows.start * d..rows.end * d], d, b);
+    let g = faer::MatMut::from_column_major_slice_mut(&mut out, n, b);
+    faer::linalg::matmul::matmul(
+        g,
+        faer::Accum::Replace,
+        xt.transpose(),
+        xb,
+        1.0,
+        faer::Par::Seq,
+    );
+    out
+}
+
+/// The fewest rows a Gram tile may have and still equal the whole Gram's rows bit for bit
+/// (see [`dot_rows`]).
+pub(crate) const MIN_TILE_ROWS: usize = 4;
+
 /// Every kernel family, the polynomial one of `degree` (tests run each).
 #[cfg(test)]
 pub(crate) fn every_kind(degree: u32) -> [KernelKind; 3] {
@@ -331,6 +362,43 @@ pub(crate) fn every_kind(degree: u32) -> [KernelKind; 3] {
 mod tests {
     use super::*;
     use crate::testdata::blobs;
+
+    /// The tiled kernel cache relies on this: a block of at least `MIN_TILE_ROWS` rows
+    /// from `dot_rows`, with the kernel applied by `apply`, equals those rows of `gram`
+    /// bit for bit (sizes around faer's blocking and off the tile grid).
+    #[test]
+    fn tiles_equal_the_whole_gram() {
+        let mut rng = SplitMix64::new(5);
+        for (n, d) in [(5, 3), (17, 13), (70, 40), (257, 77), (600, 9)] {
+            let x: Vec<f64> = (0..n * d).map(|_| rng.next_f64() * 4.0 - 2.0).collect();
+            for kind in every_kind(4) {
+                let k = Kernel {
+                    kind,
+                    gamma: 0.3,
+                    coef0: 1.0,
+                };
+                let whole = k.gram(&x, d);
+                let full = dot_rows(&x, d, 0..n);
+                let norms: Vec<f64> = (0..n).map(|i| full[i * n + i]).collect();
+                for tile in [MIN_TILE_ROWS, 16, 33] {
+                    let mut a = 0;
+                    while a < n {
+                        let b = if n - a < 2 * tile { n } else { a + tile };
+                        let mut rows = dot_rows(&x, d, a..b);
+                        k.apply(&mut rows, &norms[a..b], &norms);
+                        let want = &whole[a * n..b * n];
+                        assert!(
+                            rows.iter()
+                                .zip(want)
+                                .all(|(u, v)| u.to_bits() == v.to_bits()),
+                            "n {n} d {d} {kind:?} tile {tile} rows {a}..{b}"
+                        );
+                        a = b;
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn gemm_gram_equals_row_by_row_gram() {

@@ -2,12 +2,12 @@
 //! second-order working-set selection (Fan, Chen & Lin 2005, "WSS 2"), the same solver
 //! scikit-learn's `SVC` runs, without shrinking. `Q` is either precomputed whole by one
 //! GEMM (when it fits the cache budget: SMO ends up touching most rows of these problems)
-//! or computed row by row on demand with a FIFO row cache.
+//! or computed on demand, a few rows at a time, in a least-recently-used cache of tiles
+//! that gives the same values bit for bit.
 //!
 //! Dual: `min ½αᵀQα − eᵀα` s.t. `yᵀα = 0`, `0 ≤ α_i ≤ C`, `Q_ij = y_i y_j K(x_i, x_j)`.
 
-use super::kernel::Kernel;
-use std::collections::VecDeque;
+use super::kernel::{dot_rows, Kernel, MIN_TILE_ROWS};
 
 /// Rows of `Q` on demand.
 pub(crate) trait QMatrix {
@@ -51,65 +51,140 @@ impl QMatrix for DenseQ {
     }
 }
 
-/// Rows computed on demand with a FIFO cache of at most `max_rows` rows (>= 2).
+/// Rows of `Q` computed on demand, a tile of consecutive rows at a time, with a
+/// least-recently-used cache of at most `max_tiles` tiles (>= 2, so the two most recently
+/// ensured rows stay).
+///
+/// Every tile is one [`dot_rows`] product of at least [`MIN_TILE_ROWS`] rows (or all of
+/// them), and the kernel is applied by the same [`Kernel::apply`] as the whole Gram, with
+/// the norms taken from the tiles' own diagonals: every row equals the [`DenseQ`] row bit
+/// for bit, so the cache size (and the memory budget that sets it) never changes a fit.
 pub(crate) struct CachedQ<'a> {
     x: &'a [f64],
     d: usize,
     y: &'a [i8],
     kernel: Kernel,
+    tile_rows: usize,
     norms: Vec<f64>,
-    slots: Vec<Option<Vec<f64>>>,
-    order: VecDeque<usize>,
-    max_rows: usize,
+    tiles: Vec<Option<Vec<f64>>>,
+    /// When each tile was last ensured (a counter).
+    used: Vec<u64>,
+    clock: u64,
+    cached: usize,
+    max_tiles: usize,
     diag: Vec<f64>,
 }
 
 impl<'a> CachedQ<'a> {
-    pub fn new(x: &'a [f64], d: usize, y: &'a [i8], kernel: Kernel, max_rows: usize) -> Self {
-        let norms: Vec<f64> = x
-            .chunks_exact(d)
-            .map(|r| super::kernel::dot(r, r))
-            .collect();
-        let diag = norms.iter().map(|&n| kernel.from_dot(n, n, n)).collect();
-        let n = y.len();
-        Self {
+    /// Rows per tile: as few as faer's GEMM path allows (see [`dot_rows`]), so a miss
+    /// computes little more than the row it needs.
+    const TILE_ROWS: usize = MIN_TILE_ROWS;
+
+    /// A cache of at most `budget_bytes` of tiles (but always two) over the rows `x`
+    /// (`m × d`) with signs `y`. One pass over every tile at the start reads the diagonal
+    /// (the RBF norms and `Q_ii`) off the products themselves, and keeps the first tiles
+    /// that fit.
+    pub fn new(x: &'a [f64], d: usize, y: &'a [i8], kernel: Kernel, budget_bytes: usize) -> Self {
+        let m = y.len();
+        let tile_rows = Self::TILE_ROWS.max(MIN_TILE_ROWS);
+        let n_tiles = (m / tile_rows).max(1);
+        let tile_bytes = (tile_rows * m * 8).max(1);
+        let max_tiles = (budget_bytes / tile_bytes).max(2);
+        let mut q = Self {
             x,
             d,
             y,
             kernel,
-            norms,
-            slots: vec![None; n],
-            order: VecDeque::new(),
-            max_rows: max_rows.max(2),
-            diag,
+            tile_rows,
+            norms: vec![0.0; m],
+            tiles: vec![None; n_tiles],
+            used: vec![0; n_tiles],
+            clock: 0,
+            cached: 0,
+            max_tiles,
+            diag: vec![0.0; m],
+        };
+        let mut raw = Vec::with_capacity(n_tiles.min(max_tiles));
+        for t in 0..n_tiles {
+            let rows = q.tile_range(t);
+            let dots = dot_rows(x, d, rows.clone());
+            for (r, i) in rows.enumerate() {
+                q.norms[i] = dots[r * m + i];
+            }
+            if t < max_tiles {
+                raw.push(dots);
+            }
         }
+        for (i, diag) in q.diag.iter_mut().enumerate() {
+            let mut v = [q.norms[i]];
+            kernel.apply(&mut v, &q.norms[i..=i], &q.norms[i..=i]);
+            *diag = v[0];
+        }
+        for (t, dots) in raw.into_iter().enumerate() {
+            let tile = q.finish(t, dots);
+            q.tiles[t] = Some(tile);
+            q.cached += 1;
+        }
+        q
+    }
+
+    /// Rows of tile `t`: `tile_rows` each, the last one also taking the remainder.
+    fn tile_range(&self, t: usize) -> std::ops::Range<usize> {
+        let m = self.y.len();
+        let start = t * self.tile_rows;
+        let end = if t + 1 == self.tiles.len() {
+            m
+        } else {
+            start + self.tile_rows
+        };
+        start..end
+    }
+
+    /// Tile `t`'s dot products made into rows of `Q`: kernel, then signs.
+    fn finish(&self, t: usize, mut dots: Vec<f64>) -> Vec<f64> {
+        let rows = self.tile_range(t);
+        let m = self.y.len();
+        self.kernel
+            .apply(&mut dots, &self.norms[rows.clone()], &self.norms);
+        for (row, i) in dots.chunks_exact_mut(m.max(1)).zip(rows) {
+            for (v, &yb) in row.iter_mut().zip(self.y) {
+                *v *= (self.y[i] * yb) as f64;
+            }
+        }
+        dots
+    }
+
+    fn tile_of(&self, i: usize) -> usize {
+        (i / self.tile_rows).min(self.tiles.len() - 1)
     }
 }
 
 impl QMatrix for CachedQ<'_> {
     fn ensure(&mut self, i: usize) {
-        if self.slots[i].is_some() {
+        let t = self.tile_of(i);
+        self.clock += 1;
+        self.used[t] = self.clock;
+        if self.tiles[t].is_some() {
             return;
         }
-        let mut buf = if self.order.len() >= self.max_rows {
-            let old = self.order.pop_front().expect("non-empty");
-            self.slots[old].take().expect("cached row")
-        } else {
-            vec![0.0; self.y.len()]
-        };
-        let xi = &self.x[i * self.d..(i + 1) * self.d];
-        let yi = self.y[i] as f64;
-        for (j, (out, xj)) in buf.iter_mut().zip(self.x.chunks_exact(self.d)).enumerate() {
-            let k = self
-                .kernel
-                .from_dot(super::kernel::dot(xi, xj), self.norms[i], self.norms[j]);
-            *out = yi * self.y[j] as f64 * k;
+        if self.cached >= self.max_tiles {
+            let oldest = (0..self.tiles.len())
+                .filter(|&u| self.tiles[u].is_some())
+                .min_by_key(|&u| self.used[u])
+                .expect("a cached tile");
+            self.tiles[oldest] = None;
+            self.cached -= 1;
         }
-        self.slots[i] = Some(buf);
-        self.order.push_back(i);
+        let dots = dot_rows(self.x, self.d, self.tile_range(t));
+        self.tiles[t] = Some(self.finish(t, dots));
+        self.cached += 1;
     }
     fn get(&self, i: usize) -> &[f64] {
-        self.slots[i].as_deref().expect("row ensured before get")
+        let t = self.tile_of(i);
+        let m = self.y.len();
+        let r = i - self.tile_range(t).start;
+        let tile = self.tiles[t].as_deref().expect("row ensured before get");
+        &tile[r * m..(r + 1) * m]
     }
     fn diag(&self) -> &[f64] {
         &self.diag

@@ -48,6 +48,10 @@ pub(crate) fn print_results(
         let rss = t.peak_rss_bytes.map_or(String::new(), |b| {
             format!(", peak memory {:.0} MB", b as f64 / 1e6)
         });
+        let rss = match t.max_memory_bytes {
+            Some(max) => format!("{rss} (budget {:.0} MB)", max as f64 / 1e6),
+            None => rss,
+        };
         writeln!(out, "  run: {:.2} s{rss}", t.total_s)?;
     }
     if let Some(dir) = run_dir {

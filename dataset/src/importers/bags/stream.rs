@@ -69,7 +69,7 @@ impl From<Error> for Stop {
 
 /// Imports the bags `bags` (relative path, path; the source's, already sorted by
 /// recording id and unique) into `output`, one bag at a time (as many at once as rayon
-/// has threads), and publishes the dataset.
+/// has threads and the memory budget allows), and publishes the dataset.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn stream_bags(
     src: &Path,
@@ -109,6 +109,33 @@ pub(super) fn stream_bags(
     }
 }
 
+/// Resident memory of one bag being decoded, per byte of the bag file: its samples and
+/// the decoder's buffers. Measured on the synthetic default's bags (5.4 MB the largest):
+/// each bag decoded at once adds about 2 bytes per byte (`convert` peaks at 36.5 MB with
+/// one thread, 47.0 MB with two); 3 leaves a margin for bags of other layouts.
+const DECODED_BYTES_PER_BAG_BYTE: u64 = 3;
+
+/// How many bags to decode at once: as many as rayon has threads, fewer when the memory
+/// budget ([`crate::budget`]) holds fewer of the largest bag; refused (naming the bag)
+/// when even that one does not fit. The bytes written are the same whatever the count.
+fn bags_at_once(bags: &[(String, PathBuf)]) -> Result<usize> {
+    let mut largest: Option<(u64, &PathBuf)> = None;
+    for (_, path) in bags {
+        let len = std::fs::metadata(path)
+            .map_err(|e| Error::io(path, e))?
+            .len();
+        if largest.is_none_or(|(l, _)| len > l) {
+            largest = Some((len, path));
+        }
+    }
+    let Some((len, path)) = largest else {
+        return Ok(1);
+    };
+    let need = len.saturating_mul(DECODED_BYTES_PER_BAG_BYTE);
+    crate::budget::check(&format!("decoding {}", path.display()), need)?;
+    Ok(crate::budget::at_once(rayon::current_num_threads(), need))
+}
+
 /// A decoded bag with its samples dropped, and the span of each of its sensors.
 type Done = (Bag, BTreeMap<SensorKind, SensorSpan>);
 
@@ -131,8 +158,8 @@ fn pass(
     };
     let mut streams: BTreeMap<SensorKind, SensorStream> = BTreeMap::new();
     let mut done = Vec::with_capacity(bags.len());
+    let at_once = bags_at_once(bags)?;
     progress.start(bags.len() as u64, "decoding bags");
-    let at_once = rayon::current_num_threads().max(1);
     for chunk in bags.chunks(at_once) {
         let decoded: Vec<Result<Bag>> = chunk
             .par_iter()
