@@ -448,6 +448,18 @@ pub fn run_fold(
         validation: va,
         test: te,
     } = rows;
+    // The fold's copies of its rows (a model then holds its training set, not the
+    // dataset): checked against the memory budget before they are made.
+    let copies = (tr.len() + 2 * va.len() + te.len()) as u64;
+    terrabench_dataset::budget::check(
+        &format!(
+            "fold {}'s copies of its {} windows × {} features",
+            fold.index,
+            tr.len() + va.len() + te.len(),
+            inputs.x.cols()
+        ),
+        copies * inputs.x.cols() as u64 * 4,
+    )?;
     let labels = |r: &[usize]| r.iter().map(|&i| inputs.y[i]).collect::<Vec<u16>>();
     let (x_tr, y_tr) = (inputs.x.select_rows(&tr), labels(&tr));
     let groups: Vec<u32> = tr.iter().map(|&i| p.windows[i].segment).collect();
