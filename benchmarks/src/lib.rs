@@ -11,6 +11,8 @@ mod progress;
 pub mod provenance;
 pub mod runner;
 pub mod task;
+#[cfg(test)]
+mod testing;
 
 pub use cli::Cli;
 

@@ -370,7 +370,7 @@ impl Task {
 
     /// Runs `f(recording, index in the manifest)` on each recording the task's dataset
     /// lists (manifest order) for which `wanted(index)` holds, loaded alone
-    /// ([`Dataset::load_recordings`]: only its row groups, checked against the manifest)
+    /// ([`Dataset::each_recording`]: only its row groups, checked against the manifest)
     /// and dropped before the next: memory follows the largest recording, not the
     /// dataset. With `stamps_only`, only its stamps are decoded ([`Dataset::load_stamps`]).
     pub fn each_recording(
@@ -379,33 +379,22 @@ impl Task {
         stamps_only: bool,
         mut f: impl FnMut(&Dataset, usize) -> Result<()>,
     ) -> Result<()> {
-        let load = match stamps_only {
-            true => Dataset::load_stamps,
-            false => Dataset::load_recordings,
-        };
-        // One copy of the manifest travels through every recording's `Dataset` and back
-        // (a copy per recording would make the pass quadratic in the recordings).
-        let mut manifest = self.manifest.clone();
-        for (r, rec) in self.manifest.recordings.iter().enumerate() {
-            if !wanted(r) {
-                continue;
-            }
-            let part = load(&self.root, manifest, &[&rec.id]).with_context(|| {
-                format!(
-                    "loading recording {:?} of dataset {}",
-                    rec.id,
-                    self.root.display()
-                )
-            })?;
-            f(&part, r)?;
-            manifest = part.manifest;
-        }
-        Ok(())
-    }
-
-    /// Loads the task's whole dataset (what `export` of raw samples needs).
-    pub fn load_dataset(&self) -> Result<Dataset> {
-        Ok(Dataset::open(&self.root)?)
+        Dataset::each_recording(
+            &self.root,
+            &self.manifest,
+            wanted,
+            stamps_only,
+            |part, r| {
+                let part = part.with_context(|| {
+                    format!(
+                        "loading recording {:?} of dataset {}",
+                        self.manifest.recordings[r].id,
+                        self.root.display()
+                    )
+                })?;
+                f(part, r)
+            },
+        )
     }
 
     /// Reads the task file at `path` and opens its dataset and split.

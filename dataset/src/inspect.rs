@@ -3,11 +3,12 @@
 //! nominal period).
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use serde::Serialize;
 
+use crate::error::{Error, Result};
 use crate::manifest::{Channel, ListSpec, Manifest, SensorKind, SensorSpec, Skipped};
-use crate::shards::SensorTable;
 use crate::store::Dataset;
 use crate::time::ns_to_seconds;
 
@@ -95,24 +96,99 @@ pub struct Inspection {
     pub skipped: Vec<Skipped>,
 }
 
-/// Computes the inspection summary of a loaded dataset.
-pub fn inspect(dataset: &Dataset) -> Inspection {
-    let m = &dataset.manifest;
-    let mut recordings = recording_summaries(m);
-    let sensors = m
-        .sensors
-        .iter()
-        .zip(&dataset.tables)
-        .map(|(spec, table)| sensor_summary(m, spec, table, &mut recordings))
-        .collect();
-    Inspection {
-        name: m.name.clone(),
-        version: m.version.clone(),
-        content_hash: m.content_hash.clone(),
-        classes: class_summaries(m),
-        sensors,
-        recordings,
-        skipped: m.import.skipped.clone(),
+/// Computes the inspection summary of the dataset at `root` one recording at a time:
+/// the manifest ([`Dataset::open_manifest`]: shard sizes, checksums, row-group index),
+/// then each recording's stamps alone ([`Dataset::load_stamps`], checked against the
+/// manifest as [`Dataset::open`] checks them) fed to an [`Inspector`]. Memory: the
+/// manifest, one recording's stamps, and per sensor the distinct sample intervals
+/// (for the median rate), never the dataset.
+pub fn inspect(root: &Path) -> Result<Inspection> {
+    let manifest = Dataset::open_manifest(root)?;
+    let mut inspector = Inspector::new(&manifest);
+    Dataset::each_recording(root, &manifest, &|_| true, true, |part, _| {
+        inspector.add(part?);
+        Ok::<(), Error>(())
+    })?;
+    Ok(inspector.finish())
+}
+
+/// The inspection summary built recording by recording: [`Inspector::add`] each part of
+/// the dataset (stamps are enough), then [`Inspector::finish`]. Fed every recording
+/// once, in manifest order, it gives what the whole dataset gives.
+pub struct Inspector<'m> {
+    manifest: &'m Manifest,
+    recordings: Vec<RecordingSummary>,
+    sensors: Vec<SensorTally>,
+}
+
+/// What is kept of one sensor between recordings.
+#[derive(Default)]
+struct SensorTally {
+    samples: usize,
+    gaps: Gaps,
+    /// How often each sample interval (ns) occurs: the median of every interval without
+    /// holding them all.
+    intervals: BTreeMap<i64, u64>,
+    count: u64,
+}
+
+impl<'m> Inspector<'m> {
+    /// An inspector of the dataset of `manifest`, nothing added yet.
+    pub fn new(manifest: &'m Manifest) -> Self {
+        Inspector {
+            manifest,
+            recordings: recording_summaries(manifest),
+            sensors: manifest
+                .sensors
+                .iter()
+                .map(|_| SensorTally::default())
+                .collect(),
+        }
+    }
+
+    /// Adds the recordings `part` holds (a [`Dataset`] of this manifest with some of its
+    /// recordings loaded, stamps at least; tables in the manifest's sensor order).
+    pub fn add(&mut self, part: &Dataset) {
+        let m = self.manifest;
+        for ((spec, table), tally) in m.sensors.iter().zip(&part.tables).zip(&mut self.sensors) {
+            let period = spec.period_ns() as f64;
+            for rows in &table.recordings {
+                let t = &table.t_ns[rows.rows.clone()];
+                let g = gaps(t, period, &mut |dt| {
+                    *tally.intervals.entry(dt).or_insert(0) += 1;
+                    tally.count += 1;
+                });
+                tally.samples += t.len();
+                tally.gaps.count += g.count;
+                tally.gaps.missing_s += g.missing_s;
+                tally.gaps.longest_interval_s =
+                    tally.gaps.longest_interval_s.max(g.longest_interval_s);
+                if let Some(i) = m.recording_index(&rows.id) {
+                    self.recordings[i].samples.insert(spec.kind, t.len());
+                    self.recordings[i].gaps.insert(spec.kind, g);
+                }
+            }
+        }
+    }
+
+    /// The summary of everything added.
+    pub fn finish(self) -> Inspection {
+        let m = self.manifest;
+        let sensors = m
+            .sensors
+            .iter()
+            .zip(self.sensors)
+            .map(|(spec, tally)| sensor_summary(spec, tally))
+            .collect();
+        Inspection {
+            name: m.name.clone(),
+            version: m.version.clone(),
+            content_hash: m.content_hash.clone(),
+            classes: class_summaries(m),
+            sensors,
+            recordings: self.recordings,
+            skipped: m.import.skipped.clone(),
+        }
     }
 }
 
@@ -159,38 +235,19 @@ fn recording_summaries(m: &Manifest) -> Vec<RecordingSummary> {
         .collect()
 }
 
-/// One sensor over the dataset; records its samples and gaps per recording in
-/// `recordings` too.
-fn sensor_summary(
-    m: &Manifest,
-    spec: &SensorSpec,
-    table: &SensorTable,
-    recordings: &mut [RecordingSummary],
-) -> SensorSummary {
-    let period = spec.period_ns() as f64;
-    let mut all = Gaps::default();
-    let mut dts = Vec::with_capacity(table.len());
-    for rows in &table.recordings {
-        let t = &table.t_ns[rows.rows.clone()];
-        let g = gaps(t, period, &mut dts);
-        all.count += g.count;
-        all.missing_s += g.missing_s;
-        all.longest_interval_s = all.longest_interval_s.max(g.longest_interval_s);
-        if let Some(i) = m.recording_index(&rows.id) {
-            recordings[i].samples.insert(spec.kind, t.len());
-            recordings[i].gaps.insert(spec.kind, g);
-        }
-    }
-    let measured_rate_hz = if dts.is_empty() {
-        0.0
-    } else {
-        let mid = dts.len() / 2;
-        1e9 / *dts.select_nth_unstable(mid).1 as f64
-    };
+/// One sensor over the dataset, from its tally.
+fn sensor_summary(spec: &SensorSpec, tally: SensorTally) -> SensorSummary {
+    // The interval at sorted position `count / 2`, as a selection over all of them gives.
+    let mid = tally.count / 2;
+    let mut seen = 0;
+    let median = tally.intervals.iter().find_map(|(&dt, &n)| {
+        seen += n;
+        (seen > mid).then_some(dt)
+    });
     SensorSummary {
         kind: spec.kind,
         nominal_rate_hz: spec.nominal_rate_hz,
-        measured_rate_hz,
+        measured_rate_hz: median.map_or(0.0, |dt| 1e9 / dt as f64),
         channels: spec.channels.clone(),
         lists: spec.lists.clone(),
         wavelength_range_nm: spec
@@ -199,18 +256,18 @@ fn sensor_summary(
             .zip(spec.wavelengths_nm.last())
             .map(|(a, b)| (*a, *b)),
         images: spec.images,
-        samples: table.len(),
-        gaps: all,
+        samples: tally.samples,
+        gaps: tally.gaps,
     }
 }
 
-/// Gaps of one recording's sample times `t` for a nominal period of `period` ns; the
-/// intervals are appended to `dts`.
-fn gaps(t: &[i64], period: f64, dts: &mut Vec<i64>) -> Gaps {
+/// Gaps of one recording's sample times `t` for a nominal period of `period` ns; each
+/// interval (ns) is also given to `interval`.
+fn gaps(t: &[i64], period: f64, interval: &mut dyn FnMut(i64)) -> Gaps {
     let mut g = Gaps::default();
     for w in t.windows(2) {
         let dt = (w[1] - w[0]) as f64;
-        dts.push(w[1] - w[0]);
+        interval(w[1] - w[0]);
         g.longest_interval_s = g.longest_interval_s.max(dt / 1e9);
         if dt > GAP_FACTOR * period {
             g.count += 1;
@@ -218,4 +275,149 @@ fn gaps(t: &[i64], period: f64, dts: &mut Vec<i64>) -> Gaps {
         }
     }
     g
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::importers::assemble::{append_rows, Assembly};
+    use crate::importers::{import_mcap, BagOptions, Labels};
+    use crate::manifest::{Channel, ImportInfo};
+    use crate::shards::SensorTable;
+    use crate::{write_dataset, NoProgress};
+
+    /// The summary as computed before inspection streamed: over the whole dataset loaded
+    /// in memory, every sample interval of a sensor held for its median.
+    fn in_memory(dataset: &Dataset) -> Inspection {
+        let m = &dataset.manifest;
+        let mut recordings = recording_summaries(m);
+        let mut sensors = Vec::new();
+        for (spec, table) in m.sensors.iter().zip(&dataset.tables) {
+            let period = spec.period_ns() as f64;
+            let mut all = Gaps::default();
+            let mut dts = Vec::with_capacity(table.len());
+            for rows in &table.recordings {
+                let t = &table.t_ns[rows.rows.clone()];
+                let g = gaps(t, period, &mut |dt| dts.push(dt));
+                all.count += g.count;
+                all.missing_s += g.missing_s;
+                all.longest_interval_s = all.longest_interval_s.max(g.longest_interval_s);
+                if let Some(i) = m.recording_index(&rows.id) {
+                    recordings[i].samples.insert(spec.kind, t.len());
+                    recordings[i].gaps.insert(spec.kind, g);
+                }
+            }
+            let measured_rate_hz = if dts.is_empty() {
+                0.0
+            } else {
+                let mid = dts.len() / 2;
+                1e9 / *dts.select_nth_unstable(mid).1 as f64
+            };
+            sensors.push(SensorSummary {
+                kind: spec.kind,
+                nominal_rate_hz: spec.nominal_rate_hz,
+                measured_rate_hz,
+                channels: spec.channels.clone(),
+                lists: spec.lists.clone(),
+                wavelength_range_nm: spec
+                    .wavelengths_nm
+                    .first()
+                    .zip(spec.wavelengths_nm.last())
+                    .map(|(a, b)| (*a, *b)),
+                images: spec.images,
+                samples: table.len(),
+                gaps: all,
+            });
+        }
+        Inspection {
+            name: m.name.clone(),
+            version: m.version.clone(),
+            content_hash: m.content_hash.clone(),
+            classes: class_summaries(m),
+            sensors,
+            recordings,
+            skipped: m.import.skipped.clone(),
+        }
+    }
+
+    fn json(i: &Inspection) -> String {
+        serde_json::to_string_pretty(i).unwrap()
+    }
+
+    /// Three recordings with jittered stamps and gaps; `c` has no wheel samples.
+    fn gappy(dir: &Path) {
+        let mut imu = SensorTable::new(SensorKind::Imu, vec!["ax".into()]);
+        let mut wheel = SensorTable::new(SensorKind::Wheel, vec!["v".into()]);
+        let stamps = |n: i64, period: i64, gap_every: i64| {
+            let mut t = 0;
+            (0..n)
+                .map(|k| {
+                    t += period + (k * 7919 % 13) * 1000;
+                    if gap_every > 0 && k % gap_every == gap_every - 1 {
+                        t += 3 * period;
+                    }
+                    t
+                })
+                .collect::<Vec<i64>>()
+        };
+        for (id, n_imu, n_wheel, gap) in [("a", 900, 90, 97), ("b", 400, 40, 0), ("c", 250, 0, 31)]
+        {
+            let t = stamps(n_imu, 10_000_000, gap);
+            imu.channels[0].extend(t.iter().map(|&x| x as f32));
+            append_rows(&mut imu, id, t.into_iter());
+            let t = stamps(n_wheel, 100_000_000, gap / 10);
+            wheel.channels[0].extend(t.iter().map(|&x| -(x as f32)));
+            append_rows(&mut wheel, id, t.into_iter());
+        }
+        let ch = |n: &str| {
+            vec![Channel {
+                name: n.into(),
+                unit: "1".into(),
+            }]
+        };
+        let sensors = vec![
+            SensorSpec::scalar(SensorKind::Imu, 100.0, ch("ax")),
+            SensorSpec::scalar(SensorKind::Wheel, 10.0, ch("v")),
+        ];
+        let mut asm = Assembly::new(sensors, vec![imu, wheel]);
+        for id in ["a", "b", "c"] {
+            asm.add_recording(id, Vec::new());
+        }
+        let imported = asm.finish(
+            "gappy",
+            "1",
+            Vec::new(),
+            ImportInfo::new("gappy", Vec::new(), Vec::new()),
+        );
+        write_dataset(dir, false, imported.manifest, &imported.tables).unwrap();
+    }
+
+    #[test]
+    fn inspection_one_recording_at_a_time_equals_the_in_memory_one() {
+        let tmp = tempfile::tempdir().unwrap();
+        let toy = tmp.path().join("gappy");
+        gappy(&toy);
+        let bags = tmp.path().join("bags");
+        crate::synth::generate(&bags, crate::synth::Preset::Tiny, 3, false, &NoProgress).unwrap();
+        let opts = BagOptions {
+            name: "tiny".into(),
+            version: "1".into(),
+            topics: None,
+            labels: Labels::Csv(bags.join("labels.csv")),
+        };
+        let imported = import_mcap(&bags, &opts, &NoProgress).unwrap();
+        let tiny = tmp.path().join("tiny");
+        write_dataset(&tiny, false, imported.manifest, &imported.tables).unwrap();
+        for ds in [&toy, &tiny] {
+            let streamed = inspect(ds).unwrap();
+            assert_eq!(
+                json(&streamed),
+                json(&in_memory(&Dataset::open(ds).unwrap()))
+            );
+            assert!(streamed.sensors.iter().all(|s| s.measured_rate_hz > 0.0));
+        }
+        let toy = inspect(&toy).unwrap();
+        assert!(toy.sensors[0].gaps.count > 0, "{:?}", toy.sensors[0].gaps);
+        assert!(!toy.recordings[2].samples.contains_key(&SensorKind::Wheel));
+    }
 }

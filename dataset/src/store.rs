@@ -96,6 +96,47 @@ impl Dataset {
         load_chosen(root, manifest, ids, true)
     }
 
+    /// Calls `f(part, index in the manifest)` for each recording of `manifest` (what
+    /// [`Dataset::open_manifest`] returned for `root`) for which `wanted(index)` holds, in
+    /// manifest order, with `part` that recording loaded alone
+    /// ([`Dataset::load_recordings`], or its stamps only with `stamps_only`:
+    /// [`Dataset::load_stamps`]) or the error loading it, and drops it before the next:
+    /// memory follows the largest recording, not the dataset. The one place that walks a
+    /// dataset recording by recording (`Task::each_recording` of the benchmarks crate and
+    /// [`crate::inspect::inspect`] go through it); `f` decides what a load error becomes.
+    pub fn each_recording<E>(
+        root: &Path,
+        manifest: &Manifest,
+        wanted: &dyn Fn(usize) -> bool,
+        stamps_only: bool,
+        mut f: impl FnMut(Result<&Dataset>, usize) -> std::result::Result<(), E>,
+    ) -> std::result::Result<(), E> {
+        let load = match stamps_only {
+            true => Dataset::load_stamps,
+            false => Dataset::load_recordings,
+        };
+        // One copy of the manifest travels through every recording's `Dataset` and back
+        // (a copy per recording would make the pass quadratic in the recordings).
+        let mut travelling = Some(manifest.clone());
+        for (r, rec) in manifest.recordings.iter().enumerate() {
+            if !wanted(r) {
+                continue;
+            }
+            let copy = match travelling.take() {
+                Some(m) => m,
+                None => manifest.clone(),
+            };
+            match load(root, copy, &[&rec.id]) {
+                Ok(part) => {
+                    f(Ok(&part), r)?;
+                    travelling = Some(part.manifest);
+                }
+                Err(e) => f(Err(e), r)?,
+            }
+        }
+        Ok(())
+    }
+
     /// Index of a sensor's table, or a usage error naming the sensors the dataset has.
     pub fn table_index(&self, kind: SensorKind) -> Result<usize> {
         self.tables

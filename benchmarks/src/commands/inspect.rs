@@ -4,14 +4,13 @@ use std::io::Write;
 
 use anyhow::Result;
 use terrabench_dataset::inspect::{inspect, Gaps, Inspection, GAP_FACTOR};
-use terrabench_dataset::Dataset;
 
 use crate::cli::InspectArgs;
 
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs, out: &mut dyn Write) -> Result<()> {
-    let dataset = Dataset::open(&args.dataset)?;
-    let report = inspect(&dataset);
+    // One recording's stamps at a time: the dataset is never held.
+    let report = inspect(&args.dataset)?;
     if args.json {
         return super::print_json(out, &report);
     }

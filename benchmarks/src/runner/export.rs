@@ -134,20 +134,19 @@ enum Raw {
     List(usize),
 }
 
-/// The raw columns of every window of `p` (from the whole dataset, loaded for them).
+/// The raw columns of every window of `p`, filled recording by recording
+/// ([`Prepared::each_window`]: one recording's samples in memory at a time), each
+/// window's values straight into its rows (window id = row): the same columns as over the
+/// whole dataset's window set. A column holds `n × samples × width` values, `samples`
+/// being the fewest any window has of its sensor ([`Prepared::min_samples`], known from
+/// the cut).
 fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo>, Vec<String>)> {
     let (mut cols, mut infos, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
-    let ds = task.load_dataset()?;
-    let set = p.plan.extract(&ds, &p.segments, &p.sensors)?;
-    if set.windows != p.windows {
-        bail!(
-            "{}: the dataset's windows differ from the ones cut before (it changed during the \
-             export?)",
-            task.root.display()
-        );
-    }
-    let n = set.len();
-    for (si, &kind) in set.sensors.iter().enumerate() {
+    // Per column: its sensor's index in the window sets, where its values come from and
+    // how many per sample.
+    let mut sources_of: Vec<(usize, Raw, usize)> = Vec::new();
+    let n = p.len();
+    for (si, &kind) in p.sensors.iter().enumerate() {
         let spec = task
             .manifest
             .sensor(kind)
@@ -158,7 +157,7 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
             ));
             continue;
         }
-        let samples = (0..n).map(|i| set.samples(i, si).len()).min().unwrap_or(0);
+        let samples = p.min_samples[si];
         let sources = spec
             .channels
             .iter()
@@ -173,18 +172,6 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
         for (source, name, unit, width) in sources {
             let name = format!("{kind}.{name}");
             let length = samples * width;
-            let mut values = Vec::with_capacity(n * length);
-            for i in 0..n {
-                let w = set.samples(i, si);
-                match source {
-                    Raw::Channel(c) => values.extend_from_slice(&w.channel(c)[..samples]),
-                    Raw::List(l) => {
-                        for k in 0..samples {
-                            values.extend_from_slice(w.list_row(l, k));
-                        }
-                    }
-                }
-            }
             infos.push(ColumnInfo {
                 name: name.clone(),
                 sensor: Some(kind.to_string()),
@@ -198,10 +185,30 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
             cols.push(Column {
                 field: list_field(&name, length),
                 length,
-                values,
+                values: vec![0.0; n * length],
             });
+            sources_of.push((si, source, width));
         }
     }
+    if cols.is_empty() {
+        return Ok((cols, infos, skipped));
+    }
+    p.each_window(task, &|_| true, |set, i, id| {
+        for (col, &(si, source, width)) in cols.iter_mut().zip(&sources_of) {
+            let w = set.samples(i, si);
+            let row = &mut col.values[id * col.length..(id + 1) * col.length];
+            let samples = p.min_samples[si];
+            match source {
+                Raw::Channel(c) => row.copy_from_slice(&w.channel(c)[..samples]),
+                Raw::List(l) => {
+                    for k in 0..samples {
+                        row[k * width..(k + 1) * width].copy_from_slice(w.list_row(l, k));
+                    }
+                }
+            }
+        }
+        Ok(())
+    })?;
     Ok((cols, infos, skipped))
 }
 
@@ -400,4 +407,105 @@ fn write_rows(
     writer.write(&batch)?;
     writer.close()?;
     Ok(std::fs::metadata(path)?.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrabench_dataset::Dataset;
+
+    /// The raw columns as computed before export read recording by recording: every
+    /// window cut from the whole dataset loaded in memory.
+    fn raw_columns_in_memory(
+        task: &Task,
+        p: &Prepared,
+    ) -> Result<(Vec<Column>, Vec<ColumnInfo>, Vec<String>)> {
+        let (mut cols, mut infos, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
+        let ds = Dataset::open(&task.root)?;
+        let set = p.plan.extract(&ds, &p.segments, &p.sensors)?;
+        assert!(set.windows == p.windows);
+        let n = set.len();
+        for (si, &kind) in set.sensors.iter().enumerate() {
+            let spec = task.manifest.sensor(kind).unwrap();
+            if spec.images {
+                skipped.push(format!(
+                    "{kind}: images are not exported raw (use --features image-tile)"
+                ));
+                continue;
+            }
+            let samples = (0..n).map(|i| set.samples(i, si).len()).min().unwrap_or(0);
+            let sources = spec
+                .channels
+                .iter()
+                .enumerate()
+                .map(|(c, ch)| (Raw::Channel(c), &ch.name, &ch.unit, 1))
+                .chain(
+                    spec.lists
+                        .iter()
+                        .enumerate()
+                        .map(|(l, list)| (Raw::List(l), &list.name, &list.unit, list.width)),
+                );
+            for (source, name, unit, width) in sources {
+                let name = format!("{kind}.{name}");
+                let length = samples * width;
+                let mut values = Vec::with_capacity(n * length);
+                for i in 0..n {
+                    let w = set.samples(i, si);
+                    match source {
+                        Raw::Channel(c) => values.extend_from_slice(&w.channel(c)[..samples]),
+                        Raw::List(l) => {
+                            for k in 0..samples {
+                                values.extend_from_slice(w.list_row(l, k));
+                            }
+                        }
+                    }
+                }
+                infos.push(ColumnInfo {
+                    name: name.clone(),
+                    sensor: Some(kind.to_string()),
+                    rate_hz: Some(spec.nominal_rate_hz),
+                    unit: unit.clone(),
+                    length,
+                    samples: Some(samples),
+                    width: Some(width),
+                    blocks: None,
+                });
+                cols.push(Column {
+                    field: list_field(&name, length),
+                    length,
+                    values,
+                });
+            }
+        }
+        Ok((cols, infos, skipped))
+    }
+
+    #[test]
+    fn raw_export_recording_by_recording_writes_the_in_memory_files() {
+        let tmp = tempfile::tempdir().unwrap();
+        let task = crate::testing::tiny_task(tmp.path(), 1.0, 0.5, "");
+        let out = tmp.path().join("export");
+        let summary = export(&task, &out, None, 0, false).unwrap();
+        let p = Prepared::new(&task, 1.0).unwrap();
+        let (cols, infos, skipped) = raw_columns_in_memory(&task, &p).unwrap();
+        assert!(cols.len() > 3 && cols.iter().all(|c| c.length > 0));
+        assert_eq!(
+            serde_json::to_string(&summary.task.columns).unwrap(),
+            serde_json::to_string(&infos).unwrap()
+        );
+        assert_eq!(summary.task.skipped, skipped);
+        let reference = tmp.path().join("reference");
+        std::fs::create_dir(&reference).unwrap();
+        let (folds, _) = write_folds(&task, &p, &cols, &reference).unwrap();
+        for f in &folds {
+            for (rel, rows) in [&f.train, &f.validation, &f.test] {
+                assert!(*rows > 0, "{rel}");
+                assert!(
+                    std::fs::read(out.join(rel)).unwrap()
+                        == std::fs::read(reference.join(rel)).unwrap(),
+                    "{rel} differs from the in-memory export's"
+                );
+            }
+        }
+    }
 }

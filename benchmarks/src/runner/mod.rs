@@ -81,6 +81,9 @@ pub struct Prepared {
     pub sensors: Vec<SensorKind>,
     /// The windows, in segment order then time: window id = index.
     pub windows: Vec<Window>,
+    /// Fewest samples any window has of each sensor (in [`Prepared::sensors`] order;
+    /// 0 without windows): the length of a raw export's columns.
+    pub min_samples: Vec<usize>,
     /// Test fold of each window.
     pub test_fold: Vec<u32>,
     /// Side of each segment in each fold: `sides[fold][segment]`.
@@ -95,31 +98,11 @@ impl Prepared {
         let w = &task.file.windows;
         let segments = task.split.segments();
         let (sides, segment_test_fold) = fold_sides(&task.split, &segments)?;
-        let cut = || -> Result<(WindowPlan, Vec<Window>)> {
-            let spec = WindowSpec::from_seconds(window_s, w.stride_s, w.balancing);
-            let plan = WindowPlan::for_manifest(&task.manifest, &spec, &segments)?;
-            plan.check_count(&task.manifest, &segments)?;
-            let mut windows = Vec::new();
-            // Cutting needs the stamps only.
-            cut_each(
-                task,
-                &plan,
-                &segments,
-                &task.sensors,
-                &|_| true,
-                true,
-                |set| {
-                    windows.extend_from_slice(&set.windows);
-                    Ok(())
-                },
-            )?;
-            // Recording by recording → segment order (stable: time order within each).
-            windows.sort_by_key(|w| w.segment);
-            Ok((plan, windows))
-        };
-        let (plan, windows) = cut().with_context(|| format!("cutting windows of {window_s} s"))?;
-        if windows.is_empty() {
-            let longest = segments.iter().map(Segment::len_ns).max().unwrap_or(0);
+        let spec = WindowSpec::from_seconds(window_s, w.stride_s, w.balancing);
+        let mut p = Prepared::unfolded(task, &spec, segments)
+            .with_context(|| format!("cutting windows of {window_s} s"))?;
+        if p.windows.is_empty() {
+            let longest = p.segments.iter().map(Segment::len_ns).max().unwrap_or(0);
             anyhow::bail!(
                 "no window of {window_s} s fits in the split's segments (the longest is {} s{})",
                 longest as f64 / 1e9,
@@ -130,17 +113,55 @@ impl Prepared {
                 }
             );
         }
-        let test_fold = windows
+        p.test_fold = p
+            .windows
             .iter()
             .map(|w| segment_test_fold[w.segment as usize])
             .collect();
+        p.sides = sides;
+        Ok(p)
+    }
+
+    /// The windows of `spec` over `segments` carrying the task's sensors, cut recording
+    /// by recording from their stamps alone ([`Task::each_recording`]) and put in segment
+    /// order, with no folds (`test_fold` and `sides` empty): what paper 000's
+    /// unsupervised protocol scores, and the first step of [`Prepared::new`].
+    pub fn unfolded(task: &Task, spec: &WindowSpec, segments: Vec<Segment>) -> Result<Prepared> {
+        let plan = WindowPlan::for_manifest(&task.manifest, spec, &segments)?;
+        plan.check_count(&task.manifest, &segments)?;
+        let mut windows = Vec::new();
+        let mut min_samples = vec![usize::MAX; task.sensors.len()];
+        // Cutting needs the stamps only.
+        cut_each(
+            task,
+            &plan,
+            &segments,
+            &task.sensors,
+            &|_| true,
+            true,
+            |set| {
+                windows.extend_from_slice(&set.windows);
+                for i in 0..set.len() {
+                    for (s, least) in min_samples.iter_mut().enumerate() {
+                        *least = (*least).min(set.samples(i, s).len());
+                    }
+                }
+                Ok(())
+            },
+        )?;
+        // Recording by recording → segment order (stable: time order within each).
+        windows.sort_by_key(|w| w.segment);
+        if windows.is_empty() {
+            min_samples.fill(0);
+        }
         Ok(Prepared {
             plan,
             segments,
             sensors: task.sensors.clone(),
             windows,
-            test_fold,
-            sides,
+            min_samples,
+            test_fold: Vec::new(),
+            sides: Vec::new(),
         })
     }
 

@@ -21,17 +21,17 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use terrabench_dataset::splits::grouped::labelled_segments;
-use terrabench_dataset::splits::SplitFile;
-use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
-use terrabench_dataset::Dataset;
+use terrabench_dataset::windows::{Balancing, WindowSpec};
 use terrabench_models::mixture::Clustering;
-use terrabench_models::presets::Preset;
+use terrabench_models::presets::{FeatureKind, Preset};
 use terrabench_models::FeatureMatrix;
 
 use super::orderings::{class_changes, random_ordering, RecordingBlocks};
 use crate::cli::BenchArgs;
 use crate::featurize::Featurizer;
-use crate::runner::latency::measure_latency;
+use crate::runner::latency::measure_latency_of;
+use crate::runner::{features, Prepared};
+use crate::task::Task;
 use terrabench_leaderboards::results::Latency;
 use terrabench_leaderboards::scoring::{mean_sd, score, Metrics};
 
@@ -221,6 +221,28 @@ fn random_orderings(
     })
 }
 
+/// The windows of paper 000's protocol on `task`'s dataset (W-sample windows of every
+/// labelled span of the clock sensor, no balancing, no folds) and their features, both
+/// computed one recording at a time ([`Prepared::unfolded`], [`features`]): the
+/// manifest, the window list and the feature matrix are held, never the dataset.
+fn series_windows(
+    task: &Task,
+    kind: FeatureKind,
+    window_s: f64,
+    stride_s: f64,
+) -> Result<(Prepared, Featurizer, FeatureMatrix)> {
+    let clock = task
+        .manifest
+        .clock_sensor()
+        .map(|s| s.kind)
+        .context("dataset has no sensor")?;
+    let segments = labelled_segments(&task.manifest, clock);
+    let spec = WindowSpec::from_seconds(window_s, stride_s, Balancing::None);
+    let p = Prepared::unfolded(task, &spec, segments)?;
+    let (featurizer, x) = features(task, &p, kind).context("computing features")?;
+    Ok((p, featurizer, x))
+}
+
 /// Runs the unsupervised protocol.
 pub(super) fn run(
     args: &BenchArgs,
@@ -230,36 +252,20 @@ pub(super) fn run(
 ) -> Result<()> {
     let started = Instant::now();
     let kind = preset.features();
-    let ds = Dataset::open(&args.dataset)?;
-    let split = SplitFile::read(split_path)?;
-    split.check_dataset(&ds.manifest, split_path)?;
-    let clock_hz = ds
-        .manifest
-        .clock_sensor()
-        .map_or(1.0, |s| s.nominal_rate_hz);
+    // The flags' ad-hoc task: the dataset verified and the split checked against it, its
+    // samples read one recording at a time from here on.
+    let task = super::flags::ad_hoc_task(args, split_path, preset)?;
+    let (split, m) = (&task.split, &task.manifest);
+    let clock_hz = m.clock_sensor().map_or(1.0, |s| s.nominal_rate_hz);
     let (window_s, stride_s) =
         crate::task::default_window(preset, clock_hz, args.window_s, args.stride_s);
-
-    let clock = ds
-        .manifest
-        .clock_sensor()
-        .map(|s| s.kind)
-        .context("dataset has no sensor")?;
-    let segments = labelled_segments(&ds.manifest, clock);
-    let plan = WindowPlan::new(
-        &ds,
-        &WindowSpec::from_seconds(window_s, stride_s, Balancing::None),
-        &segments,
-    )?;
-    let mut featurizer = Featurizer::new(kind, &ds, plan.length_ns)?;
-    let set = plan.extract(&ds, &segments, featurizer.sensors())?;
-    let x = featurizer.matrix(&set).context("computing features")?;
-    let y: Vec<u16> = set.windows.iter().map(|w| w.class).collect();
+    let (p, mut featurizer, x) = series_windows(&task, kind, window_s, stride_s)?;
+    let y: Vec<u16> = p.windows.iter().map(|w| w.class).collect();
     let series = Series {
         x: &x,
         y: &y,
-        blocks: RecordingBlocks::new(&set.windows),
-        classes: &ds.manifest.classes,
+        blocks: RecordingBlocks::new(&p.windows),
+        classes: &m.classes,
     };
     let model = preset
         .clustering()
@@ -280,11 +286,11 @@ pub(super) fn run(
         .then(|| random_orderings(&series, &model, args.orderings, args.ordering_seed))
         .transpose()?;
     let classifier = fitted.model.as_classifier();
-    let latency = measure_latency(&mut featurizer, &set, classifier, args.latency_windows)?;
+    let latency = measure_latency_of(&mut featurizer, &task, &p, classifier, args.latency_windows)?;
     let report = Report {
         model: preset.to_string(),
-        dataset: format!("{} {}", ds.manifest.name, ds.manifest.version),
-        dataset_content_hash: ds.manifest.content_hash.clone(),
+        dataset: format!("{} {}", m.name, m.version),
+        dataset_content_hash: m.content_hash.clone(),
         split_hash: split.split_hash.clone(),
         window_s,
         window_samples: window_s * clock_hz,
@@ -295,7 +301,7 @@ pub(super) fn run(
             .blocks
             .recordings()
             .iter()
-            .map(|&r| ds.manifest.recordings[r as usize].id.clone())
+            .map(|&r| m.recordings[r as usize].id.clone())
             .collect(),
         order: "sorted recording ids, concatenated",
         class_changes: fitted.score.class_changes,
@@ -387,4 +393,37 @@ fn print_text(out: &mut dyn Write, report: &Report) -> Result<()> {
         report.latency.total_p50_ms, report.latency.features_p50_ms, report.fit_s, report.total_s
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrabench_dataset::windows::WindowPlan;
+    use terrabench_dataset::Dataset;
+
+    #[test]
+    fn windows_and_features_recording_by_recording_equal_the_in_memory_ones() {
+        let tmp = tempfile::tempdir().unwrap();
+        let task = crate::testing::tiny_task(tmp.path(), 1.0, 1.0, "");
+        for preset in [Preset::FmmPaper000, Preset::HmmPaper000] {
+            let clock_hz = task.manifest.clock_sensor().unwrap().nominal_rate_hz;
+            let (window_s, stride_s) = crate::task::default_window(preset, clock_hz, None, None);
+            let kind = preset.features();
+            let (p, featurizer, x) = series_windows(&task, kind, window_s, stride_s).unwrap();
+            // What `run` computed before, over the whole dataset loaded in memory.
+            let ds = Dataset::open(&task.root).unwrap();
+            let clock = ds.manifest.clock_sensor().unwrap().kind;
+            let segments = labelled_segments(&ds.manifest, clock);
+            let spec = WindowSpec::from_seconds(window_s, stride_s, Balancing::None);
+            let plan = WindowPlan::new(&ds, &spec, &segments).unwrap();
+            let mut whole = Featurizer::new(kind, &ds, plan.length_ns).unwrap();
+            let set = plan.extract(&ds, &segments, whole.sensors()).unwrap();
+            let x_whole = whole.matrix(&set).unwrap();
+            assert!(set.len() > 10, "{} windows", set.len());
+            assert!(p.windows == set.windows);
+            assert_eq!(featurizer.sensors(), whole.sensors());
+            assert_eq!((x.rows(), x.cols()), (x_whole.rows(), x_whole.cols()));
+            assert!(x.as_slice() == x_whole.as_slice());
+        }
+    }
 }
