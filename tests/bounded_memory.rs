@@ -4,7 +4,10 @@
 //! the synthetic default (about 400 MB of bags) convert under a virtual-memory limit the
 //! in-memory path exceeds, peak under 400 MB RSS, within 30 % of the 1-seed peak; and
 //! `bench --model svm-paper001`, which reads one recording at a time, keeps the same
-//! bounds on those datasets.
+//! bounds on those datasets; `export` of raw samples, which also reads one recording at a
+//! time but holds its output, stays under 400 MB and grows with its columns only; and
+//! `inspect` and the flag form of `fmm-paper000` run on 3 seeds under a 300,000 kB
+//! virtual-memory limit.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -262,6 +265,23 @@ fn convert_limited(src: &Path, out: &Path, limit_kb: u64) -> (u64, f64) {
     )
 }
 
+/// `terrabench ARGS` under `ulimit -v limit_kb` with two worker threads; asserts it
+/// succeeds.
+fn run_limited(args: &[&str], limit_kb: u64) {
+    let run = Command::new("bash")
+        .args(["-c", &format!("ulimit -v {limit_kb} && exec \"$0\" \"$@\"")])
+        .arg(terrabench_bin())
+        .args(args)
+        .env("RAYON_NUM_THREADS", "2")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "terrabench {args:?} under ulimit -v {limit_kb} failed: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
 /// `seeds` of the synthetic default in `dir/seedN/` with one `labels.csv` naming
 /// `seedN/<bag>`.
 fn default_seeds(dir: &Path, seeds: &[u64]) -> PathBuf {
@@ -309,9 +329,21 @@ fn svm_task(ds: &Path, dir: &Path) -> PathBuf {
     task
 }
 
-/// Peak RSS (bytes) of `bench TASK` (`results.json`'s `timing.peak_rss_bytes`) and of
-/// `export TASK --features moments` (`--json`'s `peak_rss_bytes`), with two worker threads.
-fn bench_and_export_peaks(task: &Path, dir: &Path) -> (u64, u64) {
+/// Peak RSS (bytes) of one run of `bench` and `export` of a task.
+struct Peaks {
+    /// `bench TASK` (`results.json`'s `timing.peak_rss_bytes`).
+    bench: u64,
+    /// `export TASK --features moments` (`--json`'s `peak_rss_bytes`).
+    moments: u64,
+    /// `export TASK` of raw samples (`--json`'s `peak_rss_bytes`).
+    raw: u64,
+    /// Bytes of the raw export's columns in memory: windows × values per window × 4.
+    raw_columns: u64,
+}
+
+/// [`Peaks`] of `bench` and `export` (features and raw) of `task`, with two worker
+/// threads.
+fn bench_and_export_peaks(task: &Path, dir: &Path) -> Peaks {
     let run = |args: &[&str]| {
         let out = Command::new(terrabench_bin())
             .args(args)
@@ -342,10 +374,37 @@ fn bench_and_export_peaks(task: &Path, dir: &Path) -> (u64, u64) {
         &s(&dir.join("export")),
     ]);
     let summary: serde_json::Value = serde_json::from_slice(&summary).unwrap();
-    let export = summary["peak_rss_bytes"]
+    let moments = summary["peak_rss_bytes"]
         .as_u64()
         .expect("peak RSS on Linux");
-    (bench, export)
+    let summary = run(&[
+        "export",
+        &s(task),
+        "--json",
+        "--out",
+        &s(&dir.join("export-raw")),
+    ]);
+    let summary: serde_json::Value = serde_json::from_slice(&summary).unwrap();
+    let raw = summary["peak_rss_bytes"]
+        .as_u64()
+        .expect("peak RSS on Linux");
+    let per_window: u64 = summary["task"]["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["length"].as_u64().unwrap())
+        .sum();
+    let fold = &summary["task"]["folds"][0];
+    let windows: u64 = ["train", "validation", "test"]
+        .iter()
+        .map(|side| fold[side][1].as_u64().unwrap())
+        .sum();
+    Peaks {
+        bench,
+        moments,
+        raw,
+        raw_columns: windows * per_window * 4,
+    }
 }
 
 /// Asserts the 3-seed peak is under 400 MB and within 30 % of the 1-seed peak.
@@ -411,14 +470,15 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
     // bench and export read one recording at a time and keep windows and features only:
     // the data path's peak stays within 30 % (export: no model), bench's under 400 MB
     // (it grows further with the SVM's kernel matrices, quadratic in training windows).
-    let (bench1, export1) = bench_and_export_peaks(
+    let one = bench_and_export_peaks(
         &svm_task(&tmp.path().join("ds1"), &tmp.path().join("t1")),
         &tmp.path().join("t1"),
     );
-    let (bench3, export3) = bench_and_export_peaks(
+    let three = bench_and_export_peaks(
         &svm_task(&tmp.path().join("ds3"), &tmp.path().join("t3")),
         &tmp.path().join("t3"),
     );
+    let (bench1, export1, bench3, export3) = (one.bench, one.moments, three.bench, three.moments);
     eprintln!(
         "svm-paper001 peak RSS: bench 1 seed {:.1} MB, 3 seeds {:.1} MB; export --features \
          moments 1 seed {:.1} MB, 3 seeds {:.1} MB",
@@ -433,4 +493,54 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
         mb(bench3)
     );
     bounded("export --features moments", export1, export3);
+
+    // Raw export reads one recording at a time too, but its output is the windows' raw
+    // samples: the columns of every window (2 s of every channel), each fold file's rows
+    // copied out of them, and the file's one row group encoded in memory before it is
+    // written, so its peak grows with the output, not within 30 %. What holds: under
+    // 400 MB (main, holding the dataset as well: 564.8 MB), and the growth from 1 to 3
+    // seeds within three times the growth of the columns (columns, one file's copy of
+    // them, its encoded row group), which the dataset's decoded samples would exceed.
+    eprintln!(
+        "raw export peak RSS: 1 seed {:.1} MB ({:.1} MB of columns), 3 seeds {:.1} MB \
+         ({:.1} MB of columns)",
+        mb(one.raw),
+        mb(one.raw_columns),
+        mb(three.raw),
+        mb(three.raw_columns)
+    );
+    assert!(
+        three.raw < 400_000_000,
+        "raw export: 3 seeds peak at {:.1} MB",
+        mb(three.raw)
+    );
+    let growth = three.raw.saturating_sub(one.raw);
+    let columns = three.raw_columns - one.raw_columns;
+    assert!(
+        growth < 3 * columns,
+        "raw export: peak RSS grows by {:.1} MB from 1 to 3 seeds, more than 3 × the {:.1} MB \
+         its columns grow by",
+        mb(growth),
+        mb(columns)
+    );
+
+    // inspect (stamps only) and the flag form of fmm-paper000 (windows, features, the
+    // mixture) read one recording at a time and hold no output of the data's size: 3
+    // seeds run under 300,000 kB of address space (15.5 MB and 41.4 MB resident when
+    // added; main, which loaded the dataset, aborts there at about 545 MB).
+    let ds3 = s(&tmp.path().join("ds3"));
+    run_limited(&["inspect", &ds3, "--json"], 300_000);
+    let split3 = s(&tmp.path().join("t3").join("split.json"));
+    run_limited(
+        &[
+            "bench",
+            &ds3,
+            "--split",
+            &split3,
+            "--model",
+            "fmm-paper000",
+            "--json",
+        ],
+        300_000,
+    );
 }
