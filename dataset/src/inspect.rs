@@ -364,10 +364,10 @@ mod tests {
         {
             let t = stamps(n_imu, 10_000_000, gap);
             imu.channels[0].extend(t.iter().map(|&x| x as f32));
-            append_rows(&mut imu, id, t.into_iter());
+            append_rows(&mut imu, id, t);
             let t = stamps(n_wheel, 100_000_000, gap / 10);
             wheel.channels[0].extend(t.iter().map(|&x| -(x as f32)));
-            append_rows(&mut wheel, id, t.into_iter());
+            append_rows(&mut wheel, id, t);
         }
         let ch = |n: &str| {
             vec![Channel {
