@@ -5,7 +5,7 @@
 //! in-memory path exceeds, peak under 400 MB RSS, within 30 % of the 1-seed peak; and
 //! `bench --model svm-paper001`, which reads one recording at a time, keeps the same
 //! bounds on those datasets; `export` of raw samples, which also reads one recording at a
-//! time but holds its output, stays under 400 MB and grows with its columns only; and
+//! time but holds its output, stays under 300 MB and grows with its columns only; and
 //! `inspect` and the flag form of `fmm-paper000` run on 3 seeds under a 300,000 kB
 //! virtual-memory limit.
 
@@ -495,12 +495,12 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
     bounded("export --features moments", export1, export3);
 
     // Raw export reads one recording at a time too, but its output is the windows' raw
-    // samples: the columns of every window (2 s of every channel), each fold file's rows
-    // copied out of them, and the file's one row group encoded in memory before it is
-    // written, so its peak grows with the output, not within 30 %. What holds: under
-    // 400 MB (main, holding the dataset as well: 564.8 MB), and the growth from 1 to 3
-    // seeds within three times the growth of the columns (columns, one file's copy of
-    // them, its encoded row group), which the dataset's decoded samples would exceed.
+    // samples: the columns of every window (2 s of every channel) are held until the fold
+    // files are written (each file one column at a time), so its peak grows with the
+    // output, not within 30 %. What holds: under 300 MB (main, holding the dataset as
+    // well: 564.8 MB), and the growth from 1 to 3 seeds within twice the growth of the
+    // columns (the columns, plus one column's rows copied, levelled and encoded at a
+    // time), which the dataset's decoded samples would exceed (main: 351 MB).
     eprintln!(
         "raw export peak RSS: 1 seed {:.1} MB ({:.1} MB of columns), 3 seeds {:.1} MB \
          ({:.1} MB of columns)",
@@ -510,15 +510,15 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
         mb(three.raw_columns)
     );
     assert!(
-        three.raw < 400_000_000,
+        three.raw < 300_000_000,
         "raw export: 3 seeds peak at {:.1} MB",
         mb(three.raw)
     );
     let growth = three.raw.saturating_sub(one.raw);
     let columns = three.raw_columns - one.raw_columns;
     assert!(
-        growth < 3 * columns,
-        "raw export: peak RSS grows by {:.1} MB from 1 to 3 seeds, more than 3 × the {:.1} MB \
+        growth < 2 * columns,
+        "raw export: peak RSS grows by {:.1} MB from 1 to 3 seeds, more than 2 × the {:.1} MB \
          its columns grow by",
         mb(growth),
         mb(columns)

@@ -20,6 +20,7 @@ use arrow_array::{
     ArrayRef, FixedSizeListArray, Float32Array, Int64Array, RecordBatch, StringArray, UInt32Array,
 };
 use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::arrow_writer::compute_leaves;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
@@ -316,6 +317,20 @@ fn write_folds(
     cols: &[Column],
     stage: &Path,
 ) -> Result<(Vec<FoldFiles>, u64)> {
+    write_folds_with(task, p, cols, stage, write_rows)
+}
+
+/// The file writer of [`write_folds`]: `(path, task, p, cols, rows)` → bytes written.
+type WriteRows = fn(&Path, &Task, &Prepared, &[Column], &[usize]) -> Result<u64>;
+
+/// [`write_folds`] with `write` writing each file.
+fn write_folds_with(
+    task: &Task,
+    p: &Prepared,
+    cols: &[Column],
+    stage: &Path,
+    write: WriteRows,
+) -> Result<(Vec<FoldFiles>, u64)> {
     let mut folds = Vec::new();
     let mut bytes = 0u64;
     for (fi, fold) in task.split.folds.iter().enumerate() {
@@ -329,7 +344,7 @@ fn write_folds(
         ] {
             let rows = p.rows(fi, side);
             let rel = format!("{dir}/{name}.parquet");
-            bytes += write_rows(&stage.join(&rel), task, p, cols, &rows)?;
+            bytes += write(&stage.join(&rel), task, p, cols, &rows)?;
             files.push((rel, rows.len()));
         }
         let mut files = files.into_iter();
@@ -343,14 +358,8 @@ fn write_folds(
     Ok((folds, bytes))
 }
 
-fn write_rows(
-    path: &Path,
-    task: &Task,
-    p: &Prepared,
-    cols: &[Column],
-    rows: &[usize],
-) -> Result<u64> {
-    let m = &task.manifest;
+/// The schema of a fold file: the five id columns, then `cols`.
+fn file_schema(cols: &[Column]) -> Arc<Schema> {
     let mut fields = vec![
         Field::new("window_id", DataType::UInt32, false),
         Field::new("recording", DataType::Utf8, false),
@@ -358,54 +367,111 @@ fn write_rows(
         Field::new("end_ns", DataType::Int64, false),
         Field::new("label", DataType::Utf8, false),
     ];
+    fields.extend(cols.iter().map(|c| c.field.clone()));
+    Arc::new(Schema::new(fields))
+}
+
+/// Column `c` of the fold file holding window `rows`: one of the five id columns
+/// (`c < 5`), or the rows of data column `c - 5`.
+fn file_column(
+    task: &Task,
+    p: &Prepared,
+    cols: &[Column],
+    rows: &[usize],
+    c: usize,
+) -> Result<ArrayRef> {
+    let m = &task.manifest;
     let win = |i: usize| &p.windows[i];
-    let mut arrays: Vec<ArrayRef> = vec![
-        Arc::new(UInt32Array::from_iter_values(
+    Ok(match c {
+        0 => Arc::new(UInt32Array::from_iter_values(
             rows.iter().map(|&i| i as u32),
         )),
-        Arc::new(StringArray::from_iter_values(
+        1 => Arc::new(StringArray::from_iter_values(
             rows.iter()
                 .map(|&i| &m.recordings[win(i).recording as usize].id),
         )),
-        Arc::new(Int64Array::from_iter_values(
+        2 => Arc::new(Int64Array::from_iter_values(
             rows.iter().map(|&i| win(i).start_ns),
         )),
-        Arc::new(Int64Array::from_iter_values(
+        3 => Arc::new(Int64Array::from_iter_values(
             rows.iter().map(|&i| win(i).end_ns),
         )),
-        Arc::new(StringArray::from_iter_values(
+        4 => Arc::new(StringArray::from_iter_values(
             rows.iter().map(|&i| &m.classes[win(i).class as usize]),
         )),
-    ];
-    for c in cols {
-        let mut values = Vec::with_capacity(rows.len() * c.length);
-        for &i in rows {
-            values.extend_from_slice(&c.values[i * c.length..(i + 1) * c.length]);
+        _ => {
+            let c = &cols[c - 5];
+            let mut values = Vec::with_capacity(rows.len() * c.length);
+            for &i in rows {
+                values.extend_from_slice(&c.values[i * c.length..(i + 1) * c.length]);
+            }
+            let DataType::FixedSizeList(item, size) = c.field.data_type() else {
+                unreachable!("list_field makes fixed-size lists")
+            };
+            Arc::new(FixedSizeListArray::try_new(
+                item.clone(),
+                *size,
+                Arc::new(Float32Array::from(values)),
+                None,
+            )?)
         }
-        let DataType::FixedSizeList(item, size) = c.field.data_type() else {
-            unreachable!("list_field makes fixed-size lists")
-        };
-        arrays.push(Arc::new(FixedSizeListArray::try_new(
-            item.clone(),
-            *size,
-            Arc::new(Float32Array::from(values)),
-            None,
-        )?));
-        fields.push(c.field.clone());
-    }
-    let schema = Arc::new(Schema::new(fields));
-    let batch = RecordBatch::try_new(schema.clone(), arrays)?;
-    let props = WriterProperties::builder()
+    })
+}
+
+/// The writer settings of every fold file.
+fn file_properties() -> WriterProperties {
+    WriterProperties::builder()
         .set_compression(Compression::ZSTD(
             ZstdLevel::try_new(1).expect("valid level"),
         ))
         .set_created_by(format!("terrabench {}", env!("CARGO_PKG_VERSION")))
         .set_dictionary_enabled(false)
-        .build();
+        .build()
+}
+
+/// Writes the fold file `path` of window `rows`: one row group, encoded and written one
+/// column at a time, so only one column's copy of the rows and one encoded column chunk
+/// are in memory at once. The bytes are those of [`ArrowWriter::write`] given the whole
+/// batch and closed (it encodes each column of a batch in turn with the same column
+/// writers and appends the chunks in column order); files it would split into several
+/// row groups (over its row limit) or write without one (no rows) go through it.
+fn write_rows(
+    path: &Path,
+    task: &Task,
+    p: &Prepared,
+    cols: &[Column],
+    rows: &[usize],
+) -> Result<u64> {
+    let schema = file_schema(cols);
+    let props = file_properties();
+    let one_group = props.max_row_group_bytes().is_none()
+        && props
+            .max_row_group_row_count()
+            .is_none_or(|n| rows.len() <= n);
     let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut writer = ArrowWriter::try_new(file, schema, Some(props))?;
-    writer.write(&batch)?;
-    writer.close()?;
+    let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))?;
+    if rows.is_empty() || !one_group {
+        let mut writer = writer;
+        let arrays = (0..schema.fields().len())
+            .map(|c| file_column(task, p, cols, rows, c))
+            .collect::<Result<Vec<_>>>()?;
+        writer.write(&RecordBatch::try_new(schema, arrays)?)?;
+        writer.close()?;
+        return Ok(std::fs::metadata(path)?.len());
+    }
+    let (mut file_writer, factory) = writer.into_serialized_writer()?;
+    let mut writers = factory.create_column_writers(0)?.into_iter();
+    let mut group = file_writer.next_row_group()?;
+    for (c, field) in schema.fields().iter().enumerate() {
+        let array = file_column(task, p, cols, rows, c)?;
+        for leaf in compute_leaves(field, &array)? {
+            let mut w = writers.next().expect("a column writer per leaf");
+            w.write(&leaf)?;
+            w.close()?.append_to_row_group(&mut group)?;
+        }
+    }
+    group.close()?;
+    file_writer.close()?;
     Ok(std::fs::metadata(path)?.len())
 }
 
@@ -480,6 +546,27 @@ mod tests {
         Ok((cols, infos, skipped))
     }
 
+    /// A fold file as written before columns were encoded one at a time: every column's
+    /// rows copied into one batch, written and closed by [`ArrowWriter`].
+    fn write_rows_in_memory(
+        path: &Path,
+        task: &Task,
+        p: &Prepared,
+        cols: &[Column],
+        rows: &[usize],
+    ) -> Result<u64> {
+        let schema = file_schema(cols);
+        let arrays = (0..schema.fields().len())
+            .map(|c| file_column(task, p, cols, rows, c))
+            .collect::<Result<Vec<_>>>()?;
+        let batch = RecordBatch::try_new(schema.clone(), arrays)?;
+        let mut writer =
+            ArrowWriter::try_new(File::create(path)?, schema, Some(file_properties()))?;
+        writer.write(&batch)?;
+        writer.close()?;
+        Ok(std::fs::metadata(path)?.len())
+    }
+
     #[test]
     fn raw_export_recording_by_recording_writes_the_in_memory_files() {
         let tmp = tempfile::tempdir().unwrap();
@@ -496,7 +583,8 @@ mod tests {
         assert_eq!(summary.task.skipped, skipped);
         let reference = tmp.path().join("reference");
         std::fs::create_dir(&reference).unwrap();
-        let (folds, _) = write_folds(&task, &p, &cols, &reference).unwrap();
+        let (folds, _) =
+            write_folds_with(&task, &p, &cols, &reference, write_rows_in_memory).unwrap();
         for f in &folds {
             for (rel, rows) in [&f.train, &f.validation, &f.test] {
                 assert!(*rows > 0, "{rel}");
