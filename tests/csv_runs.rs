@@ -88,6 +88,13 @@ fn pyarrow_reads_every_shard_and_values_equal_the_csv() {
     assert_eq!(report["shards"]["imu"]["compression"], "ZSTD");
     // 18 recordings with both sensors, each read alone through the v2 index.
     assert_eq!(report["indexed_recordings"], 2 * 18);
+    // polars reads the same shards to the same values.
+    if python_has(&["polars"]) {
+        let polars = run_python("read_shards_polars.py", &[out.to_str().unwrap()]);
+        let polars: serde_json::Value = serde_json::from_str(&polars).unwrap();
+        assert_eq!(polars["shards"]["imu"]["rows"], 41_025);
+        assert_eq!(polars["recordings_sliced"], 2 * 18);
+    }
 }
 
 #[test]

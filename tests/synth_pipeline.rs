@@ -2,7 +2,7 @@
 //! `split` works, and every modality the generator writes arrives in the dataset.
 
 use terrabench_dataset::{Dataset, SensorKind};
-use terrabench_e2e::{bench_json, partition_split, synth_and_convert};
+use terrabench_e2e::{bench_json, partition_split, python_has, run_python, synth_and_convert};
 
 #[test]
 fn synth_convert_split() {
@@ -162,4 +162,33 @@ fn paper000_orderings_and_natural_transitions() {
         "3",
     ]);
     assert!(e.stderr.contains("--orderings"), "{}", e.stderr);
+}
+
+/// polars reads every shard of a multimodal dataset (scalars, spectra as fixed-size lists,
+/// images as binary) as pyarrow does, and each recording's rows through the v2 index
+/// (`tests/python/read_shards_polars.py`).
+#[test]
+fn polars_reads_every_shard_as_pyarrow_does() {
+    if !python_has(&["polars", "pyarrow"]) {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let (bags, ds) = (tmp.path().join("bags"), tmp.path().join("ds"));
+    synth_and_convert(&bags, &ds, "tiny", 3);
+    let report = run_python("read_shards_polars.py", &[ds.to_str().unwrap()]);
+    let report: serde_json::Value = serde_json::from_str(&report).unwrap();
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(ds.join("dataset.json")).unwrap()).unwrap();
+    let shards = manifest["shards"].as_array().unwrap();
+    assert_eq!(report["shards"].as_object().unwrap().len(), shards.len());
+    let indexed: usize = shards
+        .iter()
+        .map(|s| s["index"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(report["recordings_sliced"], indexed);
+    let dtypes = report["shards"].to_string();
+    assert!(
+        dtypes.contains("Array(Float32") && dtypes.contains("Binary"),
+        "{dtypes}"
+    );
 }
