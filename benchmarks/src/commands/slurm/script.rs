@@ -191,6 +191,7 @@ impl Scripts<'_> {
              mkdir -p {status}\n\
              echo \"running ${{SLURM_ARRAY_JOB_ID:-local}}_$I\" > \"$STATUS\"\n\
              export RAYON_NUM_THREADS=${{SLURM_CPUS_PER_TASK:-{cpus}}}\n\
+             {budget}\
              {tb} bench {task} --shard \"$I/$N\" --out {shards}/\"$I\" --resume\n\
              code=$?\n\
              echo \"exit $code ${{SLURM_ARRAY_JOB_ID:-local}}_$I\" > \"$STATUS\"\n\
@@ -201,6 +202,9 @@ impl Scripts<'_> {
             me = qp(&l.array_script()),
             status = qp(&l.root.join("status")),
             cpus = self.resources.cpus_per_task,
+            budget = memory_budget(&self.resources.mem).map_or(String::new(), |b| format!(
+                "export TERRABENCH_MAX_MEMORY=${{TERRABENCH_MAX_MEMORY:-{b}}}\n"
+            )),
             tb = qp(self.terrabench),
             shards = qp(&l.root.join("shards")),
         ));
@@ -231,6 +235,22 @@ impl Scripts<'_> {
             if self.force { " --force" } else { "" }
         ));
         s
+    }
+}
+
+/// The memory budget (`TERRABENCH_MAX_MEMORY`) of an array task given Slurm's `--mem`, so
+/// the task plans within what Slurm would kill it for exceeding: the same size (Slurm's
+/// `K`/`M`/`G`/`T` are powers of 1024, as the budget's are; a bare number is MB in Slurm),
+/// `None` for `--mem=0` (the whole node) or a value the budget cannot read.
+pub fn memory_budget(mem: &str) -> Option<String> {
+    let mem = mem.trim();
+    let with_unit = match mem.chars().last()? {
+        c if c.is_ascii_digit() => format!("{mem}M"),
+        _ => mem.to_string(),
+    };
+    match terrabench_dataset::budget::parse_size(&with_unit) {
+        Ok(_) => Some(with_unit),
+        Err(_) => None,
     }
 }
 
@@ -308,6 +328,7 @@ mod tests {
             "#SBATCH --qos=low",
             "N=3",
             "export RAYON_NUM_THREADS=${SLURM_CPUS_PER_TASK:-3}",
+            "export TERRABENCH_MAX_MEMORY=${TERRABENCH_MAX_MEMORY:-2G}",
             "/opt/tb/terrabench bench /t/task.toml --shard \"$I/$N\" --out '/r/run one.slurm/shards'/\"$I\" --resume",
             "echo \"exit $code ${SLURM_ARRAY_JOB_ID:-local}_$I\" > \"$STATUS\"",
         ] {
@@ -325,6 +346,15 @@ mod tests {
         ), "{m}");
         let forced = Scripts { force: true, ..s }.merge();
         assert!(forced.ends_with("--out '/r/run one' --force\n"), "{forced}");
+    }
+
+    #[test]
+    fn an_array_task_s_memory_budget_is_its_slurm_memory() {
+        assert_eq!(memory_budget("2G").as_deref(), Some("2G"));
+        assert_eq!(memory_budget("1500").as_deref(), Some("1500M"));
+        assert_eq!(memory_budget("512M").as_deref(), Some("512M"));
+        assert_eq!(memory_budget("0"), None);
+        assert_eq!(memory_budget("lots"), None);
     }
 
     #[test]
