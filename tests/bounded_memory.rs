@@ -548,6 +548,26 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
         &svm_task(&tmp.path().join("ds3"), &tmp.path().join("t3")),
         &tmp.path().join("t3"),
     );
+    // A budget below what the features need stops the run before it starts, with no
+    // output left behind.
+    let tight = tmp.path().join("t3").join("run-tight");
+    let refused = terrabench(&[
+        "bench",
+        &s(&tmp.path().join("t3").join("task.toml")),
+        "--max-memory",
+        "8M",
+        "--out",
+        &s(&tight),
+    ]);
+    assert_eq!(refused.code, Some(1), "{}", refused.stderr);
+    assert!(
+        refused
+            .stderr
+            .contains("memory budget exceeded: the feature matrix of 8535 windows × 48 features"),
+        "{}",
+        refused.stderr
+    );
+    assert!(!tight.exists());
     let (bench1, export1, bench3, export3) = (one.bench, one.moments, three.bench, three.moments);
     let (budget1, budget3) = (one.budgeted, three.budgeted);
     eprintln!(

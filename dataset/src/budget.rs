@@ -143,7 +143,9 @@ pub fn overrun() -> Option<(u64, u64)> {
 pub fn overrun_warning() -> Option<String> {
     let (peak, max) = overrun()?;
     Some(format!(
-        "peak resident memory {} exceeded the memory budget of {}: what this command holds          whatever the budget (program, the recording being read, features, model) needed          more; results are unaffected",
+        "peak resident memory {} exceeded the memory budget of {}: what this command holds \
+         whatever the budget (program, the recording being read, features, model) needed \
+         more; results are unaffected",
         mb(peak),
         mb(max)
     ))

@@ -36,7 +36,8 @@ pub fn run(cli: crate::cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         Command::Leaderboard(args) => leaderboard::run(&args, out),
         Command::Demo(args) => demo::run(&args, out),
     };
-    if let Some(warning) = terrabench_dataset::budget::overrun_warning() {
+    // A refusal explains itself; a finished command over its budget says so.
+    if let (Ok(()), Some(warning)) = (&done, terrabench_dataset::budget::overrun_warning()) {
         eprintln!("warning: {warning}");
     }
     done

@@ -471,15 +471,14 @@ pub fn run_fold(
     } = rows;
     // The fold's copies of its rows (a model then holds its training set, not the
     // dataset): checked against the memory budget before they are made.
-    let copies = (tr.len() + 2 * va.len() + te.len()) as u64;
+    let copies = tr.len() + 2 * va.len() + te.len();
     terrabench_dataset::budget::check(
         &format!(
-            "fold {}'s copies of its {} windows × {} features",
+            "fold {}'s copies of its rows ({copies} rows × {} features)",
             fold.index,
-            tr.len() + va.len() + te.len(),
             inputs.x.cols()
         ),
-        copies * inputs.x.cols() as u64 * 4,
+        copies as u64 * inputs.x.cols() as u64 * 4,
     )?;
     let labels = |r: &[usize]| r.iter().map(|&i| inputs.y[i]).collect::<Vec<u16>>();
     let (x_tr, y_tr) = (inputs.x.select_rows(&tr), labels(&tr));
