@@ -17,7 +17,9 @@ use arrow_array::{
     StringArray, UInt32Array,
 };
 use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::arrow::arrow_reader::{
+    ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder,
+};
 use parquet::arrow::{ArrowWriter, ProjectionMask};
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
@@ -433,12 +435,63 @@ pub fn read_shard(path: &Path, layout: &ShardLayout) -> Result<SensorTable> {
     read_shard_row_groups(path, layout, None)
 }
 
+/// Parsed footers of the shards read last, keyed by path, size and modification time.
+///
+/// A v2 footer describes every row group, one or more per recording, so parsing it costs
+/// time linear in the recordings; a walk that reads a dataset recording by recording
+/// would parse it once per recording, quadratic in all (inspecting the 1,656 recordings
+/// of `synth --hours 80` took 47 s that way). The footer is the same bytes each time: it
+/// is parsed once and shared. A file rewritten since (other size or time) is parsed again.
+static FOOTERS: std::sync::Mutex<
+    Vec<(
+        PathBuf,
+        u64,
+        Option<std::time::SystemTime>,
+        ArrowReaderMetadata,
+    )>,
+> = std::sync::Mutex::new(Vec::new());
+
+/// How many parsed footers [`FOOTERS`] keeps (a dataset has one shard per sensor).
+const FOOTERS_KEPT: usize = 16;
+
+/// The parsed footer of the Parquet file `file` at `path`, from [`FOOTERS`] when its size
+/// and modification time are unchanged.
+fn footer(path: &Path, file: &File) -> Result<ArrowReaderMetadata> {
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    let (len, modified) = (meta.len(), meta.modified().ok());
+    let mut cache = FOOTERS
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some((.., footer)) = cache
+        .iter()
+        .find(|(p, l, m, _)| p == path && *l == len && *m == modified)
+    {
+        return Ok(footer.clone());
+    }
+    let footer = ArrowReaderMetadata::load(file, ArrowReaderOptions::new())
+        .map_err(|e| Error::invalid(path, format!("not a readable Parquet file: {e}")))?;
+    cache.retain(|(p, ..)| p != path);
+    if cache.len() >= FOOTERS_KEPT {
+        cache.remove(0);
+    }
+    cache.push((path.to_path_buf(), len, modified, footer.clone()));
+    Ok(footer)
+}
+
+/// A reader of the Parquet file at `path`, with its footer parsed once per process
+/// ([`footer`]).
+fn reader_builder(path: &Path) -> Result<ParquetRecordBatchReaderBuilder<File>> {
+    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let footer = footer(path, &file)?;
+    Ok(ParquetRecordBatchReaderBuilder::new_with_metadata(
+        file, footer,
+    ))
+}
+
 /// Number of rows of each row group of the Parquet file at `path`, from its footer (no
 /// data is decoded).
 pub fn row_group_rows(path: &Path) -> Result<Vec<u64>> {
-    let file = File::open(path).map_err(|e| Error::io(path, e))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| Error::invalid(path, format!("not a readable Parquet file: {e}")))?;
+    let builder = reader_builder(path)?;
     Ok(builder
         .metadata()
         .row_groups()
@@ -456,11 +509,8 @@ pub fn read_shard_row_groups(
     layout: &ShardLayout,
     row_groups: Option<Vec<usize>>,
 ) -> Result<SensorTable> {
-    let file = File::open(path).map_err(|e| Error::io(path, e))?;
     let bad = |m: String| Error::invalid(path, m);
-    let mut builder = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| bad(format!("not a readable Parquet file: {e}")))?
-        .with_batch_size(ROW_GROUP_ROWS);
+    let mut builder = reader_builder(path)?.with_batch_size(ROW_GROUP_ROWS);
     if let Some(groups) = row_groups {
         let have = builder.metadata().num_row_groups();
         if let Some(g) = groups.iter().find(|&&g| g >= have) {
@@ -684,5 +734,38 @@ mod tests {
             stamps_only: false,
         };
         assert_eq!(read_shard(&path, &layout).unwrap(), t);
+    }
+
+    /// The footer cache never serves a file rewritten since: a shard replaced at the same
+    /// path is read as its new self, and the old footer is forgotten.
+    #[test]
+    fn a_rewritten_shard_is_read_with_its_new_footer() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("imu.parquet");
+        let table = |n: usize| {
+            let mut t = SensorTable::new(SensorKind::Imu, vec!["ax".into()]);
+            t.t_ns = (0..n as i64).collect();
+            t.channels[0] = (0..n).map(|i| i as f32).collect();
+            t.recordings = vec![RecordingRows {
+                id: "r".into(),
+                rows: 0..n,
+            }];
+            t
+        };
+        let layout = ShardLayout {
+            kind: SensorKind::Imu,
+            channels: &["ax".to_string()],
+            lists: &[],
+            images: false,
+            stamps_only: false,
+        };
+        write_shard(&path, &table(3)).unwrap();
+        assert_eq!(read_shard(&path, &layout).unwrap(), table(3));
+        assert_eq!(row_group_rows(&path).unwrap(), [3]);
+        write_shard(&path, &table(70_000)).unwrap();
+        assert_eq!(read_shard(&path, &layout).unwrap(), table(70_000));
+        assert_eq!(row_group_rows(&path).unwrap(), [65_536, 4_464]);
+        let cached = FOOTERS.lock().unwrap();
+        assert_eq!(cached.iter().filter(|(p, ..)| p == &path).count(), 1);
     }
 }
