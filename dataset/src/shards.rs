@@ -442,14 +442,15 @@ pub fn read_shard(path: &Path, layout: &ShardLayout) -> Result<SensorTable> {
 /// would parse it once per recording, quadratic in all (inspecting the 1,656 recordings
 /// of `synth --hours 80` took 47 s that way). The footer is the same bytes each time: it
 /// is parsed once and shared. A file rewritten since (other size or time) is parsed again.
-static FOOTERS: std::sync::Mutex<
-    Vec<(
-        PathBuf,
-        u64,
-        Option<std::time::SystemTime>,
-        ArrowReaderMetadata,
-    )>,
-> = std::sync::Mutex::new(Vec::new());
+static FOOTERS: std::sync::Mutex<Vec<CachedFooter>> = std::sync::Mutex::new(Vec::new());
+
+/// A parsed footer with what identifies its file: path, size, modification time.
+type CachedFooter = (
+    PathBuf,
+    u64,
+    Option<std::time::SystemTime>,
+    ArrowReaderMetadata,
+);
 
 /// How many parsed footers [`FOOTERS`] keeps (a dataset has one shard per sensor).
 const FOOTERS_KEPT: usize = 16;
