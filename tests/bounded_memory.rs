@@ -341,7 +341,7 @@ fn svm_task(ds: &Path, dir: &Path) -> PathBuf {
 }
 
 /// The budget `bench` runs under in [`bench_and_export_peaks`]: above what the 1-seed run
-/// needs, below what the 3-seed run takes without one (about 60 and 115 MB).
+/// needs, below what the 3-seed run takes without one (about 47 and 115 MB).
 const BENCH_BUDGET: &str = "64M";
 
 /// Peak RSS (bytes) of one run of `bench` and `export` of a task.
@@ -539,7 +539,7 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
     // bench and export read one recording at a time and keep windows and features only:
     // the data path's peak stays within 30 % (export: no model), bench's under 400 MB
     // (it grows further with the SVM's kernel matrices, quadratic in training windows),
-    // and within 30 % too under one memory budget, which caps those matrices.
+    // and near the budget when one caps those matrices.
     let one = bench_and_export_peaks(
         &svm_task(&tmp.path().join("ds1"), &tmp.path().join("t1")),
         &tmp.path().join("t1"),
@@ -581,10 +581,18 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
         mb(export1),
         mb(export3)
     );
-    bounded(
-        &format!("bench --max-memory {BENCH_BUDGET}"),
-        budget1,
-        budget3,
+    // Under the budget the 3-seed run follows the budget, not its input: its peak stays
+    // within 15 % of 64 MiB (67.1 MB; 68.7 MB when added) where it took 114 MB without.
+    // The 1-seed run does not need the budget (47 MB), so the two are not compared.
+    let budget_bytes = 64u64 << 20;
+    assert!(
+        budget3 < budget_bytes + budget_bytes * 15 / 100,
+        "bench --max-memory {BENCH_BUDGET}: 3 seeds peak at {:.1} MB",
+        mb(budget3)
+    );
+    assert!(
+        budget3 < bench3,
+        "{budget3} against {bench3} without a budget"
     );
     assert!(
         bench3 < 400_000_000,

@@ -84,9 +84,30 @@ pub fn peak_rss_bytes() -> Option<u64> {
 
 /// What the budget leaves now: the budget less the resident set (0 when over it); `None`
 /// when no budget is set. Off Linux, where the resident set is unknown, the whole budget.
+///
+/// Memory the program freed but the allocator kept counts as resident, so the allocator
+/// is first asked to hand its free pages back (glibc's `malloc_trim`): the resident set
+/// then measures what is live, and a run does not find its budget spent by its own
+/// freed buffers (before, a 3-seed `bench` under 48M was refused at its second fold).
 pub fn headroom() -> Option<u64> {
     let max = max_memory()?;
+    release_free_memory();
     Some(max.saturating_sub(resident_bytes().unwrap_or(0)))
+}
+
+/// Returns the allocator's free pages to the system where it can (glibc).
+fn release_free_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        extern "C" {
+            fn malloc_trim(pad: usize) -> i32;
+        }
+        // SAFETY: glibc's malloc_trim takes a byte count and only releases free memory;
+        // it is thread-safe and has no preconditions.
+        unsafe {
+            malloc_trim(0);
+        }
+    }
 }
 
 /// Checks that `need_bytes` more memory for `what` fits the budget's headroom; without a
@@ -191,10 +212,12 @@ mod tests {
         assert_eq!(at_once(8, u64::MAX), 8);
         assert_eq!(cache_share(256 << 20, 2), 256 << 20);
 
+        release_free_memory();
         let rss = resident_bytes().unwrap_or(0);
         set_max_memory(Some(rss + (100 << 20)));
         let left = headroom().unwrap();
-        assert!(left <= 100 << 20 && left > 50 << 20, "{left}");
+        // Other tests allocate and free meanwhile: about 100 MiB, not exactly.
+        assert!(left <= 110 << 20 && left > 50 << 20, "{left}");
         assert!(check("a small matrix", 1 << 20).is_ok());
         let err = check("the feature matrix", 1 << 40)
             .unwrap_err()
