@@ -240,34 +240,16 @@ fn checks_across_bags_still_refuse_while_streaming() {
 }
 
 /// Peak RSS (bytes) and wall time of `convert --format mcap` of `src` (with its
-/// `labels.csv`) into `out`, run under `ulimit -v limit_kb` with two decoding threads.
-fn convert_limited(src: &Path, out: &Path, limit_kb: u64) -> (u64, f64) {
-    convert_limited_with(src, out, limit_kb, &[])
-}
-
-/// [`convert_limited`] with `extra` arguments.
-fn convert_limited_with(src: &Path, out: &Path, limit_kb: u64, extra: &[&str]) -> (u64, f64) {
-    let cmd = format!(
-        "ulimit -v {limit_kb} && exec \"$0\" convert \"$1\" --format mcap --labels \"$1/labels.csv\" \
-         --out \"$2\" --json \"${{@:3}}\""
-    );
-    let run = Command::new("bash")
-        .args(["-c", &cmd])
-        .arg(terrabench_bin())
-        .arg(src)
-        .arg(out)
-        .args(extra)
-        // Each thread adds a stack and a malloc arena to the virtual size: fix the count.
-        .env("RAYON_NUM_THREADS", "2")
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "convert of {} under ulimit -v {limit_kb} failed: {}",
-        src.display(),
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+/// `labels.csv`) into `out` with `extra` arguments, run under `ulimit -v limit_kb` with
+/// two decoding threads.
+fn convert_limited(src: &Path, out: &Path, limit_kb: u64, extra: &[&str]) -> (u64, f64) {
+    let labels = src.join("labels.csv");
+    let (src, labels, out) = (s(src), s(&labels), s(out));
+    let mut args = vec![
+        "convert", &src, "--format", "mcap", "--labels", &labels, "--out", &out, "--json",
+    ];
+    args.extend_from_slice(extra);
+    let summary: serde_json::Value = serde_json::from_slice(&run_limited(&args, limit_kb)).unwrap();
     (
         summary["peak_rss_bytes"]
             .as_u64()
@@ -276,9 +258,10 @@ fn convert_limited_with(src: &Path, out: &Path, limit_kb: u64, extra: &[&str]) -
     )
 }
 
-/// `terrabench ARGS` under `ulimit -v limit_kb` with two worker threads; asserts it
-/// succeeds.
-fn run_limited(args: &[&str], limit_kb: u64) {
+/// `terrabench ARGS` under `ulimit -v limit_kb` with two worker threads (each thread adds
+/// a stack and a malloc arena to the virtual size: the count is fixed); asserts it
+/// succeeds and returns its stdout.
+fn run_limited(args: &[&str], limit_kb: u64) -> Vec<u8> {
     let run = Command::new("bash")
         .args(["-c", &format!("ulimit -v {limit_kb} && exec \"$0\" \"$@\"")])
         .arg(terrabench_bin())
@@ -291,6 +274,7 @@ fn run_limited(args: &[&str], limit_kb: u64) {
         "terrabench {args:?} under ulimit -v {limit_kb} failed: {}",
         String::from_utf8_lossy(&run.stderr)
     );
+    run.stdout
 }
 
 /// `seeds` of the synthetic default in `dir/seedN/` with one `labels.csv` naming
@@ -491,8 +475,8 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
     // 625 MB of address space: enough for the streaming path with two threads, well
     // short of what the in-memory path needs for 3 seeds (over 1 GB resident).
     let limit_kb = 625_000;
-    let (rss1, s1) = convert_limited(&one, &tmp.path().join("ds1"), limit_kb);
-    let (rss3, s3) = convert_limited(&three, &tmp.path().join("ds3"), limit_kb);
+    let (rss1, s1) = convert_limited(&one, &tmp.path().join("ds1"), limit_kb, &[]);
+    let (rss3, s3) = convert_limited(&three, &tmp.path().join("ds3"), limit_kb, &[]);
     let mb = |b: u64| b as f64 / 1e6;
     eprintln!(
         "convert peak RSS: 1 seed {:.1} MB ({s1:.2} s), 3 seeds {:.1} MB ({s3:.2} s)",
@@ -513,7 +497,7 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
     // A budget admitting one bag at a time gives the same bytes with less memory; one
     // that cannot hold the largest bag is refused before anything is written.
     let budgeted = tmp.path().join("ds1-budget");
-    let (rss_budget, _) = convert_limited_with(&one, &budgeted, limit_kb, &["--max-memory", "40M"]);
+    let (rss_budget, _) = convert_limited(&one, &budgeted, limit_kb, &["--max-memory", "40M"]);
     assert_eq!(files(&budgeted), files(&tmp.path().join("ds1")));
     assert!(rss_budget < rss1, "budgeted {rss_budget} against {rss1}");
     let refused = terrabench(&[

@@ -81,7 +81,7 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
     if args.salvage && format != SourceFormat::Ros1Bag {
         anyhow::bail!("--salvage applies to --format ros1-bag only");
     }
-    if !bag {
+    if !bag && terrabench_dataset::budget::max_memory().is_some() {
         // Only the bag importers stream; the others hold their input's values at once.
         terrabench_dataset::budget::check(
             &format!(

@@ -27,6 +27,7 @@ use parquet::file::properties::WriterProperties;
 use serde::Serialize;
 use terrabench_models::presets::FeatureKind;
 
+use terrabench_dataset::manifest::SensorSpec;
 use terrabench_dataset::output::{Output, OutputKind};
 
 use super::{features, Prepared, Side};
@@ -135,6 +136,22 @@ enum Raw {
     List(usize),
 }
 
+/// The raw columns of a sensor, in export order: each channel (one value per sample),
+/// then each list (`width` values per sample), with name, unit and width.
+fn raw_sources(spec: &SensorSpec) -> impl Iterator<Item = (Raw, &String, &String, usize)> + '_ {
+    let channels = spec
+        .channels
+        .iter()
+        .enumerate()
+        .map(|(c, ch)| (Raw::Channel(c), &ch.name, &ch.unit, 1));
+    let lists = spec
+        .lists
+        .iter()
+        .enumerate()
+        .map(|(l, list)| (Raw::List(l), &list.name, &list.unit, list.width));
+    channels.chain(lists)
+}
+
 /// The raw columns of every window of `p`, filled recording by recording
 /// ([`Prepared::each_window`]: one recording's samples in memory at a time), each
 /// window's values straight into its rows (window id = row): the same columns as over the
@@ -159,18 +176,7 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
             continue;
         }
         let samples = p.min_samples[si];
-        let sources = spec
-            .channels
-            .iter()
-            .enumerate()
-            .map(|(c, ch)| (Raw::Channel(c), &ch.name, &ch.unit, 1))
-            .chain(
-                spec.lists
-                    .iter()
-                    .enumerate()
-                    .map(|(l, list)| (Raw::List(l), &list.name, &list.unit, list.width)),
-            );
-        for (source, name, unit, width) in sources {
+        for (source, name, unit, width) in raw_sources(spec) {
             let name = format!("{kind}.{name}");
             let length = samples * width;
             infos.push(ColumnInfo {
@@ -448,17 +454,11 @@ fn write_rows(
         && props
             .max_row_group_row_count()
             .is_none_or(|n| rows.len() <= n);
+    if rows.is_empty() || !one_group {
+        return write_rows_batched(path, task, p, cols, rows);
+    }
     let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
     let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))?;
-    if rows.is_empty() || !one_group {
-        let mut writer = writer;
-        let arrays = (0..schema.fields().len())
-            .map(|c| file_column(task, p, cols, rows, c))
-            .collect::<Result<Vec<_>>>()?;
-        writer.write(&RecordBatch::try_new(schema, arrays)?)?;
-        writer.close()?;
-        return Ok(std::fs::metadata(path)?.len());
-    }
     let (mut file_writer, factory) = writer.into_serialized_writer()?;
     let mut writers = factory.create_column_writers(0)?.into_iter();
     let mut group = file_writer.next_row_group()?;
@@ -472,6 +472,28 @@ fn write_rows(
     }
     group.close()?;
     file_writer.close()?;
+    Ok(std::fs::metadata(path)?.len())
+}
+
+/// The fold file `path` of window `rows` from one batch of every column, written and
+/// closed by [`ArrowWriter`]: what [`write_rows`] writes column by column (and falls
+/// back to where it cannot), and the reference its test compares it with.
+fn write_rows_batched(
+    path: &Path,
+    task: &Task,
+    p: &Prepared,
+    cols: &[Column],
+    rows: &[usize],
+) -> Result<u64> {
+    let schema = file_schema(cols);
+    let arrays = (0..schema.fields().len())
+        .map(|c| file_column(task, p, cols, rows, c))
+        .collect::<Result<Vec<_>>>()?;
+    let batch = RecordBatch::try_new(schema.clone(), arrays)?;
+    let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    let mut writer = ArrowWriter::try_new(file, schema, Some(file_properties()))?;
+    writer.write(&batch)?;
+    writer.close()?;
     Ok(std::fs::metadata(path)?.len())
 }
 
@@ -500,18 +522,7 @@ mod tests {
                 continue;
             }
             let samples = (0..n).map(|i| set.samples(i, si).len()).min().unwrap_or(0);
-            let sources = spec
-                .channels
-                .iter()
-                .enumerate()
-                .map(|(c, ch)| (Raw::Channel(c), &ch.name, &ch.unit, 1))
-                .chain(
-                    spec.lists
-                        .iter()
-                        .enumerate()
-                        .map(|(l, list)| (Raw::List(l), &list.name, &list.unit, list.width)),
-                );
-            for (source, name, unit, width) in sources {
+            for (source, name, unit, width) in raw_sources(spec) {
                 let name = format!("{kind}.{name}");
                 let length = samples * width;
                 let mut values = Vec::with_capacity(n * length);
@@ -546,27 +557,6 @@ mod tests {
         Ok((cols, infos, skipped))
     }
 
-    /// A fold file as written before columns were encoded one at a time: every column's
-    /// rows copied into one batch, written and closed by [`ArrowWriter`].
-    fn write_rows_in_memory(
-        path: &Path,
-        task: &Task,
-        p: &Prepared,
-        cols: &[Column],
-        rows: &[usize],
-    ) -> Result<u64> {
-        let schema = file_schema(cols);
-        let arrays = (0..schema.fields().len())
-            .map(|c| file_column(task, p, cols, rows, c))
-            .collect::<Result<Vec<_>>>()?;
-        let batch = RecordBatch::try_new(schema.clone(), arrays)?;
-        let mut writer =
-            ArrowWriter::try_new(File::create(path)?, schema, Some(file_properties()))?;
-        writer.write(&batch)?;
-        writer.close()?;
-        Ok(std::fs::metadata(path)?.len())
-    }
-
     #[test]
     fn raw_export_recording_by_recording_writes_the_in_memory_files() {
         let tmp = tempfile::tempdir().unwrap();
@@ -584,7 +574,7 @@ mod tests {
         let reference = tmp.path().join("reference");
         std::fs::create_dir(&reference).unwrap();
         let (folds, _) =
-            write_folds_with(&task, &p, &cols, &reference, write_rows_in_memory).unwrap();
+            write_folds_with(&task, &p, &cols, &reference, write_rows_batched).unwrap();
         for f in &folds {
             for (rel, rows) in [&f.train, &f.validation, &f.test] {
                 assert!(*rows > 0, "{rel}");

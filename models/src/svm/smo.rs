@@ -31,11 +31,7 @@ impl DenseQ {
     /// Folds the signs `y` into a Gram matrix of exactly the problem's rows.
     pub fn new(mut gram: Vec<f64>, y: &[i8]) -> Self {
         let n = y.len();
-        for (a, row) in gram.chunks_exact_mut(n.max(1)).enumerate() {
-            for (v, &yb) in row.iter_mut().zip(y) {
-                *v *= (y[a] * yb) as f64;
-            }
-        }
+        fold_signs(&mut gram, 0, y);
         let diag = (0..n).map(|i| gram[i * n + i]).collect();
         Self { n, q: gram, diag }
     }
@@ -48,6 +44,16 @@ impl QMatrix for DenseQ {
     }
     fn diag(&self) -> &[f64] {
         &self.diag
+    }
+}
+
+/// Turns rows `first..` of a kernel block (row-major, `y.len()` columns) into rows of `Q`:
+/// `Q_ij = y_i y_j K_ij`, the one place both matrices fold the signs in.
+fn fold_signs(block: &mut [f64], first: usize, y: &[i8]) {
+    for (a, row) in block.chunks_exact_mut(y.len().max(1)).enumerate() {
+        for (v, &yb) in row.iter_mut().zip(y) {
+            *v *= (y[first + a] * yb) as f64;
+        }
     }
 }
 
@@ -143,14 +149,9 @@ impl<'a> CachedQ<'a> {
     /// Tile `t`'s dot products made into rows of `Q`: kernel, then signs.
     fn finish(&self, t: usize, mut dots: Vec<f64>) -> Vec<f64> {
         let rows = self.tile_range(t);
-        let m = self.y.len();
         self.kernel
             .apply(&mut dots, &self.norms[rows.clone()], &self.norms);
-        for (row, i) in dots.chunks_exact_mut(m.max(1)).zip(rows) {
-            for (v, &yb) in row.iter_mut().zip(self.y) {
-                *v *= (self.y[i] * yb) as f64;
-            }
-        }
+        fold_signs(&mut dots, rows.start, self.y);
         dots
     }
 

@@ -248,10 +248,9 @@ pub fn memory_budget(mem: &str) -> Option<String> {
         c if c.is_ascii_digit() => format!("{mem}M"),
         _ => mem.to_string(),
     };
-    match terrabench_dataset::budget::parse_size(&with_unit) {
-        Ok(_) => Some(with_unit),
-        Err(_) => None,
-    }
+    terrabench_dataset::budget::parse_size(&with_unit)
+        .ok()
+        .map(|_| with_unit)
 }
 
 /// Indices as Slurm's `--array` list: ascending runs joined, `0-2,5,7-8`.

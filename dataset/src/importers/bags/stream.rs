@@ -119,6 +119,10 @@ const DECODED_BYTES_PER_BAG_BYTE: u64 = 3;
 /// budget ([`crate::budget`]) holds fewer of the largest bag; refused (naming the bag)
 /// when even that one does not fit. The bytes written are the same whatever the count.
 fn bags_at_once(bags: &[(String, PathBuf)]) -> Result<usize> {
+    let threads = rayon::current_num_threads();
+    if crate::budget::max_memory().is_none() {
+        return Ok(threads.max(1));
+    }
     let mut largest: Option<(u64, &PathBuf)> = None;
     for (_, path) in bags {
         let len = std::fs::metadata(path)
@@ -133,7 +137,7 @@ fn bags_at_once(bags: &[(String, PathBuf)]) -> Result<usize> {
     };
     let need = len.saturating_mul(DECODED_BYTES_PER_BAG_BYTE);
     crate::budget::check(&format!("decoding {}", path.display()), need)?;
-    Ok(crate::budget::at_once(rayon::current_num_threads(), need))
+    Ok(crate::budget::at_once(threads, need))
 }
 
 /// A decoded bag with its samples dropped, and the span of each of its sensors.
