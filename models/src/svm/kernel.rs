@@ -323,16 +323,28 @@ impl Kernel {
 /// whole Gram exactly.
 pub(crate) fn dot_rows(x: &[f64], d: usize, rows: std::ops::Range<usize>) -> Vec<f64> {
     let n = x.len() / d.max(1);
+    let mut out = vec![0.0f64; rows.len() * n];
+    dot_rows_into(x, d, rows, &mut out);
+    out
+}
+
+/// [`dot_rows`] written into `out` (`rows.len() × n`, overwritten): the kernel cache fills
+/// its slab's slots with it, so a cache is one allocation however often it is refilled.
+pub(crate) fn dot_rows_into(x: &[f64], d: usize, rows: std::ops::Range<usize>, out: &mut [f64]) {
+    let n = x.len() / d.max(1);
     let b = rows.len();
-    let mut out = vec![0.0f64; b * n];
+    debug_assert_eq!(out.len(), b * n);
+    // Exactly what a fresh block would hold before the product, whatever a refilled slot
+    // held before.
+    out.fill(0.0);
     if b == 0 || n == 0 {
-        return out;
+        return;
     }
     // X is row-major n × d, i.e. column-major d × n: Xᵀ as a faer view, no copy; the
     // output, row-major b × n, is column-major n × b = X · X_rowsᵀ.
     let xt = faer::MatRef::from_column_major_slice(x, d, n);
     let xb = faer::MatRef::from_column_major_slice(&x[rows.start * d..rows.end * d], d, b);
-    let g = faer::MatMut::from_column_major_slice_mut(&mut out, n, b);
+    let g = faer::MatMut::from_column_major_slice_mut(out, n, b);
     faer::linalg::matmul::matmul(
         g,
         faer::Accum::Replace,
@@ -341,7 +353,6 @@ pub(crate) fn dot_rows(x: &[f64], d: usize, rows: std::ops::Range<usize>) -> Vec
         1.0,
         faer::Par::Seq,
     );
-    out
 }
 
 /// The fewest rows a Gram tile may have and still equal the whole Gram's rows bit for bit

@@ -7,7 +7,7 @@
 //!
 //! Dual: `min ½αᵀQα − eᵀα` s.t. `yᵀα = 0`, `0 ≤ α_i ≤ C`, `Q_ij = y_i y_j K(x_i, x_j)`.
 
-use super::kernel::{dot_rows, Kernel, MIN_TILE_ROWS};
+use super::kernel::{dot_rows_into, Kernel, MIN_TILE_ROWS};
 
 /// Rows of `Q` on demand.
 pub(crate) trait QMatrix {
@@ -61,10 +61,16 @@ fn fold_signs(block: &mut [f64], first: usize, y: &[i8]) {
 /// least-recently-used cache of at most `max_tiles` tiles (>= 2, so the two most recently
 /// ensured rows stay).
 ///
-/// Every tile is one [`dot_rows`] product of at least [`MIN_TILE_ROWS`] rows (or all of
-/// them), and the kernel is applied by the same [`Kernel::apply`] as the whole Gram, with
-/// the norms taken from the tiles' own diagonals: every row equals the [`DenseQ`] row bit
-/// for bit, so the cache size (and the memory budget that sets it) never changes a fit.
+/// Every tile is one [`dot_rows_into`] product of at least [`MIN_TILE_ROWS`] rows (or all
+/// of them), and the kernel is applied by the same [`Kernel::apply`] as the whole Gram,
+/// with the norms taken from the tiles' own diagonals: every row equals the [`DenseQ`] row
+/// bit for bit, so the cache size (and the memory budget that sets it) never changes a fit.
+///
+/// The cached tiles live in one slab of equal slots, allocated once: a tile evicted hands
+/// its slot to the next. Tiles as separate allocations of a problem-dependent size left
+/// the allocator's arenas holding freed caches of earlier problems that the next problem's
+/// tiles did not fit; one slab is one mapping, returned to the system whole when the
+/// problem ends.
 pub(crate) struct CachedQ<'a> {
     x: &'a [f64],
     d: usize,
@@ -72,19 +78,25 @@ pub(crate) struct CachedQ<'a> {
     kernel: Kernel,
     tile_rows: usize,
     norms: Vec<f64>,
-    tiles: Vec<Option<Vec<f64>>>,
+    /// The slots, `slot_len` values each (the largest tile's size).
+    slab: Vec<f64>,
+    slot_len: usize,
+    /// Slot of each tile ([`CachedQ::EMPTY`]: not cached).
+    slot_of: Vec<u32>,
+    /// Tile held by each slot in use.
+    owner: Vec<usize>,
     /// When each tile was last ensured (a counter).
     used: Vec<u64>,
     clock: u64,
-    cached: usize,
-    max_tiles: usize,
     diag: Vec<f64>,
 }
 
 impl<'a> CachedQ<'a> {
-    /// Rows per tile: as few as faer's GEMM path allows (see [`dot_rows`]), so a miss
+    /// Rows per tile: as few as faer's GEMM path allows (see [`dot_rows_into`]), so a miss
     /// computes little more than the row it needs.
     const TILE_ROWS: usize = MIN_TILE_ROWS;
+    /// [`CachedQ::slot_of`] of a tile not in the cache.
+    const EMPTY: u32 = u32::MAX;
 
     /// A cache of at most `budget_bytes` of tiles (but always two) over the rows `x`
     /// (`m × d`) with signs `y`. One pass over every tile at the start reads the diagonal
@@ -94,8 +106,6 @@ impl<'a> CachedQ<'a> {
         let m = y.len();
         let tile_rows = Self::TILE_ROWS.max(MIN_TILE_ROWS);
         let n_tiles = (m / tile_rows).max(1);
-        let tile_bytes = (tile_rows * m * 8).max(1);
-        let max_tiles = (budget_bytes / tile_bytes).max(2);
         let mut q = Self {
             x,
             d,
@@ -103,33 +113,44 @@ impl<'a> CachedQ<'a> {
             kernel,
             tile_rows,
             norms: vec![0.0; m],
-            tiles: vec![None; n_tiles],
+            slab: Vec::new(),
+            slot_len: 0,
+            slot_of: vec![Self::EMPTY; n_tiles],
+            owner: Vec::new(),
             used: vec![0; n_tiles],
             clock: 0,
-            cached: 0,
-            max_tiles,
             diag: vec![0.0; m],
         };
-        let mut raw = Vec::with_capacity(n_tiles.min(max_tiles));
+        // The last tile takes the remainder, so it is the largest.
+        q.slot_len = q.tile_range(n_tiles - 1).len().max(q.tile_range(0).len()) * m;
+        let max_tiles = (budget_bytes / (q.slot_len * 8).max(1)).max(2);
+        let n_slots = n_tiles.min(max_tiles);
+        q.slab = vec![0.0; n_slots * q.slot_len];
+        let mut scratch = Vec::new();
         for t in 0..n_tiles {
             let rows = q.tile_range(t);
-            let dots = dot_rows(x, d, rows.clone());
+            let len = rows.len() * m;
+            let dots = if t < n_slots {
+                &mut q.slab[t * q.slot_len..][..len]
+            } else {
+                scratch.resize(len, 0.0);
+                &mut scratch[..]
+            };
+            dot_rows_into(x, d, rows.clone(), dots);
             for (r, i) in rows.enumerate() {
                 q.norms[i] = dots[r * m + i];
             }
-            if t < max_tiles {
-                raw.push(dots);
-            }
         }
+        drop(scratch);
         for (i, diag) in q.diag.iter_mut().enumerate() {
             let mut v = [q.norms[i]];
             kernel.apply(&mut v, &q.norms[i..=i], &q.norms[i..=i]);
             *diag = v[0];
         }
-        for (t, dots) in raw.into_iter().enumerate() {
-            let tile = q.finish(t, dots);
-            q.tiles[t] = Some(tile);
-            q.cached += 1;
+        for t in 0..n_slots {
+            q.finish(t, t);
+            q.slot_of[t] = t as u32;
+            q.owner.push(t);
         }
         q
     }
@@ -138,7 +159,7 @@ impl<'a> CachedQ<'a> {
     fn tile_range(&self, t: usize) -> std::ops::Range<usize> {
         let m = self.y.len();
         let start = t * self.tile_rows;
-        let end = if t + 1 == self.tiles.len() {
+        let end = if t + 1 == self.slot_of.len() {
             m
         } else {
             start + self.tile_rows
@@ -146,17 +167,22 @@ impl<'a> CachedQ<'a> {
         start..end
     }
 
-    /// Tile `t`'s dot products made into rows of `Q`: kernel, then signs.
-    fn finish(&self, t: usize, mut dots: Vec<f64>) -> Vec<f64> {
+    /// The values of tile `t` in `slot`.
+    fn slot(&self, slot: usize, t: usize) -> &[f64] {
+        &self.slab[slot * self.slot_len..][..self.tile_range(t).len() * self.y.len()]
+    }
+
+    /// Makes the dot products of tile `t` in `slot` into rows of `Q`: kernel, then signs.
+    fn finish(&mut self, slot: usize, t: usize) {
         let rows = self.tile_range(t);
+        let dots = &mut self.slab[slot * self.slot_len..][..rows.len() * self.y.len()];
         self.kernel
-            .apply(&mut dots, &self.norms[rows.clone()], &self.norms);
-        fold_signs(&mut dots, rows.start, self.y);
-        dots
+            .apply(dots, &self.norms[rows.clone()], &self.norms);
+        fold_signs(dots, rows.start, self.y);
     }
 
     fn tile_of(&self, i: usize) -> usize {
-        (i / self.tile_rows).min(self.tiles.len() - 1)
+        (i / self.tile_rows).min(self.slot_of.len() - 1)
     }
 }
 
@@ -165,27 +191,33 @@ impl QMatrix for CachedQ<'_> {
         let t = self.tile_of(i);
         self.clock += 1;
         self.used[t] = self.clock;
-        if self.tiles[t].is_some() {
+        if self.slot_of[t] != Self::EMPTY {
             return;
         }
-        if self.cached >= self.max_tiles {
-            let oldest = (0..self.tiles.len())
-                .filter(|&u| self.tiles[u].is_some())
-                .min_by_key(|&u| self.used[u])
-                .expect("a cached tile");
-            self.tiles[oldest] = None;
-            self.cached -= 1;
-        }
-        let dots = dot_rows(self.x, self.d, self.tile_range(t));
-        self.tiles[t] = Some(self.finish(t, dots));
-        self.cached += 1;
+        // Every slot is filled at construction: evict the least recently used tile.
+        let slot = (0..self.owner.len())
+            .min_by_key(|&s| self.used[self.owner[s]])
+            .expect("at least one slot");
+        self.slot_of[self.owner[slot]] = Self::EMPTY;
+        self.owner[slot] = t;
+        self.slot_of[t] = slot as u32;
+        let rows = self.tile_range(t);
+        let len = rows.len() * self.y.len();
+        dot_rows_into(
+            self.x,
+            self.d,
+            rows,
+            &mut self.slab[slot * self.slot_len..][..len],
+        );
+        self.finish(slot, t);
     }
     fn get(&self, i: usize) -> &[f64] {
         let t = self.tile_of(i);
         let m = self.y.len();
         let r = i - self.tile_range(t).start;
-        let tile = self.tiles[t].as_deref().expect("row ensured before get");
-        &tile[r * m..(r + 1) * m]
+        let slot = self.slot_of[t];
+        assert!(slot != Self::EMPTY, "row ensured before get");
+        &self.slot(slot as usize, t)[r * m..(r + 1) * m]
     }
     fn diag(&self) -> &[f64] {
         &self.diag
@@ -456,6 +488,47 @@ impl<'a> Dual<'a> {
             (ub + lb) / 2.0
         } else {
             0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+    use crate::svm::kernel::every_kind;
+
+    /// Every row the slab cache serves equals the whole `Q`'s row bit for bit, for caches
+    /// of two slots (constant eviction), a few, and all, over a remainder tile, after rows
+    /// were ensured in a scattered order.
+    #[test]
+    fn cached_rows_equal_the_dense_rows_whatever_the_cache_holds() {
+        let (m, d) = (37, 6);
+        let mut rng = SplitMix64::new(11);
+        let x: Vec<f64> = (0..m * d).map(|_| rng.next_f64() * 2.0 - 1.0).collect();
+        let y: Vec<i8> = (0..m).map(|i| if i % 3 == 0 { 1 } else { -1 }).collect();
+        for kind in every_kind(3) {
+            let kernel = Kernel {
+                kind,
+                gamma: 0.4,
+                coef0: 1.0,
+            };
+            let dense = DenseQ::new(kernel.gram(&x, d), &y);
+            let slot_bytes = (MIN_TILE_ROWS + 1) * m * 8;
+            for budget in [0, 3 * slot_bytes, m * m * 8] {
+                let mut q = CachedQ::new(&x, d, &y, kernel, budget);
+                assert_eq!(q.diag(), dense.diag());
+                for step in 0..4 * m {
+                    let i = (step * 17 + step / m) % m;
+                    q.ensure(i);
+                    let same = q
+                        .get(i)
+                        .iter()
+                        .zip(dense.get(i))
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "{kind:?} budget {budget} row {i}");
+                }
+            }
         }
     }
 }
