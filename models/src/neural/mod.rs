@@ -391,7 +391,7 @@ mod tests {
     /// Row shapes per preset for the blob tests (products: 12, or 12 + 12 + 192).
     fn blocks(name: &str) -> Vec<Vec<usize>> {
         match name {
-            "cnn-paper001" | "cnn" | "cnn-ensemble" => vec![vec![2, 3, 2]],
+            "cnn-paper001" | "cnn" | "cnn-ensemble" | "cnn-deep" => vec![vec![2, 3, 2]],
             "lstm-paper001" | "clstm-paper001" => vec![vec![3, 4]],
             "mlp-spectral" | "mlp-imu" => vec![vec![12]],
             "image-cnn" => vec![vec![8, 8, 3]],

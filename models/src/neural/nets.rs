@@ -5,6 +5,10 @@
 //! - [`Cnn`]: paper 001 (Vulpi et al., Sec. III-B, Fig. 5): batch norm → Conv2d 3×3 "same"
 //!   → ReLU → fully connected → softmax over the multichannel spectrogram
 //!   `[Nwind, Nfreq, Nc]` (channels become the convolution's input planes).
+//! - [`DeepCnn`]: the same input through a stack of conv 3×3 "same" → batch norm → ReLU
+//!   stages (no pooling: the spectrogram is 7 × 11 on Vulpi) before the classifier; a
+//!   candidate of issue 18's "deeper spectrogram CNN", compared with [`Cnn`] on the
+//!   validation partitions (`docs/results.md`).
 //! - [`Lstm`]: paper 001's sequence-to-label LSTM (Nh = 15) over `[T, Nc]`, last hidden
 //!   state → fully connected.
 //! - [`CLstm`]: paper 001's C-LSTM: per time step a convolution over the channel vector
@@ -34,6 +38,13 @@ pub enum Architecture {
         /// Convolution filters (paper 001: 5).
         filters: usize,
         /// Dropout before the fully connected layer (0 = none, as in the paper).
+        dropout: f64,
+    },
+    /// Spectrogram CNN of several conv stages; input `[n_wind, n_freq, n_channels]`.
+    DeepCnn {
+        /// Output planes of each conv 3×3 → BN → ReLU stage.
+        widths: Vec<usize>,
+        /// Dropout before the fully connected layer.
         dropout: f64,
     },
     /// LSTM; input `[steps, n_channels]`.
@@ -87,7 +98,9 @@ impl Architecture {
     /// for the MLP, 3 for images).
     pub fn input_rank(&self) -> usize {
         match self {
-            Architecture::Cnn { .. } | Architecture::ImageCnn { .. } => 3,
+            Architecture::Cnn { .. }
+            | Architecture::DeepCnn { .. }
+            | Architecture::ImageCnn { .. } => 3,
             Architecture::Lstm { .. } | Architecture::CLstm { .. } => 2,
             Architecture::Mlp { .. } | Architecture::FusionHead { .. } => 1,
         }
@@ -97,6 +110,7 @@ impl Architecture {
     pub fn kind(&self) -> &'static str {
         match self {
             Architecture::Cnn { .. } => "cnn",
+            Architecture::DeepCnn { .. } => "deep-cnn",
             Architecture::Lstm { .. } => "lstm",
             Architecture::CLstm { .. } => "clstm",
             Architecture::Mlp { .. } => "mlp",
@@ -113,6 +127,13 @@ impl Architecture {
                 self.kind(),
                 self.input_rank()
             )));
+        }
+        if let Architecture::DeepCnn { widths, .. } = self {
+            if widths.is_empty() || widths.contains(&0) {
+                return Err(ModelError::InvalidParameter(format!(
+                    "deep-cnn needs one or more stages of at least one plane, got {widths:?}"
+                )));
+            }
         }
         if let Architecture::ImageCnn { widths, .. } = self {
             let shrink = 1usize << widths.len();
@@ -147,9 +168,7 @@ impl Cnn {
     ) -> Cnn {
         Cnn {
             norm: BatchNormConfig::new(nc).init(device),
-            conv: Conv2dConfig::new([nc, filters], [3, 3])
-                .with_padding(PaddingConfig2d::Same)
-                .init(device),
+            conv: conv3x3([nc, filters], device),
             relu: Relu::new(),
             dropout: DropoutConfig::new(dropout).init(),
             fc: LinearConfig::new(filters * nw * nf, n_classes).init(device),
@@ -160,6 +179,74 @@ impl Cnn {
     fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         let x = planes(x, self.shape);
         let x = self.relu.forward(self.conv.forward(self.norm.forward(x)));
+        self.fc.forward(self.dropout.forward(x.flatten::<2>(1, 3)))
+    }
+}
+
+/// A conv 3×3 "same" layer from `planes[0]` to `planes[1]` planes: the one convolution
+/// the spectrogram and image nets build.
+fn conv3x3([from, to]: [usize; 2], device: &Device) -> Conv2d {
+    Conv2dConfig::new([from, to], [3, 3])
+        .with_padding(PaddingConfig2d::Same)
+        .init(device)
+}
+
+/// One conv 3×3 → BN → ReLU stage of [`DeepCnn`].
+#[derive(Module, Debug)]
+pub struct ConvBnRelu {
+    conv: Conv2d,
+    norm: BatchNorm,
+    relu: Relu,
+}
+
+impl ConvBnRelu {
+    fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        self.relu.forward(self.norm.forward(self.conv.forward(x)))
+    }
+}
+
+/// [`Cnn`] with a stack of conv → BN → ReLU stages in place of its one convolution.
+#[derive(Module, Debug)]
+pub struct DeepCnn {
+    norm: BatchNorm,
+    stages: Vec<ConvBnRelu>,
+    dropout: Dropout,
+    fc: Linear,
+    shape: [usize; 3],
+}
+
+impl DeepCnn {
+    fn new(
+        widths: &[usize],
+        dropout: f64,
+        [nw, nf, nc]: [usize; 3],
+        n_classes: usize,
+        device: &Device,
+    ) -> DeepCnn {
+        let mut planes = vec![nc];
+        planes.extend(widths);
+        let last = *planes.last().expect("input planes");
+        DeepCnn {
+            norm: BatchNormConfig::new(nc).init(device),
+            stages: planes
+                .windows(2)
+                .map(|p| ConvBnRelu {
+                    conv: conv3x3([p[0], p[1]], device),
+                    norm: BatchNormConfig::new(p[1]).init(device),
+                    relu: Relu::new(),
+                })
+                .collect(),
+            dropout: DropoutConfig::new(dropout).init(),
+            fc: LinearConfig::new(last * nw * nf, n_classes).init(device),
+            shape: [nw, nf, nc],
+        }
+    }
+
+    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let mut x = self.norm.forward(planes(x, self.shape));
+        for s in &self.stages {
+            x = s.forward(x);
+        }
         self.fc.forward(self.dropout.forward(x.flatten::<2>(1, 3)))
     }
 }
@@ -407,9 +494,7 @@ impl ImageCnn {
             stages: planes
                 .windows(2)
                 .map(|p| ConvStage {
-                    conv: Conv2dConfig::new([p[0], p[1]], [3, 3])
-                        .with_padding(PaddingConfig2d::Same)
-                        .init(device),
+                    conv: conv3x3([p[0], p[1]], device),
                     norm: BatchNormConfig::new(p[1]).init(device),
                     relu: Relu::new(),
                     pool: MaxPool2dConfig::new([2, 2]).init(),
@@ -450,6 +535,8 @@ pub enum Net {
     ImageCnn(ImageCnn),
     /// [`FusionHead`].
     FusionHead(FusionHead),
+    /// [`DeepCnn`] (last, so the records of the earlier variants keep their place).
+    DeepCnn(DeepCnn),
 }
 
 fn arr<const N: usize>(shape: &[usize]) -> [usize; N] {
@@ -492,6 +579,9 @@ impl Net {
             Architecture::Cnn { filters, dropout } => {
                 Net::Cnn(Cnn::new(*filters, *dropout, arr(shape), k, device))
             }
+            Architecture::DeepCnn { widths, dropout } => {
+                Net::DeepCnn(DeepCnn::new(widths, *dropout, arr(shape), k, device))
+            }
             Architecture::Lstm { hidden } => Net::Lstm(Lstm::new(*hidden, arr(shape), k, device)),
             Architecture::CLstm { filters, hidden } => {
                 Net::CLstm(CLstm::new(*filters, *hidden, arr(shape), k, device))
@@ -521,6 +611,7 @@ impl Net {
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         match self {
             Net::Cnn(n) => n.forward(x),
+            Net::DeepCnn(n) => n.forward(x),
             Net::Lstm(n) => n.forward(x),
             Net::CLstm(n) => n.forward(x),
             Net::Mlp(n) => n.forward(x),

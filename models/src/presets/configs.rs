@@ -31,6 +31,16 @@ fn modality_train() -> TrainConfig {
     }
 }
 
+/// `cnn`'s training options (batch 16, more patience than paper 001's).
+fn cnn_train() -> TrainConfig {
+    TrainConfig {
+        batch_size: 16,
+        patience: 12,
+        plateau_patience: 5,
+        ..TrainConfig::paper001()
+    }
+}
+
 /// The recurrent nets learn slowly at paper 001's settings: a higher rate and more
 /// patience (measured on the Vulpi partition task, docs/results.md).
 fn recurrent_train() -> TrainConfig {
@@ -68,12 +78,18 @@ pub(super) fn neural_config(preset: Preset, input: &[usize]) -> Result<NeuralCon
                 dropout: 0.25,
             },
             Normalization::PerChannel,
-            TrainConfig {
-                batch_size: 16,
-                patience: 12,
-                plateau_patience: 5,
-                ..TrainConfig::paper001()
+            cnn_train(),
+        ),
+        // `cnn`'s input and training, its one convolution replaced by stages: 16,16 had
+        // the best fold-mean validation accuracy of the designs fixed before the run
+        // (cnn, 16,16, 16,32, 32,32; docs/results.md, "A deeper spectrogram CNN").
+        Preset::CnnDeep => (
+            Architecture::DeepCnn {
+                widths: vec![16, 16],
+                dropout: 0.25,
             },
+            Normalization::PerChannel,
+            cnn_train(),
         ),
         Preset::LstmPaper001 => (
             Architecture::Lstm { hidden: 15 },

@@ -48,6 +48,9 @@ pub enum Preset {
     /// A seed ensemble of [`Preset::Cnn`] (mean log-probabilities); its size was chosen
     /// on the validation partitions.
     CnnEnsemble,
+    /// The spectrogram CNN with a stack of conv → BN → ReLU stages; its depth and widths
+    /// were chosen on the validation partitions.
+    CnnDeep,
     /// Paper 001's LSTM on the wheel-clock sequence.
     LstmPaper001,
     /// Paper 001's convolutional LSTM on the wheel-clock sequence.
@@ -97,7 +100,7 @@ impl Training {
 
 /// Name, training, features and description of every preset, in the order `--help` and
 /// the README list them.
-const TABLE: [(Preset, &str, Training, &str); 17] = [
+const TABLE: [(Preset, &str, Training, &str); 18] = [
     (
         Preset::SvmPaper001,
         "svm-paper001",
@@ -159,6 +162,12 @@ const TABLE: [(Preset, &str, Training, &str); 17] = [
         "seed ensemble of 3 `cnn` nets (mean log-probabilities; size chosen on validation)",
     ),
     (
+        Preset::CnnDeep,
+        "cnn-deep",
+        Training::EarlyStopping,
+        "spectrogram CNN, Hamming frames, two conv-BN-ReLU stages of 16 planes, dropout 0.25 (depth chosen on validation)",
+    ),
+    (
         Preset::LstmPaper001,
         "lstm-paper001",
         Training::EarlyStopping,
@@ -204,8 +213,8 @@ const TABLE: [(Preset, &str, Training, &str); 17] = [
 
 impl Preset {
     /// Every preset, in listing order.
-    pub const ALL: [Preset; 17] = {
-        let mut all = [Preset::SvmPaper001; 17];
+    pub const ALL: [Preset; TABLE.len()] = {
+        let mut all = [Preset::SvmPaper001; TABLE.len()];
         let mut i = 0;
         while i < TABLE.len() {
             all[i] = TABLE[i].0;
@@ -262,7 +271,9 @@ impl Preset {
             Preset::SvmPaper000Labels => FeatureKind::ColourHistogram,
             Preset::MiniRocket => FeatureKind::ImuClockSequence,
             Preset::CnnPaper001 => FeatureKind::Spectrogram { hamming: false },
-            Preset::Cnn | Preset::CnnEnsemble => FeatureKind::Spectrogram { hamming: true },
+            Preset::Cnn | Preset::CnnEnsemble | Preset::CnnDeep => {
+                FeatureKind::Spectrogram { hamming: true }
+            }
             Preset::LstmPaper001 | Preset::ClstmPaper001 => FeatureKind::WheelClockSequence,
             Preset::MlpSpectral => FeatureKind::Reflectance,
             Preset::MlpImu => FeatureKind::ImuDiff,
@@ -366,7 +377,8 @@ pub struct Overrides {
 }
 
 impl Overrides {
-    fn apply(&self, t: &mut TrainConfig) {
+    /// Writes the overrides that are set into `t`.
+    pub fn apply(&self, t: &mut TrainConfig) {
         if let Some(e) = self.max_epochs {
             t.max_epochs = e;
         }
