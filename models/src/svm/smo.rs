@@ -105,7 +105,7 @@ impl<'a> CachedQ<'a> {
     pub fn new(x: &'a [f64], d: usize, y: &'a [i8], kernel: Kernel, budget_bytes: usize) -> Self {
         let m = y.len();
         let tile_rows = Self::TILE_ROWS.max(MIN_TILE_ROWS);
-        let n_tiles = (m / tile_rows).max(1);
+        let n_tiles = m.div_ceil(tile_rows).max(1);
         let mut q = Self {
             x,
             d,
@@ -121,8 +121,9 @@ impl<'a> CachedQ<'a> {
             clock: 0,
             diag: vec![0.0; m],
         };
-        // The last tile takes the remainder, so it is the largest.
-        q.slot_len = q.tile_range(n_tiles - 1).len().max(q.tile_range(0).len()) * m;
+        // Every tile has `tile_rows` rows (the last one ends at `m` and overlaps its
+        // neighbour), or all of them when there are fewer.
+        q.slot_len = q.tile_range(0).len() * m;
         let max_tiles = (budget_bytes / (q.slot_len * 8).max(1)).max(2);
         let n_slots = n_tiles.min(max_tiles);
         q.slab = vec![0.0; n_slots * q.slot_len];
@@ -155,16 +156,21 @@ impl<'a> CachedQ<'a> {
         q
     }
 
-    /// Rows of tile `t`: `tile_rows` each, the last one also taking the remainder.
+    /// Rows of tile `t`: `tile_rows` each, so that every slot has one size; the last tile
+    /// is the last `tile_rows` rows, overlapping the one before when `tile_rows` does not
+    /// divide `m` (its rows there are served by that tile, [`CachedQ::tile_of`]; both hold
+    /// the same bits). With fewer rows than `tile_rows`, one tile of all of them.
     fn tile_range(&self, t: usize) -> std::ops::Range<usize> {
         let m = self.y.len();
-        let start = t * self.tile_rows;
-        let end = if t + 1 == self.slot_of.len() {
-            m
+        if m <= self.tile_rows {
+            return 0..m;
+        }
+        let start = if t + 1 == self.slot_of.len() {
+            m - self.tile_rows
         } else {
-            start + self.tile_rows
+            t * self.tile_rows
         };
-        start..end
+        start..start + self.tile_rows
     }
 
     /// The values of tile `t` in `slot`.
@@ -181,6 +187,7 @@ impl<'a> CachedQ<'a> {
         fold_signs(dots, rows.start, self.y);
     }
 
+    /// The tile serving row `i`.
     fn tile_of(&self, i: usize) -> usize {
         (i / self.tile_rows).min(self.slot_of.len() - 1)
     }
@@ -499,22 +506,26 @@ mod tests {
     use crate::svm::kernel::every_kind;
 
     /// Every row the slab cache serves equals the whole `Q`'s row bit for bit, for caches
-    /// of two slots (constant eviction), a few, and all, over a remainder tile, after rows
+    /// of two slots (constant eviction), a few, and all, with fewer rows than a tile, a whole
+    /// number of tiles and a last tile that overlaps its neighbour, after rows
     /// were ensured in a scattered order.
     #[test]
     fn cached_rows_equal_the_dense_rows_whatever_the_cache_holds() {
-        let (m, d) = (37, 6);
+        let d = 6;
         let mut rng = SplitMix64::new(11);
-        let x: Vec<f64> = (0..m * d).map(|_| rng.next_f64() * 2.0 - 1.0).collect();
-        let y: Vec<i8> = (0..m).map(|i| if i % 3 == 0 { 1 } else { -1 }).collect();
-        for kind in every_kind(3) {
+        for (m, kind) in [3, 8, 37]
+            .into_iter()
+            .flat_map(|m| every_kind(3).map(|k| (m, k)))
+        {
+            let x: Vec<f64> = (0..m * d).map(|_| rng.next_f64() * 2.0 - 1.0).collect();
+            let y: Vec<i8> = (0..m).map(|i| if i % 3 == 0 { 1 } else { -1 }).collect();
             let kernel = Kernel {
                 kind,
                 gamma: 0.4,
                 coef0: 1.0,
             };
             let dense = DenseQ::new(kernel.gram(&x, d), &y);
-            let slot_bytes = (MIN_TILE_ROWS + 1) * m * 8;
+            let slot_bytes = MIN_TILE_ROWS * m * 8;
             for budget in [0, 3 * slot_bytes, m * m * 8] {
                 let mut q = CachedQ::new(&x, d, &y, kernel, budget);
                 assert_eq!(q.diag(), dense.diag());
@@ -526,7 +537,7 @@ mod tests {
                         .iter()
                         .zip(dense.get(i))
                         .all(|(a, b)| a.to_bits() == b.to_bits());
-                    assert!(same, "{kind:?} budget {budget} row {i}");
+                    assert!(same, "m {m} {kind:?} budget {budget} row {i}");
                 }
             }
         }
