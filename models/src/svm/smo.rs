@@ -78,12 +78,12 @@ pub(crate) struct CachedQ<'a> {
     kernel: Kernel,
     tile_rows: usize,
     norms: Vec<f64>,
-    /// The slots, `slot_len` values each (the largest tile's size).
+    /// The slots, one tile (`slot_len` values) each.
     slab: Vec<f64>,
     slot_len: usize,
     /// Slot of each tile ([`CachedQ::EMPTY`]: not cached).
     slot_of: Vec<u32>,
-    /// Tile held by each slot in use.
+    /// Tile held by each slot.
     owner: Vec<usize>,
     /// When each tile was last ensured (a counter).
     used: Vec<u64>,
@@ -127,14 +127,12 @@ impl<'a> CachedQ<'a> {
         let max_tiles = (budget_bytes / (q.slot_len * 8).max(1)).max(2);
         let n_slots = n_tiles.min(max_tiles);
         q.slab = vec![0.0; n_slots * q.slot_len];
-        let mut scratch = Vec::new();
+        let mut scratch = vec![0.0; q.slot_len];
         for t in 0..n_tiles {
             let rows = q.tile_range(t);
-            let len = rows.len() * m;
             let dots = if t < n_slots {
-                &mut q.slab[t * q.slot_len..][..len]
+                &mut q.slab[t * q.slot_len..(t + 1) * q.slot_len]
             } else {
-                scratch.resize(len, 0.0);
                 &mut scratch[..]
             };
             dot_rows_into(x, d, rows.clone(), dots);
@@ -173,15 +171,15 @@ impl<'a> CachedQ<'a> {
         start..start + self.tile_rows
     }
 
-    /// The values of tile `t` in `slot`.
-    fn slot(&self, slot: usize, t: usize) -> &[f64] {
-        &self.slab[slot * self.slot_len..][..self.tile_range(t).len() * self.y.len()]
+    /// The values in `slot`.
+    fn slot(&self, slot: usize) -> &[f64] {
+        &self.slab[slot * self.slot_len..(slot + 1) * self.slot_len]
     }
 
     /// Makes the dot products of tile `t` in `slot` into rows of `Q`: kernel, then signs.
     fn finish(&mut self, slot: usize, t: usize) {
         let rows = self.tile_range(t);
-        let dots = &mut self.slab[slot * self.slot_len..][..rows.len() * self.y.len()];
+        let dots = &mut self.slab[slot * self.slot_len..(slot + 1) * self.slot_len];
         self.kernel
             .apply(dots, &self.norms[rows.clone()], &self.norms);
         fold_signs(dots, rows.start, self.y);
@@ -209,13 +207,8 @@ impl QMatrix for CachedQ<'_> {
         self.owner[slot] = t;
         self.slot_of[t] = slot as u32;
         let rows = self.tile_range(t);
-        let len = rows.len() * self.y.len();
-        dot_rows_into(
-            self.x,
-            self.d,
-            rows,
-            &mut self.slab[slot * self.slot_len..][..len],
-        );
+        let dots = &mut self.slab[slot * self.slot_len..(slot + 1) * self.slot_len];
+        dot_rows_into(self.x, self.d, rows, dots);
         self.finish(slot, t);
     }
     fn get(&self, i: usize) -> &[f64] {
@@ -224,7 +217,7 @@ impl QMatrix for CachedQ<'_> {
         let r = i - self.tile_range(t).start;
         let slot = self.slot_of[t];
         assert!(slot != Self::EMPTY, "row ensured before get");
-        &self.slot(slot as usize, t)[r * m..(r + 1) * m]
+        &self.slot(slot as usize)[r * m..(r + 1) * m]
     }
     fn diag(&self) -> &[f64] {
         &self.diag
