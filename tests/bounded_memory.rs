@@ -566,11 +566,12 @@ fn convert_and_bench_peak_memory_follow_the_largest_recording() {
         mb(export3)
     );
     // Under the budget the 3-seed run follows the budget, not its input: its peak stays
-    // within 15 % of 64 MiB (67.1 MB; 68.7 MB when added) where it took 114 MB without.
-    // The 1-seed run does not need the budget (47 MB), so the two are not compared.
+    // under 64 MiB (67.1 MB; 52.6 MB since large buffers are mapped alone under a budget,
+    // 68.7 MB before) where it takes 117 MB without. The 1-seed run does not need the
+    // budget (41 MB), so the two are not compared.
     let budget_bytes = 64u64 << 20;
     assert!(
-        budget3 < budget_bytes + budget_bytes * 15 / 100,
+        budget3 < budget_bytes,
         "bench --max-memory {BENCH_BUDGET}: 3 seeds peak at {:.1} MB",
         mb(budget3)
     );

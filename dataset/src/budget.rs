@@ -19,8 +19,44 @@ use crate::error::{Error, Result};
 static MAX_MEMORY: AtomicU64 = AtomicU64::new(0);
 
 /// Sets (or, with `None`, clears) the process's memory budget in bytes.
+///
+/// Setting one also makes the allocator map every buffer of [`MAP_ALONE_BYTES`] or more
+/// on its own ([`map_large_buffers_alone`]), so that the resident set the budget is kept
+/// against follows what is live.
 pub fn set_max_memory(bytes: Option<u64>) {
     MAX_MEMORY.store(bytes.unwrap_or(0), Ordering::Relaxed);
+    if bytes.is_some() {
+        map_large_buffers_alone();
+    }
+}
+
+/// Under a budget, buffers at least this large get a mapping of their own (1 MiB).
+pub const MAP_ALONE_BYTES: usize = 1 << 20;
+
+/// Fixes glibc's mmap threshold at [`MAP_ALONE_BYTES`], so that freeing a large buffer
+/// hands its pages back to the system at once.
+///
+/// glibc's default threshold moves: each time a mapped buffer is freed it rises to that
+/// buffer's size (up to 32 MiB), and later buffers below it come from the heap, whose
+/// freed pages stay resident. The SVM's per-problem kernel caches then stayed resident
+/// after their problem ended: `bench` on 3 synthetic seeds under `--max-memory 64M`
+/// peaked at 73 MB instead of 52 MB with the threshold fixed (`docs/scale.md`). The price
+/// is the page faults of fresh mappings (about 2 s of system time on that run), so it is
+/// paid only under a budget.
+fn map_large_buffers_alone() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        /// glibc's `M_MMAP_THRESHOLD` (`malloc.h`).
+        const M_MMAP_THRESHOLD: i32 = -3;
+        extern "C" {
+            fn mallopt(param: i32, value: i32) -> i32;
+        }
+        // SAFETY: mallopt only changes allocator parameters; M_MMAP_THRESHOLD accepts any
+        // value up to 32 MiB and is safe to set at any time, from any thread.
+        unsafe {
+            mallopt(M_MMAP_THRESHOLD, MAP_ALONE_BYTES as i32);
+        }
+    }
 }
 
 /// The process's memory budget in bytes, if one is set.
