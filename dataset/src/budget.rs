@@ -31,7 +31,7 @@ pub fn set_max_memory(bytes: Option<u64>) {
 }
 
 /// Under a budget, buffers at least this large get a mapping of their own (1 MiB).
-pub const MAP_ALONE_BYTES: usize = 1 << 20;
+const MAP_ALONE_BYTES: usize = 1 << 20;
 
 /// Fixes glibc's mmap threshold at [`MAP_ALONE_BYTES`], so that freeing a large buffer
 /// hands its pages back to the system at once.
@@ -45,16 +45,41 @@ pub const MAP_ALONE_BYTES: usize = 1 << 20;
 /// paid only under a budget.
 fn map_large_buffers_alone() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        /// glibc's `M_MMAP_THRESHOLD` (`malloc.h`).
-        const M_MMAP_THRESHOLD: i32 = -3;
-        extern "C" {
-            fn mallopt(param: i32, value: i32) -> i32;
-        }
+    glibc::set_mmap_threshold(MAP_ALONE_BYTES);
+}
+
+/// Returns the allocator's free pages to the system where it can (glibc).
+fn release_free_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    glibc::trim();
+}
+
+/// The two glibc allocator controls the budget uses.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+mod glibc {
+    /// `M_MMAP_THRESHOLD` (`malloc.h`).
+    const M_MMAP_THRESHOLD: i32 = -3;
+
+    extern "C" {
+        fn mallopt(param: i32, value: i32) -> i32;
+        fn malloc_trim(pad: usize) -> i32;
+    }
+
+    /// Buffers of `bytes` or more are mapped on their own (at most 32 MiB is accepted).
+    pub(super) fn set_mmap_threshold(bytes: usize) {
         // SAFETY: mallopt only changes allocator parameters; M_MMAP_THRESHOLD accepts any
         // value up to 32 MiB and is safe to set at any time, from any thread.
         unsafe {
-            mallopt(M_MMAP_THRESHOLD, MAP_ALONE_BYTES as i32);
+            mallopt(M_MMAP_THRESHOLD, bytes as i32);
+        }
+    }
+
+    /// Hands the allocator's free pages back to the system.
+    pub(super) fn trim() {
+        // SAFETY: malloc_trim takes a byte count and only releases free memory; it is
+        // thread-safe and has no preconditions.
+        unsafe {
+            malloc_trim(0);
         }
     }
 }
@@ -129,21 +154,6 @@ pub fn headroom() -> Option<u64> {
     let max = max_memory()?;
     release_free_memory();
     Some(max.saturating_sub(resident_bytes().unwrap_or(0)))
-}
-
-/// Returns the allocator's free pages to the system where it can (glibc).
-fn release_free_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        extern "C" {
-            fn malloc_trim(pad: usize) -> i32;
-        }
-        // SAFETY: glibc's malloc_trim takes a byte count and only releases free memory;
-        // it is thread-safe and has no preconditions.
-        unsafe {
-            malloc_trim(0);
-        }
-    }
 }
 
 /// Checks that `need_bytes` more memory for `what` fits the budget's headroom; without a

@@ -131,7 +131,8 @@ impl<'a> CachedQ<'a> {
         for t in 0..n_tiles {
             let rows = q.tile_range(t);
             let dots = if t < n_slots {
-                &mut q.slab[t * q.slot_len..(t + 1) * q.slot_len]
+                let values = q.slot_range(t);
+                &mut q.slab[values]
             } else {
                 &mut scratch[..]
             };
@@ -171,15 +172,21 @@ impl<'a> CachedQ<'a> {
         start..start + self.tile_rows
     }
 
+    /// Where the values of `slot` lie in the slab.
+    fn slot_range(&self, slot: usize) -> std::ops::Range<usize> {
+        slot * self.slot_len..(slot + 1) * self.slot_len
+    }
+
     /// The values in `slot`.
     fn slot(&self, slot: usize) -> &[f64] {
-        &self.slab[slot * self.slot_len..(slot + 1) * self.slot_len]
+        &self.slab[self.slot_range(slot)]
     }
 
     /// Makes the dot products of tile `t` in `slot` into rows of `Q`: kernel, then signs.
     fn finish(&mut self, slot: usize, t: usize) {
         let rows = self.tile_range(t);
-        let dots = &mut self.slab[slot * self.slot_len..(slot + 1) * self.slot_len];
+        let values = self.slot_range(slot);
+        let dots = &mut self.slab[values];
         self.kernel
             .apply(dots, &self.norms[rows.clone()], &self.norms);
         fold_signs(dots, rows.start, self.y);
@@ -206,9 +213,8 @@ impl QMatrix for CachedQ<'_> {
         self.slot_of[self.owner[slot]] = Self::EMPTY;
         self.owner[slot] = t;
         self.slot_of[t] = slot as u32;
-        let rows = self.tile_range(t);
-        let dots = &mut self.slab[slot * self.slot_len..(slot + 1) * self.slot_len];
-        dot_rows_into(self.x, self.d, rows, dots);
+        let (rows, values) = (self.tile_range(t), self.slot_range(slot));
+        dot_rows_into(self.x, self.d, rows, &mut self.slab[values]);
         self.finish(slot, t);
     }
     fn get(&self, i: usize) -> &[f64] {
