@@ -67,7 +67,7 @@ struct Fitted {
     normalizer: Normalizer,
     n_classes: usize,
     net: Net,
-    /// Plain-`f32` twin of a recurrent net for small batches ([`fast`]).
+    /// Plain-`f32` twin of a recurrent or spectrogram net for small batches ([`fast`]).
     fast: Option<fast::FastNet>,
 }
 
@@ -408,15 +408,24 @@ mod tests {
     }
 
     fn fitted(name: &str) -> (Box<dyn Classifier>, FeatureMatrix, Vec<u16>) {
-        let (x, y) = data(name, 7);
-        let (xv, yv) = data(name, 7);
+        fitted_on(name, &blocks(name))
+    }
+
+    /// [`fitted`] on rows of the given blocks.
+    fn fitted_on(
+        name: &str,
+        blocks: &[Vec<usize>],
+    ) -> (Box<dyn Classifier>, FeatureMatrix, Vec<u16>) {
+        let d = blocks.iter().map(|b| b.iter().product::<usize>()).sum();
+        let (x, y) = blobs(3, d, 30, 4.0, 7);
+        let (xv, yv) = (x.clone(), y.clone());
         let o = Overrides {
             max_epochs: Some(12),
             seed: Some(5),
             learning_rate: None,
         };
         let preset: Preset = name.parse().unwrap();
-        let mut m = preset.build(&blocks(name), &o).unwrap();
+        let mut m = preset.build(blocks, &o).unwrap();
         let groups: Vec<u32> = (0..x.rows() as u32).map(|i| i / 5).collect();
         m.fit_grouped(&x, &y, &groups, 3, Some((&xv, &yv))).unwrap();
         (m, x, y)
@@ -438,9 +447,18 @@ mod tests {
     }
 
     #[test]
-    fn fast_recurrent_path_matches_burn() {
-        for name in ["lstm-paper001", "clstm-paper001"] {
-            let (m, x, _) = fitted(name);
+    fn fast_path_matches_burn() {
+        // The spectrogram nets on planes of distinct sides (4 × 5, 3 channels), so a
+        // transposed layout or a misplaced border tap cannot pass.
+        for (name, blocks) in [
+            ("lstm-paper001", vec![vec![3, 4]]),
+            ("clstm-paper001", vec![vec![3, 4]]),
+            ("cnn-paper001", vec![vec![4, 5, 3]]),
+            ("cnn", vec![vec![4, 5, 3]]),
+            ("cnn-deep", vec![vec![4, 5, 3]]),
+            ("cnn-ensemble", vec![vec![4, 5, 3]]),
+        ] {
+            let (m, x, _) = fitted_on(name, &blocks);
             let saved = load_model(&m.save().unwrap()).unwrap();
             // Whole matrix: burn's forward; one row at a time: the fast path.
             let burn = saved.predict_proba(&x).unwrap();

@@ -150,12 +150,12 @@ impl Architecture {
 /// Paper 001's spectrogram CNN.
 #[derive(Module, Debug)]
 pub struct Cnn {
-    norm: BatchNorm,
-    conv: Conv2d,
+    pub(super) norm: BatchNorm,
+    pub(super) conv: Conv2d,
     relu: Relu,
     dropout: Dropout,
-    fc: Linear,
-    shape: [usize; 3],
+    pub(super) fc: Linear,
+    pub(super) shape: [usize; 3],
 }
 
 impl Cnn {
@@ -194,8 +194,8 @@ fn conv3x3([from, to]: [usize; 2], device: &Device) -> Conv2d {
 /// One conv 3×3 → BN → ReLU stage of [`DeepCnn`].
 #[derive(Module, Debug)]
 pub struct ConvBnRelu {
-    conv: Conv2d,
-    norm: BatchNorm,
+    pub(super) conv: Conv2d,
+    pub(super) norm: BatchNorm,
     relu: Relu,
 }
 
@@ -208,11 +208,11 @@ impl ConvBnRelu {
 /// [`Cnn`] with a stack of conv → BN → ReLU stages in place of its one convolution.
 #[derive(Module, Debug)]
 pub struct DeepCnn {
-    norm: BatchNorm,
-    stages: Vec<ConvBnRelu>,
+    pub(super) norm: BatchNorm,
+    pub(super) stages: Vec<ConvBnRelu>,
     dropout: Dropout,
-    fc: Linear,
-    shape: [usize; 3],
+    pub(super) fc: Linear,
+    pub(super) shape: [usize; 3],
 }
 
 impl DeepCnn {
