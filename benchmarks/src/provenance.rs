@@ -7,12 +7,7 @@ use terrabench_leaderboards::results::{Hardware, Provenance};
 
 /// CPU model, logical cores, memory, OS and architecture of this machine.
 pub fn hardware() -> Hardware {
-    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let cpu = cpuinfo
-        .lines()
-        .find_map(|l| l.strip_prefix("model name"))
-        .and_then(|l| l.split_once(':'))
-        .map_or("unknown".to_string(), |(_, v)| v.trim().to_string());
+    let cpu = cpu_of(&std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default());
     let memory_gib = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|m| {
@@ -27,6 +22,41 @@ pub fn hardware() -> Hardware {
         memory_gib,
         os: std::env::consts::OS.into(),
         arch: std::env::consts::ARCH.into(),
+    }
+}
+
+/// The CPU as `/proc/cpuinfo` describes its first processor: the model name, then the
+/// family and model numbers and the widest x86 vector extension it has, when given
+/// (`AMD EPYC (family 26, model 2, avx512f)`). Virtual machines often report a bare model
+/// name; the numbers and the vector level are what decide which kernels burn's backend
+/// runs, and so the last bits of a neural net's probabilities (`docs/trust.md`).
+fn cpu_of(cpuinfo: &str) -> String {
+    let first = cpuinfo.split("\n\n").next().unwrap_or("");
+    let field = |key: &str| {
+        first.lines().find_map(|l| {
+            let (k, v) = l.split_once(':')?;
+            (k.trim() == key).then(|| v.trim().to_string())
+        })
+    };
+    let Some(name) = field("model name") else {
+        return "unknown".into();
+    };
+    let flags = field("flags").unwrap_or_default();
+    let has = |f: &str| flags.split_whitespace().any(|x| x == f);
+    let vector = ["avx512f", "avx2", "avx", "sse2"]
+        .into_iter()
+        .find(|f| has(f));
+    let details: Vec<String> = [
+        field("cpu family").map(|f| format!("family {f}")),
+        field("model").map(|m| format!("model {m}")),
+        vector.map(str::to_string),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    match details.is_empty() {
+        true => name,
+        false => format!("{name} ({})", details.join(", ")),
     }
 }
 
@@ -98,12 +128,22 @@ pub use terrabench_dataset::budget::peak_rss_bytes;
 
 #[cfg(test)]
 mod tests {
-    use super::civil_from_days;
+    use super::{civil_from_days, cpu_of};
 
     #[test]
     fn days_to_dates() {
         assert_eq!(civil_from_days(0), (1970, 1, 1));
         assert_eq!(civil_from_days(11_016), (2000, 2, 29));
         assert_eq!(civil_from_days(20_803), (2026, 12, 16));
+    }
+
+    #[test]
+    fn cpu_names_family_model_and_vector_level() {
+        let info = "processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 26\nmodel\t\t: 2\n\
+                    model name\t: AMD EPYC\nflags\t\t: fpu sse2 avx avx2 avx512f avx512bw\n\n\
+                    processor\t: 1\nmodel name\t: other\n";
+        assert_eq!(cpu_of(info), "AMD EPYC (family 26, model 2, avx512f)");
+        assert_eq!(cpu_of("model name\t: ARM thing\n"), "ARM thing");
+        assert_eq!(cpu_of(""), "unknown");
     }
 }

@@ -197,7 +197,8 @@ pub struct Recipe {
 /// Hardware the run used.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Hardware {
-    /// CPU model name (`/proc/cpuinfo`), or `unknown`.
+    /// CPU model name (`/proc/cpuinfo`) with its family, model and widest x86 vector
+    /// extension when given (`AMD EPYC (family 26, model 2, avx512f)`), or `unknown`.
     pub cpu: String,
     /// Logical cores available.
     pub cores: usize,

@@ -103,8 +103,12 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
 }
 
 /// The first window where two prediction sets of the same benchmark differ (its id,
-/// fold, recording and span, and both decisions with their top probability), or `None`
-/// when every row is equal: what a failed reproduction reports.
+/// fold, recording and span, and both decisions with their top probability), then how
+/// many windows differ, how many of them in their decision, and the largest difference
+/// of any probability; or `None` when every row is equal: what a failed reproduction
+/// reports. (Equal decisions with probabilities a few ULPs apart is the same model
+/// computed with another rounding, e.g. another CPU's vector kernels; a forged or
+/// different model differs in its decisions.)
 pub fn first_difference(a: &PredictionSet, b: &PredictionSet) -> Option<String> {
     let describe = |p: &Prediction| {
         let top = p
@@ -114,9 +118,29 @@ pub fn first_difference(a: &PredictionSet, b: &PredictionSet) -> Option<String> 
             .map_or(String::new(), |v| format!(" (p = {v:.4})"));
         format!("{}{top}", p.predicted.as_deref().unwrap_or("declined"))
     };
+    if a.rows.len() != b.rows.len() {
+        return Some(format!(
+            "{} windows in one, {} in the other",
+            a.rows.len(),
+            b.rows.len()
+        ));
+    }
+    let (mut rows, mut decisions, mut max_dp) = (0usize, 0usize, 0f32);
+    let mut first = None;
     for (x, y) in a.rows.iter().zip(&b.rows) {
-        if x != y {
-            return Some(format!(
+        if x == y {
+            continue;
+        }
+        rows += 1;
+        decisions += usize::from(x.predicted != y.predicted);
+        if let (Some(p), Some(q)) = (&x.probabilities, &y.probabilities) {
+            max_dp = p
+                .iter()
+                .zip(q)
+                .fold(max_dp, |m, (u, v)| m.max((u - v).abs()));
+        }
+        first.get_or_insert_with(|| {
+            format!(
                 "window {} (fold {}, {} [{}, {}) ns): {} in one, {} in the other",
                 x.window_id,
                 x.fold,
@@ -125,14 +149,14 @@ pub fn first_difference(a: &PredictionSet, b: &PredictionSet) -> Option<String> 
                 x.end_ns.unwrap_or(0),
                 describe(x),
                 describe(y)
-            ));
-        }
+            )
+        });
     }
-    (a.rows.len() != b.rows.len()).then(|| {
+    first.map(|first| {
         format!(
-            "{} windows in one, {} in the other",
-            a.rows.len(),
-            b.rows.len()
+            "{first}; {rows} of {} windows differ, {decisions} in their decision, \
+             probabilities by at most {max_dp:.1e}",
+            a.rows.len()
         )
     })
 }
@@ -321,6 +345,58 @@ fn assemble(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn set(rows: &[(&str, [f32; 2])]) -> PredictionSet {
+        PredictionSet {
+            meta: PredictionsMeta {
+                classes: vec!["A".into(), "B".into()],
+                ..PredictionsMeta::default()
+            },
+            rows: rows
+                .iter()
+                .enumerate()
+                .map(|(i, (c, p))| Prediction {
+                    window_id: i as u32,
+                    fold: 0,
+                    recording: Some("r".into()),
+                    start_ns: Some(0),
+                    end_ns: Some(1),
+                    label: None,
+                    predicted: Some(c.to_string()),
+                    probabilities: Some(p.to_vec()),
+                })
+                .collect(),
+            decisions_given: true,
+        }
+    }
+
+    #[test]
+    fn a_difference_says_how_many_windows_and_decisions_differ() {
+        let a = set(&[("A", [0.9, 0.1]), ("A", [0.8, 0.2]), ("B", [0.4, 0.6])]);
+        assert_eq!(first_difference(&a, &a), None);
+        // Window 1: the same decision, probabilities 0.25e-6 apart; window 2: another decision.
+        let b = set(&[
+            ("A", [0.9, 0.1]),
+            ("A", [0.80000025, 0.19999975]),
+            ("A", [0.6, 0.4]),
+        ]);
+        let d = first_difference(&a, &b).unwrap();
+        assert!(
+            d.starts_with("window 1 (fold 0, r [0, 1) ns): A (p = 0.8000) in one"),
+            "{d}"
+        );
+        assert!(
+            d.ends_with(
+                "2 of 3 windows differ, 1 in their decision, probabilities by at most 2.0e-1"
+            ),
+            "{d}"
+        );
+        let c = set(&[("A", [0.9, 0.1])]);
+        assert_eq!(
+            first_difference(&a, &c).unwrap(),
+            "3 windows in one, 1 in the other"
+        );
+    }
 
     #[test]
     fn unknown_extension_is_a_clear_error() {
