@@ -268,21 +268,28 @@ fn a_killed_run_leaves_nothing_in_place_and_the_next_run_cleans_up() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // Kill it (SIGKILL: no cleanup code runs) once it is writing its staging folder.
+    // Kill it (SIGKILL: no cleanup code runs) while it is writing its staging folder: as
+    // soon as the first fold's unit is there, with the other fold still to fit. (A fixed
+    // delay after the folder appears is a race: on a fast CPU the whole run takes 0.25 s.)
     let t = Instant::now();
-    while !fs::read_dir(tmp.path()).unwrap().any(|e| {
-        e.unwrap()
-            .file_name()
-            .to_string_lossy()
-            .starts_with(".run.tmp-")
-    }) {
+    let first_unit = || {
+        fs::read_dir(tmp.path()).unwrap().any(|e| {
+            let e = e.unwrap();
+            e.file_name().to_string_lossy().starts_with(".run.tmp-")
+                && e.path().join("units/cnn/fold-0.json").is_file()
+        })
+    };
+    while !first_unit() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before its first unit was seen"
+        );
         assert!(
             t.elapsed() < Duration::from_secs(60),
-            "no staging folder appeared"
+            "no staging folder with a unit appeared"
         );
-        std::thread::sleep(Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(2));
     }
-    std::thread::sleep(Duration::from_millis(300));
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!run.exists(), "a killed run published nothing");
