@@ -106,7 +106,7 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
 /// fold, recording and span, and both decisions with their top probability), then how
 /// many windows differ, how many of them in their decision, and the largest difference
 /// of any probability; or `None` when every row is equal: what a failed reproduction
-/// reports. (Equal decisions with probabilities a few ULPs apart is the same model
+/// reports. (Equal decisions with probabilities apart in their last bits is the same model
 /// computed with another rounding, e.g. another CPU's vector kernels; a forged or
 /// different model differs in its decisions.)
 pub fn first_difference(a: &PredictionSet, b: &PredictionSet) -> Option<String> {
