@@ -54,9 +54,10 @@ fn cpu_of(cpuinfo: &str) -> String {
     .into_iter()
     .flatten()
     .collect();
-    match details.is_empty() {
-        true => name,
-        false => format!("{name} ({})", details.join(", ")),
+    if details.is_empty() {
+        name
+    } else {
+        format!("{name} ({})", details.join(", "))
     }
 }
 

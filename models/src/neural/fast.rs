@@ -62,7 +62,10 @@ impl Dense {
     fn permuted(l: &Linear, source: impl Fn(usize) -> usize) -> Result<Dense> {
         let d = Dense::new(l)?;
         let w = (0..d.w.len() / d.d_out)
-            .flat_map(|i| &d.w[source(i) * d.d_out..(source(i) + 1) * d.d_out])
+            .flat_map(|i| {
+                let row = source(i) * d.d_out;
+                &d.w[row..row + d.d_out]
+            })
             .copied()
             .collect();
         Ok(Dense { w, ..d })
@@ -181,11 +184,6 @@ impl Conv3x3 {
             }
         }
         Ok(Conv3x3 { w, b, c_in, c_out })
-    }
-
-    /// Output planes.
-    fn c_out(&self) -> usize {
-        self.c_out
     }
 
     /// The stage's output planes for input planes `x` of `h × w` positions. Where the CPU
@@ -326,7 +324,7 @@ impl FastNet {
         [h, w, _]: [usize; 3],
     ) -> Result<FastNet> {
         let (scale, shift) = folded_norm(norm)?;
-        let c = stages.last().map_or(scale.len(), Conv3x3::c_out);
+        let c = stages.last().map_or(scale.len(), |s| s.c_out);
         // burn flattens [c, h, w]; the planes here are [h, w, c].
         let fc = Dense::permuted(fc, |i| (i % c) * h * w + i / c)?;
         Ok(FastNet::Cnn {
@@ -390,16 +388,15 @@ mod tests {
     use burn::nn::conv::Conv2dConfig;
     use burn::nn::PaddingConfig2d;
 
-    use super::super::train::TRAIN_LOCK;
+    use super::super::train::test_lock;
     use super::*;
 
     #[test]
     fn conv_is_the_same_on_every_cpu_path() {
-        // 11 output planes: one whole block of lanes and one padded. The weights are drawn
-        // from the process-wide generator, under the fits' lock.
+        // 11 output planes: one whole block of lanes and one padded.
         let device = super::super::backend::inference_device();
         let conv = {
-            let _guard = TRAIN_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+            let _lock = test_lock();
             Conv2dConfig::new([3, 11], [3, 3])
                 .with_padding(PaddingConfig2d::Same)
                 .init(&device)

@@ -307,7 +307,7 @@ mod tests {
     use burn::tensor::Distribution;
 
     use super::super::nets::FusedLstm;
-    use super::super::train::TRAIN_LOCK;
+    use super::super::train::test_lock as lock;
     use super::*;
 
     fn values<const D: usize>(t: Tensor<D>) -> Vec<f32> {
@@ -323,12 +323,6 @@ mod tests {
                 "{what}[{i}]: fused {x} vs composed {y}"
             );
         }
-    }
-
-    /// Holds the training lock: the weights and inputs are drawn from burn's process-wide
-    /// generator, which a seeded fit in a parallel test must not share (`train.rs`).
-    fn lock() -> std::sync::MutexGuard<'static, ()> {
-        TRAIN_LOCK.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     /// A layer, an input and the loss weights, on `device`.

@@ -34,6 +34,13 @@ use crate::rng::SplitMix64;
 /// Serialises neural fits (see the module docs).
 pub(crate) static TRAIN_LOCK: Mutex<()> = Mutex::new(());
 
+/// Holds [`TRAIN_LOCK`] for a test that draws from burn's process-wide generator (weights,
+/// inputs), which a seeded fit in a parallel test must not share.
+#[cfg(test)]
+pub(crate) fn test_lock() -> std::sync::MutexGuard<'static, ()> {
+    TRAIN_LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// Optimiser and stopping rules.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
