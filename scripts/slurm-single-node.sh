@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A single-node Slurm cluster on this machine (as root), for tests/slurm.rs and for trying
+# A single-node Slurm cluster on this machine (as root), for tests/testsuite/run/slurm.rs and for trying
 # `terrabench slurm` without a cluster: munged, slurmctld and slurmd on localhost, one
 # partition `debug` with every core, no accounting database (`terrabench slurm status`
 # needs none). Debian's `slurm-wlm` and `munge` packages provide the daemons.

@@ -45,7 +45,7 @@ pub struct Cli {
         global = true,
         env = "TERRABENCH_MAX_MEMORY",
         value_name = "SIZE",
-        value_parser = terrabench_dataset::budget::parse_size
+        value_parser = terrabench_core::budget::parse_size
     )]
     pub max_memory: Option<u64>,
 }

@@ -4,7 +4,7 @@
 use std::sync::{Arc, Mutex};
 
 use indicatif::{ProgressBar, ProgressStyle};
-use terrabench_dataset::Progress;
+use terrabench_core::Progress;
 use terrabench_models::neural::{EpochReport, Observer};
 
 /// A bar over training epochs showing loss and accuracies, labelled `label` (a fold);

@@ -125,7 +125,7 @@ pub fn actor() -> terrabench_leaderboards::board::Actor {
     }
 }
 
-pub use terrabench_dataset::budget::peak_rss_bytes;
+pub use terrabench_core::budget::peak_rss_bytes;
 
 #[cfg(test)]
 mod tests {

@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
-use terrabench_dataset::hash::{json_hash, sha256_hex};
+use terrabench_core::hash::{json_hash, sha256_hex};
 use terrabench_dataset::splits::SplitFile;
 use terrabench_dataset::windows::Balancing;
 use terrabench_dataset::{Dataset, Manifest, SensorKind};
@@ -303,7 +303,7 @@ impl TaskFile {
         }
         let names: Vec<String> = self.entries().into_iter().map(|e| e.name).collect();
         for (i, n) in names.iter().enumerate() {
-            terrabench_dataset::output::check_name("[[models]] entry name", n)?;
+            terrabench_core::output::check_name("[[models]] entry name", n)?;
             if names[..i].contains(n) {
                 bail!("[[models]] entry name {n:?} appears twice: give one a `name`");
             }

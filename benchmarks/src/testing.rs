@@ -3,10 +3,11 @@
 
 use std::path::Path;
 
+use terrabench_core::NoProgress;
 use terrabench_dataset::importers::{import_mcap, BagOptions, Labels};
 use terrabench_dataset::splits::{make_split, Protocol, SplitParams};
 use terrabench_dataset::synth::{generate, Preset};
-use terrabench_dataset::{write_dataset, NoProgress};
+use terrabench_dataset::write_dataset;
 
 use crate::task::Task;
 

@@ -25,9 +25,9 @@ use rayon::prelude::*;
 
 use crate::manifest::{Manifest, SensorKind};
 use crate::shards::SensorTable;
-use crate::splits::rng::mix;
 use crate::splits::{FoldSides, SideSet};
 use crate::store::Dataset;
+use terrabench_core::rng::mix;
 
 /// A sample whose hash has this many top bits zero ends a block: blocks average about
 /// `MIN_BLOCK + 2^BOUNDARY_BITS` samples.

@@ -56,7 +56,7 @@ pub enum Error {
     #[error("{0}")]
     Usage(String),
     /// A run would need more memory than the budget set by `--max-memory` leaves
-    /// ([`crate::budget`]).
+    /// ([`terrabench_core::budget`]).
     #[error("memory budget exceeded: {0}")]
     MemoryBudget(String),
 }
@@ -84,6 +84,21 @@ impl Error {
             path: path.into(),
             line,
             message: message.into(),
+        }
+    }
+}
+
+/// The core crate's errors are the dataset's own, variant for variant.
+impl From<terrabench_core::Error> for Error {
+    fn from(e: terrabench_core::Error) -> Self {
+        use terrabench_core::Error as Core;
+        match e {
+            Core::Io { path, source } => Error::Io { path, source },
+            Core::Invalid { path, message } => Error::Invalid { path, message },
+            Core::OutputExists { path } => Error::OutputExists { path },
+            Core::Locked { path, lock } => Error::Locked { path, lock },
+            Core::Usage(message) => Error::Usage(message),
+            Core::MemoryBudget(message) => Error::MemoryBudget(message),
         }
     }
 }

@@ -284,7 +284,8 @@ mod tests {
     use crate::importers::{import_mcap, BagOptions, Labels};
     use crate::manifest::{Channel, ImportInfo};
     use crate::shards::SensorTable;
-    use crate::{write_dataset, NoProgress};
+    use crate::write_dataset;
+    use terrabench_core::NoProgress;
 
     /// The summary as computed before inspection streamed: over the whole dataset loaded
     /// in memory, every sample interval of a sensor held for its median.

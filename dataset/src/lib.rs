@@ -7,7 +7,8 @@
 //! cut from those segments for feature extraction.
 //!
 //! ```no_run
-//! use terrabench_dataset::{importers, splits, write_dataset, Dataset, NoProgress};
+//! use terrabench_core::NoProgress;
+//! use terrabench_dataset::{importers, splits, write_dataset, Dataset};
 //! use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 //! use terrabench_dataset::SensorKind;
 //! # fn main() -> terrabench_dataset::Result<()> {
@@ -38,15 +39,12 @@
 //! # Ok(()) }
 //! ```
 
-pub mod budget;
 pub mod duplicates;
 pub mod error;
-pub mod hash;
 pub mod importers;
 pub mod inspect;
 pub mod manifest;
-pub mod output;
-pub mod progress;
+pub mod rates;
 pub mod ros2;
 pub mod shards;
 pub mod splits;
@@ -57,7 +55,5 @@ pub mod windows;
 
 pub use error::{Error, Result};
 pub use manifest::{Manifest, SensorKind};
-pub use output::{Output, OutputKind};
-pub use progress::{NoProgress, Progress};
 pub use shards::SensorTable;
 pub use store::{write_dataset, write_dataset_into, Dataset};

@@ -12,8 +12,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::hash::json_hash;
 use crate::time::{ns_to_seconds, period_ns};
+use terrabench_core::hash::json_hash;
 
 /// Value of [`Manifest::format`].
 pub const FORMAT_NAME: &str = "terrabench-dataset";

@@ -26,8 +26,8 @@ use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
 
 use crate::error::{Error, Result};
-use crate::hash::HashingWriter;
 use crate::manifest::{SensorKind, ShardRecording};
+use terrabench_core::hash::HashingWriter;
 
 /// Rows per Parquet row group at most (and per Arrow batch when writing and reading).
 /// Fixed, never derived from a memory budget: row groups, and so the shard bytes, depend

@@ -1,7 +1,7 @@
 //! Dataset folders on disk: atomic writing and verified opening.
 //!
 //! A conversion assembles the whole folder (shards, then `dataset.json`) in a staging
-//! sibling of the destination and renames it into place at the end ([`crate::output`]),
+//! sibling of the destination and renames it into place at the end ([`terrabench_core::output`]),
 //! so an error at any point leaves nothing behind, and a reader never sees a
 //! half-written dataset.
 //!
@@ -10,18 +10,18 @@
 //! the manifest's per-recording index ([`Dataset::open_manifest`]), and every loaded
 //! table must agree with
 //! the manifest ([`check_table`]): the same recordings, the same sample counts and spans,
-//! and a sampling rate within [`crate::importers::RATE_TOLERANCE`] of the nominal one.
+//! and a sampling rate within [`crate::rates::RATE_TOLERANCE`] of the nominal one.
 
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::hash::sha256_file;
-use crate::importers::{inferred_rate_hz, RATE_TOLERANCE};
 use crate::manifest::{Manifest, SensorKind, SensorSpec, ShardInfo, MANIFEST_FILE};
-use crate::output::{write_json_atomic, Output, OutputKind};
+use crate::rates::{inferred_rate_hz, RATE_TOLERANCE};
 use crate::shards::{
     read_shard_row_groups, row_group_rows, write_shard, SensorTable, ShardLayout, WrittenShard,
 };
+use terrabench_core::hash::sha256_file;
+use terrabench_core::output::{write_json_atomic, Output, OutputKind};
 
 /// Folder inside a dataset holding the Parquet shards.
 pub const SHARDS_DIR: &str = "shards";

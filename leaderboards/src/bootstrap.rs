@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
-use terrabench_dataset::splits::rng::SplitRng;
+use terrabench_core::rng::SplitRng;
 
 /// Bootstrap resamples used for every interval the suite reports.
 pub const DEFAULT_RESAMPLES: usize = 1000;

@@ -82,7 +82,7 @@ pub struct ClusteredMcNemar {
 /// counts `(b_k, c_k)` of each recording `k` (recordings without discordant windows
 /// included: they count towards the two recordings the test needs). `X² = 0`, `p = 1`
 /// when fewer than two recordings are given or no recording has `b_k ≠ c_k`. Equal to
-/// `scipy.stats.chi2.sf(X2, 1)` with `X2` computed by numpy (`tests/golden_metrics.rs`).
+/// `scipy.stats.chi2.sf(X2, 1)` with `X2` computed by numpy (`tests/testsuite/golden/metrics.rs`).
 pub fn clustered_mcnemar(per_recording: &[(usize, usize)]) -> ClusteredMcNemar {
     let d = per_recording.iter().map(|&(b, c)| b as i128 - c as i128);
     let (sum, sum_sq) = d.fold((0i128, 0i128), |(s, q), d| (s + d, q + d * d));

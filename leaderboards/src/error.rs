@@ -43,6 +43,10 @@ pub enum Error {
         /// The file and row (or entry) and what is wrong with it.
         what: String,
     },
+    /// Writing an output failed (its lock, staging or rename), with the core crate's
+    /// message naming the path.
+    #[error(transparent)]
+    Output(#[from] terrabench_core::Error),
 }
 
 impl Error {

@@ -27,19 +27,13 @@ pub mod truth;
 
 pub use error::{Error, Result};
 /// `sha256:` + hex SHA-256, the form every file of the suite stores.
-pub use terrabench_dataset::hash::sha256_hex;
+pub use terrabench_core::hash::sha256_hex;
 
 /// Writes `bytes` to `path` via a flushed sibling staging file and a rename, so readers
-/// never see a half-written file (`terrabench_dataset::output`, the one home of output
+/// never see a half-written file (`terrabench_core::output`, the one home of output
 /// writing).
 pub fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> Result<()> {
-    terrabench_dataset::output::write_file_atomic(path, bytes).map_err(|e| match e {
-        terrabench_dataset::Error::Io { path, source } => Error::Io { path, source },
-        other => Error::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::other(other.to_string()),
-        },
-    })
+    Ok(terrabench_core::output::write_file_atomic(path, bytes)?)
 }
 
 /// Reads a versioned JSON document (`results.json`, `board.json`): checks its `schema`

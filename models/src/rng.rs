@@ -1,5 +1,5 @@
 //! The models' seeded generator: the split protocols' SplitMix64
-//! ([`terrabench_dataset::splits::rng::SplitRng`], Steele, Lea & Flood 2014) with the
+//! ([`terrabench_core::rng::SplitRng`], Steele, Lea & Flood 2014) with the
 //! float-based draws every randomised step here was written against (k-means++ seeding,
 //! restarts, the MATLAB kernel-scale subsample, neural batch shuffling), so that each is
 //! deterministic given its seed without pulling in `rand`.
@@ -8,7 +8,7 @@
 //! takes the top 53 bits (`(u64 >> 11) · 2⁻⁵³`), and [`SplitMix64::below`] scales that
 //! uniform (`⌊u · n⌋`), not SplitRng's Lemire rejection, so every seeded fit keeps its draws.
 
-use terrabench_dataset::splits::rng::SplitRng;
+use terrabench_core::rng::SplitRng;
 
 /// SplitMix64 with the models' float-based draws (see the module docs); not cryptographic.
 #[derive(Clone, Debug)]

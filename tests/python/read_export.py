@@ -1,5 +1,5 @@
 """Reads a `terrabench export` with pyarrow and prints, per fold, the test windows' ids
-and labels and the train / validation row counts, as JSON (tests/external.rs compares
+and labels and the train / validation row counts, as JSON (tests/testsuite/run/external.rs compares
 them with the built-in runner's prediction file)."""
 import json
 import sys

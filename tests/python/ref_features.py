@@ -1,4 +1,4 @@
-"""Reference feature values for tests/golden_features.rs (numpy, scipy, colour-science).
+"""Reference feature values for tests/testsuite/golden/features.rs (numpy, scipy, colour-science).
 
 Usage: ref_features.py IN.json OUT.json
 IN: {"moments": [[...], ...], "fft": {"channels": [[...]], "fs": F, "n_fft": N, "f_lo": A, "f_hi": B},

@@ -1,4 +1,4 @@
-"""scikit-learn reference of the classification metrics, for tests/golden_metrics.rs.
+"""scikit-learn reference of the classification metrics, for tests/testsuite/golden/metrics.rs.
 
 Usage: ref_metrics.py IN.json OUT.json
 IN:  {"cases": [{"k": K, "truth": [t, ...], "pred": [p or null, ...]}, ...]}

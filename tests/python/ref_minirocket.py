@@ -1,4 +1,4 @@
-"""aeon 1.6's MiniRocket and scikit-learn's RidgeClassifierCV for tests/golden_minirocket.rs.
+"""aeon 1.6's MiniRocket and scikit-learn's RidgeClassifierCV for tests/testsuite/golden/minirocket.rs.
 
 Usage: ref_minirocket.py IN.json OUT.json
 

@@ -1,4 +1,4 @@
-"""Reference log-likelihoods for tests/golden_mixture.rs.
+"""Reference log-likelihoods for tests/testsuite/golden/mixture.rs.
 
 Usage: ref_mixture.py IN.json OUT.json
 IN: {"x": [[...], ...], "lengths": [...], "weights": [...], "means": [[...]], "covs": [[[...]]],

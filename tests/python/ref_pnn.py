@@ -1,4 +1,4 @@
-"""Independent numpy PNN of paper 003 for tests/golden_pnn.rs.
+"""Independent numpy PNN of paper 003 for tests/testsuite/golden/pnn.rs.
 
 Paper 003 (DuPont et al., eq. 6-8): rows (optionally z-scored on the training rows first,
 sample std, constant columns dropped) are normalised to unit length; the activation of

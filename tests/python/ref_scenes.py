@@ -1,4 +1,4 @@
-"""Independent references for paper 002's pipeline (tests/scenes.rs): colour-science's
+"""Independent references for paper 002's pipeline (tests/testsuite/scenes.rs): colour-science's
 L*a*b*, scikit-image's SLIC, scikit-learn's adjusted Rand index, scipy's Spearman rho.
 
 Usage: ref_scenes.py IN.json OUT.json

@@ -1,4 +1,4 @@
-"""scikit-learn SVC reference for tests/golden_svm.rs and the fit-timing comparison.
+"""scikit-learn SVC reference for tests/testsuite/golden/svm.rs and the fit-timing comparison.
 
 Usage: ref_svm.py IN.json OUT.json
 IN: {"folds": [{"train_x": [[...]], "train_y": [...], "test_x": [[...]]}, ...],

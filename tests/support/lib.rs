@@ -94,28 +94,35 @@ pub fn run_python_json(script: &str, payload: &serde_json::Value) -> serde_json:
     serde_json::from_slice(&out).unwrap_or_else(|e| panic!("{script} wrote bad JSON: {e}"))
 }
 
-/// Path of the `terrabench` binary of the current build profile, building it first if
-/// this test run has not (the `terrabench` package's own tests make cargo build it).
+/// Path of the `terrabench` binary of the current build profile, brought up to date once
+/// per test process: the suite is one test binary of the `terrabench-e2e` package, so cargo
+/// does not build the `terrabench` binary for it. `cargo build --workspace --bins` resolves
+/// features as the README's test command does (the whole workspace), so after `cargo test
+/// --workspace` it only checks that the binary is fresh, and a binary left by an older
+/// build is never run.
 pub fn terrabench_bin() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable path");
-    // target/<profile>/deps/<test> -> target/<profile>/terrabench
-    let profile_dir = exe
-        .parent()
-        .and_then(Path::parent)
-        .expect("target/<profile>/deps");
-    let bin = profile_dir.join(format!("terrabench{}", std::env::consts::EXE_SUFFIX));
-    if !bin.exists() {
-        let release = profile_dir.file_name().is_some_and(|n| n == "release");
-        let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-        cmd.args(["build", "-p", "terrabench", "--bin", "terrabench"])
-            .current_dir(repo_root());
-        if release {
-            cmd.arg("--release");
-        }
-        let status = cmd.status().expect("cargo runs");
-        assert!(status.success(), "building the terrabench binary failed");
-    }
-    bin
+    static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let exe = std::env::current_exe().expect("test executable path");
+            // target/<profile>/deps/<test> -> target/<profile>/terrabench
+            let profile_dir = exe
+                .parent()
+                .and_then(Path::parent)
+                .expect("target/<profile>/deps");
+            let release = profile_dir.file_name().is_some_and(|n| n == "release");
+            let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+            let mut cmd = Command::new(cargo);
+            cmd.args(["build", "--quiet", "--workspace", "--bins"])
+                .current_dir(repo_root());
+            if release {
+                cmd.arg("--release");
+            }
+            let status = cmd.status().expect("cargo runs");
+            assert!(status.success(), "building the terrabench binary failed");
+            profile_dir.join(format!("terrabench{}", std::env::consts::EXE_SUFFIX))
+        })
+        .clone()
 }
 
 /// Output of one `terrabench` invocation.

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use serde::Serialize;
+use terrabench_core::output::{Output, OutputKind};
 use terrabench_dataset::importers::classes::ClassSelection;
 use terrabench_dataset::importers::detect::{detect_bag_format, FileKind};
 use terrabench_dataset::importers::{
@@ -15,7 +16,6 @@ use terrabench_dataset::importers::{
     Ros1Options,
 };
 use terrabench_dataset::manifest::{Manifest, ShardInfo, Skipped};
-use terrabench_dataset::output::{Output, OutputKind};
 use terrabench_dataset::write_dataset_into;
 
 use terrabench_dataset::importers::image_folder::{
@@ -81,9 +81,9 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
     if args.salvage && format != SourceFormat::Ros1Bag {
         anyhow::bail!("--salvage applies to --format ros1-bag only");
     }
-    if !bag && terrabench_dataset::budget::max_memory().is_some() {
+    if !bag && terrabench_core::budget::max_memory().is_some() {
         // Only the bag importers stream; the others hold their input's values at once.
-        terrabench_dataset::budget::check(
+        terrabench_core::budget::check(
             &format!(
                 "converting {} (this format is imported in memory)",
                 args.src.display()
@@ -111,7 +111,7 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
         elapsed_s,
         throughput_mb_per_s: input_bytes as f64 / 1e6 / elapsed_s,
         peak_rss_bytes: crate::provenance::peak_rss_bytes(),
-        max_memory_bytes: terrabench_dataset::budget::max_memory(),
+        max_memory_bytes: terrabench_core::budget::max_memory(),
     };
     if args.json {
         return super::print_json(out, &summary);

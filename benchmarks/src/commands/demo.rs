@@ -39,7 +39,7 @@ fn claim_folder(dir: &Path, preset: &str) -> Result<()> {
     }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let json = serde_json::json!({ "generator": "terrabench demo", "preset": preset });
-    terrabench_dataset::output::write_json_atomic(&marker, &json)?;
+    terrabench_core::output::write_json_atomic(&marker, &json)?;
     Ok(())
 }
 
@@ -105,7 +105,7 @@ pub fn run(args: &DemoArgs, out: &mut dyn Write) -> Result<()> {
     split_cmd.extend(["--seed", "21", "--out", &*p.split, "--force"]);
     step(out, "split", &split_cmd)?;
     let task_toml = toml::to_string(&task)?;
-    terrabench_dataset::output::write_file_atomic(Path::new(&p.task), task_toml.as_bytes())?;
+    terrabench_core::output::write_file_atomic(Path::new(&p.task), task_toml.as_bytes())?;
     step(out, "audit", &["audit", &p.task])?;
     let epochs = args.max_epochs.map(|e| e.to_string());
     let mut bench = vec!["bench", &*p.task, "--out", &*p.run, "--force"];

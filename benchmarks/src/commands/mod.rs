@@ -20,7 +20,7 @@ pub mod synth;
 
 /// Runs one command, writing its normal output to `out`.
 pub fn run(cli: crate::cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
-    terrabench_dataset::budget::set_max_memory(cli.max_memory);
+    terrabench_core::budget::set_max_memory(cli.max_memory);
     let done = match cli.command {
         Command::Convert(args) => convert::run(&args, out),
         Command::Inspect(args) => inspect::run(&args, out),
@@ -37,7 +37,7 @@ pub fn run(cli: crate::cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
         Command::Demo(args) => demo::run(&args, out),
     };
     // A refusal explains itself; a finished command over its budget says so.
-    if let (Ok(()), Some(warning)) = (&done, terrabench_dataset::budget::overrun_warning()) {
+    if let (Ok(()), Some(warning)) = (&done, terrabench_core::budget::overrun_warning()) {
         eprintln!("warning: {warning}");
     }
     done

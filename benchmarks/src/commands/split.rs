@@ -5,7 +5,7 @@ use std::io::Write;
 
 use anyhow::Result;
 use serde::Serialize;
-use terrabench_dataset::output::{Output, OutputKind};
+use terrabench_core::output::{Output, OutputKind};
 use terrabench_dataset::splits::{make_split, Protocol, SplitFile, SplitParams, Underpopulated};
 use terrabench_dataset::Dataset;
 

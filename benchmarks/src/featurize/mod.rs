@@ -369,7 +369,7 @@ impl Featurizer {
                 MAX_FEATURE_BYTES / 1_000_000_000
             );
         }
-        terrabench_dataset::budget::check(
+        terrabench_core::budget::check(
             &format!(
                 "the feature matrix of {n} windows × {} features",
                 self.width

@@ -27,8 +27,8 @@ use parquet::file::properties::WriterProperties;
 use serde::Serialize;
 use terrabench_models::presets::FeatureKind;
 
+use terrabench_core::output::{Output, OutputKind};
 use terrabench_dataset::manifest::SensorSpec;
-use terrabench_dataset::output::{Output, OutputKind};
 
 use super::{features, Prepared, Side};
 use crate::task::Task;

@@ -105,7 +105,7 @@ fn entry_result(
         model: spec.preset.name().to_string(),
         window_s: spec.window_s,
         predictions: rel,
-        predictions_sha256: terrabench_dataset::hash::sha256_hex(&bytes),
+        predictions_sha256: terrabench_core::hash::sha256_hex(&bytes),
         seed: spec.overrides.seed,
         scores: evaluation.scores,
         variants: variant_scores(truth, units, classes),

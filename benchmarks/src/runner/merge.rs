@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use terrabench_dataset::OutputKind;
+use terrabench_core::OutputKind;
 use terrabench_leaderboards::results::ResultsFile;
 
 use super::finalize::{finalize, reopen};

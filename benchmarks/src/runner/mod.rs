@@ -35,7 +35,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use terrabench_dataset::output::{Output, OutputKind};
+use terrabench_core::output::{Output, OutputKind};
 pub use terrabench_dataset::splits::Side;
 use terrabench_dataset::splits::{Fold, Segment, SplitFile};
 use terrabench_dataset::windows::{Window, WindowPlan, WindowSet, WindowSpec};
@@ -472,7 +472,7 @@ pub fn run_fold(
     // The fold's copies of its rows (a model then holds its training set, not the
     // dataset): checked against the memory budget before they are made.
     let copies = tr.len() + 2 * va.len() + te.len();
-    terrabench_dataset::budget::check(
+    terrabench_core::budget::check(
         &format!(
             "fold {}'s copies of its rows ({copies} rows × {} features)",
             fold.index,

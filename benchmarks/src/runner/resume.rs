@@ -10,13 +10,13 @@
 //! benchmark id (dataset, split and task), entry, model, window length and fold, the same
 //! test windows, and the same code version. Anything else is removed and run again.
 //!
-//! [`dataset::output::Output::resume`]: terrabench_dataset::output::Output::resume
+//! [`dataset::output::Output::resume`]: terrabench_core::output::Output::resume
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use terrabench_dataset::hash::sha256_hex;
+use terrabench_core::hash::sha256_hex;
 
 use super::units::{unit_path, write_json_bytes, UnitFile};
 use super::{Prepared, Side};

@@ -5,7 +5,7 @@
 //! per entry and `results.json` ([`super::finalize`]), scored exactly as a board
 //! re-scores them. Units depend only on the task and their own seed, so `--shard i/n`
 //! runs + `merge` give the same predictions and the same `results.json` (timings aside)
-//! as one run. Everything is written through a staging folder ([`terrabench_dataset::output`]):
+//! as one run. Everything is written through a staging folder ([`terrabench_core::output`]):
 //! a failed or killed run leaves nothing in place of `RUN_DIR`.
 
 use std::path::{Path, PathBuf};
@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
-use terrabench_dataset::output::{Output, OutputKind};
+use terrabench_core::output::{Output, OutputKind};
 use terrabench_leaderboards::results::{Latency, ResultsFile, RunTiming};
 use terrabench_leaderboards::truth::Truth;
 use terrabench_models::presets::FeatureKind;
@@ -166,7 +166,7 @@ pub fn run_with(
             let timing = RunTiming {
                 total_s: started.elapsed().as_secs_f64(),
                 peak_rss_bytes: crate::provenance::peak_rss_bytes(),
-                max_memory_bytes: terrabench_dataset::budget::max_memory(),
+                max_memory_bytes: terrabench_core::budget::max_memory(),
             };
             let truths = truths(task, &prepared);
             Some(finalize(task, &entries, &truths, stage, Some(timing))?)
@@ -411,7 +411,7 @@ impl EntryRun<'_> {
             notes: o.notes,
             config_sha256: match o.model.config() {
                 serde_json::Value::Null => None,
-                config => Some(terrabench_dataset::hash::json_hash(&config)),
+                config => Some(terrabench_core::hash::json_hash(&config)),
             },
             model_size_bytes: o.model.size_bytes(),
             code_version: CODE_VERSION.into(),

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::{anyhow, Context, Result};
-use terrabench_dataset::output::{check_name, Output, OutputKind};
+use terrabench_core::output::{check_name, Output, OutputKind};
 use terrabench_leaderboards::bootstrap::DEFAULT_SEED;
 use terrabench_leaderboards::evaluate::evaluate;
 use terrabench_leaderboards::predictions::read;
@@ -73,7 +73,7 @@ pub fn score_external(
             model: set.meta.model.clone().unwrap_or_else(|| name.clone()),
             window_s: *window_s,
             predictions: rel.clone(),
-            predictions_sha256: terrabench_dataset::hash::sha256_hex(&bytes),
+            predictions_sha256: terrabench_core::hash::sha256_hex(&bytes),
             seed: None,
             scores: evaluation.scores,
             variants: Vec::new(),

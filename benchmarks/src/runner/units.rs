@@ -82,7 +82,7 @@ pub(crate) fn unit_key(entry: &str, fold: usize) -> String {
 pub(crate) fn parse_unit_key(key: &str) -> Result<(&str, usize)> {
     let parsed = key.rsplit_once('/').and_then(|(entry, fold)| {
         let k = fold.strip_prefix("fold-")?.parse().ok()?;
-        terrabench_dataset::output::check_name("entry name", entry).ok()?;
+        terrabench_core::output::check_name("entry name", entry).ok()?;
         Some((entry, k))
     });
     parsed.with_context(|| format!("run.json: unit {key:?} is not <entry>/fold-<k>"))

@@ -14,12 +14,13 @@ use rayon::prelude::*;
 use super::assemble::{append_rows, Assembly};
 use super::classes::ClassSelection;
 use super::numeric_csv::{parse_numeric_csv, NumericColumns};
-use super::{nominal_rate_hz, relative_path, Imported};
+use super::{relative_path, Imported};
 use crate::error::{Error, Result};
-use crate::hash::sha256_hex;
 use crate::manifest::{Channel, ImportInfo, SensorKind, SensorSpec, Skipped, SourceFile};
-use crate::progress::Progress;
+use crate::rates::nominal_rate_hz;
 use crate::shards::SensorTable;
+use terrabench_core::hash::sha256_hex;
+use terrabench_core::progress::Progress;
 
 /// Name of this importer in manifests and on the command line.
 pub const FORMAT: &str = "csv-runs";

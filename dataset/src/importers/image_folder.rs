@@ -36,10 +36,10 @@ use super::assemble::{add_images, append_rows, Assembly};
 use super::classes::ClassSelection;
 use super::{relative_path, Imported};
 use crate::error::{Error, Result};
-use crate::hash::sha256_hex;
 use crate::manifest::{ImportInfo, SensorKind, SensorSpec, Skipped, SourceFile};
-use crate::progress::Progress;
 use crate::shards::{ImageColumn, SensorTable};
+use terrabench_core::hash::sha256_hex;
+use terrabench_core::progress::Progress;
 
 /// Name of this importer in manifests and on the command line.
 pub const FORMAT: &str = "image-folder";

@@ -29,11 +29,11 @@ use super::detect::{kind_of, FileKind};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, SensorKind};
-use crate::output::Output;
-use crate::progress::Progress;
 use crate::ros2::{
     self, CompressedImage, Image, Imu, JointState, Odometry, RosMessage, Spectrum, TwistStamped,
 };
+use terrabench_core::output::Output;
+use terrabench_core::progress::Progress;
 
 /// Name of this importer in manifests and on the command line.
 pub const FORMAT: &str = "mcap";

@@ -5,7 +5,9 @@
 use std::borrow::Cow;
 use std::path::Path;
 
-use super::csv::{blank_line, header_and_rows, split_fields, Quoting};
+use terrabench_core::csv::{header_and_rows, split_fields, Quoting};
+
+use super::csv::blank_line;
 use crate::error::{Error, Result};
 use crate::time::{ns_to_seconds, parse_seconds_to_ns};
 

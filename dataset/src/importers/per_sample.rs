@@ -37,11 +37,11 @@ use super::csv::read_sidecar_csv;
 use super::image_folder::decode_image;
 use super::Imported;
 use crate::error::{Error, Result};
-use crate::hash::sha256_hex;
 use crate::manifest::{Channel, ImportInfo, SensorKind, SensorSpec, SourceFile};
-use crate::progress::Progress;
 use crate::shards::SensorTable;
 use crate::time::seconds_to_ns;
+use terrabench_core::hash::sha256_hex;
+use terrabench_core::progress::Progress;
 
 pub use super::npy::{read_npy_f32, write_npy_f32};
 

@@ -12,10 +12,10 @@
 
 use std::collections::BTreeMap;
 
-use super::rng::{tag, SplitRng};
 use super::{clock_span, pick_validation, Assignment, Segment, SplitParams, Underpopulated};
 use crate::error::Result;
 use crate::manifest::{Manifest, SensorKind};
+use terrabench_core::rng::{tag, SplitRng};
 
 /// Every labelled span intersected with the clock sensor's coverage, in (recording,
 /// time) order: whole recordings for single-label runs. The grouped protocol's segments,

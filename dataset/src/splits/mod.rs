@@ -9,13 +9,12 @@
 //!
 //! In both, each fold's validation set is carved from its training side as whole
 //! partitions (or recordings), never from overlapping windows. Randomness comes from
-//! [`rng::SplitRng`], a documented generator, so files are identical everywhere.
+//! [`terrabench_core::rng::SplitRng`], a documented generator, so files are identical everywhere.
 
 mod check;
 mod coverage;
 pub mod grouped;
 pub mod partition;
-pub mod rng;
 pub mod sides;
 
 pub use check::{Listed, SplitError};
@@ -27,13 +26,13 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::hash::json_hash;
 use crate::manifest::{Manifest, SensorKind};
-use crate::output::write_json_atomic;
 use crate::time::NS_PER_S;
+use terrabench_core::hash::json_hash;
+use terrabench_core::output::write_json_atomic;
 
-/// Value of [`SplitFile::format`] (what [`crate::output`] recognises a split file by).
-pub const SPLIT_FORMAT: &str = crate::output::SPLIT_FORMAT_TAG;
+/// Value of [`SplitFile::format`] (what [`terrabench_core::output`] recognises a split file by).
+pub const SPLIT_FORMAT: &str = terrabench_core::output::SPLIT_FORMAT_TAG;
 /// Version of the split file format.
 pub const SPLIT_FORMAT_VERSION: u32 = 1;
 
@@ -67,7 +66,7 @@ pub struct SplitParams {
     pub protocol: Protocol,
     /// Number of folds k (≥ 2).
     pub folds: usize,
-    /// Seed of [`rng::SplitRng`].
+    /// Seed of [`terrabench_core::rng::SplitRng`].
     pub seed: u64,
     /// Fraction of each fold's training side (per class) moved to validation.
     pub validation_fraction: f64,
@@ -440,7 +439,7 @@ impl SplitFile {
 
     /// Writes the split file atomically (pretty JSON).
     pub fn write(&self, path: &Path) -> Result<()> {
-        write_json_atomic(path, self)
+        Ok(write_json_atomic(path, self)?)
     }
 }
 
@@ -462,7 +461,7 @@ pub(crate) fn clock_span(
 pub(crate) fn pick_validation(
     mut candidates: Vec<(usize, i64)>,
     fraction: f64,
-    rng: &mut rng::SplitRng,
+    rng: &mut terrabench_core::rng::SplitRng,
 ) -> Vec<usize> {
     if fraction <= 0.0 || candidates.len() < 2 {
         return Vec::new();

@@ -8,10 +8,10 @@
 //! (stratified) and fold sizes differ by at most one. Validation: per fold and class,
 //! whole training partitions chosen with stream `(seed, "val", fold, class)`.
 
-use super::rng::{tag, SplitRng};
 use super::{clock_span, pick_validation, Assignment, Segment, SplitParams, Underpopulated};
 use crate::error::Result;
 use crate::manifest::{LabelInterval, Manifest, SensorKind};
+use terrabench_core::rng::{tag, SplitRng};
 
 /// Where the partitions of one label interval start and how many there are: the interval
 /// intersected with the clock sensor's coverage, cut from its start.

@@ -16,7 +16,7 @@
 //! ```no_run
 //! use terrabench_dataset::synth::{generate, Preset};
 //! # fn main() -> terrabench_dataset::Result<()> {
-//! let summary = generate("synth-tiny".as_ref(), Preset::Tiny, 21, false, &terrabench_dataset::NoProgress)?;
+//! let summary = generate("synth-tiny".as_ref(), Preset::Tiny, 21, false, &terrabench_core::NoProgress)?;
 //! for run in &summary.runs {
 //!     println!("{} {:?}", run.bag, run.messages);
 //! }
@@ -46,9 +46,11 @@ pub use presets::{Preset, RunPlan, MAX_HOURS};
 pub use terrain::Terrain;
 pub use writer::{RunMessages, TOPIC_IMAGE, TOPIC_IMU, TOPIC_ODOM, TOPIC_SPECTRUM, TOPIC_WHEELS};
 
-use crate::output::{write_json_atomic, Output, OutputKind};
-use crate::splits::rng::tag;
-use crate::{Error, Progress, Result};
+use terrabench_core::output::{write_json_atomic, Output, OutputKind};
+use terrabench_core::rng::tag;
+use terrabench_core::Progress;
+
+use crate::{Error, Result};
 use random::Rng;
 use terrain::SegmentGround;
 
@@ -321,7 +323,7 @@ fn summarize(rec: &Recording, bag: String, bytes: u64) -> RunSummary {
 
 /// Generates a preset into the folder `out`: `<run id>.mcap` per run plus `labels.csv`
 /// (`bag,start_s,end_s,terrain`, times in seconds from each bag's first header stamp).
-/// Written atomically ([`crate::output`]): into a staging sibling folder renamed at the
+/// Written atomically ([`terrabench_core::output`]): into a staging sibling folder renamed at the
 /// end, with `synth.json` (preset, seed, generator version) marking it as generated; an
 /// existing `out` is refused unless `force`, and then replaced only if it is an earlier
 /// generated folder, once the new one is complete.

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::random::Rng;
 use super::terrain::Terrain;
-use crate::splits::rng::tag;
+use terrabench_core::rng::tag;
 
 /// A generation preset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -8,7 +8,7 @@
 //! 1958): z = √(−2 ln u₁) cos(2π u₂), with u₁ ∈ (0, 1]; the second deviate is discarded
 //! so that the sequence never depends on call parity.
 
-use crate::splits::rng::SplitRng;
+use terrabench_core::rng::SplitRng;
 
 /// A deterministic source of uniform and Gaussian deviates.
 #[derive(Debug, Clone)]

@@ -2,7 +2,7 @@
 //! and the simple-baseline difficulty check of `docs/synthetic.md`.
 
 use super::*;
-use crate::NoProgress;
+use terrabench_core::NoProgress;
 
 fn tiny_runs() -> Vec<Recording> {
     presets::plan(Preset::Tiny, 5)

@@ -8,7 +8,7 @@ use super::{
     PredictionsMeta,
 };
 use crate::error::{Error, Result};
-use terrabench_dataset::importers::csv::{split_fields, Quoting};
+use terrabench_core::csv::{split_fields, Quoting};
 
 /// Splits one CSV line into fields: commas separate, double quotes enclose a field that
 /// holds commas, `""` inside quotes is a quote (the dataset importers' splitter).

@@ -4,7 +4,7 @@
 //! to `(T − 1) / 8` with features apportioned among them, and one random channel
 //! combination per (dilation, kernel) for multivariate input. Every formula follows
 //! aeon 1.6's `_minirocket.py` (`_fit_dilations`, `_quantiles`, `_static_fit`), so that a
-//! set of parameters fitted by aeon runs unchanged here (`tests/golden_minirocket.rs`).
+//! set of parameters fitted by aeon runs unchanged here (`tests/testsuite/golden/minirocket.rs`).
 
 use serde::{Deserialize, Serialize};
 

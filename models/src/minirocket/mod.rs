@@ -6,7 +6,7 @@
 //! practitioner's default classifier, `StandardScaler` + `RidgeClassifierCV(alphas =
 //! logspace(−3, 3, 10))` with exact leave-one-out ([`ridge`]). Seeded by the models'
 //! SplitMix64, so a fit is a function of its rows and seed (aeon's numpy draws are not
-//! reproduced: `tests/golden_minirocket.rs` feeds aeon's fitted parameters in instead).
+//! reproduced: `tests/testsuite/golden/minirocket.rs` feeds aeon's fitted parameters in instead).
 //!
 //! Rows are one window each, `T × C` time-major (`[T, C]`, as the `imu-clock-sequence`
 //! features lay them out), or, without a shape, one univariate series of the row's

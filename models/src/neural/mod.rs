@@ -144,7 +144,7 @@ impl NeuralClassifier {
     /// Writes the checkpoint ([`Classifier::save`]) to `path`, atomically.
     pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
         let bytes = self.save()?;
-        terrabench_dataset::output::write_file_atomic(path, &bytes)
+        terrabench_core::output::write_file_atomic(path, &bytes)
             .map_err(|e| ModelError::InvalidParameter(format!("writing {}: {e}", path.display())))
     }
 

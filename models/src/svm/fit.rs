@@ -216,12 +216,12 @@ fn machine_rows(
 
 /// SMO on rows `x` (`m × d`) with signs `y`: the whole `Q` by one GEMM when it fits the
 /// kernel cache ([`SvmConfig::cache_mb`], lowered under a memory budget to this thread's
-/// share, [`terrabench_dataset::budget::cache_share`]), else tiles of rows on demand in a
+/// share, [`terrabench_core::budget::cache_share`]), else tiles of rows on demand in a
 /// cache of that size. Both give the same `Q` bit for bit, so the budget changes the
 /// speed, never the fit.
 fn smo_solve(cfg: &SvmConfig, x: &[f64], d: usize, y: &[i8], kernel: Kernel) -> Solution {
     let m = y.len();
-    let budget = terrabench_dataset::budget::cache_share(
+    let budget = terrabench_core::budget::cache_share(
         cfg.cache_mb * (1 << 20),
         rayon::current_num_threads(),
     );

@@ -16,7 +16,7 @@
 //! - **global** (`standardize_per_machine = false` with a label-free [`GammaSpec`]): one
 //!   [`Standardizer`] fitted on all training rows and one γ for every machine, which share
 //!   one support-vector pool. This is scikit-learn's `StandardScaler` + `SVC` (LIBSVM)
-//!   and is what the golden test `tests/golden_svm.rs` checks against `sklearn.svm.SVC`.
+//!   and is what the golden test `tests/testsuite/golden/svm.rs` checks against `sklearn.svm.SVC`.
 //! - **per machine** (`standardize_per_machine = true`, or [`GammaSpec::MatlabAuto`]):
 //!   each binary machine gets its own standardiser (fitted on its own training rows, i.e.
 //!   the two classes' rows in one-vs-one), its own γ and its own support vectors, and is

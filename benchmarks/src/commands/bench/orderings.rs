@@ -12,7 +12,7 @@
 //! - **per recording**: each recording its own sequence, so the only terrain changes the
 //!   HMM sees are the real ones inside a run (the synthetic transition runs).
 
-use terrabench_dataset::splits::rng::{tag, SplitRng};
+use terrabench_core::rng::{tag, SplitRng};
 use terrabench_dataset::windows::Window;
 
 /// The windows of a series grouped by recording: each block holds the indices of one

@@ -5,8 +5,8 @@ use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
 use anyhow::{Context, Result};
-use terrabench_dataset::hash::sha256_hex;
-use terrabench_dataset::output::{resolve, Output, OutputKind};
+use terrabench_core::hash::sha256_hex;
+use terrabench_core::output::{resolve, Output, OutputKind};
 use terrabench_leaderboards::board::{init, BoardTask};
 
 use crate::cli::InitArgs;

@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
-use terrabench_dataset::output::TargetLock;
+use terrabench_core::output::TargetLock;
 use terrabench_leaderboards::board::{
     record_reproduction, BoardEntry, BoardFile, Reproduction, Verification,
 };

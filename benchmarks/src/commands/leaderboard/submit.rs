@@ -4,7 +4,7 @@
 use std::io::Write;
 
 use anyhow::{Context, Result};
-use terrabench_dataset::output::{refuse_inputs, TargetLock};
+use terrabench_core::output::{refuse_inputs, TargetLock};
 use terrabench_leaderboards::board::{submit, BoardFile};
 
 use crate::cli::SubmitArgs;

@@ -89,7 +89,7 @@ impl Submission {
     pub fn write(&self, layout: &script::Layout) -> Result<()> {
         let mut bytes = serde_json::to_vec_pretty(self)?;
         bytes.push(b'\n');
-        terrabench_dataset::output::write_file_atomic(&layout.record(), &bytes)
+        terrabench_core::output::write_file_atomic(&layout.record(), &bytes)
             .with_context(|| format!("writing {}", layout.record().display()))
     }
 

@@ -248,7 +248,7 @@ pub fn memory_budget(mem: &str) -> Option<String> {
         c if c.is_ascii_digit() => format!("{mem}M"),
         _ => mem.to_string(),
     };
-    terrabench_dataset::budget::parse_size(&with_unit)
+    terrabench_core::budget::parse_size(&with_unit)
         .ok()
         .map(|_| with_unit)
 }

@@ -54,7 +54,7 @@ pub fn run(args: &SlurmSubmitArgs, out: &mut dyn Write) -> Result<()> {
     }
     // What the shards and the merge would refuse at run time, refused now.
     for p in [&layout.run_dir, &layout.root] {
-        terrabench_dataset::output::refuse_inputs(p, &task.inputs())
+        terrabench_core::output::refuse_inputs(p, &task.inputs())
             .with_context(|| format!("--out {}", args.out.display()))?;
     }
     if layout.run_dir.exists() && !args.force {

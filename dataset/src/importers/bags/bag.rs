@@ -10,8 +10,8 @@ use super::recording_id;
 use super::samples::{sort_samples, Samples};
 use super::topics::{topic_mapping, TopicsFile};
 use crate::error::{Error, Result};
-use crate::hash::sha256_hex;
 use crate::manifest::{Salvaged, SensorKind, TimeSource, TopicInfo};
+use terrabench_core::hash::sha256_hex;
 
 /// A decoded bag.
 pub(crate) struct Bag {

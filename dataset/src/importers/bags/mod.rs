@@ -25,10 +25,10 @@ use super::detect::{find_files, sniff};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, Salvaged};
-use crate::output::Output;
-use crate::progress::Progress;
 pub(crate) use bag::Bag;
 use labels::read_labels;
+use terrabench_core::output::Output;
+use terrabench_core::progress::Progress;
 pub(crate) use topics::{read_topics, TopicsFile};
 
 /// Where labels come from.

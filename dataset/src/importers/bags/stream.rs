@@ -27,12 +27,12 @@ use super::tables::{
 use super::{BagFormat, BagOptions, TopicsFile};
 use crate::error::{Error, Result};
 use crate::importers::assemble::Assembly;
-use crate::importers::{consensus_rate_hz, inferred_rate_hz};
 use crate::manifest::{Manifest, Salvaged, SensorKind, SensorSpan, SensorSpec};
-use crate::output::Output;
-use crate::progress::Progress;
+use crate::rates::{consensus_rate_hz, inferred_rate_hz};
 use crate::shards::{SensorTable, ShardWriter};
 use crate::store::{create_shards_dir, publish_dataset, shard_info, shard_path};
+use terrabench_core::output::Output;
+use terrabench_core::progress::Progress;
 
 /// One sensor being written: its layout (from the first bag that has it) and its writer.
 struct SensorStream {
@@ -116,11 +116,11 @@ pub(super) fn stream_bags(
 const DECODED_BYTES_PER_BAG_BYTE: u64 = 3;
 
 /// How many bags to decode at once: as many as rayon has threads, fewer when the memory
-/// budget ([`crate::budget`]) holds fewer of the largest bag; refused (naming the bag)
+/// budget ([`terrabench_core::budget`]) holds fewer of the largest bag; refused (naming the bag)
 /// when even that one does not fit. The bytes written are the same whatever the count.
 fn bags_at_once(bags: &[(String, PathBuf)]) -> Result<usize> {
     let threads = rayon::current_num_threads();
-    if crate::budget::max_memory().is_none() {
+    if terrabench_core::budget::max_memory().is_none() {
         return Ok(threads.max(1));
     }
     let mut largest: Option<(u64, &PathBuf)> = None;
@@ -136,8 +136,8 @@ fn bags_at_once(bags: &[(String, PathBuf)]) -> Result<usize> {
         return Ok(1);
     };
     let need = len.saturating_mul(DECODED_BYTES_PER_BAG_BYTE);
-    crate::budget::check(&format!("decoding {}", path.display()), need)?;
-    Ok(crate::budget::at_once(threads, need))
+    terrabench_core::budget::check(&format!("decoding {}", path.display()), need)?;
+    Ok(terrabench_core::budget::at_once(threads, need))
 }
 
 /// A decoded bag with its samples dropped, and the span of each of its sensors.

@@ -14,8 +14,9 @@ use crate::error::{Error, Result};
 use crate::importers::assemble::{
     add_images, add_lists, append_rows, extend_interleaved, Assembly,
 };
-use crate::importers::{nominal_rate_hz, Imported};
+use crate::importers::Imported;
 use crate::manifest::{Channel, ImportInfo, SensorKind, SensorSpec, Skipped, SourceFile};
+use crate::rates::nominal_rate_hz;
 use crate::shards::SensorTable;
 use crate::time::ns_to_seconds;
 

@@ -27,10 +27,10 @@ use super::detect::{kind_of, FileKind};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, Salvaged};
-use crate::output::Output;
-use crate::progress::Progress;
 use extract::Extractor;
 use msgdef::Schema;
+use terrabench_core::output::Output;
+use terrabench_core::progress::Progress;
 
 /// Name of this importer in manifests and on the command line.
 pub const FORMAT: &str = "ros1-bag";
@@ -163,7 +163,7 @@ fn decode_bag(
 mod tests {
     use super::*;
     use crate::importers::bags::Labels;
-    use crate::NoProgress;
+    use terrabench_core::NoProgress;
 
     fn opts(salvage: bool, topics: Option<std::path::PathBuf>) -> Ros1Options {
         Ros1Options {

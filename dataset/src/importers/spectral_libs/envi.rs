@@ -8,10 +8,10 @@ use std::path::{Path, PathBuf};
 use super::envi_header::LibraryHeader;
 use super::{assemble, Spectrum};
 use crate::error::{Error, Result};
-use crate::hash::sha256_hex;
 use crate::importers::csv::{parse_table, CsvTable};
 use crate::importers::Imported;
 use crate::manifest::{Skipped, SourceFile};
+use terrabench_core::hash::sha256_hex;
 
 /// Importer name of [`import_envi_sli`] in manifests and on the command line.
 pub const ENVI_FORMAT: &str = "envi-sli";

@@ -10,9 +10,9 @@ use rayon::prelude::*;
 
 use super::{assemble, um_to_nm, Spectrum};
 use crate::error::{Error, Result};
-use crate::hash::sha256_hex;
 use crate::importers::Imported;
 use crate::manifest::SourceFile;
+use terrabench_core::hash::sha256_hex;
 
 /// Importer name of [`import_usgs_ascii`] in manifests and on the command line.
 pub const USGS_FORMAT: &str = "usgs-ascii";

@@ -31,9 +31,9 @@ use super::random::Rng;
 use super::terrain::Terrain;
 use super::textures::{encode_png, Look};
 use super::{drive_plan, sensors, START_S};
-use crate::output::{write_json_atomic, Output, OutputKind};
-use crate::splits::rng::tag;
 use crate::{Error, Result};
+use terrabench_core::output::{write_json_atomic, Output, OutputKind};
+use terrabench_core::rng::tag;
 
 /// Name of the manifest (also the output's marker, [`OutputKind::Scenes`]).
 pub const MANIFEST: &str = "scenes.json";
@@ -220,7 +220,7 @@ fn write_png(path: &Path, px: &[u8], rgb: bool) -> Result<()> {
 }
 
 /// Generates `n_scenes` scenes for `seed` into the folder `out` (atomic, through
-/// [`crate::output`]: refused if `out` exists unless `force`, which replaces only an
+/// [`terrabench_core::output`]: refused if `out` exists unless `force`, which replaces only an
 /// earlier scenes folder). Scenes are rendered in parallel, each from its own streams.
 pub fn generate(out: &Path, seed: u64, n_scenes: usize, force: bool) -> Result<SceneManifest> {
     if n_scenes == 0 || n_scenes > 99 {

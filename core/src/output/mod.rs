@@ -26,8 +26,8 @@ pub use lock::TargetLock;
 
 use crate::error::{Error, Result};
 
-/// The `format` field of a split file (`crate::splits::SPLIT_FORMAT` is this constant):
-/// defined here so this module, which every writer uses, depends on no writer.
+/// The `format` field of a split file (the dataset crate's `splits::SPLIT_FORMAT` is this
+/// constant): defined here so this module, which every writer uses, depends on no writer.
 pub const SPLIT_FORMAT_TAG: &str = "terrabench-split";
 
 /// What an output is; decides its marker and how it is described in messages.
@@ -305,8 +305,8 @@ fn split_target(target: &Path) -> Result<(PathBuf, String)> {
     let (parent, name) = target_name(target)?;
     if !parent.is_dir() {
         return Err(Error::invalid(
-            &parent,
-            "parent folder of the output does not exist",
+            target,
+            format!("its folder {} does not exist", parent.display()),
         ));
     }
     Ok((parent, name))

@@ -3,8 +3,8 @@
 //! (`tests/python/read_synth.py`); message counts, header stamps, log times and a few
 //! decoded field values must match what the generator reports.
 
+use terrabench_core::NoProgress;
 use terrabench_dataset::synth::{generate, Preset};
-use terrabench_dataset::NoProgress;
 use terrabench_e2e::{python_has, run_python};
 
 #[test]

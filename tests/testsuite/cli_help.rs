@@ -1,11 +1,10 @@
 //! The CLI's help is the first thing a new user reads: every subcommand must be listed
-//! and explain itself. (This test also makes cargo build the `terrabench` binary that the
-//! end-to-end tests in `tests/` run.)
+//! and explain itself.
 
 use std::process::Command;
 
 fn help(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_terrabench"))
+    let out = Command::new(terrabench_e2e::terrabench_bin())
         .args(args)
         .output()
         .unwrap();

@@ -18,7 +18,7 @@
 //! `tests/python/ref_metrics.py` explains how a declined window is given to scikit-learn.
 
 use serde_json::{json, Value};
-use terrabench_dataset::splits::rng::SplitRng;
+use terrabench_core::rng::SplitRng;
 use terrabench_e2e::{python_has, run_python_json};
 use terrabench_leaderboards::compare::compare;
 use terrabench_leaderboards::evaluate::scores;

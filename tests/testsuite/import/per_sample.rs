@@ -4,11 +4,12 @@
 
 use std::path::Path;
 
+use terrabench_core::NoProgress;
 use terrabench_dataset::importers::image_folder::decode_luma8;
 use terrabench_dataset::importers::per_sample::{
     import_per_sample, write_npy_f32, PerSampleOptions,
 };
-use terrabench_dataset::{write_dataset, Dataset, NoProgress, SensorKind};
+use terrabench_dataset::{write_dataset, Dataset, SensorKind};
 
 const BANDS: usize = 7;
 const IMU_C: usize = 4;

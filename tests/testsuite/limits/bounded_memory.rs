@@ -13,9 +13,10 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use terrabench_core::NoProgress;
 use terrabench_dataset::importers::{import_mcap, BagOptions, Labels};
 use terrabench_dataset::ros2::{self, Header, Imu, JointState, RosMessage, Time, Vector3};
-use terrabench_dataset::{write_dataset, Dataset, NoProgress, SensorKind};
+use terrabench_dataset::{write_dataset, Dataset, SensorKind};
 use terrabench_e2e::path_str as s;
 use terrabench_e2e::{synth, terrabench, terrabench_bin, terrabench_ok};
 

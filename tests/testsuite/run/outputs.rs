@@ -1,4 +1,4 @@
-//! Outputs never destroy anything (`terrabench_dataset::output`): each case a user could
+//! Outputs never destroy anything (`terrabench_core::output`): each case a user could
 //! hit by pointing `--out` at the wrong place is refused, `--force` or not, with nothing of
 //! theirs lost and no staging copy left behind; concurrent writers to one output fail at
 //! once instead of silently losing a result; a killed writer's leftovers are cleaned by
@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use terrabench_dataset::hash::sha256_hex;
-use terrabench_dataset::output::TargetLock;
+use terrabench_core::hash::sha256_hex;
+use terrabench_core::output::TargetLock;
 use terrabench_e2e::path_str as s;
 use terrabench_e2e::{
     flag_bench, init_board, partition_split, strs, terrabench, terrabench_bin, terrabench_ok,

@@ -3,10 +3,11 @@
 
 use std::path::Path;
 
+use terrabench_core::NoProgress;
 use terrabench_dataset::importers::image_folder::{
     decode_luma8, import_image_folder, ImageFolderOptions, Layout, Tiling, TILE_PERIOD_NS,
 };
-use terrabench_dataset::{write_dataset, Dataset, Error, NoProgress, SensorKind};
+use terrabench_dataset::{write_dataset, Dataset, Error, SensorKind};
 use terrabench_e2e::shared_data;
 
 fn opts(tiles: Option<Tiling>, layout: Layout) -> ImageFolderOptions {

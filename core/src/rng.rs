@@ -1,5 +1,6 @@
-//! The split protocols' own random number generator, fixed forever so that a split file
-//! is identical on every platform and release (no dependence on `rand`'s algorithms).
+//! terrabench's one random number generator, fixed forever so that a split file, a
+//! model's seeded draws and a bootstrap interval are identical on every platform and
+//! release (no dependence on `rand`'s algorithms).
 //!
 //! Algorithm: SplitMix64 (Steele, Lea & Flood, "Fast splittable pseudorandom number
 //! generators", OOPSLA 2014): state += 0x9E3779B97F4A7C15, output = mix(state) with the
@@ -16,9 +17,9 @@ pub struct SplitRng {
 
 const GOLDEN: u64 = 0x9E37_79B9_7F4A_7C15;
 
-/// The Stafford variant 13 finalizer: a bijective mix of 64 bits (also the hash of
-/// [`crate::duplicates`]).
-pub(crate) fn mix(mut z: u64) -> u64 {
+/// The Stafford variant 13 finalizer: a bijective mix of 64 bits (also the sample hash
+/// of the dataset's duplicate detector).
+pub fn mix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)

@@ -1,0 +1,7 @@
+//! Leaderboards: verified submission, integrity of the stored files, reproduction of
+//! entries from their recipes, and the rendered page in a real browser.
+
+mod html;
+mod integrity;
+mod reproduce;
+mod submit;
