@@ -27,14 +27,14 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use terrabench::featurize::Featurizer;
 use terrabench::task::{DEFAULT_STRIDE_S, DEFAULT_WINDOW_S};
-use terrabench_dataset::splits::{Segment, SplitFile};
+use terrabench_dataset::splits::{Fold, Segment, SplitFile};
 use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSet, WindowSpec};
 use terrabench_dataset::Dataset;
 use terrabench_models::neural::{
     backend, EpochReport, NeuralClassifier, NeuralConfig, Observer, TrainConfig,
 };
 use terrabench_models::presets::{Overrides, Preset};
-use terrabench_models::{ClassMap, Classifier, FeatureMatrix};
+use terrabench_models::{ClassMap, Classifier, FeatureMatrix, FitReport};
 
 #[derive(Parser)]
 struct Args {
@@ -110,6 +110,120 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
+/// As `bench`: strides are fixed over every segment of the split; `fold`'s training side
+/// is every segment outside its validation and test partitions, in split order. Returns
+/// the window plan, the training segments and the validation segments.
+fn fold_windows(
+    ds: &Dataset,
+    split: &SplitFile,
+    fold: &Fold,
+) -> Result<(WindowPlan, Vec<Segment>, Vec<Segment>)> {
+    let every: Vec<Segment> = split.segments();
+    let plan = WindowPlan::new(
+        ds,
+        &WindowSpec::from_seconds(DEFAULT_WINDOW_S, DEFAULT_STRIDE_S, Balancing::PerClass),
+        &every,
+    )?;
+    let held: HashSet<&Segment> = fold.validation.iter().chain(&fold.test).collect();
+    let train: Vec<Segment> = every
+        .iter()
+        .filter(|s| !held.contains(s))
+        .cloned()
+        .collect();
+    let val: Vec<Segment> = every
+        .iter()
+        .filter(|s| fold.validation.contains(s))
+        .cloned()
+        .collect();
+    Ok((plan, train, val))
+}
+
+/// Local class ids (the classes present in training), as bench maps them: the map, the
+/// training labels, the validation rows of known classes and their labels.
+fn local_labels(
+    train: &WindowSet,
+    val: &WindowSet,
+    classes: usize,
+) -> (ClassMap, Vec<u16>, Vec<usize>, Vec<u16>) {
+    let labels = |set: &WindowSet| set.windows.iter().map(|w| w.class).collect::<Vec<u16>>();
+    let tr_labels = labels(train);
+    let map = ClassMap::new(&tr_labels, classes);
+    let y_tr = map.to_local(&tr_labels);
+    let (va_rows, y_va) = map.to_local_known(&labels(val));
+    (map, y_tr, va_rows, y_va)
+}
+
+/// Writes the training and validation rows and labels as `.npy` files into `dir`, with
+/// `meta` as `meta.json`.
+fn dump(
+    dir: &Path,
+    (x_tr, y_tr): (&FeatureMatrix, &[u16]),
+    (x_va, y_va): (&FeatureMatrix, &[u16]),
+    meta: &serde_json::Value,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for (name, x, y) in [("train", x_tr, y_tr), ("val", x_va, y_va)] {
+        write_npy(
+            &dir.join(format!("x_{name}.npy")),
+            "<f4",
+            &[x.rows(), x.cols()],
+            &f32_bytes(x.as_slice()),
+        )?;
+        write_npy(
+            &dir.join(format!("y_{name}.npy")),
+            "<u2",
+            &[y.len()],
+            &u16_bytes(y),
+        )?;
+    }
+    std::fs::write(dir.join("meta.json"), serde_json::to_vec_pretty(meta)?)?;
+    Ok(())
+}
+
+/// Fits `model` for exactly `epochs` epochs and returns its report and the seconds of each
+/// epoch (validation pass included), from the epoch observer's stamps.
+fn fit_timed(
+    model: &mut NeuralClassifier,
+    (x_tr, y_tr): (&FeatureMatrix, &[u16]),
+    (x_va, y_va): (&FeatureMatrix, &[u16]),
+    n_classes: usize,
+    epochs: usize,
+) -> Result<(FitReport, Vec<f64>)> {
+    let stamps: Arc<Mutex<Vec<Instant>>> = Arc::new(Mutex::new(Vec::new()));
+    let s = stamps.clone();
+    let observer: Observer = Arc::new(move |_: &EpochReport| {
+        s.lock().unwrap().push(Instant::now());
+    });
+    model.observe(observer);
+    let started = Instant::now();
+    let report = model.fit(x_tr, y_tr, n_classes, Some((x_va, y_va)))?;
+    let stamps = stamps.lock().unwrap().clone();
+    if report.iterations != epochs || stamps.len() != epochs {
+        bail!("ran {} epochs, asked for {epochs}", report.iterations);
+    }
+    let mut epoch_s: Vec<f64> = Vec::with_capacity(stamps.len());
+    let mut prev = started;
+    for &t in &stamps {
+        epoch_s.push((t - prev).as_secs_f64());
+        prev = t;
+    }
+    Ok((report, epoch_s))
+}
+
+/// Single-window inference times (standardise + forward + softmax) in µs, `n` rows of
+/// `x` one at a time.
+fn latency_us(model: &NeuralClassifier, x: &FeatureMatrix, n: usize) -> Result<Vec<f64>> {
+    let mut lat_us = Vec::with_capacity(n);
+    for i in 0..n {
+        let r = (i * 7919) % x.rows();
+        let row = FeatureMatrix::new(1, x.cols(), x.row(r).to_vec())?;
+        let t0 = Instant::now();
+        std::hint::black_box(model.predict_proba(&row)?);
+        lat_us.push(t0.elapsed().as_secs_f64() * 1e6);
+    }
+    Ok(lat_us)
+}
+
 fn main() -> Result<()> {
     let args = Args::parse();
     let preset: Preset = args.model.parse()?;
@@ -119,26 +233,7 @@ fn main() -> Result<()> {
     split.check_dataset(&ds.manifest, &args.split)?;
     let fold = split.folds.first().context("split file has no fold")?;
 
-    // As `bench`: strides fixed over every segment of the split; fold 0's training side is
-    // every segment outside its validation and test partitions, in split order.
-    let every: Vec<Segment> = split.segments();
-    let plan = WindowPlan::new(
-        &ds,
-        &WindowSpec::from_seconds(DEFAULT_WINDOW_S, DEFAULT_STRIDE_S, Balancing::PerClass),
-        &every,
-    )?;
-    let held: HashSet<&Segment> = fold.validation.iter().chain(&fold.test).collect();
-    let train_segs: Vec<Segment> = every
-        .iter()
-        .filter(|s| !held.contains(s))
-        .cloned()
-        .collect();
-    let val_segs: Vec<Segment> = every
-        .iter()
-        .filter(|s| fold.validation.contains(s))
-        .cloned()
-        .collect();
-
+    let (plan, train_segs, val_segs) = fold_windows(&ds, &split, fold)?;
     let mut featurizer = Featurizer::new(kind, &ds, plan.length_ns)?;
     let t = Instant::now();
     let train_set = plan.extract(&ds, &train_segs, featurizer.sensors())?;
@@ -159,42 +254,11 @@ fn main() -> Result<()> {
         },
     )?;
 
-    // Local class ids (classes present in training), as bench maps them.
-    let labels = |set: &WindowSet| set.windows.iter().map(|w| w.class).collect::<Vec<u16>>();
-    let tr_labels = labels(&train_set);
-    let map = ClassMap::new(&tr_labels, ds.manifest.classes.len());
+    let (map, y_tr, va_rows, y_va) = local_labels(&train_set, &val_set, ds.manifest.classes.len());
     let n_classes = map.len();
-    let y_tr = map.to_local(&tr_labels);
-    let (va_rows, y_va) = map.to_local_known(&labels(&val_set));
     let x_va = x_va.select_rows(&va_rows);
-
     let cfg = config(preset, &blocks[0], args.epochs)?;
     if let Some(dir) = &args.dump {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        write_npy(
-            &dir.join("x_train.npy"),
-            "<f4",
-            &[x_tr.rows(), x_tr.cols()],
-            &f32_bytes(x_tr.as_slice()),
-        )?;
-        write_npy(
-            &dir.join("y_train.npy"),
-            "<u2",
-            &[y_tr.len()],
-            &u16_bytes(&y_tr),
-        )?;
-        write_npy(
-            &dir.join("x_val.npy"),
-            "<f4",
-            &[x_va.rows(), x_va.cols()],
-            &f32_bytes(x_va.as_slice()),
-        )?;
-        write_npy(
-            &dir.join("y_val.npy"),
-            "<u2",
-            &[y_va.len()],
-            &u16_bytes(&y_va),
-        )?;
         let meta = serde_json::json!({
             "model": args.model,
             "input_shape": blocks[0],
@@ -207,44 +271,18 @@ fn main() -> Result<()> {
             "fold": fold.index,
             "train": cfg.train,
         });
-        std::fs::write(dir.join("meta.json"), serde_json::to_vec_pretty(&meta)?)?;
+        dump(dir, (&x_tr, &y_tr[..]), (&x_va, &y_va[..]), &meta)?;
     }
 
     let mut model = NeuralClassifier::new(cfg)?;
-    let stamps: Arc<Mutex<Vec<Instant>>> = Arc::new(Mutex::new(Vec::new()));
-    let s = stamps.clone();
-    let observer: Observer = Arc::new(move |_: &EpochReport| {
-        s.lock().unwrap().push(Instant::now());
-    });
-    model.observe(observer);
-    let started = Instant::now();
-    let report = model.fit(&x_tr, &y_tr, n_classes, Some((&x_va, &y_va)))?;
-    let stamps = stamps.lock().unwrap().clone();
-    if report.iterations != args.epochs || stamps.len() != args.epochs {
-        bail!(
-            "ran {} epochs, asked for {}",
-            report.iterations,
-            args.epochs
-        );
-    }
-    let mut epoch_s: Vec<f64> = Vec::with_capacity(stamps.len());
-    let mut prev = started;
-    for &t in &stamps {
-        epoch_s.push((t - prev).as_secs_f64());
-        prev = t;
-    }
-    let total: f64 = epoch_s.iter().sum();
-
-    // Single-window inference (standardise + forward + softmax), one row at a time.
-    let mut lat_us = Vec::new();
-    for i in 0..args.latency {
-        let r = (i * 7919) % x_va.rows();
-        let x = FeatureMatrix::new(1, x_va.cols(), x_va.row(r).to_vec())?;
-        let t0 = Instant::now();
-        std::hint::black_box(model.predict_proba(&x)?);
-        lat_us.push(t0.elapsed().as_secs_f64() * 1e6);
-    }
-
+    let (report, mut epoch_s) = fit_timed(
+        &mut model,
+        (&x_tr, &y_tr[..]),
+        (&x_va, &y_va[..]),
+        n_classes,
+        args.epochs,
+    )?;
+    let mut lat_us = latency_us(&model, &x_va, args.latency)?;
     let out = serde_json::json!({
         "framework": "burn",
         "backend": backend::backend_name(),
@@ -255,8 +293,8 @@ fn main() -> Result<()> {
         "input_shape": blocks[0],
         "n_classes": n_classes,
         "features_s": features_s,
-        "seconds_per_epoch": total / args.epochs as f64,
-        "median_epoch_s": median(&mut epoch_s.clone()),
+        "seconds_per_epoch": epoch_s.iter().sum::<f64>() / args.epochs as f64,
+        "median_epoch_s": median(&mut epoch_s),
         "epoch_s": epoch_s,
         "fit_seconds": report.fit_seconds,
         "validation_accuracy_best": report.validation_accuracy,

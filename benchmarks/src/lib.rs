@@ -11,6 +11,7 @@ mod progress;
 pub mod provenance;
 pub mod runner;
 pub mod task;
+pub mod test_hooks;
 #[cfg(test)]
 mod testing;
 

@@ -2,10 +2,8 @@
 
 use std::process::ExitCode;
 
-use clap::Parser;
-
 fn main() -> ExitCode {
-    let cli = match terrabench::Cli::try_parse() {
+    let cli = match terrabench::Cli::parse_args(std::env::args_os()) {
         Ok(cli) => cli,
         // Help and version go to stdout as clap writes them.
         Err(e) if !e.use_stderr() => {
@@ -30,12 +28,37 @@ fn main() -> ExitCode {
     }
 }
 
-/// clap's multi-line usage error as one line: its lines joined with "; ", without the
-/// "For more information, try '--help'" hint.
+/// clap's multi-line usage error as one line: its lines joined with "; " (with a space
+/// after a line that ends in a colon, which introduces the next), without the "For more
+/// information, try '--help'" hint.
 fn one_line(text: &str) -> String {
-    text.lines()
+    let mut line = String::new();
+    for l in text
+        .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
-        .collect::<Vec<_>>()
-        .join("; ")
+    {
+        if !line.is_empty() {
+            line.push_str(if line.ends_with(':') { " " } else { "; " });
+        }
+        line.push_str(l);
+    }
+    line
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+
+    #[test]
+    fn usage_errors_become_one_line() {
+        let text = "error: the following required arguments were not provided:\n  --out <OUT>\n\n\
+                    Usage: terrabench split --out <OUT> <DATASET>\n\n\
+                    For more information, try '--help'.\n";
+        assert_eq!(
+            one_line(text),
+            "error: the following required arguments were not provided: --out <OUT>; \
+             Usage: terrabench split --out <OUT> <DATASET>"
+        );
+    }
 }

@@ -145,3 +145,98 @@ fn top_level_help_shows_one_example_per_line() {
         );
     }
 }
+
+#[test]
+fn shared_flags_say_what_they_replace_and_print_in_each_subcommand() {
+    let fold = |t: &str| t.split_whitespace().collect::<Vec<_>>().join(" ");
+    for (cmd, says) in [
+        (&["convert"][..], "--force Replace an existing dataset"),
+        (&["split"], "--force Replace an existing split file"),
+        (
+            &["synth"],
+            "--force Replace an existing folder of synthetic recordings",
+        ),
+        (
+            &["bench"],
+            "--force Replace an existing RUN_DIR and --save-models DIR",
+        ),
+        (&["merge"], "--force Replace an existing RUN_DIR"),
+        (&["score"], "--force Replace an existing RUN_DIR"),
+        (&["export"], "--force Replace an existing export folder"),
+        (
+            &["leaderboard", "init"],
+            "--force Replace an existing board",
+        ),
+        (
+            &["slurm", "submit"],
+            "--force Replace an earlier submission's scripts",
+        ),
+        (&["bench"], "--json Print results.json"),
+        (
+            &["split"],
+            "--json Print a JSON summary (including partitions_per_class)",
+        ),
+        (&["audit"], "--json Print the report as JSON"),
+        (&["slurm", "status"], "--json Print a JSON report"),
+        (
+            &["leaderboard", "verify"],
+            "--task <TASK> Task file the truth is derived from",
+        ),
+    ] {
+        let text = help(&[cmd, &["--help"]].concat());
+        assert!(
+            fold(&text).contains(says),
+            "{cmd:?} --help lacks {says:?}:\n{text}"
+        );
+    }
+}
+
+#[test]
+fn bench_flag_rules_are_one_line_usage_errors_with_the_forms_as_a_tip() {
+    for (args, expect) in [
+        (
+            &["bench", "t.toml", "--resume"][..],
+            "the following required arguments were not provided: --out <RUN_DIR>",
+        ),
+        (
+            &["bench", "t.toml", "--out", "o", "--resume", "--force"],
+            "the argument '--resume' cannot be used with '--force'",
+        ),
+        (
+            &[
+                "bench",
+                "ds",
+                "--split",
+                "s",
+                "--model",
+                "fmm-paper000",
+                "--orderings",
+                "3",
+                "--out",
+                "o",
+            ],
+            "the argument '--orderings <N>' cannot be used with '--out <RUN_DIR>'",
+        ),
+    ] {
+        let r = terrabench_e2e::terrabench(args);
+        let err = r.stderr.trim_end();
+        assert_eq!(r.code, Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "not one line: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(expect),
+            "{args:?}: {err}"
+        );
+        assert!(
+            err.contains("; tip: bench has two forms"),
+            "{args:?}: {err}"
+        );
+    }
+    // What depends on the first argument's value is refused by the command, as clearly.
+    let r = terrabench_e2e::terrabench(&["bench", "t.toml", "--out", "o", "--window-s", "2"]);
+    assert_eq!(r.code, Some(1));
+    assert!(
+        r.stderr.contains("t.toml is a task file") && r.stderr.contains("drop --window-s"),
+        "{}",
+        r.stderr
+    );
+}

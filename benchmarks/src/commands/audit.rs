@@ -13,7 +13,7 @@ pub fn run(args: &AuditArgs, out: &mut dyn Write) -> Result<()> {
     let task = Task::open(&args.task)?;
     let prepared = prepare(&task)?;
     let report = audit(&task, &prepared)?;
-    if args.json {
+    if args.json.is_set() {
         return super::print_json(out, &report);
     }
     writeln!(

@@ -61,7 +61,7 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
     let mut inputs: Vec<&Path> = vec![&args.src];
     inputs.extend(args.labels.as_deref());
     inputs.extend(args.topics.as_deref());
-    let output = Output::begin(&args.out, OutputKind::Dataset, &inputs, args.force)?;
+    let output = Output::begin(&args.out, OutputKind::Dataset, &inputs, args.force.is_set())?;
     let format = resolve_format(args)?;
     let bag = matches!(format, SourceFormat::Mcap | SourceFormat::Ros1Bag);
     let bag_only = args.label.is_some() || args.topics.is_some();
@@ -113,7 +113,7 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
         peak_rss_bytes: crate::provenance::peak_rss_bytes(),
         max_memory_bytes: terrabench_core::budget::max_memory(),
     };
-    if args.json {
+    if args.json.is_set() {
         return super::print_json(out, &summary);
     }
     print_text(out, &summary)

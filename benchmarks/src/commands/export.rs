@@ -11,9 +11,15 @@ use crate::task::Task;
 /// Runs `export`.
 pub fn run(args: &ExportArgs, out: &mut dyn Write) -> Result<()> {
     let task = Task::open(&args.task)?;
-    let window = super::window_index(&task, args.window_s)?;
-    let summary = export(&task, &args.out, args.features.0, window, args.force)?;
-    if args.json {
+    let window = args.window.index(&task)?;
+    let summary = export(
+        &task,
+        &args.out,
+        args.features.0,
+        window,
+        args.force.is_set(),
+    )?;
+    if args.json.is_set() {
         return super::print_json(out, &summary);
     }
     let t = &summary.task;

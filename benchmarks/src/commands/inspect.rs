@@ -11,7 +11,7 @@ use crate::cli::InspectArgs;
 pub fn run(args: &InspectArgs, out: &mut dyn Write) -> Result<()> {
     // One recording's stamps at a time: the dataset is never held.
     let report = inspect(&args.dataset)?;
-    if args.json {
+    if args.json.is_set() {
         return super::print_json(out, &report);
     }
     writeln!(

@@ -8,6 +8,6 @@ use crate::cli::MergeArgs;
 
 /// Runs `merge`.
 pub fn run(args: &MergeArgs, out: &mut dyn Write) -> Result<()> {
-    let results = crate::runner::merge::merge(&args.runs, &args.out, args.force)?;
+    let results = crate::runner::merge::merge(&args.runs, &args.out, args.force.is_set())?;
     super::bench::print_results(out, &results, Some(&args.out))
 }

@@ -49,8 +49,7 @@ where
     I: IntoIterator<Item = S>,
     S: Into<std::ffi::OsString> + Clone,
 {
-    use clap::Parser;
-    let cli = crate::cli::Cli::try_parse_from(args)?;
+    let cli = crate::cli::Cli::parse_args(args)?;
     run(cli, out)
 }
 
@@ -70,27 +69,5 @@ pub(crate) fn count(n: usize, noun: &str) -> String {
         (1, _) => format!("1 {noun}"),
         (_, true) => format!("{n} {noun}es"),
         (_, false) => format!("{n} {noun}s"),
-    }
-}
-
-/// Index of `window_s` among the task's window lengths; `None` picks the only one.
-pub(crate) fn window_index(
-    task: &crate::task::Task,
-    window_s: Option<f64>,
-) -> anyhow::Result<usize> {
-    let lengths = &task.file.windows.length_s;
-    match window_s {
-        None if lengths.len() == 1 => Ok(0),
-        None => anyhow::bail!(
-            "the task has several window lengths {lengths:?}: choose one with --window-s"
-        ),
-        Some(w) => lengths
-            .iter()
-            .position(|&l| (l - w).abs() < 1e-9)
-            .ok_or_else(|| {
-                anyhow::anyhow!(
-                    "--window-s {w} is not one of the task's window lengths {lengths:?}"
-                )
-            }),
     }
 }

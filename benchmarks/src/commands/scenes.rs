@@ -160,7 +160,7 @@ pub fn run(args: &ScenesArgs, out: &mut dyn Write) -> Result<()> {
         imu_only_spearman_iso: spearman(&own, &truth.iso)?,
         variants,
     };
-    if args.json {
+    if args.json.is_set() {
         return super::print_json(out, &report);
     }
     print_table(&report, out)

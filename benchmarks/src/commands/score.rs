@@ -11,16 +11,16 @@ use crate::task::Task;
 /// Runs `score`.
 pub fn run(args: &ScoreArgs, out: &mut dyn Write) -> Result<()> {
     let task = Task::open(&args.task)?;
-    let window = super::window_index(&task, args.window_s)?;
+    let window = args.window.index(&task)?;
     let results = score_external(
         &task,
         &args.predictions,
         &args.out,
         args.name.as_deref(),
         window,
-        args.force,
+        args.force.is_set(),
     )?;
-    if args.json {
+    if args.json.is_set() {
         return super::print_json(out, &results);
     }
     super::bench::print_results(out, &results, Some(&args.out))

@@ -40,7 +40,12 @@ struct Summary<'a> {
 
 /// Runs `split`.
 pub fn run(args: &SplitArgs, out: &mut dyn Write) -> Result<()> {
-    let output = Output::begin(&args.out, OutputKind::Split, &[&args.dataset], args.force)?;
+    let output = Output::begin(
+        &args.out,
+        OutputKind::Split,
+        &[&args.dataset],
+        args.force.is_set(),
+    )?;
     // The split needs only the manifest, but never of a dataset that fails its checks:
     // `Dataset::verify` checks every shard's checksum and index, then each recording's
     // stamps one recording at a time, without loading the sample values.
@@ -62,7 +67,7 @@ pub fn run(args: &SplitArgs, out: &mut dyn Write) -> Result<()> {
     split.write(output.stage())?;
     output.publish()?;
     let summary = summarize(args, &split);
-    if args.json {
+    if args.json.is_set() {
         return super::print_json(out, &summary);
     }
     print_text(out, &summary)

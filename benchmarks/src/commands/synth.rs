@@ -32,10 +32,20 @@ pub fn run(args: &SynthArgs, out: &mut dyn Write) -> Result<()> {
     }
     let preset: Preset = args.preset.parse().map_err(anyhow::Error::msg)?;
     let summary = match args.hours {
-        None => generate(&args.out, preset, args.seed, args.force, &Bars::default())?,
-        Some(h) if preset == Preset::Default => {
-            generate_hours(&args.out, args.seed, h, args.force, &Bars::default())?
-        }
+        None => generate(
+            &args.out,
+            preset,
+            args.seed,
+            args.force.is_set(),
+            &Bars::default(),
+        )?,
+        Some(h) if preset == Preset::Default => generate_hours(
+            &args.out,
+            args.seed,
+            h,
+            args.force.is_set(),
+            &Bars::default(),
+        )?,
         Some(_) => {
             anyhow::bail!("--hours grows the default preset; drop it or use --preset default")
         }
@@ -51,7 +61,7 @@ pub fn run(args: &SynthArgs, out: &mut dyn Write) -> Result<()> {
         driving_s: summary.runs.iter().map(|r| r.duration_s).sum(),
         elapsed_s: started.elapsed().as_secs_f64(),
     };
-    if args.json {
+    if args.json.is_set() {
         return super::print_json(out, &s);
     }
     writeln!(
@@ -77,9 +87,9 @@ fn synth_scenes(args: &SynthArgs, started: Instant, out: &mut dyn Write) -> Resu
     if args.hours.is_some() {
         anyhow::bail!("--hours grows the default preset; drop it for --preset scenes");
     }
-    let m = scenes::generate(&args.out, args.seed, scenes::N_SCENES, args.force)?;
+    let m = scenes::generate(&args.out, args.seed, scenes::N_SCENES, args.force.is_set())?;
     let terrains: usize = m.scenes.iter().map(|s| s.terrains.len()).sum();
-    if args.json {
+    if args.json.is_set() {
         return super::print_json(out, &m);
     }
     writeln!(

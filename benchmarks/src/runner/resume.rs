@@ -25,10 +25,6 @@ use crate::task::{EntrySpec, Task};
 /// The code version units record and must match to be reused.
 pub(crate) const CODE_VERSION: &str = env!("TERRABENCH_CODE_VERSION");
 
-/// Environment variable that makes a run abort (as a crash would) after writing this
-/// many units: how the tests kill a run at a known point.
-pub const ABORT_AFTER_UNITS: &str = "TERRABENCH_ABORT_AFTER_UNITS";
-
 /// `unit`'s sidecar: `fold-<k>.json.sha256`.
 fn sidecar(unit: &Path) -> PathBuf {
     let mut s = unit.as_os_str().to_owned();
@@ -43,37 +39,9 @@ pub(crate) fn write_unit(stage: &Path, unit: &UnitFile) -> Result<()> {
     let bytes = write_json_bytes(&path, unit)?;
     let side = sidecar(&path);
     std::fs::write(&side, format!("{}\n", sha256_hex(&bytes)))
-        .with_context(|| format!("writing {}", side.display()))
-}
-
-/// Counts written units and aborts the process after [`ABORT_AFTER_UNITS`] of them.
-#[derive(Debug, Default)]
-pub(crate) struct AbortHook {
-    after: Option<usize>,
-    written: std::sync::atomic::AtomicUsize,
-}
-
-impl AbortHook {
-    /// The hook of this process's environment.
-    pub fn from_env() -> AbortHook {
-        AbortHook {
-            after: std::env::var(ABORT_AFTER_UNITS)
-                .ok()
-                .and_then(|v| v.parse().ok()),
-            written: Default::default(),
-        }
-    }
-
-    /// One more unit written.
-    pub fn written(&self) {
-        let n = 1 + self
-            .written
-            .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        if self.after.is_some_and(|a| n >= a) {
-            eprintln!("{ABORT_AFTER_UNITS}={n}: aborting");
-            std::process::abort();
-        }
-    }
+        .with_context(|| format!("writing {}", side.display()))?;
+    crate::test_hooks::reached(crate::test_hooks::KillPoint::UnitWritten);
+    Ok(())
 }
 
 /// The units `(entry, fold position)` of `units` whose files in `stage` verify (module

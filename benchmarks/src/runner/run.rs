@@ -21,7 +21,7 @@ use terrabench_models::FeatureMatrix;
 
 use super::finalize::finalize;
 use super::latency::measure_latency_of;
-use super::resume::{verified_units, write_unit, AbortHook, CODE_VERSION};
+use super::resume::{verified_units, write_unit, CODE_VERSION};
 use super::units::{unit_key, write_json, RunFile, UnitFile, RUN_SCHEMA};
 use super::{features, run_fold, FoldInputs, ModelSource, Prepared};
 use crate::featurize::Featurizer;
@@ -91,35 +91,8 @@ pub fn run_with(
     sources: &dyn for<'e> Fn(&'e EntrySpec) -> Result<ModelSource<'e>>,
 ) -> Result<Option<ResultsFile>> {
     let started = std::time::Instant::now();
-    let inputs = task.inputs();
-    let output = if opts.resume {
-        Output::resume(out, OutputKind::Run, &inputs)?
-    } else {
-        Output::begin(out, OutputKind::Run, &inputs, opts.force)?
-    };
-    let models = match &opts.save_models {
-        Some(dir) => {
-            let mut inputs = inputs.clone();
-            inputs.push(out);
-            Some(Output::begin(
-                dir,
-                OutputKind::Checkpoints,
-                &inputs,
-                opts.force,
-            )?)
-        }
-        None => None,
-    };
-    let mut entries = task.file.entries();
-    if let Some(only) = &opts.only {
-        if let Some(missing) = only.iter().find(|n| !entries.iter().any(|e| &e.name == *n)) {
-            bail!("the task has no entry {missing:?}");
-        }
-        entries.retain(|e| only.contains(&e.name));
-    }
-    if entries.is_empty() {
-        bail!("the task has no [[models]]: nothing to run");
-    }
+    let (output, models) = claim_outputs(task, out, opts)?;
+    let entries = chosen_entries(task, opts.only.as_deref())?;
     let prepared = prepare(task)?;
     let report = super::audit::audit(task, &prepared)?;
     for shared in &report.shared_content {
@@ -128,29 +101,28 @@ pub fn run_with(
     let units = shard_units(task, entries.len(), opts.shard);
     let stage = output.stage();
     let done = match opts.resume {
-        true => verified_units(task, &prepared, &entries, &units, stage),
+        true => {
+            let done = verified_units(task, &prepared, &entries, &units, stage);
+            eprintln!(
+                "resuming {}: {} of {} units done and verified, {} to run",
+                out.display(),
+                done.len(),
+                units.len(),
+                units.len() - done.len()
+            );
+            done
+        }
         false => Default::default(),
     };
-    if opts.resume {
-        eprintln!(
-            "resuming {}: {} of {} units done and verified, {} to run",
-            out.display(),
-            done.len(),
-            units.len(),
-            units.len() - done.len()
-        );
-    }
-    let saved = models.as_ref().map(|m| m.stage());
     let bar = unit_bar((units.len() - done.len()) as u64);
     let matrix = Matrix {
         task,
         prepared: &prepared,
         opts,
-        save_models: saved,
+        save_models: models.as_ref().map(|m| m.stage()),
         sources,
         bar: &bar,
         stage,
-        abort: AbortHook::from_env(),
     };
     let todo: Vec<(usize, usize)> = units
         .iter()
@@ -180,6 +152,46 @@ pub fn run_with(
     Ok(results)
 }
 
+/// Claims the run directory `out` (adopting a killed run's staging folder with
+/// `resume`) and the `--save-models` folder, before any work.
+fn claim_outputs(task: &Task, out: &Path, opts: &RunOptions) -> Result<(Output, Option<Output>)> {
+    let inputs = task.inputs();
+    let output = if opts.resume {
+        Output::resume(out, OutputKind::Run, &inputs)?
+    } else {
+        Output::begin(out, OutputKind::Run, &inputs, opts.force)?
+    };
+    let models = match &opts.save_models {
+        Some(dir) => {
+            let mut inputs = inputs.clone();
+            inputs.push(out);
+            Some(Output::begin(
+                dir,
+                OutputKind::Checkpoints,
+                &inputs,
+                opts.force,
+            )?)
+        }
+        None => None,
+    };
+    Ok((output, models))
+}
+
+/// The task's entries, or only those named in `only`; none is an error.
+fn chosen_entries(task: &Task, only: Option<&[String]>) -> Result<Vec<EntrySpec>> {
+    let mut entries = task.file.entries();
+    if let Some(only) = only {
+        if let Some(missing) = only.iter().find(|n| !entries.iter().any(|e| &e.name == *n)) {
+            bail!("the task has no entry {missing:?}");
+        }
+        entries.retain(|e| only.contains(&e.name));
+    }
+    if entries.is_empty() {
+        bail!("the task has no [[models]]: nothing to run");
+    }
+    Ok(entries)
+}
+
 /// What every unit of a run shares.
 struct Matrix<'r> {
     task: &'r Task,
@@ -190,7 +202,6 @@ struct Matrix<'r> {
     bar: &'r ProgressBar,
     /// Where each unit is written as soon as it is done ([`write_unit`]).
     stage: &'r Path,
-    abort: AbortHook,
 }
 
 impl Matrix<'_> {
@@ -231,7 +242,6 @@ impl Matrix<'_> {
             for batch in batches {
                 for unit in ctx.run(f, &batch)? {
                     write_unit(self.stage, &unit)?;
-                    self.abort.written();
                 }
             }
         }

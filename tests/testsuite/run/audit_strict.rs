@@ -1,4 +1,4 @@
-//! The stricter audit end to end (issue 14): split files edited by hand and re-hashed, so
+//! The stricter audit end to end: split files edited by hand and re-hashed, so
 //! they are "intact", are still refused when they relabel a recording, list a test segment
 //! again on the training side, leave a segment out of a fold, or hide an overlap in an
 //! unsorted list; a recording imported twice under two ids is found by its content; the

@@ -1,24 +1,28 @@
-//! Resumable runs (issue 17): a run killed after some units (`TERRABENCH_ABORT_AFTER_UNITS`
-//! aborts it as a crash would) and resumed with `bench --resume` gives the results and
-//! prediction files of an uninterrupted run; a unit file edited in between is run again,
-//! not trusted; a finished run resumed reruns nothing.
+//! Resumable runs: a run killed after some units (the kill point `unit-written` of
+//! `terrabench::test_hooks` aborts it as a crash would) and resumed with `bench --resume`
+//! gives the results and prediction files of an uninterrupted run; a unit file edited in
+//! between is run again, not trusted; a finished run resumed reruns nothing.
 
 use std::path::{Path, PathBuf};
 
+use terrabench::test_hooks::{KillPoint, KILL_AT};
 use terrabench_e2e::path_str as s;
 use terrabench_e2e::{run_outcome, terrabench_bin, terrabench_ok, tiny_partition, write_task};
 
 const MODELS: &str = "[[models]]\npreset = \"svm-paper001\"\n\n[[models]]\npreset = \"cnn-paper001\"\nmax_epochs = 2\n";
 
-/// `bench TASK --out OUT` with `TERRABENCH_ABORT_AFTER_UNITS=after`: must not succeed.
+/// `bench TASK --out OUT` killed after its `after`-th unit file: must not succeed.
 fn killed_run(task: &Path, out: &Path, after: usize) {
     let status = std::process::Command::new(terrabench_bin())
         .args(["bench", &s(task), "--out", &s(out)])
-        .env("TERRABENCH_ABORT_AFTER_UNITS", after.to_string())
+        .env(KILL_AT, KillPoint::UnitWritten.at(after))
         .stderr(std::process::Stdio::null())
         .status()
         .unwrap();
-    assert!(!status.success(), "the run was to be killed");
+    assert!(
+        !status.success(),
+        "the run was to be killed: is the binary built without the `test-hooks` feature?"
+    );
     assert!(!out.exists(), "a killed run publishes nothing");
 }
 

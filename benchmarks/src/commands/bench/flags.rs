@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use terrabench_dataset::Manifest;
 use terrabench_models::presets::Preset;
 
-use crate::cli::BenchArgs;
+use crate::cli::{BalancingArg, BenchArgs};
 use crate::task::{
     default_window, Alignment, DatasetSection, ModelSpec, Normalization, SplitSection, Task,
     TaskFile, WindowsSection,
@@ -38,7 +38,7 @@ pub(super) fn ad_hoc_task(args: &BenchArgs, split: &Path, preset: Preset) -> Res
         windows: WindowsSection {
             length_s: vec![window_s],
             stride_s,
-            balancing: args.balancing.into(),
+            balancing: args.balancing.unwrap_or(BalancingArg::PerClass).into(),
             sensors: Vec::new(),
             alignment: Alignment::NativeInterval,
             normalization: Normalization::TrainingOnly,

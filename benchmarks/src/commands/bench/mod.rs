@@ -26,39 +26,24 @@ use crate::runner::run::{run as run_matrix, RunOptions};
 use crate::task::{Task, TaskFile};
 
 /// Runs `bench`: a task file, or the flag form.
+///
+/// Which form runs depends on the value of the first argument (a `.toml` file or a
+/// dataset folder), and some rules on the preset's value; clap's rules see only which
+/// flags are given, so these two kinds are checked here and every other is declared on
+/// the flags (`cli::BenchArgs`).
 pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
     if is_task_file(&args.dataset) {
-        if args.orderings > 0 {
-            bail!(
-                "--orderings is for the flag form with fmm-paper000 / hmm-paper000 \
-                 (bench DATASET --split S --model hmm-paper000 --orderings N)"
-            );
-        }
-        if args.split.is_some() || args.model.is_some() {
-            bail!(
-                "{} is a task file: its [split] and [[models]] say what runs; drop --split / --model",
-                args.dataset.display()
-            );
-        }
-        let Some(run_dir) = &args.out else {
-            bail!("bench TASK needs --out RUN_DIR (where predictions and results.json go)");
-        };
-        let mut task = Task::open(&args.dataset)?;
-        apply_overrides(&mut task.file, args);
-        if task.file.models.is_empty() {
-            bail!(
-                "task {} has no [[models]]: nothing to run",
-                args.dataset.display()
-            );
-        }
-        return run_and_report(&task, run_dir, true, args, out);
+        return run_task_file(args, out);
     }
+    // clap makes --split and --model need each other; whether they are needed at all
+    // depends on the form.
     let (Some(split), Some(model)) = (args.split.as_deref(), args.model) else {
         bail!(
             "bench DATASET needs --split SPLIT and --model PRESET (or give a task file: bench TASK.toml)"
         );
     };
     let preset = model.0;
+    // Rules on the preset's value (clap sees only that --model is given).
     if args.orderings > 0 && !preset.is_unsupervised() {
         bail!(
             "--orderings reorders the recordings of paper 000's unsupervised protocol: \
@@ -66,7 +51,8 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
         );
     }
     if preset.is_unsupervised() {
-        if args.out.is_some() || args.shard.is_some() || args.save_models.is_some() || args.resume {
+        // --shard and --resume need --out (declared), so these two cover all four.
+        if args.out.is_some() || args.save_models.is_some() {
             bail!(
                 "{preset} is scored without folds (paper 000's protocol) and writes no run \
                  directory; drop --out / --shard / --save-models / --resume (or run it from a \
@@ -79,14 +65,38 @@ pub fn run(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
     apply_overrides(&mut task.file, args);
     match &args.out {
         Some(run_dir) => run_and_report(&task, run_dir, true, args, out),
+        // Without --out (so without --shard and --resume, which need it): a temporary run.
         None => {
-            if args.shard.is_some() || args.resume {
-                bail!("--shard and --resume need --out RUN_DIR");
-            }
             let tmp = tempfile::tempdir().context("creating a temporary run directory")?;
             run_and_report(&task, &tmp.path().join("run"), false, args, out)
         }
     }
+}
+
+/// `bench TASK.toml`: the task's models into `--out`.
+fn run_task_file(args: &BenchArgs, out: &mut dyn Write) -> Result<()> {
+    // --orderings needs --model (declared), so it is refused with it.
+    let flags = args.flag_form_flags();
+    if !flags.is_empty() {
+        bail!(
+            "{} is a task file: its [split], [windows] and [[models]] say what runs; drop {} \
+             (the flag form's: bench DATASET --split SPLIT --model PRESET)",
+            args.dataset.display(),
+            flags.join(" / ")
+        );
+    }
+    let Some(run_dir) = &args.out else {
+        bail!("bench TASK needs --out RUN_DIR (where predictions and results.json go)");
+    };
+    let mut task = Task::open(&args.dataset)?;
+    apply_overrides(&mut task.file, args);
+    if task.file.models.is_empty() {
+        bail!(
+            "task {} has no [[models]]: nothing to run",
+            args.dataset.display()
+        );
+    }
+    run_and_report(&task, run_dir, true, args, out)
 }
 
 /// Whether the `bench` target is a task file rather than a dataset folder.
@@ -121,13 +131,13 @@ fn run_and_report(
     let opts = RunOptions {
         shard: args.shard,
         latency_windows: args.latency_windows,
-        force: args.force,
+        force: args.force.is_set(),
         save_models: args.save_models.clone(),
         only: None,
         resume: args.resume,
     };
     match run_matrix(task, run_dir, &opts)? {
-        Some(results) if args.json => super::print_json(out, &results),
+        Some(results) if args.json.is_set() => super::print_json(out, &results),
         Some(results) => print_results(out, &results, keep.then_some(run_dir)),
         None => {
             let (i, n) = args.shard.expect("only shards return no results");

@@ -318,7 +318,7 @@ pub(super) fn run(
         fit_s,
         total_s: started.elapsed().as_secs_f64(),
     };
-    if args.json {
+    if args.json.is_set() {
         return super::super::print_json(out, &report);
     }
     print_text(out, &report)

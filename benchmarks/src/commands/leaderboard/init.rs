@@ -15,7 +15,12 @@ use crate::task::Task;
 /// Runs `leaderboard init`.
 pub(super) fn run(a: &InitArgs, out: &mut dyn Write) -> Result<()> {
     let task = Task::open(&a.task)?;
-    let output = Output::begin(&a.board, OutputKind::Board, &task.inputs(), a.force)?;
+    let output = Output::begin(
+        &a.board,
+        OutputKind::Board,
+        &task.inputs(),
+        a.force.is_set(),
+    )?;
     let text = std::fs::read(&a.task).with_context(|| format!("reading {}", a.task.display()))?;
     let bound = BoardTask {
         path: relative_to(&resolve(&a.board)?, &resolve(&a.task)?)

@@ -30,7 +30,7 @@ pub fn run(args: &LeaderboardArgs, out: &mut dyn Write) -> Result<()> {
         LeaderboardAction::Reproduce(a) => reproduce::run(a, out),
         LeaderboardAction::Verify(a) => {
             let board = BoardFile::open(&a.board)?;
-            let task = board_task(&a.board, &board, a.task.as_deref())?;
+            let task = board_task(&a.board, &board, a.task.task.as_deref())?;
             let report = terrabench_leaderboards::board::verify(
                 &a.board,
                 &task.benchmark,

@@ -23,7 +23,7 @@ use crate::task::{ModelSpec, Task};
 /// Runs `leaderboard reproduce`.
 pub(super) fn run(a: &ReproduceArgs, out: &mut dyn Write) -> Result<()> {
     let board = BoardFile::open(&a.board)?;
-    let task = super::board_task(&a.board, &board, a.task.as_deref())?;
+    let task = super::board_task(&a.board, &board, a.task.task.as_deref())?;
     let chosen: Vec<&BoardEntry> = match &a.entry {
         Some(name) => {
             let e = board

@@ -12,7 +12,7 @@ use crate::cli::SubmitArgs;
 /// Runs `leaderboard submit`.
 pub(super) fn run(a: &SubmitArgs, out: &mut dyn Write) -> Result<()> {
     let board = BoardFile::open(&a.board)?;
-    let task = super::board_task(&a.board, &board, a.task.as_deref())?;
+    let task = super::board_task(&a.board, &board, a.task.task.as_deref())?;
     let mut inputs = task.inputs();
     inputs.push(&a.run);
     refuse_inputs(&a.board, &inputs)?;

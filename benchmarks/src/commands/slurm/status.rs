@@ -321,7 +321,7 @@ fn plan(layout: &Layout, shards: &[ShardStatus], merge: &ShardStatus) -> Option<
 /// Runs `slurm status`.
 pub fn run(args: &SlurmStatusArgs, out: &mut dyn Write) -> Result<()> {
     let r = report(&args.run)?;
-    if args.json {
+    if args.json.is_set() {
         return crate::commands::print_json(out, &r);
     }
     writeln!(
@@ -400,7 +400,7 @@ pub fn resubmit(args: &SlurmStatusArgs, out: &mut dyn Write) -> Result<()> {
     let mut rec = Submission::read(&layout)?;
     rec.jobs.push(job.clone());
     rec.write(&layout)?;
-    if args.json {
+    if args.json.is_set() {
         return crate::commands::print_json(out, &job);
     }
     print_submitted(out, &layout, &job)

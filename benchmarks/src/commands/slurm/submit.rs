@@ -18,6 +18,60 @@ pub fn run(args: &SlurmSubmitArgs, out: &mut dyn Write) -> Result<()> {
         Task::open(&args.task).with_context(|| format!("opening task {}", args.task.display()))?;
     let task_path = task.path.clone().expect("an opened task file has a path");
     let units = task.file.entries().len() * task.split.folds.len();
+    refuse_bad_request(args, &layout, &task, units)?;
+    let terrabench = std::env::current_exe()
+        .and_then(std::fs::canonicalize)
+        .context("finding the terrabench binary the jobs should run")?;
+    let resources = Resources {
+        partition: args.partition.clone(),
+        time: args.time.clone(),
+        cpus_per_task: args.cpus_per_task,
+        mem: args.mem.clone(),
+        account: args.account.clone(),
+        sbatch_args: args.sbatch_args.clone(),
+    };
+    write_scripts(args, &layout, &task, &terrabench, &resources)?;
+    let mut record = Submission {
+        schema: SUBMISSION_SCHEMA.into(),
+        task_path,
+        benchmark_id: task.benchmark.id.clone(),
+        run_dir: layout.run_dir.clone(),
+        shards: args.shards,
+        units,
+        terrabench,
+        resources,
+        jobs: Vec::new(),
+    };
+    record.write(&layout)?;
+    print_plan(out, args, &layout, &task, units)?;
+    if args.dry_run {
+        writeln!(
+            out,
+            "dry run: nothing submitted; submit with `terrabench slurm resubmit {}`",
+            layout.run_dir.display()
+        )?;
+        return Ok(());
+    }
+    let indices: Vec<usize> = (0..args.shards).collect();
+    let job = submit_jobs(&layout, &indices, &[])?;
+    record.jobs.push(job.clone());
+    record.write(&layout)?;
+    print_submitted(out, &layout, &job)
+}
+
+/// Refuses, before anything is written, a submission that could not run: no shard or
+/// more shards than units, no core, a path the job scripts cannot carry, an output that
+/// the shards or the merge would refuse, or an earlier submission without `--force`.
+fn refuse_bad_request(
+    args: &SlurmSubmitArgs,
+    layout: &Layout,
+    task: &Task,
+    units: usize,
+) -> Result<()> {
+    let task_path = task
+        .path
+        .as_deref()
+        .expect("an opened task file has a path");
     if args.shards == 0 {
         bail!("--shards 0: a run needs at least one shard");
     }
@@ -32,7 +86,7 @@ pub fn run(args: &SlurmSubmitArgs, out: &mut dyn Write) -> Result<()> {
     if args.cpus_per_task == 0 {
         bail!("--cpus-per-task 0: each array task needs at least one core");
     }
-    for p in [&layout.run_dir, &layout.root, &task_path] {
+    for p in [&layout.run_dir, &layout.root, task_path] {
         if p.to_string_lossy().chars().any(char::is_whitespace) {
             bail!(
                 "{}: a path with white space cannot be given to `#SBATCH --output`; choose \
@@ -57,14 +111,21 @@ pub fn run(args: &SlurmSubmitArgs, out: &mut dyn Write) -> Result<()> {
         terrabench_core::output::refuse_inputs(p, &task.inputs())
             .with_context(|| format!("--out {}", args.out.display()))?;
     }
-    if layout.run_dir.exists() && !args.force {
+    refuse_earlier(args, layout)
+}
+
+/// Refuses an existing run directory or an earlier submission without `--force`, and
+/// with it an earlier submission whose jobs are still queued.
+fn refuse_earlier(args: &SlurmSubmitArgs, layout: &Layout) -> Result<()> {
+    let force = args.force.is_set();
+    if layout.run_dir.exists() && !force {
         bail!(
             "{}: the run directory exists; the merge job would refuse to replace it \
              (--force lets it replace an earlier terrabench run)",
             layout.run_dir.display()
         );
     }
-    if layout.record().exists() && !args.force {
+    if layout.record().exists() && !force {
         bail!(
             "{}: this run was already submitted; follow it with `terrabench slurm status {}`, \
              resubmit failed shards with `terrabench slurm resubmit {}`, or start over with \
@@ -75,45 +136,46 @@ pub fn run(args: &SlurmSubmitArgs, out: &mut dyn Write) -> Result<()> {
         );
     }
     if layout.record().exists() {
-        refuse_queued(&layout)?;
+        refuse_queued(layout)?;
     }
-    let terrabench = std::env::current_exe()
-        .and_then(std::fs::canonicalize)
-        .context("finding the terrabench binary the jobs should run")?;
+    Ok(())
+}
+
+/// Prepares `RUN_DIR.slurm/` and writes the array and merge scripts into it.
+fn write_scripts(
+    args: &SlurmSubmitArgs,
+    layout: &Layout,
+    task: &Task,
+    terrabench: &Path,
+    resources: &Resources,
+) -> Result<()> {
     let workdir = std::env::current_dir().context("reading the current directory")?;
-    let resources = Resources {
-        partition: args.partition.clone(),
-        time: args.time.clone(),
-        cpus_per_task: args.cpus_per_task,
-        mem: args.mem.clone(),
-        account: args.account.clone(),
-        sbatch_args: args.sbatch_args.clone(),
-    };
     let scripts = Scripts {
-        layout: &layout,
-        terrabench: &terrabench,
-        task: &task_path,
+        layout,
+        terrabench,
+        task: task
+            .path
+            .as_deref()
+            .expect("an opened task file has a path"),
         name: &task.file.name,
         shards: args.shards,
-        resources: &resources,
-        workdir: &workdir,
-        force: args.force,
-    };
-    prepare_folder(&layout, args.force)?;
-    write_script(&layout.array_script(), &scripts.array())?;
-    write_script(&layout.merge_script(), &scripts.merge())?;
-    let mut record = Submission {
-        schema: SUBMISSION_SCHEMA.into(),
-        task_path: task_path.clone(),
-        benchmark_id: task.benchmark.id.clone(),
-        run_dir: layout.run_dir.clone(),
-        shards: args.shards,
-        units,
-        terrabench,
         resources,
-        jobs: Vec::new(),
+        workdir: &workdir,
+        force: args.force.is_set(),
     };
-    record.write(&layout)?;
+    prepare_folder(layout, args.force.is_set())?;
+    write_script(&layout.array_script(), &scripts.array())?;
+    write_script(&layout.merge_script(), &scripts.merge())
+}
+
+/// The units per shard and the scripts written.
+fn print_plan(
+    out: &mut dyn Write,
+    args: &SlurmSubmitArgs,
+    layout: &Layout,
+    task: &Task,
+    units: usize,
+) -> Result<()> {
     let per = |i: usize| units / args.shards + usize::from(i < units % args.shards);
     writeln!(
         out,
@@ -127,19 +189,7 @@ pub fn run(args: &SlurmSubmitArgs, out: &mut dyn Write) -> Result<()> {
     )?;
     writeln!(out, "scripts: {}", layout.array_script().display())?;
     writeln!(out, "         {}", layout.merge_script().display())?;
-    if args.dry_run {
-        writeln!(
-            out,
-            "dry run: nothing submitted; submit with `terrabench slurm resubmit {}`",
-            layout.run_dir.display()
-        )?;
-        return Ok(());
-    }
-    let indices: Vec<usize> = (0..args.shards).collect();
-    let job = submit_jobs(&layout, &indices, &[])?;
-    record.jobs.push(job.clone());
-    record.write(&layout)?;
-    print_submitted(out, &layout, &job)
+    Ok(())
 }
 
 /// Refuses to start over while jobs of the earlier submission are pending or running:

@@ -1,0 +1,98 @@
+//! Arguments of `leaderboard init | submit | reproduce | verify | render`.
+
+use std::path::PathBuf;
+
+use clap::Subcommand;
+
+use super::shared::{replaces, BoardTask, Force};
+
+/// Arguments of `leaderboard`.
+#[derive(Debug, clap::Args)]
+pub struct LeaderboardArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: LeaderboardAction,
+}
+
+/// `leaderboard` actions.
+#[derive(Debug, Subcommand)]
+pub enum LeaderboardAction {
+    /// Create a board bound to a task: its truth (dataset, split, windows) always comes
+    /// from that task, never from a submission. Submitting needs a board made this way.
+    Init(InitArgs),
+    /// Re-score a run's prediction files against the board's task and add its entries:
+    /// accepted only if the benchmark id matches, every test window is present exactly
+    /// once with valid probabilities, and the claimed metrics equal the re-scored ones.
+    /// Entries arrive as "re-scored"; the board is rendered afterwards.
+    Submit(SubmitArgs),
+    /// Re-run entries made by built-in presets from their recipes and check that the new
+    /// prediction files are byte-identical: marks them "reproduced" (with the re-measured
+    /// latency) or "not reproduced" (with the first differing window).
+    Reproduce(ReproduceArgs),
+    /// Check a board: its content hash, every stored prediction file's hash, every entry's
+    /// scores re-computed against the task's truth, the paired comparisons.
+    Verify(VerifyArgs),
+    /// Write the board's README.md and index.html (SVG plots) again; refuses a board whose
+    /// content does not match its hash.
+    Render(RenderArgs),
+}
+
+/// Arguments of `leaderboard init`.
+#[derive(Debug, clap::Args)]
+pub struct InitArgs {
+    /// Board folder to create.
+    pub board: PathBuf,
+    /// Task file the board is bound to.
+    #[arg(long)]
+    pub task: PathBuf,
+    /// `--force`: replace an existing board with an empty one.
+    #[command(flatten)]
+    pub force: Force<replaces::Board>,
+}
+
+/// Arguments of `leaderboard submit`.
+#[derive(Debug, clap::Args)]
+pub struct SubmitArgs {
+    /// Run directory (with results.json and predictions/).
+    pub run: PathBuf,
+    /// Board folder (made by `leaderboard init`). Updated in place: submit to a copy of a
+    /// published board (leaderboards/) to try a run.
+    #[arg(long)]
+    pub board: PathBuf,
+    /// `--task`: the task file, if not the board's.
+    #[command(flatten)]
+    pub task: BoardTask,
+    /// Replace entries of the same names already on the board (recorded in its history).
+    #[arg(long)]
+    pub replace: bool,
+}
+
+/// Arguments of `leaderboard reproduce`.
+#[derive(Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// Board folder.
+    pub board: PathBuf,
+    /// Entry to reproduce [default: every entry with a recipe].
+    #[arg(long)]
+    pub entry: Option<String>,
+    /// `--task`: the task file, if not the board's.
+    #[command(flatten)]
+    pub task: BoardTask,
+}
+
+/// Arguments of `leaderboard verify`.
+#[derive(Debug, clap::Args)]
+pub struct VerifyArgs {
+    /// Board folder.
+    pub board: PathBuf,
+    /// `--task`: the task file, if not the board's.
+    #[command(flatten)]
+    pub task: BoardTask,
+}
+
+/// Arguments of `leaderboard render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Board folder.
+    pub board: PathBuf,
+}
