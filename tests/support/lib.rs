@@ -353,11 +353,7 @@ pub fn toy_dataset(
     imu_hz: f64,
     wheel_hz: f64,
 ) -> terrabench_dataset::Dataset {
-    use std::collections::BTreeMap;
     use terrabench_dataset::manifest::*;
-    use terrabench_dataset::shards::RecordingRows;
-    use terrabench_dataset::time::period_ns;
-    use terrabench_dataset::SensorTable;
 
     let class_names: Vec<String> = (0..classes).map(|c| format!("C{c}")).collect();
     let mut ids: Vec<(String, usize, f64)> = runs
@@ -366,6 +362,51 @@ pub fn toy_dataset(
         .map(|(i, &(c, s))| (format!("{}/{i:03}", class_names[c]), c, s))
         .collect();
     ids.sort_by(|a, b| a.0.cmp(&b.0));
+    let (sensors, tables) = toy_tables(&ids, imu_hz, wheel_hz);
+    let (recordings, labels) = toy_recordings(&ids, &sensors, &tables, &class_names);
+    let mut manifest = Manifest {
+        format: FORMAT_NAME.into(),
+        format_version: FORMAT_VERSION,
+        name: "toy".into(),
+        version: "1".into(),
+        classes: class_names,
+        sensors,
+        recordings,
+        labels,
+        shards: Vec::new(),
+        import: ImportInfo {
+            format: "toy".into(),
+            tool_version: "0".into(),
+            skipped: Vec::new(),
+            topics: Vec::new(),
+            salvaged: Vec::new(),
+        },
+        content_hash: String::new(),
+    };
+    manifest.content_hash = manifest.compute_hash();
+    terrabench_dataset::Dataset {
+        root: PathBuf::from("toy"),
+        manifest,
+        tables,
+    }
+}
+
+/// The toy dataset's sensors and tables: for each run `(id, class, seconds)` of `ids`, an
+/// IMU (2 channels) at `imu_hz` and a wheel sensor (1 channel) at `wheel_hz` from t = 0,
+/// channel values `run * 100000 + sample`.
+fn toy_tables(
+    ids: &[(String, usize, f64)],
+    imu_hz: f64,
+    wheel_hz: f64,
+) -> (
+    Vec<terrabench_dataset::manifest::SensorSpec>,
+    Vec<terrabench_dataset::SensorTable>,
+) {
+    use terrabench_dataset::manifest::*;
+    use terrabench_dataset::shards::RecordingRows;
+    use terrabench_dataset::time::period_ns;
+    use terrabench_dataset::SensorTable;
+
     let mut sensors = Vec::new();
     let mut tables = Vec::new();
     for (kind, hz, n_ch) in [
@@ -398,12 +439,29 @@ pub fn toy_dataset(
         sensors.push(SensorSpec::scalar(kind, hz, channels));
         tables.push(table);
     }
+    (sensors, tables)
+}
+
+/// The toy dataset's recordings (those with samples of both sensors) and one label over
+/// each whole recording.
+fn toy_recordings(
+    ids: &[(String, usize, f64)],
+    sensors: &[terrabench_dataset::manifest::SensorSpec],
+    tables: &[terrabench_dataset::SensorTable],
+    class_names: &[String],
+) -> (
+    Vec<terrabench_dataset::manifest::Recording>,
+    Vec<terrabench_dataset::manifest::LabelInterval>,
+) {
+    use std::collections::BTreeMap;
+    use terrabench_dataset::manifest::*;
+
     let mut recordings = Vec::new();
     let mut labels = Vec::new();
-    for (id, c, _) in &ids {
+    for (id, c, _) in ids {
         let mut spans = BTreeMap::new();
         let (mut start, mut end) = (i64::MAX, i64::MIN);
-        for (spec, table) in sensors.iter().zip(&tables) {
+        for (spec, table) in sensors.iter().zip(tables) {
             let rows = table.rows_of(id).unwrap();
             if rows.is_empty() {
                 continue;
@@ -437,31 +495,7 @@ pub fn toy_dataset(
             sensors: spans,
         });
     }
-    let mut manifest = Manifest {
-        format: FORMAT_NAME.into(),
-        format_version: FORMAT_VERSION,
-        name: "toy".into(),
-        version: "1".into(),
-        classes: class_names,
-        sensors,
-        recordings,
-        labels,
-        shards: Vec::new(),
-        import: ImportInfo {
-            format: "toy".into(),
-            tool_version: "0".into(),
-            skipped: Vec::new(),
-            topics: Vec::new(),
-            salvaged: Vec::new(),
-        },
-        content_hash: String::new(),
-    };
-    manifest.content_hash = manifest.compute_hash();
-    terrabench_dataset::Dataset {
-        root: PathBuf::from("toy"),
-        manifest,
-        tables,
-    }
+    (recordings, labels)
 }
 
 /// A small grayscale PNG whose pixels are `(x + y) ^ seed`, for image-importer tests.

@@ -9,7 +9,7 @@ use terrabench_e2e::path_str as s;
 use terrabench_e2e::{
     init_board, python_has, repo_root, run_python, shared_data, terrabench, terrabench_ok,
 };
-use terrabench_leaderboards::predictions::read_parquet;
+use terrabench_leaderboards::predictions::{read_parquet, PredictionSet};
 
 /// Vulpi converted as the shipped tasks expect (`--name vulpi`, so the committed split
 /// matches), and a copy of `vulpi-partition.toml` pointing at it with only the SVM.
@@ -56,10 +56,16 @@ fn exported_windows_are_the_runners_and_sklearn_predictions_score_exactly() {
     let run = tmp.path().join("run");
     terrabench_ok(&["bench", &s(&task), "--out", &s(&run)]);
     let builtin = read_parquet(&run.join("predictions/svm-paper001.parquet")).unwrap();
+    raw_export_is_the_runners(tmp.path(), &task, &builtin);
+    let preds = sklearn_scores_exactly_and_goes_on_a_board(tmp.path(), &task, &run);
+    bad_prediction_files_name_the_file_and_row(tmp.path(), &task, &preds);
+}
 
-    // Raw export: every fold's test windows, read by pyarrow, are the runner's.
-    let raw = tmp.path().join("raw");
-    terrabench_ok(&["export", &s(&task), "--out", &s(&raw)]);
+/// Raw export: every fold's test windows, read by pyarrow, are the runner's (`builtin`
+/// is its prediction file).
+fn raw_export_is_the_runners(dir: &Path, task: &Path, builtin: &PredictionSet) {
+    let raw = dir.join("raw");
+    terrabench_ok(&["export", &s(task), "--out", &s(&raw)]);
     let folds: serde_json::Value =
         serde_json::from_str(&run_python("read_export.py", &[&s(&raw)])).unwrap();
     let folds = folds.as_array().unwrap();
@@ -94,27 +100,30 @@ fn exported_windows_are_the_runners_and_sklearn_predictions_score_exactly() {
         );
     }
     assert_eq!(seen, builtin.rows.len());
+}
 
-    // Features export → scikit-learn per fold → score: the same accuracy exactly.
-    let feats = tmp.path().join("moments");
+/// Features export → scikit-learn per fold → score: the same accuracy exactly, and a
+/// board takes it beside the built-in SVM's `run`. Returns the prediction file.
+fn sklearn_scores_exactly_and_goes_on_a_board(dir: &Path, task: &Path, run: &Path) -> PathBuf {
+    let feats = dir.join("moments");
     terrabench_ok(&[
         "export",
-        &s(&task),
+        &s(task),
         "--out",
         &s(&feats),
         "--features",
         "moments",
     ]);
-    let preds = tmp.path().join("rf.parquet");
+    let preds = dir.join("rf.parquet");
     let sk: serde_json::Value = serde_json::from_str(&run_python(
         "external_sklearn.py",
         &[&s(&feats), &s(&preds)],
     ))
     .unwrap();
-    let scored = tmp.path().join("scored");
+    let scored = dir.join("scored");
     terrabench_ok(&[
         "score",
-        &s(&task),
+        &s(task),
         "--predictions",
         &s(&preds),
         "--out",
@@ -131,26 +140,27 @@ fn exported_windows_are_the_runners_and_sklearn_predictions_score_exactly() {
     );
     assert_eq!(e["scores"]["pooled"]["windows"], sk["windows"]);
     assert_eq!(r["provenance"]["producer"], "external");
-    // ... and a board takes it beside the built-in SVM, with the same verification.
-    let board = tmp.path().join("board");
-    init_board(&board, &task);
-    terrabench_ok(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
+    let board = dir.join("board");
+    init_board(&board, task);
+    terrabench_ok(&["leaderboard", "submit", &s(run), "--board", &s(&board)]);
     let out = terrabench_ok(&["leaderboard", "submit", &s(&scored), "--board", &s(&board)]);
     assert!(out.contains("accepted (re-scored): sklearn-rf"), "{out}");
+    preds
+}
 
-    // Bad prediction files: each error names the file and the row.
-    let good = read_parquet(&preds).unwrap();
-    let classes = &good.meta.classes;
+/// The prediction set `preds` as a CSV header and rows of probabilities.
+fn csv_rows(preds: &PredictionSet) -> (String, Vec<String>) {
     let header = format!(
         "window_id,fold,{}",
-        classes
+        preds
+            .meta
+            .classes
             .iter()
             .map(|c| format!("p_{c}"))
             .collect::<Vec<_>>()
             .join(",")
     );
-    let line = |id: u32, fold: u32, p: &[&str]| format!("{id},{fold},{}", p.join(","));
-    let rows: Vec<String> = good
+    let rows = preds
         .rows
         .iter()
         .map(|r| {
@@ -161,23 +171,27 @@ fn exported_windows_are_the_runners_and_sklearn_predictions_score_exactly() {
                 .iter()
                 .map(|v| v.to_string())
                 .collect();
-            line(
-                r.window_id,
-                r.fold,
-                &p.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
-            )
+            format!("{},{},{}", r.window_id, r.fold, p.join(","))
         })
         .collect();
+    (header, rows)
+}
+
+/// Bad prediction files, made from the good file `preds`: each error names the file and
+/// the row, and nothing is written.
+fn bad_prediction_files_name_the_file_and_row(dir: &Path, task: &Path, preds: &Path) {
+    let good = read_parquet(preds).unwrap();
+    let (header, rows) = csv_rows(&good);
     let check = |name: &str, header: &str, rows: &[String], want: &[&str]| {
-        let path = tmp.path().join(format!("{name}.csv"));
+        let path = dir.join(format!("{name}.csv"));
         std::fs::write(&path, format!("{header}\n{}\n", rows.join("\n"))).unwrap();
         let out = terrabench(&[
             "score",
-            &s(&task),
+            &s(task),
             "--predictions",
             &s(&path),
             "--out",
-            &s(&tmp.path().join(name)),
+            &s(&dir.join(name)),
         ]);
         assert_ne!(out.code, Some(0), "{name} accepted");
         for w in want {
@@ -187,7 +201,7 @@ fn exported_windows_are_the_runners_and_sklearn_predictions_score_exactly() {
                 out.stderr
             );
         }
-        assert!(!tmp.path().join(name).exists(), "{name}: no partial output");
+        assert!(!dir.join(name).exists(), "{name}: no partial output");
     };
     let mut unknown = rows.clone();
     unknown[3] = unknown[3].replacen(&format!("{},", good.rows[3].window_id), "999999,", 1);
@@ -215,23 +229,16 @@ fn exported_windows_are_the_runners_and_sklearn_predictions_score_exactly() {
         &rows,
         &["wrong-classes.csv", "class"],
     );
-    let short_header = header.rsplit_once(',').unwrap().0.to_string();
-    let short_rows: Vec<String> = rows
-        .iter()
-        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
-        .collect();
+    let cut = |l: &String| l.rsplit_once(',').unwrap().0.to_string();
+    let short_rows: Vec<String> = rows.iter().map(cut).collect();
     check(
         "class-count",
-        &short_header,
+        &cut(&header),
         &short_rows,
         &["class-count.csv"],
     );
     let mut nan = rows.clone();
-    nan[7] = line(
-        good.rows[7].window_id,
-        good.rows[7].fold,
-        &["NaN", "0", "0", "1"],
-    );
+    nan[7] = format!("{},{},NaN,0,0,1", good.rows[7].window_id, good.rows[7].fold);
     check("nan", &header, &nan, &["nan.csv", "row 7"]);
     let labelled: Vec<String> = good
         .rows

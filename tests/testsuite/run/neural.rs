@@ -92,13 +92,18 @@ fn neural_bench_on_tiny_and_its_bad_input() {
     assert!(val.iter().all(|v| v.as_f64().is_some()), "{val:?}");
     assert!(e["timing"]["latency"]["total_p50_ms"].as_f64().unwrap() > 0.0);
     assert_eq!(r["provenance"]["neural_backend"], "flex");
-    // Saved fold models reload and predict.
-    let models = tmp.path().join("models");
+    saved_models_reload(tmp.path(), &ds, &split);
+    bad_neural_input_is_a_clear_error(tmp.path(), &ds, &split);
+}
+
+/// `bench --save-models DIR`: the saved fold models reload and name their preset.
+fn saved_models_reload(dir: &Path, ds: &str, split: &str) {
+    let models = dir.join("models");
     terrabench_ok(&[
         "bench",
-        &ds,
+        ds,
         "--split",
-        &split,
+        split,
         "--model",
         "lstm-paper001",
         "--window-s",
@@ -112,43 +117,34 @@ fn neural_bench_on_tiny_and_its_bad_input() {
     let m = terrabench_models::load_model(&std::fs::read(saved).unwrap()).unwrap();
     assert_eq!(m.name(), "lstm-paper001");
     assert!(models.join("checkpoints.json").is_file());
+}
 
+/// A window shorter than a spectrogram frame, a split without validation partitions and
+/// an unknown preset are clear errors.
+fn bad_neural_input_is_a_clear_error(dir: &Path, ds: &str, split: &str) {
+    let bench = |split: &str, model: &str, extra: &[&str]| {
+        let args = [
+            &["bench", ds, "--split", split, "--model", model][..],
+            extra,
+        ]
+        .concat();
+        let e = terrabench(&args);
+        assert_ne!(e.code, Some(0), "{args:?} succeeded");
+        e.stderr
+    };
     // Shorter than one 0.4-s spectrogram frame.
-    let e = terrabench(&[
-        "bench",
-        &ds,
-        "--split",
-        &split,
-        "--model",
-        "cnn-paper001",
-        "--window-s",
-        "0.3",
-    ]);
-    assert_ne!(e.code, Some(0));
-    assert!(e.stderr.contains("shorter than one frame"), "{}", e.stderr);
-
+    let err = bench(split, "cnn-paper001", &["--window-s", "0.3"]);
+    assert!(err.contains("shorter than one frame"), "{err}");
     // No validation partitions: neural presets refuse to train without early stopping.
-    let dir = tmp.path().join("noval");
-    std::fs::create_dir(&dir).unwrap();
-    let (_, split0) = tiny(&dir, "0");
-    let e = terrabench(&[
-        "bench",
-        &ds,
-        "--split",
-        &split0,
-        "--model",
-        "lstm-paper001",
-        "--window-s",
-        "1",
-        "--max-epochs",
-        "1",
-    ]);
-    assert_ne!(e.code, Some(0));
-    assert!(e.stderr.contains("validation set is empty"), "{}", e.stderr);
-
+    let noval = dir.join("noval");
+    std::fs::create_dir(&noval).unwrap();
+    let (_, split0) = tiny(&noval, "0");
+    let one_epoch = ["--window-s", "1", "--max-epochs", "1"];
+    let err = bench(&split0, "lstm-paper001", &one_epoch);
+    assert!(err.contains("validation set is empty"), "{err}");
     // An unknown preset lists the valid ones.
-    let e = terrabench(&["bench", &ds, "--split", &split, "--model", "nope"]);
-    assert!(e.stderr.contains("cnn-paper001"), "{}", e.stderr);
+    let err = bench(split, "nope", &[]);
+    assert!(err.contains("cnn-paper001"), "{err}");
 }
 
 #[test]

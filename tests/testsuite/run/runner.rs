@@ -28,6 +28,33 @@ fn task_run_writes_predictions_results_and_a_board() {
     let run = tmp.path().join("run");
     terrabench_ok(&["bench", &s(&task), "--out", &s(&run)]);
     let r = results(&run);
+    check_results(&r, &run);
+
+    // A board accepts it with the same (re-scored) numbers and renders it.
+    let board = tmp.path().join("board");
+    init_board(&board, &task);
+    let out = terrabench_ok(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
+    assert!(out.contains("accepted (re-scored): svm-paper001"), "{out}");
+    let b: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(board.join("board.json")).unwrap()).unwrap();
+    assert_eq!(b["benchmark"]["id"], r["benchmark"]["id"]);
+    for e in r["entries"].as_array().unwrap() {
+        let on_board = b["entries"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|x| x["name"] == e["name"])
+            .expect("every entry on the board");
+        assert_eq!(on_board["scores"], e["scores"]);
+    }
+    assert!(board.join("index.html").exists() && board.join("README.md").exists());
+    edited_results_are_refused(&run, &board, r);
+}
+
+/// `results.json` `r` of the tiny task's run `run`: two entries scored on both folds,
+/// each interval around its accuracy, prediction files present, provenance recorded, and
+/// every window a test window exactly once.
+fn check_results(r: &serde_json::Value, run: &Path) {
     assert_eq!(r["schema"], "terrabench-results");
     assert_eq!(r["schema_version"], 2);
     let entries = r["entries"].as_array().unwrap();
@@ -47,7 +74,6 @@ fn task_run_writes_predictions_results_and_a_board() {
     assert!(p["code_version"].as_str().unwrap().len() >= 7);
     assert!(p["hardware"]["cores"].as_u64().unwrap() >= 1);
     assert_eq!(p["neural_backend"], "flex");
-    // Every window of the benchmark is a test window exactly once across the folds.
     let windows: u64 = entries[0]["scores"]["folds"]
         .as_array()
         .unwrap()
@@ -58,50 +84,25 @@ fn task_run_writes_predictions_results_and_a_board() {
         windows,
         entries[0]["scores"]["pooled"]["windows"].as_u64().unwrap()
     );
+}
 
-    // A board accepts it with the same (re-scored) numbers and renders it.
-    let board = tmp.path().join("board");
-    init_board(&board, &task);
-    let out = terrabench_ok(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
-    assert!(out.contains("accepted (re-scored): svm-paper001"), "{out}");
-    let b: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(board.join("board.json")).unwrap()).unwrap();
-    assert_eq!(b["benchmark"]["id"], r["benchmark"]["id"]);
-    for e in entries {
-        let on_board = b["entries"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|x| x["name"] == e["name"])
-            .expect("every entry on the board");
-        assert_eq!(on_board["scores"], e["scores"]);
-    }
-    assert!(board.join("index.html").exists() && board.join("README.md").exists());
-
-    // Edited metrics in results.json are caught at submission.
-    let mut edited = r.clone();
+/// Edited metrics in `run`'s results.json (`r`) are caught at submission to `board`, and
+/// a results file of a newer schema is refused by name.
+fn edited_results_are_refused(run: &Path, board: &Path, mut edited: serde_json::Value) {
+    let submit = |v: &serde_json::Value| {
+        std::fs::write(run.join("results.json"), serde_json::to_vec(v).unwrap()).unwrap();
+        terrabench(&["leaderboard", "submit", &s(run), "--board", &s(board)])
+    };
     edited["entries"][0]["scores"]["pooled"]["accuracy"] = serde_json::json!(0.999);
-    std::fs::write(
-        run.join("results.json"),
-        serde_json::to_vec(&edited).unwrap(),
-    )
-    .unwrap();
-    let bad = terrabench(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
+    let bad = submit(&edited);
     assert_ne!(bad.code, Some(0));
     assert!(
         bad.stderr.contains("rejected") && bad.stderr.contains("accuracy"),
         "{}",
         bad.stderr
     );
-
-    // A results file of a newer schema is refused by name.
     edited["schema_version"] = serde_json::json!(99);
-    std::fs::write(
-        run.join("results.json"),
-        serde_json::to_vec(&edited).unwrap(),
-    )
-    .unwrap();
-    let newer = terrabench(&["leaderboard", "submit", &s(&run), "--board", &s(&board)]);
+    let newer = submit(&edited);
     assert!(
         newer.stderr.contains("schema version 99 is newer"),
         "{}",
