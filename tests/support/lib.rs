@@ -97,9 +97,11 @@ pub fn run_python_json(script: &str, payload: &serde_json::Value) -> serde_json:
 /// Path of the `terrabench` binary of the current build profile, brought up to date once
 /// per test process: the suite is one test binary of the `terrabench-e2e` package, so cargo
 /// does not build the `terrabench` binary for it. `cargo build --workspace --bins` resolves
-/// features as the README's test command does (the whole workspace), so after `cargo test
-/// --workspace` it only checks that the binary is fresh, and a binary left by an older
-/// build is never run.
+/// features as the README's test command does (the whole workspace, so with `terrabench`'s
+/// `test-hooks`; `tests/Cargo.toml` keeps dev-dependencies from changing shared crates'
+/// features), so after `cargo test --workspace` every library is fresh and only the binary
+/// target itself is compiled; a binary left by an older build, or by `cargo build -p
+/// terrabench` (no test hooks), is never run.
 pub fn terrabench_bin() -> PathBuf {
     static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     BUILT
