@@ -142,7 +142,7 @@ pub(super) fn with_forms_tip(mut err: clap::Error) -> clap::Error {
 }
 
 /// Parses `I/N` with `I < N`.
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let (i, n) = s
         .split_once('/')
         .ok_or_else(|| format!("{s:?}: expected I/N, e.g. 0/2"))?;

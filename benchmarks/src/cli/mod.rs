@@ -16,7 +16,7 @@ pub mod shared;
 mod slurm;
 mod synthetic;
 
-pub use bench::{parse_shard, BalancingArg, BenchArgs, PresetArg};
+pub use bench::{BalancingArg, BenchArgs, PresetArg};
 pub use convert::{ConvertArgs, SourceFormat};
 pub use dataset::{InspectArgs, ProtocolArg, SplitArgs};
 pub use leaderboard::{

@@ -183,25 +183,13 @@ fn bad_prediction_files_name_the_file_and_row(dir: &Path, task: &Path, preds: &P
     let good = read_parquet(preds).unwrap();
     let (header, rows) = csv_rows(&good);
     let check = |name: &str, header: &str, rows: &[String], want: &[&str]| {
-        let path = dir.join(format!("{name}.csv"));
-        std::fs::write(&path, format!("{header}\n{}\n", rows.join("\n"))).unwrap();
-        let out = terrabench(&[
-            "score",
-            &s(task),
-            "--predictions",
-            &s(&path),
-            "--out",
-            &s(&dir.join(name)),
-        ]);
-        assert_ne!(out.code, Some(0), "{name} accepted");
-        for w in want {
-            assert!(
-                out.stderr.contains(w),
-                "{name}: {w:?} not in {}",
-                out.stderr
-            );
-        }
-        assert!(!dir.join(name).exists(), "{name}: no partial output");
+        refused_prediction_file(
+            dir,
+            task,
+            name,
+            &format!("{header}\n{}\n", rows.join("\n")),
+            want,
+        )
     };
     let mut unknown = rows.clone();
     unknown[3] = unknown[3].replacen(&format!("{},", good.rows[3].window_id), "999999,", 1);
@@ -259,4 +247,28 @@ fn bad_prediction_files_name_the_file_and_row(dir: &Path, task: &Path, preds: &P
         &labelled,
         &["bad-label.csv", "row 5", "LAVA"],
     );
+}
+
+/// `score TASK --predictions DIR/NAME.csv` with `text` as the file: refused, with every
+/// one of `want` in the error and no output left.
+fn refused_prediction_file(dir: &Path, task: &Path, name: &str, text: &str, want: &[&str]) {
+    let path = dir.join(format!("{name}.csv"));
+    std::fs::write(&path, text).unwrap();
+    let out = terrabench(&[
+        "score",
+        &s(task),
+        "--predictions",
+        &s(&path),
+        "--out",
+        &s(&dir.join(name)),
+    ]);
+    assert_ne!(out.code, Some(0), "{name} accepted");
+    for w in want {
+        assert!(
+            out.stderr.contains(w),
+            "{name}: {w:?} not in {}",
+            out.stderr
+        );
+    }
+    assert!(!dir.join(name).exists(), "{name}: no partial output");
 }
