@@ -51,27 +51,80 @@ pub fn default_window(
     }
 }
 
-/// How each sensor's samples are assigned to a window.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Alignment {
-    /// Every sample with `start ≤ t < end` of each sensor, at its native rate (no
-    /// resampling; models that need one clock declare their own policy, e.g. the LSTM's
-    /// decimation to the wheel clock).
-    NativeInterval,
+/// `alignment`: how each sensor's samples are assigned to a window. One policy exists,
+/// `"native-interval"`: every sample with `start ≤ t < end` of each sensor, at its native
+/// rate (no resampling; models that need one clock declare their own policy, e.g. the
+/// LSTM's decimation to the wheel clock). The key stays in task files and, written as
+/// that word, in the task hash, so benchmark ids do not depend on whether a file spells it
+/// out.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NativeInterval;
+
+/// `normalization`: where normalization statistics come from. One policy exists,
+/// `"training-only"`: each model fits them on its fold's training rows ([`crate::runner`]
+/// checks the rows handed to `fit`). `"global"` (statistics over every window, test
+/// included) is refused when the file is read, with the reason; like `alignment`, the key
+/// is hashed as its one word.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TrainingOnly;
+
+/// A `[windows]` policy with a single accepted word.
+trait OnlyPolicy {
+    /// The task-file key.
+    const KEY: &'static str;
+    /// The one accepted word.
+    const WORD: &'static str;
+    /// Why `word` (another value) is refused.
+    fn refusal(word: &str) -> String {
+        format!(
+            "[windows] {} = {word:?} is not a policy: the only one is {:?}",
+            Self::KEY,
+            Self::WORD
+        )
+    }
 }
 
-/// Where normalization statistics come from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Normalization {
-    /// Fitted by each model on its fold's training rows only (the only policy the runner
-    /// accepts; `audit` refuses any other).
-    TrainingOnly,
-    /// Statistics over every window, test included: leaks, refused by `audit`. Parsed so
-    /// the refusal names it instead of failing on an unknown word.
-    Global,
+impl OnlyPolicy for NativeInterval {
+    const KEY: &'static str = "alignment";
+    const WORD: &'static str = "native-interval";
 }
+
+impl OnlyPolicy for TrainingOnly {
+    const KEY: &'static str = "normalization";
+    const WORD: &'static str = "training-only";
+    fn refusal(word: &str) -> String {
+        let why = match word {
+            "global" => "uses statistics of test windows (it leaks)",
+            _ => "is not a policy",
+        };
+        format!("[windows] normalization = {word:?} {why}: only \"training-only\" is accepted")
+    }
+}
+
+/// Serialize as the policy's word (what the task hash covers); deserialize that word only,
+/// refusing any other value with [`OnlyPolicy::refusal`].
+macro_rules! only_policy_serde {
+    ($($t:ty),*) => {$(
+        impl Serialize for $t {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(<$t>::WORD)
+            }
+        }
+
+        impl<'de> Deserialize<'de> for $t {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let word = String::deserialize(d)?;
+                if word == <$t>::WORD {
+                    Ok(Self)
+                } else {
+                    Err(serde::de::Error::custom(<$t>::refusal(&word)))
+                }
+            }
+        }
+    )*};
+}
+
+only_policy_serde!(NativeInterval, TrainingOnly);
 
 /// `[dataset]`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -110,22 +163,16 @@ pub struct WindowsSection {
     /// may read; default: every sensor of the dataset.
     #[serde(default)]
     pub sensors: Vec<SensorKind>,
-    /// Sample-to-window policy.
-    #[serde(default = "default_alignment")]
-    pub alignment: Alignment,
-    /// Normalization policy.
-    #[serde(default = "default_normalization")]
-    pub normalization: Normalization,
+    /// Sample-to-window policy (the one there is).
+    #[serde(default)]
+    pub alignment: NativeInterval,
+    /// Normalization policy (the one accepted).
+    #[serde(default)]
+    pub normalization: TrainingOnly,
 }
 
 fn default_balancing() -> Balancing {
     Balancing::PerClass
-}
-fn default_alignment() -> Alignment {
-    Alignment::NativeInterval
-}
-fn default_normalization() -> Normalization {
-    Normalization::TrainingOnly
 }
 
 /// The model of a `[[models]]` entry: a preset, or, in programmatic runs only
@@ -506,5 +553,50 @@ fn benchmark_info(
         }
         .to_string(),
         adjacency: split.adjacency(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn windows(extra: &str) -> Result<WindowsSection, toml::de::Error> {
+        toml::from_str(&format!("length_s = [1.7]\nstride_s = 0.1\n{extra}"))
+    }
+
+    #[test]
+    fn policies_are_hashed_as_their_one_word_whether_written_or_not() {
+        let spelled = windows("alignment = \"native-interval\"\nnormalization = \"training-only\"");
+        let spelled = spelled.unwrap();
+        assert_eq!(spelled, windows("").unwrap());
+        let json = serde_json::to_string(&spelled).unwrap();
+        assert!(
+            json.ends_with(r#""alignment":"native-interval","normalization":"training-only"}"#),
+            "{json}"
+        );
+        assert_eq!(
+            serde_json::from_str::<WindowsSection>(&json).unwrap(),
+            spelled
+        );
+    }
+
+    #[test]
+    fn other_policies_are_refused_naming_the_key() {
+        let e = windows("normalization = \"global\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("normalization = \"global\"")
+                && e.contains("test windows")
+                && e.contains("\"training-only\""),
+            "{e}"
+        );
+        let e = windows("alignment = \"resampled\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("alignment = \"resampled\"") && e.contains("\"native-interval\""),
+            "{e}"
+        );
     }
 }

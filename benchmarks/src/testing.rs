@@ -6,7 +6,7 @@ use std::path::Path;
 use terrabench_core::NoProgress;
 use terrabench_dataset::importers::{import_mcap, BagOptions, Labels};
 use terrabench_dataset::splits::{make_split, Protocol, SplitParams};
-use terrabench_dataset::synth::{generate, Preset};
+use terrabench_dataset::synth::{generate, SynthPreset};
 use terrabench_dataset::write_dataset;
 
 use crate::task::Task;
@@ -16,7 +16,7 @@ use crate::task::Task;
 /// with `models` (`[[models]]` tables) written to `dir/task.toml` and opened.
 pub fn tiny_task(dir: &Path, window_s: f64, stride_s: f64, models: &str) -> Task {
     let bags = dir.join("bags");
-    generate(&bags, Preset::Tiny, 3, false, &NoProgress).unwrap();
+    generate(&bags, SynthPreset::Tiny, 3, false, &NoProgress).unwrap();
     let opts = BagOptions {
         name: "ds".into(),
         version: "1.0.0".into(),

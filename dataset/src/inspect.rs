@@ -399,7 +399,14 @@ mod tests {
         let toy = tmp.path().join("gappy");
         gappy(&toy);
         let bags = tmp.path().join("bags");
-        crate::synth::generate(&bags, crate::synth::Preset::Tiny, 3, false, &NoProgress).unwrap();
+        crate::synth::generate(
+            &bags,
+            crate::synth::SynthPreset::Tiny,
+            3,
+            false,
+            &NoProgress,
+        )
+        .unwrap();
         let opts = BagOptions {
             name: "tiny".into(),
             version: "1".into(),

@@ -1,4 +1,5 @@
-"""scikit-learn side of models/examples/svm_fit_timing.rs (see models/benches/README.md).
+"""scikit-learn side of models/examples/svm_fit_timing.rs (benchmarks/scripts/svm_vs_sklearn.sh
+runs both; docs/performance.md, "SVM fit time against scikit-learn").
 
 Usage: svm_fit_timing.py FOLDS.json
 Fits StandardScaler + SVC(poly, degree 4, coef0 1, gamma 'scale', C 100, one-vs-one) on the

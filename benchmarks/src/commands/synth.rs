@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use serde::Serialize;
-use terrabench_dataset::synth::{generate, generate_hours, scenes, Preset};
+use terrabench_dataset::synth::{generate, generate_hours, scenes, SynthPreset};
 
 use crate::cli::SynthArgs;
 use crate::progress::Bars;
@@ -30,10 +30,10 @@ pub fn run(args: &SynthArgs, out: &mut dyn Write) -> Result<()> {
     if args.preset == "scenes" {
         return synth_scenes(args, started, out);
     }
-    let preset: Preset = args.preset.parse().map_err(anyhow::Error::msg)?;
+    let preset: SynthPreset = args.preset.parse().map_err(anyhow::Error::msg)?;
     let summary = match args.hours {
         None => generate(&args.out, preset, args.seed, args.force, &Bars::default())?,
-        Some(h) if preset == Preset::Default => {
+        Some(h) if preset == SynthPreset::Default => {
             generate_hours(&args.out, args.seed, h, args.force, &Bars::default())?
         }
         Some(_) => {

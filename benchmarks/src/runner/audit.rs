@@ -17,9 +17,10 @@
 //!    validation window with a training window, at every window length and fold (checked
 //!    on the windows themselves: two windows can share a sample only if their half-open
 //!    time spans in the same recording intersect).
-//! 5. Normalization statistics are training-only: the task's policy, and the rows the
-//!    runner hands to `fit` in every fold, rechecked against the split file
-//!    ([`super::fit_rows`]; the runner repeats the check before every fit).
+//! 5. Normalization statistics are training-only: the task's policy (the only one a task
+//!    file can name, [`crate::task::TrainingOnly`]), and the rows the runner hands to
+//!    `fit` in every fold, rechecked against the split file ([`super::fit_rows`]; the
+//!    runner repeats the check before every fit).
 //! 6. Under the grouped protocol, no recording is on two sides of a fold.
 //!
 //! Reported, not refused: the partition protocol's adjacency ([`SplitFile::adjacency`]).
@@ -36,7 +37,7 @@ use terrabench_dataset::SensorKind;
 
 use super::fit_rows::check_fit_rows;
 use super::{Prepared, Side};
-use crate::task::{Normalization, Task};
+use crate::task::Task;
 
 /// What the audit checked, per window length.
 #[derive(Debug, Serialize)]
@@ -116,13 +117,6 @@ pub fn audit(task: &Task, prepared: &[(f64, Prepared)]) -> Result<AuditReport> {
     let cut = split
         .check_against(&task.manifest)
         .map_err(|e| anyhow!("audit of {what}: the split does not match the dataset: {e}"))?;
-    if task.file.windows.normalization != Normalization::TrainingOnly {
-        bail!(
-            "audit of {what}: normalization {:?} uses statistics of test windows; only \
-             \"training-only\" is accepted",
-            task.file.windows.normalization
-        );
-    }
     let (shared_content, content_check) =
         check_content(task).with_context(|| format!("audit of {what}"))?;
     let grouped = matches!(split.params.protocol, Protocol::Grouped);

@@ -14,9 +14,9 @@
 //! what the spectrometer and macro camera see → [`writer`] writes the bag.
 //!
 //! ```no_run
-//! use terrabench_dataset::synth::{generate, Preset};
+//! use terrabench_dataset::synth::{generate, SynthPreset};
 //! # fn main() -> terrabench_dataset::Result<()> {
-//! let summary = generate("synth-tiny".as_ref(), Preset::Tiny, 21, false, &terrabench_core::NoProgress)?;
+//! let summary = generate("synth-tiny".as_ref(), SynthPreset::Tiny, 21, false, &terrabench_core::NoProgress)?;
 //! for run in &summary.runs {
 //!     println!("{} {:?}", run.bag, run.messages);
 //! }
@@ -42,7 +42,7 @@ use std::path::Path;
 use rayon::prelude::*;
 use serde::Serialize;
 
-pub use presets::{Preset, RunPlan, MAX_HOURS};
+pub use presets::{RunPlan, SynthPreset, MAX_HOURS};
 pub use terrain::Terrain;
 pub use writer::{RunMessages, TOPIC_IMAGE, TOPIC_IMU, TOPIC_ODOM, TOPIC_SPECTRUM, TOPIC_WHEELS};
 
@@ -111,8 +111,8 @@ pub struct RunSummary {
 /// What [`generate`] wrote.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SynthSummary {
-    /// Preset.
-    pub preset: Preset,
+    /// The generation preset.
+    pub preset: SynthPreset,
     /// Seed.
     pub seed: u64,
     /// Class names, in label order.
@@ -329,7 +329,7 @@ fn summarize(rec: &Recording, bag: String, bytes: u64) -> RunSummary {
 /// generated folder, once the new one is complete.
 pub fn generate(
     out: &Path,
-    preset: Preset,
+    preset: SynthPreset,
     seed: u64,
     force: bool,
     progress: &dyn Progress,
@@ -351,7 +351,7 @@ pub fn generate_hours(
     let plans = presets::plan_hours(seed, hours).map_err(Error::Usage)?;
     generate_plans(
         out,
-        Preset::Default,
+        SynthPreset::Default,
         seed,
         Some(hours),
         plans,
@@ -362,7 +362,7 @@ pub fn generate_hours(
 
 fn generate_plans(
     out: &Path,
-    preset: Preset,
+    preset: SynthPreset,
     seed: u64,
     hours: Option<f64>,
     plans: Vec<RunPlan>,

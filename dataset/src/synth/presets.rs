@@ -8,10 +8,11 @@ use super::random::Rng;
 use super::terrain::Terrain;
 use terrabench_core::rng::tag;
 
-/// A generation preset.
+/// A generation preset of `terrabench synth --preset` (named apart from the model
+/// presets of `terrabench-models`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Preset {
+pub enum SynthPreset {
     /// For tests: 3 classes (asphalt, grass, gravel), 3 runs of about 10 s, one of them
     /// with a transition; generated in well under a second.
     Tiny,
@@ -20,22 +21,22 @@ pub enum Preset {
     Default,
 }
 
-impl Preset {
+impl SynthPreset {
     /// Name as written on the command line (`tiny`, `default`).
     pub fn name(self) -> &'static str {
         match self {
-            Preset::Tiny => "tiny",
-            Preset::Default => "default",
+            SynthPreset::Tiny => "tiny",
+            SynthPreset::Default => "default",
         }
     }
 }
 
-impl std::str::FromStr for Preset {
+impl std::str::FromStr for SynthPreset {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
-            "tiny" => Ok(Preset::Tiny),
-            "default" => Ok(Preset::Default),
+            "tiny" => Ok(SynthPreset::Tiny),
+            "default" => Ok(SynthPreset::Default),
             other => Err(format!(
                 "unknown preset {other:?} (expected tiny or default)"
             )),
@@ -43,7 +44,7 @@ impl std::str::FromStr for Preset {
     }
 }
 
-impl std::fmt::Display for Preset {
+impl std::fmt::Display for SynthPreset {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
     }
@@ -78,20 +79,20 @@ impl RunPlan {
 }
 
 /// Classes of a preset, in label order.
-pub fn classes(preset: Preset) -> Vec<Terrain> {
+pub fn classes(preset: SynthPreset) -> Vec<Terrain> {
     match preset {
-        Preset::Tiny => vec![Terrain::Asphalt, Terrain::Grass, Terrain::Gravel],
-        Preset::Default => Terrain::ALL.to_vec(),
+        SynthPreset::Tiny => vec![Terrain::Asphalt, Terrain::Grass, Terrain::Gravel],
+        SynthPreset::Default => Terrain::ALL.to_vec(),
     }
 }
 
 /// The runs a preset generates for `seed`.
-pub fn plan(preset: Preset, seed: u64) -> Vec<RunPlan> {
+pub fn plan(preset: SynthPreset, seed: u64) -> Vec<RunPlan> {
     let mut rng = Rng::stream(seed, &[tag("plan")]);
     let mut runs = Vec::new();
     let mut push = |id, segments| push_run(&mut runs, id, segments);
     match preset {
-        Preset::Tiny => {
+        SynthPreset::Tiny => {
             push("asphalt_1".into(), vec![seg(Terrain::Asphalt, 10.0)]);
             push("gravel_1".into(), vec![seg(Terrain::Gravel, 10.0)]);
             push(
@@ -99,7 +100,7 @@ pub fn plan(preset: Preset, seed: u64) -> Vec<RunPlan> {
                 vec![seg(Terrain::Grass, 6.0), seg(Terrain::Gravel, 4.0)],
             );
         }
-        Preset::Default => default_block(&mut rng, 0, &mut push),
+        SynthPreset::Default => default_block(&mut rng, 0, &mut push),
     }
     runs
 }
@@ -161,7 +162,7 @@ pub fn plan_hours(seed: u64, hours: f64) -> Result<Vec<RunPlan>, String> {
             "--hours {hours}: expected a number of hours in (0, {MAX_HOURS}]"
         ));
     }
-    let mut runs = plan(Preset::Default, seed);
+    let mut runs = plan(SynthPreset::Default, seed);
     let total = |runs: &[RunPlan]| runs.iter().map(RunPlan::duration_s).sum::<f64>();
     let mut block = 1;
     while total(&runs) < hours * 3600.0 {
@@ -180,9 +181,9 @@ mod tests {
 
     #[test]
     fn plans_are_deterministic_and_cover_every_class() {
-        assert_eq!(plan(Preset::Default, 3), plan(Preset::Default, 3));
-        assert_ne!(plan(Preset::Default, 3), plan(Preset::Default, 4));
-        for preset in [Preset::Tiny, Preset::Default] {
+        assert_eq!(plan(SynthPreset::Default, 3), plan(SynthPreset::Default, 3));
+        assert_ne!(plan(SynthPreset::Default, 3), plan(SynthPreset::Default, 4));
+        for preset in [SynthPreset::Tiny, SynthPreset::Default] {
             let runs = plan(preset, 1);
             for c in classes(preset) {
                 assert!(runs
@@ -194,9 +195,9 @@ mod tests {
                 "a transition run"
             );
         }
-        assert_eq!("tiny".parse::<Preset>().unwrap(), Preset::Tiny);
+        assert_eq!("tiny".parse::<SynthPreset>().unwrap(), SynthPreset::Tiny);
         // --hours grows the default by whole blocks, keeping its own runs first.
-        let base = plan(Preset::Default, 3);
+        let base = plan(SynthPreset::Default, 3);
         assert_eq!(plan_hours(3, 1.0).unwrap(), base);
         let big = plan_hours(3, 6.0).unwrap();
         assert_eq!(big[..base.len()], base[..]);
@@ -205,6 +206,6 @@ mod tests {
         let ids: std::collections::BTreeSet<&str> = big.iter().map(|r| r.id.as_str()).collect();
         assert_eq!(ids.len(), big.len(), "run ids unique");
         assert!(plan_hours(3, 0.0).is_err() && plan_hours(3, f64::NAN).is_err());
-        assert!("huge".parse::<Preset>().is_err());
+        assert!("huge".parse::<SynthPreset>().is_err());
     }
 }

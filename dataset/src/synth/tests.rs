@@ -5,7 +5,7 @@ use super::*;
 use terrabench_core::NoProgress;
 
 fn tiny_runs() -> Vec<Recording> {
-    presets::plan(Preset::Tiny, 5)
+    presets::plan(SynthPreset::Tiny, 5)
         .iter()
         .map(|p| simulate(p, 5))
         .collect()
@@ -19,9 +19,9 @@ fn same_seed_same_bytes_different_seed_different_bytes() {
         dir.path().join("b"),
         dir.path().join("c"),
     );
-    let sa = generate(&a, Preset::Tiny, 9, false, &NoProgress).unwrap();
-    let sb = generate(&b, Preset::Tiny, 9, false, &NoProgress).unwrap();
-    generate(&c, Preset::Tiny, 10, false, &NoProgress).unwrap();
+    let sa = generate(&a, SynthPreset::Tiny, 9, false, &NoProgress).unwrap();
+    let sb = generate(&b, SynthPreset::Tiny, 9, false, &NoProgress).unwrap();
+    generate(&c, SynthPreset::Tiny, 10, false, &NoProgress).unwrap();
     assert_eq!(sa, sb);
     for r in &sa.runs {
         let (x, y, z) = (
@@ -43,10 +43,10 @@ fn same_seed_same_bytes_different_seed_different_bytes() {
     );
     // An existing output is refused without force, replaced with it; no temporary left.
     assert!(matches!(
-        generate(&a, Preset::Tiny, 9, false, &NoProgress),
+        generate(&a, SynthPreset::Tiny, 9, false, &NoProgress),
         Err(Error::OutputExists { .. })
     ));
-    generate(&a, Preset::Tiny, 11, true, &NoProgress).unwrap();
+    generate(&a, SynthPreset::Tiny, 11, true, &NoProgress).unwrap();
     let names: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()
         .map(|e| e.unwrap().file_name())
@@ -58,7 +58,7 @@ fn same_seed_same_bytes_different_seed_different_bytes() {
 fn rates_counts_and_labels() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("tiny");
-    let s = generate(&out, Preset::Tiny, 1, false, &NoProgress).unwrap();
+    let s = generate(&out, SynthPreset::Tiny, 1, false, &NoProgress).unwrap();
     assert_eq!(s.classes, ["asphalt", "grass", "gravel"]);
     let csv = std::fs::read_to_string(out.join(LABELS_FILE)).unwrap();
     let mut lines = csv.lines();
@@ -342,12 +342,12 @@ fn nearest_centroid(
 #[ignore = "generates the default preset in memory; run in release"]
 fn simple_baseline_accuracy_per_modality() {
     let seed = 21;
-    let plans: Vec<_> = presets::plan(Preset::Default, seed)
+    let plans: Vec<_> = presets::plan(SynthPreset::Default, seed)
         .into_iter()
         .filter(|p| p.segments.len() == 1)
         .collect();
     let recs: Vec<Recording> = plans.par_iter().map(|p| simulate(p, seed)).collect();
-    let classes = presets::classes(Preset::Default);
+    let classes = presets::classes(SynthPreset::Default);
     let modalities: [(&str, Features); 4] = [
         ("imu", imu_features),
         ("wheels", wheel_features),
@@ -386,7 +386,7 @@ fn default_preset_timing() {
     let t = std::time::Instant::now();
     let s = generate(
         &dir.path().join("default"),
-        Preset::Default,
+        SynthPreset::Default,
         21,
         false,
         &NoProgress,
@@ -410,5 +410,5 @@ fn write_tiny_to_synth_out() {
     let Some(out) = std::env::var_os("SYNTH_OUT") else {
         return;
     };
-    generate(Path::new(&out), Preset::Tiny, 21, true, &NoProgress).unwrap();
+    generate(Path::new(&out), SynthPreset::Tiny, 21, true, &NoProgress).unwrap();
 }

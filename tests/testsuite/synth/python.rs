@@ -4,7 +4,7 @@
 //! decoded field values must match what the generator reports.
 
 use terrabench_core::NoProgress;
-use terrabench_dataset::synth::{generate, Preset};
+use terrabench_dataset::synth::{generate, SynthPreset};
 use terrabench_e2e::{python_has, run_python};
 
 #[test]
@@ -14,7 +14,7 @@ fn python_mcap_ros2_decodes_every_synth_bag() {
     }
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("synth");
-    let summary = generate(&out, Preset::Tiny, 21, false, &NoProgress).unwrap();
+    let summary = generate(&out, SynthPreset::Tiny, 21, false, &NoProgress).unwrap();
     let json = run_python("read_synth.py", &[out.to_str().unwrap()]);
     let bags: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(bags.as_object().unwrap().len(), summary.runs.len());

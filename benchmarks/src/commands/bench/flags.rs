@@ -10,8 +10,8 @@ use terrabench_models::presets::Preset;
 
 use crate::cli::BenchArgs;
 use crate::task::{
-    default_window, Alignment, DatasetSection, ModelSpec, Normalization, SplitSection, Task,
-    TaskFile, WindowsSection,
+    default_window, DatasetSection, ModelSpec, NativeInterval, SplitSection, Task, TaskFile,
+    TrainingOnly, WindowsSection,
 };
 
 /// The task the flags describe, opened (dataset and split checked against each other).
@@ -40,8 +40,8 @@ pub(super) fn ad_hoc_task(args: &BenchArgs, split: &Path, preset: Preset) -> Res
             stride_s,
             balancing: args.balancing.into(),
             sensors: Vec::new(),
-            alignment: Alignment::NativeInterval,
-            normalization: Normalization::TrainingOnly,
+            alignment: NativeInterval,
+            normalization: TrainingOnly,
         },
         models: vec![ModelSpec {
             preset: preset.into(),
