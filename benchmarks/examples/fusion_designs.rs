@@ -43,7 +43,9 @@ fn source<'e>(spec: &'e EntrySpec) -> Result<ModelSource<'e>> {
         uses_validation: true,
         iterative: true,
         make: Box::new(move |blocks| {
-            let mut config = Preset::FusionLearned.fusion_config(blocks, &overrides)?;
+            let mut config = Preset::FusionLearned
+                .fusion_config(blocks, &overrides)
+                .expect("fusion-learned is a fusion preset")?;
             config.name = format!(
                 "fusion-learned ({})",
                 if prior { "product" } else { "free" }

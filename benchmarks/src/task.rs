@@ -51,80 +51,57 @@ pub fn default_window(
     }
 }
 
-/// `alignment`: how each sensor's samples are assigned to a window. One policy exists,
-/// `"native-interval"`: every sample with `start ≤ t < end` of each sensor, at its native
-/// rate (no resampling; models that need one clock declare their own policy, e.g. the
-/// LSTM's decimation to the wheel clock). The key stays in task files and, written as
-/// that word, in the task hash, so benchmark ids do not depend on whether a file spells it
-/// out.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct NativeInterval;
+/// Declares a `[windows]` policy that has one accepted word: a unit type serialized as
+/// that word (what the task hash covers, so benchmark ids do not depend on whether a file
+/// spells it out) whose deserializer refuses any other value, naming the key and, for a
+/// known leaky value, why.
+macro_rules! only_policy {
+    ($(#[$doc:meta])* $t:ident, $key:literal = $word:literal, $($bad:literal => $why:literal),*) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+        pub struct $t;
 
-/// `normalization`: where normalization statistics come from. One policy exists,
-/// `"training-only"`: each model fits them on its fold's training rows ([`crate::runner`]
-/// checks the rows handed to `fit`). `"global"` (statistics over every window, test
-/// included) is refused when the file is read, with the reason; like `alignment`, the key
-/// is hashed as its one word.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct TrainingOnly;
-
-/// A `[windows]` policy with a single accepted word.
-trait OnlyPolicy {
-    /// The task-file key.
-    const KEY: &'static str;
-    /// The one accepted word.
-    const WORD: &'static str;
-    /// Why `word` (another value) is refused.
-    fn refusal(word: &str) -> String {
-        format!(
-            "[windows] {} = {word:?} is not a policy: the only one is {:?}",
-            Self::KEY,
-            Self::WORD
-        )
-    }
-}
-
-impl OnlyPolicy for NativeInterval {
-    const KEY: &'static str = "alignment";
-    const WORD: &'static str = "native-interval";
-}
-
-impl OnlyPolicy for TrainingOnly {
-    const KEY: &'static str = "normalization";
-    const WORD: &'static str = "training-only";
-    fn refusal(word: &str) -> String {
-        let why = match word {
-            "global" => "uses statistics of test windows (it leaks)",
-            _ => "is not a policy",
-        };
-        format!("[windows] normalization = {word:?} {why}: only \"training-only\" is accepted")
-    }
-}
-
-/// Serialize as the policy's word (what the task hash covers); deserialize that word only,
-/// refusing any other value with [`OnlyPolicy::refusal`].
-macro_rules! only_policy_serde {
-    ($($t:ty),*) => {$(
         impl Serialize for $t {
             fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-                s.serialize_str(<$t>::WORD)
+                s.serialize_str($word)
             }
         }
 
         impl<'de> Deserialize<'de> for $t {
             fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
                 let word = String::deserialize(d)?;
-                if word == <$t>::WORD {
-                    Ok(Self)
-                } else {
-                    Err(serde::de::Error::custom(<$t>::refusal(&word)))
+                if word == $word {
+                    return Ok($t);
                 }
+                let why = match word.as_str() {
+                    $($bad => $why,)*
+                    _ => "is not a policy",
+                };
+                Err(serde::de::Error::custom(format!(
+                    "[windows] {} = {word:?} {why}: only {:?} is accepted",
+                    $key, $word
+                )))
             }
         }
-    )*};
+    };
 }
 
-only_policy_serde!(NativeInterval, TrainingOnly);
+only_policy!(
+    /// `alignment`: how each sensor's samples are assigned to a window. One policy exists,
+    /// `"native-interval"`: every sample with `start ≤ t < end` of each sensor, at its
+    /// native rate (no resampling; models that need one clock declare their own policy,
+    /// e.g. the LSTM's decimation to the wheel clock).
+    NativeInterval, "alignment" = "native-interval",
+);
+
+only_policy!(
+    /// `normalization`: where normalization statistics come from. One policy exists,
+    /// `"training-only"`: each model fits them on its fold's training rows (the runner
+    /// checks the rows handed to `fit`); `"global"`, statistics over every window, is
+    /// refused when the file is read.
+    TrainingOnly, "normalization" = "training-only",
+    "global" => "uses statistics of test windows (it leaks)"
+);
 
 /// `[dataset]`.
 #[derive(Debug, Clone, Serialize, Deserialize)]

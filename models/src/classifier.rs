@@ -1,5 +1,5 @@
-//! The [`Classifier`] interface (design.md, "Models"): one trait for the classical models
-//! here and the neural models of later issues, so the benchmark runner treats them alike.
+//! The [`Classifier`] interface: one trait for the classical and the neural models, so the
+//! benchmark runner treats them alike.
 
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
@@ -42,7 +42,7 @@ pub trait Classifier: Send + Sync {
 
     /// Like [`Classifier::fit`], with a group id per training row (e.g. the partition or
     /// recording a window came from) for models whose hyper-parameter selection must leave
-    /// whole groups out (overlapping windows leak otherwise; reference.md "Pitfalls").
+    /// whole groups out (overlapping windows leak otherwise).
     /// Models without such selection ignore `groups`.
     fn fit_grouped(
         &mut self,
@@ -186,15 +186,11 @@ pub(crate) fn validate_training(
         return Err(ModelError::EmptyTrainingSet);
     }
     if x.cols() == 0 {
-        return Err(ModelError::InvalidParameter(
-            "feature rows have zero width".into(),
-        ));
+        return Err(ModelError::input("feature rows have zero width"));
     }
     check_len("labels", x.rows(), labels.len())?;
     if n_classes < 2 {
-        return Err(ModelError::InvalidParameter(format!(
-            "n_classes must be >= 2, got {n_classes}"
-        )));
+        return Err(ModelError::parameter("fit", "n_classes", n_classes, "≥ 2"));
     }
     x.check_finite("training features")?;
     let mut counts = vec![0usize; n_classes];

@@ -25,16 +25,15 @@ pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
         HMM_KIND => Box::new(saved.model::<HmmClassifier>()?),
         crate::self_supervised::SAVED_KIND => Box::new(saved.model::<SelfSupervisedSvm>()?),
         crate::neural::SAVED_KIND => Box::new(NeuralClassifier::from_saved(saved.model()?)?),
-        crate::neural::ensemble::SAVED_KIND => {
-            Box::new(SeedEnsemble::from_saved(saved.model()?)?)
-        }
+        crate::neural::ensemble::SAVED_KIND => Box::new(SeedEnsemble::from_saved(saved.model()?)?),
         crate::neural::fusion::SAVED_KIND => {
             Box::new(FusionClassifier::from_saved(saved.model()?)?)
         }
-        other => {
-            return Err(ModelError::InvalidParameter(format!(
-            "unknown saved model kind {other:?} (svm, pnn, minirocket, fmm, hmm, self-supervised-svm, neural, seed-ensemble, fusion)"
-        )))
-        }
+        other => return Err(ModelError::UnknownModelKind {
+            kind: other.to_string(),
+            known:
+                "svm, pnn, minirocket, fmm, hmm, self-supervised-svm, neural, seed-ensemble, fusion"
+                    .into(),
+        }),
     })
 }

@@ -95,7 +95,7 @@ impl SelfSupervisedSvm {
     fn split_at(&self, x: &FeatureMatrix) -> Result<usize> {
         let p = self.config.proprio_width;
         if p == 0 || x.cols() <= p {
-            return Err(ModelError::InvalidParameter(format!(
+            return Err(ModelError::input(format!(
                 "{}: rows need {p} proprioceptive columns followed by a visual block, got {} columns",
                 self.config.name,
                 x.cols()
@@ -167,7 +167,7 @@ impl Classifier for SelfSupervisedSvm {
         let cluster_labels: Vec<u16> = kept.iter().filter_map(|&i| decided[i]).collect();
         let named = ClassMap::new(&cluster_labels, n_classes);
         if named.len() < 2 {
-            return Err(ModelError::InvalidParameter(format!(
+            return Err(ModelError::InsufficientData(format!(
                 "{}: the clustering kept {} of {} training windows and named {} class(es); \
                  the visual SVM needs at least two",
                 self.config.name,
@@ -349,7 +349,7 @@ mod tests {
         assert!(e.contains("7 proprioceptive columns"), "{e}");
         assert!(matches!(
             m.predict(&x),
-            Err(ModelError::InvalidParameter(_) | ModelError::NotFitted)
+            Err(ModelError::InvalidInput(_) | ModelError::NotFitted)
         ));
     }
 }

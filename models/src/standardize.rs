@@ -1,5 +1,5 @@
 //! Feature standardisation fitted on training data only (paper 001's "standardized
-//! features"; the leakage audit in design.md requires training-only statistics).
+//! features"; the leakage audit requires training-only statistics, `docs/tasks.md`).
 
 use crate::error::{ModelError, Result};
 use crate::matrix::FeatureMatrix;

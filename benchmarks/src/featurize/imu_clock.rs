@@ -1,3 +1,4 @@
+//! [`FeatureBlock::ImuClockSequence`](terrabench_models::presets::FeatureBlock::ImuClockSequence),
 //! MiniRocket's input: the raw channels of a window on one clock, the IMU's, `[T, Nc]`
 //! time-major (IMU channels first, then wheel channels when the task's windows carry a
 //! wheel sensor). `T = ⌊MW · fs_imu⌋`; a window with fewer IMU samples repeats its last
@@ -10,46 +11,47 @@
 
 use anyhow::{bail, Result};
 use terrabench_dataset::windows::{SensorWindow, WindowSet};
-use terrabench_dataset::{Manifest, SensorKind};
+use terrabench_dataset::SensorKind;
 
-use super::neural::{fixed_len, sensor_index};
+use super::{Binding, Block};
 
-/// Binding of [`terrabench_models::presets::FeatureKind::ImuClockSequence`].
-pub(super) struct ImuClockInput {
+/// The IMU (and wheel) sensors' positions, channel counts and the sequence length.
+pub(super) struct ImuClock {
     imu: usize,
     wheel: Option<usize>,
     n_imu: usize,
     n_wheel: usize,
     steps: usize,
-    pub(super) shape: Vec<usize>,
 }
 
-impl ImuClockInput {
-    pub(super) fn new(ds: &Manifest, sensors: &[SensorKind], window_ns: i64) -> Result<Self> {
-        let imu = sensor_index(ds, sensors, SensorKind::Imu, "imu-clock sequences")?;
-        let wheel = sensors.iter().position(|&s| s == SensorKind::Wheel);
-        let spec = |k| ds.sensor(k).expect("a sensor of the windows");
-        let fs = spec(SensorKind::Imu).nominal_rate_hz;
-        let steps = fixed_len(window_ns, fs);
+impl ImuClock {
+    pub(super) fn bind(b: &Binding) -> Result<Self> {
+        let imu = b.sensor_index(SensorKind::Imu, "imu-clock sequences")?;
+        let wheel = b.sensors.iter().position(|&s| s == SensorKind::Wheel);
+        let fs = b.spec(SensorKind::Imu).nominal_rate_hz;
+        let steps = b.fixed_len(fs);
         if steps == 0 {
             bail!(
                 "a window of {} s holds no IMU sample at {fs} Hz",
-                window_ns as f64 / 1e9
+                b.window_s()
             );
         }
-        let n_imu = spec(SensorKind::Imu).channels.len();
-        let n_wheel = wheel.map_or(0, |_| spec(SensorKind::Wheel).channels.len());
-        Ok(ImuClockInput {
+        Ok(ImuClock {
             imu,
             wheel,
-            n_imu,
-            n_wheel,
+            n_imu: b.spec(SensorKind::Imu).channels.len(),
+            n_wheel: wheel.map_or(0, |_| b.spec(SensorKind::Wheel).channels.len()),
             steps,
-            shape: vec![steps, n_imu + n_wheel],
         })
     }
+}
 
-    pub(super) fn extract_into(&self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
+impl Block for ImuClock {
+    fn shape(&self) -> Vec<usize> {
+        vec![self.steps, self.n_imu + self.n_wheel]
+    }
+
+    fn extract_into(&mut self, set: &WindowSet, i: usize, out: &mut [f32]) -> Result<()> {
         let imu = set.samples(i, self.imu);
         let wheel = self.wheel.map(|w| set.samples(i, w));
         if imu.is_empty() || wheel.as_ref().is_some_and(|w| w.is_empty()) {

@@ -23,18 +23,24 @@ use crate::error::{ModelError, Result};
 /// Histogram bins.
 pub const HIST_BINS: usize = 512;
 
+/// Refuses a patch that is not a non-empty run of interleaved RGB bytes.
+fn check_rgb(pixels: &[u8]) -> Result<()> {
+    if pixels.is_empty() || !pixels.len().is_multiple_of(3) {
+        return Err(ModelError::input(format!(
+            "patch needs a non-zero multiple of 3 bytes (RGB), got {}",
+            pixels.len()
+        )));
+    }
+    Ok(())
+}
+
 /// 8×8×8 RGB histogram of interleaved `RGB` bytes (`pixels.len()` a non-zero multiple of
 /// 3) into `out` (512): pixel counts, or fractions summing to 1 when `normalize`. Paper
 /// 000's RBF width σ = 7 (`svm-paper000`) is on the scale of counts in a 32 × 32 patch
 /// (1024 pixels); on fractions every pair of patches would be within σ of each other.
 pub fn rgb_histogram_into(pixels: &[u8], normalize: bool, out: &mut [f32]) -> Result<()> {
     check_out(out, HIST_BINS)?;
-    if pixels.is_empty() || !pixels.len().is_multiple_of(3) {
-        return Err(ModelError::InvalidParameter(format!(
-            "patch needs a non-zero multiple of 3 bytes (RGB), got {}",
-            pixels.len()
-        )));
-    }
+    check_rgb(pixels)?;
     out.iter_mut().for_each(|v| *v = 0.0);
     let n = pixels.len() / 3;
     let w = if normalize { 1.0 / n as f32 } else { 1.0 };
@@ -146,12 +152,7 @@ impl Cam16Ucs {
     /// Mean `J'a'b'` of a patch of interleaved 8-bit RGB pixels (`len` a non-zero multiple
     /// of 3). A 256-entry table would not help: the transform is not separable.
     pub fn patch_mean(&self, pixels: &[u8]) -> Result<[f64; 3]> {
-        if pixels.is_empty() || !pixels.len().is_multiple_of(3) {
-            return Err(ModelError::InvalidParameter(format!(
-                "patch needs a non-zero multiple of 3 bytes (RGB), got {}",
-                pixels.len()
-            )));
-        }
+        check_rgb(pixels)?;
         let mut s = [0.0; 3];
         for p in pixels.chunks_exact(3) {
             let v = self.from_srgb([p[0], p[1], p[2]].map(|c| c as f64 / 255.0));

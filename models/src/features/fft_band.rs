@@ -57,10 +57,25 @@ pub struct FftBand {
 impl FftBand {
     /// Validates the configuration (`fs > 0`, `0 ≤ f_lo ≤ f_hi`).
     pub fn new(config: FftBandConfig) -> Result<Self> {
-        if !(config.fs > 0.0 && config.f_lo >= 0.0 && config.f_hi >= config.f_lo) {
-            return Err(ModelError::InvalidParameter(format!(
-                "FFT band needs fs > 0 and 0 <= f_lo <= f_hi, got {config:?}"
-            )));
+        if config.fs.is_nan() || config.fs <= 0.0 {
+            return Err(ModelError::parameter("FFT band", "fs", config.fs, "> 0 Hz"));
+        }
+        if config.f_lo.is_nan() || config.f_lo < 0.0 {
+            return Err(ModelError::parameter(
+                "FFT band",
+                "f_lo",
+                config.f_lo,
+                "≥ 0 Hz",
+            ));
+        }
+        if config.f_hi.is_nan() || config.f_hi < config.f_lo {
+            let allowed = format!("≥ f_lo = {} Hz", config.f_lo);
+            return Err(ModelError::parameter(
+                "FFT band",
+                "f_hi",
+                config.f_hi,
+                allowed,
+            ));
         }
         Ok(Self {
             config,
@@ -75,9 +90,8 @@ impl FftBand {
     fn n_fft(&self, len: usize) -> Result<usize> {
         let n = self.config.n_fft.unwrap_or(len);
         if n < len || n < 2 {
-            return Err(ModelError::InvalidParameter(format!(
-                "FFT length {n} must be >= 2 and >= the channel length {len}"
-            )));
+            let allowed = format!("≥ 2 and ≥ the channel length {len}");
+            return Err(ModelError::parameter("FFT band", "n_fft", n, allowed));
         }
         Ok(n)
     }
@@ -90,10 +104,14 @@ impl FftBand {
         let lo = (self.config.f_lo / df - 1e-9).ceil().max(0.0) as usize;
         let hi = ((self.config.f_hi / df + 1e-9).floor() as usize).min(n / 2);
         if lo > hi {
-            return Err(ModelError::InvalidParameter(format!(
-                "band {}-{} Hz holds no FFT bin at resolution {df} Hz",
-                self.config.f_lo, self.config.f_hi
-            )));
+            let band = (self.config.f_lo, self.config.f_hi);
+            let allowed = format!("a band holding an FFT bin at resolution {df} Hz");
+            return Err(ModelError::parameter(
+                "FFT band",
+                "(f_lo, f_hi)",
+                band,
+                allowed,
+            ));
         }
         Ok(lo..=hi)
     }
@@ -160,7 +178,7 @@ mod tests {
 
     #[test]
     fn paper003_bin_count() {
-        // 10 s at 200 Hz, 2048-point FFT: 277 bins between 3 and 30 Hz (reference.md).
+        // 10 s at 200 Hz, 2048-point FFT: 277 bins between 3 and 30 Hz (paper 003).
         let b = FftBand::new(FftBandConfig {
             n_fft: Some(2048),
             ..FftBandConfig::paper003(200.0)

@@ -23,7 +23,7 @@ pub fn imu_diff_into(
 ) -> Result<()> {
     check_out(out, STEPS * PER_STEP)?;
     if fs.is_nan() || fs <= 0.0 {
-        return Err(ModelError::InvalidParameter("IMU rate must be > 0".into()));
+        return Err(ModelError::parameter("IMU differences", "fs", fs, "> 0 Hz"));
     }
     let n = gyro[0].len();
     for (c, x) in gyro.iter().chain(accel.iter()).enumerate() {

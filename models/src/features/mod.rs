@@ -40,7 +40,7 @@ pub(crate) fn check_out(out: &[f32], expected: usize) -> Result<()> {
 /// Errors on an empty or non-finite channel.
 pub(crate) fn check_channel(c: usize, x: &[f32], min_len: usize) -> Result<()> {
     if x.len() < min_len {
-        return Err(ModelError::InvalidParameter(format!(
+        return Err(ModelError::input(format!(
             "channel {c} has {} samples, needs at least {min_len}",
             x.len()
         )));

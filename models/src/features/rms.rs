@@ -1,5 +1,5 @@
 //! RMS energy features of paper 000 (Sec. II): the RMS of each channel over a window of
-//! W samples (W = 128 in the project's reproduction, reference.md "Pitfalls"), and the
+//! W samples (W = 128 in the project's reproduction), and the
 //! three log-ratio features used for clustering, which cancel the speed dependence of
 //! vibration energy: `log RMS(roll rate)/RMS(ay)`, `log RMS(pitch rate)/RMS(ax)`,
 //! `log RMS(ax)/speed`.
@@ -8,9 +8,9 @@
 //! first (vibration energy: gravity, tilt and sensor offsets excluded). The log ratios use
 //! [`rms_ac`] for the four IMU channels: with raw RMS the accelerometer offsets dominate
 //! and, on the Vulpi runs (W = 128, non-overlapping), FMM/HMM errors are 45 %/46 %; with
-//! the mean removed they are 30 %/14 %, the HMM-beats-FMM result of reference.md
-//! (`examples/vulpi_svm_check.rs`). Ratios are floored at `1e-12` in numerator and
-//! denominator so a silent channel gives a large finite value, never ±inf/NaN.
+//! the mean removed they are 30 %/14 %, paper 000's HMM-beats-FMM result (docs/results.md).
+//! Ratios are floored at `1e-12` in numerator and denominator so a silent channel gives a
+//! large finite value, never ±inf/NaN.
 
 use super::{check_channel, check_out};
 use crate::error::{ModelError, Result};
@@ -88,8 +88,8 @@ pub fn log_ratios(input: &LogRatioInput) -> Result<[f32; RMS_LOG_RATIOS]> {
     }
     let speed = input.speed.iter().map(|v| v.abs() as f64).sum::<f64>() / input.speed.len() as f64;
     if speed <= 0.0 {
-        return Err(ModelError::InvalidParameter(
-            "log RMS(ax)/speed needs a moving vehicle (mean speed 0)".into(),
+        return Err(ModelError::input(
+            "log RMS(ax)/speed needs a moving vehicle (mean speed 0)",
         ));
     }
     let lr = |a: f64, b: f64| (a.max(FLOOR) / b.max(FLOOR)).ln() as f32;

@@ -28,7 +28,7 @@ pub fn calibrate_into(
 ) -> Result<Calibration> {
     let n = raw.len();
     if n == 0 {
-        return Err(ModelError::InvalidParameter("empty spectrum".into()));
+        return Err(ModelError::input("empty spectrum"));
     }
     for (what, v) in [("dark reference", dark), ("light reference", light)] {
         if v.len() != n {

@@ -108,9 +108,16 @@ impl Spectrogram {
     pub fn new(config: SpectrogramConfig) -> Result<Self> {
         if !(config.window_s > 0.0 && config.overlap_s >= 0.0 && config.overlap_s < config.window_s)
         {
-            return Err(ModelError::InvalidParameter(format!(
-                "spectrogram needs 0 <= overlap < window, got {config:?}"
-            )));
+            let allowed = format!(
+                "≥ 0 s and < window_s = {} s (window_s > 0)",
+                config.window_s
+            );
+            return Err(ModelError::parameter(
+                "spectrogram",
+                "overlap_s",
+                config.overlap_s,
+                allowed,
+            ));
         }
         Ok(Self {
             config,
@@ -138,21 +145,20 @@ impl Spectrogram {
                     b
                 }
             })
-            .ok_or_else(|| {
-                ModelError::InvalidParameter("spectrogram needs at least one channel".into())
-            })?;
+            .ok_or_else(|| ModelError::input("spectrogram needs at least one channel"))?;
         for (c, ch) in channels.iter().enumerate() {
             if ch.fs.is_nan() || ch.fs <= 0.0 {
-                return Err(ModelError::InvalidParameter(format!(
-                    "channel {c}: sampling rate must be > 0"
+                return Err(ModelError::input(format!(
+                    "channel {c}: sampling rate must be > 0, got {}",
+                    ch.fs
                 )));
             }
             let l = frame_len(wl, ch.fs);
             if l < 2 || floor_eps(hop * ch.fs) == 0 {
-                return Err(ModelError::InvalidParameter(format!("channel {c}: frame {wl} s or hop {hop} s is under two samples / one sample at {} Hz", ch.fs)));
+                return Err(ModelError::input(format!("channel {c}: frame {wl} s or hop {hop} s is under two samples / one sample at {} Hz", ch.fs)));
             }
             if ch.data.len() < l {
-                return Err(ModelError::InvalidParameter(format!(
+                return Err(ModelError::input(format!(
                     "channel {c}: window of {} samples is shorter than one frame ({l} samples = {wl} s at {} Hz)",
                     ch.data.len(),
                     ch.fs
@@ -169,7 +175,7 @@ impl Spectrogram {
         for (c, ch) in channels.iter().enumerate() {
             let last = floor_eps((n_wind - 1) as f64 * hop * ch.fs) + frame_len(wl, ch.fs);
             if last > ch.data.len() {
-                return Err(ModelError::InvalidParameter(format!(
+                return Err(ModelError::input(format!(
                     "channel {c}: {} samples at {} Hz cannot cover {n_wind} frames (needs {last})",
                     ch.data.len(),
                     ch.fs

@@ -49,11 +49,27 @@ pub fn fit_dilations(
     max_dilations: usize,
 ) -> Result<(Vec<usize>, Vec<usize>)> {
     let per_kernel = n_features / N_KERNELS;
-    if n_timepoints < KERNEL_LEN || per_kernel == 0 || max_dilations == 0 {
-        return Err(ModelError::InvalidParameter(format!(
-            "MiniRocket needs >= {KERNEL_LEN} time points, >= {N_KERNELS} features and \
-             >= 1 dilation (got {n_timepoints}, {n_features}, {max_dilations})"
+    if n_timepoints < KERNEL_LEN {
+        return Err(ModelError::input(format!(
+            "MiniRocket needs series of at least {KERNEL_LEN} time points, got {n_timepoints}"
         )));
+    }
+    if per_kernel == 0 {
+        let allowed = format!("≥ {N_KERNELS} (one per kernel)");
+        return Err(ModelError::parameter(
+            "MiniRocket",
+            "n_features",
+            n_features,
+            allowed,
+        ));
+    }
+    if max_dilations == 0 {
+        return Err(ModelError::parameter(
+            "MiniRocket",
+            "max_dilations",
+            0,
+            "≥ 1",
+        ));
     }
     let true_max = per_kernel.min(max_dilations);
     let multiplier = per_kernel as f64 / true_max as f64;
@@ -145,7 +161,14 @@ impl Parameters {
         channel_indices: Vec<usize>,
         biases: Vec<f32>,
     ) -> Result<Parameters> {
-        let bad = |m: String| Err(ModelError::InvalidParameter(format!("MiniRocket: {m}")));
+        let bad = |parameter, value: &dyn std::fmt::Debug, allowed: String| {
+            Err(ModelError::parameter(
+                "MiniRocket",
+                parameter,
+                value,
+                allowed,
+            ))
+        };
         let p = Parameters {
             n_timepoints,
             n_channels,
@@ -156,32 +179,39 @@ impl Parameters {
             biases,
         };
         if p.dilations.is_empty() || p.dilations.len() != p.features_per_dilation.len() {
-            return bad("dilations and features per dilation differ in length".into());
+            let allowed = format!(
+                "a non-empty list as long as features_per_dilation ({})",
+                p.features_per_dilation.len()
+            );
+            return bad("dilations", &p.dilations, allowed);
         }
         if p.dilations
             .iter()
             .any(|&d| d == 0 || 8 * d >= n_timepoints.max(1))
         {
-            return bad(format!(
-                "dilations {:?} do not fit {n_timepoints} samples",
-                p.dilations
-            ));
+            let allowed = format!("dilations d ≥ 1 with 8·d < {n_timepoints} samples");
+            return bad("dilations", &p.dilations, allowed);
         }
         if p.channels_per_combination.len() != p.n_combinations() {
-            return bad("one channel combination per (dilation, kernel) needed".into());
+            let allowed = format!("one count per (dilation, kernel), {}", p.n_combinations());
+            return bad(
+                "channels_per_combination",
+                &p.channels_per_combination,
+                allowed,
+            );
         }
         let total: usize = p.channels_per_combination.iter().sum();
         let in_range = p.channel_indices.iter().all(|&c| c < n_channels);
         if total != p.channel_indices.len() || !in_range || p.channels_per_combination.contains(&0)
         {
-            return bad("channel indices do not match the combinations".into());
+            let allowed = format!(
+                "{total} indices below {n_channels}, as channels_per_combination (no zero count) lists"
+            );
+            return bad("channel_indices", &p.channel_indices, allowed);
         }
         if !p.biases.is_empty() && p.biases.len() != p.n_features() {
-            return bad(format!(
-                "{} biases for {} features",
-                p.biases.len(),
-                p.n_features()
-            ));
+            let allowed = format!("none or one per feature ({})", p.n_features());
+            return bad("biases", &p.biases.len(), allowed);
         }
         Ok(p)
     }
@@ -200,9 +230,7 @@ impl Parameters {
         let (dilations, features_per_dilation) =
             fit_dilations(n_timepoints, n_features, max_dilations)?;
         if n_channels == 0 {
-            return Err(ModelError::InvalidParameter(
-                "MiniRocket: series without channels".into(),
-            ));
+            return Err(ModelError::input("MiniRocket: series without channels"));
         }
         let max_exponent = ((n_channels.min(KERNEL_LEN) + 1) as f64).log2();
         let n_combinations = dilations.len() * N_KERNELS;

@@ -98,7 +98,7 @@ impl MiniRocket {
         match self.config.input {
             None => Ok([d, 1]),
             Some([t, c]) if t * c == d && t > 0 => Ok([t, c]),
-            Some(s) => Err(ModelError::InvalidParameter(format!(
+            Some(s) => Err(ModelError::input(format!(
                 "MiniRocket configured for rows of shape {s:?}, got rows of {d} values"
             ))),
         }

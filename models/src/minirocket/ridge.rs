@@ -155,9 +155,12 @@ impl RidgeClassifier {
         alphas: &[f64],
     ) -> Result<RidgeClassifier> {
         if alphas.is_empty() || alphas.iter().any(|&a| !(a > 0.0 && a.is_finite())) {
-            return Err(ModelError::InvalidParameter(format!(
-                "ridge: alphas must be positive, got {alphas:?}"
-            )));
+            return Err(ModelError::parameter(
+                "ridge",
+                "alphas",
+                alphas,
+                "a non-empty list of positive finite numbers",
+            ));
         }
         let scaler = Standardizer::fit_population(x)?;
         let (n, p) = (x.rows(), scaler.n_out());

@@ -199,8 +199,15 @@ pub fn fit_biases(p: &mut Parameters, series: &[f32], rng: &mut SplitMix64) -> R
 pub fn fit_biases_from(p: &mut Parameters, series: &[f32], examples: &[usize]) -> Result<()> {
     let n = n_series(p, series)?;
     if examples.len() != p.n_combinations() || examples.iter().any(|&e| e >= n) {
-        return Err(ModelError::InvalidParameter(
-            "MiniRocket: one training series index per combination needed".into(),
+        let allowed = format!(
+            "one index below {n} (the series given) per combination, {} in all",
+            p.n_combinations()
+        );
+        return Err(ModelError::parameter(
+            "MiniRocket",
+            "examples",
+            examples,
+            allowed,
         ));
     }
     let (t, len, nf) = (

@@ -69,13 +69,21 @@ impl Gmm {
         covs: Vec<Vec<f64>>,
     ) -> Result<Self> {
         if weights.len() != means.len() || means.len() != covs.len() || weights.is_empty() {
-            return Err(ModelError::InvalidParameter(
-                "weights, means and covs need one entry per component".into(),
+            let sizes = [weights.len(), means.len(), covs.len()];
+            let allowed = "one weight, mean and covariance per component, at least one";
+            return Err(ModelError::parameter(
+                "GMM",
+                "(weights, means, covs) sizes",
+                sizes,
+                allowed,
             ));
         }
         if weights.iter().any(|w| w.is_nan() || *w < 0.0) {
-            return Err(ModelError::InvalidParameter(
-                "mixture weights must be >= 0".into(),
+            return Err(ModelError::parameter(
+                "GMM",
+                "weights",
+                &weights,
+                "every weight ≥ 0",
             ));
         }
         let d = means[0].len();
@@ -189,8 +197,11 @@ impl Gmm {
     /// log-likelihood and the EM iterations summed over starts.
     pub fn fit(x: &[f64], d: usize, k: usize, cfg: &EmConfig) -> Result<(Self, f64, usize)> {
         let n = check_rows(x, d)?;
-        if n < k || k == 0 {
-            return Err(ModelError::InvalidParameter(format!(
+        if k == 0 {
+            return Err(ModelError::parameter("GMM", "k", 0, "≥ 1 component"));
+        }
+        if n < k {
+            return Err(ModelError::InsufficientData(format!(
                 "{n} rows cannot fit {k} components"
             )));
         }

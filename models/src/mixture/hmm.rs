@@ -54,13 +54,22 @@ impl GaussianHmm {
     ) -> Result<Self> {
         let k = start.len();
         if trans.len() != k * k || means.len() != k || covs.len() != k || k == 0 {
-            return Err(ModelError::InvalidParameter(
-                "start (K), trans (K×K), means and covs (K) disagree".into(),
+            let sizes = [start.len(), trans.len(), means.len(), covs.len()];
+            let allowed = "K ≥ 1 start probabilities, K×K transitions, K means and K covariances";
+            return Err(ModelError::parameter(
+                "HMM",
+                "(start, trans, means, covs) sizes",
+                sizes,
+                allowed,
             ));
         }
         if start.iter().chain(&trans).any(|p| p.is_nan() || *p < 0.0) {
-            return Err(ModelError::InvalidParameter(
-                "probabilities must be >= 0".into(),
+            let allowed = "probabilities ≥ 0";
+            return Err(ModelError::parameter(
+                "HMM",
+                "(start, trans)",
+                (&start, &trans),
+                allowed,
             ));
         }
         let g = Gmm::from_params(vec![1.0; k], means, covs)?;

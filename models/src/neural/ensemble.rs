@@ -78,10 +78,12 @@ impl SeedEnsemble {
     /// take.
     pub fn new(config: EnsembleConfig) -> Result<Self> {
         if config.size == 0 {
-            return Err(ModelError::InvalidParameter(format!(
-                "{}: an ensemble needs at least one member",
-                config.name
-            )));
+            return Err(ModelError::parameter(
+                &config.name,
+                "size",
+                0,
+                "at least one member",
+            ));
         }
         NeuralClassifier::new(config.member.clone())?;
         Ok(SeedEnsemble {
@@ -98,12 +100,14 @@ impl SeedEnsemble {
 
     pub(crate) fn from_saved(saved: SavedEnsemble) -> Result<Self> {
         if saved.members.len() != saved.config.size {
-            return Err(ModelError::InvalidParameter(format!(
-                "{}: checkpoint holds {} members, its configuration says {}",
-                saved.config.name,
-                saved.members.len(),
-                saved.config.size
-            )));
+            return Err(ModelError::Checkpoint {
+                checkpoint: saved.config.name.clone(),
+                reason: format!(
+                    "holds {} members, its configuration says {}",
+                    saved.members.len(),
+                    saved.config.size
+                ),
+            });
         }
         let members = saved
             .members
@@ -209,11 +213,10 @@ impl Classifier for SeedEnsemble {
             .probas(vx, true)?
             .into_iter()
             .map(|p| {
-                accuracy(&p.argmax_rows(), vy).ok_or_else(|| {
-                    ModelError::InvalidParameter("the validation set is empty".into())
-                })
+                accuracy(&p.argmax_rows(), vy)
+                    .expect("every member refused an empty validation set")
             })
-            .collect::<Result<Vec<f64>>>()?;
+            .collect::<Vec<f64>>();
         let listed: Vec<String> = prefix
             .iter()
             .enumerate()

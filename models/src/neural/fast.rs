@@ -160,7 +160,7 @@ impl Conv3x3 {
     fn new(conv: &Conv2d, norm: Option<&BatchNorm>) -> Result<Conv3x3> {
         let [c_out, c_in, kh, kw] = conv.weight.val().dims();
         if [kh, kw] != [3, 3] {
-            return Err(ModelError::InvalidParameter(format!(
+            return Err(ModelError::Internal(format!(
                 "fast path: expected a 3x3 convolution, got {kh}x{kw}"
             )));
         }

@@ -228,13 +228,20 @@ impl FusionClassifier {
     /// An unfitted fusion model.
     pub fn new(config: FusionConfig) -> Result<Self> {
         if config.modalities.is_empty() || config.modalities.len() > 8 {
-            return Err(ModelError::InvalidParameter(
-                "fusion needs 1 to 8 modalities".into(),
+            let n = config.modalities.len();
+            return Err(ModelError::parameter(
+                &config.name,
+                "modalities",
+                n,
+                "1 to 8",
             ));
         }
         if config.mode == FusionMode::Learned && config.inner_folds < 2 {
-            return Err(ModelError::InvalidParameter(
-                "learned fusion needs inner_folds >= 2 for out-of-fold logits".into(),
+            return Err(ModelError::parameter(
+                &config.name,
+                "inner_folds",
+                config.inner_folds,
+                "≥ 2 for learned fusion's out-of-fold logits",
             ));
         }
         for m in &config.modalities {

@@ -13,7 +13,9 @@
 //! only ([`Normalizer`]) and saves its weights with burn's recorder (burnpack bytes inside
 //! the JSON checkpoint of [`Classifier::save`]).
 
+mod architecture;
 pub mod backend;
+mod checkpoint;
 pub mod ensemble;
 mod fast;
 pub mod fusion;
@@ -22,20 +24,17 @@ mod normalize;
 mod recurrence;
 pub mod train;
 
-use std::path::Path;
-
 /// Kind tag of this model's saved form ([`crate::registry::load_model`]).
 pub(crate) const SAVED_KIND: &str = "neural";
 
 use burn::module::Module;
-use burn::store::ModuleRecord;
-use burn::tensor::Bytes;
 use serde::{Deserialize, Serialize};
 
 use crate::classifier::{check_len, validate_training, Classifier, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 pub use crate::progress::{EpochReport, Observer};
+pub(crate) use checkpoint::SavedNeural;
 pub use nets::{Architecture, Net};
 pub use normalize::{Normalization, Normalizer};
 use train::Rows;
@@ -92,39 +91,6 @@ pub struct NeuralClassifier {
     observer: Option<Observer>,
 }
 
-/// The checkpoint: configuration, normaliser and burnpack weights (hex).
-#[derive(Serialize, Deserialize)]
-pub(crate) struct SavedNeural {
-    config: NeuralConfig,
-    normalizer: Normalizer,
-    n_classes: usize,
-    weights_burnpack_hex: String,
-}
-
-fn hex(bytes: &[u8]) -> String {
-    const DIGITS: &[u8; 16] = b"0123456789abcdef";
-    let mut s = String::with_capacity(bytes.len() * 2);
-    for b in bytes {
-        s.push(DIGITS[(b >> 4) as usize] as char);
-        s.push(DIGITS[(b & 15) as usize] as char);
-    }
-    s
-}
-
-fn unhex(s: &str) -> Result<Vec<u8>> {
-    let bad = || ModelError::InvalidParameter("checkpoint weights are not valid hex".into());
-    if !s.len().is_multiple_of(2) {
-        return Err(bad());
-    }
-    s.as_bytes()
-        .chunks_exact(2)
-        .map(|p| {
-            let d = |c: u8| (c as char).to_digit(16).ok_or_else(bad);
-            Ok((d(p[0])? * 16 + d(p[1])?) as u8)
-        })
-        .collect()
-}
-
 impl NeuralClassifier {
     /// An unfitted model; errors when the input shape does not suit the network.
     pub fn new(config: NeuralConfig) -> Result<Self> {
@@ -139,100 +105,6 @@ impl NeuralClassifier {
     /// The configuration.
     pub fn config(&self) -> &NeuralConfig {
         &self.config
-    }
-
-    /// Writes the checkpoint ([`Classifier::save`]) to `path`, atomically.
-    pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        let bytes = self.save()?;
-        terrabench_core::output::write_file_atomic(path, &bytes)
-            .map_err(|e| ModelError::InvalidParameter(format!("writing {}: {e}", path.display())))
-    }
-
-    /// Loads a checkpoint written for this model's architecture and input shape; a
-    /// checkpoint of another network or shape is refused with both named.
-    pub fn load_checkpoint(&mut self, path: &Path) -> Result<()> {
-        let bytes = std::fs::read(path).map_err(|e| {
-            ModelError::InvalidParameter(format!("reading {}: {e}", path.display()))
-        })?;
-        let not_ours = |e: ModelError| {
-            ModelError::InvalidParameter(format!(
-                "{} is not a terrabench checkpoint: {e}",
-                path.display()
-            ))
-        };
-        let envelope = crate::classifier::Envelope::read(&bytes).map_err(not_ours)?;
-        if envelope.kind != SAVED_KIND {
-            return Err(ModelError::InvalidParameter(format!(
-                "{} holds a {} model, not a neural network",
-                path.display(),
-                envelope.kind
-            )));
-        }
-        let saved: SavedNeural = envelope.model().map_err(not_ours)?;
-        let (a, b) = (&saved.config, &self.config);
-        if a.arch != b.arch || a.input != b.input {
-            return Err(ModelError::InvalidParameter(format!(
-                "{}: checkpoint is {} {:?} with input {:?}; this model is {} {:?} with input {:?}",
-                path.display(),
-                a.name,
-                a.arch,
-                a.input,
-                b.name,
-                b.arch,
-                b.input
-            )));
-        }
-        let observer = self.observer.take();
-        *self = Self::from_saved(saved)?;
-        self.observer = observer;
-        Ok(())
-    }
-
-    pub(crate) fn from_saved(saved: SavedNeural) -> Result<Self> {
-        let device = backend::inference_device();
-        // The placeholder weights (replaced by the record below) come from burn's
-        // process-wide generator: drawing them while another thread's seeded fit runs would
-        // change that fit's draws (train.rs, "Determinism").
-        let net = {
-            let _guard = train::TRAIN_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-            Net::init(
-                &saved.config.arch,
-                &saved.config.input,
-                saved.n_classes,
-                &device,
-            )?
-        };
-        let record =
-            ModuleRecord::from_bytes(Bytes::from_bytes_vec(unhex(&saved.weights_burnpack_hex)?))
-                .map_err(|e| ModelError::InvalidParameter(format!("checkpoint weights: {e}")))?;
-        let net = net.try_load_record(record).map_err(|e| {
-            ModelError::InvalidParameter(format!(
-                "checkpoint weights do not fit {} with input {:?}: {e}",
-                saved.config.arch.kind(),
-                saved.config.input
-            ))
-        })?;
-        Ok(NeuralClassifier {
-            config: saved.config,
-            fitted: Some(Fitted::new(saved.normalizer, saved.n_classes, net)?),
-            observer: None,
-        })
-    }
-
-    pub(crate) fn saved(&self) -> Result<SavedNeural> {
-        let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
-        let bytes = f
-            .net
-            .clone()
-            .into_record()
-            .into_bytes()
-            .map_err(|e| ModelError::InvalidParameter(format!("recording weights: {e}")))?;
-        Ok(SavedNeural {
-            config: self.config.clone(),
-            normalizer: f.normalizer.clone(),
-            n_classes: f.n_classes,
-            weights_burnpack_hex: hex(&bytes),
-        })
     }
 
     fn check_rows(&self, x: &FeatureMatrix, what: &'static str) -> Result<()> {
@@ -262,12 +134,12 @@ pub(crate) fn require_validation<'a>(
     model: &str,
     who: &str,
 ) -> Result<(&'a FeatureMatrix, &'a [u16])> {
-    validation.filter(|(vx, _)| vx.rows() > 0).ok_or_else(|| {
-        ModelError::InvalidParameter(format!(
-            "{model}: the validation set is empty; {who} early-stop on the split file's \
-             validation partitions"
-        ))
-    })
+    validation
+        .filter(|(vx, _)| vx.rows() > 0)
+        .ok_or_else(|| ModelError::NoValidation {
+            model: model.to_string(),
+            who: who.to_string(),
+        })
 }
 
 /// Row-wise softmax of logits, in place.

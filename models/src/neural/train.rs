@@ -194,10 +194,11 @@ pub(crate) fn train(
     cfg: &TrainConfig,
     observer: Option<&Observer>,
 ) -> Result<Trained> {
-    if cfg.batch_size == 0 || cfg.max_epochs == 0 {
-        return Err(ModelError::InvalidParameter(
-            "batch_size and max_epochs must be >= 1".into(),
-        ));
+    if cfg.batch_size == 0 {
+        return Err(ModelError::parameter("training", "batch_size", 0, "≥ 1"));
+    }
+    if cfg.max_epochs == 0 {
+        return Err(ModelError::parameter("training", "max_epochs", 0, "≥ 1"));
     }
     let started = Instant::now();
     // A poisoned lock only means another fit panicked; the generator is re-seeded below.

@@ -14,58 +14,13 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use configs::Build;
 pub use configs::{ensemble_config, CNN_ENSEMBLE_SIZE};
-pub use feature_kind::{FeatureKind, COLOUR_PATCH, IMAGE_TILE};
+pub use feature_kind::{FeatureBlock, FeatureKind, COLOUR_PATCH, IMAGE_TILE};
 
 use crate::classifier::Classifier;
 use crate::error::{ModelError, Result};
 use crate::neural::TrainConfig;
-
-/// A model preset: a classifier configuration plus the features it is meant to be fed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(into = "&'static str", try_from = "String")]
-pub enum Preset {
-    /// Paper 001's SVM on moment features (MATLAB's per-learner configuration).
-    SvmPaper001,
-    /// Paper 003's probabilistic neural network on FFT-band features.
-    PnnPaper003,
-    /// Paper 000's finite Gaussian mixture on RMS log-ratios (clustering, no labels).
-    FmmPaper000,
-    /// Paper 000's Gaussian HMM on RMS log-ratios (clustering, no labels).
-    HmmPaper000,
-    /// Paper 000's visual track: the colour-histogram SVM trained on the labels the
-    /// proprioceptive clustering gives (no ground truth).
-    SvmPaper000,
-    /// The same colour-histogram SVM trained on the true labels (the visual track's upper
-    /// bound).
-    SvmPaper000Labels,
-    /// MiniRocket + ridge (Dempster et al. 2021) on the raw channels at the IMU clock.
-    MiniRocket,
-    /// Paper 001's spectrogram CNN.
-    CnnPaper001,
-    /// The improved spectrogram CNN (Hamming frames, 16 filters, dropout).
-    Cnn,
-    /// A seed ensemble of [`Preset::Cnn`] (mean log-probabilities); its size was chosen
-    /// on the validation partitions.
-    CnnEnsemble,
-    /// The spectrogram CNN with a stack of conv → BN → ReLU stages; its depth and widths
-    /// were chosen on the validation partitions.
-    CnnDeep,
-    /// Paper 001's LSTM on the wheel-clock sequence.
-    LstmPaper001,
-    /// Paper 001's convolutional LSTM on the wheel-clock sequence.
-    ClstmPaper001,
-    /// Paper 004's spectral MLP.
-    MlpSpectral,
-    /// Paper 004's IMU MLP.
-    MlpImu,
-    /// A small image CNN on 32×32 tiles.
-    ImageCnn,
-    /// Paper 004's learned fusion of the three modality networks.
-    FusionLearned,
-    /// Product-of-experts fusion of the three modality networks.
-    FusionProduct,
-}
 
 /// How a preset uses a fold's training and validation partitions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,164 +51,228 @@ impl Training {
             Training::SelfSupervised => "train + validation, labelled by clusters",
         }
     }
+
+    /// Whether the model is fitted on the training partitions only and given the
+    /// validation partitions to stop on (otherwise it is fitted on both).
+    pub fn uses_validation(self) -> bool {
+        match self {
+            Training::EarlyStopping => true,
+            Training::Supervised | Training::Unsupervised | Training::SelfSupervised => false,
+        }
+    }
 }
 
-/// Name, training, features and description of every preset, in the order `--help` and
-/// the README list them.
-const TABLE: [(Preset, &str, Training, &str); 18] = [
-    (
-        Preset::SvmPaper001,
-        "svm-paper001",
-        Training::Supervised,
-        "paper 001: SVM (one-vs-one, polynomial degree 4, C = 100, per-machine scaling) on moments",
-    ),
-    (
-        Preset::PnnPaper003,
-        "pnn-paper003",
-        Training::Supervised,
-        "paper 003: probabilistic neural network on FFT-band magnitudes of az, wy, wx (z-scored on the training rows)",
-    ),
-    (
-        Preset::FmmPaper000,
-        "fmm-paper000",
-        Training::Unsupervised,
-        "paper 000: Gaussian mixture clustering of RMS log-ratios (no labels)",
-    ),
-    (
-        Preset::HmmPaper000,
-        "hmm-paper000",
-        Training::Unsupervised,
-        "paper 000: Gaussian HMM clustering of RMS log-ratios (no labels)",
-    ),
-    (
-        Preset::SvmPaper000,
-        "svm-paper000",
-        Training::SelfSupervised,
-        "paper 000: colour-histogram SVM (one-vs-all, RBF σ = 7, C = 50) trained on the FMM clusters of the RMS log-ratios (no ground truth)",
-    ),
-    (
-        Preset::SvmPaper000Labels,
-        "svm-paper000-labels",
-        Training::Supervised,
-        "paper 000's colour-histogram SVM trained on the true labels (the visual track's upper bound)",
-    ),
-    (
-        Preset::MiniRocket,
-        "minirocket",
-        Training::Supervised,
-        "MiniRocket (Dempster et al. 2021; 9,996 PPV features, aeon's defaults) + standardized ridge, alpha by leave-one-out",
-    ),
-    (
-        Preset::CnnPaper001,
-        "cnn-paper001",
-        Training::EarlyStopping,
-        "paper 001: spectrogram CNN (5 filters)",
-    ),
-    (
-        Preset::Cnn,
-        "cnn",
-        Training::EarlyStopping,
-        "spectrogram CNN, Hamming frames, 16 filters, dropout 0.25",
-    ),
-    (
-        Preset::CnnEnsemble,
-        "cnn-ensemble",
-        Training::EarlyStopping,
-        "seed ensemble of 3 `cnn` nets (mean log-probabilities; size chosen on validation)",
-    ),
-    (
-        Preset::CnnDeep,
-        "cnn-deep",
-        Training::EarlyStopping,
-        "spectrogram CNN, Hamming frames, two conv-BN-ReLU stages of 16 planes, dropout 0.25 (depth chosen on validation)",
-    ),
-    (
-        Preset::LstmPaper001,
-        "lstm-paper001",
-        Training::EarlyStopping,
-        "paper 001: LSTM (15 units) on IMU + wheel channels at the wheel clock",
-    ),
-    (
-        Preset::ClstmPaper001,
-        "clstm-paper001",
-        Training::EarlyStopping,
-        "paper 001: convolutional LSTM on IMU + wheel channels at the wheel clock",
-    ),
-    (
-        Preset::MlpSpectral,
-        "mlp-spectral",
-        Training::EarlyStopping,
-        "paper 004: MLP on calibrated reflectance spectra",
-    ),
-    (
-        Preset::MlpImu,
-        "mlp-imu",
-        Training::EarlyStopping,
-        "paper 004: MLP on 10 IMU samples with derivatives",
-    ),
-    (
-        Preset::ImageCnn,
-        "image-cnn",
-        Training::EarlyStopping,
-        "small CNN on 32x32 macro-image tiles (no pretrained weights)",
-    ),
-    (
-        Preset::FusionLearned,
-        "fusion-learned",
-        Training::EarlyStopping,
-        "paper 004: learned fusion head on the modality networks' out-of-fold logits",
-    ),
-    (
-        Preset::FusionProduct,
-        "fusion-product",
-        Training::EarlyStopping,
-        "product-of-experts fusion of the spectral, IMU and image networks",
-    ),
-];
+/// Everything about a preset, declared in one entry of the list below.
+struct Spec {
+    name: &'static str,
+    training: Training,
+    features: FeatureKind,
+    build: Build,
+    description: &'static str,
+}
+
+/// Declares the presets from one list: the enum (variants in listing order, with their
+/// docs), [`Preset::ALL`] and each preset's [`Spec`]. An entry lacking any fact does not
+/// compile.
+macro_rules! presets {
+    ($(
+        $(#[$doc:meta])*
+        $variant:ident = $name:literal {
+            training: $training:ident,
+            features: $features:ident,
+            build: $build:ident($recipe:expr),
+            description: $description:literal $(,)?
+        }
+    )*) => {
+        /// A model preset: a classifier configuration plus the features it is meant to be
+        /// fed.
+        #[derive(
+            Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+        )]
+        #[serde(into = "&'static str", try_from = "String")]
+        pub enum Preset {
+            $($(#[$doc])* $variant,)*
+        }
+
+        impl Preset {
+            /// Every preset, in listing order.
+            pub const ALL: [Preset; [$(stringify!($variant)),*].len()] = [$(Preset::$variant),*];
+
+            /// The preset's entry.
+            fn spec(self) -> Spec {
+                match self {
+                    $(Preset::$variant => Spec {
+                        name: $name,
+                        training: Training::$training,
+                        features: FeatureKind::$features,
+                        build: Build::$build($recipe),
+                        description: $description,
+                    },)*
+                }
+            }
+        }
+    };
+}
+
+presets! {
+    /// Paper 001's SVM on moment features (MATLAB's per-learner configuration).
+    SvmPaper001 = "svm-paper001" {
+        training: Supervised,
+        features: Moments,
+        build: Classical(configs::svm_paper001),
+        description: "paper 001: SVM (one-vs-one, polynomial degree 4, C = 100, per-machine scaling) on moments",
+    }
+    /// Paper 003's probabilistic neural network on FFT-band features.
+    PnnPaper003 = "pnn-paper003" {
+        training: Supervised,
+        features: FftBand,
+        build: Classical(configs::pnn_paper003),
+        description: "paper 003: probabilistic neural network on FFT-band magnitudes of az, wy, wx (z-scored on the training rows)",
+    }
+    /// Paper 000's finite Gaussian mixture on RMS log-ratios (clustering, no labels).
+    FmmPaper000 = "fmm-paper000" {
+        training: Unsupervised,
+        features: RmsLogRatios,
+        build: Clustering(configs::fmm_paper000),
+        description: "paper 000: Gaussian mixture clustering of RMS log-ratios (no labels)",
+    }
+    /// Paper 000's Gaussian HMM on RMS log-ratios (clustering, no labels).
+    HmmPaper000 = "hmm-paper000" {
+        training: Unsupervised,
+        features: RmsLogRatios,
+        build: Clustering(configs::hmm_paper000),
+        description: "paper 000: Gaussian HMM clustering of RMS log-ratios (no labels)",
+    }
+    /// Paper 000's visual track: the colour-histogram SVM trained on the labels the
+    /// proprioceptive clustering gives (no ground truth).
+    SvmPaper000 = "svm-paper000" {
+        training: SelfSupervised,
+        features: RmsAndColour,
+        build: Classical(configs::svm_paper000),
+        description: "paper 000: colour-histogram SVM (one-vs-all, RBF σ = 7, C = 50) trained on the FMM clusters of the RMS log-ratios (no ground truth)",
+    }
+    /// The same colour-histogram SVM trained on the true labels (the visual track's upper
+    /// bound).
+    SvmPaper000Labels = "svm-paper000-labels" {
+        training: Supervised,
+        features: ColourHistogram,
+        build: Classical(configs::svm_paper000_labels),
+        description: "paper 000's colour-histogram SVM trained on the true labels (the visual track's upper bound)",
+    }
+    /// MiniRocket + ridge (Dempster et al. 2021) on the raw channels at the IMU clock.
+    MiniRocket = "minirocket" {
+        training: Supervised,
+        features: ImuClockSequence,
+        build: Classical(configs::minirocket),
+        description: "MiniRocket (Dempster et al. 2021; 9,996 PPV features, aeon's defaults) + standardized ridge, alpha by leave-one-out",
+    }
+    /// Paper 001's spectrogram CNN.
+    CnnPaper001 = "cnn-paper001" {
+        training: EarlyStopping,
+        features: Spectrogram,
+        build: Net(configs::cnn_paper001),
+        description: "paper 001: spectrogram CNN (5 filters)",
+    }
+    /// The improved spectrogram CNN (Hamming frames, 16 filters, dropout).
+    Cnn = "cnn" {
+        training: EarlyStopping,
+        features: SpectrogramHamming,
+        build: Net(configs::cnn),
+        description: "spectrogram CNN, Hamming frames, 16 filters, dropout 0.25",
+    }
+    /// A seed ensemble of [`Preset::Cnn`] (mean log-probabilities); its size was chosen
+    /// on the validation partitions.
+    CnnEnsemble = "cnn-ensemble" {
+        training: EarlyStopping,
+        features: SpectrogramHamming,
+        build: NetEnsemble(configs::cnn_ensemble),
+        description: "seed ensemble of 3 `cnn` nets (mean log-probabilities; size chosen on validation)",
+    }
+    /// The spectrogram CNN with a stack of conv → BN → ReLU stages; its depth and widths
+    /// were chosen on the validation partitions.
+    CnnDeep = "cnn-deep" {
+        training: EarlyStopping,
+        features: SpectrogramHamming,
+        build: Net(configs::cnn_deep),
+        description: "spectrogram CNN, Hamming frames, two conv-BN-ReLU stages of 16 planes, dropout 0.25 (depth chosen on validation)",
+    }
+    /// Paper 001's LSTM on the wheel-clock sequence.
+    LstmPaper001 = "lstm-paper001" {
+        training: EarlyStopping,
+        features: WheelClockSequence,
+        build: Net(configs::lstm_paper001),
+        description: "paper 001: LSTM (15 units) on IMU + wheel channels at the wheel clock",
+    }
+    /// Paper 001's convolutional LSTM on the wheel-clock sequence.
+    ClstmPaper001 = "clstm-paper001" {
+        training: EarlyStopping,
+        features: WheelClockSequence,
+        build: Net(configs::clstm_paper001),
+        description: "paper 001: convolutional LSTM on IMU + wheel channels at the wheel clock",
+    }
+    /// Paper 004's spectral MLP.
+    MlpSpectral = "mlp-spectral" {
+        training: EarlyStopping,
+        features: Reflectance,
+        build: Net(configs::mlp_spectral),
+        description: "paper 004: MLP on calibrated reflectance spectra",
+    }
+    /// Paper 004's IMU MLP.
+    MlpImu = "mlp-imu" {
+        training: EarlyStopping,
+        features: ImuDiff,
+        build: Net(configs::mlp_imu),
+        description: "paper 004: MLP on 10 IMU samples with derivatives",
+    }
+    /// A small image CNN on 32×32 tiles.
+    ImageCnn = "image-cnn" {
+        training: EarlyStopping,
+        features: ImageTile,
+        build: Net(configs::image_cnn),
+        description: "small CNN on 32x32 macro-image tiles (no pretrained weights)",
+    }
+    /// Paper 004's learned fusion of the three modality networks.
+    FusionLearned = "fusion-learned" {
+        training: EarlyStopping,
+        features: Multimodal,
+        build: NetFusion(crate::neural::fusion::FusionMode::Learned),
+        description: "paper 004: learned fusion head on the modality networks' out-of-fold logits",
+    }
+    /// Product-of-experts fusion of the three modality networks.
+    FusionProduct = "fusion-product" {
+        training: EarlyStopping,
+        features: Multimodal,
+        build: NetFusion(crate::neural::fusion::FusionMode::Product),
+        description: "product-of-experts fusion of the spectral, IMU and image networks",
+    }
+}
 
 impl Preset {
-    /// Every preset, in listing order.
-    pub const ALL: [Preset; TABLE.len()] = {
-        let mut all = [Preset::SvmPaper001; TABLE.len()];
-        let mut i = 0;
-        while i < TABLE.len() {
-            all[i] = TABLE[i].0;
-            i += 1;
-        }
-        all
-    };
-
-    fn row(self) -> &'static (Preset, &'static str, Training, &'static str) {
-        TABLE
-            .iter()
-            .find(|r| r.0 == self)
-            .expect("every preset has a row")
-    }
-
     /// The preset's name (`svm-paper001`, `cnn`, ...): task files and `--model` use it.
     pub fn name(self) -> &'static str {
-        self.row().1
+        self.spec().name
     }
 
     /// One line saying what the preset is (`--help`, README).
     pub fn description(self) -> &'static str {
-        self.row().3
+        self.spec().description
     }
 
     /// How it trains on a fold.
     pub fn training(self) -> Training {
-        self.row().2
+        self.spec().training
     }
 
     /// Whether it is fitted on the training partitions only and given the validation
-    /// partitions for early stopping (the neural presets).
+    /// partitions for early stopping ([`Training::uses_validation`]).
     pub fn uses_validation(self) -> bool {
-        self.training() == Training::EarlyStopping
+        self.training().uses_validation()
     }
 
-    /// Whether it is a burn network (trained epoch by epoch, one fold after another).
+    /// Whether it is made of burn networks (trained epoch by epoch, one fold after
+    /// another): a single network, a seed ensemble or a fusion.
     pub fn is_neural(self) -> bool {
-        self.uses_validation()
+        self.recipe().is_neural()
     }
 
     /// Whether it clusters without labels (paper 000's FMM / HMM).
@@ -263,23 +282,12 @@ impl Preset {
 
     /// The feature extractor the preset reads.
     pub fn features(self) -> FeatureKind {
-        match self {
-            Preset::SvmPaper001 => FeatureKind::Moments,
-            Preset::PnnPaper003 => FeatureKind::FftBand,
-            Preset::FmmPaper000 | Preset::HmmPaper000 => FeatureKind::RmsLogRatios,
-            Preset::SvmPaper000 => FeatureKind::RmsAndColour,
-            Preset::SvmPaper000Labels => FeatureKind::ColourHistogram,
-            Preset::MiniRocket => FeatureKind::ImuClockSequence,
-            Preset::CnnPaper001 => FeatureKind::Spectrogram { hamming: false },
-            Preset::Cnn | Preset::CnnEnsemble | Preset::CnnDeep => {
-                FeatureKind::Spectrogram { hamming: true }
-            }
-            Preset::LstmPaper001 | Preset::ClstmPaper001 => FeatureKind::WheelClockSequence,
-            Preset::MlpSpectral => FeatureKind::Reflectance,
-            Preset::MlpImu => FeatureKind::ImuDiff,
-            Preset::ImageCnn => FeatureKind::ImageTile,
-            Preset::FusionLearned | Preset::FusionProduct => FeatureKind::Multimodal,
-        }
+        self.spec().features
+    }
+
+    /// How its model is built.
+    fn recipe(self) -> Build {
+        self.spec().build
     }
 
     /// A fresh, unfitted model reading rows made of feature `blocks` (one row shape per
@@ -301,27 +309,41 @@ impl Preset {
     /// where the sequences of the time series begin (paper 000's concatenated recordings,
     /// their random orderings, one sequence per recording); `None` for the other presets.
     pub fn clustering(self) -> Option<crate::mixture::Clustering> {
-        configs::clustering(self)
+        match self.recipe() {
+            Build::Clustering(make) => Some(make()),
+            Build::Classical(_) | Build::Net(_) | Build::NetEnsemble(_) | Build::NetFusion(_) => {
+                None
+            }
+        }
     }
 
     /// The network of a single-network neural preset for rows of shape `input`, with its
-    /// normalization and training options (`None` for the classical and fusion presets):
-    /// for tools that train the network outside the runner, such as timing examples.
+    /// normalization and training options (`None` for the classical, ensemble and fusion
+    /// presets): for tools that train the network outside the runner, such as timing
+    /// examples.
     pub fn neural_config(self, input: &[usize]) -> Option<crate::neural::NeuralConfig> {
-        if !self.is_neural() || matches!(self, Preset::FusionLearned | Preset::FusionProduct) {
-            return None;
+        match self.recipe() {
+            Build::Net(network) => Some(configs::neural_config(self, network, input)),
+            Build::Classical(_)
+            | Build::Clustering(_)
+            | Build::NetEnsemble(_)
+            | Build::NetFusion(_) => None,
         }
-        configs::neural_config(self, input).ok()
     }
 
     /// The configuration of a fusion preset (its experts and head) for feature `blocks`,
-    /// for tools that compare its design choices; an error for the other presets.
+    /// for tools that compare its design choices; `None` for the other presets.
     pub fn fusion_config(
         self,
         blocks: &[Vec<usize>],
         overrides: &Overrides,
-    ) -> Result<crate::neural::fusion::FusionConfig> {
-        configs::fusion_config(self, blocks, overrides)
+    ) -> Option<Result<crate::neural::fusion::FusionConfig>> {
+        match self.recipe() {
+            Build::NetFusion(mode) => Some(configs::fusion_config(self, mode, blocks, overrides)),
+            Build::Classical(_) | Build::Clustering(_) | Build::Net(_) | Build::NetEnsemble(_) => {
+                None
+            }
+        }
     }
 
     /// The valid names, comma-separated (error messages).
@@ -340,10 +362,9 @@ impl FromStr for Preset {
     type Err = ModelError;
 
     fn from_str(s: &str) -> Result<Preset> {
-        TABLE
-            .iter()
-            .find(|r| r.1 == s)
-            .map(|r| r.0)
+        Preset::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
             .ok_or_else(|| ModelError::UnknownPreset {
                 name: s.to_string(),
                 valid: Preset::names(),
@@ -417,6 +438,37 @@ mod tests {
         for p in Preset::ALL {
             assert!(e.contains(p.name()), "{e}");
         }
+    }
+
+    #[test]
+    fn each_kind_of_model_answers_for_its_own_presets_only() {
+        let input = [7, 11, 10];
+        for p in Preset::ALL {
+            let single = p.neural_config(&input);
+            let fusion =
+                p.fusion_config(&[vec![4], vec![90], vec![32, 32, 3]], &Overrides::default());
+            assert_eq!(
+                single.as_ref().map(|c| c.name.as_str()),
+                single.is_some().then_some(p.name())
+            );
+            assert!(!(single.is_some() && fusion.is_some()), "{p}");
+            if single.is_some() || fusion.is_some() {
+                assert!(p.is_neural(), "{p}");
+            }
+            assert_eq!(p.clustering().is_some(), p.is_unsupervised(), "{p}");
+            assert_eq!(p.uses_validation(), p.training() == Training::EarlyStopping);
+            if p.is_neural() {
+                let e = p
+                    .build(&vec![vec![1]; 4], &Overrides::default())
+                    .err()
+                    .unwrap();
+                assert!(matches!(e, ModelError::FeatureBlocks { .. }), "{p}: {e}");
+            }
+        }
+        assert!(Preset::FusionProduct
+            .fusion_config(&[], &Overrides::default())
+            .unwrap()
+            .is_err());
     }
 
     #[test]

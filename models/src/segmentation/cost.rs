@@ -64,7 +64,7 @@ pub fn assign_costs(
     let mut counts = vec![0usize; n_classes * n_t];
     for (&c, &t) in classes.iter().zip(mask) {
         if c as usize >= n_classes || t as usize >= n_t {
-            return Err(ModelError::InvalidParameter(format!(
+            return Err(ModelError::input(format!(
                 "class {c} or terrain {t} out of range ({n_classes} classes, {n_t} terrains)"
             )));
         }

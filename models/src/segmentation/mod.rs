@@ -87,7 +87,7 @@ impl ColourImage {
     /// Converts interleaved 8-bit sRGB (`width × height × 3` bytes).
     pub fn from_rgb8(rgb: &[u8], width: usize, height: usize, space: ColourSpace) -> Result<Self> {
         if width == 0 || height == 0 || rgb.len() != width * height * 3 {
-            return Err(ModelError::InvalidParameter(format!(
+            return Err(ModelError::input(format!(
                 "image of {width}×{height} pixels needs {} RGB bytes, got {}",
                 width * height * 3,
                 rgb.len()
@@ -149,19 +149,45 @@ impl Params {
     }
 
     fn check(&self) -> Result<()> {
-        let ok = self.k >= 1.0
-            && self.p.is_finite()
-            && self.p >= 0.0
-            && self.e_db > 0.0
-            && self.e_i > 0.0
-            && self.min_pts >= 1
-            && self.iterations >= 1;
-        if ok && self.k.is_finite() && self.e_db.is_finite() && self.e_i.is_finite() {
-            Ok(())
-        } else {
-            Err(ModelError::InvalidParameter(format!(
-                "segmentation parameters out of range: {self:?} (need k ≥ 1, p ≥ 0, E_DB > 0, E_I > 0, MinPts ≥ 1, iterations ≥ 1)"
-            )))
+        let finite = |v: f64, lo: f64, closed: bool| v.is_finite() && (v > lo || closed && v == lo);
+        let checks = [
+            (
+                "k",
+                self.k,
+                finite(self.k, 1.0, true),
+                "a finite number ≥ 1",
+            ),
+            (
+                "p",
+                self.p,
+                finite(self.p, 0.0, true),
+                "a finite number ≥ 0",
+            ),
+            (
+                "e_db",
+                self.e_db,
+                finite(self.e_db, 0.0, false),
+                "a finite number > 0",
+            ),
+            (
+                "e_i",
+                self.e_i,
+                finite(self.e_i, 0.0, false),
+                "a finite number > 0",
+            ),
+            ("min_pts", self.min_pts as f64, self.min_pts >= 1, "≥ 1"),
+            (
+                "iterations",
+                self.iterations as f64,
+                self.iterations >= 1,
+                "≥ 1",
+            ),
+        ];
+        match checks.into_iter().find(|c| !c.2) {
+            Some((name, value, _, allowed)) => {
+                Err(ModelError::parameter("segmentation", name, value, allowed))
+            }
+            None => Ok(()),
         }
     }
 }

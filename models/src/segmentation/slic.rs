@@ -106,16 +106,17 @@ pub fn slic_variant(
 ) -> Result<Superpixels> {
     let reach = variant.reach;
     let (w, h) = (img.width, img.height);
-    if w * h == 0
-        || img.px.len() != w * h
-        || !(k >= 1.0 && k.is_finite())
-        || reach.is_nan()
-        || reach <= 0.0
-    {
-        return Err(ModelError::InvalidParameter(format!(
-            "SLIC needs a non-empty image, k ≥ 1 and reach > 0 (got {w}×{h}, {} pixels, k = {k}, reach = {reach})",
+    if w * h == 0 || img.px.len() != w * h {
+        return Err(ModelError::input(format!(
+            "SLIC needs a non-empty image with one pixel per position, got {w}×{h} with {} pixels",
             img.px.len()
         )));
+    }
+    if !(k >= 1.0 && k.is_finite()) {
+        return Err(ModelError::parameter("SLIC", "k", k, "a finite number ≥ 1"));
+    }
+    if reach.is_nan() || reach <= 0.0 {
+        return Err(ModelError::parameter("SLIC", "reach", reach, "> 0"));
     }
     if let Some(i) = img.px.iter().position(|c| c.iter().any(|v| !v.is_finite())) {
         return Err(ModelError::NonFinite {

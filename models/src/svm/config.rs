@@ -132,15 +132,11 @@ impl SvmConfig {
     /// degree 0 (checked before the training data).
     pub(super) fn check(&self) -> Result<()> {
         if !(self.c > 0.0 && self.c.is_finite()) {
-            return Err(ModelError::InvalidParameter(format!(
-                "SVM C must be > 0, got {}",
-                self.c
-            )));
+            let allowed = "a positive finite number";
+            return Err(ModelError::parameter(&self.name, "c", self.c, allowed));
         }
         if let KernelKind::Polynomial { degree: 0 } = self.kernel {
-            return Err(ModelError::InvalidParameter(
-                "polynomial degree must be >= 1".into(),
-            ));
+            return Err(ModelError::parameter(&self.name, "degree", 0, "≥ 1"));
         }
         Ok(())
     }

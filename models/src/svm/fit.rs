@@ -168,9 +168,8 @@ fn solve_binary(
         .gamma
         .unwrap_or_else(|| cfg.gamma.resolve_binary(&rows, d, &p.signs, k));
     if !(gamma > 0.0 && gamma.is_finite()) {
-        return Err(ModelError::InvalidParameter(format!(
-            "gamma must be > 0, got {gamma}"
-        )));
+        let allowed = "a positive finite number (fixed, or from the training rows' variance)";
+        return Err(ModelError::parameter("SVM", "gamma", gamma, allowed));
     }
     let kernel = Kernel {
         kind: cfg.kernel,

@@ -111,17 +111,15 @@ pub fn select(
     n_classes: usize,
 ) -> Result<GridChoice> {
     if grid.c.is_empty() || grid.width.is_empty() || grid.holdout < 2 {
-        return Err(ModelError::InvalidParameter(format!(
-            "{}: a grid needs at least one C, one width and holdout >= 2",
-            base.name
-        )));
+        let allowed = "at least one C, one width and holdout ≥ 2";
+        return Err(ModelError::parameter(&base.name, "grid", grid, allowed));
     }
     let (fit_rows, held) = holdout_rows(groups, grid.holdout);
     let x_fit = x.select_rows(&fit_rows);
     let y_fit: Vec<u16> = fit_rows.iter().map(|&i| labels[i]).collect();
     let map = ClassMap::new(&y_fit, n_classes);
     if held.is_empty() || map.len() < 2 {
-        return Err(ModelError::InvalidParameter(format!(
+        return Err(ModelError::InsufficientData(format!(
             "{}: the grid search needs held-out groups and two classes outside them \
              ({} groups, {} classes outside the held-out ones)",
             base.name,

@@ -3,7 +3,7 @@
 //! - linear `x·y`;
 //! - polynomial `(γ·x·y + coef0)^degree`: with `γ = 1/s²` and `coef0 = 1` this is MATLAB's
 //!   inhomogeneous polynomial kernel `(1 + x·y/s²)^q` used by paper 001's original code
-//!   (reference.md: `coef0 = 0`, scikit-learn's default, costs about 13 points);
+//!   (`coef0 = 0`, scikit-learn's default, costs about 13 points);
 //! - RBF `exp(−γ‖x − y‖²)`; paper 000's "width 7" is `σ = 7`, `γ = 1/(2σ²)`.
 //!
 //! [`matlab_auto_scale`] is MATLAB's `'KernelScale','auto'` heuristic for a binary
@@ -41,8 +41,8 @@ pub enum GammaSpec {
     Value(f64),
     /// `γ = 1 / (d · Var(X))` over all training entries (scikit-learn's `gamma='scale'`).
     /// Stand-in for MATLAB's "kernel scale auto", whose subsampling heuristic is not
-    /// public: on standardised features it gives `s² = d`, the setting reference.md
-    /// measured at about 84 % on the Vulpi protocol.
+    /// public: on standardised features it gives `s² = d`, which scores about 84 % on the
+    /// Vulpi protocol.
     Scale,
     /// MATLAB-style kernel scale `s`: `γ = 1/s²` (inputs divided by `s`).
     KernelScale(f64),

@@ -39,7 +39,7 @@
 //!    random draw cannot be replicated; ours is SplitMix64 with the fixed seed
 //!    [`MATLAB_AUTO_SEED`] (machine `k` uses `seed + k`), so fits are deterministic;
 //! 3. MATLAB's inhomogeneous polynomial kernel `K(x, y) = (1 + (x/s)·(y/s))^q`
-//!    (shared/docs/reference.md: `(1 + x·y/s²)^q`), i.e. `γ = 1/s²`, `coef0 = 1`, `q = 4`.
+//!    (`(1 + x·y/s²)^q`), i.e. `γ = 1/s²`, `coef0 = 1`, `q = 4`.
 //!
 //! Known differences: our [`Standardizer`] drops a column that is constant on a learner's
 //! rows (MATLAB keeps it with σ = 1); the subsample differs from MATLAB's RNG stream.

@@ -6,7 +6,7 @@
 //! Two problems: a seeded synthetic one with paper 003's unit mismatch (always, when
 //! numpy imports), and the Vulpi partition task at MW 1.7 s: the committed split
 //! file, the FFT-band rows the runner computes, every fold's fit rows (train + validation)
-//! grouped by partition (when ../shared/data/vulpi is present).
+//! grouped by partition (when the Vulpi recordings are present).
 //!
 //! Rust keeps the unit-normalised patterns as f32; numpy works in f64. A decision may then
 //! differ only where numpy's own margin (gap between the two best log densities, or to the

@@ -169,7 +169,7 @@ impl FusionClassifier {
         let rows: Vec<usize> = (0..labels.len()).filter(|&i| usable[i]).collect();
         let head_labels: Vec<u16> = rows.iter().map(|&i| labels[i]).collect();
         if (0..n_classes).any(|c| !head_labels.contains(&(c as u16))) {
-            return Err(ModelError::InvalidParameter(format!(
+            return Err(ModelError::InsufficientData(format!(
                 "{}: a class has no out-of-fold row (it needs training data in two \
                  groups); use fusion-product, or a split with more recordings per class",
                 self.config.name
