@@ -43,44 +43,86 @@ fn close(got: f64, want: f64, floor: f64, what: &str) {
     );
 }
 
-#[test]
-fn features_match_numpy_scipy_and_colour_science() {
-    if !python_has(&["numpy", "scipy", "colour"]) {
-        return;
-    }
-    // Paper 001 windows: 10 channels, MW = 1.7 s at 50 Hz.
-    let mom_ch = signals(10, 85, 1);
-    // Paper 003: 3 channels, 10 s at 200 Hz, 2048-point FFT, 3–30 Hz.
-    let fft_ch = signals(3, 2000, 2);
-    let steps = [0.0, 0.05, 0.2, 0.4, 0.6, 0.8, 0.95, 1.0];
-    let mut rgb = Vec::new();
-    for &r in &steps {
-        for &g in &steps {
-            for &b in &steps {
-                rgb.push([r, g, b]);
+/// The inputs of every check: paper 001 windows (10 channels, MW = 1.7 s at 50 Hz),
+/// paper 003's 3 channels (10 s at 200 Hz) and a grid of sRGB colours.
+struct Inputs {
+    mom_ch: Vec<Vec<f32>>,
+    fft_ch: Vec<Vec<f32>>,
+    rgb: Vec<[f64; 3]>,
+}
+
+impl Inputs {
+    fn new() -> Inputs {
+        let steps = [0.0, 0.05, 0.2, 0.4, 0.6, 0.8, 0.95, 1.0];
+        let mut rgb = Vec::new();
+        for &r in &steps {
+            for &g in &steps {
+                for &b in &steps {
+                    rgb.push([r, g, b]);
+                }
             }
         }
+        Inputs {
+            mom_ch: signals(10, 85, 1),
+            fft_ch: signals(3, 2000, 2),
+            rgb,
+        }
     }
-    let dir = tempfile::tempdir().unwrap();
-    let (inp, outp) = (dir.path().join("in.json"), dir.path().join("out.json"));
-    let payload = json!({
-        "moments": mom_ch.iter().map(|c| as_f64(c)).collect::<Vec<_>>(),
-        "fft": {"channels": fft_ch.iter().map(|c| as_f64(c)).collect::<Vec<_>>(), "fs": 200.0, "n_fft": 2048, "f_lo": 3.0, "f_hi": 30.0},
-        "rgb": rgb,
-        "spectrogram": {"window_s": 0.4, "overlap_s": 0.2, "hamming": true, "channels": [
-            {"data": as_f64(&mom_ch[0]), "fs": 50.0},
-            {"data": as_f64(&mom_ch[1][..25]), "fs": 15.0},
-            {"data": as_f64(&mom_ch[2][..26]), "fs": 15.0},
-        ]},
-    });
-    std::fs::write(&inp, serde_json::to_vec(&payload).unwrap()).unwrap();
-    run_python(
-        "ref_features.py",
-        &[inp.to_str().unwrap(), outp.to_str().unwrap()],
-    );
-    let r: Value = serde_json::from_slice(&std::fs::read(&outp).unwrap()).unwrap();
 
-    let refs: Vec<&[f32]> = mom_ch.iter().map(|c| c.as_slice()).collect();
+    /// The spectrogram's channels: one 50 Hz and two 15 Hz ones.
+    fn spectrogram_channels(&self) -> [Channel<'_>; 3] {
+        let m = &self.mom_ch;
+        [
+            Channel {
+                data: &m[0],
+                fs: 50.0,
+            },
+            Channel {
+                data: &m[1][..25],
+                fs: 15.0,
+            },
+            Channel {
+                data: &m[2][..26],
+                fs: 15.0,
+            },
+        ]
+    }
+
+    /// What `ref_features.py` computes from these inputs.
+    fn reference(&self) -> Value {
+        let dir = tempfile::tempdir().unwrap();
+        let (inp, outp) = (dir.path().join("in.json"), dir.path().join("out.json"));
+        let spectrogram: Vec<Value> = self
+            .spectrogram_channels()
+            .iter()
+            .map(|c| json!({"data": as_f64(c.data), "fs": c.fs}))
+            .collect();
+        let payload = json!({
+            "moments": self.mom_ch.iter().map(|c| as_f64(c)).collect::<Vec<_>>(),
+            "fft": {"channels": self.fft_ch.iter().map(|c| as_f64(c)).collect::<Vec<_>>(), "fs": 200.0, "n_fft": 2048, "f_lo": 3.0, "f_hi": 30.0},
+            "rgb": self.rgb,
+            "spectrogram": {"window_s": 0.4, "overlap_s": 0.2, "hamming": true, "channels": spectrogram},
+        });
+        std::fs::write(&inp, serde_json::to_vec(&payload).unwrap()).unwrap();
+        run_python(
+            "ref_features.py",
+            &[inp.to_str().unwrap(), outp.to_str().unwrap()],
+        );
+        serde_json::from_slice(&std::fs::read(&outp).unwrap()).unwrap()
+    }
+}
+
+/// A JSON array of numbers.
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+fn check_moments(inputs: &Inputs, r: &Value) {
+    let refs: Vec<&[f32]> = inputs.mom_ch.iter().map(|c| c.as_slice()).collect();
     let ours = moments(&refs).unwrap();
     for (c, want) in r["moments"].as_array().unwrap().iter().enumerate() {
         let names = ["mean", "std", "skewness", "kurtosis"];
@@ -97,13 +139,15 @@ fn features_match_numpy_scipy_and_colour_science() {
             );
         }
     }
+}
 
+fn check_fft_band(inputs: &Inputs, r: &Value) {
     let mut band = FftBand::new(FftBandConfig {
         n_fft: Some(2048),
         ..FftBandConfig::paper003(200.0)
     })
     .unwrap();
-    let refs: Vec<&[f32]> = fft_ch.iter().map(|c| c.as_slice()).collect();
+    let refs: Vec<&[f32]> = inputs.fft_ch.iter().map(|c| c.as_slice()).collect();
     let ours = band.extract(&refs).unwrap();
     assert_eq!(
         *band.bins(2000).unwrap().start() as u64,
@@ -114,12 +158,7 @@ fn features_match_numpy_scipy_and_colour_science() {
     assert_eq!(nb, 277);
     assert_eq!(ours.len(), 3 * nb);
     for (c, want) in want_all.iter().enumerate() {
-        let want: Vec<f64> = want
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .collect();
+        let want = numbers(want);
         let peak = want.iter().cloned().fold(0.0, f64::max);
         for (k, w) in want.iter().enumerate() {
             // Bins far below the channel's peak carry no relative precision in f32.
@@ -131,33 +170,19 @@ fn features_match_numpy_scipy_and_colour_science() {
             );
         }
     }
+}
 
-    // Paper 001 eq. 1–7 with a Hamming window: one 50 Hz and two 15 Hz channels.
+/// Paper 001 eq. 1–7 with a Hamming window.
+fn check_spectrogram(inputs: &Inputs, r: &Value) {
     let mut spec = Spectrogram::new(SpectrogramConfig {
         hamming: true,
         ..SpectrogramConfig::paper001()
     })
     .unwrap();
-    let chans = [
-        Channel {
-            data: &mom_ch[0],
-            fs: 50.0,
-        },
-        Channel {
-            data: &mom_ch[1][..25],
-            fs: 15.0,
-        },
-        Channel {
-            data: &mom_ch[2][..26],
-            fs: 15.0,
-        },
-    ];
-    let (shape, ours) = spec.compute(&chans).unwrap();
-    let want_shape: Vec<u64> = r["spectrogram"]["shape"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap())
+    let (shape, ours) = spec.compute(&inputs.spectrogram_channels()).unwrap();
+    let want_shape: Vec<u64> = numbers(&r["spectrogram"]["shape"])
+        .into_iter()
+        .map(|v| v as u64)
         .collect();
     assert_eq!(
         want_shape,
@@ -167,12 +192,7 @@ fn features_match_numpy_scipy_and_colour_science() {
             shape.n_channels as u64
         ]
     );
-    let want: Vec<f64> = r["spectrogram"]["data"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let want = numbers(&r["spectrogram"]["data"]);
     let peak = want.iter().cloned().fold(0.0, f64::max);
     for (i, (a, b)) in ours.iter().zip(&want).enumerate() {
         close(
@@ -182,9 +202,11 @@ fn features_match_numpy_scipy_and_colour_science() {
             &format!("spectrogram element {i}"),
         );
     }
+}
 
+fn check_cam16ucs(inputs: &Inputs, r: &Value) {
     let cam = Cam16Ucs::srgb_default();
-    for (rgb, want) in rgb.iter().zip(r["cam16ucs"].as_array().unwrap()) {
+    for (rgb, want) in inputs.rgb.iter().zip(r["cam16ucs"].as_array().unwrap()) {
         let got = cam.from_srgb(*rgb);
         for k in 0..3 {
             let w = want[k].as_f64().unwrap();
@@ -195,4 +217,17 @@ fn features_match_numpy_scipy_and_colour_science() {
             );
         }
     }
+}
+
+#[test]
+fn features_match_numpy_scipy_and_colour_science() {
+    if !python_has(&["numpy", "scipy", "colour"]) {
+        return;
+    }
+    let inputs = Inputs::new();
+    let r = inputs.reference();
+    check_moments(&inputs, &r);
+    check_fft_band(&inputs, &r);
+    check_spectrogram(&inputs, &r);
+    check_cam16ucs(&inputs, &r);
 }

@@ -192,6 +192,85 @@ fn check_transform(case: usize, theirs: &Value, fit_x: &[f32], x: &[f32]) {
     }
 }
 
+/// The kernel indices, the dilations of every `DILATIONS` case and the quantiles against
+/// aeon's (`out`).
+fn check_kernels_dilations_and_quantiles(out: &Value) {
+    let indices: Vec<Vec<usize>> = out["indices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(usizes)
+        .collect();
+    assert_eq!(
+        indices,
+        INDICES.iter().map(|k| k.to_vec()).collect::<Vec<_>>()
+    );
+    for (&(t, n, m), theirs) in DILATIONS.iter().zip(out["dilations"].as_array().unwrap()) {
+        let (d, f) = fit_dilations(t, n, m).unwrap();
+        assert_eq!(d, usizes(&theirs["dilations"]), "dilations ({t}, {n}, {m})");
+        assert_eq!(
+            f,
+            usizes(&theirs["features_per_dilation"]),
+            "features ({t}, {n}, {m})"
+        );
+    }
+    let q: Vec<f32> = floats(&out["quantiles"])
+        .iter()
+        .map(|&v| v as f32)
+        .collect();
+    assert_eq!(quantiles(9996), q);
+}
+
+/// Ridge case `i` (`x`, `y`, test rows `test`): α, leave-one-out errors, decisions and
+/// predictions against scikit-learn's `RidgeClassifierCV` (`theirs`).
+fn check_ridge(i: usize, (x, y, test): &(FeatureMatrix, Vec<u16>, FeatureMatrix), theirs: &Value) {
+    let n_classes = *y.iter().max().unwrap() as usize + 1;
+    let model = RidgeClassifier::fit(x, y, n_classes, &default_alphas()).unwrap();
+    let alpha = theirs["alpha"].as_f64().unwrap();
+    assert!(
+        (model.alpha - alpha).abs() <= 1e-12 * alpha,
+        "ridge {i}: α {} vs {alpha}",
+        model.alpha
+    );
+    for (a, b) in model.loo_mse.iter().zip(floats(&theirs["loo_mse"])) {
+        assert!(
+            (a - b).abs() <= 1e-8 * (1.0 + b),
+            "ridge {i}: LOO MSE {a} vs {b}"
+        );
+    }
+    let decision = model.decision(test).unwrap();
+    let expected: Vec<f64> = theirs["decision"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(floats)
+        .collect();
+    for (a, b) in decision.iter().zip(&expected) {
+        assert!(
+            (a - b).abs() <= 1e-7 * (1.0 + b.abs()),
+            "ridge {i}: decision {a} vs {b}"
+        );
+    }
+    let predicted: Vec<u16> = model
+        .scores(test)
+        .unwrap()
+        .argmax_rows()
+        .iter()
+        .map(|p| p.unwrap())
+        .collect();
+    let theirs_pred: Vec<u16> = usizes(&theirs["predicted"])
+        .iter()
+        .map(|&p| p as u16)
+        .collect();
+    assert_eq!(predicted, theirs_pred, "ridge {i}: predictions");
+    eprintln!(
+        "ridge {i} ({} x {}): α = {alpha} (both), {} predictions equal",
+        x.rows(),
+        x.cols(),
+        predicted.len()
+    );
+}
+
 #[test]
 fn minirocket_and_ridge_match_aeon_and_scikit_learn() {
     if !python_has(&["aeon", "sklearn", "numpy"]) {
@@ -223,30 +302,7 @@ fn minirocket_and_ridge_match_aeon_and_scikit_learn() {
     });
     let out = run_python_json("ref_minirocket.py", &payload);
 
-    let indices: Vec<Vec<usize>> = out["indices"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(usizes)
-        .collect();
-    assert_eq!(
-        indices,
-        INDICES.iter().map(|k| k.to_vec()).collect::<Vec<_>>()
-    );
-    for (&(t, n, m), theirs) in DILATIONS.iter().zip(out["dilations"].as_array().unwrap()) {
-        let (d, f) = fit_dilations(t, n, m).unwrap();
-        assert_eq!(d, usizes(&theirs["dilations"]), "dilations ({t}, {n}, {m})");
-        assert_eq!(
-            f,
-            usizes(&theirs["features_per_dilation"]),
-            "features ({t}, {n}, {m})"
-        );
-    }
-    let q: Vec<f32> = floats(&out["quantiles"])
-        .iter()
-        .map(|&v| v as f32)
-        .collect();
-    assert_eq!(quantiles(9996), q);
+    check_kernels_dilations_and_quantiles(&out);
 
     for (i, ((fit_x, x), theirs)) in data
         .iter()
@@ -256,55 +312,11 @@ fn minirocket_and_ridge_match_aeon_and_scikit_learn() {
         check_transform(i, theirs, fit_x, x);
     }
 
-    for (i, ((x, y, test), theirs)) in ridge
+    for (i, (case, theirs)) in ridge
         .iter()
         .zip(out["ridge"].as_array().unwrap())
         .enumerate()
     {
-        let n_classes = *y.iter().max().unwrap() as usize + 1;
-        let model = RidgeClassifier::fit(x, y, n_classes, &default_alphas()).unwrap();
-        let alpha = theirs["alpha"].as_f64().unwrap();
-        assert!(
-            (model.alpha - alpha).abs() <= 1e-12 * alpha,
-            "ridge {i}: α {} vs {alpha}",
-            model.alpha
-        );
-        for (a, b) in model.loo_mse.iter().zip(floats(&theirs["loo_mse"])) {
-            assert!(
-                (a - b).abs() <= 1e-8 * (1.0 + b),
-                "ridge {i}: LOO MSE {a} vs {b}"
-            );
-        }
-        let decision = model.decision(test).unwrap();
-        let expected: Vec<f64> = theirs["decision"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .flat_map(floats)
-            .collect();
-        for (a, b) in decision.iter().zip(&expected) {
-            assert!(
-                (a - b).abs() <= 1e-7 * (1.0 + b.abs()),
-                "ridge {i}: decision {a} vs {b}"
-            );
-        }
-        let predicted: Vec<u16> = model
-            .scores(test)
-            .unwrap()
-            .argmax_rows()
-            .iter()
-            .map(|p| p.unwrap())
-            .collect();
-        let theirs_pred: Vec<u16> = usizes(&theirs["predicted"])
-            .iter()
-            .map(|&p| p as u16)
-            .collect();
-        assert_eq!(predicted, theirs_pred, "ridge {i}: predictions");
-        eprintln!(
-            "ridge {i} ({} x {}): α = {alpha} (both), {} predictions equal",
-            x.rows(),
-            x.cols(),
-            predicted.len()
-        );
+        check_ridge(i, case, theirs);
     }
 }

@@ -36,9 +36,8 @@ struct Problem {
     folds: Vec<(Vec<usize>, Vec<usize>)>,
 }
 
-/// Per configuration: pooled accuracy of the Rust decisions over every fold's test rows.
-fn compare(problem: &Problem, what: &str) -> Vec<f64> {
-    let configs = [PnnConfig::paper003(), PnnConfig::paper003_raw()];
+/// numpy's result for every (configuration, fold) of `problem`, configuration-major.
+fn reference(problem: &Problem, configs: &[PnnConfig]) -> Vec<Value> {
     let rows: Vec<Vec<f64>> = problem
         .x
         .iter_rows()
@@ -60,61 +59,82 @@ fn compare(problem: &Problem, what: &str) -> Vec<f64> {
         "n_classes": problem.n_classes, "problems": problems,
     });
     let reference = run_python_json("ref_pnn.py", &payload);
-    let results = reference["results"].as_array().expect("results");
+    reference["results"].as_array().expect("results").clone()
+}
+
+/// Fits `config` on fold `fi` of `problem`, checks its σ and test decisions against
+/// numpy's (`theirs`; decisions may differ only at near-ties) and returns how many test
+/// rows it classifies correctly.
+fn check_fold(
+    problem: &Problem,
+    config: &PnnConfig,
+    fi: usize,
+    theirs: &Value,
+    what: &str,
+) -> usize {
+    let (fit, test) = &problem.folds[fi];
+    let mut pnn = Pnn::new(config.clone());
+    let labels: Vec<u16> = fit.iter().map(|&i| problem.y[i]).collect();
+    let groups: Vec<u32> = fit.iter().map(|&i| problem.groups[i]).collect();
+    let x_fit = problem.x.select_rows(fit);
+    pnn.fit_grouped(&x_fit, &labels, &groups, problem.n_classes, None)
+        .unwrap();
+    let sigma = pnn.sigma().unwrap();
+    let i_theirs = theirs["sigma_index"].as_u64().unwrap() as usize;
+    assert_eq!(
+        sigma, config.sigma_grid[i_theirs],
+        "{what}, {} fold {fi}: σ {sigma} vs numpy's {} (held-out correct per σ: {})",
+        config.name, config.sigma_grid[i_theirs], theirs["held_out_correct"]
+    );
+    let ours = pnn.predict(&problem.x.select_rows(test)).unwrap();
+    let (mut differ, mut right) = (0, 0);
+    for (j, o) in ours.iter().enumerate() {
+        let t = theirs["decisions"][j].as_i64().unwrap();
+        let t = (t >= 0).then_some(t as u16);
+        if *o != t {
+            differ += 1;
+            let margin = theirs["margins"][j].as_f64().unwrap();
+            assert!(
+                margin < NEAR_TIE,
+                "{what}, {} fold {fi}, test row {j}: {o:?} vs numpy's {t:?} (margin {margin})",
+                config.name
+            );
+        }
+        right += usize::from(*o == Some(problem.y[test[j]]));
+    }
+    let near = if differ > 0 {
+        format!(" ({differ} near-ties)")
+    } else {
+        String::new()
+    };
+    eprintln!(
+        "{what}, {} fold {fi}: σ = {sigma:.5} (both); {} of {} decisions identical{near}",
+        config.name,
+        test.len() - differ,
+        test.len(),
+    );
+    right
+}
+
+/// Per configuration: pooled accuracy of the Rust decisions over every fold's test rows.
+fn compare(problem: &Problem, what: &str) -> Vec<f64> {
+    let configs = [PnnConfig::paper003(), PnnConfig::paper003_raw()];
+    let results = reference(problem, &configs);
     let mut r = results.iter();
     let mut accuracies = Vec::new();
     for config in &configs {
-        let (mut right, mut total) = (0usize, 0usize);
-        for (fi, (fit, test)) in problem.folds.iter().enumerate() {
-            let theirs = r.next().expect("one result per problem");
-            let mut pnn = Pnn::new(config.clone());
-            let labels: Vec<u16> = fit.iter().map(|&i| problem.y[i]).collect();
-            let groups: Vec<u32> = fit.iter().map(|&i| problem.groups[i]).collect();
-            pnn.fit_grouped(
-                &problem.x.select_rows(fit),
-                &labels,
-                &groups,
-                problem.n_classes,
-                None,
-            )
-            .unwrap();
-            let sigma = pnn.sigma().unwrap();
-            let i_theirs = theirs["sigma_index"].as_u64().unwrap() as usize;
-            assert_eq!(
-                sigma, config.sigma_grid[i_theirs],
-                "{what}, {} fold {fi}: σ {sigma} vs numpy's {} (held-out correct per σ: {})",
-                config.name, config.sigma_grid[i_theirs], theirs["held_out_correct"]
-            );
-            let ours = pnn.predict(&problem.x.select_rows(test)).unwrap();
-            let (mut differ, mut near) = (0, 0);
-            for (j, o) in ours.iter().enumerate() {
-                let t = theirs["decisions"][j].as_i64().unwrap();
-                let t = (t >= 0).then_some(t as u16);
-                if *o != t {
-                    differ += 1;
-                    let margin = theirs["margins"][j].as_f64().unwrap();
-                    assert!(
-                        margin < NEAR_TIE,
-                        "{what}, {} fold {fi}, test row {j}: {o:?} vs numpy's {t:?} (margin {margin})",
-                        config.name
-                    );
-                    near += 1;
-                }
-                right += usize::from(*o == Some(problem.y[test[j]]));
-            }
-            total += test.len();
-            eprintln!(
-                "{what}, {} fold {fi}: σ = {sigma:.5} (both); {} of {} decisions identical{}",
-                config.name,
-                test.len() - differ,
-                test.len(),
-                if near > 0 {
-                    format!(" ({near} near-ties)")
-                } else {
-                    String::new()
-                }
-            );
-        }
+        let right: usize = (0..problem.folds.len())
+            .map(|fi| {
+                check_fold(
+                    problem,
+                    config,
+                    fi,
+                    r.next().expect("one result per problem"),
+                    what,
+                )
+            })
+            .sum();
+        let total: usize = problem.folds.iter().map(|(_, test)| test.len()).sum();
         let acc = right as f64 / total as f64;
         eprintln!(
             "{what}, {}: pooled accuracy {:.2} %",
