@@ -3,10 +3,10 @@
 //! channels feed which extractor", shared by every benchmark command.
 //!
 //! A feature row is a list of blocks ([`FeatureKind::blocks`]); each [`FeatureBlock`] is
-//! one type in its own file here, implementing [`Block`]: it binds itself once to a
-//! dataset's channels ([`Binding`]: the manifest, the window set's sensor order, the
+//! one type in its own file here, implementing `Block`: it binds itself once to a
+//! dataset's channels (`Binding`: the manifest, the window set's sensor order, the
 //! window length), reports its row shape and writes window `i`'s features into its slice
-//! of the row. [`bind`] is the one place that maps a block to its type.
+//! of the row. `bind` is the one place that maps a block to its type.
 
 mod colour;
 mod fft_band;

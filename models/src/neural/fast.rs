@@ -313,7 +313,7 @@ impl FastNet {
                 &n.fc,
                 n.shape,
             )?),
-            _ => None,
+            Net::Mlp(_) | Net::ImageCnn(_) | Net::FusionHead(_) => None,
         })
     }
 

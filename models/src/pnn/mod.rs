@@ -284,18 +284,15 @@ impl Pnn {
         };
         let patterns = unit_rows(train, scaler.as_ref())?;
         let mut notes = Vec::new();
-        let held_out = match (groups, validation) {
-            (Some(g), _) => HeldOut::Groups(g),
-            (None, Some(_)) => HeldOut::Validation,
-            (None, None) => HeldOut::LeaveOneOut,
-        };
-        let (queries, qlabels) = match (&held_out, validation) {
-            (HeldOut::Validation, Some((vx, vy))) => {
+        let (held_out, queries, qlabels) = match (groups, validation) {
+            (Some(g), _) => (HeldOut::Groups(g), patterns.clone(), labels.to_vec()),
+            (None, Some((vx, vy))) => {
                 check_len("validation labels", vx.rows(), vy.len())?;
                 vx.check_features(train.cols(), "validation features")?;
-                (unit_rows(vx, scaler.as_ref())?, vy.to_vec())
+                let queries = unit_rows(vx, scaler.as_ref())?;
+                (HeldOut::Validation, queries, vy.to_vec())
             }
-            _ => (patterns.clone(), labels.to_vec()),
+            (None, None) => (HeldOut::LeaveOneOut, patterns.clone(), labels.to_vec()),
         };
         notes.push(held_out.note().into());
         let d = scaler.as_ref().map_or(train.cols(), |s| s.n_out());

@@ -2,9 +2,11 @@
 //! command line with [`std::str::FromStr`], from a task file with serde) and knows
 //! everything the runner asks of it: its one-line description, the features it reads
 //! ([`FeatureKind`]), how it trains ([`Training`]: supervised on training + validation,
-//! on training with early stopping on validation, or unsupervised clustering) and how to
-//! build its model ([`Preset::build`]). Names are matched in one place, [`Preset::ALL`];
-//! the CLI's `--help`, the task-file parser and the README's table come from it.
+//! on training with early stopping on validation, or unsupervised clustering), whether it
+//! is a neural net and how to build its model ([`Preset::build`]). All of it is declared
+//! in one entry per preset of the `presets!` list below, which also makes the enum and
+//! [`Preset::ALL`]; the CLI's `--help`, the task-file parser and the README's table come
+//! from it.
 
 mod configs;
 mod feature_kind;

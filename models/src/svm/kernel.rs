@@ -96,7 +96,10 @@ impl GammaSpec {
                 let s = matlab_auto_scale(x, d, y, &mut rng);
                 1.0 / (s * s)
             }
-            _ => self.resolve(x, d).expect("label-free gamma rule"),
+            GammaSpec::Value(_)
+            | GammaSpec::Scale
+            | GammaSpec::KernelScale(_)
+            | GammaSpec::RbfWidth(_) => self.resolve(x, d).expect("label-free gamma rule"),
         }
     }
 }
@@ -241,7 +244,9 @@ impl Kernel {
     pub fn eval(&self, a: &[f64], b: &[f64]) -> f64 {
         match self.kind {
             KernelKind::Rbf => self.from_dot(dot(a, b), dot(a, a), dot(b, b)),
-            _ => self.from_dot(dot(a, b), 0.0, 0.0),
+            KernelKind::Linear | KernelKind::Polynomial { .. } => {
+                self.from_dot(dot(a, b), 0.0, 0.0)
+            }
         }
     }
 
