@@ -27,7 +27,7 @@ use terrabench_models::presets::{FeatureBlock, FeatureKind};
 use terrabench_models::FeatureMatrix;
 
 /// Position of a channel: (index in the window set's sensors, channel index).
-pub(crate) type ChannelRef = (usize, usize);
+type ChannelRef = (usize, usize);
 
 /// Most memory the feature rows of one window set may take.
 pub const MAX_FEATURE_BYTES: u64 = 8_000_000_000;

@@ -4,6 +4,7 @@
 //! numpy framing of eq. 1–7 (1e-5 relative), CAM16-UCS against colour-science's
 //! `colour.convert(RGB, 'sRGB', 'CAM16UCS')` on a grid of colours.
 
+use super::floats;
 use serde_json::{json, Value};
 use terrabench_e2e::{python_has, run_python};
 use terrabench_models::features::colour::Cam16Ucs;
@@ -112,15 +113,6 @@ impl Inputs {
     }
 }
 
-/// A JSON array of numbers.
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect()
-}
-
 fn check_moments(inputs: &Inputs, r: &Value) {
     let refs: Vec<&[f32]> = inputs.mom_ch.iter().map(|c| c.as_slice()).collect();
     let ours = moments(&refs).unwrap();
@@ -158,7 +150,7 @@ fn check_fft_band(inputs: &Inputs, r: &Value) {
     assert_eq!(nb, 277);
     assert_eq!(ours.len(), 3 * nb);
     for (c, want) in want_all.iter().enumerate() {
-        let want = numbers(want);
+        let want = floats(want);
         let peak = want.iter().cloned().fold(0.0, f64::max);
         for (k, w) in want.iter().enumerate() {
             // Bins far below the channel's peak carry no relative precision in f32.
@@ -180,7 +172,7 @@ fn check_spectrogram(inputs: &Inputs, r: &Value) {
     })
     .unwrap();
     let (shape, ours) = spec.compute(&inputs.spectrogram_channels()).unwrap();
-    let want_shape: Vec<u64> = numbers(&r["spectrogram"]["shape"])
+    let want_shape: Vec<u64> = floats(&r["spectrogram"]["shape"])
         .into_iter()
         .map(|v| v as u64)
         .collect();
@@ -192,7 +184,7 @@ fn check_spectrogram(inputs: &Inputs, r: &Value) {
             shape.n_channels as u64
         ]
     );
-    let want = numbers(&r["spectrogram"]["data"]);
+    let want = floats(&r["spectrogram"]["data"]);
     let peak = want.iter().cloned().fold(0.0, f64::max);
     for (i, (a, b)) in ours.iter().zip(&want).enumerate() {
         close(

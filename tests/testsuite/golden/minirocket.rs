@@ -14,6 +14,7 @@
 //! where an output lies within rounding of a bias (bounded below). The ridge must choose
 //! the same α, give the same leave-one-out errors per α and the same decisions.
 
+use super::{floats, usizes};
 use serde_json::{json, Value};
 use terrabench_e2e::{python_has, run_python_json};
 use terrabench_models::minirocket::kernels::{fit_dilations, quantiles, Parameters, INDICES};
@@ -48,22 +49,6 @@ fn nested(x: &[f32], c: usize, t: usize) -> Value {
         })
         .collect();
     json!(v)
-}
-
-fn usizes(v: &Value) -> Vec<usize> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_u64().unwrap() as usize)
-        .collect()
-}
-
-fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 /// (channels, timepoints, features requested, integer-valued) of each transform case.

@@ -3,6 +3,7 @@
 //! kernel settings (paper 001's inhomogeneous polynomial of order 4 with C = 100, an RBF,
 //! a linear one), one-vs-one. Accuracy must agree within 0.5 point on every fold.
 
+use super::usizes;
 use serde_json::{json, Value};
 use terrabench_e2e::{python_has, run_python};
 use terrabench_models::rng::SplitMix64;
@@ -91,12 +92,7 @@ fn check_fold(
     let ty: Vec<u16> = tr.iter().map(|&i| y[i]).collect();
     svm.fit(&mat(tr), &ty, k, None).unwrap();
     let ours = svm.predict(&mat(te)).unwrap();
-    let theirs: Vec<u16> = theirs
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap() as u16)
-        .collect();
+    let theirs: Vec<u16> = usizes(theirs).into_iter().map(|v| v as u16).collect();
     let acc = |p: &dyn Fn(usize) -> Option<u16>| {
         te.iter()
             .enumerate()
