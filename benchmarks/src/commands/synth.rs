@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use serde::Serialize;
-use terrabench_dataset::synth::{generate, generate_hours, scenes, Preset};
+use terrabench_dataset::synth::{generate, generate_hours, scenes, SynthPreset};
 
 use crate::cli::SynthArgs;
 use crate::progress::Bars;
@@ -30,7 +30,7 @@ pub fn run(args: &SynthArgs, out: &mut dyn Write) -> Result<()> {
     if args.preset == "scenes" {
         return synth_scenes(args, started, out);
     }
-    let preset: Preset = args.preset.parse().map_err(anyhow::Error::msg)?;
+    let preset: SynthPreset = args.preset.parse().map_err(anyhow::Error::msg)?;
     let summary = match args.hours {
         None => generate(
             &args.out,
@@ -39,7 +39,7 @@ pub fn run(args: &SynthArgs, out: &mut dyn Write) -> Result<()> {
             args.force.is_set(),
             &Bars::default(),
         )?,
-        Some(h) if preset == Preset::Default => generate_hours(
+        Some(h) if preset == SynthPreset::Default => generate_hours(
             &args.out,
             args.seed,
             h,
