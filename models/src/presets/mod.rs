@@ -129,7 +129,7 @@ const TABLE: [(Preset, &str, Training, &str); 18] = [
         Preset::SvmPaper000,
         "svm-paper000",
         Training::SelfSupervised,
-        "paper 000: colour-histogram SVM (one-vs-all, RBF σ = 7, C = 50) trained on the FMM clusters of the RMS log-ratios (no ground truth)",
+        "paper 000: colour-histogram SVM (one-vs-all RBF, C and width by grid search on held-out training segments) trained on the FMM clusters of the RMS log-ratios (no ground truth)",
     ),
     (
         Preset::SvmPaper000Labels,
