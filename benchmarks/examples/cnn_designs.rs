@@ -1,8 +1,9 @@
-//! The depth of the spectrogram CNN, chosen on validation data alone (`docs/results.md`,
-//! "A deeper spectrogram CNN"): trains one design over every fold of a task (the `cnn`
-//! entry's features, windows and training options; one run per seed given) and prints
-//! each seed's fold-mean accuracy on the folds' validation partitions, and their mean.
-//! Only validation figures are printed: the test side of these runs is never read.
+//! The depth of the spectrogram CNN, chosen on validation data alone
+//! (`docs/results/neural-design.md`, "A deeper spectrogram CNN"): trains one design over
+//! every fold of a task (the `cnn` entry's features, windows and training options; one run
+//! per seed given) and prints each seed's fold-mean accuracy on the folds' validation
+//! partitions, and their mean. Only validation figures are printed: the test side of these
+//! runs is never read.
 //!
 //! `DESIGN` is `cnn` (the preset: one conv of 16 planes) or the comma-separated plane
 //! counts of a `deep-cnn`'s conv → BN → ReLU stages, e.g. `16,32`.

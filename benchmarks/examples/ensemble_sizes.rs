@@ -1,12 +1,12 @@
-//! The size of `cnn-ensemble`, chosen on validation data alone (`docs/results.md`,
-//! "Seed ensembles"): runs a seed ensemble of `MAX` `cnn` nets over every fold of a task
-//! (the `cnn` entry's windows and seeds; one run per seed given) and prints, for every
-//! prefix size `k = 1..MAX`, the fold-mean accuracy of the first `k` members on the folds'
-//! validation partitions. The members of an ensemble of `k` are the first `k` of the
-//! larger one (`models/src/neural/ensemble.rs`), so one fit per fold measures every size.
-//! Only validation figures are printed: the test side of these runs is never read.
-//! `--mixup ALPHA` trains the members with mixup (`TrainConfig::mixup_alpha`), the
-//! candidate member design compared the same way.
+//! The size of `cnn-ensemble`, chosen on validation data alone
+//! (`docs/results/neural-design.md`, "Seed ensembles"): runs a seed ensemble of `MAX` `cnn`
+//! nets over every fold of a task (the `cnn` entry's windows and seeds; one run per seed
+//! given) and prints, for every prefix size `k = 1..MAX`, the fold-mean accuracy of the
+//! first `k` members on the folds' validation partitions. The members of an ensemble of `k`
+//! are the first `k` of the larger one (`models/src/neural/ensemble.rs`), so one fit per
+//! fold measures every size. Only validation figures are printed: the test side of these
+//! runs is never read. `--mixup ALPHA` trains the members with mixup
+//! (`TrainConfig::mixup_alpha`), the candidate member design compared the same way.
 //!
 //! ```sh
 //! cargo run --release -p terrabench --example ensemble_sizes -- TASK.toml RUN_DIR MAX [--mixup ALPHA] SEED...

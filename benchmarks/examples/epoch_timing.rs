@@ -1,6 +1,7 @@
 //! Seconds per training epoch of a neural preset, on fold 0 of a split file, with the
 //! windows and features dumped for a PyTorch re-implementation
-//! (`benchmarks/scripts/torch_epoch_compare.py`, docs/performance.md "Neural training cost").
+//! (`benchmarks/scripts/torch_epoch_compare.py`, docs/performance.md "Neural training
+//! speed").
 //!
 //! ```text
 //! cargo run --release -p terrabench --example epoch_timing -- DATASET SPLIT \

@@ -1,5 +1,6 @@
-//! The learned-fusion head's design, chosen on validation data alone (`docs/results.md`,
-//! "Multimodal fusion"): runs `fusion-learned` with each combination of
+//! The learned-fusion head's design, chosen on validation data alone
+//! (`docs/results/multimodal.md`, "How the learned head's design was chosen"): runs
+//! `fusion-learned` with each combination of
 //!
 //! - the head's start: at the product of experts (`Σ log p` plus a zero-initialised MLP
 //!   correction) or a free MLP;

@@ -10,7 +10,8 @@
 //!   normalisation ([`PnnConfig::paper003`]): paper 003's three axes mix units (m/s² for
 //!   z-acceleration, rad/s for the two rates), and raw, the acceleration spectrum dominates
 //!   the dot product `tᵀt_j`; standardised, every bin counts alike. The paper's form
-//!   without it is [`PnnConfig::paper003_raw`] (docs/results.md, "Paper 003's PNN");
+//!   without it is [`PnnConfig::paper003_raw`] (docs/results/vulpi-partition.md, "Against
+//!   the papers");
 //! - σ is chosen on a log grid by **leave-one-group-out** on the training set
 //!   ([`Classifier::fit_grouped`]: a whole partition is held out at a time, because
 //!   leaving out one overlapping window leaks its neighbours, reference.md "Pitfalls");
@@ -64,7 +65,8 @@ impl PnnConfig {
 
     /// [`PnnConfig::paper003`] without the standardisation: unit-normalised raw FFT
     /// magnitudes as paper 003 prints them (where the m/s² axis outweighs the rad/s axes;
-    /// 50.75 % against 75.61 % on the Vulpi partition task, docs/results.md).
+    /// 50.75 % against 75.61 % on the Vulpi partition task,
+    /// docs/results/vulpi-partition.md).
     pub fn paper003_raw() -> Self {
         let sigma_grid = (0..30)
             .map(|i| 0.003 * 1000f64.powf(i as f64 / 29.0))

@@ -141,7 +141,7 @@ impl SpectrogramInput {
 /// purpose: vibration above the wheel rate's Nyquist frequency aliases into the sequence
 /// instead of being averaged away, and that energy is what separates the terrains (a box
 /// mean over each wheel period scored 79.6 % against 81.3 % on the Vulpi partition task,
-/// docs/results.md).
+/// docs/results/neural-design.md).
 pub(super) struct SequenceInput {
     imu: usize,
     wheel: usize,

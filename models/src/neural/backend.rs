@@ -1,9 +1,9 @@
 //! Which burn backend the nets run on.
 //!
-//! The default is `flex`, burn's pure-Rust CPU backend (SIMD + rayon): it builds offline and
-//! was the fastest CPU backend on our shapes (docs/performance.md, "Neural training cost").
-//! The same model code runs elsewhere by cargo feature and the `TERRABENCH_BACKEND`
-//! environment variable:
+//! The default is `flex`, burn's pure-Rust CPU backend (SIMD + rayon): it builds offline
+//! and was the fastest CPU backend on our shapes (docs/performance.md, "Neural training
+//! speed"). The same model code runs elsewhere by cargo feature and the
+//! `TERRABENCH_BACKEND` environment variable:
 //!
 //! | `TERRABENCH_BACKEND` | cargo feature of `terrabench-models` | device |
 //! |---|---|---|

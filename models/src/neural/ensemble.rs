@@ -11,7 +11,7 @@
 //!
 //! The fit also reports the validation accuracy of every prefix of the members (the first
 //! 1, 2, …, `size`), which is what chooses the ensemble size on validation data alone
-//! (`benchmarks/examples/ensemble_sizes.rs`, docs/results.md).
+//! (`benchmarks/examples/ensemble_sizes.rs`, docs/results/neural-design.md).
 
 use serde::{Deserialize, Serialize};
 

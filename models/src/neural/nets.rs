@@ -7,8 +7,8 @@
 //!   `[Nwind, Nfreq, Nc]` (channels become the convolution's input planes).
 //! - [`DeepCnn`]: the same input through a stack of conv 3×3 "same" → batch norm → ReLU
 //!   stages (no pooling: the spectrogram is 7 × 11 on Vulpi) before the classifier; a
-//!   candidate of issue 18's "deeper spectrogram CNN", compared with [`Cnn`] on the
-//!   validation partitions (`docs/results.md`).
+//!   candidate deeper spectrogram CNN, compared with [`Cnn`] on the validation
+//!   partitions (`docs/results/neural-design.md`).
 //! - [`Lstm`]: paper 001's sequence-to-label LSTM (Nh = 15) over `[T, Nc]`, last hidden
 //!   state → fully connected.
 //! - [`CLstm`]: paper 001's C-LSTM: per time step a convolution over the channel vector
@@ -258,7 +258,7 @@ impl DeepCnn {
 /// output; returns the last hidden state. The same
 /// equations as burn's `nn::Lstm` (`c ← σ(f)·c + σ(i)·tanh(g)`, `h ← σ(o)·tanh(c)`, zero
 /// initial state) without its per-step tensor operations, whose overhead is what a 25-step
-/// recurrence on small batches costs (docs/performance.md, "Neural training cost").
+/// recurrence on small batches costs (docs/performance.md, "Neural training speed").
 #[derive(Module, Debug)]
 pub struct FusedLstm {
     pub(super) input: Linear,

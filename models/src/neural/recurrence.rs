@@ -4,7 +4,7 @@
 //! batches of 10 windows: a few thousand multiply-adds per step, so as tensor operations
 //! (a projection, four gate slices, five activations and four products per step, forward
 //! and backward) the per-operation overhead of the runtime is nearly all of the training
-//! time (docs/performance.md, "Neural training cost"). Here the whole recurrence is one
+//! time (docs/performance.md, "Neural training speed"). Here the whole recurrence is one
 //! operation of the backend, `h_T = lstm(xp, Wh)`, computed on `f32` slices:
 //!
 //! - forward: with `[i f g o]ₜ = xpₜ + hₜ₋₁·Wh` (the input projection `xpₜ = xₜ·Wx + b` is an

@@ -42,7 +42,7 @@ fn cnn_train() -> TrainConfig {
 }
 
 /// The recurrent nets learn slowly at paper 001's settings: a higher rate and more
-/// patience (measured on the Vulpi partition task, docs/results.md).
+/// patience (measured on the Vulpi partition task, docs/results/neural-design.md).
 fn recurrent_train() -> TrainConfig {
     TrainConfig {
         learning_rate: 5e-3,
@@ -80,9 +80,9 @@ pub(super) fn neural_config(preset: Preset, input: &[usize]) -> Result<NeuralCon
             Normalization::PerChannel,
             cnn_train(),
         ),
-        // `cnn`'s input and training, its one convolution replaced by stages: 16,16 had
-        // the best fold-mean validation accuracy of the designs fixed before the run
-        // (cnn, 16,16, 16,32, 32,32; docs/results.md, "A deeper spectrogram CNN").
+        // `cnn`'s input and training, its one convolution replaced by stages: 16,16 had the
+        // best fold-mean validation accuracy of the designs fixed before the run (cnn,
+        // 16,16, 16,32, 32,32; docs/results/neural-design.md, "A deeper spectrogram CNN").
         Preset::CnnDeep => (
             Architecture::DeepCnn {
                 widths: vec![16, 16],
@@ -200,12 +200,13 @@ pub(super) fn build(
     })
 }
 
-/// Members of `cnn-ensemble`. The sizes admitted before any run were those whose
-/// estimated batch-1 latency (features 0.013 ms + 0.026 ms per `cnn` net, docs/results.md
-/// "Latency and size") stays under the issue's 0.1 ms: 1 to 3. Among them the Vulpi
-/// partition task's validation partitions preferred 3 (fold-mean validation accuracy over
-/// seeds 21–25: 0.9652 / 0.9674 / 0.9676 for 1 / 2 / 3 members; 4 members, not admitted,
-/// 0.9689; `ensemble_sizes` example, docs/results.md "What was selected on what").
+/// Members of `cnn-ensemble`. The sizes admitted before any run were those whose estimated
+/// batch-1 latency (features 0.013 ms + 0.026 ms per `cnn` net,
+/// docs/results/neural-design.md "Seed ensembles") stays under the 0.1 ms budget: 1 to 3.
+/// Among them the Vulpi partition task's validation partitions preferred 3 (fold-mean
+/// validation accuracy over seeds 21–25: 0.9652 / 0.9674 / 0.9676 for 1 / 2 / 3 members; 4
+/// members, not admitted, 0.9689; `ensemble_sizes` example, docs/results.md "What was
+/// selected on what").
 pub const CNN_ENSEMBLE_SIZE: usize = 3;
 
 /// A seed ensemble of `size` [`Preset::Cnn`] nets for rows of shape `input`, named

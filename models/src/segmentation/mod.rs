@@ -132,7 +132,7 @@ pub struct Params {
 
 impl Params {
     /// The values used for the paper-002 benchmark, chosen from the paper before any
-    /// score was seen (docs/results.md, "Paper 002"): k = 16 (inside 10–25, a 4-pixel
+    /// score was seen (docs/results/scenes.md): k = 16 (inside 10–25, a 4-pixel
     /// grid interval), p = 10 (inside < 35; Achanta et al.'s own compactness for
     /// CIELAB), E_DB = 4 and E_I = 8 (Table I's bounds, used as the strict `ΔE <`
     /// tests), MinPts = 4 (Ester et al. 1996's value for 2-D data), 10 SLIC iterations

@@ -228,7 +228,8 @@ fn pnn_matches_numpy_on_the_vulpi_partition_task() {
         "az, wy, wx over 3–25 Hz at 85 samples"
     );
     let acc = compare(&problem, "vulpi partition, MW 1.7 s");
-    // Measured 75.61 % standardised (the bench figure, docs/results.md), 50.75 % raw.
+    // Measured 75.61 % standardised (the bench figure, docs/results/vulpi-partition.md),
+    // 50.75 % raw.
     assert!(acc[0] >= 0.75, "standardised pooled accuracy {}", acc[0]);
     assert!(acc[1] < 0.6, "raw pooled accuracy {}", acc[1]);
 }

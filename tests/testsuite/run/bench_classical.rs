@@ -49,7 +49,7 @@ fn svm_paper001_on_the_partition_split() {
     };
     let r = bench(&ds, &partition, "svm-paper001");
     let acc = r["scores"]["pooled"]["accuracy"].as_f64().unwrap();
-    // Measured 0.8447 (docs/results.md); paper 001's MATLAB code: 0.8333.
+    // Measured 0.8447 (docs/results/vulpi-partition.md); paper 001's MATLAB code: 0.8333.
     assert!(
         acc >= 0.8333,
         "pooled accuracy {acc} below the MATLAB result"
@@ -134,7 +134,7 @@ fn paper000_hmm_beats_fmm_and_the_screen_lowers_error() {
 
 /// Paper 000's HMM-beats-FMM figure is not an artefact of the sorted file order (3 class
 /// changes in 310 windows): over 20 seeded random orderings of the 18 runs (9–15 changes)
-/// the HMM still beats the FMM by far (docs/results.md: 83.06 ± 1.64 % against
+/// the HMM still beats the FMM by far (docs/results/unsupervised.md: 83.06 ± 1.64 % against
 /// 67.13 ± 4.06 %).
 #[test]
 fn paper000_hmm_beats_fmm_over_random_orderings() {
@@ -178,8 +178,9 @@ fn pnn_standardised_reaches_its_recipe() {
     };
     let r = bench(&ds, &partition, "pnn-paper003");
     let acc = r["scores"]["pooled"]["accuracy"].as_f64().unwrap();
-    // Measured 0.7561 (docs/results.md); the independent numpy recipe: 0.763 without the
-    // unclassifiable threshold; raw features (PnnConfig::paper003_raw): 0.5075.
+    // Measured 0.7561 (docs/results/vulpi-partition.md); the independent numpy recipe:
+    // 0.763 without the unclassifiable threshold; raw features (PnnConfig::paper003_raw):
+    // 0.5075.
     assert!(
         acc >= 0.75,
         "pooled accuracy {acc} below the standardised recipe"
