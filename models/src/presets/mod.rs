@@ -151,7 +151,7 @@ presets! {
         training: SelfSupervised,
         features: RmsAndColour,
         build: Classical(configs::svm_paper000),
-        description: "paper 000: colour-histogram SVM (one-vs-all, RBF σ = 7, C = 50) trained on the FMM clusters of the RMS log-ratios (no ground truth)",
+        description: "paper 000: colour-histogram SVM (one-vs-all RBF, C and width by grid search on held-out training segments) trained on the FMM clusters of the RMS log-ratios (no ground truth)",
     }
     /// The same colour-histogram SVM trained on the true labels (the visual track's upper
     /// bound).
