@@ -2,7 +2,8 @@
 //! what it feels. The proprioceptive windows are clustered without labels (the FMM of
 //! Sec. III, [`crate::mixture`]), every window the posterior screen keeps (best posterior
 //! ≥ τ, not the outlier class) takes its cluster as label, and the colour-histogram SVM
-//! (one-vs-all, RBF σ = 7, C = 50, "decline to classify", [`SvmConfig::paper000`]) is
+//! (one-vs-all RBF, "decline to classify", C and width by paper 000's grid search,
+//! [`SvmConfig::paper000`]) is
 //! trained on the images of those windows. At prediction time only the images are used.
 //!
 //! A row is the proprioceptive block (the first [`SelfSupervisedConfig::proprio_width`]
@@ -38,7 +39,8 @@ pub struct SelfSupervisedConfig {
     pub proprio_width: usize,
     /// The clustering of the proprioceptive block (paper 000: ε = 1e-3, τ = 0.7).
     pub clustering: MixtureConfig,
-    /// The visual SVM (paper 000: one-vs-all RBF σ = 7, C = 50, unscaled counts).
+    /// The visual SVM (paper 000: one-vs-all RBF, C and width by grid search, unscaled
+    /// counts).
     pub svm: SvmConfig,
 }
 

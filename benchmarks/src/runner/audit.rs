@@ -1,5 +1,6 @@
 //! `terrabench audit TASK`: the leakage checks a task must pass before anything is scored
-//! (reference.md, "Pitfalls"; the brief's "No leakage"). Nothing in the files is taken on
+//! (overlapping windows on two sides, statistics from test data, a recording on two sides
+//! of a grouped fold). Nothing in the files is taken on
 //! trust: a split file can be edited and re-hashed, so it is checked on its own and
 //! against the dataset.
 //!

@@ -1,4 +1,4 @@
-//! Streaming bag conversion (issue 19): `convert --format mcap` writes the same bytes as
+//! Streaming bag conversion: `convert --format mcap` writes the same bytes as
 //! the in-memory import, restarts with fewer columns when a later bag lacks optional
 //! values, and its peak memory follows the largest recording, not the archive: 3 seeds of
 //! the synthetic default (about 400 MB of bags) convert under a virtual-memory limit the
@@ -453,7 +453,7 @@ fn bounded(what: &str, rss1: u64, rss3: u64) {
     );
 }
 
-/// Conversion and `bench` alike (issue 19): peak memory follows the largest recording,
+/// Conversion and `bench` alike: peak memory follows the largest recording,
 /// not the dataset.
 #[test]
 fn convert_and_bench_peak_memory_follow_the_largest_recording() {
