@@ -145,10 +145,13 @@ fn main() -> Result<()> {
         println!(
             "{}: pooled accuracy {:.2} % [{:.2}, {:.2}] (bootstrap over recordings), macro-F1 {:.3}",
             e.name,
-            100.0 * e.scores.pooled.accuracy,
-            100.0 * e.scores.ci.accuracy.lo,
-            100.0 * e.scores.ci.accuracy.hi,
-            e.scores.pooled.macro_f1
+            100.0 * e.scores.pooled.accuracy(),
+            100.0 * e.scores.ci.accuracy().lo,
+            100.0 * e.scores.ci.accuracy().hi,
+            e.scores
+                .pooled
+                .figure(terrabench_leaderboards::metrics::MACRO_F1)
+                .unwrap_or(f64::NAN)
         );
     }
     println!("run in {out}; submit it with `terrabench leaderboard submit {out} --board DIR`");

@@ -91,7 +91,7 @@ fn main() -> Result<()> {
             "{:<28} {:>21.4} {:>15.2} %",
             e.name,
             mean,
-            100.0 * e.scores.pooled.accuracy
+            100.0 * e.scores.pooled.accuracy()
         );
         if best.is_none_or(|(_, b)| mean > b) {
             best = Some((&e.name, mean));

@@ -503,6 +503,11 @@ pub enum LeaderboardAction {
     /// Check a board: its content hash, every stored prediction file's hash, every entry's
     /// scores re-computed against the task's truth, the paired comparisons.
     Verify(VerifyArgs),
+    /// Add the figures a board predates (metrics added to terrabench since its entries
+    /// were scored) from its stored prediction files, re-scored against the task's truth:
+    /// no model re-runs and no stored figure changes. Recorded in the board's history;
+    /// the board is rendered afterwards. `submit` does the same before it adds entries.
+    Rescore(VerifyArgs),
     /// Write the board's README.md and index.html (SVG plots) again; refuses a board whose
     /// content does not match its hash.
     Render(RenderArgs),
@@ -552,7 +557,7 @@ pub struct ReproduceArgs {
     pub task: Option<PathBuf>,
 }
 
-/// Arguments of `leaderboard verify`.
+/// Arguments of `leaderboard verify` and `leaderboard rescore`.
 #[derive(Debug, clap::Args)]
 pub struct VerifyArgs {
     /// Board folder.

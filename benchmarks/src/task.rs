@@ -17,6 +17,7 @@ use terrabench_core::hash::{json_hash, sha256_hex};
 use terrabench_dataset::splits::SplitFile;
 use terrabench_dataset::windows::Balancing;
 use terrabench_dataset::{Dataset, Manifest, SensorKind};
+use terrabench_leaderboards::entry_name::EntryName;
 use terrabench_leaderboards::results::BenchmarkInfo;
 use terrabench_models::presets::{Overrides, Preset};
 
@@ -303,7 +304,7 @@ impl TaskFile {
         }
         let names: Vec<String> = self.entries().into_iter().map(|e| e.name).collect();
         for (i, n) in names.iter().enumerate() {
-            terrabench_core::output::check_name("[[models]] entry name", n)?;
+            EntryName::check("[[models]] entry name", n)?;
             if names[..i].contains(n) {
                 bail!("[[models]] entry name {n:?} appears twice: give one a `name`");
             }
@@ -327,15 +328,13 @@ impl TaskFile {
             };
             for seed in &seeds {
                 for (wi, &w) in self.windows.length_s.iter().enumerate() {
-                    let mut name = base.clone();
-                    if let (Some(s), true) = (seed, seeds.len() > 1) {
-                        name.push_str(&format!("-s{s}"));
-                    }
-                    if multi_window {
-                        name.push_str(&format!("@{w}s"));
-                    }
+                    let name = EntryName {
+                        base: base.clone(),
+                        seed: seed.filter(|_| seeds.len() > 1),
+                        window_s: multi_window.then_some(w),
+                    };
                     out.push(EntrySpec {
-                        name,
+                        name: name.to_string(),
                         preset: m.preset.clone(),
                         window: wi,
                         window_s: w,

@@ -68,44 +68,52 @@ pub fn recording_bootstrap(
     level: f64,
     stat: impl Fn(&[usize]) -> f64,
 ) -> Interval {
-    let [i] = recording_bootstrap_n(groups, resamples, seed, level, |idx| [stat(idx)]);
-    i
+    recording_bootstrap_each(groups, resamples, seed, level, |idx| vec![stat(idx)])[0]
 }
 
-/// [`recording_bootstrap`] of `N` statistics computed together on the same resamples: each
-/// interval equals what [`recording_bootstrap`] gives for that statistic alone.
-pub fn recording_bootstrap_n<const N: usize>(
+/// [`recording_bootstrap`] of several statistics computed together on the same resamples:
+/// `stat` returns one value per statistic (always as many), and interval `i` equals what
+/// [`recording_bootstrap`] gives for statistic `i` alone.
+pub fn recording_bootstrap_each(
     groups: &[u32],
     resamples: usize,
     seed: u64,
     level: f64,
-    stat: impl Fn(&[usize]) -> [f64; N],
-) -> [Interval; N] {
+    stat: impl Fn(&[usize]) -> Vec<f64>,
+) -> Vec<Interval> {
     let members = group_members(groups);
     if members.len() < 2 || resamples == 0 {
         let all: Vec<usize> = (0..groups.len()).collect();
-        return stat(&all).map(|v| Interval { lo: v, hi: v });
+        return stat(&all)
+            .into_iter()
+            .map(|v| Interval { lo: v, hi: v })
+            .collect();
     }
     let mut rng = SplitRng::new(seed);
     let mut idx = Vec::with_capacity(groups.len() * 2);
-    let mut values: [Vec<f64>; N] = std::array::from_fn(|_| Vec::with_capacity(resamples));
+    let mut values: Vec<Vec<f64>> = Vec::new();
     for _ in 0..resamples {
         idx.clear();
         for _ in 0..members.len() {
             idx.extend_from_slice(&members[below(&mut rng, members.len())]);
         }
-        for (v, x) in values.iter_mut().zip(stat(&idx)) {
+        let xs = stat(&idx);
+        values.resize_with(xs.len(), || Vec::with_capacity(resamples));
+        for (v, x) in values.iter_mut().zip(xs) {
             v.push(x);
         }
     }
     let tail = (1.0 - level.clamp(0.0, 1.0)) / 2.0;
-    values.map(|mut v| {
-        v.sort_by(f64::total_cmp);
-        Interval {
-            lo: quantile(&v, tail),
-            hi: quantile(&v, 1.0 - tail),
-        }
-    })
+    values
+        .into_iter()
+        .map(|mut v| {
+            v.sort_by(f64::total_cmp);
+            Interval {
+                lo: quantile(&v, tail),
+                hi: quantile(&v, 1.0 - tail),
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -173,10 +181,15 @@ mod tests {
         let groups: Vec<u32> = (0..120).map(|i| i / 8).collect();
         let x: Vec<f64> = (0..120).map(|i| ((i * 13) % 7) as f64).collect();
         let max = |idx: &[usize]| idx.iter().map(|&i| x[i]).fold(f64::MIN, f64::max);
-        let [a, b] =
-            recording_bootstrap_n(&groups, 300, 5, 0.9, |idx| [mean_of(&x)(idx), max(idx)]);
-        assert_eq!(a, recording_bootstrap(&groups, 300, 5, 0.9, mean_of(&x)));
-        assert_eq!(b, recording_bootstrap(&groups, 300, 5, 0.9, max));
+        let both =
+            recording_bootstrap_each(&groups, 300, 5, 0.9, |idx| vec![mean_of(&x)(idx), max(idx)]);
+        assert_eq!(
+            both,
+            [
+                recording_bootstrap(&groups, 300, 5, 0.9, mean_of(&x)),
+                recording_bootstrap(&groups, 300, 5, 0.9, max)
+            ]
+        );
     }
 
     #[test]

@@ -48,8 +48,7 @@ pub struct Comparison {
     /// Windows compared.
     pub windows: usize,
     /// Recordings the windows come from: the independent units of `difference_ci` and of
-    /// `clustered_mcnemar`. 0 in a board of schema version 1, which did not record it.
-    #[serde(default)]
+    /// `clustered_mcnemar`.
     pub recordings: usize,
     /// Pooled accuracy of `a`.
     pub accuracy_a: f64,
@@ -63,10 +62,8 @@ pub struct Comparison {
     pub only_a_correct: usize,
     /// Windows `b` classifies correctly and `a` does not.
     pub only_b_correct: usize,
-    /// The clustered McNemar test over recordings; absent from a board of schema
-    /// version 1, whose window-level p-value is not read.
-    #[serde(default)]
-    pub clustered_mcnemar: Option<ClusteredMcNemar>,
+    /// The clustered McNemar test over recordings.
+    pub clustered_mcnemar: ClusteredMcNemar,
 }
 
 /// Result of the clustered McNemar test (Durkalski et al. 2003; module docs).
@@ -173,7 +170,7 @@ pub fn compare(
         difference_ci,
         only_a_correct,
         only_b_correct,
-        clustered_mcnemar: Some(clustered_mcnemar(&per_recording)),
+        clustered_mcnemar: clustered_mcnemar(&per_recording),
     }
 }
 
@@ -232,7 +229,7 @@ mod tests {
         assert!(-1.0 <= c.difference_ci.lo && c.difference_ci.hi <= 1.0);
         // Per recording (b_k, c_k) = (0, 0), (2, 0), (1, 1): X² = 2² / 2² = 1.
         let want = clustered_mcnemar(&[(0, 0), (2, 0), (1, 1)]);
-        assert_eq!(c.clustered_mcnemar, Some(want));
+        assert_eq!(c.clustered_mcnemar, want);
         assert_eq!(want.statistic, 1.0);
         assert_eq!(c, compare("A", "B", 2.0, &truth, &a, &b, &groups, 200, 5));
     }
@@ -244,16 +241,7 @@ mod tests {
         let c = compare("A", "B", 1.0, &truth, &d, &d, &[0, 1, 2, 3], 100, 1);
         assert_eq!(c.difference, 0.0);
         assert_eq!(c.difference_ci, Interval { lo: 0.0, hi: 0.0 });
-        assert_eq!(c.clustered_mcnemar.map(|t| t.p), Some(1.0));
+        assert_eq!(c.clustered_mcnemar.p, 1.0);
         assert_eq!(c.recordings, 4);
-    }
-
-    #[test]
-    fn a_version_1_comparison_reads_without_the_test() {
-        let v1 = r#"{"a": "x", "b": "y", "window_s": 1.7, "windows": 10, "accuracy_a": 0.9,
-            "accuracy_b": 0.8, "difference": 0.1, "difference_ci": {"lo": 0.0, "hi": 0.2},
-            "only_a_correct": 2, "only_b_correct": 1}"#;
-        let c: Comparison = serde_json::from_str(v1).unwrap();
-        assert_eq!((c.recordings, c.clustered_mcnemar), (0, None));
     }
 }

@@ -10,11 +10,12 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use crate::bootstrap::{group_members, recording_bootstrap_n, DEFAULT_RESAMPLES, DEFAULT_SEED};
+use crate::bootstrap::{group_members, DEFAULT_RESAMPLES, DEFAULT_SEED};
 use crate::error::{Error, Result};
+use crate::metrics::{bootstrap_intervals, Counts};
 use crate::predictions::{Prediction, PredictionSet, PredictionsMeta};
 use crate::results::{ConfidenceIntervals, Scores};
-use crate::scoring::{accuracy_and_macro_f1, mean_sd, score};
+use crate::scoring::{mean_sd, score};
 use crate::truth::{Truth, TruthWindow};
 
 /// Largest negative probability accepted (rounding of a producer's softmax).
@@ -298,9 +299,10 @@ pub fn recording_groups(truth: &Truth) -> Vec<u32> {
 
 /// Scores of `decisions` (one per truth window, in [`Truth::windows`] order): pooled and
 /// per fold `0..truth.folds` with [`score`], the mean and sample standard deviation (n − 1)
-/// of the accuracies of the folds that have test windows, and 95 % intervals of pooled
-/// accuracy and macro-F1 from [`recording_bootstrap`] over the windows' recordings
-/// ([`DEFAULT_RESAMPLES`], [`DEFAULT_SEED`]), with the number of those recordings.
+/// of the accuracies of the folds that have test windows, and 95 % intervals of every
+/// interval-bearing metric from one bootstrap over the windows' recordings
+/// ([`bootstrap_intervals`], [`DEFAULT_RESAMPLES`], [`DEFAULT_SEED`]), with the number of
+/// those recordings.
 ///
 /// # Panics
 /// When `decisions` is not one per truth window (a caller bug).
@@ -327,18 +329,15 @@ pub fn scores(truth: &Truth, decisions: &[Option<u16>]) -> Scores {
     let acc: Vec<f64> = folds
         .iter()
         .filter(|m| m.windows > 0)
-        .map(|m| m.accuracy)
+        .map(|m| m.accuracy())
         .collect();
     let (mean, std) = mean_sd(&acc);
     let groups = recording_groups(truth);
     let k = truth.classes.len();
     let level = 0.95;
-    // Both intervals from one pass over the same resamples.
-    let [accuracy, macro_f1] =
-        recording_bootstrap_n(&groups, DEFAULT_RESAMPLES, DEFAULT_SEED, level, |idx| {
-            let (a, f) = accuracy_and_macro_f1(k, &labels, decisions, idx);
-            [a, f]
-        });
+    let intervals = bootstrap_intervals(&groups, DEFAULT_RESAMPLES, DEFAULT_SEED, level, |idx| {
+        Counts::of(k, idx.iter().map(|&i| (labels[i], decisions[i])))
+    });
     Scores {
         pooled,
         folds,
@@ -350,8 +349,7 @@ pub fn scores(truth: &Truth, decisions: &[Option<u16>]) -> Scores {
             seed: DEFAULT_SEED,
             unit: "recording".into(),
             units: group_members(&groups).len(),
-            accuracy,
-            macro_f1,
+            intervals,
         },
     }
 }
@@ -436,12 +434,12 @@ mod tests {
             (ci.resamples, ci.seed, ci.unit.as_str(), ci.units),
             (1000, DEFAULT_SEED, "recording", 4)
         );
-        assert!(ci.accuracy.lo <= e.scores.pooled.accuracy + 1e-12);
-        assert!(ci.accuracy.hi >= e.scores.pooled.accuracy - 1e-12);
-        let m = (e.scores.folds[0].accuracy + e.scores.folds[1].accuracy) / 2.0;
+        let (acc, ci) = (e.scores.pooled.accuracy(), ci.accuracy());
+        assert!(ci.lo <= acc + 1e-12 && ci.hi >= acc - 1e-12);
+        let m = (e.scores.folds[0].accuracy() + e.scores.folds[1].accuracy()) / 2.0;
         assert!((e.scores.fold_accuracy_mean - m).abs() < 1e-12);
         // Sample standard deviation of two folds: |a0 - a1| / sqrt(2).
-        let d = (e.scores.folds[0].accuracy - e.scores.folds[1].accuracy).abs();
+        let d = (e.scores.folds[0].accuracy() - e.scores.folds[1].accuracy()).abs();
         assert!((e.scores.fold_accuracy_std - d / 2f64.sqrt()).abs() < 1e-12);
         // Deterministic.
         assert_eq!(e, evaluate(&t, &honest(&t), "p.parquet").unwrap());

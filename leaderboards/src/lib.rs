@@ -1,10 +1,11 @@
 //! # terrabench-leaderboards
 //!
-//! Everything after a model has predicted: the prediction file format, scoring (accuracy,
-//! macro-F1, per-class precision / recall / specificity / F1, confusion matrices), 95 %
-//! confidence intervals from a bootstrap over recordings, paired comparisons of two
-//! entries, the versioned `results.json` schema, verified re-scoring of submissions and
-//! the rendered boards (Markdown, static HTML with SVG plots).
+//! Everything after a model has predicted: the prediction file format, the board figures
+//! (each a [`metrics::Metric`] defined once: accuracy, macro-F1, ...) and the per-class
+//! precision / recall / specificity / F1 and confusion matrices, 95 % confidence intervals
+//! from a bootstrap over recordings, paired comparisons of two entries, entry names, the
+//! versioned `results.json` schema, verified re-scoring of submissions and the rendered
+//! boards (Markdown, static HTML with SVG plots).
 //!
 //! The crate knows nothing about datasets or models: the caller (the `terrabench` runner
 //! or `leaderboard submit`) derives the [`truth::Truth`] of a benchmark from its dataset
@@ -16,8 +17,10 @@ pub mod agreement;
 pub mod board;
 pub mod bootstrap;
 pub mod compare;
+pub mod entry_name;
 pub mod error;
 pub mod evaluate;
+pub mod metrics;
 pub mod predictions;
 pub mod render;
 pub mod results;

@@ -1,5 +1,7 @@
-//! `results.json`, schema version 1 (documented field by field in `docs/results-format.md`):
+//! `results.json`, schema version 2 (documented field by field in `docs/results-format.md`):
 //! one file per run directory, one [`EntryResult`] per (model, window length) of the run.
+//! Figures are keyed by metric id ([`crate::metrics::Figures`]): a metric added since a
+//! file was written is absent from it, which is no error.
 //!
 //! Everything except the `timing` objects (and [`Provenance::hostname`]) is a pure
 //! function of the benchmark, the models' seeds and the code version, so a sharded run
@@ -11,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::bootstrap::Interval;
 use crate::error::Result;
+use crate::metrics::{Figures, ACCURACY};
 use crate::scoring::Metrics;
 
 /// Value of [`ResultsFile::schema`].
@@ -61,9 +64,9 @@ pub struct Scores {
     pub pooled: Metrics,
     /// Metrics of each fold's test windows, in fold order.
     pub folds: Vec<Metrics>,
-    /// Mean of the per-fold accuracies.
+    /// Mean of the per-fold accuracies (folds with test windows).
     pub fold_accuracy_mean: f64,
-    /// Population standard deviation of the per-fold accuracies.
+    /// Sample standard deviation (n − 1) of the per-fold accuracies.
     pub fold_accuracy_std: f64,
     /// 95 % intervals from a bootstrap over recordings.
     pub ci: ConfidenceIntervals,
@@ -81,14 +84,21 @@ pub struct ConfidenceIntervals {
     /// Resampling unit: `recording`.
     pub unit: String,
     /// Distinct recordings among the scored windows: the independent units the bootstrap
-    /// resamples (fewer than two: both intervals collapse to the point value). 0 in a file
-    /// of schema version 1, which did not record it.
+    /// resamples (fewer than two: every interval collapses to the point value). 0 in a
+    /// `results.json` of schema version 1, which did not record it.
     #[serde(default)]
     pub units: usize,
-    /// Pooled accuracy interval.
-    pub accuracy: Interval,
-    /// Macro-F1 interval.
-    pub macro_f1: Interval,
+    /// The interval of every interval-bearing metric, keyed by metric id and stored
+    /// flattened here (`"accuracy": {"lo": …, "hi": …}, "macro_f1": …`).
+    #[serde(flatten)]
+    pub intervals: Figures<Interval>,
+}
+
+impl ConfidenceIntervals {
+    /// The pooled accuracy's interval.
+    pub fn accuracy(&self) -> Interval {
+        self.intervals.required(ACCURACY)
+    }
 }
 
 /// Per-window latency, single-threaded, batch 1 (milliseconds).

@@ -9,6 +9,8 @@
 //! cannot disagree with the entries it is made of.
 
 use crate::board::BoardEntry;
+use crate::entry_name::EntryName;
+use crate::metrics::{Figures, Metric, ACCURACY, ALL};
 use crate::scoring::mean_sd;
 
 /// One seed's entry in a [`SeedGroup`].
@@ -18,10 +20,15 @@ pub struct SeedFigure {
     pub seed: Option<u64>,
     /// The entry's name.
     pub entry: String,
+    /// Its pooled figures.
+    pub figures: Figures<f64>,
+}
+
+impl SeedFigure {
     /// Its pooled accuracy.
-    pub accuracy: f64,
-    /// Its pooled macro-F1.
-    pub macro_f1: f64,
+    pub fn accuracy(&self) -> f64 {
+        self.figures.required(ACCURACY)
+    }
 }
 
 /// A model at one window length over its training seeds.
@@ -39,24 +46,18 @@ pub struct SeedGroup {
     pub accuracy_mean: f64,
     /// Sample standard deviation of the seeds' accuracies (0 for one seed).
     pub accuracy_sd: f64,
-    /// Mean macro-F1 over the seeds.
-    pub macro_f1_mean: f64,
+    /// Every metric's mean over the seeds, in [`ALL`] order; `None` when an entry
+    /// predates the metric.
+    pub means: Vec<(&'static Metric, Option<f64>)>,
 }
 
 /// The name of `e` without the `-s<seed>` the run matrix appends for its recipe's seed
-/// (before any `@<MW>s` window suffix), or its name when it carries none.
+/// (its window suffix kept), or its name when it carries none.
 fn group_name(e: &BoardEntry) -> String {
-    let Some(seed) = e.recipe.as_ref().and_then(|r| r.seed) else {
-        return e.name.clone();
-    };
-    let (stem, window) = match e.name.rfind('@') {
-        Some(at) => e.name.split_at(at),
-        None => (e.name.as_str(), ""),
-    };
-    match stem.strip_suffix(&format!("-s{seed}")) {
-        Some(base) if !base.is_empty() => format!("{base}{window}"),
-        _ => e.name.clone(),
-    }
+    let seed = e.recipe.as_ref().and_then(|r| r.seed);
+    EntryName::parse(&e.name, seed, Some(e.window_s))
+        .without_seed()
+        .to_string()
 }
 
 /// The board's entries grouped by model over their training seeds, best mean accuracy
@@ -68,8 +69,7 @@ pub fn seed_groups(entries: &[BoardEntry]) -> Vec<SeedGroup> {
         let figure = SeedFigure {
             seed: e.recipe.as_ref().and_then(|r| r.seed),
             entry: e.name.clone(),
-            accuracy: e.scores.pooled.accuracy,
-            macro_f1: e.scores.pooled.macro_f1,
+            figures: e.scores.pooled.figures.clone(),
         };
         match groups
             .iter_mut()
@@ -83,21 +83,27 @@ pub fn seed_groups(entries: &[BoardEntry]) -> Vec<SeedGroup> {
                 seeds: vec![figure],
                 accuracy_mean: 0.0,
                 accuracy_sd: 0.0,
-                macro_f1_mean: 0.0,
+                means: Vec::new(),
             }),
         }
     }
     for g in &mut groups {
         g.seeds
             .sort_by(|a, b| a.seed.cmp(&b.seed).then(a.entry.cmp(&b.entry)));
-        let acc: Vec<f64> = g.seeds.iter().map(|s| s.accuracy).collect();
+        let acc: Vec<f64> = g.seeds.iter().map(SeedFigure::accuracy).collect();
         // One seed: sd 0 (`mean_sd` divides by max(n − 1, 1)).
         (g.accuracy_mean, g.accuracy_sd) = mean_sd(&acc);
-        g.macro_f1_mean = mean_sd(&g.seeds.iter().map(|s| s.macro_f1).collect::<Vec<_>>()).0;
+        g.means = ALL
+            .iter()
+            .map(|&m| {
+                let values: Option<Vec<f64>> = g.seeds.iter().map(|s| s.figures.get(m)).collect();
+                (m, values.map(|v| mean_sd(&v).0))
+            })
+            .collect();
     }
     groups.sort_by(|a, b| {
-        b.accuracy_mean
-            .total_cmp(&a.accuracy_mean)
+        ACCURACY
+            .rank(a.accuracy_mean, b.accuracy_mean)
             .then_with(|| a.name.cmp(&b.name))
     });
     groups
@@ -110,7 +116,7 @@ mod tests {
 
     fn entry(name: &str, seed: Option<u64>, accuracy: f64) -> BoardEntry {
         let mut e = fixtures::entry(&fixtures::classes(), name, "cnn", 1.7, accuracy, None, 0);
-        e.scores.pooled.accuracy = accuracy;
+        e.scores.pooled.figures.set(ACCURACY, accuracy);
         e.recipe = Some(crate::results::Recipe {
             preset: "cnn".into(),
             max_epochs: None,

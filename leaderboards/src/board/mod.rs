@@ -20,10 +20,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::compare::Comparison;
 use crate::error::{Error, Result};
+use crate::metrics::ACCURACY;
 use crate::results::{BenchmarkInfo, Latency, Provenance, Recipe, Scores, VariantScores};
 
 pub use submit::{init, submit, SubmitReport};
-pub use verify::{record_reproduction, verify, VerifyReport};
+pub use verify::{record_reproduction, rescore, verify, VerifyReport};
 
 /// File name of the board's JSON.
 pub const BOARD_JSON: &str = "board.json";
@@ -221,7 +222,7 @@ pub struct BoardEvent {
     pub by: String,
     /// Code version that made the change.
     pub code_version: String,
-    /// `init`, `submit`, `replace` or `reproduce`.
+    /// `init`, `submit`, `replace`, `reproduce` or `rescore`.
     pub action: String,
     /// The entries concerned.
     pub entries: Vec<String>,
@@ -271,29 +272,21 @@ pub struct Reproduction {
     pub first_difference: Option<String>,
 }
 
-/// `name` with every character outside `[A-Za-z0-9._-]` replaced by `_` (and a leading
-/// dot too, so no hidden or `..` file results): the file name stem of an accepted entry's
-/// prediction file.
-pub fn sanitize_name(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    match s.strip_prefix('.') {
-        Some(rest) => format!("_{rest}"),
-        None if s.is_empty() => "_".into(),
-        None => s,
-    }
+/// Sorts `entries` best first by pooled accuracy (the ranking figure, in its direction),
+/// ties by name: the order of a board's entries.
+pub fn rank(entries: &mut [BoardEntry]) {
+    entries.sort_by(|a, b| {
+        ACCURACY
+            .rank(a.scores.pooled.accuracy(), b.scores.pooled.accuracy())
+            .then_with(|| a.name.cmp(&b.name))
+    });
 }
 
 /// Path of the first figure where `claimed` and `recomputed` differ (`pooled.accuracy`,
-/// `folds[2].per_class[0].recall`, ...), with both values.
+/// `folds[2].per_class[0].recall`, ...), with both values. A figure of a metric that is not
+/// required ([`crate::metrics::Metric::required`]) and that `claimed` lacks is no
+/// difference: the claim predates the metric (`docs/results-format.md`, "Figures and
+/// schema").
 pub(crate) fn first_difference(
     claimed: &serde_json::Value,
     recomputed: &serde_json::Value,
@@ -316,6 +309,7 @@ pub(crate) fn first_difference(
                             return Some(d);
                         }
                     }
+                    None if crate::metrics::find(k).is_some_and(|m| !m.required) => {}
                     None => return Some((join(k), "nothing".into(), vb.to_string())),
                 }
             }
@@ -343,14 +337,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn sanitize_keeps_safe_characters_only() {
-        assert_eq!(sanitize_name("svm-paper001@1.5s"), "svm-paper001_1.5s");
-        assert_eq!(sanitize_name("../etc/passwd"), "_._etc_passwd");
-        assert_eq!(sanitize_name("a b/c"), "a_b_c");
-        assert_eq!(sanitize_name(""), "_");
-    }
-
-    #[test]
     fn first_difference_names_the_figure() {
         let a = serde_json::json!({"pooled": {"accuracy": 0.9, "f": [1, 2]}, "x": 1});
         let b = serde_json::json!({"pooled": {"accuracy": 0.8, "f": [1, 2]}, "x": 1});
@@ -359,6 +345,13 @@ mod tests {
         let c = serde_json::json!({"pooled": {"accuracy": 0.9, "f": [1, 3]}, "x": 1});
         assert_eq!(first_difference(&a, &c, "").unwrap().0, "pooled.f[1]");
         assert!(first_difference(&a, &a, "").is_none());
+        // A required figure or an unknown key that the claim lacks is a difference.
+        let old = serde_json::json!({"accuracy": 0.9, "macro_f1": 0.8});
+        let mut new = old.clone();
+        new["not_a_metric"] = serde_json::json!(0.7);
+        assert_eq!(first_difference(&old, &new, "").unwrap().0, "not_a_metric");
+        let lacking = serde_json::json!({"macro_f1": 0.8});
+        assert_eq!(first_difference(&lacking, &old, "").unwrap().0, "accuracy");
     }
 
     #[test]

@@ -4,12 +4,14 @@
 
 use std::path::{Component, Path};
 
+use super::verify::{fill_figures, open_for};
 use super::{
-    first_difference, sanitize_name, Actor, BoardEntry, BoardFile, BoardTask, Verification,
-    BOARD_JSON, PREDICTIONS_DIR, RESULTS_JSON,
+    first_difference, rank, Actor, BoardEntry, BoardFile, BoardTask, Verification, BOARD_JSON,
+    PREDICTIONS_DIR, RESULTS_JSON,
 };
 use crate::bootstrap::{DEFAULT_RESAMPLES, DEFAULT_SEED};
 use crate::compare::{compare, Comparison};
+use crate::entry_name::EntryName;
 use crate::error::{Error, Result};
 use crate::evaluate::{decisions, evaluate, recording_groups};
 use crate::results::{BenchmarkInfo, ResultsFile};
@@ -53,12 +55,15 @@ struct Verified {
 /// [`crate::evaluate::evaluate`], and the scores `results.json` claims must equal the
 /// recomputed ones exactly. All or nothing: when any entry is rejected nothing is written.
 ///
-/// Accepted entries' prediction files are copied to `predictions/<name>.<ext>` (the
-/// sanitized entry name, [`sanitize_name`], and the source's extension). An entry of the
-/// same name as one on the board is refused unless `replace`, which is recorded in the
-/// board's history. Entries are ranked by pooled accuracy (ties by name), and the
-/// comparisons recomputed: at each window length, the best entry against every other, on
-/// decisions re-derived from the stored prediction files.
+/// An entry name that `bench` and `score` would refuse ([`EntryName::check`]) is refused.
+/// Accepted entries' prediction files are copied to `predictions/<stem>.<ext>` (the entry
+/// name's [`EntryName::file_stem`] and the source's extension). An entry of the same name
+/// as one on the board is refused unless `replace`, which is recorded in the board's
+/// history. Entries already on the board that predate a figure get it first, from their
+/// stored prediction files (recorded as `rescore`, as [`super::rescore`] does). Entries
+/// are ranked by pooled accuracy (ties by name), and the comparisons recomputed: at each
+/// window length, the best entry against every other, on decisions re-derived from the
+/// stored prediction files.
 pub fn submit(
     board_dir: &Path,
     run_dir: &Path,
@@ -77,7 +82,8 @@ pub fn submit(
             results.benchmark.id, benchmark.id
         )));
     }
-    let mut board = open_board(board_dir, benchmark)?;
+    let mut board = open_for(board_dir, benchmark)?;
+    fill_figures(board_dir, &mut board, truths, actor)?;
     let mut verified: Vec<Verified> = Vec::new();
     for entry in &results.entries {
         let v = verify_entry(run_dir, &results, entry, truths)?;
@@ -120,21 +126,6 @@ pub fn submit(
     Ok(report)
 }
 
-/// The board in `board_dir`, intact and for `benchmark`.
-fn open_board(board_dir: &Path, benchmark: &BenchmarkInfo) -> Result<BoardFile> {
-    let board_path = board_dir.join(BOARD_JSON);
-    let board = BoardFile::open(board_dir)?;
-    if board.benchmark.id != benchmark.id {
-        return Err(Error::rejected(format!(
-            "{}: the board is for benchmark {}; the task gives {}",
-            board_path.display(),
-            board.benchmark.id,
-            benchmark.id
-        )));
-    }
-    Ok(board)
-}
-
 /// Checks one entry of a run: its window length is the task's, its prediction file is
 /// inside the run directory and unchanged since the run, and its claimed scores equal the
 /// ones recomputed from the file against the truth.
@@ -148,6 +139,11 @@ fn verify_entry(
     let rp = rp.display();
     let name = &entry.name;
     let reject = |what: String| Error::rejected(format!("{rp}: entry {name:?}: {what}"));
+    EntryName::check("its name", name).map_err(|e| {
+        reject(format!(
+            "{e}; bench and score refuse such a name too: rename the entry"
+        ))
+    })?;
     if results.entries.iter().filter(|e| e.name == *name).count() > 1 {
         return Err(reject("the run has two entries of this name".into()));
     }
@@ -207,7 +203,7 @@ fn verify_entry(
             name: name.clone(),
             model: entry.model.clone(),
             window_s: entry.window_s,
-            predictions: format!("{PREDICTIONS_DIR}/{}.{ext}", sanitize_name(name)),
+            predictions: format!("{PREDICTIONS_DIR}/{}.{ext}", EntryName::file_stem(name)),
             predictions_sha256: sha,
             scores: eval.scores,
             variants: entry.variants.clone(),
@@ -248,13 +244,7 @@ fn store(board_dir: &Path, board: &mut BoardFile, verified: Vec<Verified>) -> Re
             board.entries.push(v.entry);
         }
     }
-    board.entries.sort_by(|a, b| {
-        b.scores
-            .pooled
-            .accuracy
-            .total_cmp(&a.scores.pooled.accuracy)
-            .then_with(|| a.name.cmp(&b.name))
-    });
+    rank(&mut board.entries);
     Ok(report)
 }
 

@@ -1,15 +1,16 @@
 //! Checking a whole board ([`verify`]): its content hash, every stored prediction file's
 //! hash, every entry's scores re-computed from its stored file against the task's truth,
-//! and the comparisons re-derived; and recording what a reproduction found
-//! ([`record_reproduction`]).
+//! and the comparisons re-derived; adding the figures a board predates from the same
+//! re-scoring ([`rescore`], and every [`super::submit`]); and recording what a
+//! reproduction found ([`record_reproduction`]).
 
 use std::path::Path;
 
 use super::submit::comparisons;
-use super::{first_difference, Actor, BoardFile, Verification, BOARD_JSON};
+use super::{first_difference, Actor, BoardEntry, BoardFile, Verification, BOARD_JSON};
 use crate::error::{Error, Result};
 use crate::evaluate::evaluate;
-use crate::results::BenchmarkInfo;
+use crate::results::{BenchmarkInfo, Scores};
 use crate::truth::{Truth, WINDOW_EPS};
 
 /// What [`verify`] checked on a board that passed.
@@ -19,62 +20,47 @@ pub struct VerifyReport {
     pub entries: usize,
     /// The checks that passed, in words.
     pub checks: Vec<String>,
+    /// What is not an error but worth saying: figures some entries predate.
+    pub notes: Vec<String>,
 }
 
 /// Verifies the board in `board_dir` against `benchmark` and `truths` (derived by the
 /// caller from the board's task): refuses the first inconsistency it finds, naming it.
+/// A figure an entry predates (a metric added since it was scored) is no inconsistency:
+/// the report's notes name it.
 pub fn verify(
     board_dir: &Path,
     benchmark: &BenchmarkInfo,
     truths: &[Truth],
 ) -> Result<VerifyReport> {
-    let board = BoardFile::open(board_dir)?;
-    let at = board_dir.join(BOARD_JSON);
-    if board.benchmark.id != benchmark.id {
-        return Err(Error::rejected(format!(
-            "{}: the board is for benchmark {}; its task now gives {} (the dataset, split or \
-             task changed since)",
-            at.display(),
-            board.benchmark.id,
-            benchmark.id
-        )));
-    }
+    let board = open_for(board_dir, benchmark)?;
     for e in &board.entries {
-        let reject =
-            |what: String| Error::rejected(format!("{}: entry {:?}: {what}", at.display(), e.name));
-        let path = board_dir.join(&e.predictions);
-        let bytes = std::fs::read(&path).map_err(|source| Error::Io {
-            path: path.clone(),
-            source,
-        })?;
-        let sha = crate::sha256_hex(&bytes);
-        if sha != e.predictions_sha256 {
-            return Err(reject(format!(
-                "{} hashes to {sha}, board.json says {}",
-                path.display(),
-                e.predictions_sha256
-            )));
-        }
-        let truth = truths
-            .iter()
-            .find(|t| (t.window_s - e.window_s).abs() < WINDOW_EPS)
-            .ok_or_else(|| reject(format!("no window length {} s in the task", e.window_s)))?;
-        let set = crate::predictions::read(&path)?;
-        let eval = evaluate(truth, &set, &path.display().to_string())?;
-        let stored = serde_json::to_value(&e.scores).expect("scores serialize");
-        let recomputed = serde_json::to_value(&eval.scores).expect("scores serialize");
-        if let Some((field, c, r)) = first_difference(&stored, &recomputed, "") {
-            return Err(reject(format!(
-                "board.json says {field} = {c}, its stored predictions give {r}"
-            )));
-        }
+        rescored(board_dir, e, truths)?;
     }
     if comparisons(board_dir, &board.entries, truths)? != board.comparisons {
         return Err(Error::rejected(format!(
             "{}: the paired comparisons differ from the ones the stored predictions give",
-            at.display()
+            board_dir.join(BOARD_JSON).display()
         )));
     }
+    let notes = crate::metrics::ALL
+        .iter()
+        .filter_map(|m| {
+            let lacking = board
+                .entries
+                .iter()
+                .filter(|e| e.scores.pooled.figure(m).is_none())
+                .count();
+            (lacking > 0).then(|| {
+                format!(
+                    "{lacking} entr{} predate the figure {} (terrabench leaderboard rescore \
+                     adds it from the stored predictions)",
+                    if lacking == 1 { "y" } else { "ies" },
+                    m.id
+                )
+            })
+        })
+        .collect();
     Ok(VerifyReport {
         entries: board.entries.len(),
         checks: vec![
@@ -84,7 +70,99 @@ pub fn verify(
                 .into(),
             "the paired comparisons equal the ones the stored predictions give".into(),
         ],
+        notes,
     })
+}
+
+/// Adds to the board in `board_dir` every figure its entries predate, from their stored
+/// prediction files re-scored against `truths` (each entry checked as [`verify`] checks
+/// it, so no stored figure changes), records it in the history (`rescore`, naming the
+/// entries) and writes the board; returns those entries' names (none: nothing written).
+pub fn rescore(
+    board_dir: &Path,
+    benchmark: &BenchmarkInfo,
+    truths: &[Truth],
+    actor: &Actor,
+) -> Result<Vec<String>> {
+    let mut board = open_for(board_dir, benchmark)?;
+    let names = fill_figures(board_dir, &mut board, truths, actor)?;
+    if !names.is_empty() {
+        board.write(&board_dir.join(BOARD_JSON))?;
+    }
+    Ok(names)
+}
+
+/// Gives every entry of `board` that lacks a figure the scores its stored predictions
+/// give (checked to equal every figure it stores) and records that in the history;
+/// returns the entries' names.
+pub(super) fn fill_figures(
+    board_dir: &Path,
+    board: &mut BoardFile,
+    truths: &[Truth],
+    actor: &Actor,
+) -> Result<Vec<String>> {
+    let mut names = Vec::new();
+    for e in &mut board.entries {
+        let m = &e.scores.pooled;
+        if m.figures.missing().next().is_some() {
+            e.scores = rescored(board_dir, e, truths)?;
+            names.push(e.name.clone());
+        }
+    }
+    if !names.is_empty() {
+        board.record("rescore", names.clone(), actor);
+    }
+    Ok(names)
+}
+
+/// The board in `board_dir`, intact and for `benchmark`.
+pub(super) fn open_for(board_dir: &Path, benchmark: &BenchmarkInfo) -> Result<BoardFile> {
+    let board = BoardFile::open(board_dir)?;
+    if board.benchmark.id != benchmark.id {
+        return Err(Error::rejected(format!(
+            "{}: the board is for benchmark {}; the task gives {} (the dataset, split or task \
+             is another, or changed since)",
+            board_dir.join(BOARD_JSON).display(),
+            board.benchmark.id,
+            benchmark.id
+        )));
+    }
+    Ok(board)
+}
+
+/// Entry `e`'s scores re-computed from its stored prediction file (its hash checked)
+/// against the truth of its window length; refused when a figure it stores differs.
+fn rescored(board_dir: &Path, e: &BoardEntry, truths: &[Truth]) -> Result<Scores> {
+    let at = board_dir.join(BOARD_JSON);
+    let reject =
+        |what: String| Error::rejected(format!("{}: entry {:?}: {what}", at.display(), e.name));
+    let path = board_dir.join(&e.predictions);
+    let bytes = std::fs::read(&path).map_err(|source| Error::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let sha = crate::sha256_hex(&bytes);
+    if sha != e.predictions_sha256 {
+        return Err(reject(format!(
+            "{} hashes to {sha}, board.json says {}",
+            path.display(),
+            e.predictions_sha256
+        )));
+    }
+    let truth = truths
+        .iter()
+        .find(|t| (t.window_s - e.window_s).abs() < WINDOW_EPS)
+        .ok_or_else(|| reject(format!("no window length {} s in the task", e.window_s)))?;
+    let set = crate::predictions::read(&path)?;
+    let eval = evaluate(truth, &set, &path.display().to_string())?;
+    let stored = serde_json::to_value(&e.scores).expect("scores serialize");
+    let recomputed = serde_json::to_value(&eval.scores).expect("scores serialize");
+    if let Some((field, c, r)) = first_difference(&stored, &recomputed, "") {
+        return Err(reject(format!(
+            "board.json says {field} = {c}, its stored predictions give {r}"
+        )));
+    }
+    Ok(eval.scores)
 }
 
 /// Sets entry `name`'s verification to what a reproduction found, and records it in the

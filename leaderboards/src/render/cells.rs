@@ -5,10 +5,11 @@
 //! for their own markup.
 
 use super::{
-    bytes, class_name, duration, fixed, ms, p_value, pct, secs, short_code, signed_pp, units, NONE,
+    bytes, class_name, duration, fixed, ms, p_value, pct, secs, short_code, signed_pp, NONE,
 };
 use crate::board::{BoardEntry, BoardFile, Reproduction, Verification};
 use crate::compare::Comparison;
+use crate::metrics::MACRO_F1;
 use crate::results::{Latency, VariantScores};
 use crate::scoring::Metrics;
 
@@ -182,7 +183,7 @@ pub(crate) struct EntryCells {
     pub macro_f1: String,
     /// Its 95 % interval.
     pub macro_f1_ci: String,
-    /// Recordings the intervals resample, or `—` (a schema-1 board did not record them).
+    /// Recordings the intervals resample.
     pub units: String,
     /// Per-fold accuracy, `mean ± std` (%).
     pub folds: String,
@@ -205,15 +206,14 @@ pub(crate) fn entry_cells(rank: usize, entry: &BoardEntry) -> EntryCells {
         rank: rank.to_string(),
         level: entry.verification.name(),
         window: secs(entry.window_s),
-        accuracy: pct(s.pooled.accuracy),
-        accuracy_ci: format!("[{}, {}]", pct(s.ci.accuracy.lo), pct(s.ci.accuracy.hi)),
-        macro_f1: fixed(s.pooled.macro_f1, 3),
-        macro_f1_ci: format!(
-            "[{}, {}]",
-            fixed(s.ci.macro_f1.lo, 3),
-            fixed(s.ci.macro_f1.hi, 3)
-        ),
-        units: units(s.ci.units),
+        accuracy: pct(s.pooled.accuracy()),
+        accuracy_ci: format!("[{}, {}]", pct(s.ci.accuracy().lo), pct(s.ci.accuracy().hi)),
+        macro_f1: fixed(s.pooled.figures.required(MACRO_F1), 3),
+        macro_f1_ci: {
+            let i = s.ci.intervals.required(MACRO_F1);
+            format!("[{}, {}]", fixed(i.lo, 3), fixed(i.hi, 3))
+        },
+        units: s.ci.units.to_string(),
         folds: format!(
             "{} ± {}",
             pct(s.fold_accuracy_mean),
@@ -233,7 +233,7 @@ pub(crate) struct ComparisonCells {
     pub window: String,
     /// Windows compared.
     pub windows: String,
-    /// Recordings, the independent units of the interval and the p-value, or `—`.
+    /// Recordings, the independent units of the interval and the p-value.
     pub recordings: String,
     /// Accuracies `a` / `b` (%).
     pub accuracies: String,
@@ -245,33 +245,19 @@ pub(crate) struct ComparisonCells {
     pub only_a: String,
     /// Windows only `b` got right.
     pub only_b: String,
-    /// Two-sided p-value of the clustered McNemar test over recordings, or `—` (a
-    /// schema-1 board has none).
+    /// Two-sided p-value of the clustered McNemar test over recordings.
     pub p: String,
 }
 
 /// The method of the comparisons' p-value, as the tables head its column.
 pub(crate) const P_METHOD: &str = "clustered McNemar p (Durkalski 2003)";
 
-/// The sentence under the comparisons table of a board whose comparisons predate the
-/// clustered test (schema version 1), or `None`.
-pub(crate) fn comparisons_note(board: &BoardFile) -> Option<&'static str> {
-    board
-        .comparisons
-        .iter()
-        .any(|c| c.clustered_mcnemar.is_none())
-        .then_some(
-            "This board.json is of schema version 1: its comparisons carry no clustered \
-             p-value and no recording count (—). Re-publish the board to compute them.",
-        )
-}
-
 /// Formats the table cells of `cmp`.
 pub(crate) fn comparison_cells(cmp: &Comparison) -> ComparisonCells {
     ComparisonCells {
         window: secs(cmp.window_s),
         windows: cmp.windows.to_string(),
-        recordings: units(cmp.recordings),
+        recordings: cmp.recordings.to_string(),
         accuracies: format!("{} / {}", pct(cmp.accuracy_a), pct(cmp.accuracy_b)),
         difference: signed_pp(cmp.difference),
         difference_ci: format!(
@@ -281,7 +267,7 @@ pub(crate) fn comparison_cells(cmp: &Comparison) -> ComparisonCells {
         ),
         only_a: cmp.only_a_correct.to_string(),
         only_b: cmp.only_b_correct.to_string(),
-        p: cmp.clustered_mcnemar.map_or(NONE.into(), |t| p_value(t.p)),
+        p: p_value(cmp.clustered_mcnemar.p),
     }
 }
 
@@ -305,8 +291,8 @@ pub(crate) fn summary_cells(entry: &BoardEntry) -> SummaryCells {
     SummaryCells {
         window: secs(entry.window_s),
         windows: m.windows.to_string(),
-        accuracy: pct(m.accuracy),
-        macro_f1: fixed(m.macro_f1, 3),
+        accuracy: pct(m.accuracy()),
+        macro_f1: fixed(m.figures.required(MACRO_F1), 3),
         declined: m.declined,
     }
 }
@@ -382,8 +368,8 @@ impl VariantCells {
 pub(crate) fn variant_cells(v: &VariantScores) -> VariantCells {
     VariantCells {
         name: v.name.clone(),
-        accuracy: pct(v.pooled.accuracy),
-        macro_f1: fixed(v.pooled.macro_f1, 3),
+        accuracy: pct(v.pooled.accuracy()),
+        macro_f1: fixed(v.pooled.figures.required(MACRO_F1), 3),
     }
 }
 
@@ -428,13 +414,20 @@ pub(crate) fn seed_cells(board: &BoardFile) -> Vec<SeedCells> {
                 } else {
                     format!("{} ± {}", pct(g.accuracy_mean), pct(g.accuracy_sd))
                 },
-                macro_f1: fixed(g.macro_f1_mean, 3),
+                macro_f1: fixed(
+                    g.means
+                        .iter()
+                        .find(|(m, _)| *m == MACRO_F1)
+                        .and_then(|(_, v)| *v)
+                        .unwrap_or(f64::NAN),
+                    3,
+                ),
                 per_seed: g
                     .seeds
                     .iter()
                     .map(|s| match s.seed {
-                        Some(seed) => format!("seed {seed}: {}", pct(s.accuracy)),
-                        None => format!("preset's seed: {}", pct(s.accuracy)),
+                        Some(seed) => format!("seed {seed}: {}", pct(s.accuracy())),
+                        None => format!("preset's seed: {}", pct(s.accuracy())),
                     })
                     .collect::<Vec<_>>()
                     .join("; "),

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use crate::board::{BoardEntry, BoardFile, BOARD_SCHEMA, BOARD_SCHEMA_VERSION};
 use crate::bootstrap::Interval;
 use crate::compare::{ClusteredMcNemar, Comparison};
+use crate::metrics::{Figures, ACCURACY};
 use crate::results::{BenchmarkInfo, ConfidenceIntervals, Hardware, Latency, Provenance, Scores};
 use crate::scoring::{score, Metrics};
 
@@ -52,11 +53,21 @@ pub fn entry(
         .map(|f| metrics(classes, 60, acc, decline, seed + f))
         .collect();
     let pooled = metrics(classes, 300, acc, decline, seed + 99);
-    let accs: Vec<f64> = folds.iter().map(|m| m.accuracy).collect();
+    let accs: Vec<f64> = folds.iter().map(|m| m.accuracy()).collect();
     let mean = accs.iter().sum::<f64>() / accs.len() as f64;
     let std = (accs.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / accs.len() as f64).sqrt();
-    let a = pooled.accuracy;
-    let f = pooled.macro_f1;
+    let intervals = Figures::from_fn(|m| {
+        let v = pooled.figure(m).unwrap_or(0.0);
+        let (below, above) = if m == ACCURACY {
+            (0.04, 0.035)
+        } else {
+            (0.05, 0.04)
+        };
+        Interval {
+            lo: v - below,
+            hi: (v + above).min(1.0),
+        }
+    });
     BoardEntry {
         name: name.into(),
         model: model.into(),
@@ -74,14 +85,7 @@ pub fn entry(
                 seed: 7,
                 unit: "recording".into(),
                 units: 18,
-                accuracy: Interval {
-                    lo: a - 0.04,
-                    hi: (a + 0.035).min(1.0),
-                },
-                macro_f1: Interval {
-                    lo: f - 0.05,
-                    hi: (f + 0.04).min(1.0),
-                },
+                intervals,
             },
         },
         variants: Vec::new(),
@@ -119,13 +123,7 @@ pub fn entry(
 /// A board with `entries` (re-ranked by pooled accuracy, ties by name) and a comparison
 /// of the first two at the same window length, when any.
 pub fn board(classes: &[&str], windows: &[f64], mut entries: Vec<BoardEntry>) -> BoardFile {
-    entries.sort_by(|a, b| {
-        b.scores
-            .pooled
-            .accuracy
-            .total_cmp(&a.scores.pooled.accuracy)
-            .then(a.name.cmp(&b.name))
-    });
+    crate::board::rank(&mut entries);
     let mut comparisons = Vec::new();
     for (i, a) in entries.iter().enumerate() {
         for b in &entries[i + 1..] {
@@ -136,19 +134,19 @@ pub fn board(classes: &[&str], windows: &[f64], mut entries: Vec<BoardEntry>) ->
                     window_s: a.window_s,
                     windows: 300,
                     recordings: 18,
-                    accuracy_a: a.scores.pooled.accuracy,
-                    accuracy_b: b.scores.pooled.accuracy,
-                    difference: a.scores.pooled.accuracy - b.scores.pooled.accuracy,
+                    accuracy_a: a.scores.pooled.accuracy(),
+                    accuracy_b: b.scores.pooled.accuracy(),
+                    difference: a.scores.pooled.accuracy() - b.scores.pooled.accuracy(),
                     difference_ci: Interval {
                         lo: -0.01,
                         hi: 0.08,
                     },
                     only_a_correct: 31,
                     only_b_correct: 12,
-                    clustered_mcnemar: Some(ClusteredMcNemar {
+                    clustered_mcnemar: ClusteredMcNemar {
                         statistic: 6.3,
                         p: 0.0121,
-                    }),
+                    },
                 });
             }
         }

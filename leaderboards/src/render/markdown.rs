@@ -7,9 +7,9 @@
 use std::fmt::Write as _;
 
 use super::cells::{
-    benchmark_rows, class_cells, comparison_cells, comparisons_note, entry_cells, history_rows,
-    seed_cells, summary_cells, variant_cells, verification_note, CLAIMED_NOTE, LEVELS_LEGEND,
-    P_METHOD, SEEDS_NOTE,
+    benchmark_rows, class_cells, comparison_cells, entry_cells, history_rows, seed_cells,
+    summary_cells, variant_cells, verification_note, CLAIMED_NOTE, LEVELS_LEGEND, P_METHOD,
+    SEEDS_NOTE,
 };
 use super::SUBMIT_COMMAND;
 use crate::board::{BoardEntry, BoardFile};
@@ -235,9 +235,6 @@ fn comparisons(out: &mut String, board: &BoardFile) {
             c.p
         );
     }
-    if let Some(note) = comparisons_note(board) {
-        let _ = writeln!(out, "\n{note}");
-    }
     out.push('\n');
 }
 
@@ -399,7 +396,7 @@ mod tests {
 
     #[test]
     fn comparisons_show_the_clustered_test_and_its_recordings() {
-        let mut board = fixtures::single_window_no_latency();
+        let board = fixtures::single_window_no_latency();
         let md = render_markdown(&board);
         assert!(
             md.contains("| clustered McNemar p (Durkalski 2003) |"),
@@ -408,15 +405,6 @@ mod tests {
         assert!(md.contains("| 300 | 18 | "), "windows, then recordings");
         assert!(md.contains(" | 31 | 12 | 0.012 |"), "{md}");
         assert!(md.contains("| CI units (recordings) |"));
-        assert!(!md.contains("schema version 1"));
-        // A schema-1 board: no recording counts, no p-value, and a note saying why.
-        board.comparisons[0].recordings = 0;
-        board.comparisons[0].clustered_mcnemar = None;
-        board.entries[0].scores.ci.units = 0;
-        let md = render_markdown(&board);
-        assert!(md.contains("| 300 | — | "));
-        assert!(md.contains(" | 31 | 12 | — |"));
-        assert!(md.contains("This board.json is of schema version 1"));
     }
 
     #[test]

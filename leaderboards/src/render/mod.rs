@@ -124,15 +124,6 @@ pub(crate) fn duration(s: f64) -> String {
     }
 }
 
-/// A count of independent units (recordings), `—` when 0 (not recorded: schema version 1).
-pub(crate) fn units(n: usize) -> String {
-    if n == 0 {
-        NONE.into()
-    } else {
-        n.to_string()
-    }
-}
-
 /// A p-value: three decimals, scientific below 0.001.
 pub(crate) fn p_value(p: f64) -> String {
     if !p.is_finite() {
@@ -213,8 +204,6 @@ mod tests {
         assert_eq!(duration(210.0), "3.5 min");
         assert_eq!(p_value(0.04821), "0.048");
         assert_eq!(p_value(0.0000123), "1.2e-5");
-        assert_eq!(units(18), "18");
-        assert_eq!(units(0), "—");
         assert_eq!(
             short_code("0123456789abcdef0123456789abcdef01234567-dirty"),
             "0123456789ab-dirty"

@@ -19,6 +19,7 @@ use terrabench_e2e::repo_root;
 use terrabench_leaderboards::board::{BoardEntry, BoardFile, BOARD_SCHEMA, BOARD_SCHEMA_VERSION};
 use terrabench_leaderboards::bootstrap::Interval;
 use terrabench_leaderboards::compare::{ClusteredMcNemar, Comparison};
+use terrabench_leaderboards::metrics::{Figures, ACCURACY};
 use terrabench_leaderboards::results::{
     BenchmarkInfo, ConfidenceIntervals, Hardware, Latency, Provenance, Scores,
 };
@@ -162,10 +163,21 @@ fn entry(
         .map(|f| metrics(classes, 96, acc, decline, seed * 31 + f))
         .collect();
     let pooled = metrics(classes, 480, acc, decline, seed * 31 + 100);
-    let accs: Vec<f64> = folds.iter().map(|m| m.accuracy).collect();
+    let accs: Vec<f64> = folds.iter().map(|m| m.accuracy()).collect();
     let mean = accs.iter().sum::<f64>() / accs.len() as f64;
     let std = (accs.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / accs.len() as f64).sqrt();
-    let (a, f1) = (pooled.accuracy, pooled.macro_f1);
+    let intervals = Figures::from_fn(|m| {
+        let v = pooled.figure(m).unwrap_or(0.0);
+        let (below, above) = if m == ACCURACY {
+            (0.045, 0.038)
+        } else {
+            (0.05, 0.041)
+        };
+        Interval {
+            lo: (v - below).max(0.0),
+            hi: (v + above).min(1.0),
+        }
+    });
     BoardEntry {
         name: name.into(),
         model: model.into(),
@@ -186,14 +198,7 @@ fn entry(
                 seed: 0x7e44_a1b0,
                 unit: "recording".into(),
                 units: 18,
-                accuracy: Interval {
-                    lo: (a - 0.045).max(0.0),
-                    hi: (a + 0.038).min(1.0),
-                },
-                macro_f1: Interval {
-                    lo: (f1 - 0.05).max(0.0),
-                    hi: (f1 + 0.041).min(1.0),
-                },
+                intervals,
             },
         },
         variants: Vec::new(),
@@ -239,15 +244,15 @@ fn comparisons(entries: &[BoardEntry]) -> Vec<Comparison> {
         let at: Vec<&BoardEntry> = entries.iter().filter(|e| e.window_s == w).collect();
         for other in &at[1..] {
             let (a, b) = (at[0], *other);
-            let d = a.scores.pooled.accuracy - b.scores.pooled.accuracy;
+            let d = a.scores.pooled.accuracy() - b.scores.pooled.accuracy();
             comparisons.push(Comparison {
                 a: a.name.clone(),
                 b: b.name.clone(),
                 window_s: w,
                 windows: 480,
                 recordings: 18,
-                accuracy_a: a.scores.pooled.accuracy,
-                accuracy_b: b.scores.pooled.accuracy,
+                accuracy_a: a.scores.pooled.accuracy(),
+                accuracy_b: b.scores.pooled.accuracy(),
                 difference: d,
                 difference_ci: Interval {
                     lo: d - 0.05,
@@ -255,10 +260,10 @@ fn comparisons(entries: &[BoardEntry]) -> Vec<Comparison> {
                 },
                 only_a_correct: 97,
                 only_b_correct: 18,
-                clustered_mcnemar: Some(ClusteredMcNemar {
+                clustered_mcnemar: ClusteredMcNemar {
                     statistic: 9.8,
                     p: 0.0017,
-                }),
+                },
             });
         }
     }
@@ -309,13 +314,7 @@ fn board() -> BoardFile {
             0,
         ),
     ];
-    entries.sort_by(|a, b| {
-        b.scores
-            .pooled
-            .accuracy
-            .total_cmp(&a.scores.pooled.accuracy)
-            .then(a.name.cmp(&b.name))
-    });
+    terrabench_leaderboards::board::rank(&mut entries);
     let comparisons = comparisons(&entries);
     let mut board = BoardFile {
         schema: BOARD_SCHEMA.into(),

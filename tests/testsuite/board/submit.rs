@@ -179,6 +179,14 @@ impl Run {
         self.results.write(&self.dir.join("results.json")).unwrap();
     }
 
+    /// Edits results.json as JSON text (a hand edit of a figure) and saves it.
+    fn edit(&mut self, f: impl FnOnce(&mut serde_json::Value)) {
+        let mut v = serde_json::to_value(&self.results).unwrap();
+        f(&mut v);
+        self.results = serde_json::from_value(v).unwrap();
+        self.save();
+    }
+
     /// Replaces entry `i`'s prediction file by `set` and records its new hash, as a
     /// careful forger would (so only the content checks can catch it).
     fn forge_predictions(&mut self, i: usize, set: &PredictionSet) {
@@ -305,8 +313,8 @@ fn honest_run_is_accepted_with_recomputed_scores() {
         assert_eq!(sha256_hex(&stored), e.predictions_sha256);
     }
     // svm wrong on ids 0, 7, ..., 56 (9 windows); pnn on 0, 3, ..., 57 (20).
-    assert!((board.entries[0].scores.pooled.accuracy - 51.0 / 60.0).abs() < 1e-12);
-    assert!((board.entries[1].scores.pooled.accuracy - 40.0 / 60.0).abs() < 1e-12);
+    assert!((board.entries[0].scores.pooled.accuracy() - 51.0 / 60.0).abs() < 1e-12);
+    assert!((board.entries[1].scores.pooled.accuracy() - 40.0 / 60.0).abs() < 1e-12);
     assert_eq!(board.comparisons.len(), 1);
     let c = &board.comparisons[0];
     assert_eq!((c.a.as_str(), c.b.as_str(), c.windows), ("svm", "pnn", 60));
@@ -317,9 +325,7 @@ fn honest_run_is_accepted_with_recomputed_scores() {
     // Per recording (b_k, c_k) = (3, 1), (3, 1), (2, 1), (4, 1), (2, 1), (3, 1): Σ d = 11,
     // Σ d² = 23, X² = 121 / 23; scipy.stats.chi2.sf(121 / 23, 1) = 0.021810119143722443.
     assert_eq!(c.recordings, 6);
-    let t = c
-        .clustered_mcnemar
-        .expect("the board computes the clustered test");
+    let t = c.clustered_mcnemar;
     assert!((t.statistic - 121.0 / 23.0).abs() < 1e-12);
     assert!((t.p - 0.021810119143722443).abs() < 1e-12, "{}", t.p);
     assert_eq!(board.entries[0].scores.ci.units, 6);
@@ -384,8 +390,7 @@ fn a_board_must_exist_and_a_hand_edit_is_caught() {
 fn edited_metrics_are_rejected() {
     let tmp = tempfile::tempdir().unwrap();
     let mut run = Run::honest(&tmp.path().join("run"));
-    run.results.entries[1].scores.pooled.accuracy += 0.1;
-    run.save();
+    run.edit(|v| v["entries"][1]["scores"]["pooled"]["accuracy"] = (40.0 / 60.0 + 0.1).into());
     rejected(
         &tmp.path().join("board"),
         &run,
@@ -401,8 +406,7 @@ fn edited_metrics_are_rejected() {
 fn an_edited_confidence_interval_is_rejected() {
     let tmp = tempfile::tempdir().unwrap();
     let mut run = Run::honest(&tmp.path().join("run"));
-    run.results.entries[0].scores.ci.accuracy.hi = 1.0;
-    run.save();
+    run.edit(|v| v["entries"][0]["scores"]["ci"]["accuracy"]["hi"] = 1.0.into());
     rejected(
         &tmp.path().join("board"),
         &run,
@@ -556,8 +560,7 @@ fn a_rejected_submission_leaves_the_board_unchanged() {
     let better = predictions(&truth(), "svm", |_| false);
     second.results.entries[0].scores = evaluate(&truth(), &better, "x").unwrap().scores;
     second.forge_predictions(0, &better);
-    second.results.entries[1].scores.pooled.macro_f1 = 0.99;
-    second.save();
+    second.edit(|v| v["entries"][1]["scores"]["pooled"]["macro_f1"] = 0.99.into());
     rejected(
         &board,
         &second,
@@ -587,4 +590,21 @@ fn a_board_for_another_benchmark_refuses_the_run() {
     b.benchmark.id = "sha256:3333".into();
     b.write(&path).unwrap();
     rejected(&board, &run, &["the board is for benchmark sha256:3333"]);
+}
+
+#[test]
+fn a_name_bench_and_score_refuse_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut run = Run::honest(&tmp.path().join("run"));
+    run.results.entries[1].name = "pnn v2/../x".into();
+    run.save();
+    rejected(
+        &tmp.path().join("board"),
+        &run,
+        &[
+            "entry \"pnn v2/../x\"",
+            "cannot be a file name: it contains ' '",
+            "bench and score refuse such a name too",
+        ],
+    );
 }

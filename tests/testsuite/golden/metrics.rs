@@ -7,7 +7,7 @@
 //!   never predicted, one case with a class absent from the truth; every figure within
 //!   1e-12, counts exactly;
 //! - macro-F1 pooled, per fold (`evaluate::scores`) and on a bootstrap resample
-//!   (`scoring::accuracy_and_macro_f1`) against scikit-learn's `f1_score` over the classes
+//!   (`metrics::Counts` of the resample) against scikit-learn's `f1_score` over the classes
 //!   present, on recordings of unequal sizes with folds that miss a class (predicted there
 //!   or not) and declined windows, within 1e-9;
 //! - the clustered McNemar test over recordings (`compare::compare`) against numpy +
@@ -22,7 +22,8 @@ use terrabench_core::rng::SplitRng;
 use terrabench_e2e::{python_has, run_python_json};
 use terrabench_leaderboards::compare::compare;
 use terrabench_leaderboards::evaluate::scores;
-use terrabench_leaderboards::scoring::{accuracy_and_macro_f1, score, Metrics};
+use terrabench_leaderboards::metrics::{Counts, MACRO_F1};
+use terrabench_leaderboards::scoring::{score, Metrics};
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
 
 /// `n` windows of `k` classes (class `absent`, if any, never true); decisions right
@@ -64,8 +65,9 @@ fn close(what: &str, got: f64, want: &Value) {
 }
 
 fn check(i: usize, m: &Metrics, r: &Value) {
-    close(&format!("case {i} accuracy"), m.accuracy, &r["accuracy"]);
-    close(&format!("case {i} macro-F1"), m.macro_f1, &r["macro_f1"]);
+    close(&format!("case {i} accuracy"), m.accuracy(), &r["accuracy"]);
+    let f1 = m.figure(MACRO_F1).unwrap();
+    close(&format!("case {i} macro-F1"), f1, &r["macro_f1"]);
     for (c, cm) in m.per_class.iter().enumerate() {
         let at = |name: &str| format!("case {i} class {c} {name}");
         close(&at("precision"), cm.precision, &r["precision"][c]);
@@ -254,9 +256,9 @@ fn macro_f1_pooled_per_fold_and_resampled_match_scikit_learn() {
         let r = &reference["folded"][i];
         let s = scores(&w.truth(), d);
         assert_eq!(s.ci.units, w.skill.len(), "case {i}: recordings resampled");
-        pairs.push((s.pooled.macro_f1, num(&r["pooled"])));
+        pairs.push((s.pooled.figure(MACRO_F1).unwrap(), num(&r["pooled"])));
         for (f, m) in s.folds.iter().enumerate() {
-            pairs.push((m.macro_f1, num(&r["folds"][f])));
+            pairs.push((m.figure(MACRO_F1).unwrap(), num(&r["folds"][f])));
             for c in 0..w.k as usize {
                 let predicted: usize = m.confusion.iter().map(|row| row[c]).sum();
                 absent += usize::from(m.per_class[c].support + predicted == 0);
@@ -264,7 +266,8 @@ fn macro_f1_pooled_per_fold_and_resampled_match_scikit_learn() {
             }
         }
         let subset = w.resample(40 + i as u64);
-        let resampled = accuracy_and_macro_f1(w.k as usize, &w.truth, d, &subset).1;
+        let counts = Counts::of(w.k as usize, subset.iter().map(|&i| (w.truth[i], d[i])));
+        let resampled = MACRO_F1.value(&counts);
         pairs.push((resampled, num(&r["subset"])));
         assert!(d.contains(&None), "case {i} has declined windows");
     }
@@ -338,7 +341,7 @@ fn clustered_mcnemar_matches_numpy_and_scipy() {
         let counts = [c.recordings, c.only_a_correct, c.only_b_correct];
         let want = ["recordings", "only_a", "only_b"].map(|k| r[k].as_u64().unwrap() as usize);
         assert_eq!(counts, want, "case {i}: recordings, only a, only b correct");
-        let test = c.clustered_mcnemar.expect("computed");
+        let test = c.clustered_mcnemar;
         stats.push((test.statistic, num(&r["statistic"])));
         ps.push((test.p, num(&r["p"])));
     }

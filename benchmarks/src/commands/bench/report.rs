@@ -1,13 +1,44 @@
 //! The text summary of a scored run, for every command that produces one (`bench` in
 //! both forms, `merge`, `score`): read off the `results.json` the runner wrote, so each
-//! form shows the same figures. A run of a single entry also gets its per-fold,
-//! per-class, latency and notes detail.
+//! form shows the same figures, one column per registered metric
+//! (`terrabench_leaderboards::metrics::ALL`). A run of a single entry also gets every
+//! figure's interval and its per-fold, per-class, latency and notes detail.
 
 use std::io::Write;
 use std::path::Path;
 
 use anyhow::Result;
+use terrabench_leaderboards::bootstrap::Interval;
+use terrabench_leaderboards::metrics::{Format, Metric, ACCURACY, ALL};
 use terrabench_leaderboards::results::{EntryResult, ResultsFile};
+use terrabench_leaderboards::scoring::Metrics;
+
+/// Width of a metric's column: its name, at least 8.
+fn width(m: &Metric) -> usize {
+    m.name.len().max(8)
+}
+
+/// `x` as `m` is shown (`84.47%`, `0.845`), `—` when the results predate `m`.
+fn figure(m: &Metric, x: Option<f64>) -> String {
+    match (m.format, x) {
+        (_, None) => "—".into(),
+        (Format::Percent, Some(x)) => format!("{:.2}%", 100.0 * x),
+        (Format::Fraction, Some(x)) => format!("{x:.3}"),
+    }
+}
+
+/// `[lo, hi]` as `m` is shown.
+fn interval(m: &Metric, i: Interval) -> String {
+    format!("[{}, {}]", figure(m, Some(i.lo)), figure(m, Some(i.hi)))
+}
+
+/// `name value` of every metric of `pooled`, two spaces apart.
+fn named_figures(pooled: &Metrics) -> String {
+    ALL.iter()
+        .map(|m| format!("{} {}", m.name, figure(m, pooled.figure(m))))
+        .collect::<Vec<_>>()
+        .join("  ")
+}
 
 /// Prints `r`; `run_dir` is named when the run directory is kept.
 pub(crate) fn print_results(
@@ -26,18 +57,14 @@ pub(crate) fn print_results(
         b.folds,
         &b.id[..19.min(b.id.len())]
     )?;
-    writeln!(
-        out,
-        "  {:<28} {:>6} {:>8} {:>17} {:>8} {:>15} {:>10} {:>8}",
-        "entry",
-        "MW s",
-        "accuracy",
-        "95% CI (recording)",
-        "macro-F1",
-        "per fold",
-        "p50 ms",
-        "fit s"
-    )?;
+    write!(out, "  {:<28} {:>6}", "entry", "MW s")?;
+    for m in ALL {
+        write!(out, " {:>w$}", m.name, w = width(m))?;
+        if *m == ACCURACY {
+            write!(out, " {:>17}", "95% CI (recording)")?;
+        }
+    }
+    writeln!(out, " {:>15} {:>10} {:>8}", "per fold", "p50 ms", "fit s")?;
     for e in &r.entries {
         entry_line(out, e)?;
     }
@@ -72,15 +99,17 @@ fn entry_line(out: &mut dyn Write, e: &EntryResult) -> Result<()> {
     } else {
         format!("{:.1}", e.timing.fit_s.iter().sum::<f64>())
     };
+    write!(out, "  {:<28} {:>6}", e.name, e.window_s)?;
+    for m in ALL {
+        write!(out, " {:>w$}", figure(m, s.pooled.figure(m)), w = width(m))?;
+        if *m == ACCURACY {
+            let ci = s.ci.accuracy();
+            write!(out, " {:>7.2}–{:>6.2} %", 100.0 * ci.lo, 100.0 * ci.hi)?;
+        }
+    }
     writeln!(
         out,
-        "  {:<28} {:>6} {:>7.2}% {:>7.2}–{:>6.2} % {:>8.3} {:>7.2} ± {:>5.2} {:>10} {:>8}",
-        e.name,
-        e.window_s,
-        100.0 * s.pooled.accuracy,
-        100.0 * s.ci.accuracy.lo,
-        100.0 * s.ci.accuracy.hi,
-        s.pooled.macro_f1,
+        " {:>7.2} ± {:>5.2} {:>10} {:>8}",
         100.0 * s.fold_accuracy_mean,
         100.0 * s.fold_accuracy_std,
         lat,
@@ -94,10 +123,9 @@ fn entry_line(out: &mut dyn Write, e: &EntryResult) -> Result<()> {
             .collect();
         writeln!(
             out,
-            "    variant {:<36} {:>7.2}%  macro-F1 {:.3}  per fold {}",
+            "    variant {:<36} {}  per fold {}",
             v.name,
-            100.0 * v.pooled.accuracy,
-            v.pooled.macro_f1,
+            named_figures(&v.pooled),
             folds.join(" ")
         )?;
     }
@@ -107,6 +135,27 @@ fn entry_line(out: &mut dyn Write, e: &EntryResult) -> Result<()> {
 /// Per fold, per class, latency and notes of one entry.
 fn entry_detail(out: &mut dyn Write, e: &EntryResult) -> Result<()> {
     let s = &e.scores;
+    let intervals: Vec<String> = ALL
+        .iter()
+        .map(|m| {
+            let ci =
+                s.ci.intervals
+                    .get(m)
+                    .map(|i| format!(" {}", interval(m, i)));
+            format!(
+                "{} {}{}",
+                m.name,
+                figure(m, s.pooled.figure(m)),
+                ci.unwrap_or_default()
+            )
+        })
+        .collect();
+    writeln!(
+        out,
+        "  pooled, 95 % intervals over {} recordings: {}",
+        s.ci.units,
+        intervals.join(", ")
+    )?;
     writeln!(out, "  fold  test windows  accuracy  validation accuracy")?;
     for (k, f) in s.folds.iter().enumerate() {
         let val = e
@@ -119,7 +168,7 @@ fn entry_detail(out: &mut dyn Write, e: &EntryResult) -> Result<()> {
             out,
             "  {k:>4} {:>13} {:>7.2} % {:>20}",
             f.windows,
-            100.0 * f.accuracy,
+            100.0 * f.accuracy(),
             val
         )?;
     }

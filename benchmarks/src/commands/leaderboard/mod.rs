@@ -1,4 +1,4 @@
-//! `terrabench leaderboard init | submit | reproduce | verify | render`.
+//! `terrabench leaderboard init | submit | reproduce | verify | rescore | render`.
 //!
 //! A board is bound to a task when it is created ([`init`]); every truth a submission,
 //! verification or reproduction is checked against is derived from that task (its dataset
@@ -15,10 +15,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use terrabench_core::output::TargetLock;
 use terrabench_leaderboards::board::BoardFile;
 use terrabench_leaderboards::truth::Truth;
 
-use crate::cli::{LeaderboardAction, LeaderboardArgs};
+use crate::cli::{LeaderboardAction, LeaderboardArgs, VerifyArgs};
 use crate::runner::run::{prepare, truths};
 use crate::task::Task;
 
@@ -46,8 +47,12 @@ pub fn run(args: &LeaderboardArgs, out: &mut dyn Write) -> Result<()> {
             for c in &report.checks {
                 writeln!(out, "  ok  {c}")?;
             }
+            for n in &report.notes {
+                writeln!(out, "  note  {n}")?;
+            }
             Ok(())
         }
+        LeaderboardAction::Rescore(a) => rescore(a, out),
         LeaderboardAction::Render(a) => {
             let board = BoardFile::open(&a.board)?;
             render(&a.board, &board)?;
@@ -86,6 +91,35 @@ fn board_task(board_dir: &Path, board: &BoardFile, given: Option<&Path>) -> Resu
         );
     }
     Ok(task)
+}
+
+/// Runs `leaderboard rescore`: the figures the board's entries predate, added from their
+/// stored prediction files under the board's lock, and the board rendered.
+fn rescore(a: &VerifyArgs, out: &mut dyn Write) -> Result<()> {
+    let board = BoardFile::open(&a.board)?;
+    let task = board_task(&a.board, &board, a.task.as_deref())?;
+    let truths = audited_truths(&task)?;
+    let _lock = TargetLock::acquire(&a.board)?;
+    let names = terrabench_leaderboards::board::rescore(
+        &a.board,
+        &task.benchmark,
+        &truths,
+        &crate::provenance::actor(),
+    )?;
+    rerender(&a.board)?;
+    if names.is_empty() {
+        writeln!(out, "board {}: no entry lacks a figure", a.board.display())?;
+    } else {
+        writeln!(
+            out,
+            "board {}: figures added to {} entries from their stored predictions (every \
+             stored figure unchanged; recorded in the history): README.md and index.html \
+             rendered",
+            a.board.display(),
+            names.len()
+        )?;
+    }
+    Ok(())
 }
 
 /// The audited truth of every window length of `task`.

@@ -12,6 +12,7 @@ use terrabench_core::output::TargetLock;
 use terrabench_leaderboards::board::{
     record_reproduction, BoardEntry, BoardFile, Reproduction, Verification,
 };
+use terrabench_leaderboards::entry_name::EntryName;
 use terrabench_leaderboards::predictions::{first_difference, read};
 use terrabench_leaderboards::results::{Recipe, ResultsFile};
 use terrabench_models::presets::Preset;
@@ -103,22 +104,19 @@ fn reproduce(task: &Task, board_dir: &Path, entry: &BoardEntry) -> Result<Verifi
 }
 
 /// The board's task with the entry's recipe as its only model, named so that the run's
-/// entry has the board entry's name.
+/// entry has the board entry's name: the model is named the entry's name without its
+/// window suffix (its seed suffix kept: one seed adds none).
 fn task_for(task: &Task, entry: &BoardEntry, recipe: &Recipe, preset: Preset) -> Result<Task> {
     let mut file = task.file.clone();
-    let base = if file.windows.length_s.len() > 1 {
-        let suffix = format!("@{}s", entry.window_s);
-        entry
-            .name
-            .strip_suffix(&suffix)
-            .unwrap_or(&entry.name)
-            .to_string()
-    } else {
-        entry.name.clone()
-    };
+    let multi_window = file.windows.length_s.len() > 1;
+    let name = EntryName::parse(
+        &entry.name,
+        recipe.seed,
+        multi_window.then_some(entry.window_s),
+    );
     file.models = vec![ModelSpec {
         preset: preset.into(),
-        name: Some(base),
+        name: Some(name.without_window().to_string()),
         max_epochs: recipe.max_epochs,
         learning_rate: recipe.learning_rate,
         seeds: recipe.seed.into_iter().collect(),

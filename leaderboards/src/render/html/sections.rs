@@ -7,8 +7,8 @@ use std::fmt::Write as _;
 use super::colour;
 use crate::board::BoardFile;
 use crate::render::cells::{
-    benchmark_rows, comparison_cells, comparisons_note, entry_cells, history_rows, protocol,
-    seed_cells, CLAIMED_NOTE, LEVELS_LEGEND, P_METHOD, SEEDS_NOTE,
+    benchmark_rows, comparison_cells, entry_cells, history_rows, protocol, seed_cells,
+    CLAIMED_NOTE, LEVELS_LEGEND, P_METHOD, SEEDS_NOTE,
 };
 use crate::render::svg::{self, escape};
 use crate::render::{models, secs, SUBMIT_COMMAND};
@@ -232,9 +232,6 @@ pub(super) fn comparisons(out: &mut String, board: &BoardFile) {
         );
     }
     out.push_str("</tbody></table></div>\n");
-    if let Some(note) = comparisons_note(board) {
-        let _ = writeln!(out, "<p class=\"note\">{}</p>", escape(note));
-    }
     out.push_str("</section>\n");
 }
 

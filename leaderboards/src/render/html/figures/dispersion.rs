@@ -47,10 +47,10 @@ fn plot(out: &mut String, board: &BoardFile) {
     };
     let values = board.entries.iter().flat_map(|e| {
         let s = &e.scores;
-        s.folds.iter().map(|f| f.accuracy).chain([
-            s.pooled.accuracy,
-            s.ci.accuracy.lo,
-            s.ci.accuracy.hi,
+        s.folds.iter().map(|f| f.accuracy()).chain([
+            s.pooled.accuracy(),
+            s.ci.accuracy().lo,
+            s.ci.accuracy().hi,
         ])
     });
     let (ticks, d0, d1) = accuracy_axis(values);
@@ -119,8 +119,8 @@ fn entry_row(
     svg::hbar(
         out,
         y,
-        xs.at(s.ci.accuracy.lo * 100.0),
-        xs.at(s.ci.accuracy.hi * 100.0),
+        xs.at(s.ci.accuracy().lo * 100.0),
+        xs.at(s.ci.accuracy().hi * 100.0),
         10.0,
         col,
     );
@@ -130,13 +130,13 @@ fn entry_row(
         let _ = writeln!(
             out,
             "<circle class=\"fold\" cx=\"{}\" cy=\"{}\" r=\"4\" stroke=\"{col}\"><title>fold {}: {} %</title></circle>",
-            c(xs.at(m.accuracy * 100.0)),
+            c(xs.at(m.accuracy() * 100.0)),
             c(y + dy),
             f,
-            pct(m.accuracy)
+            pct(m.accuracy())
         );
     }
-    let (px, r) = (xs.at(s.pooled.accuracy * 100.0), 6.0);
+    let (px, r) = (xs.at(s.pooled.accuracy() * 100.0), 6.0);
     let _ = writeln!(
         out,
         "<path class=\"pt\" fill=\"{col}\" d=\"M{} {}L{} {}L{} {}L{} {}Z\"><title>pooled: {} % [{}, {}]</title></path>\n</g>",
@@ -148,9 +148,9 @@ fn entry_row(
         c(y + r),
         c(px - r),
         c(y),
-        pct(s.pooled.accuracy),
-        pct(s.ci.accuracy.lo),
-        pct(s.ci.accuracy.hi)
+        pct(s.pooled.accuracy()),
+        pct(s.ci.accuracy().lo),
+        pct(s.ci.accuracy().hi)
     );
 }
 

@@ -76,7 +76,10 @@ fn plot(out: &mut String, board: &BoardFile, timed: &[&BoardEntry]) {
     plot.axes(out, &xt, "median latency per window (ms, log scale)");
     let mut placed: Vec<LabelBox> = Vec::new();
     for e in timed {
-        let (x, y) = (xs.at(p50(e)), plot.ys.at(e.scores.pooled.accuracy * 100.0));
+        let (x, y) = (
+            xs.at(p50(e)),
+            plot.ys.at(e.scores.pooled.accuracy() * 100.0),
+        );
         let _ = writeln!(out, "<g class=\"entry\">");
         let rest = format!(" at {} ms", crate::render::ms(p50(e)));
         let title = point_title(e, &rest);

@@ -66,7 +66,7 @@ fn pooled_values<'a>(entries: impl Iterator<Item = &'a BoardEntry>) -> Vec<f64> 
     entries
         .flat_map(|e| {
             let s = &e.scores;
-            [s.pooled.accuracy, s.ci.accuracy.lo, s.ci.accuracy.hi]
+            [s.pooled.accuracy(), s.ci.accuracy().lo, s.ci.accuracy().hi]
         })
         .collect()
 }
@@ -154,8 +154,8 @@ impl AccuracyPlot {
         svg::vbar(
             out,
             x,
-            self.ys.at(s.ci.accuracy.lo * 100.0),
-            self.ys.at(s.ci.accuracy.hi * 100.0),
+            self.ys.at(s.ci.accuracy().lo * 100.0),
+            self.ys.at(s.ci.accuracy().hi * 100.0),
             7.0,
             col,
         );
@@ -163,7 +163,7 @@ impl AccuracyPlot {
             out,
             "<circle class=\"pt\" cx=\"{}\" cy=\"{}\" r=\"{r}\" fill=\"{col}\"><title>{title}</title></circle>",
             c(x),
-            c(self.ys.at(s.pooled.accuracy * 100.0)),
+            c(self.ys.at(s.pooled.accuracy() * 100.0)),
         );
     }
 
@@ -180,6 +180,6 @@ fn point_title(e: &BoardEntry, rest: &str) -> String {
     format!(
         "{}: {} %{rest}",
         escape(&e.name),
-        crate::render::pct(e.scores.pooled.accuracy)
+        crate::render::pct(e.scores.pooled.accuracy())
     )
 }

@@ -81,7 +81,7 @@ fn series(
                     "{}{} {}",
                     if i == 0 { "M" } else { "L" },
                     c(x_of(e)),
-                    c(plot.ys.at(e.scores.pooled.accuracy * 100.0))
+                    c(plot.ys.at(e.scores.pooled.accuracy() * 100.0))
                 )
             })
             .collect();
@@ -92,7 +92,7 @@ fn series(
         );
     }
     for e in &pts {
-        let ci = &e.scores.ci.accuracy;
+        let ci = e.scores.ci.accuracy();
         let rest = format!(
             " [{}, {}] at {} s",
             pct(ci.lo),
