@@ -2,7 +2,7 @@
 //! ([`submit`]): each entry verified against the truth the caller derived from the board's
 //! task, all or nothing.
 
-use std::path::{Component, Path};
+use std::path::{Component, Path, PathBuf};
 
 use super::verify::{fill_figures, open_for};
 use super::{
@@ -157,30 +157,8 @@ fn verify_entry(
                 truths.iter().map(|t| t.window_s).collect::<Vec<_>>()
             ))
         })?;
+    let (path, bytes, sha) = unchanged_predictions(run_dir, entry, &reject)?;
     let rel = Path::new(&entry.predictions);
-    if !rel
-        .components()
-        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
-    {
-        return Err(reject(format!(
-            "prediction file {:?} is not a path inside the run directory",
-            entry.predictions
-        )));
-    }
-    let path = run_dir.join(rel);
-    let bytes = std::fs::read(&path).map_err(|source| Error::Io {
-        path: path.clone(),
-        source,
-    })?;
-    let sha = crate::sha256_hex(&bytes);
-    if sha != entry.predictions_sha256 {
-        return Err(reject(format!(
-            "{}: prediction file changed after the run (its sha256 is {sha}, results.json \
-             says {})",
-            path.display(),
-            entry.predictions_sha256
-        )));
-    }
     let set = crate::predictions::read(&path)?;
     let eval = evaluate(truth, &set, &path.display().to_string())?;
     // The claimed figures went through JSON text and back, which is exact with
@@ -216,6 +194,40 @@ fn verify_entry(
         },
         bytes,
     })
+}
+
+/// The prediction file of `entry` (its path, bytes and sha256), checked to be inside
+/// `run_dir` and to hash to what `results.json` says; `reject` words a refusal.
+fn unchanged_predictions(
+    run_dir: &Path,
+    entry: &crate::results::EntryResult,
+    reject: &dyn Fn(String) -> Error,
+) -> Result<(PathBuf, Vec<u8>, String)> {
+    let rel = Path::new(&entry.predictions);
+    if !rel
+        .components()
+        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
+    {
+        return Err(reject(format!(
+            "prediction file {:?} is not a path inside the run directory",
+            entry.predictions
+        )));
+    }
+    let path = run_dir.join(rel);
+    let bytes = std::fs::read(&path).map_err(|source| Error::Io {
+        path: path.clone(),
+        source,
+    })?;
+    let sha = crate::sha256_hex(&bytes);
+    if sha != entry.predictions_sha256 {
+        return Err(reject(format!(
+            "{}: prediction file changed after the run (its sha256 is {sha}, results.json \
+             says {})",
+            path.display(),
+            entry.predictions_sha256
+        )));
+    }
+    Ok((path, bytes, sha))
 }
 
 /// Writes the verified entries' prediction files into the board folder and puts the

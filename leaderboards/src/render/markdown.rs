@@ -6,11 +6,9 @@
 
 use std::fmt::Write as _;
 
-use super::cells::{
-    benchmark_rows, class_cells, comparison_cells, entry_cells, history_rows, seed_cells,
-    summary_cells, variant_cells, verification_note, CLAIMED_NOTE, LEVELS_LEGEND, P_METHOD,
-    SEEDS_NOTE,
-};
+use super::table::{Emphasis, Layout, Span, Table, Target};
+use super::tables;
+use super::text::{summary_cells, verification_note, CLAIMED_NOTE, LEVELS_LEGEND, SEEDS_NOTE};
 use super::SUBMIT_COMMAND;
 use crate::board::{BoardEntry, BoardFile};
 
@@ -66,6 +64,56 @@ fn entry_heading(rank: usize, name: &str) -> String {
     format!("{rank}. {name}")
 }
 
+/// `t` as a GitHub table: the header row (bare bars for a key-value table), the
+/// alignment row, one line per row.
+pub(crate) fn table(t: &Table) -> String {
+    let mut out = String::from("|");
+    for c in &t.columns {
+        match t.layout {
+            Layout::KeyValue => out.push_str(" |"),
+            Layout::Data { .. } => {
+                let _ = write!(out, " {} |", c.header.one_line());
+            }
+        }
+    }
+    out.push_str("\n|");
+    for c in &t.columns {
+        out.push_str(if c.right() { "---:|" } else { "---|" });
+    }
+    out.push('\n');
+    for r in &t.rows {
+        let cells: Vec<String> = r.cells.iter().map(|c| spans(c, r.best)).collect();
+        let _ = writeln!(out, "| {} |", cells.join(" | "));
+    }
+    out
+}
+
+/// The cell `spans` in Markdown; `best` marks the best-ranked row.
+fn spans(spans: &[Span], best: bool) -> String {
+    spans
+        .iter()
+        .map(|s| match s {
+            Span::Text(t) => escape(t),
+            Span::Code(t) => code(t),
+            Span::Number(t) => t.clone(),
+            Span::Link {
+                text,
+                to: Target::Entry { rank },
+            } => format!(
+                "[{}](#{})",
+                escape(text),
+                anchor(&entry_heading(*rank, text))
+            ),
+            Span::Emphasis(Emphasis::Primary, t) if best => format!("**{t}**"),
+            Span::Emphasis(_, t) => t.clone(),
+            Span::Swatch(_) => String::new(),
+            Span::Rank(n) => n.to_string(),
+            Span::Below { sep, spans: below } => format!("{sep}{}", self::spans(below, best)),
+            Span::Beside(t) => format!(" {t}"),
+        })
+        .collect()
+}
+
 /// Renders the whole `README.md`.
 pub fn render_markdown(board: &BoardFile) -> String {
     let mut out = String::new();
@@ -101,18 +149,8 @@ fn intro(out: &mut String, board: &BoardFile) {
 
 /// The benchmark's definition, with the class and entry counts.
 fn benchmark(out: &mut String, board: &BoardFile) {
-    let b = &board.benchmark;
-    out.push_str("## Benchmark\n\n| | |\n|---|---|\n");
-    let mut rows = benchmark_rows(board, &escape, &code);
-    for (k, v) in &mut rows {
-        if *k == "classes" {
-            *v = format!("{v} ({})", b.classes.len());
-        }
-    }
-    rows.push(("entries", board.entries.len().to_string()));
-    for (k, v) in rows {
-        let _ = writeln!(out, "| {k} | {v} |");
-    }
+    out.push_str("## Benchmark\n\n");
+    out.push_str(&table(&tables::benchmark(board, true)));
     out.push('\n');
 }
 
@@ -123,41 +161,7 @@ fn ranking(out: &mut String, board: &BoardFile) {
         let _ = writeln!(out, "No entries yet. Submit one with `{SUBMIT_COMMAND}`.\n");
         return;
     }
-    out.push_str(
-        "| rank | entry | model | verified | MW (s) | accuracy % [95 % CI] | macro-F1 [95 % CI] \
-         | CI units (recordings) | per-fold accuracy % (mean ± std) \
-         | latency p50 / p99 (ms, claimed) | model size (claimed) | training (claimed) \
-         | producer / code |\n\
-         |---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
-    );
-    for (i, e) in board.entries.iter().enumerate() {
-        let c = entry_cells(i + 1, e);
-        let name = escape(&e.name);
-        let link = anchor(&entry_heading(i + 1, &e.name));
-        let acc = if i == 0 {
-            format!("**{}**", c.accuracy)
-        } else {
-            c.accuracy
-        };
-        let _ = writeln!(
-            out,
-            "| {} | [{name}](#{link}) | {} | {} | {} | {acc} {} | {} {} | {} | {} | {} | {} | {} | {} / {} |",
-            c.rank,
-            escape(&e.model),
-            c.level,
-            c.window,
-            c.accuracy_ci,
-            c.macro_f1,
-            c.macro_f1_ci,
-            c.units,
-            c.folds,
-            c.latency,
-            c.size,
-            c.training,
-            escape(&c.producer),
-            code(&c.code),
-        );
-    }
+    out.push_str(&table(&tables::ranking(board)));
     out.push_str(
         "\nLatency: features + classification per window, single thread, batch 1 \
          (— when the run did not report it, e.g. external predictions). Training: total \
@@ -175,26 +179,8 @@ fn seeds(out: &mut String, board: &BoardFile) {
     if board.entries.is_empty() {
         return;
     }
-    let _ = writeln!(
-        out,
-        "## Models over training seeds\n\n{SEEDS_NOTE}\n\n\
-         | rank | model entry | model | MW (s) | seeds | accuracy % (mean ± sd) | macro-F1 (mean) \
-         | per seed (accuracy %) |\n|---:|---|---|---:|---:|---:|---:|---|"
-    );
-    for c in seed_cells(board) {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
-            c.rank,
-            escape(&c.name),
-            escape(&c.model),
-            c.window,
-            c.seeds,
-            c.accuracy,
-            c.macro_f1,
-            escape(&c.per_seed)
-        );
-    }
+    let _ = writeln!(out, "## Models over training seeds\n\n{SEEDS_NOTE}\n");
+    out.push_str(&table(&tables::seeds(board)));
     out.push('\n');
 }
 
@@ -212,29 +198,9 @@ fn comparisons(out: &mut String, board: &BoardFile) {
          overlap and are correlated): accuracy difference in percentage points with its 95 % \
          interval (paired bootstrap over recordings), the windows only one of the two gets \
          right, and the two-sided p-value of the clustered McNemar test over recordings \
-         (Durkalski et al. 2003, Stat. Med. 22:2417).\n\n\
-         | a | vs b | MW (s) | windows | recordings | accuracy a / b % \
-         | difference (pp) [95 % CI] | only a correct | only b correct | {P_METHOD} |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+         (Durkalski et al. 2003, Stat. Med. 22:2417).\n",
     );
-    for cmp in &board.comparisons {
-        let c = comparison_cells(cmp);
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} | {} | {} {} | {} | {} | {} |",
-            escape(&cmp.a),
-            escape(&cmp.b),
-            c.window,
-            c.windows,
-            c.recordings,
-            c.accuracies,
-            c.difference,
-            c.difference_ci,
-            c.only_a,
-            c.only_b,
-            c.p
-        );
-    }
+    out.push_str(&table(&tables::comparisons(board)));
     out.push('\n');
 }
 
@@ -265,53 +231,23 @@ fn entry_section(out: &mut String, board: &BoardFile, rank: usize, e: &BoardEntr
     }
     let _ = writeln!(out, "{note}.\n");
     let _ = writeln!(out, "{}\n", escape(&verification_note(e)));
-    out.push_str(
-        "| class | precision | recall | specificity | F1 | support |\n\
-         |---|---:|---:|---:|---:|---:|\n",
-    );
-    for c in class_cells(board, &e.scores.pooled) {
-        row(out, &escape(&c.class), &c.numbers());
-    }
+    out.push_str(&table(&tables::per_class(board, &e.scores.pooled)));
     out.push('\n');
     if !e.variants.is_empty() {
-        out.push_str(
-            "Fusion ablation (claimed: as the run reported it, not re-scored):\n\n\
-             | variant | accuracy % | macro-F1 |\n|---|---:|---:|\n",
-        );
-        for v in e.variants.iter().map(variant_cells) {
-            row(out, &escape(&v.name), &v.numbers());
-        }
+        out.push_str("Fusion ablation (claimed: as the run reported it, not re-scored):\n\n");
+        out.push_str(&table(&tables::variants(&e.variants)));
         out.push('\n');
     }
 }
 
 /// Every change of the board, oldest first.
 fn history(out: &mut String, board: &BoardFile) {
-    let rows = history_rows(board);
-    if rows.is_empty() {
+    if board.history.is_empty() {
         return;
     }
-    out.push_str(
-        "## History\n\n| at (UTC) | by | action | entries | code |\n|---|---|---|---|---|\n",
-    );
-    for r in rows {
-        let [at, by, action, entries, code_version] = &r;
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} |",
-            escape(at),
-            escape(by),
-            escape(action),
-            escape(entries),
-            code(code_version)
-        );
-    }
+    out.push_str("## History\n\n");
+    out.push_str(&table(&tables::history(board)));
     out.push('\n');
-}
-
-/// A table row: the name cell `name` (already escaped), then `numbers`.
-fn row(out: &mut String, name: &str, numbers: &[&str]) {
-    let _ = writeln!(out, "| {name} | {} |", numbers.join(" | "));
 }
 
 /// How to reproduce and submit.

@@ -5,22 +5,26 @@
 //!
 //! Both are pure functions of the [`BoardFile`], so a board folder can be re-rendered at any
 //! time and the same `board.json` always gives the same bytes (numbers with fixed
-//! precision, no timestamps). The number formats live here and the table cells in
-//! `cells`, once, so the Markdown and the HTML tables always agree; [`markdown`] and
-//! [`html`] only differ in markup and escaping, and [`svg`] holds the drawing helpers of
-//! the plots.
+//! precision, no timestamps). The number formats live here, every table is built once
+//! (`tables`, as the `table` model) and every sentence worded once (`text`), so the
+//! Markdown and the HTML board always agree; [`markdown`] and [`html`] only differ in
+//! markup and escaping, and [`svg`] holds the drawing helpers of the plots.
 
 use std::path::Path;
 
 use crate::board::BoardFile;
+use crate::bootstrap::Interval;
+use crate::metrics::{Format, Metric};
 use crate::scoring::Metrics;
 
-pub(crate) mod cells;
 #[cfg(test)]
 pub(crate) mod fixtures;
 pub mod html;
 pub mod markdown;
 pub mod svg;
+pub(crate) mod table;
+pub(crate) mod tables;
+pub(crate) mod text;
 
 /// File name of the rendered Markdown board.
 pub const README: &str = "README.md";
@@ -57,6 +61,25 @@ pub(crate) fn fixed(x: f64, d: usize) -> String {
         svg::num(x, d)
     } else {
         NONE.into()
+    }
+}
+
+/// A figure of metric `m` as boards show it (`84.47` for a percentage, `0.845` for a
+/// fraction), `—` when the board predates `m`.
+pub(crate) fn figure(m: &Metric, x: Option<f64>) -> String {
+    match (m.format, x) {
+        (_, None) => NONE.into(),
+        (Format::Percent, Some(x)) => pct(x),
+        (Format::Fraction, Some(x)) => fixed(x, 3),
+    }
+}
+
+/// An interval of metric `m`, `[lo, hi]` as its figure is shown, `—` when the board
+/// predates it.
+pub(crate) fn interval(m: &Metric, i: Option<Interval>) -> String {
+    match i {
+        Some(i) => format!("[{}, {}]", figure(m, Some(i.lo)), figure(m, Some(i.hi))),
+        None => NONE.into(),
     }
 }
 
@@ -167,6 +190,11 @@ pub(crate) fn entry_windows(board: &BoardFile) -> Vec<f64> {
     w.sort_by(|a, b| a.total_cmp(b));
     w.dedup();
     w
+}
+
+/// Colour of `model`: the palette's colour at its index among the board's models `ms`.
+pub(crate) fn colour(ms: &[&str], model: &str) -> &'static str {
+    svg::palette(ms.iter().position(|m| *m == model).unwrap_or(0))
 }
 
 /// Distinct models of the board in order of first appearance (best entry first), which

@@ -3,11 +3,11 @@
 
 use std::fmt::Write as _;
 
-use super::{colour, figures};
+use super::{figures, table};
 use crate::board::{BoardEntry, BoardFile};
-use crate::render::cells::{class_cells, summary_cells, variant_cells, verification_note};
-use crate::render::models;
 use crate::render::svg::escape;
+use crate::render::text::{summary_cells, verification_note};
+use crate::render::{colour, models, tables};
 
 /// Per entry: confusion heatmap, per-class table, fusion ablation if any.
 pub(super) fn per_entry(out: &mut String, board: &BoardFile) {
@@ -59,44 +59,10 @@ fn entry_card(out: &mut String, board: &BoardFile, ms: &[&str], rank: usize, e: 
     out.push_str("<figure>\n");
     figures::fig_confusion(out, board, rank, e);
     out.push_str("</figure>\n");
-    class_table(out, board, e);
+    out.push_str(&table::table(&tables::per_class(board, &e.scores.pooled)));
     if !e.variants.is_empty() {
-        variant_table(out, e);
+        out.push_str("<h4>Fusion ablation (claimed: as the run reported it, not re-scored)</h4>\n");
+        out.push_str(&table::table(&tables::variants(&e.variants)));
     }
     out.push_str("</article>\n");
-}
-
-/// The per-class table of `e`.
-fn class_table(out: &mut String, board: &BoardFile, e: &BoardEntry) {
-    out.push_str(
-        "<table class=\"data\"><thead><tr><th>class</th><th class=\"n\">precision</th>\
-         <th class=\"n\">recall</th><th class=\"n\">specificity</th><th class=\"n\">F1</th>\
-         <th class=\"n\">support</th></tr></thead>\n<tbody>\n",
-    );
-    for c in class_cells(board, &e.scores.pooled) {
-        row(out, &escape(&c.class), &c.numbers());
-    }
-    out.push_str("</tbody></table>\n");
-}
-
-/// The fusion ablation table of `e` (its variants as the run reported them).
-fn variant_table(out: &mut String, e: &BoardEntry) {
-    out.push_str(
-        "<h4>Fusion ablation (claimed: as the run reported it, not re-scored)</h4>\n\
-         <table class=\"data\"><thead><tr><th>variant</th><th class=\"n\">accuracy %</th>\
-         <th class=\"n\">macro-F1</th></tr></thead>\n<tbody>\n",
-    );
-    for v in e.variants.iter().map(variant_cells) {
-        row(out, &escape(&v.name), &v.numbers());
-    }
-    out.push_str("</tbody></table>\n");
-}
-
-/// A table row: the name cell `name` (already escaped), then right-aligned `numbers`.
-fn row(out: &mut String, name: &str, numbers: &[&str]) {
-    let _ = write!(out, "<tr><td>{name}</td>");
-    for n in numbers {
-        let _ = write!(out, "<td class=\"n\">{n}</td>");
-    }
-    out.push_str("</tr>\n");
 }

@@ -14,18 +14,22 @@
 //! Each ranking row carries `data-entry="<entry name>"`; each figure is an `<svg>` with a
 //! `<title>`. Every string from the board is escaped with [`svg::escape`].
 //!
-//! This module assembles the page; `sections` holds the tables, `entries` the per-entry
-//! cards, `figures` the plots and `style` the CSS.
+//! This module assembles the page; `sections` holds the sections with the board-wide
+//! tables, `entries` the per-entry cards, `figures` the plots, `table` the HTML of a
+//! [`crate::render::table::Table`] and `style` the CSS.
 
 use std::fmt::Write as _;
 
-use super::svg::{self, escape};
+use super::svg::escape;
 use crate::board::BoardFile;
 
 mod entries;
 mod figures;
 mod sections;
 mod style;
+mod table;
+
+pub(crate) use table::table;
 
 /// Renders the whole `index.html`.
 pub fn render_html(board: &BoardFile) -> String {
@@ -60,11 +64,6 @@ pub fn render_html(board: &BoardFile) -> String {
         env!("CARGO_PKG_VERSION")
     );
     out
-}
-
-/// Colour of `model` (its index among the board's models).
-fn colour(board_models: &[&str], model: &str) -> &'static str {
-    svg::palette(board_models.iter().position(|m| *m == model).unwrap_or(0))
 }
 
 #[cfg(test)]

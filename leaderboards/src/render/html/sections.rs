@@ -1,17 +1,15 @@
 //! The page's text sections: the title band, the ranking, seed and paired-comparison tables,
-//! the benchmark's definition and how to reproduce or submit. Their cells are the
-//! Markdown board's ([`crate::render::cells`]), escaped for HTML.
+//! the benchmark's definition and how to reproduce or submit. Their tables are the
+//! Markdown board's ([`crate::render::tables`]), written as HTML.
 
 use std::fmt::Write as _;
 
-use super::colour;
+use super::table;
 use crate::board::BoardFile;
-use crate::render::cells::{
-    benchmark_rows, comparison_cells, entry_cells, history_rows, protocol, seed_cells,
-    CLAIMED_NOTE, LEVELS_LEGEND, P_METHOD, SEEDS_NOTE,
-};
 use crate::render::svg::{self, escape};
-use crate::render::{models, secs, SUBMIT_COMMAND};
+use crate::render::tables;
+use crate::render::text::{protocol, CLAIMED_NOTE, LEVELS_LEGEND, SEEDS_NOTE};
+use crate::render::{secs, SUBMIT_COMMAND};
 
 /// Title band: task, key facts, table of contents.
 pub(super) fn header(out: &mut String, board: &BoardFile) {
@@ -81,52 +79,7 @@ pub(super) fn ranking(out: &mut String, board: &BoardFile) {
         );
         return;
     }
-    let ms = models(board);
-    out.push_str(
-        "<div class=\"scroll\"><table class=\"data\" id=\"ranking-table\">\n<thead><tr>\
-         <th class=\"n\">rank</th><th>entry</th><th>model</th><th>verified</th>\
-         <th class=\"n\">MW (s)</th>\
-         <th class=\"n\">accuracy %<br>[95 % CI]</th><th class=\"n\">macro-F1<br>[95 % CI]</th>\
-         <th class=\"n\">CI units<br>(recordings)</th>\
-         <th class=\"n\">per-fold accuracy %<br>mean ± std</th>\
-         <th class=\"n\">latency (ms)<br>p50 / p99, claimed</th>\
-         <th class=\"n\">model size<br>claimed</th>\
-         <th class=\"n\">training<br>claimed</th><th>producer / code</th></tr></thead>\n<tbody>\n",
-    );
-    for (i, e) in board.entries.iter().enumerate() {
-        let cells = entry_cells(i + 1, e);
-        let _ = writeln!(
-            out,
-            "<tr data-entry=\"{name}\"{best}><td class=\"n\"><span class=\"rank\">{}</span></td>\
-             <td class=\"entry\"><a href=\"#entry-{}\">{name}</a></td>\
-             <td><span class=\"sw\" style=\"background:{}\"></span>{}</td>\
-             <td class=\"level\">{}</td><td class=\"n\">{}</td>\
-             <td class=\"n\"><span class=\"big\">{}</span><span class=\"sub2\">{}</span></td>\
-             <td class=\"n\">{}<span class=\"sub2\">{}</span></td><td class=\"n\">{}</td>\
-             <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
-             <td class=\"n\">{}</td><td>{}<span class=\"sub2\"><code>{}</code></span></td></tr>",
-            cells.rank,
-            i + 1,
-            colour(&ms, &e.model),
-            escape(&e.model),
-            cells.level,
-            cells.window,
-            cells.accuracy,
-            cells.accuracy_ci,
-            cells.macro_f1,
-            cells.macro_f1_ci,
-            cells.units,
-            cells.folds,
-            cells.latency,
-            cells.size,
-            cells.training,
-            escape(&cells.producer),
-            escape(&cells.code),
-            name = escape(&e.name),
-            best = if i == 0 { " class=\"best\"" } else { "" },
-        );
-    }
-    out.push_str("</tbody></table></div>\n");
+    out.push_str(&table::table(&tables::ranking(board)));
     out.push_str(
         "<p class=\"note\">Latency: features + classification per window, single thread, \
          batch 1; — when the run did not report it (e.g. external predictions). Training: \
@@ -150,30 +103,11 @@ pub(super) fn seeds(out: &mut String, board: &BoardFile) {
     let _ = writeln!(
         out,
         "<section class=\"card\" id=\"seeds\">\n<h2>Models over training seeds</h2>\n\
-         <p class=\"lead\">{}</p>\n<div class=\"scroll\"><table class=\"data\" id=\"seeds-table\">\n\
-         <thead><tr><th class=\"n\">rank</th><th>model entry</th><th>model</th>\
-         <th class=\"n\">MW (s)</th><th class=\"n\">seeds</th>\
-         <th class=\"n\">accuracy %<br>mean ± sd</th><th class=\"n\">macro-F1<br>mean</th>\
-         <th>per seed (accuracy %)</th></tr></thead>\n<tbody>",
+         <p class=\"lead\">{}</p>",
         escape(SEEDS_NOTE)
     );
-    for c in seed_cells(board) {
-        let _ = writeln!(
-            out,
-            "<tr><td class=\"n\">{}</td><td class=\"entry\">{}</td><td>{}</td>\
-             <td class=\"n\">{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
-             <td class=\"n\">{}</td><td>{}</td></tr>",
-            c.rank,
-            escape(&c.name),
-            escape(&c.model),
-            c.window,
-            c.seeds,
-            c.accuracy,
-            c.macro_f1,
-            escape(&c.per_seed)
-        );
-    }
-    out.push_str("</tbody></table></div>\n</section>\n");
+    out.push_str(&table::table(&tables::seeds(board)));
+    out.push_str("</section>\n");
 }
 
 /// The paired comparisons table.
@@ -193,45 +127,9 @@ pub(super) fn comparisons(out: &mut String, board: &BoardFile) {
          recording overlap and are correlated): accuracy difference in percentage points \
          with its 95 % interval (paired bootstrap over recordings), the windows only one of \
          the two classifies correctly, and the two-sided p-value of the clustered McNemar \
-         test over recordings (Durkalski et al. 2003, Stat. Med. 22:2417).</p>\n\
-         <div class=\"scroll\"><table class=\"data\" id=\"comparison-table\">\n<thead><tr>\
-         <th>a</th><th>vs b</th><th class=\"n\">MW (s)</th><th class=\"n\">windows</th>\
-         <th class=\"n\">recordings</th>\
-         <th class=\"n\">accuracy a / b %</th><th class=\"n\">difference (pp) [95 % CI]</th>\
-         <th class=\"n\">only a correct</th><th class=\"n\">only b correct</th>\
-         <th class=\"n\">{P_METHOD}</th></tr></thead>\n<tbody>",
+         test over recordings (Durkalski et al. 2003, Stat. Med. 22:2417).</p>",
     );
-    for cmp in &board.comparisons {
-        let cells = comparison_cells(cmp);
-        // Significant at 5 % when the interval excludes 0.
-        let class = if cmp.difference_ci.lo > 0.0 {
-            " class=\"pos\""
-        } else if cmp.difference_ci.hi < 0.0 {
-            " class=\"neg\""
-        } else {
-            ""
-        };
-        let _ = writeln!(
-            out,
-            "<tr><td>{}</td><td>{}</td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
-             <td class=\"n\">{}</td>\
-             <td class=\"n\">{}</td><td class=\"n\"><span{class}>{}</span>\
-             <span class=\"ci\">{}</span></td><td class=\"n\">{}</td><td class=\"n\">{}</td>\
-             <td class=\"n\">{}</td></tr>",
-            escape(&cmp.a),
-            escape(&cmp.b),
-            cells.window,
-            cells.windows,
-            cells.recordings,
-            cells.accuracies,
-            cells.difference,
-            cells.difference_ci,
-            cells.only_a,
-            cells.only_b,
-            cells.p
-        );
-    }
-    out.push_str("</tbody></table></div>\n");
+    out.push_str(&table::table(&tables::comparisons(board)));
     out.push_str("</section>\n");
 }
 
@@ -240,36 +138,20 @@ pub(super) fn benchmark(out: &mut String, board: &BoardFile) {
     out.push_str(
         "<section class=\"card\" id=\"benchmark\">\n<h2>Benchmark</h2>\n\
          <p class=\"lead\">Every entry was scored on exactly this benchmark: the id hashes the \
-         dataset content, the split file and the task.</p>\n<table class=\"kv\">\n",
+         dataset content, the split file and the task.</p>\n",
     );
-    let code = |s: &str| format!("<code>{}</code>", escape(s));
-    let rows = benchmark_rows(board, &escape, &code);
-    for (k, v) in rows {
-        let _ = writeln!(out, "<tr><th>{k}</th><td>{v}</td></tr>");
-    }
-    out.push_str("</table>\n</section>\n");
+    out.push_str(&table::table(&tables::benchmark(board, false)));
+    out.push_str("</section>\n");
 }
 
 /// Every change of the board, oldest first (nothing for a board without history).
 pub(super) fn history(out: &mut String, board: &BoardFile) {
-    let rows = history_rows(board);
-    if rows.is_empty() {
+    if board.history.is_empty() {
         return;
     }
-    out.push_str(
-        "<section class=\"card\" id=\"history\">\n<h2>History</h2>\n\
-         <div class=\"scroll\"><table class=\"data\">\n<thead><tr><th>at (UTC)</th><th>by</th>\
-         <th>action</th><th>entries</th><th>code</th></tr></thead>\n<tbody>\n",
-    );
-    for r in rows {
-        let [at, by, action, entries, code] = r.map(|c| escape(&c));
-        let _ = writeln!(
-            out,
-            "<tr><td>{at}</td><td>{by}</td><td>{action}</td><td>{entries}</td>\
-             <td><code>{code}</code></td></tr>"
-        );
-    }
-    out.push_str("</tbody></table></div>\n</section>\n");
+    out.push_str("<section class=\"card\" id=\"history\">\n<h2>History</h2>\n");
+    out.push_str(&table::table(&tables::history(board)));
+    out.push_str("</section>\n");
 }
 
 /// How to reproduce and submit.

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use super::{accuracy_axis, model_legend, model_legend_height, pct_ticks};
 use crate::board::{BoardEntry, BoardFile};
-use crate::render::html::colour;
+use crate::render::colour;
 use crate::render::svg::{self, c, escape, Frame, Linear, Tick};
 use crate::render::{models, pct};
 

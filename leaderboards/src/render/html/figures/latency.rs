@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use super::{point_title, pooled_values, AccuracyPlot};
 use crate::board::{BoardEntry, BoardFile};
-use crate::render::html::colour;
+use crate::render::colour;
 use crate::render::models;
 use crate::render::svg::{self, c, escape, Frame, Log, Tick};
 
