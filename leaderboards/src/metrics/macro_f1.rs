@@ -20,8 +20,8 @@ pub(super) static METRIC: Metric = Metric {
     name: "macro-F1",
     definition: "the unweighted mean of the per-class F1 over the classes among the windows' \
                  true labels or decisions",
-    citation: "per-class F1 of Vulpi et al. 2021 (paper 001), Sec. IV, averaged as \
-               scikit-learn's average=\"macro\"",
+    citation: "Vulpi et al. 2021 (paper 001), Sec. IV (per-class F1), averaged as \
+               scikit-learn's `average=\"macro\"`",
     direction: Direction::HigherIsBetter,
     format: Format::Fraction,
     interval: true,

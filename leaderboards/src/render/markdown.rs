@@ -8,7 +8,11 @@ use std::fmt::Write as _;
 
 use super::table::{Emphasis, Layout, Span, Table, Target};
 use super::tables;
-use super::text::{summary_cells, verification_note, CLAIMED_NOTE, LEVELS_LEGEND, SEEDS_NOTE};
+use super::text::{
+    figures_legend, prose, summary, verification_note, ABLATION_HEADING, BENCHMARK_LEAD, CHECK_HOW,
+    CLAIMED_NOTE, COMPARISONS_LEAD, LATENCY_NOTE, LEVELS_LEGEND, NO_COMPARISONS, PER_ENTRY_LEAD,
+    RANKING_LEAD, SEEDS_NOTE, SUBMIT_HOW,
+};
 use super::SUBMIT_COMMAND;
 use crate::board::{BoardEntry, BoardFile};
 
@@ -88,6 +92,16 @@ pub(crate) fn table(t: &Table) -> String {
     out
 }
 
+/// `spans` (a sentence, [`prose`]) in Markdown.
+fn inline(spans: &[Span]) -> String {
+    self::spans(spans, false)
+}
+
+/// `s`, a sentence with `code` parts ([`prose`]), in Markdown.
+fn sentence(s: &str) -> String {
+    inline(&prose(s))
+}
+
 /// The cell `spans` in Markdown; `best` marks the best-ranked row.
 fn spans(spans: &[Span], best: bool) -> String {
     spans
@@ -134,11 +148,8 @@ fn intro(out: &mut String, board: &BoardFile) {
     let _ = writeln!(out, "# Leaderboard: {}\n", escape(&b.task));
     let _ = writeln!(
         out,
-        "Entries on benchmark {} ({} {}, {} protocol, {} folds), ranked by pooled accuracy \
-         over every test window of every fold. Intervals are 95 % percentile intervals of a \
-         bootstrap over recordings (how many: the CI units column), the independent units of \
-         every interval and p-value here; every entry was re-scored by the board from its \
-         prediction file. Generated from `board.json`; do not edit by hand.\n",
+        "Entries on benchmark {} ({} {}, {} protocol, {} folds). Generated from \
+         `board.json`; do not edit by hand.\n",
         code(&b.id),
         escape(&b.dataset),
         escape(&b.dataset_version),
@@ -149,29 +160,30 @@ fn intro(out: &mut String, board: &BoardFile) {
 
 /// The benchmark's definition, with the class and entry counts.
 fn benchmark(out: &mut String, board: &BoardFile) {
-    out.push_str("## Benchmark\n\n");
-    out.push_str(&table(&tables::benchmark(board, true)));
+    let _ = writeln!(out, "## Benchmark\n\n{}\n", sentence(BENCHMARK_LEAD));
+    out.push_str(&table(&tables::benchmark(board)));
     out.push('\n');
 }
 
-/// The ranked entries table; each entry links to its per-class section.
+/// The ranked entries table; each entry links to its per-entry section. Under it the
+/// legends of the figures and of the verification levels.
 fn ranking(out: &mut String, board: &BoardFile) {
     out.push_str("## Ranking\n\n");
     if board.entries.is_empty() {
         let _ = writeln!(out, "No entries yet. Submit one with `{SUBMIT_COMMAND}`.\n");
         return;
     }
+    let _ = writeln!(out, "{}\n", sentence(RANKING_LEAD));
     out.push_str(&table(&tables::ranking(board)));
-    out.push_str(
-        "\nLatency: features + classification per window, single thread, batch 1 \
-         (— when the run did not report it, e.g. external predictions). Training: total \
-         fit time over folds as the run reported it.\n",
-    );
+    let _ = writeln!(out, "\n{}\n\nFigures:\n", sentence(LATENCY_NOTE));
+    for (name, what) in figures_legend() {
+        let _ = writeln!(out, "- **{}**: {}", escape(name), sentence(&what));
+    }
     out.push_str("\nVerification levels:\n\n");
     for (level, what) in LEVELS_LEGEND {
-        let _ = writeln!(out, "- **{level}**: {what}");
+        let _ = writeln!(out, "- **{level}**: {}", sentence(what));
     }
-    let _ = writeln!(out, "\n{CLAIMED_NOTE}\n");
+    let _ = writeln!(out, "\n{}\n", sentence(CLAIMED_NOTE));
 }
 
 /// Each model over its training seeds, ranked by the mean.
@@ -179,7 +191,11 @@ fn seeds(out: &mut String, board: &BoardFile) {
     if board.entries.is_empty() {
         return;
     }
-    let _ = writeln!(out, "## Models over training seeds\n\n{SEEDS_NOTE}\n");
+    let _ = writeln!(
+        out,
+        "## Models over training seeds\n\n{}\n",
+        sentence(SEEDS_NOTE)
+    );
     out.push_str(&table(&tables::seeds(board)));
     out.push('\n');
 }
@@ -188,53 +204,35 @@ fn seeds(out: &mut String, board: &BoardFile) {
 fn comparisons(out: &mut String, board: &BoardFile) {
     out.push_str("## Paired comparisons\n\n");
     if board.comparisons.is_empty() {
-        out.push_str("No paired comparisons: they need two entries at one window length.\n\n");
+        let _ = writeln!(out, "{}\n", sentence(NO_COMPARISONS));
         return;
     }
-    let _ = writeln!(
-        out,
-        "At each window length, the best entry against every other on the same test \
-         windows, with recordings as the independent units (windows of one recording \
-         overlap and are correlated): accuracy difference in percentage points with its 95 % \
-         interval (paired bootstrap over recordings), the windows only one of the two gets \
-         right, and the two-sided p-value of the clustered McNemar test over recordings \
-         (Durkalski et al. 2003, Stat. Med. 22:2417).\n",
-    );
+    let _ = writeln!(out, "{}\n", sentence(COMPARISONS_LEAD));
     out.push_str(&table(&tables::comparisons(board)));
     out.push('\n');
 }
 
-/// One section per entry: its summary, per-class table and fusion ablation if any.
+/// One section per entry: its facts, per-class table and fusion ablation if any.
 fn per_class(out: &mut String, board: &BoardFile) {
     if !board.entries.is_empty() {
-        out.push_str("## Per class\n\nPooled over every fold's test windows.\n\n");
+        let _ = writeln!(out, "## Per entry\n\n{}\n", sentence(PER_ENTRY_LEAD));
     }
     for (i, e) in board.entries.iter().enumerate() {
         entry_section(out, board, i + 1, e);
     }
 }
 
-/// The per-class section of entry `e` at `rank` (from 1).
+/// The section of entry `e` at `rank` (from 1): its facts, verification, per-class
+/// table and fusion ablation.
 fn entry_section(out: &mut String, board: &BoardFile, rank: usize, e: &BoardEntry) {
-    let s = summary_cells(e);
     let _ = writeln!(out, "### {}\n", escape(&entry_heading(rank, &e.name)));
-    let mut note = format!(
-        "Model {}, MW = {} s, {} windows, accuracy {} %, macro-F1 {}",
-        escape(&e.model),
-        s.window,
-        s.windows,
-        s.accuracy,
-        s.macro_f1
-    );
-    if s.declined > 0 {
-        let _ = write!(note, ", {} declined (counted as errors)", s.declined);
-    }
-    let _ = writeln!(out, "{note}.\n");
+    let facts: Vec<String> = summary(e).iter().map(|f| inline(f)).collect();
+    let _ = writeln!(out, "{}.\n", facts.join(", "));
     let _ = writeln!(out, "{}\n", escape(&verification_note(e)));
     out.push_str(&table(&tables::per_class(board, &e.scores.pooled)));
     out.push('\n');
     if !e.variants.is_empty() {
-        out.push_str("Fusion ablation (claimed: as the run reported it, not re-scored):\n\n");
+        let _ = writeln!(out, "{ABLATION_HEADING}:\n");
         out.push_str(&table(&tables::variants(&e.variants)));
         out.push('\n');
     }
@@ -252,18 +250,13 @@ fn history(out: &mut String, board: &BoardFile) {
 
 /// How to reproduce and submit.
 fn reproduce(out: &mut String) {
-    out.push_str("## Reproduce and submit\n\n");
     let _ = writeln!(
         out,
-        "Every entry's prediction file is kept under `predictions/` with its SHA-256 in \
-         `board.json`. To add or replace entries, run the benchmark (any producer) and submit \
-         the run directory; the board re-scores the predictions against the benchmark's \
-         truth and refuses edited metrics:\n\n```sh\n{SUBMIT_COMMAND}\n```\n\n\
-         `terrabench leaderboard verify BOARD` re-scores every stored prediction file and \
-         checks every hash; `terrabench leaderboard reproduce BOARD [--entry NAME]` re-runs \
-         entries made by built-in presets from their recipes.\n\n\
+        "## Reproduce and submit\n\n{}\n\n```sh\n{SUBMIT_COMMAND}\n```\n\n{}\n\n\
          `index.html` in this folder shows the same tables with plots (confusion matrices, \
-         accuracy vs window length and latency, per-fold dispersion)."
+         accuracy vs window length and latency, per-fold dispersion).",
+        sentence(SUBMIT_HOW),
+        sentence(CHECK_HOW)
     );
 }
 
@@ -290,7 +283,7 @@ mod tests {
             "## Benchmark",
             "## Ranking",
             "## Paired comparisons",
-            "## Per class",
+            "## Per entry",
             "## Reproduce and submit",
         ] {
             assert!(md.contains(h), "{h}");

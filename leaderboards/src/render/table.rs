@@ -52,8 +52,6 @@ pub(crate) struct Header {
     pub main: String,
     /// The qualifier, if any.
     pub sub: Option<String>,
-    /// The HTML header where its wording differs from the Markdown one.
-    pub legacy_html: Option<&'static str>,
 }
 
 /// What a column's cells hold.
@@ -146,7 +144,6 @@ impl Header {
         Header {
             main: main.into(),
             sub: None,
-            legacy_html: None,
         }
     }
 
@@ -155,7 +152,6 @@ impl Header {
         Header {
             main: main.into(),
             sub: Some(sub.into()),
-            legacy_html: None,
         }
     }
 

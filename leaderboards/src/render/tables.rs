@@ -48,9 +48,9 @@ fn metric_head(m: &Metric) -> String {
 }
 
 /// The benchmark's definition, key by value. The protocol row carries the partition
-/// protocol's adjacency (the audit's figure), and a board bound to a task names it; with
-/// `counts`, the class row ends with the number of classes and an `entries` row follows.
-pub(crate) fn benchmark(board: &BoardFile, counts: bool) -> Table {
+/// protocol's adjacency (the audit's figure), a board bound to a task names it, the
+/// class row ends with the number of classes and the last row counts the entries.
+pub(crate) fn benchmark(board: &BoardFile) -> Table {
     let b = &board.benchmark;
     let kv = |k: &str, v: Cell| Row::plain(vec![text(k), v]);
     let mut rows = vec![
@@ -76,10 +76,7 @@ pub(crate) fn benchmark(board: &BoardFile, counts: bool) -> Table {
             ],
         ));
     }
-    let mut classes = b.classes.join(", ");
-    if counts {
-        classes.push_str(&format!(" ({})", b.classes.len()));
-    }
+    let classes = format!("{} ({})", b.classes.join(", "), b.classes.len());
     let windows: Vec<String> = b
         .window_s
         .iter()
@@ -99,9 +96,7 @@ pub(crate) fn benchmark(board: &BoardFile, counts: bool) -> Table {
         kv("stride", number(format!("{} s", secs(b.stride_s)))),
         kv("balancing", text(&b.balancing)),
     ]);
-    if counts {
-        rows.push(kv("entries", number(board.entries.len().to_string())));
-    }
+    rows.push(kv("entries", number(board.entries.len().to_string())));
     let columns = vec![col("", Role::Text), col("", Role::Text)];
     Table {
         layout: Layout::KeyValue,
@@ -145,12 +140,10 @@ fn ranking_columns() -> Vec<Column> {
             false => col(&head, Role::Number),
         });
     }
-    let mut latency = col_sub("latency p50 / p99", "ms, claimed", Role::Number);
-    latency.header.legacy_html = Some("latency (ms)<br>p50 / p99, claimed");
     columns.extend([
         col_sub("CI units", "(recordings)", Role::Number),
         col_sub("per-fold accuracy %", "mean ± std", Role::Number),
-        latency,
+        col_sub("latency p50 / p99", "ms, claimed", Role::Number),
         col_sub("model size", "claimed", Role::Number),
         col_sub("training", "claimed", Role::Number),
         col("producer / code", Role::Text),

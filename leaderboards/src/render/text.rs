@@ -1,11 +1,13 @@
 //! The board's sentences outside its tables, worded once for both renderings: the
-//! protocol's description, the legend of the verification levels, each entry's
-//! verification note and summary. Unescaped: [`super::markdown`] and [`super::html`]
-//! each escape for their own markup.
+//! sections' leads and notes, the protocol's description, the legends of the figures and
+//! of the verification levels, each entry's verification note and summary. Unescaped:
+//! [`super::markdown`] and [`super::html`] each mark up and escape them for their own
+//! markup (a sentence's `code` parts through [`prose`]).
 
-use super::{fixed, ms, pct, secs, short_code, NONE};
+use super::table::Span;
+use super::{figure, interval, ms, pct, secs, short_code, NONE};
 use crate::board::{BoardEntry, Reproduction, Verification};
-use crate::metrics::MACRO_F1;
+use crate::metrics::{Direction, Format, ALL};
 use crate::results::Latency;
 
 /// The protocol with, for the partition protocol, its adjacency: the share of test
@@ -26,7 +28,7 @@ pub(crate) fn protocol(b: &crate::results::BenchmarkInfo) -> String {
 pub(crate) const LEVELS_LEGEND: [(&str, &str); 3] = [
     (
         "reproduced",
-        "terrabench leaderboard reproduce re-ran the entry's recorded recipe (task, preset, \
+        "`terrabench leaderboard reproduce` re-ran the entry's recorded recipe (task, preset, \
          configuration hash, seed) and got a byte-identical prediction file.",
     ),
     (
@@ -92,31 +94,115 @@ pub(crate) fn p50_p99(l: &Latency) -> String {
     format!("{} / {}", ms(l.total_p50_ms), ms(l.total_p99_ms))
 }
 
-/// The facts of an entry shown under its heading.
-pub(crate) struct SummaryCells {
-    /// Window length (s).
-    pub window: String,
-    /// Windows scored.
-    pub windows: String,
-    /// Pooled accuracy (%).
-    pub accuracy: String,
-    /// Pooled macro-F1.
-    pub macro_f1: String,
-    /// Windows the model declined.
-    pub declined: usize,
+/// The facts of entry `e` under its heading, in order: its model, window length and
+/// windows, every figure with its 95 % interval, and its declined windows if any.
+pub(crate) fn summary(e: &BoardEntry) -> Vec<Vec<Span>> {
+    let m = &e.scores.pooled;
+    let mut facts = vec![
+        vec![Span::Text(format!("model {}", e.model))],
+        vec![Span::Number(format!("MW {} s", secs(e.window_s)))],
+        vec![Span::Number(format!("{} windows", m.windows))],
+    ];
+    for metric in ALL {
+        let value = m.figure(metric);
+        let unit = match (metric.format, value) {
+            (Format::Percent, Some(_)) => " %",
+            _ => "",
+        };
+        let mut figures = format!("{}{unit}", figure(metric, value));
+        if let Some(i) = e.scores.ci.intervals.get(metric) {
+            figures = format!("{figures} {}", interval(metric, Some(i)));
+        }
+        facts.push(vec![
+            Span::Text(format!("{} ", metric.name)),
+            Span::Number(figures),
+        ]);
+    }
+    if m.declined > 0 {
+        facts.push(vec![Span::Number(format!(
+            "{} declined (counted as errors)",
+            m.declined
+        ))]);
+    }
+    facts
 }
 
-/// Formats the summary of `entry`.
-pub(crate) fn summary_cells(entry: &BoardEntry) -> SummaryCells {
-    let m = &entry.scores.pooled;
-    SummaryCells {
-        window: secs(entry.window_s),
-        windows: m.windows.to_string(),
-        accuracy: pct(m.accuracy()),
-        macro_f1: fixed(m.figures.required(MACRO_F1), 3),
-        declined: m.declined,
-    }
+/// The legend of the figures, under the ranking of both renderings: each metric's name
+/// with its definition, direction and citation.
+pub(crate) fn figures_legend() -> Vec<(&'static str, String)> {
+    ALL.iter()
+        .map(|m| {
+            let direction = match m.direction {
+                Direction::HigherIsBetter => "higher is better",
+                Direction::LowerIsBetter => "lower is better",
+            };
+            (
+                m.name,
+                format!("{}; {direction}. Source: {}.", m.definition, m.citation),
+            )
+        })
+        .collect()
 }
+
+/// `s` as spans: the parts between backticks are code, the rest text (the board's
+/// sentences are written once this way and marked up by each renderer).
+pub(crate) fn prose(s: &str) -> Vec<Span> {
+    s.split('`')
+        .enumerate()
+        .filter(|(_, part)| !part.is_empty())
+        .map(|(i, part)| match i % 2 {
+            0 => Span::Text(part.to_string()),
+            _ => Span::Code(part.to_string()),
+        })
+        .collect()
+}
+
+/// What the ranking is, above it in both renderings.
+pub(crate) const RANKING_LEAD: &str = "Ranked by pooled accuracy over every test window of \
+    every fold. Intervals are 95 % percentile intervals of a bootstrap over recordings (how \
+    many: the CI units column), the independent units of every interval and p-value here; \
+    every entry was re-scored by the board from its prediction file.";
+
+/// What the latency and training columns hold, under the ranking.
+pub(crate) const LATENCY_NOTE: &str = "Latency: features + classification per window, single \
+    thread, batch 1 (— when the run did not report it, e.g. external predictions). Training: \
+    total fit time over folds as the run reported it.";
+
+/// What the paired comparisons are, above their table.
+pub(crate) const COMPARISONS_LEAD: &str = "At each window length, the best entry against \
+    every other on the same test windows, with recordings as the independent units (windows \
+    of one recording overlap and are correlated): accuracy difference in percentage points \
+    with its 95 % interval (paired bootstrap over recordings), the windows only one of the \
+    two classifies correctly, and the two-sided p-value of the clustered McNemar test over \
+    recordings (Durkalski et al. 2003, Stat. Med. 22:2417).";
+
+/// Why a board shows no comparison.
+pub(crate) const NO_COMPARISONS: &str =
+    "No paired comparisons: they need two entries at one window length.";
+
+/// What the benchmark table is.
+pub(crate) const BENCHMARK_LEAD: &str = "Every entry was scored on exactly this benchmark: \
+    the id hashes the dataset content, the split file and the task.";
+
+/// What the per-entry sections show.
+pub(crate) const PER_ENTRY_LEAD: &str = "Pooled over every fold's test windows.";
+
+/// The heading of an entry's fusion ablation.
+pub(crate) const ABLATION_HEADING: &str =
+    "Fusion ablation (claimed: as the run reported it, not re-scored)";
+
+/// How to add entries, before the submit command.
+pub(crate) const SUBMIT_HOW: &str = "Each entry's prediction file is kept under \
+    `predictions/` with its SHA-256 in `board.json`. To add or replace entries, run the \
+    benchmark (any producer) and submit the run directory; the board re-scores the \
+    predictions against the benchmark's truth and refuses edited metrics:";
+
+/// What the other board commands do, after the submit command.
+pub(crate) const CHECK_HOW: &str = "`terrabench leaderboard verify BOARD` re-scores every \
+    stored prediction file and checks every hash; `terrabench leaderboard rescore BOARD` \
+    adds the figures the board predates from the same files; `terrabench leaderboard \
+    reproduce BOARD [--entry NAME]` re-runs entries made by built-in presets from their \
+    recipes.";
 
 /// What the seed table says, above it in both renderings.
 pub(crate) const SEEDS_NOTE: &str = "Each model over its training seeds (a task's \

@@ -8,7 +8,10 @@ use super::table;
 use crate::board::BoardFile;
 use crate::render::svg::{self, escape};
 use crate::render::tables;
-use crate::render::text::{protocol, CLAIMED_NOTE, LEVELS_LEGEND, SEEDS_NOTE};
+use crate::render::text::{
+    figures_legend, prose, protocol, BENCHMARK_LEAD, CHECK_HOW, CLAIMED_NOTE, COMPARISONS_LEAD,
+    LATENCY_NOTE, LEVELS_LEGEND, NO_COMPARISONS, RANKING_LEAD, SEEDS_NOTE, SUBMIT_HOW,
+};
 use crate::render::{secs, SUBMIT_COMMAND};
 
 /// Title band: task, key facts, table of contents.
@@ -63,14 +66,15 @@ pub(super) fn header(out: &mut String, board: &BoardFile) {
     out.push_str("</nav>\n</div></header>\n");
 }
 
-/// The ranked entries table; each row has `data-entry`.
+/// `s`, a sentence with `code` parts ([`prose`]), in HTML.
+pub(super) fn sentence(s: &str) -> String {
+    table::spans(&prose(s))
+}
+
+/// The ranked entries table (each row has `data-entry`), with the legends of the figures
+/// and of the verification levels under it.
 pub(super) fn ranking(out: &mut String, board: &BoardFile) {
     out.push_str("<section class=\"card\" id=\"ranking\">\n<h2>Ranking</h2>\n");
-    out.push_str(
-        "<p class=\"lead\">Ranked by pooled accuracy over every test window of every fold. \
-         Brackets: 95 % interval of a bootstrap over recordings (how many: CI units). Every \
-         entry was re-scored by the board from its prediction file.</p>\n",
-    );
     if board.entries.is_empty() {
         let _ = writeln!(
             out,
@@ -79,19 +83,24 @@ pub(super) fn ranking(out: &mut String, board: &BoardFile) {
         );
         return;
     }
+    let _ = writeln!(out, "<p class=\"lead\">{}</p>", sentence(RANKING_LEAD));
     out.push_str(&table::table(&tables::ranking(board)));
-    out.push_str(
-        "<p class=\"note\">Latency: features + classification per window, single thread, \
-         batch 1; — when the run did not report it (e.g. external predictions). Training: \
-         total fit time over folds as reported by the run.</p>\n<dl class=\"legend\">",
+    let _ = write!(
+        out,
+        "<p class=\"note\">{}</p>\n<dl class=\"legend\">",
+        sentence(LATENCY_NOTE)
     );
+    for (name, what) in figures_legend() {
+        let _ = write!(out, "<dt>{}</dt><dd>{}</dd>", escape(name), sentence(&what));
+    }
+    out.push_str("</dl>\n<dl class=\"legend\">");
     for (level, what) in LEVELS_LEGEND {
-        let _ = write!(out, "<dt>{level}</dt><dd>{}</dd>", escape(what));
+        let _ = write!(out, "<dt>{level}</dt><dd>{}</dd>", sentence(what));
     }
     let _ = writeln!(
         out,
         "</dl>\n<p class=\"note\">{}</p>\n</section>",
-        escape(CLAIMED_NOTE)
+        sentence(CLAIMED_NOTE)
     );
 }
 
@@ -104,7 +113,7 @@ pub(super) fn seeds(out: &mut String, board: &BoardFile) {
         out,
         "<section class=\"card\" id=\"seeds\">\n<h2>Models over training seeds</h2>\n\
          <p class=\"lead\">{}</p>",
-        escape(SEEDS_NOTE)
+        sentence(SEEDS_NOTE)
     );
     out.push_str(&table::table(&tables::seeds(board)));
     out.push_str("</section>\n");
@@ -114,33 +123,27 @@ pub(super) fn seeds(out: &mut String, board: &BoardFile) {
 pub(super) fn comparisons(out: &mut String, board: &BoardFile) {
     out.push_str("<section class=\"card\" id=\"comparisons\">\n<h2>Paired comparisons</h2>\n");
     if board.comparisons.is_empty() {
-        out.push_str(
-            "<p class=\"empty\">No paired comparisons: they need two entries at one window \
-             length.</p>\n</section>\n",
+        let _ = writeln!(
+            out,
+            "<p class=\"empty\">{}</p>\n</section>",
+            sentence(NO_COMPARISONS)
         );
         return;
     }
-    let _ = writeln!(
-        out,
-        "<p class=\"lead\">At each window length, the best entry against every other on the \
-         same test windows, with recordings as the independent units (windows of one \
-         recording overlap and are correlated): accuracy difference in percentage points \
-         with its 95 % interval (paired bootstrap over recordings), the windows only one of \
-         the two classifies correctly, and the two-sided p-value of the clustered McNemar \
-         test over recordings (Durkalski et al. 2003, Stat. Med. 22:2417).</p>",
-    );
+    let _ = writeln!(out, "<p class=\"lead\">{}</p>", sentence(COMPARISONS_LEAD));
     out.push_str(&table::table(&tables::comparisons(board)));
     out.push_str("</section>\n");
 }
 
 /// The benchmark's definition.
 pub(super) fn benchmark(out: &mut String, board: &BoardFile) {
-    out.push_str(
+    let _ = writeln!(
+        out,
         "<section class=\"card\" id=\"benchmark\">\n<h2>Benchmark</h2>\n\
-         <p class=\"lead\">Every entry was scored on exactly this benchmark: the id hashes the \
-         dataset content, the split file and the task.</p>\n",
+         <p class=\"lead\">{}</p>",
+        sentence(BENCHMARK_LEAD)
     );
-    out.push_str(&table::table(&tables::benchmark(board, false)));
+    out.push_str(&table::table(&tables::benchmark(board)));
     out.push_str("</section>\n");
 }
 
@@ -159,14 +162,10 @@ pub(super) fn reproduce(out: &mut String) {
     let _ = writeln!(
         out,
         "<section class=\"card\" id=\"reproduce\">\n<h2>Reproduce and submit</h2>\n\
-         <p class=\"lead\">Each entry's prediction file is kept under <code>predictions/</code> \
-         with its SHA-256 in <code>board.json</code>. To add or replace entries, run the \
-         benchmark and submit the run directory; the board re-scores the predictions against \
-         the benchmark's truth and refuses edited metrics. <code>terrabench leaderboard \
-         verify BOARD</code> re-scores every stored file and checks every hash; \
-         <code>terrabench leaderboard reproduce BOARD [--entry NAME]</code> re-runs entries \
-         made by built-in presets from their recipes.</p>\n\
-         <pre><code>{}</code></pre>\n</section>",
-        escape(SUBMIT_COMMAND)
+         <p class=\"lead\">{}</p>\n<pre><code>{}</code></pre>\n<p class=\"lead\">{}</p>\n\
+         </section>",
+        sentence(SUBMIT_HOW),
+        escape(SUBMIT_COMMAND),
+        sentence(CHECK_HOW)
     );
 }

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 
 use crate::render::svg::escape;
-use crate::render::table::{Cell, Emphasis, Layout, Role, Span, Table, Target};
+use crate::render::table::{Emphasis, Layout, Role, Span, Table, Target};
 
 /// `t` as HTML.
 pub(crate) fn table(t: &Table) -> String {
@@ -34,10 +34,9 @@ pub(crate) fn table(t: &Table) -> String {
             out.push_str("<thead><tr>");
             for c in &t.columns {
                 let h = &c.header;
-                let text = match (h.legacy_html, &h.sub) {
-                    (Some(html), _) => html.to_string(),
-                    (None, Some(sub)) => format!("{}<br>{sub}", h.main),
-                    (None, None) => h.main.clone(),
+                let text = match &h.sub {
+                    Some(sub) => format!("{}<br>{sub}", h.main),
+                    None => h.main.clone(),
                 };
                 let class = if c.right() { " class=\"n\"" } else { "" };
                 let _ = write!(out, "<th{class}>{text}</th>");
@@ -70,8 +69,8 @@ pub(crate) fn table(t: &Table) -> String {
     out
 }
 
-/// The cell `spans` in HTML.
-fn spans(spans: &Cell) -> String {
+/// `spans` (a cell, or a sentence: [`crate::render::text::prose`]) in HTML.
+pub(crate) fn spans(spans: &[Span]) -> String {
     spans
         .iter()
         .map(|s| match s {
