@@ -122,7 +122,7 @@ fn check_meta(truth: &Truth, meta: &PredictionsMeta, source: &str) -> Result<()>
         }
     }
     if let Some(w) = meta.window_s {
-        if (w - truth.window_s).abs() > crate::truth::WINDOW_EPS {
+        if !crate::truth::same_window(w, truth.window_s) {
             return Err(Error::rejected(format!(
                 "{source}: made for {w} s windows, this truth has {} s windows",
                 truth.window_s

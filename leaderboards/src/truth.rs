@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Window lengths closer than this (s) are the same window length.
-pub(crate) const WINDOW_EPS: f64 = 1e-9;
+const WINDOW_EPS: f64 = 1e-9;
 
 /// One test window.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -23,6 +23,16 @@ pub struct TruthWindow {
     pub end_ns: i64,
     /// True class, index into [`Truth::classes`].
     pub label: u16,
+}
+
+/// Whether `a` and `b` (s) are the same window length.
+pub fn same_window(a: f64, b: f64) -> bool {
+    (a - b).abs() < WINDOW_EPS
+}
+
+/// The truth of `truths` (one per window length) at window length `window_s`.
+pub fn at(truths: &[Truth], window_s: f64) -> Option<&Truth> {
+    truths.iter().find(|t| same_window(t.window_s, window_s))
 }
 
 /// Every test window of one benchmark at one window length.

@@ -3,7 +3,8 @@
 Usage: ref_metrics.py IN.json OUT.json
 IN:  {"cases": [{"k": K, "truth": [t, ...], "pred": [p or null, ...]}, ...]}
      classes are 0..K-1; null is a window the model declined to classify.
-OUT: {"cases": [{"accuracy": a, "macro_f1": f, "precision": [...], "recall": [...],
+OUT: {"cases": [{"accuracy": a, "macro_f1": f, "balanced_accuracy": b,
+                 "precision": [...], "recall": [...],
                  "f1": [...], "support": [...], "specificity": [...],
                  "confusion": [[...] K rows of K + 1 columns]}, ...]}
 
@@ -19,6 +20,10 @@ Specificity TN / (TN + FP) per class is computed here from that confusion matrix
 all windows: negatives are the windows of other classes, FP those of them predicted as
 the class.
 
+Balanced accuracy is balanced_accuracy_score(y_true, y_pred): the mean recall over the
+labels with a true sample, so the declined label K (never true) and a class that is only
+predicted are left out, while a declined window stays a miss of its true class.
+
 Macro-F1 (terrabench's one definition, pooled, per fold and in the bootstrap) is
 f1_score(labels=sorted(set(y_true) | set(p for p in y_pred if p is not declined)),
 average="macro", zero_division=0): the classes present among the windows' true labels or
@@ -26,7 +31,8 @@ non-declined predictions. The optional inputs check it and the clustered McNemar
 
 IN  "folded": [{"k": K, "truth": [...], "pred": [...], "fold": [f, ...], "subset": [i, ...]}]
 OUT "folded": [{"pooled": f, "folds": [f of fold 0, 1, ...], "subset": f of the windows
-                 `subset` (indices, repeats allowed: a bootstrap resample)}]
+                 `subset` (indices, repeats allowed: a bootstrap resample),
+                 "balanced": {"pooled": b, "folds": [...], "subset": b}}]
 IN  "paired": [{"truth": [...], "a": [p or null, ...], "b": [...], "groups": [g, ...]}]
 OUT "paired": [{"recordings": K, "only_a": b, "only_b": c, "statistic": X2, "p": p}]
 
@@ -37,10 +43,17 @@ p = 1 when there are fewer than two recordings or every b_k = c_k.
 """
 import json
 import sys
+import warnings
 
 import numpy as np
 from scipy.stats import chi2
-from sklearn.metrics import accuracy_score, confusion_matrix, f1_score, precision_recall_fscore_support
+from sklearn.metrics import (
+    accuracy_score,
+    balanced_accuracy_score,
+    confusion_matrix,
+    f1_score,
+    precision_recall_fscore_support,
+)
 
 
 def encode(k, pred):
@@ -54,6 +67,16 @@ def macro_f1(k, y_true, y_pred):
     if not present:
         return 0.0
     return float(f1_score(y_true, y_pred, labels=present, average="macro", zero_division=0))
+
+
+def balanced(y_true, y_pred):
+    """balanced_accuracy_score, without its warning about predicted labels that are never
+    true (the declined label, a class only predicted): leaving them out is the definition."""
+    if len(y_true) == 0:
+        return 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return float(balanced_accuracy_score(y_true, y_pred))
 
 
 def one(case):
@@ -76,6 +99,7 @@ def one(case):
     return {
         "accuracy": float(accuracy_score(y_true, y_pred)),
         "macro_f1": float(macro),
+        "balanced_accuracy": balanced(y_true, y_pred),
         "precision": [float(v) for v in precision],
         "recall": [float(v) for v in recall],
         "f1": [float(v) for v in f1],
@@ -91,11 +115,16 @@ def folded(case):
     y_pred = encode(k, case["pred"])
     fold = np.asarray(case["fold"], dtype=int)
     subset = np.asarray(case["subset"], dtype=int)
-    return {
-        "pooled": macro_f1(k, y_true, y_pred),
-        "folds": [macro_f1(k, y_true[fold == f], y_pred[fold == f]) for f in range(fold.max() + 1)],
-        "subset": macro_f1(k, y_true[subset], y_pred[subset]),
-    }
+    def each(metric):
+        return {
+            "pooled": metric(y_true, y_pred),
+            "folds": [metric(y_true[fold == f], y_pred[fold == f]) for f in range(fold.max() + 1)],
+            "subset": metric(y_true[subset], y_pred[subset]),
+        }
+
+    out = each(lambda t, p: macro_f1(k, t, p))
+    out["balanced"] = each(balanced)
+    return out
 
 
 def paired(case):

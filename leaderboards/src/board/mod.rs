@@ -22,6 +22,7 @@ use crate::compare::Comparison;
 use crate::error::{Error, Result};
 use crate::metrics::ACCURACY;
 use crate::results::{BenchmarkInfo, Latency, Provenance, Recipe, Scores, VariantScores};
+use crate::truth::Truth;
 
 pub use submit::{init, submit, SubmitReport};
 pub use verify::{record_reproduction, rescore, verify, VerifyReport};
@@ -272,6 +273,37 @@ pub struct Reproduction {
     pub first_difference: Option<String>,
 }
 
+/// The bytes of the file `path` and their `sha256:` hash.
+pub(crate) fn read_hashed(path: &Path) -> Result<(Vec<u8>, String)> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let sha = crate::sha256_hex(&bytes);
+    Ok((bytes, sha))
+}
+
+/// A figure where a claim and a re-scoring differ: its path, the claimed and the
+/// recomputed value.
+pub(crate) type Difference = (String, String, String);
+
+/// The scores the prediction file `path` gives against `truth`, and the first figure
+/// where `claimed` differs from them ([`first_difference`]). The claimed figures went
+/// through JSON text and back, which is exact with serde_json's `float_roundtrip` feature
+/// (workspace Cargo.toml).
+pub(crate) fn rescore_file(
+    truth: &Truth,
+    path: &Path,
+    claimed: &Scores,
+) -> Result<(Scores, Option<Difference>)> {
+    let set = crate::predictions::read(path)?;
+    let eval = crate::evaluate::evaluate(truth, &set, &path.display().to_string())?;
+    let claimed = serde_json::to_value(claimed).expect("scores serialize");
+    let recomputed = serde_json::to_value(&eval.scores).expect("scores serialize");
+    let difference = first_difference(&claimed, &recomputed, "");
+    Ok((eval.scores, difference))
+}
+
 /// Sorts `entries` best first by pooled accuracy (the ranking figure, in its direction),
 /// ties by name: the order of a board's entries.
 pub fn rank(entries: &mut [BoardEntry]) {
@@ -291,7 +323,7 @@ pub(crate) fn first_difference(
     claimed: &serde_json::Value,
     recomputed: &serde_json::Value,
     at: &str,
-) -> Option<(String, String, String)> {
+) -> Option<Difference> {
     use serde_json::Value;
     let join = |key: &str| {
         if at.is_empty() {
@@ -352,6 +384,10 @@ mod tests {
         assert_eq!(first_difference(&old, &new, "").unwrap().0, "not_a_metric");
         let lacking = serde_json::json!({"macro_f1": 0.8});
         assert_eq!(first_difference(&lacking, &old, "").unwrap().0, "accuracy");
+        // A figure of a later, not required metric that the claim lacks is none.
+        let mut later = old.clone();
+        later["balanced_accuracy"] = serde_json::json!(0.7);
+        assert!(first_difference(&old, &later, "").is_none());
     }
 
     #[test]

@@ -6,16 +6,16 @@ use std::path::{Component, Path, PathBuf};
 
 use super::verify::{fill_figures, open_for};
 use super::{
-    first_difference, rank, Actor, BoardEntry, BoardFile, BoardTask, Verification, BOARD_JSON,
-    PREDICTIONS_DIR, RESULTS_JSON,
+    rank, read_hashed, rescore_file, Actor, BoardEntry, BoardFile, BoardTask, Verification,
+    BOARD_JSON, PREDICTIONS_DIR, RESULTS_JSON,
 };
 use crate::bootstrap::{DEFAULT_RESAMPLES, DEFAULT_SEED};
 use crate::compare::{compare, Comparison};
 use crate::entry_name::EntryName;
 use crate::error::{Error, Result};
-use crate::evaluate::{decisions, evaluate, recording_groups};
+use crate::evaluate::{decisions, recording_groups};
 use crate::results::{BenchmarkInfo, ResultsFile};
-use crate::truth::{Truth, WINDOW_EPS};
+use crate::truth::{same_window, Truth};
 
 /// Writes a new, empty board for `benchmark`, bound to `task`, into the folder
 /// `board_dir` (which the caller created, empty).
@@ -147,25 +147,17 @@ fn verify_entry(
     if results.entries.iter().filter(|e| e.name == *name).count() > 1 {
         return Err(reject("the run has two entries of this name".into()));
     }
-    let truth = truths
-        .iter()
-        .find(|t| (t.window_s - entry.window_s).abs() < WINDOW_EPS)
-        .ok_or_else(|| {
-            reject(format!(
-                "window length {} s is not one of the task's ({:?})",
-                entry.window_s,
-                truths.iter().map(|t| t.window_s).collect::<Vec<_>>()
-            ))
-        })?;
+    let truth = crate::truth::at(truths, entry.window_s).ok_or_else(|| {
+        reject(format!(
+            "window length {} s is not one of the task's ({:?})",
+            entry.window_s,
+            truths.iter().map(|t| t.window_s).collect::<Vec<_>>()
+        ))
+    })?;
     let (path, bytes, sha) = unchanged_predictions(run_dir, entry, &reject)?;
     let rel = Path::new(&entry.predictions);
-    let set = crate::predictions::read(&path)?;
-    let eval = evaluate(truth, &set, &path.display().to_string())?;
-    // The claimed figures went through JSON text and back, which is exact with
-    // serde_json's `float_roundtrip` feature (workspace Cargo.toml).
-    let claimed = serde_json::to_value(&entry.scores).expect("scores serialize");
-    let recomputed = serde_json::to_value(&eval.scores).expect("scores serialize");
-    if let Some((at, c, r)) = first_difference(&claimed, &recomputed, "") {
+    let (scores, difference) = rescore_file(truth, &path, &entry.scores)?;
+    if let Some((at, c, r)) = difference {
         return Err(reject(format!(
             "results.json claims {at} = {c}, recomputed from the predictions: {r}"
         )));
@@ -183,7 +175,7 @@ fn verify_entry(
             window_s: entry.window_s,
             predictions: format!("{PREDICTIONS_DIR}/{}.{ext}", EntryName::file_stem(name)),
             predictions_sha256: sha,
-            scores: eval.scores,
+            scores,
             variants: entry.variants.clone(),
             latency: entry.timing.latency.clone(),
             model_size_bytes: entry.model_size_bytes,
@@ -214,11 +206,7 @@ fn unchanged_predictions(
         )));
     }
     let path = run_dir.join(rel);
-    let bytes = std::fs::read(&path).map_err(|source| Error::Io {
-        path: path.clone(),
-        source,
-    })?;
-    let sha = crate::sha256_hex(&bytes);
+    let (bytes, sha) = read_hashed(&path)?;
     if sha != entry.predictions_sha256 {
         return Err(reject(format!(
             "{}: prediction file changed after the run (its sha256 is {sha}, results.json \
@@ -273,7 +261,7 @@ pub(super) fn comparisons(
     for truth in truths {
         let at: Vec<&BoardEntry> = entries
             .iter()
-            .filter(|e| (e.window_s - truth.window_s).abs() < WINDOW_EPS)
+            .filter(|e| same_window(e.window_s, truth.window_s))
             .collect();
         if at.len() < 2 {
             continue;

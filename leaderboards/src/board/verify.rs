@@ -7,11 +7,10 @@
 use std::path::Path;
 
 use super::submit::comparisons;
-use super::{first_difference, Actor, BoardEntry, BoardFile, Verification, BOARD_JSON};
+use super::{read_hashed, rescore_file, Actor, BoardEntry, BoardFile, Verification, BOARD_JSON};
 use crate::error::{Error, Result};
-use crate::evaluate::evaluate;
 use crate::results::{BenchmarkInfo, Scores};
-use crate::truth::{Truth, WINDOW_EPS};
+use crate::truth::Truth;
 
 /// What [`verify`] checked on a board that passed.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -137,11 +136,7 @@ fn rescored(board_dir: &Path, e: &BoardEntry, truths: &[Truth]) -> Result<Scores
     let reject =
         |what: String| Error::rejected(format!("{}: entry {:?}: {what}", at.display(), e.name));
     let path = board_dir.join(&e.predictions);
-    let bytes = std::fs::read(&path).map_err(|source| Error::Io {
-        path: path.clone(),
-        source,
-    })?;
-    let sha = crate::sha256_hex(&bytes);
+    let (_, sha) = read_hashed(&path)?;
     if sha != e.predictions_sha256 {
         return Err(reject(format!(
             "{} hashes to {sha}, board.json says {}",
@@ -149,20 +144,15 @@ fn rescored(board_dir: &Path, e: &BoardEntry, truths: &[Truth]) -> Result<Scores
             e.predictions_sha256
         )));
     }
-    let truth = truths
-        .iter()
-        .find(|t| (t.window_s - e.window_s).abs() < WINDOW_EPS)
+    let truth = crate::truth::at(truths, e.window_s)
         .ok_or_else(|| reject(format!("no window length {} s in the task", e.window_s)))?;
-    let set = crate::predictions::read(&path)?;
-    let eval = evaluate(truth, &set, &path.display().to_string())?;
-    let stored = serde_json::to_value(&e.scores).expect("scores serialize");
-    let recomputed = serde_json::to_value(&eval.scores).expect("scores serialize");
-    if let Some((field, c, r)) = first_difference(&stored, &recomputed, "") {
+    let (scores, difference) = rescore_file(truth, &path, &e.scores)?;
+    if let Some((field, c, r)) = difference {
         return Err(reject(format!(
             "board.json says {field} = {c}, its stored predictions give {r}"
         )));
     }
-    Ok(eval.scores)
+    Ok(scores)
 }
 
 /// Sets entry `name`'s verification to what a reproduction found, and records it in the

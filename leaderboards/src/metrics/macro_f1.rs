@@ -30,12 +30,5 @@ pub(super) static METRIC: Metric = Metric {
 };
 
 fn compute(c: &Counts) -> f64 {
-    let (sum, present) = (0..c.support.len())
-        .filter(|&k| c.support[k] + c.predicted[k] > 0)
-        .fold((0.0, 0usize), |(sum, n), k| (sum + c.f1(k), n + 1));
-    if present == 0 {
-        0.0
-    } else {
-        sum / present as f64
-    }
+    c.mean_over(|k| c.support[k] + c.predicted[k] > 0, |k| c.f1(k))
 }

@@ -14,6 +14,7 @@
 //! and equation it implements) and its line in [`ALL`] (with the `mod` line above it).
 
 mod accuracy;
+mod balanced_accuracy;
 mod figures;
 mod macro_f1;
 
@@ -24,7 +25,11 @@ pub use figures::{Figure, Figures};
 use crate::bootstrap::{recording_bootstrap_each, Interval};
 
 /// Every board figure, in the order results and boards show them.
-pub static ALL: &[&Metric] = &[&accuracy::METRIC, &macro_f1::METRIC];
+pub static ALL: &[&Metric] = &[
+    &accuracy::METRIC,
+    &macro_f1::METRIC,
+    &balanced_accuracy::METRIC,
+];
 
 /// Pooled accuracy: the figure boards rank by, the one the paired comparisons, the fold
 /// dispersion and the plots are about.
@@ -182,6 +187,19 @@ impl Counts {
             0.0
         } else {
             2.0 * p * r / (p + r)
+        }
+    }
+
+    /// The mean of `f` over the classes `keep` holds for, in class order; 0 when it holds
+    /// for none (the per-class averages: macro-F1, balanced accuracy).
+    pub fn mean_over(&self, keep: impl Fn(usize) -> bool, f: impl Fn(usize) -> f64) -> f64 {
+        let (sum, n) = (0..self.support.len())
+            .filter(|&c| keep(c))
+            .fold((0.0, 0usize), |(sum, n), c| (sum + f(c), n + 1));
+        if n == 0 {
+            0.0
+        } else {
+            sum / n as f64
         }
     }
 

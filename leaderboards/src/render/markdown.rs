@@ -308,14 +308,15 @@ mod tests {
         assert!(md.contains("&lt;UNPLOUGHED&gt;"));
         assert!(!md.contains("<UNPLOUGHED>"));
         assert!(md.contains("pnn \"&lt;b&gt;\" &amp; co@1.7s"));
-        // One ranking row per entry, each with the table's column count.
+        // One ranking row per entry, each with the table's column count (one per figure).
         let rows: Vec<&str> = md
             .lines()
             .filter(|l| l.starts_with("| ") && l.contains("](#"))
             .collect();
         assert_eq!(rows.len(), board.entries.len());
         for r in rows {
-            assert_eq!(r.matches(" | ").count() + 1, 13, "{r}");
+            let columns = 11 + crate::metrics::ALL.len();
+            assert_eq!(r.matches(" | ").count() + 1, columns, "{r}");
         }
         // The entry without latency shows a dash, the declined windows are noted.
         assert!(md.contains("| — |"));

@@ -19,11 +19,9 @@ use terrabench_e2e::repo_root;
 use terrabench_leaderboards::board::{BoardEntry, BoardFile, BOARD_SCHEMA, BOARD_SCHEMA_VERSION};
 use terrabench_leaderboards::bootstrap::Interval;
 use terrabench_leaderboards::compare::{ClusteredMcNemar, Comparison};
-use terrabench_leaderboards::metrics::{Figures, ACCURACY};
-use terrabench_leaderboards::results::{
-    BenchmarkInfo, ConfidenceIntervals, Hardware, Latency, Provenance, Scores,
-};
-use terrabench_leaderboards::scoring::{score, Metrics};
+use terrabench_leaderboards::evaluate::scores;
+use terrabench_leaderboards::results::{BenchmarkInfo, Hardware, Latency, Provenance, Scores};
+use terrabench_leaderboards::truth::{Truth, TruthWindow};
 
 /// Longest a Chromium invocation may take before it is killed.
 const CHROMIUM_TIMEOUT: Duration = Duration::from_secs(60);
@@ -120,10 +118,11 @@ fn run_chromium(bin: &Path, page: &Path, extra: &[String]) -> Run {
     }
 }
 
-/// Metrics of `n` windows with about `acc` correct (a seeded LCG picks the errors); every
-/// `decline`-th window declined when `decline > 0`.
-fn metrics(classes: &[String], n: usize, acc: f64, decline: usize, seed: u64) -> Metrics {
-    let k = classes.len() as u64;
+/// The scores of 480 windows of `classes` in 5 folds and 18 recordings, decided right
+/// about `acc` of the time (a seeded LCG picks the errors), every `decline`-th window
+/// declined when `decline > 0`: scored by `evaluate::scores`, as a board scores.
+fn scored(classes: &[String], acc: f64, decline: usize, seed: u64) -> Scores {
+    let (n, k) = (480usize, classes.len() as u64);
     let mut x = seed ^ 0x9e37_79b9_7f4a_7c15;
     let mut next = move || {
         x = x
@@ -131,21 +130,39 @@ fn metrics(classes: &[String], n: usize, acc: f64, decline: usize, seed: u64) ->
             .wrapping_add(1_442_695_040_888_963_407);
         x >> 33
     };
-    let truth: Vec<u16> = (0..n).map(|i| (i as u64 % k) as u16).collect();
-    let predicted: Vec<Option<u16>> = truth
+    let truth = Truth {
+        benchmark_id: "sha256:html".into(),
+        dataset_content_hash: "sha256:html".into(),
+        classes: classes.to_vec(),
+        folds: 5,
+        window_s: 1.7,
+        windows: (0..n)
+            .map(|i| TruthWindow {
+                id: i as u32,
+                fold: (i / 96) as u32,
+                recording: format!("rec-{:02}", i * 18 / n),
+                start_ns: i as i64,
+                end_ns: i as i64 + 1,
+                label: (i as u64 % k) as u16,
+            })
+            .collect(),
+    };
+    let decisions: Vec<Option<u16>> = truth
+        .windows
         .iter()
         .enumerate()
-        .map(|(i, &t)| {
+        .map(|(i, w)| {
+            let t = w.label as u64;
             if decline > 0 && i % decline == 0 {
                 None
             } else if (next() % 1000) as f64 / 1000.0 < acc {
-                Some(t)
+                Some(t as u16)
             } else {
-                Some(((t as u64 + 1 + next() % (k - 1)) % k) as u16)
+                Some(((t + 1 + next() % (k - 1)) % k) as u16)
             }
         })
         .collect();
-    score(classes, &truth, &predicted)
+    scores(&truth, &decisions)
 }
 
 /// One board entry.
@@ -159,25 +176,6 @@ fn entry(
     decline: usize,
 ) -> BoardEntry {
     let seed = name.bytes().map(u64::from).sum::<u64>();
-    let folds: Vec<Metrics> = (0..5)
-        .map(|f| metrics(classes, 96, acc, decline, seed * 31 + f))
-        .collect();
-    let pooled = metrics(classes, 480, acc, decline, seed * 31 + 100);
-    let accs: Vec<f64> = folds.iter().map(|m| m.accuracy()).collect();
-    let mean = accs.iter().sum::<f64>() / accs.len() as f64;
-    let std = (accs.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / accs.len() as f64).sqrt();
-    let intervals = Figures::from_fn(|m| {
-        let v = pooled.figure(m).unwrap_or(0.0);
-        let (below, above) = if m == ACCURACY {
-            (0.045, 0.038)
-        } else {
-            (0.05, 0.041)
-        };
-        Interval {
-            lo: (v - below).max(0.0),
-            hi: (v + above).min(1.0),
-        }
-    });
     BoardEntry {
         name: name.into(),
         model: model.into(),
@@ -187,20 +185,7 @@ fn entry(
             name.replace(['<', '>', '"', '&', ' '], "_")
         ),
         predictions_sha256: format!("sha256:{:064x}", seed),
-        scores: Scores {
-            pooled,
-            folds,
-            fold_accuracy_mean: mean,
-            fold_accuracy_std: std,
-            ci: ConfidenceIntervals {
-                level: 0.95,
-                resamples: 1000,
-                seed: 0x7e44_a1b0,
-                unit: "recording".into(),
-                units: 18,
-                intervals,
-            },
-        },
+        scores: scored(classes, acc, decline, seed * 31),
         variants: Vec::new(),
         latency: latency_ms.map(|p50| Latency {
             windows: 500,

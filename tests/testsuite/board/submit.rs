@@ -23,7 +23,7 @@ use terrabench_leaderboards::{sha256_hex, Error};
 const CLASSES: [&str; 3] = ["asphalt", "grass", "gravel"];
 const WINDOW_S: f64 = 2.0;
 
-fn benchmark() -> BenchmarkInfo {
+pub(super) fn benchmark() -> BenchmarkInfo {
     BenchmarkInfo {
         id: "sha256:1111111111111111111111111111111111111111111111111111111111111111".into(),
         task: "fabricated".into(),
@@ -43,7 +43,7 @@ fn benchmark() -> BenchmarkInfo {
 }
 
 /// 6 recordings of 10 windows; recordings alternate between the two folds' test sides.
-fn truth() -> Truth {
+pub(super) fn truth() -> Truth {
     let b = benchmark();
     Truth {
         benchmark_id: b.id,
@@ -125,14 +125,14 @@ fn provenance() -> Provenance {
 }
 
 /// A run directory with results.json and its prediction files.
-struct Run {
-    dir: PathBuf,
+pub(super) struct Run {
+    pub(super) dir: PathBuf,
     results: ResultsFile,
 }
 
 impl Run {
     /// Two honest entries: `svm` (wrong on every 7th window) and `pnn` (every 3rd).
-    fn honest(dir: &Path) -> Run {
+    pub(super) fn honest(dir: &Path) -> Run {
         let t = truth();
         let mut run = Run {
             dir: dir.to_path_buf(),
@@ -180,7 +180,7 @@ impl Run {
     }
 
     /// Edits results.json as JSON text (a hand edit of a figure) and saves it.
-    fn edit(&mut self, f: impl FnOnce(&mut serde_json::Value)) {
+    pub(super) fn edit(&mut self, f: impl FnOnce(&mut serde_json::Value)) {
         let mut v = serde_json::to_value(&self.results).unwrap();
         f(&mut v);
         self.results = serde_json::from_value(v).unwrap();
@@ -199,7 +199,7 @@ impl Run {
 }
 
 /// Every file under `dir` with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+pub(super) fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     let mut out = BTreeMap::new();
     if !dir.exists() {
         return out;
@@ -220,7 +220,7 @@ fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
 }
 
 /// Who the tests are.
-fn actor() -> Actor {
+pub(super) fn actor() -> Actor {
     Actor {
         at: "2026-12-16T00:00:00Z".into(),
         by: "test@host".into(),
@@ -242,7 +242,7 @@ fn ensure_board(dir: &Path) {
 
 /// Submits `run_dir` to the board at `board` (created first when missing), replacing
 /// entries of the same names.
-fn submit_to(
+pub(super) fn submit_to(
     board: &Path,
     run_dir: &Path,
     truths: &[Truth],
@@ -514,33 +514,6 @@ fn a_prediction_file_edited_after_the_run_is_rejected() {
         &run,
         &["entry \"pnn\"", "prediction file changed after the run"],
     );
-}
-
-#[test]
-fn a_newer_results_schema_is_refused() {
-    let tmp = tempfile::tempdir().unwrap();
-    let run = Run::honest(&tmp.path().join("run"));
-    let path = run.dir.join("results.json");
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    v["schema_version"] = serde_json::json!(RESULTS_SCHEMA_VERSION + 1);
-    v["a_field_from_the_future"] = serde_json::json!(true);
-    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
-    let board = tmp.path().join("board");
-    let err = submit_to(&board, &run.dir, &[truth()]).unwrap_err();
-    match &err {
-        Error::NewerSchema {
-            found, supported, ..
-        } => {
-            assert_eq!(
-                (*found, *supported),
-                (RESULTS_SCHEMA_VERSION + 1, RESULTS_SCHEMA_VERSION)
-            );
-        }
-        other => panic!("expected NewerSchema, got {other}"),
-    }
-    assert!(err.to_string().contains("upgrade terrabench"), "{err}");
-    let entries = BoardFile::read(&board.join("board.json")).unwrap().entries;
-    assert!(entries.is_empty(), "nothing submitted");
 }
 
 #[test]

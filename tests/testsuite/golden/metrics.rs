@@ -2,14 +2,15 @@
 //! computations (`tests/python/ref_metrics.py`):
 //!
 //! - `terrabench_leaderboards::scoring::score` (paper 001 §IV: accuracy, per-class
-//!   precision / recall / specificity / F1, macro-F1, confusion matrix) against
-//!   scikit-learn on seeded random decisions: 5 classes, some windows declined, a class
-//!   never predicted, one case with a class absent from the truth; every figure within
-//!   1e-12, counts exactly;
-//! - macro-F1 pooled, per fold (`evaluate::scores`) and on a bootstrap resample
-//!   (`metrics::Counts` of the resample) against scikit-learn's `f1_score` over the classes
-//!   present, on recordings of unequal sizes with folds that miss a class (predicted there
-//!   or not) and declined windows, within 1e-9;
+//!   precision / recall / specificity / F1, macro-F1, balanced accuracy, confusion matrix)
+//!   against scikit-learn on seeded random decisions: 5 classes, some windows declined, a
+//!   class never predicted, one case with a class absent from the truth but predicted;
+//!   every figure within 1e-12, counts exactly;
+//! - macro-F1 and balanced accuracy pooled, per fold (`evaluate::scores`) and on a
+//!   bootstrap resample (`metrics::Counts` of the resample) against scikit-learn's
+//!   `f1_score` over the classes present and `balanced_accuracy_score`, on recordings of
+//!   unequal sizes with folds that miss a class (predicted there or not) and declined
+//!   windows, within 1e-9;
 //! - the clustered McNemar test over recordings (`compare::compare`) against numpy +
 //!   `scipy.stats.chi2`: statistic and p-value within 1e-9, counts exactly, on unequal
 //!   recordings, recordings without discordant windows, declined windows and the
@@ -22,7 +23,7 @@ use terrabench_core::rng::SplitRng;
 use terrabench_e2e::{python_has, run_python_json};
 use terrabench_leaderboards::compare::compare;
 use terrabench_leaderboards::evaluate::scores;
-use terrabench_leaderboards::metrics::{Counts, MACRO_F1};
+use terrabench_leaderboards::metrics::{find, Counts, Metric, MACRO_F1};
 use terrabench_leaderboards::scoring::{score, Metrics};
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
 
@@ -49,6 +50,11 @@ fn case(seed: u64, n: usize, k: u16, absent: Option<u16>) -> (Vec<u16>, Vec<Opti
     (truth, pred)
 }
 
+/// The balanced accuracy metric.
+fn balanced() -> &'static Metric {
+    find("balanced_accuracy").expect("registered")
+}
+
 /// What `tests/python/ref_metrics.py` computes for `payload`.
 fn reference(payload: Value) -> Value {
     run_python_json("ref_metrics.py", &payload)
@@ -68,6 +74,12 @@ fn check(i: usize, m: &Metrics, r: &Value) {
     close(&format!("case {i} accuracy"), m.accuracy(), &r["accuracy"]);
     let f1 = m.figure(MACRO_F1).unwrap();
     close(&format!("case {i} macro-F1"), f1, &r["macro_f1"]);
+    let ba = m.figure(balanced()).unwrap();
+    close(
+        &format!("case {i} balanced accuracy"),
+        ba,
+        &r["balanced_accuracy"],
+    );
     for (c, cm) in m.per_class.iter().enumerate() {
         let at = |name: &str| format!("case {i} class {c} {name}");
         close(&at("precision"), cm.precision, &r["precision"][c]);
@@ -111,6 +123,9 @@ fn metrics_match_scikit_learn() {
         );
         assert_eq!(m.per_class[k as usize - 1].precision, 0.0);
         assert_eq!(m.declined, pred.iter().filter(|p| p.is_none()).count());
+        let only_predicted = (0..k as usize)
+            .any(|c| m.per_class[c].support == 0 && m.confusion.iter().any(|row| row[c] > 0));
+        assert_eq!(only_predicted, i == 3, "case {i}: a class only predicted");
         check(i, &m, &reference["cases"][i]);
     }
 }
@@ -228,7 +243,7 @@ fn num(v: &Value) -> f64 {
 }
 
 #[test]
-fn macro_f1_pooled_per_fold_and_resampled_match_scikit_learn() {
+fn macro_f1_and_balanced_accuracy_pooled_per_fold_and_resampled_match_scikit_learn() {
     if !python_has(&["numpy", "sklearn"]) {
         return;
     }
@@ -252,23 +267,30 @@ fn macro_f1_pooled_per_fold_and_resampled_match_scikit_learn() {
         .collect();
     let reference = reference(json!({"cases": [], "folded": payload}));
     let (mut pairs, mut absent, mut absent_but_predicted) = (Vec::new(), 0, 0);
+    let (mut balanced_pairs, ba) = (Vec::new(), balanced());
     for (i, (w, d)) in cases.iter().enumerate() {
         let r = &reference["folded"][i];
         let s = scores(&w.truth(), d);
         assert_eq!(s.ci.units, w.skill.len(), "case {i}: recordings resampled");
-        pairs.push((s.pooled.figure(MACRO_F1).unwrap(), num(&r["pooled"])));
-        for (f, m) in s.folds.iter().enumerate() {
-            pairs.push((m.figure(MACRO_F1).unwrap(), num(&r["folds"][f])));
+        let subset = w.resample(40 + i as u64);
+        let counts = Counts::of(w.k as usize, subset.iter().map(|&i| (w.truth[i], d[i])));
+        for (metric, r, pairs) in [
+            (MACRO_F1, r, &mut pairs),
+            (ba, &r["balanced"], &mut balanced_pairs),
+        ] {
+            pairs.push((s.pooled.figure(metric).unwrap(), num(&r["pooled"])));
+            for (f, m) in s.folds.iter().enumerate() {
+                pairs.push((m.figure(metric).unwrap(), num(&r["folds"][f])));
+            }
+            pairs.push((metric.value(&counts), num(&r["subset"])));
+        }
+        for m in &s.folds {
             for c in 0..w.k as usize {
                 let predicted: usize = m.confusion.iter().map(|row| row[c]).sum();
                 absent += usize::from(m.per_class[c].support + predicted == 0);
                 absent_but_predicted += usize::from(m.per_class[c].support == 0 && predicted > 0);
             }
         }
-        let subset = w.resample(40 + i as u64);
-        let counts = Counts::of(w.k as usize, subset.iter().map(|&i| (w.truth[i], d[i])));
-        let resampled = MACRO_F1.value(&counts);
-        pairs.push((resampled, num(&r["subset"])));
         assert!(d.contains(&None), "case {i} has declined windows");
     }
     assert!(
@@ -276,6 +298,11 @@ fn macro_f1_pooled_per_fold_and_resampled_match_scikit_learn() {
         "{absent} / {absent_but_predicted}"
     );
     max_diff("macro-F1 pooled / per fold / resample", &pairs, 1e-9);
+    max_diff(
+        "balanced accuracy pooled / per fold / resample",
+        &balanced_pairs,
+        1e-9,
+    );
 }
 
 /// Two entries' decisions on the same windows, grouped into recordings.
