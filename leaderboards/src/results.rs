@@ -147,7 +147,9 @@ pub struct VariantScores {
 /// One (model, window length) of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EntryResult {
-    /// Entry name, unique in the run: the model name, plus `@<window>s` in multi-window tasks.
+    /// Entry name, unique in the run: the model name, plus `-s<seed>` for a model run with
+    /// several seeds and `@<window>s` in multi-window tasks
+    /// ([`crate::entry_name::EntryName`]).
     pub name: String,
     /// Model preset (or the external model's name).
     pub model: String,
