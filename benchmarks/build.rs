@@ -24,10 +24,34 @@ fn main() {
         None => "unknown".into(),
     };
     println!("cargo:rustc-env=TERRABENCH_CODE_VERSION={version}");
-    for p in ["../.git/HEAD", "../.git/index"] {
-        if std::path::Path::new(p).exists() {
-            println!("cargo:rerun-if-changed={p}");
-        }
+    for path in version_inputs() {
+        println!("cargo:rerun-if-changed={}", path.display());
     }
     println!("cargo:rerun-if-changed=build.rs");
+}
+
+/// The git files whose change means a new code version: this work tree's `HEAD` and
+/// `index` (in a linked work tree they are under `.git/worktrees/NAME`, and `.git` is a
+/// file), the branch `HEAD` points to and `packed-refs` (in the common git folder).
+fn version_inputs() -> Vec<std::path::PathBuf> {
+    let (Some(dir), Some(common)) = (
+        git(&["rev-parse", "--absolute-git-dir"]),
+        git(&["rev-parse", "--path-format=absolute", "--git-common-dir"]),
+    ) else {
+        return Vec::new();
+    };
+    let (dir, common) = (
+        std::path::PathBuf::from(dir),
+        std::path::PathBuf::from(common),
+    );
+    let mut paths = vec![
+        dir.join("HEAD"),
+        dir.join("index"),
+        common.join("packed-refs"),
+    ];
+    if let Some(branch) = git(&["symbolic-ref", "-q", "HEAD"]) {
+        paths.push(common.join(branch));
+    }
+    paths.retain(|p| p.exists());
+    paths
 }

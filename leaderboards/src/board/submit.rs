@@ -2,18 +2,20 @@
 //! ([`submit`]): each entry verified against the truth the caller derived from the board's
 //! task, all or nothing.
 
-use std::path::{Component, Path};
+use std::path::{Component, Path, PathBuf};
 
+use super::verify::{fill_figures, open_for};
 use super::{
-    first_difference, sanitize_name, Actor, BoardEntry, BoardFile, BoardTask, Verification,
+    rank, read_hashed, rescore_file, Actor, BoardEntry, BoardFile, BoardTask, Verification,
     BOARD_JSON, PREDICTIONS_DIR, RESULTS_JSON,
 };
 use crate::bootstrap::{DEFAULT_RESAMPLES, DEFAULT_SEED};
 use crate::compare::{compare, Comparison};
+use crate::entry_name::EntryName;
 use crate::error::{Error, Result};
-use crate::evaluate::{decisions, evaluate, recording_groups};
+use crate::evaluate::{decisions, recording_groups};
 use crate::results::{BenchmarkInfo, ResultsFile};
-use crate::truth::{Truth, WINDOW_EPS};
+use crate::truth::{same_window, Truth};
 
 /// Writes a new, empty board for `benchmark`, bound to `task`, into the folder
 /// `board_dir` (which the caller created, empty).
@@ -53,12 +55,15 @@ struct Verified {
 /// [`crate::evaluate::evaluate`], and the scores `results.json` claims must equal the
 /// recomputed ones exactly. All or nothing: when any entry is rejected nothing is written.
 ///
-/// Accepted entries' prediction files are copied to `predictions/<name>.<ext>` (the
-/// sanitized entry name, [`sanitize_name`], and the source's extension). An entry of the
-/// same name as one on the board is refused unless `replace`, which is recorded in the
-/// board's history. Entries are ranked by pooled accuracy (ties by name), and the
-/// comparisons recomputed: at each window length, the best entry against every other, on
-/// decisions re-derived from the stored prediction files.
+/// An entry name that `bench` and `score` would refuse ([`EntryName::check`]) is refused.
+/// Accepted entries' prediction files are copied to `predictions/<stem>.<ext>` (the entry
+/// name's [`EntryName::file_stem`] and the source's extension). An entry of the same name
+/// as one on the board is refused unless `replace`, which is recorded in the board's
+/// history. Entries already on the board that predate a figure get it first, from their
+/// stored prediction files (recorded as `rescore`, as [`super::rescore`] does). Entries
+/// are ranked by pooled accuracy (ties by name), and the comparisons recomputed: at each
+/// window length, the best entry against every other, on decisions re-derived from the
+/// stored prediction files.
 pub fn submit(
     board_dir: &Path,
     run_dir: &Path,
@@ -77,7 +82,8 @@ pub fn submit(
             results.benchmark.id, benchmark.id
         )));
     }
-    let mut board = open_board(board_dir, benchmark)?;
+    let mut board = open_for(board_dir, benchmark)?;
+    fill_figures(board_dir, &mut board, truths, actor)?;
     let mut verified: Vec<Verified> = Vec::new();
     for entry in &results.entries {
         let v = verify_entry(run_dir, &results, entry, truths)?;
@@ -120,21 +126,6 @@ pub fn submit(
     Ok(report)
 }
 
-/// The board in `board_dir`, intact and for `benchmark`.
-fn open_board(board_dir: &Path, benchmark: &BenchmarkInfo) -> Result<BoardFile> {
-    let board_path = board_dir.join(BOARD_JSON);
-    let board = BoardFile::open(board_dir)?;
-    if board.benchmark.id != benchmark.id {
-        return Err(Error::rejected(format!(
-            "{}: the board is for benchmark {}; the task gives {}",
-            board_path.display(),
-            board.benchmark.id,
-            benchmark.id
-        )));
-    }
-    Ok(board)
-}
-
 /// Checks one entry of a run: its window length is the task's, its prediction file is
 /// inside the run directory and unchanged since the run, and its claimed scores equal the
 /// ones recomputed from the file against the truth.
@@ -148,50 +139,25 @@ fn verify_entry(
     let rp = rp.display();
     let name = &entry.name;
     let reject = |what: String| Error::rejected(format!("{rp}: entry {name:?}: {what}"));
+    EntryName::check("its name", name).map_err(|e| {
+        reject(format!(
+            "{e}; bench and score refuse such a name too: rename the entry"
+        ))
+    })?;
     if results.entries.iter().filter(|e| e.name == *name).count() > 1 {
         return Err(reject("the run has two entries of this name".into()));
     }
-    let truth = truths
-        .iter()
-        .find(|t| (t.window_s - entry.window_s).abs() < WINDOW_EPS)
-        .ok_or_else(|| {
-            reject(format!(
-                "window length {} s is not one of the task's ({:?})",
-                entry.window_s,
-                truths.iter().map(|t| t.window_s).collect::<Vec<_>>()
-            ))
-        })?;
-    let rel = Path::new(&entry.predictions);
-    if !rel
-        .components()
-        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
-    {
-        return Err(reject(format!(
-            "prediction file {:?} is not a path inside the run directory",
-            entry.predictions
-        )));
-    }
-    let path = run_dir.join(rel);
-    let bytes = std::fs::read(&path).map_err(|source| Error::Io {
-        path: path.clone(),
-        source,
+    let truth = crate::truth::at(truths, entry.window_s).ok_or_else(|| {
+        reject(format!(
+            "window length {} s is not one of the task's ({:?})",
+            entry.window_s,
+            truths.iter().map(|t| t.window_s).collect::<Vec<_>>()
+        ))
     })?;
-    let sha = crate::sha256_hex(&bytes);
-    if sha != entry.predictions_sha256 {
-        return Err(reject(format!(
-            "{}: prediction file changed after the run (its sha256 is {sha}, results.json \
-             says {})",
-            path.display(),
-            entry.predictions_sha256
-        )));
-    }
-    let set = crate::predictions::read(&path)?;
-    let eval = evaluate(truth, &set, &path.display().to_string())?;
-    // The claimed figures went through JSON text and back, which is exact with
-    // serde_json's `float_roundtrip` feature (workspace Cargo.toml).
-    let claimed = serde_json::to_value(&entry.scores).expect("scores serialize");
-    let recomputed = serde_json::to_value(&eval.scores).expect("scores serialize");
-    if let Some((at, c, r)) = first_difference(&claimed, &recomputed, "") {
+    let (path, bytes, sha) = unchanged_predictions(run_dir, entry, &reject)?;
+    let rel = Path::new(&entry.predictions);
+    let (scores, difference) = rescore_file(truth, &path, &entry.scores)?;
+    if let Some((at, c, r)) = difference {
         return Err(reject(format!(
             "results.json claims {at} = {c}, recomputed from the predictions: {r}"
         )));
@@ -207,9 +173,9 @@ fn verify_entry(
             name: name.clone(),
             model: entry.model.clone(),
             window_s: entry.window_s,
-            predictions: format!("{PREDICTIONS_DIR}/{}.{ext}", sanitize_name(name)),
+            predictions: format!("{PREDICTIONS_DIR}/{}.{ext}", EntryName::file_stem(name)),
             predictions_sha256: sha,
-            scores: eval.scores,
+            scores,
             variants: entry.variants.clone(),
             latency: entry.timing.latency.clone(),
             model_size_bytes: entry.model_size_bytes,
@@ -220,6 +186,36 @@ fn verify_entry(
         },
         bytes,
     })
+}
+
+/// The prediction file of `entry` (its path, bytes and sha256), checked to be inside
+/// `run_dir` and to hash to what `results.json` says; `reject` words a refusal.
+fn unchanged_predictions(
+    run_dir: &Path,
+    entry: &crate::results::EntryResult,
+    reject: &dyn Fn(String) -> Error,
+) -> Result<(PathBuf, Vec<u8>, String)> {
+    let rel = Path::new(&entry.predictions);
+    if !rel
+        .components()
+        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
+    {
+        return Err(reject(format!(
+            "prediction file {:?} is not a path inside the run directory",
+            entry.predictions
+        )));
+    }
+    let path = run_dir.join(rel);
+    let (bytes, sha) = read_hashed(&path)?;
+    if sha != entry.predictions_sha256 {
+        return Err(reject(format!(
+            "{}: prediction file changed after the run (its sha256 is {sha}, results.json \
+             says {})",
+            path.display(),
+            entry.predictions_sha256
+        )));
+    }
+    Ok((path, bytes, sha))
 }
 
 /// Writes the verified entries' prediction files into the board folder and puts the
@@ -248,13 +244,7 @@ fn store(board_dir: &Path, board: &mut BoardFile, verified: Vec<Verified>) -> Re
             board.entries.push(v.entry);
         }
     }
-    board.entries.sort_by(|a, b| {
-        b.scores
-            .pooled
-            .accuracy
-            .total_cmp(&a.scores.pooled.accuracy)
-            .then_with(|| a.name.cmp(&b.name))
-    });
+    rank(&mut board.entries);
     Ok(report)
 }
 
@@ -271,7 +261,7 @@ pub(super) fn comparisons(
     for truth in truths {
         let at: Vec<&BoardEntry> = entries
             .iter()
-            .filter(|e| (e.window_s - truth.window_s).abs() < WINDOW_EPS)
+            .filter(|e| same_window(e.window_s, truth.window_s))
             .collect();
         if at.len() < 2 {
             continue;

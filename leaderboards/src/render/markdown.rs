@@ -6,10 +6,12 @@
 
 use std::fmt::Write as _;
 
-use super::cells::{
-    benchmark_rows, class_cells, comparison_cells, comparisons_note, entry_cells, history_rows,
-    seed_cells, summary_cells, variant_cells, verification_note, CLAIMED_NOTE, LEVELS_LEGEND,
-    P_METHOD, SEEDS_NOTE,
+use super::table::{Emphasis, Layout, Span, Table, Target};
+use super::tables;
+use super::text::{
+    figures_legend, prose, summary, verification_note, ABLATION_HEADING, BENCHMARK_LEAD, CHECK_HOW,
+    CLAIMED_NOTE, COMPARISONS_LEAD, LATENCY_NOTE, LEVELS_LEGEND, NO_COMPARISONS, PER_ENTRY_LEAD,
+    RANKING_LEAD, SEEDS_NOTE, SUBMIT_HOW,
 };
 use super::SUBMIT_COMMAND;
 use crate::board::{BoardEntry, BoardFile};
@@ -66,6 +68,66 @@ fn entry_heading(rank: usize, name: &str) -> String {
     format!("{rank}. {name}")
 }
 
+/// `t` as a GitHub table: the header row (bare bars for a key-value table), the
+/// alignment row, one line per row.
+pub(crate) fn table(t: &Table) -> String {
+    let mut out = String::from("|");
+    for c in &t.columns {
+        match t.layout {
+            Layout::KeyValue => out.push_str(" |"),
+            Layout::Data { .. } => {
+                let _ = write!(out, " {} |", c.header.one_line());
+            }
+        }
+    }
+    out.push_str("\n|");
+    for c in &t.columns {
+        out.push_str(if c.right() { "---:|" } else { "---|" });
+    }
+    out.push('\n');
+    for r in &t.rows {
+        let cells: Vec<String> = r.cells.iter().map(|c| spans(c, r.best)).collect();
+        let _ = writeln!(out, "| {} |", cells.join(" | "));
+    }
+    out
+}
+
+/// `spans` (a sentence, [`prose`]) in Markdown.
+fn inline(spans: &[Span]) -> String {
+    self::spans(spans, false)
+}
+
+/// `s`, a sentence with `code` parts ([`prose`]), in Markdown.
+fn sentence(s: &str) -> String {
+    inline(&prose(s))
+}
+
+/// The cell `spans` in Markdown; `best` marks the best-ranked row.
+fn spans(spans: &[Span], best: bool) -> String {
+    spans
+        .iter()
+        .map(|s| match s {
+            Span::Text(t) => escape(t),
+            Span::Code(t) => code(t),
+            Span::Number(t) => t.clone(),
+            Span::Link {
+                text,
+                to: Target::Entry { rank },
+            } => format!(
+                "[{}](#{})",
+                escape(text),
+                anchor(&entry_heading(*rank, text))
+            ),
+            Span::Emphasis(Emphasis::Primary, t) if best => format!("**{t}**"),
+            Span::Emphasis(_, t) => t.clone(),
+            Span::Swatch(_) => String::new(),
+            Span::Rank(n) => n.to_string(),
+            Span::Below { sep, spans: below } => format!("{sep}{}", self::spans(below, best)),
+            Span::Beside(t) => format!(" {t}"),
+        })
+        .collect()
+}
+
 /// Renders the whole `README.md`.
 pub fn render_markdown(board: &BoardFile) -> String {
     let mut out = String::new();
@@ -86,11 +148,8 @@ fn intro(out: &mut String, board: &BoardFile) {
     let _ = writeln!(out, "# Leaderboard: {}\n", escape(&b.task));
     let _ = writeln!(
         out,
-        "Entries on benchmark {} ({} {}, {} protocol, {} folds), ranked by pooled accuracy \
-         over every test window of every fold. Intervals are 95 % percentile intervals of a \
-         bootstrap over recordings (how many: the CI units column), the independent units of \
-         every interval and p-value here; every entry was re-scored by the board from its \
-         prediction file. Generated from `board.json`; do not edit by hand.\n",
+        "Entries on benchmark {} ({} {}, {} protocol, {} folds). Generated from \
+         `board.json`; do not edit by hand.\n",
         code(&b.id),
         escape(&b.dataset),
         escape(&b.dataset_version),
@@ -101,73 +160,30 @@ fn intro(out: &mut String, board: &BoardFile) {
 
 /// The benchmark's definition, with the class and entry counts.
 fn benchmark(out: &mut String, board: &BoardFile) {
-    let b = &board.benchmark;
-    out.push_str("## Benchmark\n\n| | |\n|---|---|\n");
-    let mut rows = benchmark_rows(board, &escape, &code);
-    for (k, v) in &mut rows {
-        if *k == "classes" {
-            *v = format!("{v} ({})", b.classes.len());
-        }
-    }
-    rows.push(("entries", board.entries.len().to_string()));
-    for (k, v) in rows {
-        let _ = writeln!(out, "| {k} | {v} |");
-    }
+    let _ = writeln!(out, "## Benchmark\n\n{}\n", sentence(BENCHMARK_LEAD));
+    out.push_str(&table(&tables::benchmark(board)));
     out.push('\n');
 }
 
-/// The ranked entries table; each entry links to its per-class section.
+/// The ranked entries table; each entry links to its per-entry section. Under it the
+/// legends of the figures and of the verification levels.
 fn ranking(out: &mut String, board: &BoardFile) {
     out.push_str("## Ranking\n\n");
     if board.entries.is_empty() {
         let _ = writeln!(out, "No entries yet. Submit one with `{SUBMIT_COMMAND}`.\n");
         return;
     }
-    out.push_str(
-        "| rank | entry | model | verified | MW (s) | accuracy % [95 % CI] | macro-F1 [95 % CI] \
-         | CI units (recordings) | per-fold accuracy % (mean ± std) \
-         | latency p50 / p99 (ms, claimed) | model size (claimed) | training (claimed) \
-         | producer / code |\n\
-         |---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
-    );
-    for (i, e) in board.entries.iter().enumerate() {
-        let c = entry_cells(i + 1, e);
-        let name = escape(&e.name);
-        let link = anchor(&entry_heading(i + 1, &e.name));
-        let acc = if i == 0 {
-            format!("**{}**", c.accuracy)
-        } else {
-            c.accuracy
-        };
-        let _ = writeln!(
-            out,
-            "| {} | [{name}](#{link}) | {} | {} | {} | {acc} {} | {} {} | {} | {} | {} | {} | {} | {} / {} |",
-            c.rank,
-            escape(&e.model),
-            c.level,
-            c.window,
-            c.accuracy_ci,
-            c.macro_f1,
-            c.macro_f1_ci,
-            c.units,
-            c.folds,
-            c.latency,
-            c.size,
-            c.training,
-            escape(&c.producer),
-            code(&c.code),
-        );
+    let _ = writeln!(out, "{}\n", sentence(RANKING_LEAD));
+    out.push_str(&table(&tables::ranking(board)));
+    let _ = writeln!(out, "\n{}\n\nFigures:\n", sentence(LATENCY_NOTE));
+    for (name, what) in figures_legend() {
+        let _ = writeln!(out, "- **{}**: {}", escape(name), sentence(&what));
     }
-    out.push_str(
-        "\nLatency: features + classification per window, single thread, batch 1 \
-         (— when the run did not report it, e.g. external predictions). Training: total \
-         fit time over folds as the run reported it.\n",
-    );
     out.push_str("\nVerification levels:\n\n");
     for (level, what) in LEVELS_LEGEND {
-        let _ = writeln!(out, "- **{level}**: {what}");
+        let _ = writeln!(out, "- **{level}**: {}", sentence(what));
     }
-    let _ = writeln!(out, "\n{CLAIMED_NOTE}\n");
+    let _ = writeln!(out, "\n{}\n", sentence(CLAIMED_NOTE));
 }
 
 /// Each model over its training seeds, ranked by the mean.
@@ -177,24 +193,10 @@ fn seeds(out: &mut String, board: &BoardFile) {
     }
     let _ = writeln!(
         out,
-        "## Models over training seeds\n\n{SEEDS_NOTE}\n\n\
-         | rank | model entry | model | MW (s) | seeds | accuracy % (mean ± sd) | macro-F1 (mean) \
-         | per seed (accuracy %) |\n|---:|---|---|---:|---:|---:|---:|---|"
+        "## Models over training seeds\n\n{}\n",
+        sentence(SEEDS_NOTE)
     );
-    for c in seed_cells(board) {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
-            c.rank,
-            escape(&c.name),
-            escape(&c.model),
-            c.window,
-            c.seeds,
-            c.accuracy,
-            c.macro_f1,
-            escape(&c.per_seed)
-        );
-    }
+    out.push_str(&table(&tables::seeds(board)));
     out.push('\n');
 }
 
@@ -202,135 +204,59 @@ fn seeds(out: &mut String, board: &BoardFile) {
 fn comparisons(out: &mut String, board: &BoardFile) {
     out.push_str("## Paired comparisons\n\n");
     if board.comparisons.is_empty() {
-        out.push_str("No paired comparisons: they need two entries at one window length.\n\n");
+        let _ = writeln!(out, "{}\n", sentence(NO_COMPARISONS));
         return;
     }
-    let _ = writeln!(
-        out,
-        "At each window length, the best entry against every other on the same test \
-         windows, with recordings as the independent units (windows of one recording \
-         overlap and are correlated): accuracy difference in percentage points with its 95 % \
-         interval (paired bootstrap over recordings), the windows only one of the two gets \
-         right, and the two-sided p-value of the clustered McNemar test over recordings \
-         (Durkalski et al. 2003, Stat. Med. 22:2417).\n\n\
-         | a | vs b | MW (s) | windows | recordings | accuracy a / b % \
-         | difference (pp) [95 % CI] | only a correct | only b correct | {P_METHOD} |\n\
-         |---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
-    );
-    for cmp in &board.comparisons {
-        let c = comparison_cells(cmp);
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} | {} | {} {} | {} | {} | {} |",
-            escape(&cmp.a),
-            escape(&cmp.b),
-            c.window,
-            c.windows,
-            c.recordings,
-            c.accuracies,
-            c.difference,
-            c.difference_ci,
-            c.only_a,
-            c.only_b,
-            c.p
-        );
-    }
-    if let Some(note) = comparisons_note(board) {
-        let _ = writeln!(out, "\n{note}");
-    }
+    let _ = writeln!(out, "{}\n", sentence(COMPARISONS_LEAD));
+    out.push_str(&table(&tables::comparisons(board)));
     out.push('\n');
 }
 
-/// One section per entry: its summary, per-class table and fusion ablation if any.
+/// One section per entry: its facts, per-class table and fusion ablation if any.
 fn per_class(out: &mut String, board: &BoardFile) {
     if !board.entries.is_empty() {
-        out.push_str("## Per class\n\nPooled over every fold's test windows.\n\n");
+        let _ = writeln!(out, "## Per entry\n\n{}\n", sentence(PER_ENTRY_LEAD));
     }
     for (i, e) in board.entries.iter().enumerate() {
         entry_section(out, board, i + 1, e);
     }
 }
 
-/// The per-class section of entry `e` at `rank` (from 1).
+/// The section of entry `e` at `rank` (from 1): its facts, verification, per-class
+/// table and fusion ablation.
 fn entry_section(out: &mut String, board: &BoardFile, rank: usize, e: &BoardEntry) {
-    let s = summary_cells(e);
     let _ = writeln!(out, "### {}\n", escape(&entry_heading(rank, &e.name)));
-    let mut note = format!(
-        "Model {}, MW = {} s, {} windows, accuracy {} %, macro-F1 {}",
-        escape(&e.model),
-        s.window,
-        s.windows,
-        s.accuracy,
-        s.macro_f1
-    );
-    if s.declined > 0 {
-        let _ = write!(note, ", {} declined (counted as errors)", s.declined);
-    }
-    let _ = writeln!(out, "{note}.\n");
+    let facts: Vec<String> = summary(e).iter().map(|f| inline(f)).collect();
+    let _ = writeln!(out, "{}.\n", facts.join(", "));
     let _ = writeln!(out, "{}\n", escape(&verification_note(e)));
-    out.push_str(
-        "| class | precision | recall | specificity | F1 | support |\n\
-         |---|---:|---:|---:|---:|---:|\n",
-    );
-    for c in class_cells(board, &e.scores.pooled) {
-        row(out, &escape(&c.class), &c.numbers());
-    }
+    out.push_str(&table(&tables::per_class(board, &e.scores.pooled)));
     out.push('\n');
     if !e.variants.is_empty() {
-        out.push_str(
-            "Fusion ablation (claimed: as the run reported it, not re-scored):\n\n\
-             | variant | accuracy % | macro-F1 |\n|---|---:|---:|\n",
-        );
-        for v in e.variants.iter().map(variant_cells) {
-            row(out, &escape(&v.name), &v.numbers());
-        }
+        let _ = writeln!(out, "{ABLATION_HEADING}:\n");
+        out.push_str(&table(&tables::variants(&e.variants)));
         out.push('\n');
     }
 }
 
 /// Every change of the board, oldest first.
 fn history(out: &mut String, board: &BoardFile) {
-    let rows = history_rows(board);
-    if rows.is_empty() {
+    if board.history.is_empty() {
         return;
     }
-    out.push_str(
-        "## History\n\n| at (UTC) | by | action | entries | code |\n|---|---|---|---|---|\n",
-    );
-    for r in rows {
-        let [at, by, action, entries, code_version] = &r;
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} |",
-            escape(at),
-            escape(by),
-            escape(action),
-            escape(entries),
-            code(code_version)
-        );
-    }
+    out.push_str("## History\n\n");
+    out.push_str(&table(&tables::history(board)));
     out.push('\n');
-}
-
-/// A table row: the name cell `name` (already escaped), then `numbers`.
-fn row(out: &mut String, name: &str, numbers: &[&str]) {
-    let _ = writeln!(out, "| {name} | {} |", numbers.join(" | "));
 }
 
 /// How to reproduce and submit.
 fn reproduce(out: &mut String) {
-    out.push_str("## Reproduce and submit\n\n");
     let _ = writeln!(
         out,
-        "Every entry's prediction file is kept under `predictions/` with its SHA-256 in \
-         `board.json`. To add or replace entries, run the benchmark (any producer) and submit \
-         the run directory; the board re-scores the predictions against the benchmark's \
-         truth and refuses edited metrics:\n\n```sh\n{SUBMIT_COMMAND}\n```\n\n\
-         `terrabench leaderboard verify BOARD` re-scores every stored prediction file and \
-         checks every hash; `terrabench leaderboard reproduce BOARD [--entry NAME]` re-runs \
-         entries made by built-in presets from their recipes.\n\n\
+        "## Reproduce and submit\n\n{}\n\n```sh\n{SUBMIT_COMMAND}\n```\n\n{}\n\n\
          `index.html` in this folder shows the same tables with plots (confusion matrices, \
-         accuracy vs window length and latency, per-fold dispersion)."
+         accuracy vs window length and latency, per-fold dispersion).",
+        sentence(SUBMIT_HOW),
+        sentence(CHECK_HOW)
     );
 }
 
@@ -357,7 +283,7 @@ mod tests {
             "## Benchmark",
             "## Ranking",
             "## Paired comparisons",
-            "## Per class",
+            "## Per entry",
             "## Reproduce and submit",
         ] {
             assert!(md.contains(h), "{h}");
@@ -382,14 +308,15 @@ mod tests {
         assert!(md.contains("&lt;UNPLOUGHED&gt;"));
         assert!(!md.contains("<UNPLOUGHED>"));
         assert!(md.contains("pnn \"&lt;b&gt;\" &amp; co@1.7s"));
-        // One ranking row per entry, each with the table's column count.
+        // One ranking row per entry, each with the table's column count (one per figure).
         let rows: Vec<&str> = md
             .lines()
             .filter(|l| l.starts_with("| ") && l.contains("](#"))
             .collect();
         assert_eq!(rows.len(), board.entries.len());
         for r in rows {
-            assert_eq!(r.matches(" | ").count() + 1, 13, "{r}");
+            let columns = 11 + crate::metrics::ALL.len();
+            assert_eq!(r.matches(" | ").count() + 1, columns, "{r}");
         }
         // The entry without latency shows a dash, the declined windows are noted.
         assert!(md.contains("| — |"));
@@ -399,7 +326,7 @@ mod tests {
 
     #[test]
     fn comparisons_show_the_clustered_test_and_its_recordings() {
-        let mut board = fixtures::single_window_no_latency();
+        let board = fixtures::single_window_no_latency();
         let md = render_markdown(&board);
         assert!(
             md.contains("| clustered McNemar p (Durkalski 2003) |"),
@@ -408,15 +335,6 @@ mod tests {
         assert!(md.contains("| 300 | 18 | "), "windows, then recordings");
         assert!(md.contains(" | 31 | 12 | 0.012 |"), "{md}");
         assert!(md.contains("| CI units (recordings) |"));
-        assert!(!md.contains("schema version 1"));
-        // A schema-1 board: no recording counts, no p-value, and a note saying why.
-        board.comparisons[0].recordings = 0;
-        board.comparisons[0].clustered_mcnemar = None;
-        board.entries[0].scores.ci.units = 0;
-        let md = render_markdown(&board);
-        assert!(md.contains("| 300 | — | "));
-        assert!(md.contains(" | 31 | 12 | — |"));
-        assert!(md.contains("This board.json is of schema version 1"));
     }
 
     #[test]

@@ -3,11 +3,11 @@
 
 use std::fmt::Write as _;
 
-use super::{colour, figures};
+use super::{figures, table};
 use crate::board::{BoardEntry, BoardFile};
-use crate::render::cells::{class_cells, summary_cells, variant_cells, verification_note};
-use crate::render::models;
 use crate::render::svg::escape;
+use crate::render::text::{summary, verification_note, ABLATION_HEADING, PER_ENTRY_LEAD};
+use crate::render::{colour, models, tables};
 
 /// Per entry: confusion heatmap, per-class table, fusion ablation if any.
 pub(super) fn per_entry(out: &mut String, board: &BoardFile) {
@@ -16,10 +16,12 @@ pub(super) fn per_entry(out: &mut String, board: &BoardFile) {
         out.push_str("<p class=\"empty\">No entries yet.</p>\n</section>\n");
         return;
     }
-    out.push_str(
-        "<p class=\"lead\">Pooled over every fold's test windows. Confusion matrices: rows are \
-         the true class, colour is the share of the row; a declined column appears when the \
-         model declined windows (counted as errors).</p>\n<div class=\"entries\">\n",
+    let _ = writeln!(
+        out,
+        "<p class=\"lead\">{} Confusion matrices: rows are the true class, colour is the share \
+         of the row; a declined column appears when the model declined windows (counted as \
+         errors).</p>\n<div class=\"entries\">",
+        escape(PER_ENTRY_LEAD)
     );
     let ms = models(board);
     for (i, e) in board.entries.iter().enumerate() {
@@ -30,27 +32,19 @@ pub(super) fn per_entry(out: &mut String, board: &BoardFile) {
 
 /// The card of entry `e` at `rank` (from 1); `ms` are the board's models.
 fn entry_card(out: &mut String, board: &BoardFile, ms: &[&str], rank: usize, e: &BoardEntry) {
-    let s = summary_cells(e);
     let _ = writeln!(out, "<article class=\"entry\" id=\"entry-{rank}\">");
     let _ = writeln!(
         out,
         "<h3><span class=\"rank\">{rank}</span> {}</h3>",
         escape(&e.name)
     );
-    let mut sub = format!(
-        "<span class=\"sw\" style=\"background:{}\"></span>{} · MW {} s · {} windows · \
-         accuracy {} % · macro-F1 {}",
+    let facts: Vec<String> = summary(e).iter().map(|f| table::spans(f)).collect();
+    let _ = writeln!(
+        out,
+        "<p class=\"sub\"><span class=\"sw\" style=\"background:{}\"></span>{}</p>",
         colour(ms, &e.model),
-        escape(&e.model),
-        s.window,
-        s.windows,
-        s.accuracy,
-        s.macro_f1
+        facts.join(" · ")
     );
-    if s.declined > 0 {
-        let _ = write!(sub, " · {} declined", s.declined);
-    }
-    let _ = writeln!(out, "<p class=\"sub\">{sub}</p>");
     let _ = writeln!(
         out,
         "<p class=\"verification\">{}</p>",
@@ -59,44 +53,10 @@ fn entry_card(out: &mut String, board: &BoardFile, ms: &[&str], rank: usize, e: 
     out.push_str("<figure>\n");
     figures::fig_confusion(out, board, rank, e);
     out.push_str("</figure>\n");
-    class_table(out, board, e);
+    out.push_str(&table::table(&tables::per_class(board, &e.scores.pooled)));
     if !e.variants.is_empty() {
-        variant_table(out, e);
+        let _ = writeln!(out, "<h4>{ABLATION_HEADING}</h4>");
+        out.push_str(&table::table(&tables::variants(&e.variants)));
     }
     out.push_str("</article>\n");
-}
-
-/// The per-class table of `e`.
-fn class_table(out: &mut String, board: &BoardFile, e: &BoardEntry) {
-    out.push_str(
-        "<table class=\"data\"><thead><tr><th>class</th><th class=\"n\">precision</th>\
-         <th class=\"n\">recall</th><th class=\"n\">specificity</th><th class=\"n\">F1</th>\
-         <th class=\"n\">support</th></tr></thead>\n<tbody>\n",
-    );
-    for c in class_cells(board, &e.scores.pooled) {
-        row(out, &escape(&c.class), &c.numbers());
-    }
-    out.push_str("</tbody></table>\n");
-}
-
-/// The fusion ablation table of `e` (its variants as the run reported them).
-fn variant_table(out: &mut String, e: &BoardEntry) {
-    out.push_str(
-        "<h4>Fusion ablation (claimed: as the run reported it, not re-scored)</h4>\n\
-         <table class=\"data\"><thead><tr><th>variant</th><th class=\"n\">accuracy %</th>\
-         <th class=\"n\">macro-F1</th></tr></thead>\n<tbody>\n",
-    );
-    for v in e.variants.iter().map(variant_cells) {
-        row(out, &escape(&v.name), &v.numbers());
-    }
-    out.push_str("</tbody></table>\n");
-}
-
-/// A table row: the name cell `name` (already escaped), then right-aligned `numbers`.
-fn row(out: &mut String, name: &str, numbers: &[&str]) {
-    let _ = write!(out, "<tr><td>{name}</td>");
-    for n in numbers {
-        let _ = write!(out, "<td class=\"n\">{n}</td>");
-    }
-    out.push_str("</tr>\n");
 }
