@@ -8,7 +8,9 @@
 //! precision, no timestamps). The number formats live here, every table is built once
 //! (`tables`, as the `table` model) and every sentence worded once (`text`), so the
 //! Markdown and the HTML board always agree; [`markdown`] and [`html`] only differ in
-//! markup and escaping, and [`svg`] holds the drawing helpers of the plots.
+//! markup and escaping, and [`svg`] holds the drawing helpers of the plots. [`docs`] builds
+//! the documentation's views of a board from the same tables and formats, and refreshes
+//! the marked board tables of Markdown documents.
 
 use std::path::Path;
 
@@ -17,6 +19,7 @@ use crate::bootstrap::Interval;
 use crate::metrics::{Format, Metric};
 use crate::scoring::Metrics;
 
+pub mod docs;
 #[cfg(test)]
 pub(crate) mod fixtures;
 pub mod html;

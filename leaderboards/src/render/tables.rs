@@ -21,7 +21,12 @@ use crate::scoring::Metrics;
 pub(crate) const P_METHOD: &str = "clustered McNemar p (Durkalski 2003)";
 
 /// A data table of `columns` (header, role) and `rows`.
-fn data(id: Option<&'static str>, scroll: bool, columns: Vec<Column>, rows: Vec<Row>) -> Table {
+pub(crate) fn data(
+    id: Option<&'static str>,
+    scroll: bool,
+    columns: Vec<Column>,
+    rows: Vec<Row>,
+) -> Table {
     Table {
         layout: Layout::Data { id, scroll },
         columns,
@@ -30,17 +35,17 @@ fn data(id: Option<&'static str>, scroll: bool, columns: Vec<Column>, rows: Vec<
 }
 
 /// A column of `role` headed `main`.
-fn col(main: &str, role: Role) -> Column {
+pub(crate) fn col(main: &str, role: Role) -> Column {
     Column::new(Header::new(main), role)
 }
 
 /// A column of `role` headed `main` over the qualifier `sub`.
-fn col_sub(main: &str, sub: &str, role: Role) -> Column {
+pub(crate) fn col_sub(main: &str, sub: &str, role: Role) -> Column {
     Column::new(Header::sub(main, sub), role)
 }
 
 /// A metric's name as a column head: with `%` when it is shown as a percentage.
-fn metric_head(m: &Metric) -> String {
+pub(crate) fn metric_head(m: &Metric) -> String {
     match m.format {
         Format::Percent => format!("{} %", m.name),
         Format::Fraction => m.name.to_string(),
@@ -275,15 +280,6 @@ pub(crate) fn comparisons(board: &BoardFile) -> Table {
 
 /// The row of one comparison.
 fn comparison_row(c: &Comparison) -> Row {
-    let ci = c.difference_ci;
-    // Significant at 5 % when the interval excludes 0.
-    let mark = if ci.lo > 0.0 {
-        Emphasis::Better
-    } else if ci.hi < 0.0 {
-        Emphasis::Worse
-    } else {
-        Emphasis::Even
-    };
     Row::plain(vec![
         text(&c.a),
         text(&c.b),
@@ -291,14 +287,29 @@ fn comparison_row(c: &Comparison) -> Row {
         number(c.windows.to_string()),
         number(c.recordings.to_string()),
         number(format!("{} / {}", pct(c.accuracy_a), pct(c.accuracy_b))),
-        vec![
-            Span::Emphasis(mark, signed_pp(c.difference)),
-            Span::Beside(format!("[{}, {}]", signed_pp(ci.lo), signed_pp(ci.hi))),
-        ],
+        difference_cell(c),
         number(c.only_a_correct.to_string()),
         number(c.only_b_correct.to_string()),
         number(p_value(c.clustered_mcnemar.p)),
     ])
+}
+
+/// A comparison's accuracy difference in points with its interval beside it, marked by
+/// whether the interval lies above, below or around 0 (significant at 5 % when it
+/// excludes 0).
+pub(crate) fn difference_cell(c: &Comparison) -> Cell {
+    let ci = c.difference_ci;
+    let mark = if ci.lo > 0.0 {
+        Emphasis::Better
+    } else if ci.hi < 0.0 {
+        Emphasis::Worse
+    } else {
+        Emphasis::Even
+    };
+    vec![
+        Span::Emphasis(mark, signed_pp(c.difference)),
+        Span::Beside(format!("[{}, {}]", signed_pp(ci.lo), signed_pp(ci.hi))),
+    ]
 }
 
 /// Every change of the board, oldest first.
