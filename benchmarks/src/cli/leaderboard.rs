@@ -1,4 +1,5 @@
-//! Arguments of `leaderboard init | submit | reproduce | verify | render`.
+//! Arguments of `leaderboard init | submit | reproduce | verify | rescore | render |
+//! doc-tables`.
 
 use std::path::PathBuf;
 
@@ -40,6 +41,13 @@ pub enum LeaderboardAction {
     /// Write the board's README.md and index.html (SVG plots) again; refuses a board whose
     /// content does not match its hash.
     Render(RenderArgs),
+    /// Regenerate the board tables of Markdown documents from the boards: every block
+    /// between a line `<!-- board-table: BOARD VIEW -->` and a line `<!-- board-table: end
+    /// -->` becomes that view of BOARDS/BOARD/board.json, in the board's own formats; every
+    /// other line is kept. Views: presets, per-class, seeds, seeds-cnn, comparisons,
+    /// by-window, variants (docs/results.md, "How the figures are made"). An unknown view or
+    /// board is an error naming the file and line, and then no file is written.
+    DocTables(DocTablesArgs),
 }
 
 /// Arguments of `leaderboard init`.
@@ -100,4 +108,20 @@ pub struct VerifyArgs {
 pub struct RenderArgs {
     /// Board folder.
     pub board: PathBuf,
+}
+
+/// Arguments of `leaderboard doc-tables`.
+#[derive(Debug, clap::Args)]
+pub struct DocTablesArgs {
+    /// Markdown files, or folders whose `.md` files (recursively) are read.
+    #[arg(required = true, value_name = "DOCS")]
+    pub docs: Vec<PathBuf>,
+    /// Folder of the boards the markers name, one sub-folder per board
+    /// (BOARDS/BOARD/board.json; each board's content hash is checked).
+    #[arg(long, value_name = "BOARDS", default_value = "leaderboards")]
+    pub boards: PathBuf,
+    /// Write nothing: list the blocks that differ from their boards (file, line, board and
+    /// view, the first differing line) and exit non-zero when any does.
+    #[arg(long)]
+    pub check: bool,
 }

@@ -20,7 +20,8 @@ pub use bench::{BalancingArg, BenchArgs, PresetArg};
 pub use convert::{ConvertArgs, SourceFormat};
 pub use dataset::{InspectArgs, ProtocolArg, SplitArgs};
 pub use leaderboard::{
-    InitArgs, LeaderboardAction, LeaderboardArgs, RenderArgs, ReproduceArgs, SubmitArgs, VerifyArgs,
+    DocTablesArgs, InitArgs, LeaderboardAction, LeaderboardArgs, RenderArgs, ReproduceArgs,
+    SubmitArgs, VerifyArgs,
 };
 pub use runs::{AuditArgs, ExportArgs, FeaturesArg, MergeArgs, ScoreArgs};
 pub use shared::{BoardTask, Force, Json, WindowChoice};
@@ -114,7 +115,7 @@ pub enum Command {
     /// submit, follow (which shards are done, running, failed), resubmit what failed.
     Slurm(SlurmArgs),
     /// Verified leaderboards bound to a task: init, submit a run (re-scored), reproduce
-    /// entries, verify, render.
+    /// entries, verify, render; and the board tables of the docs (doc-tables).
     Leaderboard(LeaderboardArgs),
     /// The whole pipeline on synthetic data: synthesize the default recordings, convert,
     /// split, audit, benchmark every model, render the board, print where it is.

@@ -1,12 +1,15 @@
-//! `terrabench leaderboard init | submit | reproduce | verify | rescore | render`.
+//! `terrabench leaderboard init | submit | reproduce | verify | rescore | render |
+//! doc-tables`.
 //!
 //! A board is bound to a task when it is created ([`init`]); every truth a submission,
 //! verification or reproduction is checked against is derived from that task (its dataset
 //! and split file, cut into windows here), never from a submission. A new board is
 //! assembled in a staging folder and published whole; an existing board is updated in
 //! place under its lock, so concurrent submissions queue up instead of losing each other's
-//! entries, and every file is replaced atomically.
+//! entries, and every file is replaced atomically. [`doc_tables`] reads boards only: it
+//! rewrites the board tables of Markdown documents from them.
 
+mod doc_tables;
 mod init;
 mod reproduce;
 mod submit;
@@ -53,6 +56,7 @@ pub fn run(args: &LeaderboardArgs, out: &mut dyn Write) -> Result<()> {
             Ok(())
         }
         LeaderboardAction::Rescore(a) => rescore(a, out),
+        LeaderboardAction::DocTables(a) => doc_tables::run(a, out),
         LeaderboardAction::Render(a) => {
             let board = BoardFile::open(&a.board)?;
             render(&a.board, &board)?;
