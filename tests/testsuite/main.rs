@@ -8,6 +8,7 @@
 
 mod board;
 mod cli_help;
+mod doc_tables;
 mod golden;
 mod import;
 mod limits;
