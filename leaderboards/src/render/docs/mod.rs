@@ -285,10 +285,9 @@ pub fn refresh(path: &Path, text: &str, boards: &mut Boards) -> Result<Refreshed
             }
             (None, None) => out.push_str(line),
             (Some(Marker::Open(board, view)), None) => {
-                let folder = boards.folder(&board);
                 let read = boards
                     .get(&board)
-                    .map_err(|e| at(format!("board `{board}` ({}): {e}", folder.display())))?;
+                    .map_err(|e| at(format!("board `{board}`: {e}")))?;
                 open = Some(Open {
                     line: n,
                     fresh: view.markdown(read),
