@@ -21,7 +21,7 @@ use terrabench::runner::ModelSource;
 use terrabench::task::{ModelRef, ModelSpec, Task};
 use terrabench_models::presets::FeatureKind;
 use terrabench_models::standardize::Standardizer;
-use terrabench_models::{Classifier, FeatureMatrix, FitReport, Matrix, ModelError};
+use terrabench_models::{Classifier, FeatureMatrix, FitInput, FitReport, Matrix, ModelError};
 
 /// k-nearest neighbours on standardized rows.
 #[derive(Serialize)]
@@ -50,26 +50,15 @@ impl Classifier for Knn {
         "knn-moments"
     }
 
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        _validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> terrabench_models::Result<FitReport> {
-        if labels.len() != train.rows() {
-            return Err(ModelError::LengthMismatch {
-                what: "labels",
-                expected: train.rows(),
-                got: labels.len(),
-            });
-        }
+    /// `fit` and `fit_grouped` have checked the rows (non-empty, finite, one label each,
+    /// every class present) before they call this.
+    fn fit_checked(&mut self, input: FitInput<'_>) -> terrabench_models::Result<FitReport> {
         // Statistics from the training rows only: the runner never passes test rows here.
-        let scaler = Standardizer::fit(train, true)?;
-        self.rows = scaler.transform(train)?;
+        let scaler = Standardizer::fit(input.train(), true)?;
+        self.rows = scaler.transform(input.train())?;
         self.scaler = Some(scaler);
-        self.labels = labels.to_vec();
-        self.n_classes = n_classes;
+        self.labels = input.labels().to_vec();
+        self.n_classes = input.n_classes();
         Ok(FitReport::default())
     }
 

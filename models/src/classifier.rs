@@ -1,6 +1,9 @@
 //! The [`Classifier`] interface: one trait for the classical and the neural models, so the
 //! benchmark runner treats them alike.
 
+use std::borrow::Cow;
+use std::time::Instant;
+
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use serde::{Deserialize, Serialize};
@@ -22,23 +25,28 @@ pub struct FitReport {
 
 /// A trainable classifier over feature rows.
 ///
-/// Contract: `fit` validates its input and returns a [`ModelError`] (never panics) for an
-/// empty training set, a class in `0..n_classes` without rows, only-constant features,
-/// NaN/inf, or labels/rows length mismatch; `predict_proba` errors on a width other than
-/// the fitted one. Probabilities are `n × n_classes`, each row summing to 1.
+/// Contract: `fit` returns a [`ModelError`] (never panics) for an empty training set, a
+/// class in `0..n_classes` without rows, NaN/inf, or labels/rows length mismatch (all
+/// checked by [`FitInput::check`] before the model sees a row) and for only-constant
+/// features (each model checks what it cannot use); `predict_proba` errors on a width
+/// other than the fitted one. Probabilities are `n × n_classes`, each row summing to 1.
 pub trait Classifier: Send + Sync {
     /// Preset or model name, for reports.
     fn name(&self) -> &str;
 
     /// Fits on `train` (`n × d`) with `labels` in `0..n_classes`. `validation` is used by
     /// models with model selection or early stopping; others report accuracy on it.
+    /// Checks the input ([`FitInput`]) and hands it to [`Classifier::fit_checked`], which is
+    /// what a model implements.
     fn fit(
         &mut self,
         train: &FeatureMatrix,
         labels: &[u16],
         n_classes: usize,
         validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport>;
+    ) -> Result<FitReport> {
+        self.fit_checked(FitInput::check(train, labels, None, n_classes, validation)?)
+    }
 
     /// Like [`Classifier::fit`], with a group id per training row (e.g. the partition or
     /// recording a window came from) for models whose hyper-parameter selection must leave
@@ -52,9 +60,19 @@ pub trait Classifier: Send + Sync {
         n_classes: usize,
         validation: Option<(&FeatureMatrix, &[u16])>,
     ) -> Result<FitReport> {
-        check_len("groups", labels.len(), groups.len())?;
-        self.fit(train, labels, n_classes, validation)
+        self.fit_checked(FitInput::check(
+            train,
+            labels,
+            Some(groups),
+            n_classes,
+            validation,
+        )?)
     }
+
+    /// Fits on input that [`Classifier::fit`] or [`Classifier::fit_grouped`] checked: the
+    /// one fit method a model implements, so the contract's input checks live in one place
+    /// ([`FitInput::check`]) and every model gets them.
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport>;
 
     /// Class probabilities (or normalised scores, see each model), `n × n_classes`.
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix>;
@@ -140,6 +158,31 @@ pub(crate) fn save_tagged<T: Serialize>(kind: &str, model: &T) -> Result<Vec<u8>
     Ok(serde_json::to_vec(&Tagged { kind, model })?)
 }
 
+/// The [`Classifier`] methods of a model whose `config` field holds its name and recipe:
+/// [`Classifier::name`] and [`Classifier::config`] (the field as JSON); with `saved as
+/// KIND`, also [`Classifier::save`] of a model saved as its own serde form under the tag
+/// `KIND` ([`save_tagged`]). Invoked inside the model's `impl Classifier`, so every model
+/// describes and saves itself the same way.
+macro_rules! described_by_config {
+    () => {
+        fn name(&self) -> &str {
+            &self.config.name
+        }
+
+        fn config(&self) -> serde_json::Value {
+            serde_json::to_value(&self.config).unwrap_or_default()
+        }
+    };
+    (saved as $kind:expr) => {
+        $crate::classifier::described_by_config!();
+
+        fn save(&self) -> $crate::error::Result<Vec<u8>> {
+            $crate::classifier::save_tagged($kind, self)
+        }
+    };
+}
+pub(crate) use described_by_config;
+
 /// A saved model read back as far as its kind: the payload stays raw text until the
 /// type its kind names parses it.
 #[derive(Deserialize)]
@@ -175,13 +218,43 @@ pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Resu
     }
 }
 
-/// Shared validation of `fit` input: non-empty, finite, labels in range, every class
-/// present. Returns per-class counts.
-pub(crate) fn validate_training(
-    x: &FeatureMatrix,
-    labels: &[u16],
-    n_classes: usize,
-) -> Result<Vec<usize>> {
+/// Fraction of `pred` equal to `truth` (declined = wrong); `None` for no rows.
+pub fn accuracy(pred: &[Option<u16>], truth: &[u16]) -> Option<f64> {
+    if truth.is_empty() {
+        return None;
+    }
+    let ok = pred
+        .iter()
+        .zip(truth)
+        .filter(|(p, t)| **p == Some(**t))
+        .count();
+    Some(ok as f64 / truth.len() as f64)
+}
+
+/// Accuracy of `model` on optional validation data (validated for labels length).
+fn validation_accuracy<C: Classifier + ?Sized>(
+    model: &C,
+    validation: Option<(&FeatureMatrix, &[u16])>,
+) -> Result<Option<f64>> {
+    match validation {
+        None => Ok(None),
+        Some((x, y)) => {
+            check_len("validation labels", x.rows(), y.len())?;
+            Ok(accuracy(&model.predict(x)?, y))
+        }
+    }
+}
+
+/// `(p, argmax of p)`: [`Classifier::predict_with_proba`] of a model whose decision is
+/// the most probable class.
+pub(crate) fn with_argmax(p: Matrix) -> (Matrix, Vec<Option<u16>>) {
+    let d = p.argmax_rows();
+    (p, d)
+}
+
+/// The training rows' part of [`FitInput::check`]: non-empty, finite, labels in range,
+/// every class present.
+fn validate_training(x: &FeatureMatrix, labels: &[u16], n_classes: usize) -> Result<()> {
     if x.rows() == 0 {
         return Err(ModelError::EmptyTrainingSet);
     }
@@ -204,87 +277,103 @@ pub(crate) fn validate_training(
         }
         counts[l as usize] += 1;
     }
-    if let Some(c) = counts.iter().position(|&c| c == 0) {
-        return Err(ModelError::ClassAbsent {
+    match counts.iter().position(|&c| c == 0) {
+        Some(c) => Err(ModelError::ClassAbsent {
             class: c as u16,
             n_classes,
-        });
-    }
-    Ok(counts)
-}
-
-/// Fraction of `pred` equal to `truth` (declined = wrong); `None` for no rows.
-pub fn accuracy(pred: &[Option<u16>], truth: &[u16]) -> Option<f64> {
-    if truth.is_empty() {
-        return None;
-    }
-    let ok = pred
-        .iter()
-        .zip(truth)
-        .filter(|(p, t)| **p == Some(**t))
-        .count();
-    Some(ok as f64 / truth.len() as f64)
-}
-
-/// Accuracy of `model` on optional validation data (validated for labels length).
-pub(crate) fn validation_accuracy<C: Classifier + ?Sized>(
-    model: &C,
-    validation: Option<(&FeatureMatrix, &[u16])>,
-) -> Result<Option<f64>> {
-    match validation {
-        None => Ok(None),
-        Some((x, y)) => {
-            check_len("validation labels", x.rows(), y.len())?;
-            Ok(accuracy(&model.predict(x)?, y))
-        }
+        }),
+        None => Ok(()),
     }
 }
 
-/// `(p, argmax of p)`: [`Classifier::predict_with_proba`] of a model whose decision is
-/// the most probable class.
-pub(crate) fn with_argmax(p: Matrix) -> (Matrix, Vec<Option<u16>>) {
-    let d = p.argmax_rows();
-    (p, d)
+/// Training input that [`FitInput::check`] accepted, and the clock of the fit (started
+/// before the check): what [`Classifier::fit_checked`] receives. Only the check makes one
+/// and its parts cannot be swapped afterwards, so a model never sees rows that break the
+/// trait's contract, and a composite model can hand the same input on to its members.
+#[derive(Clone, Copy, Debug)]
+pub struct FitInput<'a> {
+    train: &'a FeatureMatrix,
+    labels: &'a [u16],
+    groups: Option<&'a [u32]>,
+    n_classes: usize,
+    validation: Option<(&'a FeatureMatrix, &'a [u16])>,
+    started: Instant,
 }
 
-/// A fit under way, the frame the classical models' and the fusion model's `fit` share:
-/// [`Fit::start`] validates the input and starts the clock, [`Fit::report`] writes the
-/// [`FitReport`].
-pub(crate) struct Fit {
-    started: std::time::Instant,
-}
-
-impl Fit {
-    /// Starts the clock and checks the training input: [`validate_training`], then one
-    /// group per row when `groups` are given.
-    pub(crate) fn start(
-        train: &FeatureMatrix,
-        labels: &[u16],
-        groups: Option<&[u32]>,
+impl<'a> FitInput<'a> {
+    /// Starts the clock and checks the training input: rows non-empty, of non-zero width
+    /// and finite, one label per row, `n_classes ≥ 2`, every label below `n_classes` and
+    /// every class present, then one group per row when `groups` are given. The
+    /// validation rows are each model's to check (whether it needs them, their width).
+    pub(crate) fn check(
+        train: &'a FeatureMatrix,
+        labels: &'a [u16],
+        groups: Option<&'a [u32]>,
         n_classes: usize,
-    ) -> Result<Fit> {
-        let started = std::time::Instant::now();
+        validation: Option<(&'a FeatureMatrix, &'a [u16])>,
+    ) -> Result<FitInput<'a>> {
+        let started = Instant::now();
         validate_training(train, labels, n_classes)?;
         if let Some(g) = groups {
             check_len("groups", labels.len(), g.len())?;
         }
-        Ok(Fit { started })
+        Ok(FitInput {
+            train,
+            labels,
+            groups,
+            n_classes,
+            validation,
+            started,
+        })
+    }
+
+    /// The training rows, `n × d`.
+    pub fn train(&self) -> &'a FeatureMatrix {
+        self.train
+    }
+
+    /// One label per training row, each in `0..n_classes`.
+    pub fn labels(&self) -> &'a [u16] {
+        self.labels
+    }
+
+    /// One group id per training row, when the caller gave them ([`Classifier::fit_grouped`]).
+    pub fn groups(&self) -> Option<&'a [u32]> {
+        self.groups
+    }
+
+    /// The given groups, or each row its own group: what a model that holds out whole
+    /// groups uses when none were given.
+    pub fn groups_or_rows(&self) -> Cow<'a, [u32]> {
+        match self.groups {
+            Some(g) => Cow::Borrowed(g),
+            None => Cow::Owned((0..self.labels.len() as u32).collect()),
+        }
+    }
+
+    /// The number of classes (at least 2).
+    pub fn n_classes(&self) -> usize {
+        self.n_classes
+    }
+
+    /// The validation rows and their labels, as the caller gave them (unchecked).
+    pub fn validation(&self) -> Option<(&'a FeatureMatrix, &'a [u16])> {
+        self.validation
     }
 
     /// The report of the fitted `model`: its `train_accuracy` (as the model measured it),
-    /// its accuracy on `validation` ([`validation_accuracy`]) and the time since
-    /// [`Fit::start`], the validation pass included.
-    pub(crate) fn report<C: Classifier + ?Sized>(
-        self,
+    /// its accuracy on the validation rows (an error if their labels are not one per row)
+    /// and the time since the check, the validation pass included.
+    pub fn report<C: Classifier + ?Sized>(
+        &self,
         model: &C,
         train_accuracy: Option<f64>,
-        validation: Option<(&FeatureMatrix, &[u16])>,
         iterations: usize,
         notes: Vec<String>,
     ) -> Result<FitReport> {
         Ok(FitReport {
             train_accuracy,
-            validation_accuracy: validation_accuracy(model, validation)?,
+            validation_accuracy: validation_accuracy(model, self.validation)?,
             iterations,
             fit_seconds: self.started.elapsed().as_secs_f64(),
             notes,

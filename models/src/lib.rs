@@ -46,7 +46,7 @@ pub mod standardize;
 pub mod svm;
 
 pub use classes::ClassMap;
-pub use classifier::{Classifier, FitReport, Predictions};
+pub use classifier::{Classifier, FitInput, FitReport, Predictions};
 pub use error::{ModelError, Result};
 pub use matrix::{FeatureMatrix, Matrix};
 pub use registry::load_model;
@@ -56,6 +56,7 @@ pub(crate) mod testdata {
     //! Seeded synthetic data for unit tests.
     use crate::classifier::Classifier;
     use crate::matrix::{FeatureMatrix, Matrix};
+    use crate::neural::{Architecture, NeuralConfig, Normalization, TrainConfig};
     use crate::rng::SplitMix64;
 
     /// Standard normal by Box–Muller.
@@ -87,6 +88,21 @@ pub(crate) mod testdata {
             }
         }
         (FeatureMatrix::new(k * per, d, data).unwrap(), y)
+    }
+
+    /// A 4-filter CNN without dropout on `2 × 3 × 2` rows (per-channel normalization),
+    /// trained as `train`: the small network of the neural unit tests.
+    pub fn small_cnn(name: &str, train: TrainConfig) -> NeuralConfig {
+        NeuralConfig {
+            name: name.into(),
+            arch: Architecture::Cnn {
+                filters: 4,
+                dropout: 0.0,
+            },
+            input: vec![2, 3, 2],
+            normalization: Normalization::PerChannel,
+            train,
+        }
     }
 
     /// Checks what every fitted model promises on rows `x`: probability rows sum to 1, the

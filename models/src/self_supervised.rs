@@ -18,7 +18,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::classes::ClassMap;
-use crate::classifier::{accuracy, Classifier, Fit, FitReport};
+use crate::classifier::{accuracy, Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use crate::mixture::{FmmClassifier, MixtureConfig};
@@ -130,34 +130,14 @@ impl SelfSupervisedSvm {
 }
 
 impl Classifier for SelfSupervisedSvm {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
-
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        // Without groups every row is its own group.
-        let rows: Vec<u32> = (0..train.rows() as u32).collect();
-        self.fit_grouped(train, labels, &rows, n_classes, validation)
-    }
+    crate::classifier::described_by_config!(saved as SAVED_KIND);
 
     /// Clusters, names the clusters, then fits the visual SVM on the kept windows' cluster
-    /// labels; its grid search ([`crate::svm::grid`]) holds out whole `groups` and scores
-    /// against the cluster labels too.
-    fn fit_grouped(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        groups: &[u32],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        let fit = Fit::start(train, labels, Some(groups), n_classes)?;
+    /// labels; its grid search ([`crate::svm::grid`]) holds out whole groups (each row its
+    /// own when none are given) and scores against the cluster labels too.
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
+        let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
+        let groups = input.groups_or_rows();
         let (proprio, visual) = (self.proprio(train)?, self.visual_block(train)?);
         // The true labels name the clusters (Hungarian matching) and nothing else.
         let mut clusters = FmmClassifier::new(self.config.clustering.clone());
@@ -207,7 +187,7 @@ impl Classifier for SelfSupervisedSvm {
         notes.extend(svm_fit.notes);
         // No training-accuracy pass: predicting the training set costs an SVM fit's worth.
         let iterations = cluster_fit.iterations + svm_fit.iterations;
-        fit.report(self, None, validation, iterations, notes)
+        input.report(self, None, iterations, notes)
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
@@ -227,14 +207,6 @@ impl Classifier for SelfSupervisedSvm {
     fn variants(&self, x: &FeatureMatrix) -> Result<Vec<(String, Matrix)>> {
         let p = self.fitted()?.clusters.predict_proba(&self.proprio(x)?)?;
         Ok(vec![(CLUSTERS_VARIANT.to_string(), p)])
-    }
-
-    fn save(&self) -> Result<Vec<u8>> {
-        crate::classifier::save_tagged(SAVED_KIND, self)
-    }
-
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
     }
 
     fn size_bytes(&self) -> usize {

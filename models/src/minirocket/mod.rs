@@ -19,7 +19,7 @@ pub mod transform;
 
 use serde::{Deserialize, Serialize};
 
-use crate::classifier::{save_tagged, with_argmax, Classifier, Fit, FitReport};
+use crate::classifier::{with_argmax, Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use crate::rng::SplitMix64;
@@ -127,18 +127,10 @@ fn all_constant(x: &FeatureMatrix) -> bool {
 }
 
 impl Classifier for MiniRocket {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
+    crate::classifier::described_by_config!(saved as SAVED_KIND);
 
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        let fit = Fit::start(train, labels, None, n_classes)?;
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
+        let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
         let shape = self.shape(train.cols())?;
         if all_constant(train) {
             return Err(ModelError::ConstantFeatures(train.cols()));
@@ -168,7 +160,7 @@ impl Classifier for MiniRocket {
             ridge,
         });
         let train_accuracy = crate::classifier::accuracy(&train_pred, labels);
-        fit.report(&*self, train_accuracy, validation, 0, notes)
+        input.report(&*self, train_accuracy, 0, notes)
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
@@ -181,14 +173,6 @@ impl Classifier for MiniRocket {
 
     fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
         Ok(with_argmax(self.predict_proba(x)?))
-    }
-
-    fn save(&self) -> Result<Vec<u8>> {
-        save_tagged(SAVED_KIND, self)
-    }
-
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
     }
 
     fn size_bytes(&self) -> usize {

@@ -19,9 +19,9 @@
 //! conditions k-means and the covariance regulariser).
 //!
 //! The HMM sees a batch of rows as **one time-ordered sequence** through the trait; use
-//! [`HmmClassifier::fit_sequences`] / [`HmmClassifier::posteriors`] for several, or
-//! [`Clustering`], which gives both models the same sequence-aware interface (the FMM
-//! ignores the sequence boundaries, its posteriors are per row).
+//! [`Clustering`] for several, which gives both models the same sequence-aware interface
+//! (the FMM ignores the sequence boundaries, its posteriors are per row), or
+//! [`HmmClassifier::posteriors`] for the HMM's state posteriors over several.
 
 pub mod gaussian;
 pub mod gmm;
@@ -33,7 +33,7 @@ pub use gaussian::Gaussian;
 pub use gmm::{EmConfig, Gmm};
 pub use hmm::GaussianHmm;
 
-use crate::classifier::{accuracy, check_len, validation_accuracy, Classifier, Fit, FitReport};
+use crate::classifier::{accuracy, check_len, Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use crate::standardize::Standardizer;
@@ -201,18 +201,10 @@ impl FmmClassifier {
 }
 
 impl Classifier for FmmClassifier {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
+    crate::classifier::described_by_config!(saved as FMM_KIND);
 
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        let fit = Fit::start(train, labels, None, n_classes)?;
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
+        let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
         let cfg = &self.config;
         let (scaler, z, d) = standardised(train)?;
         let (mut g, ll, iters) = Gmm::fit(&z, d, n_classes, &cfg.em)?;
@@ -235,7 +227,7 @@ impl Classifier for FmmClassifier {
         let train_accuracy = accuracy(&self.predict(train)?, labels);
         let note =
             format!("EM log-likelihood {ll:.4} (standardised features, before the outlier class)");
-        fit.report(self, train_accuracy, validation, iters, vec![note])
+        input.report(self, train_accuracy, iters, vec![note])
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
@@ -251,14 +243,6 @@ impl Classifier for FmmClassifier {
     fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
         let (c, _) = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
         Ok(decide(&self.posteriors(x)?, c, self.config.tau, x.rows()))
-    }
-
-    fn save(&self) -> Result<Vec<u8>> {
-        crate::classifier::save_tagged(FMM_KIND, self)
-    }
-
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
     }
 
     fn size_bytes(&self) -> usize {
@@ -291,17 +275,12 @@ impl HmmClassifier {
         self.fitted.as_ref().map(|f| &f.1)
     }
 
-    /// Fits on several time-ordered sequences (rows of `train` in order, `lengths` rows
+    /// Fits on several time-ordered sequences (rows of the input in order, `lengths` rows
     /// each): FMM EM for the emissions, Baum–Welch, the paper's transition constraint,
-    /// the outlier state, then Hungarian relabelling on `labels`.
-    pub fn fit_sequences(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        lengths: &[usize],
-        n_classes: usize,
-    ) -> Result<FitReport> {
-        let fit = Fit::start(train, labels, None, n_classes)?;
+    /// the outlier state, then Hungarian relabelling on the labels
+    /// ([`Clustering::fit_sequences`] is the public form).
+    fn fit_sequences(&mut self, input: FitInput<'_>, lengths: &[usize]) -> Result<FitReport> {
+        let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
         let cfg = &self.config;
         let (scaler, z, d) = standardised(train)?;
         let (g, _, it0) = Gmm::fit(&z, d, n_classes, &cfg.em)?;
@@ -340,7 +319,7 @@ impl HmmClassifier {
         self.fitted = Some((common, h));
         let note =
             format!("Baum-Welch log-likelihood {ll:.4}; constrained a = tr(A)/K = {a_diag:.4}");
-        fit.report(self, accuracy(&pred, labels), None, it0 + it1, vec![note])
+        input.report(self, accuracy(&pred, labels), it0 + it1, vec![note])
     }
 
     /// Forward–backward posteriors over the states (`n × S`, state 0 = outlier when
@@ -375,21 +354,10 @@ fn one_sequence(n: usize) -> Vec<usize> {
 }
 
 impl Classifier for HmmClassifier {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
+    crate::classifier::described_by_config!(saved as HMM_KIND);
 
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        check_len("labels", train.rows(), labels.len())?;
-        let mut r = self.fit_sequences(train, labels, &one_sequence(train.rows()), n_classes)?;
-        r.validation_accuracy = validation_accuracy(self, validation)?;
-        Ok(r)
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
+        self.fit_sequences(input, &one_sequence(input.train().rows()))
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
@@ -402,14 +370,6 @@ impl Classifier for HmmClassifier {
 
     fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
         self.predict_sequences(x, &one_sequence(x.rows()))
-    }
-
-    fn save(&self) -> Result<Vec<u8>> {
-        crate::classifier::save_tagged(HMM_KIND, self)
-    }
-
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
     }
 
     fn size_bytes(&self) -> usize {
@@ -444,9 +404,10 @@ impl Clustering {
         n_classes: usize,
     ) -> Result<FitReport> {
         check_lengths(train.rows(), lengths)?;
+        let input = FitInput::check(train, labels, None, n_classes, None)?;
         match self {
-            Clustering::Fmm(m) => m.fit(train, labels, n_classes, None),
-            Clustering::Hmm(m) => m.fit_sequences(train, labels, lengths, n_classes),
+            Clustering::Fmm(m) => m.fit_checked(input),
+            Clustering::Hmm(m) => m.fit_sequences(input, lengths),
         }
     }
 

@@ -16,7 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{softmax_rows, NeuralClassifier, NeuralConfig, Observer, SavedNeural};
-use crate::classifier::{accuracy, Classifier, FitReport};
+use crate::classifier::{accuracy, Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use crate::rng::SplitMix64;
@@ -177,17 +177,9 @@ fn log_softmax(mut m: Matrix) -> Matrix {
 }
 
 impl Classifier for SeedEnsemble {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
+    crate::classifier::described_by_config!();
 
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
         self.members.clear();
         let mut seconds = 0.0;
         let mut iterations = 0;
@@ -197,7 +189,7 @@ impl Classifier for SeedEnsemble {
             if let Some(o) = &self.observer {
                 member.observe(o.clone());
             }
-            let report = member.fit(train, labels, n_classes, validation)?;
+            let report = member.fit_checked(input)?;
             seconds += report.fit_seconds;
             iterations += report.iterations;
             notes.extend(
@@ -208,7 +200,7 @@ impl Classifier for SeedEnsemble {
             );
             self.members.push(member);
         }
-        let (vx, vy) = validation.expect("the members checked it is there");
+        let (vx, vy) = input.validation().expect("the members checked it is there");
         let prefix = self
             .probas(vx, true)?
             .into_iter()
@@ -261,10 +253,6 @@ impl Classifier for SeedEnsemble {
         )
     }
 
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
-    }
-
     fn size_bytes(&self) -> usize {
         self.members.iter().map(Classifier::size_bytes).sum()
     }
@@ -290,27 +278,21 @@ pub fn prefix_accuracies(notes: &[String]) -> Option<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::neural::{Architecture, Normalization, TrainConfig};
+    use crate::neural::TrainConfig;
     use crate::registry::load_model;
-    use crate::testdata::{blobs, check_fitted};
+    use crate::testdata::{blobs, check_fitted, small_cnn};
 
     fn config(size: usize) -> EnsembleConfig {
         EnsembleConfig {
             name: "ens".into(),
-            member: NeuralConfig {
-                name: "ens".into(),
-                arch: Architecture::Cnn {
-                    filters: 4,
-                    dropout: 0.0,
-                },
-                input: vec![2, 3, 2],
-                normalization: Normalization::PerChannel,
-                train: TrainConfig {
+            member: small_cnn(
+                "ens",
+                TrainConfig {
                     max_epochs: 12,
                     seed: 11,
                     ..TrainConfig::paper001()
                 },
-            },
+            ),
             size,
         }
     }

@@ -31,7 +31,7 @@ use super::{
     require_validation, NeuralClassifier, NeuralConfig, Observer, SavedNeural, TrainConfig,
 };
 use crate::classes::ClassMap;
-use crate::classifier::{accuracy, Classifier, Fit, FitReport, Predictions};
+use crate::classifier::{accuracy, Classifier, FitInput, FitReport, Predictions};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use fit::FitData;
@@ -335,39 +335,19 @@ impl FusionClassifier {
 }
 
 impl Classifier for FusionClassifier {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
+    crate::classifier::described_by_config!();
 
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        // Without groups every row is its own group.
-        let groups: Vec<u32> = (0..labels.len() as u32).collect();
-        self.fit_grouped(train, labels, &groups, n_classes, validation)
-    }
-
-    fn fit_grouped(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        groups: &[u32],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        let fit = Fit::start(train, labels, Some(groups), n_classes)?;
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
+        let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
         train.check_width(self.config.width())?;
         let who = "fusion experts and heads";
-        let (vx, vy) = require_validation(validation, &self.config.name, who)?;
+        let (vx, vy) = require_validation(input.validation(), &self.config.name, who)?;
         vx.check_width(train.cols())?;
+        let groups = input.groups_or_rows();
         let data = FitData {
             blocks: self.config.blocks(train),
             labels,
-            groups,
+            groups: &groups,
             n_classes,
             val_blocks: self.config.blocks(vx),
             val_labels: vy,
@@ -383,7 +363,7 @@ impl Classifier for FusionClassifier {
             heads,
         });
         let train_accuracy = accuracy(&self.predict(train)?, labels);
-        fit.report(self, train_accuracy, Some((vx, vy)), 0, notes)
+        input.report(self, train_accuracy, 0, notes)
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
@@ -430,10 +410,6 @@ impl Classifier for FusionClassifier {
                 .collect::<Result<_>>()?,
         };
         crate::classifier::save_tagged(SAVED_KIND, &saved)
-    }
-
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
     }
 
     fn size_bytes(&self) -> usize {

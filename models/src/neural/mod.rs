@@ -30,7 +30,7 @@ pub(crate) const SAVED_KIND: &str = "neural";
 use burn::module::Module;
 use serde::{Deserialize, Serialize};
 
-use crate::classifier::{check_len, validate_training, Classifier, FitReport};
+use crate::classifier::{check_len, Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 pub use crate::progress::{EpochReport, Observer};
@@ -157,20 +157,12 @@ pub(crate) fn softmax_rows(m: &mut Matrix) {
 }
 
 impl Classifier for NeuralClassifier {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
+    crate::classifier::described_by_config!();
 
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        validate_training(train, labels, n_classes)?;
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
+        let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
         self.check_rows(train, "training features")?;
-        let (vx, vy) = require_validation(validation, &self.config.name, "neural models")?;
+        let (vx, vy) = require_validation(input.validation(), &self.config.name, "neural models")?;
         check_len("validation labels", vx.rows(), vy.len())?;
         self.check_rows(vx, "validation features")?;
         if let Some(row) = vy.iter().position(|&l| l as usize >= n_classes) {
@@ -234,10 +226,6 @@ impl Classifier for NeuralClassifier {
 
     fn save(&self) -> Result<Vec<u8>> {
         crate::classifier::save_tagged(SAVED_KIND, &self.saved()?)
-    }
-
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
     }
 
     fn size_bytes(&self) -> usize {
@@ -361,20 +349,12 @@ mod tests {
     fn mixup_learns_deterministically() {
         let (x, y) = blobs(3, 12, 30, 4.0, 7);
         let fit = || {
-            let config = NeuralConfig {
-                name: "mixup".into(),
-                arch: Architecture::Cnn {
-                    filters: 4,
-                    dropout: 0.0,
-                },
-                input: vec![2, 3, 2],
-                normalization: Normalization::PerChannel,
-                train: TrainConfig {
-                    max_epochs: 12,
-                    mixup_alpha: Some(0.2),
-                    ..TrainConfig::paper001()
-                },
+            let train = TrainConfig {
+                max_epochs: 12,
+                mixup_alpha: Some(0.2),
+                ..TrainConfig::paper001()
             };
+            let config = crate::testdata::small_cnn("mixup", train);
             let mut m = NeuralClassifier::new(config).unwrap();
             m.fit(&x, &y, 3, Some((&x, &y))).unwrap();
             m

@@ -28,7 +28,7 @@ mod select;
 
 use select::{best_sigma, reject_threshold, HeldOut, HeldOutScores};
 
-use crate::classifier::{accuracy, check_len, Classifier, Fit, FitReport};
+use crate::classifier::{accuracy, check_len, Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use crate::standardize::Standardizer;
@@ -268,16 +268,41 @@ impl Pnn {
             });
         Ok((out, f))
     }
+}
 
-    fn fit_inner(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        groups: Option<&[u32]>,
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        let fit = Fit::start(train, labels, groups, n_classes)?;
+/// Class posteriors (softmax of the log densities, uniform where every density is 0) of
+/// rows of `k` log densities.
+fn posteriors(ld: &[f64], k: usize) -> Result<Matrix> {
+    let mut out = Vec::with_capacity(ld.len());
+    for row in ld.chunks_exact(k) {
+        let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        if !m.is_finite() {
+            out.extend(std::iter::repeat_n(1.0 / k as f32, k));
+            continue;
+        }
+        let s: f64 = row.iter().map(|v| (v - m).exp()).sum();
+        out.extend(row.iter().map(|v| ((v - m).exp() / s) as f32));
+    }
+    Matrix::new(ld.len() / k.max(1), k, out)
+}
+
+/// The most probable class of each row, or `None` below the reject threshold.
+fn decisions(ld: &[f64], f: &Fitted) -> Vec<Option<u16>> {
+    ld.chunks_exact(f.n_classes)
+        .map(|row| {
+            let w = argmax(row);
+            (row[w].is_finite() && row[w] >= f.log_reject).then_some(w as u16)
+        })
+        .collect()
+}
+
+impl Classifier for Pnn {
+    crate::classifier::described_by_config!(saved as SAVED_KIND);
+
+    /// Fits; σ is chosen on held-out `groups` when given, else on the validation rows, else
+    /// leave-one-out.
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
+        let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
         self.config.check()?;
         let scaler = if self.config.standardize {
             Some(Standardizer::fit(train, true)?)
@@ -286,7 +311,7 @@ impl Pnn {
         };
         let patterns = unit_rows(train, scaler.as_ref())?;
         let mut notes = Vec::new();
-        let (held_out, queries, qlabels) = match (groups, validation) {
+        let (held_out, queries, qlabels) = match (input.groups(), input.validation()) {
             (Some(g), _) => (HeldOut::Groups(g), patterns.clone(), labels.to_vec()),
             (None, Some((vx, vy))) => {
                 check_len("validation labels", vx.rows(), vy.len())?;
@@ -323,66 +348,7 @@ impl Pnn {
             log_reject,
         });
         let train_accuracy = accuracy(&self.predict(train)?, labels);
-        fit.report(
-            self,
-            train_accuracy,
-            validation,
-            self.config.sigma_grid.len(),
-            notes,
-        )
-    }
-}
-
-/// Class posteriors (softmax of the log densities, uniform where every density is 0) of
-/// rows of `k` log densities.
-fn posteriors(ld: &[f64], k: usize) -> Result<Matrix> {
-    let mut out = Vec::with_capacity(ld.len());
-    for row in ld.chunks_exact(k) {
-        let m = row.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        if !m.is_finite() {
-            out.extend(std::iter::repeat_n(1.0 / k as f32, k));
-            continue;
-        }
-        let s: f64 = row.iter().map(|v| (v - m).exp()).sum();
-        out.extend(row.iter().map(|v| ((v - m).exp() / s) as f32));
-    }
-    Matrix::new(ld.len() / k.max(1), k, out)
-}
-
-/// The most probable class of each row, or `None` below the reject threshold.
-fn decisions(ld: &[f64], f: &Fitted) -> Vec<Option<u16>> {
-    ld.chunks_exact(f.n_classes)
-        .map(|row| {
-            let w = argmax(row);
-            (row[w].is_finite() && row[w] >= f.log_reject).then_some(w as u16)
-        })
-        .collect()
-}
-
-impl Classifier for Pnn {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
-
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        self.fit_inner(train, labels, None, n_classes, validation)
-    }
-
-    fn fit_grouped(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        groups: &[u32],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        self.fit_inner(train, labels, Some(groups), n_classes, validation)
+        input.report(self, train_accuracy, self.config.sigma_grid.len(), notes)
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
@@ -398,14 +364,6 @@ impl Classifier for Pnn {
     fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
         let (ld, f) = self.log_densities(x)?;
         Ok((posteriors(&ld, f.n_classes)?, decisions(&ld, f)))
-    }
-
-    fn save(&self) -> Result<Vec<u8>> {
-        crate::classifier::save_tagged(SAVED_KIND, self)
-    }
-
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
     }
 
     fn size_bytes(&self) -> usize {

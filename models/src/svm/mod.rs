@@ -66,7 +66,7 @@ pub use kernel::{
 };
 pub use model::Machine;
 
-use crate::classifier::{Classifier, Fit, FitReport};
+use crate::classifier::{Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
 use crate::matrix::{FeatureMatrix, Matrix};
 use model::{Block, Fitted};
@@ -130,37 +130,17 @@ impl Svm {
 }
 
 impl Classifier for Svm {
-    fn name(&self) -> &str {
-        &self.config.name
-    }
-
-    fn fit(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
-        // Without groups every row is its own group.
-        let rows: Vec<u32> = (0..train.rows() as u32).collect();
-        self.fit_grouped(train, labels, &rows, n_classes, validation)
-    }
+    crate::classifier::described_by_config!(saved as SAVED_KIND);
 
     /// Fits; with a [`SvmConfig::grid`], C and the RBF width are first chosen on held-out
-    /// `groups` of the training rows ([`grid::select`]).
-    fn fit_grouped(
-        &mut self,
-        train: &FeatureMatrix,
-        labels: &[u16],
-        groups: &[u32],
-        n_classes: usize,
-        validation: Option<(&FeatureMatrix, &[u16])>,
-    ) -> Result<FitReport> {
+    /// groups of the training rows ([`grid::select`]; without groups every row is its own).
+    fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
         self.config.check()?;
-        let fit = Fit::start(train, labels, Some(groups), n_classes)?;
+        let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
         let (config, note) = match &self.config.grid {
             Some(g) => {
-                let choice = grid::select(&self.config, g, train, labels, groups, n_classes)?;
+                let groups = input.groups_or_rows();
+                let choice = grid::select(&self.config, g, train, labels, &groups, n_classes)?;
                 let note = choice.note();
                 (choice.config, Some(note))
             }
@@ -170,7 +150,7 @@ impl Classifier for Svm {
         out.notes.extend(note);
         self.fitted = Some(out.fitted);
         // No training-accuracy pass: predicting the training set costs as much as the fit.
-        fit.report(self, None, validation, out.iterations, out.notes)
+        input.report(self, None, out.iterations, out.notes)
     }
 
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
@@ -183,14 +163,6 @@ impl Classifier for Svm {
 
     fn predict_with_proba(&self, x: &FeatureMatrix) -> Result<(Matrix, Vec<Option<u16>>)> {
         self.scores_and_decisions(x)
-    }
-
-    fn save(&self) -> Result<Vec<u8>> {
-        crate::classifier::save_tagged(SAVED_KIND, self)
-    }
-
-    fn config(&self) -> serde_json::Value {
-        serde_json::to_value(&self.config).unwrap_or_default()
     }
 
     fn size_bytes(&self) -> usize {
