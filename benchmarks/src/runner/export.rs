@@ -29,6 +29,7 @@ use terrabench_models::presets::FeatureKind;
 
 use terrabench_core::output::{Output, OutputKind};
 use terrabench_dataset::manifest::SensorSpec;
+use terrabench_dataset::SensorKind;
 
 use super::{features, Prepared, Side};
 use crate::task::Task;
@@ -127,6 +128,17 @@ struct Column {
     values: Vec<f32>,
 }
 
+impl Column {
+    /// The column `info` describes, holding `values` (`info.length` per window).
+    fn new(info: &ColumnInfo, values: Vec<f32>) -> Column {
+        Column {
+            field: list_field(&info.name, info.length),
+            length: info.length,
+            values,
+        }
+    }
+}
+
 /// Where a raw column's values come from in a sensor window.
 #[derive(Clone, Copy)]
 enum Raw {
@@ -136,9 +148,30 @@ enum Raw {
     List(usize),
 }
 
-/// The raw columns of a sensor, in export order: each channel (one value per sample),
-/// then each list (`width` values per sample), with name, unit and width.
-fn raw_sources(spec: &SensorSpec) -> impl Iterator<Item = (Raw, &String, &String, usize)> + '_ {
+/// One raw column of a sensor: where its values come from in a sensor window, values
+/// per sample, and its entry in `task.json`.
+struct RawColumn {
+    source: Raw,
+    width: usize,
+    info: ColumnInfo,
+}
+
+/// How a sensor is exported raw.
+enum RawSensor {
+    /// Its columns in export order: each channel (one value per sample), then each list
+    /// (`width` values per sample).
+    Columns(Vec<RawColumn>),
+    /// Not exported raw (images), with the note `task.json` lists under `skipped`.
+    Skipped(String),
+}
+
+/// The raw columns of sensor `kind` (`spec`), `samples` samples per window.
+fn raw_sensor(kind: SensorKind, spec: &SensorSpec, samples: usize) -> RawSensor {
+    if spec.images {
+        return RawSensor::Skipped(format!(
+            "{kind}: images are not exported raw (use --features image-tile)"
+        ));
+    }
     let channels = spec
         .channels
         .iter()
@@ -149,7 +182,23 @@ fn raw_sources(spec: &SensorSpec) -> impl Iterator<Item = (Raw, &String, &String
         .iter()
         .enumerate()
         .map(|(l, list)| (Raw::List(l), &list.name, &list.unit, list.width));
-    channels.chain(lists)
+    let columns = channels
+        .chain(lists)
+        .map(|(source, name, unit, width)| RawColumn {
+            source,
+            width,
+            info: ColumnInfo {
+                name: format!("{kind}.{name}"),
+                sensor: Some(kind.to_string()),
+                rate_hz: Some(spec.nominal_rate_hz),
+                unit: unit.clone(),
+                length: samples * width,
+                samples: Some(samples),
+                width: Some(width),
+                blocks: None,
+            },
+        });
+    RawSensor::Columns(columns.collect())
 }
 
 /// The raw columns of every window of `p`, filled recording by recording
@@ -169,32 +218,15 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
             .manifest
             .sensor(kind)
             .expect("the task checked its sensors");
-        if spec.images {
-            skipped.push(format!(
-                "{kind}: images are not exported raw (use --features image-tile)"
-            ));
-            continue;
-        }
-        let samples = p.min_samples[si];
-        for (source, name, unit, width) in raw_sources(spec) {
-            let name = format!("{kind}.{name}");
-            let length = samples * width;
-            infos.push(ColumnInfo {
-                name: name.clone(),
-                sensor: Some(kind.to_string()),
-                rate_hz: Some(spec.nominal_rate_hz),
-                unit: unit.clone(),
-                length,
-                samples: Some(samples),
-                width: Some(width),
-                blocks: None,
-            });
-            cols.push(Column {
-                field: list_field(&name, length),
-                length,
-                values: vec![0.0; n * length],
-            });
-            sources_of.push((si, source, width));
+        match raw_sensor(kind, spec, p.min_samples[si]) {
+            RawSensor::Skipped(note) => skipped.push(note),
+            RawSensor::Columns(raw) => {
+                for r in raw {
+                    cols.push(Column::new(&r.info, vec![0.0; n * r.info.length]));
+                    sources_of.push((si, r.source, r.width));
+                    infos.push(r.info);
+                }
+            }
         }
     }
     if cols.is_empty() {
@@ -259,7 +291,12 @@ pub fn export(
         bail!("nothing to export: the task's sensors have no raw channels (try --features)");
     }
     let stage = output.stage();
-    let (folds, mut bytes) = write_folds(task, p, &cols, stage)?;
+    let source = FoldSource {
+        task,
+        p,
+        cols: &cols,
+    };
+    let (folds, mut bytes) = source.write_folds(stage, FoldSource::write_rows)?;
     let m = &task.manifest;
     let file = ExportFile {
         schema: EXPORT_SCHEMA.into(),
@@ -307,121 +344,157 @@ fn feature_columns(
         width: None,
         blocks: Some(f.blocks().to_vec()),
     };
-    let col = Column {
-        field: list_field("features", length),
-        length,
-        values: x.as_slice().to_vec(),
-    };
+    let col = Column::new(&info, x.as_slice().to_vec());
     Ok((vec![col], vec![info], Vec::new()))
 }
 
-/// Writes every fold's train / validation / test files into `stage`; returns them and
-/// their total size.
-fn write_folds(
-    task: &Task,
-    p: &Prepared,
-    cols: &[Column],
-    stage: &Path,
-) -> Result<(Vec<FoldFiles>, u64)> {
-    write_folds_with(task, p, cols, stage, write_rows)
+/// What the fold files of an export are cut from: the task, its prepared windows and the
+/// data columns over all of them.
+#[derive(Clone, Copy)]
+struct FoldSource<'a> {
+    task: &'a Task,
+    p: &'a Prepared,
+    cols: &'a [Column],
 }
 
-/// The file writer of [`write_folds`]: `(path, task, p, cols, rows)` → bytes written.
-type WriteRows = fn(&Path, &Task, &Prepared, &[Column], &[usize]) -> Result<u64>;
+/// A fold-file writer: the file `path` of window `rows` → bytes written
+/// ([`FoldSource::write_rows`], or the reference [`FoldSource::write_rows_batched`]).
+type WriteRows<'a> = fn(&FoldSource<'a>, &Path, &[usize]) -> Result<u64>;
 
-/// [`write_folds`] with `write` writing each file.
-fn write_folds_with(
-    task: &Task,
-    p: &Prepared,
-    cols: &[Column],
-    stage: &Path,
-    write: WriteRows,
-) -> Result<(Vec<FoldFiles>, u64)> {
-    let mut folds = Vec::new();
-    let mut bytes = 0u64;
-    for (fi, fold) in task.split.folds.iter().enumerate() {
-        let dir = format!("fold-{}", fold.index);
-        std::fs::create_dir_all(stage.join(&dir))?;
-        let mut files = Vec::new();
-        for (side, name) in [
-            (Side::Train, "train"),
-            (Side::Validation, "validation"),
-            (Side::Test, "test"),
-        ] {
-            let rows = p.rows(fi, side);
-            let rel = format!("{dir}/{name}.parquet");
-            bytes += write(&stage.join(&rel), task, p, cols, &rows)?;
-            files.push((rel, rows.len()));
-        }
-        let mut files = files.into_iter();
-        folds.push(FoldFiles {
-            fold: fold.index,
-            train: files.next().expect("three sides"),
-            validation: files.next().expect("three sides"),
-            test: files.next().expect("three sides"),
-        });
-    }
-    Ok((folds, bytes))
-}
-
-/// The schema of a fold file: the five id columns, then `cols`.
-fn file_schema(cols: &[Column]) -> Arc<Schema> {
-    let mut fields = vec![
-        Field::new("window_id", DataType::UInt32, false),
-        Field::new("recording", DataType::Utf8, false),
-        Field::new("start_ns", DataType::Int64, false),
-        Field::new("end_ns", DataType::Int64, false),
-        Field::new("label", DataType::Utf8, false),
-    ];
-    fields.extend(cols.iter().map(|c| c.field.clone()));
-    Arc::new(Schema::new(fields))
-}
-
-/// Column `c` of the fold file holding window `rows`: one of the five id columns
-/// (`c < 5`), or the rows of data column `c - 5`.
-fn file_column(
-    task: &Task,
-    p: &Prepared,
-    cols: &[Column],
-    rows: &[usize],
-    c: usize,
-) -> Result<ArrayRef> {
-    let m = &task.manifest;
-    let win = |i: usize| &p.windows[i];
-    Ok(match c {
-        0 => Arc::new(UInt32Array::from_iter_values(
-            rows.iter().map(|&i| i as u32),
-        )),
-        1 => Arc::new(StringArray::from_iter_values(
-            rows.iter()
-                .map(|&i| &m.recordings[win(i).recording as usize].id),
-        )),
-        2 => Arc::new(Int64Array::from_iter_values(
-            rows.iter().map(|&i| win(i).start_ns),
-        )),
-        3 => Arc::new(Int64Array::from_iter_values(
-            rows.iter().map(|&i| win(i).end_ns),
-        )),
-        4 => Arc::new(StringArray::from_iter_values(
-            rows.iter().map(|&i| &m.classes[win(i).class as usize]),
-        )),
-        _ => {
-            let c = &cols[c - 5];
-            let mut values = Vec::with_capacity(rows.len() * c.length);
-            for &i in rows {
-                values.extend_from_slice(&c.values[i * c.length..(i + 1) * c.length]);
+impl<'a> FoldSource<'a> {
+    /// Writes every fold's train / validation / test files into `stage`, each with
+    /// `write`; returns them and their total size.
+    fn write_folds(&self, stage: &Path, write: WriteRows<'a>) -> Result<(Vec<FoldFiles>, u64)> {
+        let mut folds = Vec::new();
+        let mut bytes = 0u64;
+        for (fi, fold) in self.task.split.folds.iter().enumerate() {
+            let dir = format!("fold-{}", fold.index);
+            std::fs::create_dir_all(stage.join(&dir))?;
+            let mut files = Vec::new();
+            for (side, name) in [
+                (Side::Train, "train"),
+                (Side::Validation, "validation"),
+                (Side::Test, "test"),
+            ] {
+                let rows = self.p.rows(fi, side);
+                let rel = format!("{dir}/{name}.parquet");
+                bytes += write(self, &stage.join(&rel), &rows)?;
+                files.push((rel, rows.len()));
             }
-            let DataType::FixedSizeList(item, size) = c.field.data_type() else {
-                unreachable!("list_field makes fixed-size lists")
-            };
-            Arc::new(FixedSizeListArray::try_new(
-                item.clone(),
-                *size,
-                Arc::new(Float32Array::from(values)),
-                None,
-            )?)
+            let mut files = files.into_iter();
+            folds.push(FoldFiles {
+                fold: fold.index,
+                train: files.next().expect("three sides"),
+                validation: files.next().expect("three sides"),
+                test: files.next().expect("three sides"),
+            });
         }
-    })
+        Ok((folds, bytes))
+    }
+
+    /// The schema of a fold file: the five id columns, then the data columns.
+    fn schema(&self) -> Arc<Schema> {
+        let mut fields = vec![
+            Field::new("window_id", DataType::UInt32, false),
+            Field::new("recording", DataType::Utf8, false),
+            Field::new("start_ns", DataType::Int64, false),
+            Field::new("end_ns", DataType::Int64, false),
+            Field::new("label", DataType::Utf8, false),
+        ];
+        fields.extend(self.cols.iter().map(|c| c.field.clone()));
+        Arc::new(Schema::new(fields))
+    }
+
+    /// Column `c` of the fold file holding window `rows`: one of the five id columns
+    /// (`c < 5`), or the rows of data column `c - 5`.
+    fn column(&self, rows: &[usize], c: usize) -> Result<ArrayRef> {
+        let m = &self.task.manifest;
+        let win = |i: usize| &self.p.windows[i];
+        Ok(match c {
+            0 => Arc::new(UInt32Array::from_iter_values(
+                rows.iter().map(|&i| i as u32),
+            )),
+            1 => Arc::new(StringArray::from_iter_values(
+                rows.iter()
+                    .map(|&i| &m.recordings[win(i).recording as usize].id),
+            )),
+            2 => Arc::new(Int64Array::from_iter_values(
+                rows.iter().map(|&i| win(i).start_ns),
+            )),
+            3 => Arc::new(Int64Array::from_iter_values(
+                rows.iter().map(|&i| win(i).end_ns),
+            )),
+            4 => Arc::new(StringArray::from_iter_values(
+                rows.iter().map(|&i| &m.classes[win(i).class as usize]),
+            )),
+            _ => {
+                let c = &self.cols[c - 5];
+                let mut values = Vec::with_capacity(rows.len() * c.length);
+                for &i in rows {
+                    values.extend_from_slice(&c.values[i * c.length..(i + 1) * c.length]);
+                }
+                let DataType::FixedSizeList(item, size) = c.field.data_type() else {
+                    unreachable!("list_field makes fixed-size lists")
+                };
+                Arc::new(FixedSizeListArray::try_new(
+                    item.clone(),
+                    *size,
+                    Arc::new(Float32Array::from(values)),
+                    None,
+                )?)
+            }
+        })
+    }
+
+    /// Writes the fold file `path` of window `rows`: one row group, encoded and written one
+    /// column at a time, so only one column's copy of the rows and one encoded column
+    /// chunk are in memory at once. The bytes are those of [`ArrowWriter::write`] given
+    /// the whole batch and closed (it encodes each column of a batch in turn with the same
+    /// column writers and appends the chunks in column order); files it would split into
+    /// several row groups (over its row limit) or write without one (no rows) go through it.
+    fn write_rows(&self, path: &Path, rows: &[usize]) -> Result<u64> {
+        let schema = self.schema();
+        let props = file_properties();
+        let one_group = props.max_row_group_bytes().is_none()
+            && props
+                .max_row_group_row_count()
+                .is_none_or(|n| rows.len() <= n);
+        if rows.is_empty() || !one_group {
+            return self.write_rows_batched(path, rows);
+        }
+        let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))?;
+        let (mut file_writer, factory) = writer.into_serialized_writer()?;
+        let mut writers = factory.create_column_writers(0)?.into_iter();
+        let mut group = file_writer.next_row_group()?;
+        for (c, field) in schema.fields().iter().enumerate() {
+            let array = self.column(rows, c)?;
+            for leaf in compute_leaves(field, &array)? {
+                let mut w = writers.next().expect("a column writer per leaf");
+                w.write(&leaf)?;
+                w.close()?.append_to_row_group(&mut group)?;
+            }
+        }
+        group.close()?;
+        file_writer.close()?;
+        Ok(std::fs::metadata(path)?.len())
+    }
+
+    /// The fold file `path` of window `rows` from one batch of every column, written and
+    /// closed by [`ArrowWriter`]: what [`FoldSource::write_rows`] writes column by column
+    /// (and falls back to where it cannot), and the reference its test compares it with.
+    fn write_rows_batched(&self, path: &Path, rows: &[usize]) -> Result<u64> {
+        let schema = self.schema();
+        let arrays = (0..schema.fields().len())
+            .map(|c| self.column(rows, c))
+            .collect::<Result<Vec<_>>>()?;
+        let batch = RecordBatch::try_new(schema.clone(), arrays)?;
+        let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        let mut writer = ArrowWriter::try_new(file, schema, Some(file_properties()))?;
+        writer.write(&batch)?;
+        writer.close()?;
+        Ok(std::fs::metadata(path)?.len())
+    }
 }
 
 /// The writer settings of every fold file.
@@ -433,68 +506,6 @@ fn file_properties() -> WriterProperties {
         .set_created_by(format!("terrabench {}", env!("CARGO_PKG_VERSION")))
         .set_dictionary_enabled(false)
         .build()
-}
-
-/// Writes the fold file `path` of window `rows`: one row group, encoded and written one
-/// column at a time, so only one column's copy of the rows and one encoded column chunk
-/// are in memory at once. The bytes are those of [`ArrowWriter::write`] given the whole
-/// batch and closed (it encodes each column of a batch in turn with the same column
-/// writers and appends the chunks in column order); files it would split into several
-/// row groups (over its row limit) or write without one (no rows) go through it.
-fn write_rows(
-    path: &Path,
-    task: &Task,
-    p: &Prepared,
-    cols: &[Column],
-    rows: &[usize],
-) -> Result<u64> {
-    let schema = file_schema(cols);
-    let props = file_properties();
-    let one_group = props.max_row_group_bytes().is_none()
-        && props
-            .max_row_group_row_count()
-            .is_none_or(|n| rows.len() <= n);
-    if rows.is_empty() || !one_group {
-        return write_rows_batched(path, task, p, cols, rows);
-    }
-    let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let writer = ArrowWriter::try_new(file, schema.clone(), Some(props))?;
-    let (mut file_writer, factory) = writer.into_serialized_writer()?;
-    let mut writers = factory.create_column_writers(0)?.into_iter();
-    let mut group = file_writer.next_row_group()?;
-    for (c, field) in schema.fields().iter().enumerate() {
-        let array = file_column(task, p, cols, rows, c)?;
-        for leaf in compute_leaves(field, &array)? {
-            let mut w = writers.next().expect("a column writer per leaf");
-            w.write(&leaf)?;
-            w.close()?.append_to_row_group(&mut group)?;
-        }
-    }
-    group.close()?;
-    file_writer.close()?;
-    Ok(std::fs::metadata(path)?.len())
-}
-
-/// The fold file `path` of window `rows` from one batch of every column, written and
-/// closed by [`ArrowWriter`]: what [`write_rows`] writes column by column (and falls
-/// back to where it cannot), and the reference its test compares it with.
-fn write_rows_batched(
-    path: &Path,
-    task: &Task,
-    p: &Prepared,
-    cols: &[Column],
-    rows: &[usize],
-) -> Result<u64> {
-    let schema = file_schema(cols);
-    let arrays = (0..schema.fields().len())
-        .map(|c| file_column(task, p, cols, rows, c))
-        .collect::<Result<Vec<_>>>()?;
-    let batch = RecordBatch::try_new(schema.clone(), arrays)?;
-    let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
-    let mut writer = ArrowWriter::try_new(file, schema, Some(file_properties()))?;
-    writer.write(&batch)?;
-    writer.close()?;
-    Ok(std::fs::metadata(path)?.len())
 }
 
 #[cfg(test)]
@@ -515,20 +526,19 @@ mod tests {
         let n = set.len();
         for (si, &kind) in set.sensors.iter().enumerate() {
             let spec = task.manifest.sensor(kind).unwrap();
-            if spec.images {
-                skipped.push(format!(
-                    "{kind}: images are not exported raw (use --features image-tile)"
-                ));
-                continue;
-            }
             let samples = (0..n).map(|i| set.samples(i, si).len()).min().unwrap_or(0);
-            for (source, name, unit, width) in raw_sources(spec) {
-                let name = format!("{kind}.{name}");
-                let length = samples * width;
-                let mut values = Vec::with_capacity(n * length);
+            let raw = match raw_sensor(kind, spec, samples) {
+                RawSensor::Skipped(note) => {
+                    skipped.push(note);
+                    continue;
+                }
+                RawSensor::Columns(raw) => raw,
+            };
+            for r in raw {
+                let mut values = Vec::with_capacity(n * r.info.length);
                 for i in 0..n {
                     let w = set.samples(i, si);
-                    match source {
+                    match r.source {
                         Raw::Channel(c) => values.extend_from_slice(&w.channel(c)[..samples]),
                         Raw::List(l) => {
                             for k in 0..samples {
@@ -537,21 +547,8 @@ mod tests {
                         }
                     }
                 }
-                infos.push(ColumnInfo {
-                    name: name.clone(),
-                    sensor: Some(kind.to_string()),
-                    rate_hz: Some(spec.nominal_rate_hz),
-                    unit: unit.clone(),
-                    length,
-                    samples: Some(samples),
-                    width: Some(width),
-                    blocks: None,
-                });
-                cols.push(Column {
-                    field: list_field(&name, length),
-                    length,
-                    values,
-                });
+                cols.push(Column::new(&r.info, values));
+                infos.push(r.info);
             }
         }
         Ok((cols, infos, skipped))
@@ -573,8 +570,14 @@ mod tests {
         assert_eq!(summary.task.skipped, skipped);
         let reference = tmp.path().join("reference");
         std::fs::create_dir(&reference).unwrap();
-        let (folds, _) =
-            write_folds_with(&task, &p, &cols, &reference, write_rows_batched).unwrap();
+        let source = FoldSource {
+            task: &task,
+            p: &p,
+            cols: &cols,
+        };
+        let (folds, _) = source
+            .write_folds(&reference, FoldSource::write_rows_batched)
+            .unwrap();
         for f in &folds {
             for (rel, rows) in [&f.train, &f.validation, &f.test] {
                 assert!(*rows > 0, "{rel}");
