@@ -2,6 +2,7 @@
 //! the `terrabench` CLI in-process, and how to call the Python reference implementations
 //! (pyarrow, numpy, scikit-learn, ...) that the golden tests compare against.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -138,6 +139,51 @@ pub struct CliOutput {
     pub stderr: String,
 }
 
+impl CliOutput {
+    /// Asserts that standard error contains every one of `parts` (the message shows it).
+    pub fn assert_stderr_contains(&self, parts: &[&str]) {
+        for part in parts {
+            assert!(
+                self.stderr.contains(part),
+                "no {part:?} in\n{}",
+                self.stderr
+            );
+        }
+    }
+}
+
+/// Runs `cmd` and panics with its stderr unless it succeeds; returns its stdout.
+pub fn output_ok(cmd: &mut Command) -> Vec<u8> {
+    let out = cmd.output().expect("the command starts");
+    assert!(
+        out.status.success(),
+        "{cmd:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+/// The files directly in `dir` (path relative to `root` → bytes).
+pub fn dir_files(root: &Path, dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for e in std::fs::read_dir(dir).expect("a readable folder") {
+        let p = e.expect("a folder entry").path();
+        if p.is_file() {
+            let rel = p.strip_prefix(root).expect("inside root");
+            let bytes = std::fs::read(&p).expect("a readable file");
+            out.insert(rel.to_string_lossy().into_owned(), bytes);
+        }
+    }
+    out
+}
+
+/// Every file of the dataset folder `ds`, its shards included (relative path → bytes).
+pub fn dataset_files(ds: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = dir_files(ds, ds);
+    out.append(&mut dir_files(ds, &ds.join("shards")));
+    out
+}
+
 /// Runs the `terrabench` binary with `args`.
 pub fn terrabench(args: &[&str]) -> CliOutput {
     let out = Command::new(terrabench_bin())
@@ -250,6 +296,18 @@ pub fn write_task(dir: &Path, ds: &str, split: &str, windows: &str, models: &str
 
 /// `[[models]]` of the one preset `svm-paper001`.
 pub const SVM_ONLY: &str = "[[models]]\npreset = \"svm-paper001\"\n";
+
+/// `[[models]]` of `svm-paper001` and of `cnn-paper001` trained for 2 epochs: a classical
+/// and a neural entry that run in seconds.
+pub const SVM_AND_QUICK_CNN: &str =
+    "[[models]]\npreset = \"svm-paper001\"\n\n[[models]]\npreset = \"cnn-paper001\"\nmax_epochs = 2\n";
+
+/// [`tiny_partition`] in `dir` (validation fraction 0.2) and a task file over it with
+/// `models` (`dir/task.toml`, [`write_task`]).
+pub fn tiny_task(dir: &Path, models: &str) -> PathBuf {
+    tiny_partition(dir, "0.2");
+    write_task(dir, "ds", "split.json", "", models)
+}
 
 /// `bench DATASET --split SPLIT --model MODEL` on the tiny data's 1-s windows, then
 /// `extra`: the flag form as the end-to-end tests run it.

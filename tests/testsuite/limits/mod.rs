@@ -4,3 +4,4 @@
 mod bad_input;
 mod bounded_memory;
 mod parameters;
+mod streaming;

@@ -135,11 +135,5 @@ fn a_recording_imported_twice_is_found() {
     let task = write_task(tmp.path(), "ds", "split.json", "", SVM_ONLY);
     let audit = terrabench(&["audit", &s(&task)]);
     assert_ne!(audit.code, Some(0), "{}", audit.stdout);
-    assert!(
-        audit.stderr.contains("asphalt_1")
-            && audit.stderr.contains("asphalt_2")
-            && audit.stderr.contains("share raw samples"),
-        "{}",
-        audit.stderr
-    );
+    audit.assert_stderr_contains(&["asphalt_1", "asphalt_2", "share raw samples"]);
 }

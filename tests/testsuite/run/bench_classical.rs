@@ -5,30 +5,50 @@
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
+use tempfile::TempDir;
 use terrabench_e2e::{bench_json, convert_vulpi, terrabench, terrabench_ok};
 
-/// Converted Vulpi dataset plus its partition and grouped split files.
-fn vulpi(dir: &Path) -> Option<(PathBuf, PathBuf, PathBuf)> {
-    let ds = dir.join("vulpi");
-    convert_vulpi(&ds)?;
-    let (p, g) = (dir.join("partition.json"), dir.join("grouped.json"));
-    terrabench_ok(&[
-        "split",
-        ds.to_str()?,
-        "--protocol",
-        "partition",
-        "--out",
-        p.to_str()?,
-    ]);
-    terrabench_ok(&[
-        "split",
-        ds.to_str()?,
-        "--protocol",
-        "grouped",
-        "--out",
-        g.to_str()?,
-    ]);
-    Some((ds, p, g))
+/// The Vulpi data converted into a new temporary folder, with its partition and grouped
+/// split files.
+struct Vulpi {
+    tmp: TempDir,
+    ds: PathBuf,
+    partition: PathBuf,
+    grouped: PathBuf,
+}
+
+impl Vulpi {
+    /// Converts and splits the shared Vulpi data, or `None` when it is absent (skipped).
+    fn convert() -> Option<Vulpi> {
+        let tmp = tempfile::tempdir().unwrap();
+        let ds = tmp.path().join("vulpi");
+        convert_vulpi(&ds)?;
+        let (partition, grouped) = (
+            tmp.path().join("partition.json"),
+            tmp.path().join("grouped.json"),
+        );
+        for (protocol, out) in [("partition", &partition), ("grouped", &grouped)] {
+            terrabench_ok(&[
+                "split",
+                ds.to_str()?,
+                "--protocol",
+                protocol,
+                "--out",
+                out.to_str()?,
+            ]);
+        }
+        Some(Vulpi {
+            tmp,
+            ds,
+            partition,
+            grouped,
+        })
+    }
+}
+
+/// The pooled accuracy of a supervised entry of `bench --json`.
+fn pooled_accuracy(entry: &Value) -> f64 {
+    entry["scores"]["pooled"]["accuracy"].as_f64().unwrap()
 }
 
 /// `bench --json` of the flag form: results.json, whose one entry is returned for the
@@ -43,12 +63,11 @@ fn bench(ds: &Path, split: &Path, model: &str) -> Value {
 
 #[test]
 fn svm_paper001_on_the_partition_split() {
-    let tmp = tempfile::tempdir().unwrap();
-    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+    let Some(v) = Vulpi::convert() else {
         return;
     };
-    let r = bench(&ds, &partition, "svm-paper001");
-    let acc = r["scores"]["pooled"]["accuracy"].as_f64().unwrap();
+    let r = bench(&v.ds, &v.partition, "svm-paper001");
+    let acc = pooled_accuracy(&r);
     // Measured 0.8447 (docs/results/vulpi-partition.md); paper 001's MATLAB code: 0.8333.
     assert!(
         acc >= 0.8333,
@@ -69,17 +88,16 @@ fn svm_paper001_on_the_partition_split() {
     assert!(ci["accuracy"]["lo"].as_f64().unwrap() <= acc);
     assert!(ci["accuracy"]["hi"].as_f64().unwrap() >= acc);
     // Same inputs, same results (timings aside).
-    let again = bench(&ds, &partition, "svm-paper001");
+    let again = bench(&v.ds, &v.partition, "svm-paper001");
     assert_eq!(r["scores"], again["scores"]);
 }
 
 #[test]
 fn grouped_protocol_cannot_learn_dirt_road() {
-    let tmp = tempfile::tempdir().unwrap();
-    let Some((ds, _, grouped)) = vulpi(tmp.path()) else {
+    let Some(v) = Vulpi::convert() else {
         return;
     };
-    let r = bench(&ds, &grouped, "svm-paper001");
+    let r = bench(&v.ds, &v.grouped, "svm-paper001");
     let dirt = r["scores"]["pooled"]["per_class"]
         .as_array()
         .unwrap()
@@ -103,19 +121,18 @@ fn grouped_protocol_cannot_learn_dirt_road() {
         "{notes:?}"
     );
     assert!(
-        r["scores"]["pooled"]["accuracy"].as_f64().unwrap() < 0.75,
+        pooled_accuracy(&r) < 0.75,
         "grouped should be much harder than partition"
     );
 }
 
 #[test]
 fn paper000_hmm_beats_fmm_and_the_screen_lowers_error() {
-    let tmp = tempfile::tempdir().unwrap();
-    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+    let Some(v) = Vulpi::convert() else {
         return;
     };
-    let fmm = bench(&ds, &partition, "fmm-paper000");
-    let hmm = bench(&ds, &partition, "hmm-paper000");
+    let fmm = bench(&v.ds, &v.partition, "fmm-paper000");
+    let hmm = bench(&v.ds, &v.partition, "hmm-paper000");
     assert_eq!(fmm["window_samples"], 128.0);
     assert_eq!(fmm["windows"], hmm["windows"]);
     let (e_fmm, e_hmm) = (
@@ -138,11 +155,10 @@ fn paper000_hmm_beats_fmm_and_the_screen_lowers_error() {
 /// 67.13 ± 4.06 %).
 #[test]
 fn paper000_hmm_beats_fmm_over_random_orderings() {
-    let tmp = tempfile::tempdir().unwrap();
-    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+    let Some(v) = Vulpi::convert() else {
         return;
     };
-    let run = |model: &str| bench_json(&ds, &partition, model, &["--orderings", "20"]);
+    let run = |model: &str| bench_json(&v.ds, &v.partition, model, &["--orderings", "20"]);
     let (fmm, hmm) = (run("fmm-paper000"), run("hmm-paper000"));
     for r in [&fmm, &hmm] {
         assert_eq!(
@@ -172,12 +188,11 @@ fn paper000_hmm_beats_fmm_over_random_orderings() {
 
 #[test]
 fn pnn_standardised_reaches_its_recipe() {
-    let tmp = tempfile::tempdir().unwrap();
-    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+    let Some(v) = Vulpi::convert() else {
         return;
     };
-    let r = bench(&ds, &partition, "pnn-paper003");
-    let acc = r["scores"]["pooled"]["accuracy"].as_f64().unwrap();
+    let r = bench(&v.ds, &v.partition, "pnn-paper003");
+    let acc = pooled_accuracy(&r);
     // Measured 0.7561 (docs/results/vulpi-partition.md); the independent numpy recipe:
     // 0.763 without the unclassifiable threshold; raw features (PnnConfig::paper003_raw):
     // 0.5075.
@@ -204,8 +219,7 @@ fn pnn_standardised_reaches_its_recipe() {
 
 #[test]
 fn bad_bench_input_gives_clear_errors() {
-    let tmp = tempfile::tempdir().unwrap();
-    let Some((ds, partition, _)) = vulpi(tmp.path()) else {
+    let Some(v) = Vulpi::convert() else {
         return;
     };
     let fail = |args: &[&str], expect: &str| {
@@ -214,7 +228,7 @@ fn bad_bench_input_gives_clear_errors() {
         assert_eq!(r.stderr.trim_end().lines().count(), 1, "{}", r.stderr);
         assert!(r.stderr.contains(expect), "{:?} lacks {expect:?}", r.stderr);
     };
-    let (d, p) = (ds.to_str().unwrap(), partition.to_str().unwrap());
+    let (d, p) = (v.ds.to_str().unwrap(), v.partition.to_str().unwrap());
     fail(
         &["bench", d, "--split", p, "--model", "svm-paper999"],
         "possible values: svm-paper001, pnn-paper003",
@@ -231,7 +245,7 @@ fn bad_bench_input_gives_clear_errors() {
         "/nonexistent/split.json",
     );
     // A split made for another dataset (other content hash) is refused.
-    let other = tmp.path().join("other");
+    let other = v.tmp.path().join("other");
     let src = terrabench_e2e::shared_data("vulpi").unwrap();
     terrabench_ok(&[
         "convert",

@@ -45,6 +45,12 @@ fn leftovers(dir: &Path) -> Vec<String> {
         .collect()
 }
 
+/// Asserts `dir` holds no [`leftovers`].
+fn assert_no_leftovers(dir: &Path) {
+    let left = leftovers(dir);
+    assert!(left.is_empty(), "{left:?}");
+}
+
 /// Runs `args`, expects a one-line failure containing `expect`.
 fn refused(args: &[&str], expect: &str) {
     let r = terrabench(args);
@@ -58,6 +64,14 @@ fn refused(args: &[&str], expect: &str) {
 fn tiny(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
     let (ds, split) = tiny_partition(dir, "0.2");
     (dir.join("bags"), ds, split)
+}
+
+/// The tiny synthetic data in `dir` ([`tiny`]) and a task of `svm-paper001` on it
+/// (`dir/task.toml`): the dataset and the task.
+fn svm_task(dir: &Path) -> (PathBuf, PathBuf) {
+    let (_, ds, split) = tiny(dir);
+    let task = write_task(dir, &s(&ds), &s(&split), "", SVM_ONLY);
+    (ds, task)
 }
 
 fn convert_args<'a>(bags: &'a str, labels: &'a str, out: &'a str) -> Vec<&'a str> {
@@ -103,11 +117,7 @@ fn no_output_may_replace_contain_or_sit_inside_an_input() {
         before,
         (snapshot(&bags), snapshot(&ds), fs::read(&split).unwrap())
     );
-    assert!(
-        leftovers(tmp.path()).is_empty(),
-        "{:?}",
-        leftovers(tmp.path())
-    );
+    assert_no_leftovers(tmp.path());
 }
 
 #[test]
@@ -156,18 +166,13 @@ fn force_replaces_only_an_output_of_the_same_kind() {
     );
     partition_split(&ds, &split, &["--force"]);
     terrabench_ok(&convert_args(&s(&bags), &labels, &s(&other_ds)));
-    assert!(
-        leftovers(tmp.path()).is_empty(),
-        "{:?}",
-        leftovers(tmp.path())
-    );
+    assert_no_leftovers(tmp.path());
 }
 
 #[test]
 fn names_that_become_paths_cannot_leave_their_folder() {
     let tmp = tempfile::tempdir().unwrap();
-    let (_, ds, split) = tiny(tmp.path());
-    let task = write_task(tmp.path(), &s(&ds), &s(&split), "", SVM_ONLY);
+    let (_, task) = svm_task(tmp.path());
     let preds = tmp.path().join("p.csv");
     fs::write(&preds, "window_id,fold,predicted\n").unwrap();
     let run = tmp.path().join("run");
@@ -242,11 +247,7 @@ fn a_second_writer_fails_at_once_and_nothing_is_lost() {
     }
     assert!(ok >= 1, "no convert succeeded");
     terrabench_ok(&["inspect", &s(&out)]);
-    assert!(
-        leftovers(tmp.path()).is_empty(),
-        "{:?}",
-        leftovers(tmp.path())
-    );
+    assert_no_leftovers(tmp.path());
 }
 
 #[test]
@@ -300,18 +301,13 @@ fn a_killed_run_leaves_nothing_in_place_and_the_next_run_cleans_up() {
     // The next run to the same --out removes it and succeeds.
     terrabench_ok(&strs(&args("1")));
     assert!(run.join("results.json").is_file());
-    assert!(
-        leftovers(tmp.path()).is_empty(),
-        "{:?}",
-        leftovers(tmp.path())
-    );
+    assert_no_leftovers(tmp.path());
 }
 
 #[test]
 fn merge_and_boards_refuse_to_write_over_their_inputs() {
     let tmp = tempfile::tempdir().unwrap();
-    let (_, ds, split) = tiny(tmp.path());
-    let task = write_task(tmp.path(), &s(&ds), &s(&split), "", SVM_ONLY);
+    let (ds, task) = svm_task(tmp.path());
     let run = tmp.path().join("run");
     terrabench_ok(&["bench", &s(&task), "--out", &s(&run)]);
     let before = snapshot(&run);
@@ -358,9 +354,5 @@ fn merge_and_boards_refuse_to_write_over_their_inputs() {
         again.contains("replaced (re-scored): svm-paper001"),
         "{again}"
     );
-    assert!(
-        leftovers(tmp.path()).is_empty(),
-        "{:?}",
-        leftovers(tmp.path())
-    );
+    assert_no_leftovers(tmp.path());
 }

@@ -7,9 +7,8 @@ use std::path::{Path, PathBuf};
 
 use terrabench::test_hooks::{KillPoint, KILL_AT};
 use terrabench_e2e::path_str as s;
-use terrabench_e2e::{run_outcome, terrabench_bin, terrabench_ok, tiny_partition, write_task};
-
-const MODELS: &str = "[[models]]\npreset = \"svm-paper001\"\n\n[[models]]\npreset = \"cnn-paper001\"\nmax_epochs = 2\n";
+use terrabench_e2e::SVM_AND_QUICK_CNN as MODELS;
+use terrabench_e2e::{run_outcome, terrabench_bin, terrabench_ok, tiny_task};
 
 /// `bench TASK --out OUT` killed after its `after`-th unit file: must not succeed.
 fn killed_run(task: &Path, out: &Path, after: usize) {
@@ -50,8 +49,7 @@ fn resume(task: &Path, out: &Path) -> String {
 #[test]
 fn killed_runs_resume_to_the_uninterrupted_results() {
     let tmp = tempfile::tempdir().unwrap();
-    tiny_partition(tmp.path(), "0.2");
-    let task = write_task(tmp.path(), "ds", "split.json", "", MODELS);
+    let task = tiny_task(tmp.path(), MODELS);
     let whole = tmp.path().join("whole");
     terrabench_ok(&["bench", &s(&task), "--out", &s(&whole)]);
     let expected = run_outcome(&whole);

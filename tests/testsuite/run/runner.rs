@@ -6,18 +6,11 @@ use std::path::{Path, PathBuf};
 
 use terrabench_dataset::splits::{Protocol, SplitFile};
 use terrabench_e2e::path_str as s;
+use terrabench_e2e::SVM_AND_QUICK_CNN as MODELS;
 use terrabench_e2e::{
-    init_board, partition_split, results, run_outcome, synth_and_convert, terrabench,
-    terrabench_ok, tiny_partition, write_task,
+    init_board, output_ok, partition_split, results, run_outcome, synth_and_convert, terrabench,
+    terrabench_ok, tiny_partition, tiny_task, write_task,
 };
-
-/// synth tiny → convert → partition split, and a task file over them with `models`.
-fn tiny_task(dir: &Path, models: &str) -> PathBuf {
-    tiny_partition(dir, "0.2");
-    write_task(dir, "ds", "split.json", "", models)
-}
-
-const MODELS: &str = "[[models]]\npreset = \"svm-paper001\"\n\n[[models]]\npreset = \"cnn-paper001\"\nmax_epochs = 2\n";
 
 #[test]
 fn task_run_writes_predictions_results_and_a_board() {
@@ -96,18 +89,10 @@ fn edited_results_are_refused(run: &Path, board: &Path, mut edited: serde_json::
     edited["entries"][0]["scores"]["pooled"]["accuracy"] = serde_json::json!(0.999);
     let bad = submit(&edited);
     assert_ne!(bad.code, Some(0));
-    assert!(
-        bad.stderr.contains("rejected") && bad.stderr.contains("accuracy"),
-        "{}",
-        bad.stderr
-    );
+    bad.assert_stderr_contains(&["rejected", "accuracy"]);
     edited["schema_version"] = serde_json::json!(99);
     let newer = submit(&edited);
-    assert!(
-        newer.stderr.contains("schema version 99 is newer"),
-        "{}",
-        newer.stderr
-    );
+    newer.assert_stderr_contains(&["schema version 99 is newer"]);
 }
 
 #[test]
@@ -136,11 +121,7 @@ fn sharded_and_merged_equals_unsharded() {
     }
     // Merging needs every shard.
     let partial = terrabench(&["merge", &s(&shards[0]), "--out", &s(&tmp.path().join("p"))]);
-    assert!(
-        partial.stderr.contains("shard 1/2 is missing"),
-        "{}",
-        partial.stderr
-    );
+    partial.assert_stderr_contains(&["shard 1/2 is missing"]);
     let merged = tmp.path().join("merged");
     terrabench_ok(&[
         "merge",
@@ -169,11 +150,7 @@ fn audit_refuses_leaky_tasks() {
     )
     .unwrap();
     let out = terrabench(&["audit", &s(&global)]);
-    assert!(
-        out.stderr.contains("normalization") && out.stderr.contains("training-only"),
-        "{}",
-        out.stderr
-    );
+    out.assert_stderr_contains(&["normalization", "training-only"]);
     let bench = terrabench(&["bench", &s(&global), "--out", &s(&tmp.path().join("r"))]);
     assert_ne!(bench.code, Some(0), "bench audits first");
     assert!(!tmp.path().join("r").exists(), "nothing written");
@@ -186,11 +163,7 @@ fn audit_refuses_leaky_tasks() {
     split.write(&tmp.path().join("mixed.json")).unwrap();
     let mixed = write_task(tmp.path(), "ds", "mixed.json", "", MODELS);
     let out = terrabench(&["audit", &s(&mixed)]);
-    assert!(
-        out.stderr.contains("recording") && out.stderr.contains("in both train and"),
-        "{}",
-        out.stderr
-    );
+    out.assert_stderr_contains(&["recording", "in both train and"]);
 }
 
 #[test]
@@ -199,48 +172,23 @@ fn bad_task_input_gets_clear_errors() {
     tiny_partition(tmp.path(), "0.2");
     let run = |t: &Path| terrabench(&["bench", &s(t), "--out", &s(&tmp.path().join("r"))]);
 
-    let missing = write_task(tmp.path(), "ds", "nope.json", "", MODELS);
-    let out = run(&missing);
-    assert!(
-        out.stderr.contains("split file")
-            && out.stderr.contains("nope.json")
-            && out.stderr.contains("missing"),
-        "{}",
-        out.stderr
-    );
+    // Each task is refused, naming what is wrong.
+    let refused = |split: &str, models: &str, expect: &[&str]| {
+        run(&write_task(tmp.path(), "ds", split, "", models)).assert_stderr_contains(expect);
+    };
+    refused("nope.json", MODELS, &["split file", "nope.json", "missing"]);
 
     // A split of another dataset version: the tiny recordings generated with another seed.
     let other = tmp.path().join("other");
     std::fs::create_dir_all(&other).unwrap();
     synth_and_convert(&other.join("bags"), &other.join("ds"), "tiny", 4);
     partition_split(&other.join("ds"), &other.join("split.json"), &[]);
-    let foreign = write_task(tmp.path(), "ds", "other/split.json", "", MODELS);
-    let out = run(&foreign);
-    assert!(
-        out.stderr.contains("split was made for dataset"),
-        "{}",
-        out.stderr
-    );
+    refused("other/split.json", MODELS, &["split was made for dataset"]);
 
-    let unknown = write_task(
-        tmp.path(),
-        "ds",
-        "split.json",
-        "",
-        "[[models]]\npreset = \"svm-paper999\"\n",
-    );
-    let out = run(&unknown);
-    assert!(out.stderr.contains("svm-paper999"), "{}", out.stderr);
-
-    let typo = write_task(
-        tmp.path(),
-        "ds",
-        "split.json",
-        "",
-        "[[models]]\npreset = \"svm-paper001\"\nmax_epoch = 3\n",
-    );
-    let out = run(&typo);
-    assert!(out.stderr.contains("max_epoch"), "{}", out.stderr);
+    let unknown = "[[models]]\npreset = \"svm-paper999\"\n";
+    refused("split.json", unknown, &["svm-paper999"]);
+    let typo = "[[models]]\npreset = \"svm-paper001\"\nmax_epoch = 3\n";
+    refused("split.json", typo, &["max_epoch"]);
     assert!(!tmp.path().join("r").exists(), "no partial output");
 }
 
@@ -333,16 +281,8 @@ fn a_rust_classifier_of_ones_own_runs_through_the_runner_and_the_board() {
         return;
     }
     let run = tmp.path().join("knn");
-    let out = std::process::Command::new(&example)
-        .args([s(&task), s(&run)])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("knn-moments: pooled accuracy"));
+    let stdout = output_ok(std::process::Command::new(&example).args([s(&task), s(&run)]));
+    assert!(String::from_utf8_lossy(&stdout).contains("knn-moments: pooled accuracy"));
     let r = results(&run);
     assert_eq!(r["entries"][0]["model"], "knn-moments");
     assert!(

@@ -13,7 +13,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use terrabench_e2e::path_str as s;
-use terrabench_e2e::{run_outcome, terrabench_bin, terrabench_ok, tiny_partition, write_task};
+use terrabench_e2e::{output_ok, run_outcome, terrabench_bin, terrabench_ok, tiny_task};
 
 /// Two cheap models: 2 entries × 2 folds = 4 units over 3 shards (one shard holds 2).
 const MODELS: &str =
@@ -69,18 +69,12 @@ fn which(program: &str) -> bool {
 /// The tiny task in `dir` and its unsharded local run `dir/whole`, with one thread like
 /// the array tasks (`--cpus-per-task 1`): the thread count is part of the provenance.
 fn task_and_local_run(dir: &Path) -> (PathBuf, PathBuf) {
-    tiny_partition(dir, "0.2");
-    let task = write_task(dir, "ds", "split.json", "", MODELS);
+    let task = tiny_task(dir, MODELS);
     let whole = dir.join("whole");
-    let out = Command::new(terrabench_bin())
-        .args(["bench", &s(&task), "--out", &s(&whole)])
-        .env("RAYON_NUM_THREADS", "1")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    output_ok(
+        Command::new(terrabench_bin())
+            .args(["bench", &s(&task), "--out", &s(&whole)])
+            .env("RAYON_NUM_THREADS", "1"),
     );
     (task, whole)
 }
@@ -182,11 +176,7 @@ fn three_shard_array_job_merges_into_the_unsharded_run() {
     // A second submit of the same run is refused, naming the record.
     let again = terrabench_e2e::terrabench(&submit_args(&s(&task), &s(&run), &[]));
     assert_eq!(again.code, Some(1));
-    assert!(
-        again.stderr.contains("the run directory exists"),
-        "{}",
-        again.stderr
-    );
+    again.assert_stderr_contains(&["the run directory exists"]);
 }
 
 #[test]
@@ -249,8 +239,7 @@ fn a_failed_array_task_is_named_and_the_printed_resubmit_finishes_the_run() {
 fn dry_run_writes_the_scripts_and_submits_nothing() {
     // No cluster needed: nothing is submitted.
     let tmp = tempfile::tempdir().unwrap();
-    tiny_partition(tmp.path(), "0.2");
-    let task = write_task(tmp.path(), "ds", "split.json", "", MODELS);
+    let task = tiny_task(tmp.path(), MODELS);
     let run = tmp.path().join("run");
     let out = terrabench_ok(&submit_args(
         &s(&task),
@@ -311,9 +300,5 @@ fn dry_run_writes_the_scripts_and_submits_nothing() {
         "--dry-run",
     ]);
     assert_eq!(too_many.code, Some(1));
-    assert!(
-        too_many.stderr.contains("has only 4 units"),
-        "{}",
-        too_many.stderr
-    );
+    too_many.assert_stderr_contains(&["has only 4 units"]);
 }

@@ -1,18 +1,24 @@
 //! The embedded default, end to end: `synth --preset tiny` → `convert --format mcap` →
 //! `split` works, and every modality the generator writes arrives in the dataset.
 
-use terrabench_dataset::{Dataset, SensorKind};
+use std::path::{Path, PathBuf};
+
+use tempfile::TempDir;
+use terrabench_dataset::{Dataset, Manifest, SensorKind};
 use terrabench_e2e::{bench_json, partition_split, python_has, run_python, synth_and_convert};
+
+/// `synth --preset tiny --seed 3` converted into `TMP/ds` in a new temporary folder:
+/// the folder, the dataset and `TMP/split.json` (not written yet).
+fn tiny_dataset() -> (TempDir, PathBuf, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let (ds, split) = (tmp.path().join("ds"), tmp.path().join("split.json"));
+    synth_and_convert(&tmp.path().join("bags"), &ds, "tiny", 3);
+    (tmp, ds, split)
+}
 
 #[test]
 fn synth_convert_split() {
-    let tmp = tempfile::tempdir().unwrap();
-    let (bags, ds, split) = (
-        tmp.path().join("bags"),
-        tmp.path().join("ds"),
-        tmp.path().join("split.json"),
-    );
-    synth_and_convert(&bags, &ds, "tiny", 3);
+    let (tmp, ds, split) = tiny_dataset();
     let d = Dataset::open(&ds).unwrap();
     assert_eq!(d.manifest.classes, ["asphalt", "grass", "gravel"]);
     for kind in [
@@ -61,8 +67,8 @@ fn synth_convert_split() {
 
 /// `bench DS --split SPLIT --model MODEL --orderings N --ordering-seed SEED --json`.
 fn orderings_report(
-    ds: &std::path::Path,
-    split: &std::path::Path,
+    ds: &Path,
+    split: &Path,
     model: &str,
     n: usize,
     seed: u64,
@@ -76,79 +82,87 @@ fn orderings_report(
     )
 }
 
+/// The indices in `v`, a JSON array of numbers.
+fn indices(v: &serde_json::Value) -> Vec<usize> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i.as_u64().unwrap() as usize)
+        .collect()
+}
+
+/// The class changes of the recordings `ids` concatenated in `order`: each recording's
+/// classes in time order, from `manifest`'s labels.
+fn class_changes(manifest: &Manifest, ids: &[String], order: &[usize]) -> u64 {
+    let classes_of = |id: &str| {
+        let mut l: Vec<_> = manifest
+            .labels
+            .iter()
+            .filter(|l| l.recording == id)
+            .collect();
+        l.sort_by_key(|l| l.start_ns);
+        l.into_iter().map(|l| l.class.clone()).collect::<Vec<_>>()
+    };
+    let c: Vec<String> = order.iter().flat_map(|&b| classes_of(&ids[b])).collect();
+    c.windows(2).filter(|p| p[0] != p[1]).count() as u64
+}
+
+/// `model`'s orderings report on the tiny data: per recording, the one real change; 8
+/// seeded permutations of the recordings with the class changes their order gives, the
+/// same for the same seed and others for another.
+fn assert_orderings(ds: &Path, split: &Path, model: &str, manifest: &Manifest) {
+    let r = orderings_report(ds, split, model, 8, 21);
+    assert_eq!(r["order"], "sorted recording ids, concatenated");
+    assert_eq!(r["per_recording"]["sequences"], 3);
+    assert_eq!(
+        r["per_recording"]["class_changes"], 1,
+        "the grass → gravel run"
+    );
+    let ids: Vec<String> = r["recording_ids"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    let changes = |order: &[usize]| class_changes(manifest, &ids, order);
+    assert_eq!(r["class_changes"].as_u64().unwrap(), changes(&[0, 1, 2]));
+    let o = &r["orderings"];
+    assert_eq!(o["n"], 8);
+    let per = o["per_ordering"].as_array().unwrap();
+    assert_eq!(per.len(), 8);
+    for p in per {
+        let order = indices(&p["order"]);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, [0, 1, 2], "a permutation of the recordings");
+        assert_eq!(p["class_changes"].as_u64().unwrap(), changes(&order));
+    }
+    // Same seed, same orderings and figures; another seed, other orderings.
+    let again = orderings_report(ds, split, model, 8, 21);
+    assert_eq!(again["orderings"]["per_ordering"], o["per_ordering"]);
+    let other = orderings_report(ds, split, model, 8, 22);
+    let orders = |v: &serde_json::Value| {
+        v["orderings"]["per_ordering"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["order"].clone())
+            .collect::<Vec<_>>()
+    };
+    assert_ne!(orders(&other), orders(&r));
+}
+
 /// Paper 000's unsupervised protocol on synthetic runs with a real terrain transition
 /// (tiny: asphalt, grass → gravel, gravel): each recording as its own sequence keeps the
 /// one real change; random orderings are seeded permutations of the recordings whose
 /// class-change counts follow from the recordings' labels in that order.
 #[test]
 fn paper000_orderings_and_natural_transitions() {
-    let tmp = tempfile::tempdir().unwrap();
-    let (bags, ds, split) = (
-        tmp.path().join("bags"),
-        tmp.path().join("ds"),
-        tmp.path().join("split.json"),
-    );
-    synth_and_convert(&bags, &ds, "tiny", 3);
+    let (_tmp, ds, split) = tiny_dataset();
     partition_split(&ds, &split, &[]);
     let manifest = Dataset::open(&ds).unwrap().manifest;
     for model in ["fmm-paper000", "hmm-paper000"] {
-        let r = orderings_report(&ds, &split, model, 8, 21);
-        assert_eq!(r["order"], "sorted recording ids, concatenated");
-        assert_eq!(r["per_recording"]["sequences"], 3);
-        assert_eq!(
-            r["per_recording"]["class_changes"], 1,
-            "the grass → gravel run"
-        );
-        // Each recording's classes in time order, by id.
-        let ids: Vec<String> = r["recording_ids"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_str().unwrap().to_string())
-            .collect();
-        let classes_of = |id: &str| {
-            let mut l: Vec<_> = manifest
-                .labels
-                .iter()
-                .filter(|l| l.recording == id)
-                .collect();
-            l.sort_by_key(|l| l.start_ns);
-            l.into_iter().map(|l| l.class.clone()).collect::<Vec<_>>()
-        };
-        let changes = |order: &[usize]| {
-            let c: Vec<String> = order.iter().flat_map(|&b| classes_of(&ids[b])).collect();
-            c.windows(2).filter(|p| p[0] != p[1]).count() as u64
-        };
-        assert_eq!(r["class_changes"].as_u64().unwrap(), changes(&[0, 1, 2]));
-        let o = &r["orderings"];
-        assert_eq!(o["n"], 8);
-        let per = o["per_ordering"].as_array().unwrap();
-        assert_eq!(per.len(), 8);
-        for p in per {
-            let order: Vec<usize> = p["order"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_u64().unwrap() as usize)
-                .collect();
-            let mut sorted = order.clone();
-            sorted.sort_unstable();
-            assert_eq!(sorted, [0, 1, 2], "a permutation of the recordings");
-            assert_eq!(p["class_changes"].as_u64().unwrap(), changes(&order));
-        }
-        // Same seed, same orderings and figures; another seed, other orderings.
-        let again = orderings_report(&ds, &split, model, 8, 21);
-        assert_eq!(again["orderings"]["per_ordering"], o["per_ordering"]);
-        let other = orderings_report(&ds, &split, model, 8, 22);
-        let orders = |v: &serde_json::Value| {
-            v["orderings"]["per_ordering"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|p| p["order"].clone())
-                .collect::<Vec<_>>()
-        };
-        assert_ne!(orders(&other), orders(&r));
+        assert_orderings(&ds, &split, model, &manifest);
     }
     // Orderings are refused where they mean nothing.
     let e = terrabench_e2e::terrabench(&[
@@ -161,7 +175,7 @@ fn paper000_orderings_and_natural_transitions() {
         "--orderings",
         "3",
     ]);
-    assert!(e.stderr.contains("--orderings"), "{}", e.stderr);
+    e.assert_stderr_contains(&["--orderings"]);
 }
 
 /// polars reads every shard of a multimodal dataset (scalars, spectra as fixed-size lists,
@@ -172,9 +186,7 @@ fn polars_reads_every_shard_as_pyarrow_does() {
     if !python_has(&["polars", "pyarrow"]) {
         return;
     }
-    let tmp = tempfile::tempdir().unwrap();
-    let (bags, ds) = (tmp.path().join("bags"), tmp.path().join("ds"));
-    synth_and_convert(&bags, &ds, "tiny", 3);
+    let (_tmp, ds, _) = tiny_dataset();
     let report = run_python("read_shards_polars.py", &[ds.to_str().unwrap()]);
     let report: serde_json::Value = serde_json::from_str(&report).unwrap();
     let manifest: serde_json::Value =
