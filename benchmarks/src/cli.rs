@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::builder::PossibleValue;
 use clap::{Parser, Subcommand, ValueEnum};
+use terrabench_dataset::importers::{detect, Importer, IMPORTERS};
 use terrabench_dataset::windows::Balancing;
 use terrabench_models::presets::{FeatureKind, Preset};
 
@@ -134,28 +135,28 @@ pub struct SynthArgs {
     pub json: bool,
 }
 
-/// Source layouts `convert` understands.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SourceFormat {
-    /// Detect a bag source by its magic bytes: `.bag` files (ROS 1) or `.mcap` files
-    /// (ROS 2), one file or a folder of them. Other layouts need their --format.
-    Auto,
-    /// Run folders `SRC/<CLASS>/imu_<run>.csv` + `pro_<run>.csv` (paper 001, BorealTC).
-    CsvRuns,
-    /// ROS 2 bags in MCAP storage (CDR): one `.mcap` file or a folder searched recursively.
-    Mcap,
-    /// ROS 1 bags (format 2.0; chunks uncompressed, bz2 or lz4): one `.bag` file or a folder
-    /// searched recursively. Messages are decoded from the definitions the bag carries.
-    #[value(name = "ros1-bag")]
-    Ros1Bag,
-    /// USGS Spectral Library 7 ASCII files (`splib07a_*_AREF.txt` + wavelength file).
-    UsgsAscii,
-    /// ENVI spectral library (`spectra.sli` + `.hdr`) with a metadata CSV (`spectra.csv`).
-    EnviSli,
-    /// Image folders `SRC/<CLASS>/*.png|jpg` (or images directly in SRC, class = stem).
-    ImageFolder,
-    /// Paper 004's per-sample layout: `NNNNNNN_img.jpg`, `_spec.npy`, `_imu.npy` + labels.csv.
-    PerSample,
+/// `convert --format`: `auto` or one of the importers of
+/// [`terrabench_dataset::importers::IMPORTERS`], so the values and their help are exactly
+/// the importers that exist.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SourceFormat(pub Option<&'static Importer>);
+
+impl ValueEnum for SourceFormat {
+    fn value_variants<'a>() -> &'a [Self] {
+        static ALL: std::sync::OnceLock<Vec<SourceFormat>> = std::sync::OnceLock::new();
+        ALL.get_or_init(|| {
+            std::iter::once(SourceFormat(None))
+                .chain(IMPORTERS.iter().map(|i| SourceFormat(Some(i))))
+                .collect()
+        })
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(match self.0 {
+            None => PossibleValue::new("auto").help(detect::auto_help()),
+            Some(i) => PossibleValue::new(i.name).help(i.help),
+        })
+    }
 }
 
 /// Arguments of `convert`.
@@ -163,9 +164,9 @@ pub enum SourceFormat {
 pub struct ConvertArgs {
     /// Source folder with the recordings.
     pub src: PathBuf,
-    /// Layout of the source: `auto` recognises ROS 1 bags and MCAP files by their first
-    /// bytes; folders of CSV runs, images or spectra need their format named.
-    #[arg(long, value_enum, default_value_t = SourceFormat::Auto)]
+    /// Layout of the source: `auto` recognises the files of the formats it names by their
+    /// first bytes; folders of CSV runs, images or spectra need their format named.
+    #[arg(long, value_enum, default_value = "auto")]
     pub format: SourceFormat,
     /// Dataset folder to create. Refused if it exists, unless --force.
     #[arg(long)]
@@ -180,9 +181,9 @@ pub struct ConvertArgs {
     /// one is removed once the new one is complete).
     #[arg(long)]
     pub force: bool,
-    /// Convert the complete runs and record runs that lack a partner file as skipped in
-    /// the manifest, instead of failing; a class folder left without a complete run is
-    /// skipped (with a warning) too.
+    /// csv-runs: convert the complete runs and record runs that lack a partner file as
+    /// skipped in the manifest, instead of failing; a class folder left without a complete
+    /// run is skipped (with a warning) too.
     #[arg(long)]
     pub skip_incomplete: bool,
     /// csv-runs / image-folder: import only these class folders (comma-separated).
@@ -210,16 +211,16 @@ pub struct ConvertArgs {
     /// per-sample: IMU sampling rate of the `_imu.npy` rows [default: 50 Hz, paper 004].
     #[arg(long)]
     pub imu_rate_hz: Option<f64>,
-    /// envi-sli: metadata column holding the class (e.g. LEVEL_3).
-    #[arg(long, default_value = "LEVEL_3")]
-    pub class_column: String,
+    /// envi-sli: metadata column holding the class [default: LEVEL_3].
+    #[arg(long)]
+    pub class_column: Option<String>,
     /// envi-sli: drop metadata rows where COLUMN equals VALUE (repeatable), e.g.
     /// `--exclude LEVEL_4=simulated`.
     #[arg(long, value_name = "COLUMN=VALUE")]
     pub exclude: Vec<String>,
-    /// envi-sli: drop classes with fewer spectra than this (listed as skipped).
-    #[arg(long, default_value_t = 0)]
-    pub min_per_class: usize,
+    /// envi-sli: drop classes with fewer spectra than this (listed as skipped) [default: 0].
+    #[arg(long)]
+    pub min_per_class: Option<usize>,
     /// mcap / ros1-bag: TOML overrides: `time = "header"|"log"` and `[[topic]]` entries
     /// with `topic`, `sensor` (imu, wheel, odometry, spectrum, image, ignore) and `time`;
     /// ros1-bag also `fields = ["left.current", ...]`: the numeric fields a message of

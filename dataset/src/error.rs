@@ -59,6 +59,27 @@ pub enum Error {
     /// ([`terrabench_core::budget`]).
     #[error("memory budget exceeded: {0}")]
     MemoryBudget(String),
+    /// A ROS 1 bag whose container is unreadable: where and what.
+    #[error("{path}: {source}")]
+    Ros1 {
+        /// The bag.
+        path: PathBuf,
+        /// What is wrong, with its byte offsets.
+        source: Box<crate::importers::ros1::Ros1Error>,
+    },
+    /// The Parquet writer failed on a shard (the disk full, the file gone): not the
+    /// input's fault.
+    #[error("{path}: writing Parquet: {source}")]
+    WriteParquet {
+        /// The shard being written.
+        path: PathBuf,
+        /// The writer's error.
+        source: parquet::errors::ParquetError,
+    },
+    /// A broken invariant of terrabench itself (a caller handing a writer rows it cannot
+    /// hold), never bad input: a bug to report.
+    #[error("internal error (a bug in terrabench, please report it): {0}")]
+    Internal(String),
 }
 
 impl Error {

@@ -280,7 +280,7 @@ fn gaps(t: &[i64], period: f64, interval: &mut dyn FnMut(i64)) -> Gaps {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::importers::assemble::{append_rows, Assembly};
+    use crate::assembly::Assembly;
     use crate::importers::{import_mcap, BagOptions, Labels};
     use crate::manifest::{Channel, ImportInfo};
     use crate::shards::SensorTable;
@@ -365,10 +365,10 @@ mod tests {
         {
             let t = stamps(n_imu, 10_000_000, gap);
             imu.channels[0].extend(t.iter().map(|&x| x as f32));
-            append_rows(&mut imu, id, t);
+            imu.append_rows(id, t);
             let t = stamps(n_wheel, 100_000_000, gap / 10);
             wheel.channels[0].extend(t.iter().map(|&x| -(x as f32)));
-            append_rows(&mut wheel, id, t);
+            wheel.append_rows(id, t);
         }
         let ch = |n: &str| {
             vec![Channel {

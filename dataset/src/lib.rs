@@ -7,8 +7,9 @@
 //! cut from those segments for feature extraction.
 //!
 //! ```no_run
+//! use terrabench_core::output::{Output, OutputKind};
 //! use terrabench_core::NoProgress;
-//! use terrabench_dataset::{importers, splits, write_dataset, Dataset};
+//! use terrabench_dataset::{importers, splits, Dataset};
 //! use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 //! use terrabench_dataset::SensorKind;
 //! # fn main() -> terrabench_dataset::Result<()> {
@@ -18,8 +19,8 @@
 //!     skip_incomplete: false,
 //!     classes: Default::default(),
 //! };
-//! let imported = importers::import_csv_runs("../shared/data/vulpi".as_ref(), &opts, &NoProgress)?;
-//! write_dataset("vulpi-ds".as_ref(), false, imported.manifest, &imported.tables)?;
+//! let output = Output::begin("vulpi-ds".as_ref(), OutputKind::Dataset, &[], false)?;
+//! importers::import_csv_runs("../shared/data/vulpi".as_ref(), &opts, output, &NoProgress)?;
 //!
 //! let ds = Dataset::open("vulpi-ds".as_ref())?;
 //! let params = splits::SplitParams {
@@ -39,6 +40,7 @@
 //! # Ok(()) }
 //! ```
 
+pub(crate) mod assembly;
 pub mod duplicates;
 pub mod error;
 pub mod importers;

@@ -485,7 +485,7 @@ pub fn shard_info(rel: String, kind: SensorKind, written: WrittenShard) -> Shard
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::importers::assemble::{append_rows, Assembly};
+    use crate::assembly::Assembly;
     use crate::manifest::{Channel, ImportInfo, FORMAT_VERSION};
     use crate::shards::{row_group_rows, ShardWriter, ROW_GROUP_ROWS};
 
@@ -496,9 +496,9 @@ mod tests {
         let mut imu = SensorTable::new(SensorKind::Imu, vec!["ax".into()]);
         let mut wheel = SensorTable::new(SensorKind::Wheel, vec!["v".into()]);
         for (id, n_imu, n_wheel) in lens {
-            append_rows(&mut imu, id, (0..n_imu as i64).map(|i| i * 10_000_000));
+            imu.append_rows(id, (0..n_imu as i64).map(|i| i * 10_000_000));
             imu.channels[0].extend((0..n_imu).map(|i| i as f32));
-            append_rows(&mut wheel, id, (0..n_wheel as i64).map(|i| i * 100_000_000));
+            wheel.append_rows(id, (0..n_wheel as i64).map(|i| i * 100_000_000));
             wheel.channels[0].extend((0..n_wheel).map(|i| -(i as f32)));
         }
         let ch = |n: &str| {

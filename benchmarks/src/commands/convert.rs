@@ -1,6 +1,9 @@
-//! `terrabench convert`: source recordings → dataset folder (format v2), atomically. Bags
-//! (`--format mcap`, `ros1-bag`) are streamed into the shards one recording at a time;
-//! the other importers build their tables in memory and write them at the end.
+//! `terrabench convert`: source recordings → dataset folder (format v2), atomically. The
+//! importer comes from `--format` (or its detection, `auto`) out of the registry
+//! ([`terrabench_dataset::importers::IMPORTERS`]); flags it does not take are refused by
+//! the registry's one check; the streaming importers (bags, CSV runs) write a few
+//! recordings at a time, the others build their tables in memory and write them at the
+//! end.
 
 use std::io::Write;
 use std::path::Path;
@@ -10,25 +13,12 @@ use anyhow::Result;
 use serde::Serialize;
 use terrabench_core::output::{Output, OutputKind};
 use terrabench_dataset::importers::classes::ClassSelection;
-use terrabench_dataset::importers::detect::{detect_bag_format, FileKind};
-use terrabench_dataset::importers::{
-    import_csv_runs, import_mcap_into, import_ros1_into, BagOptions, CsvRunsOptions, Labels,
-    Ros1Options,
-};
-use terrabench_dataset::manifest::{Manifest, ShardInfo, Skipped};
-use terrabench_dataset::write_dataset_into;
+use terrabench_dataset::importers::detect::detect;
+use terrabench_dataset::importers::image_folder::Tiling;
+use terrabench_dataset::importers::{check_flags, ImportOptions};
+use terrabench_dataset::manifest::{ShardInfo, Skipped};
 
-use terrabench_dataset::importers::image_folder::{
-    import_image_folder, ImageFolderOptions, Layout, Tiling,
-};
-use terrabench_dataset::importers::per_sample::{
-    import_per_sample, PerSampleOptions, PAPER_004_IMU_RATE_HZ,
-};
-use terrabench_dataset::importers::spectral_libs::{
-    import_envi_sli, import_usgs_ascii, EnviSliOptions, UsgsOptions,
-};
-
-use crate::cli::{ConvertArgs, SourceFormat};
+use crate::cli::ConvertArgs;
 use crate::progress::Bars;
 
 /// What `convert --json` prints.
@@ -62,27 +52,14 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
     inputs.extend(args.labels.as_deref());
     inputs.extend(args.topics.as_deref());
     let output = Output::begin(&args.out, OutputKind::Dataset, &inputs, args.force)?;
-    let format = resolve_format(args)?;
-    let bag = matches!(format, SourceFormat::Mcap | SourceFormat::Ros1Bag);
-    let bag_only = args.label.is_some() || args.topics.is_some();
-    let takes_labels = bag || format == SourceFormat::PerSample;
-    if (bag_only && !bag) || (args.labels.is_some() && !takes_labels) {
-        anyhow::bail!(
-            "--label and --topics apply to bags (--format mcap, ros1-bag) only, --labels to bags and per-sample"
-        );
-    }
-    let by_folder = matches!(format, SourceFormat::CsvRuns | SourceFormat::ImageFolder);
-    if (args.classes.is_some() || !args.exclude_class.is_empty()) && !by_folder {
-        anyhow::bail!(
-            "--classes and --exclude-class select class folders: --format csv-runs and \
-             image-folder only"
-        );
-    }
-    if args.salvage && format != SourceFormat::Ros1Bag {
-        anyhow::bail!("--salvage applies to --format ros1-bag only");
-    }
-    if !bag && terrabench_core::budget::max_memory().is_some() {
-        // Only the bag importers stream; the others hold their input's values at once.
+    let importer = match args.format.0 {
+        Some(importer) => importer,
+        None => detect(&args.src)?,
+    };
+    let opts = import_options(args)?;
+    check_flags(importer, &opts)?;
+    if !importer.streams && terrabench_core::budget::max_memory().is_some() {
+        // The in-memory importers hold their input's values at once.
         terrabench_core::budget::check(
             &format!(
                 "converting {} (this format is imported in memory)",
@@ -91,11 +68,8 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
             tree_bytes(&args.src).saturating_mul(IN_MEMORY_BYTES_PER_INPUT_BYTE),
         )?;
     }
-    let manifest = import(args, format, &dataset_name(args), &Bars::default(), output)?;
-    if bag {
-        // The in-memory importers warn before writing (`import`).
-        warn_skipped(&manifest);
-    }
+    let manifest = (importer.import)(&args.src, &opts, output, &Bars::default())?;
+    warn_skipped(&manifest);
     let input_bytes = source_bytes(&args.src, &manifest);
     let elapsed_s = started.elapsed().as_secs_f64();
     let summary = Summary {
@@ -132,119 +106,34 @@ fn dataset_name(args: &ConvertArgs) -> String {
     }
 }
 
-/// `--format`, with `auto` resolved by the magic bytes of the bag files.
-fn resolve_format(args: &ConvertArgs) -> Result<SourceFormat> {
-    if args.format != SourceFormat::Auto {
-        return Ok(args.format);
-    }
-    Ok(match detect_bag_format(&args.src)? {
-        Some(FileKind::Ros1Bag) => SourceFormat::Ros1Bag,
-        Some(FileKind::Mcap) => SourceFormat::Mcap,
-        _ => anyhow::bail!(
-            "{}: holds no ROS 1 bag or MCAP file, so its format cannot be detected; pass --format \
-             (csv-runs, usgs-ascii, envi-sli, image-folder, per-sample)",
-            args.src.display()
-        ),
-    })
-}
-
-/// The shared options of the bag importers.
-fn bag_options(args: &ConvertArgs, name: String, version: String) -> BagOptions {
-    let labels = match (&args.labels, &args.label) {
-        (Some(path), _) => Labels::Csv(path.clone()),
-        (None, Some(class)) => Labels::Whole(class.clone()),
-        (None, None) => Labels::None,
-    };
-    BagOptions {
-        name,
-        version,
-        topics: args.topics.clone(),
-        labels,
-    }
-}
-
-/// Reads the source with the importer of `format` (`--format`, resolved) and writes the
-/// dataset into `output`: bags streamed recording by recording, the other formats
-/// imported in memory first.
-fn import(
-    args: &ConvertArgs,
-    format: SourceFormat,
-    name: &str,
-    progress: &Bars,
-    output: Output,
-) -> Result<Manifest> {
-    let (name, version) = (name.to_string(), args.dataset_version.clone());
-    let classes = ClassSelection {
-        only: args.classes.clone(),
-        exclude: args.exclude_class.clone(),
-    };
-    let imported = match format {
-        SourceFormat::Auto => unreachable!("resolved by resolve_format"),
-        SourceFormat::CsvRuns => {
-            let opts = CsvRunsOptions {
-                name,
-                version,
-                skip_incomplete: args.skip_incomplete,
-                classes,
-            };
-            import_csv_runs(&args.src, &opts, progress)?
-        }
-        SourceFormat::Mcap => {
-            let opts = bag_options(args, name, version);
-            return Ok(import_mcap_into(&args.src, &opts, output, progress)?);
-        }
-        SourceFormat::Ros1Bag => {
-            let opts = Ros1Options {
-                bag: bag_options(args, name, version),
-                salvage: args.salvage,
-            };
-            return Ok(import_ros1_into(&args.src, &opts, output, progress)?);
-        }
-        SourceFormat::UsgsAscii => import_usgs_ascii(&args.src, &UsgsOptions::new(name, version))?,
-        SourceFormat::EnviSli => import_envi_sli(&args.src, &envi_options(args, name)?)?,
-        SourceFormat::ImageFolder => {
-            let opts = ImageFolderOptions {
-                name,
-                version,
-                tiles: tiling(args)?,
-                layout: Layout::Auto,
-                classes,
-            };
-            import_image_folder(&args.src, &opts, progress)?
-        }
-        SourceFormat::PerSample => {
-            let opts = PerSampleOptions {
-                name,
-                version,
-                labels: args.labels.clone(),
-                imu_rate_hz: args.imu_rate_hz.unwrap_or(PAPER_004_IMU_RATE_HZ),
-                imu_channels: None,
-            };
-            import_per_sample(&args.src, &opts, progress)?
-        }
-    };
-    warn_skipped(&imported.manifest);
-    Ok(write_dataset_into(
-        output,
-        imported.manifest,
-        &imported.tables,
-    )?)
-}
-
-fn envi_options(args: &ConvertArgs, name: String) -> Result<EnviSliOptions> {
-    let mut opts = EnviSliOptions::new(
-        name,
-        args.dataset_version.clone(),
-        args.class_column.clone(),
-    );
-    opts.min_per_class = args.min_per_class;
+/// The importer's options from the command line: every flag as given (the registry
+/// refuses those the importer does not take), `--tiles` and `--exclude` parsed.
+fn import_options(args: &ConvertArgs) -> Result<ImportOptions> {
+    let mut exclude = Vec::with_capacity(args.exclude.len());
     for e in &args.exclude {
         let (col, value) = e
             .split_once('=')
             .ok_or_else(|| anyhow::anyhow!("--exclude {e:?}: expected COLUMN=VALUE"))?;
-        opts.exclude.push((col.to_string(), value.to_string()));
+        exclude.push((col.to_string(), value.to_string()));
     }
-    Ok(opts)
+    Ok(ImportOptions {
+        name: dataset_name(args),
+        version: args.dataset_version.clone(),
+        skip_incomplete: args.skip_incomplete,
+        classes: ClassSelection {
+            only: args.classes.clone(),
+            exclude: args.exclude_class.clone(),
+        },
+        salvage: args.salvage,
+        labels: args.labels.clone(),
+        label: args.label.clone(),
+        topics: args.topics.clone(),
+        tiles: tiling(args)?,
+        imu_rate_hz: args.imu_rate_hz,
+        class_column: args.class_column.clone(),
+        exclude,
+        min_per_class: args.min_per_class,
+    })
 }
 
 /// `--tiles COLSxROWS`.
@@ -326,7 +215,7 @@ fn source_bytes(src: &std::path::Path, manifest: &terrabench_dataset::Manifest) 
 }
 
 /// Resident bytes per input byte budgeted for the importers that hold their whole input
-/// (every format but the bags): decoded values plus the tables built from them.
+/// (those that do not stream): decoded values plus the tables built from them.
 const IN_MEMORY_BYTES_PER_INPUT_BYTE: u64 = 3;
 
 /// Bytes of the file `path`, or of every file under the folder `path` (links not

@@ -5,25 +5,60 @@
 //! Each run becomes one recording `<CLASS>/<run>`, labelled with its folder's class over
 //! its whole duration. Rates are inferred per file (median sample interval) and checked
 //! against the other files of the same sensor.
+//!
+//! Runs are streamed: a few at a time are read, hashed, parsed and encoded as row groups
+//! on rayon's threads while the calling thread appends earlier ones to the shards, in
+//! recording id order ([`crate::shards::for_each_ordered`]); only a summary of each run
+//! (spans, rates, sources) is kept for the manifest, so memory follows the largest run,
+//! not the source folder, and the bytes are those of converting all runs at once.
 
+use std::cell::RefCell;
 use std::collections::BTreeMap;
+use std::io::Read;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-use rayon::prelude::*;
-
-use super::assemble::{append_rows, Assembly};
 use super::classes::ClassSelection;
 use super::numeric_csv::{parse_numeric_csv, NumericColumns};
-use super::{relative_path, Imported};
+use super::registry::{ImportFlag, ImportOptions, Importer};
+use super::relative_path;
+use crate::assembly::Assembly;
 use crate::error::{Error, Result};
-use crate::manifest::{Channel, ImportInfo, SensorKind, SensorSpec, Skipped, SourceFile};
-use crate::rates::nominal_rate_hz;
-use crate::shards::SensorTable;
+use crate::manifest::{
+    Channel, ImportInfo, Manifest, SensorKind, SensorSpan, SensorSpec, Skipped, SourceFile,
+};
+use crate::rates::{consensus_rate_hz, inferred_rate_hz};
+use crate::shards::{for_each_ordered, EncodedRecording, SensorTable, ShardEncoder, ShardWriter};
+use crate::store::{create_shards_dir, publish_dataset, shard_info, shard_path};
 use terrabench_core::hash::sha256_hex;
+use terrabench_core::output::Output;
 use terrabench_core::progress::Progress;
 
-/// Name of this importer in manifests and on the command line.
-pub const FORMAT: &str = "csv-runs";
+/// The CSV-runs importer (`--format csv-runs`), streaming.
+pub const IMPORTER: Importer = Importer {
+    name: "csv-runs",
+    help: "Run folders `SRC/<CLASS>/imu_<run>.csv` + `pro_<run>.csv` (paper 001, BorealTC).",
+    flags: &[
+        ImportFlag::SkipIncomplete,
+        ImportFlag::Classes,
+        ImportFlag::ExcludeClass,
+    ],
+    magic: None,
+    streams: true,
+    import: |src, opts: &ImportOptions, output, progress| {
+        let opts = CsvRunsOptions {
+            name: opts.name.clone(),
+            version: opts.version.clone(),
+            skip_incomplete: opts.skip_incomplete,
+            classes: opts.classes.clone(),
+        };
+        import_csv_runs(src, &opts, output, progress)
+    },
+};
+
+/// Resident bytes per CSV byte of a run being converted: its text, the parsed columns,
+/// their Arrow copies and the encoded row groups.
+const BYTES_PER_CSV_BYTE: u64 = 2;
 
 /// How a sensor's files are named and what columns they must have.
 struct FileLayout {
@@ -58,6 +93,14 @@ const LAYOUTS: [FileLayout; 2] = [
     },
 ];
 
+impl FileLayout {
+    /// An empty table of this file's sensor and channels.
+    fn table(&self) -> SensorTable {
+        let names = self.channels.iter().map(|c| c.0.to_string()).collect();
+        SensorTable::new(self.kind, names)
+    }
+}
+
 /// Options of the CSV-runs importer.
 #[derive(Debug, Clone)]
 pub struct CsvRunsOptions {
@@ -76,7 +119,7 @@ pub struct CsvRunsOptions {
 struct Run {
     class: String,
     name: String,
-    files: [Option<PathBuf>; 2],
+    files: [PathBuf; 2],
 }
 
 impl Run {
@@ -85,111 +128,189 @@ impl Run {
     }
 }
 
-/// Imports a CSV-runs source folder into memory, validating every file.
+/// What the manifest needs of a run once its rows are written: its source files, and
+/// per sensor (in [`LAYOUTS`] order) the span and inferred rate of its samples.
+struct RunSummary {
+    sources: Vec<SourceFile>,
+    spans: BTreeMap<SensorKind, SensorSpan>,
+    rates: [f64; 2],
+}
+
+/// Imports a CSV-runs source folder into `output`'s staging folder, validating every
+/// file, and publishes the dataset; returns its manifest.
 pub fn import_csv_runs(
     src: &Path,
     opts: &CsvRunsOptions,
+    output: Output,
     progress: &dyn Progress,
-) -> Result<Imported> {
+) -> Result<Manifest> {
     let (runs, mut skipped) = discover(src, opts)?;
     let classes: Vec<String> = {
         let mut c: Vec<String> = runs.iter().map(|r| r.class.clone()).collect();
         c.dedup();
         c
     };
-    let jobs: Vec<(usize, &Path)> = runs
-        .iter()
-        .flat_map(|run| {
-            run.files
-                .iter()
-                .enumerate()
-                .map(|(l, f)| (l, f.as_deref().expect("complete runs only")))
-        })
-        .collect();
-    let parsed = parse_files(&jobs, progress)?;
-    let sensors = sensor_specs(&jobs, &parsed)?;
-
-    // Tables, recordings and labels, in recording-id order (runs are sorted by id).
-    let tables: Vec<SensorTable> = LAYOUTS
-        .iter()
-        .map(|layout| {
-            SensorTable::new(
-                layout.kind,
-                layout.channels.iter().map(|c| c.0.to_string()).collect(),
-            )
-        })
-        .collect();
-    let mut assembly = Assembly::new(sensors, tables);
-    let mut parsed = parsed.into_iter();
-    for run in &runs {
-        let id = run.id();
-        let mut sources = Vec::new();
-        for (table, file) in assembly.tables.iter_mut().zip(&run.files) {
-            let (cols, sha256) = parsed.next().expect("one parse per file");
-            append_rows(table, &id, cols.t_ns);
-            for (out, ch) in table.channels.iter_mut().zip(cols.channels) {
-                out.extend_from_slice(&ch);
+    let window = runs_at_once(&runs)?;
+    let shards_dir = create_shards_dir(&output)?;
+    let mut writers = Vec::with_capacity(LAYOUTS.len());
+    for layout in &LAYOUTS {
+        let path = shards_dir.join(format!("{}.parquet", layout.kind));
+        writers.push(ShardWriter::create(&path, &layout.table())?);
+    }
+    let encoders: Vec<Arc<ShardEncoder>> = writers.iter().map(ShardWriter::encoder).collect();
+    let mut summaries = Vec::with_capacity(runs.len());
+    progress.start(2 * runs.len() as u64, "parsing CSV files");
+    for_each_ordered(
+        &runs,
+        window,
+        |run| read_run(src, run, &encoders, progress),
+        |read| {
+            let (summary, encoded) = read?;
+            for (writer, rec) in writers.iter_mut().zip(encoded) {
+                writer.write_encoded(rec)?;
             }
-            let file = file.as_deref().expect("complete run");
-            sources.push(SourceFile {
-                path: relative_path(src, file),
-                sha256,
-            });
-        }
-        let (start, end) = assembly.add_recording(&id, sources);
+            summaries.push(summary);
+            Ok::<(), Error>(())
+        },
+    )?;
+    progress.finish();
+    let sensors = sensor_specs(&runs, &summaries)?;
+    let mut shards = Vec::with_capacity(writers.len());
+    for (layout, writer) in LAYOUTS.iter().zip(writers) {
+        shards.push(shard_info(
+            shard_path(layout.kind),
+            layout.kind,
+            writer.finish()?,
+        ));
+    }
+    let mut assembly = Assembly::new(sensors, Vec::new());
+    for (run, summary) in runs.iter().zip(summaries) {
+        let id = run.id();
+        let (start, end) = assembly.add_recording_spans(&id, summary.sources, summary.spans);
         assembly.label(&id, start, end, &run.class);
     }
     skipped.sort_by(|a, b| a.path.cmp(&b.path));
-    Ok(assembly.finish(
-        &opts.name,
-        &opts.version,
-        classes,
-        ImportInfo::new(FORMAT, skipped, Vec::new()),
-    ))
+    let import = ImportInfo::new(IMPORTER.name, skipped, Vec::new());
+    let mut manifest = assembly
+        .finish(&opts.name, &opts.version, classes, import)
+        .manifest;
+    manifest.shards = shards;
+    publish_dataset(output, manifest)
 }
 
-/// Parses every file (layout index, path) in parallel, each with its SHA-256; the first
-/// failure in job order is the error.
-fn parse_files(
-    jobs: &[(usize, &Path)],
+/// How many runs to hold at once: two per thread, fewer when the memory budget
+/// ([`terrabench_core::budget`]) holds fewer of the largest run; refused (naming its
+/// first file) when even that one does not fit. The bytes written are the same whatever
+/// the count.
+fn runs_at_once(runs: &[Run]) -> Result<usize> {
+    let wanted = 2 * rayon::current_num_threads().max(1);
+    if terrabench_core::budget::max_memory().is_none() {
+        return Ok(wanted);
+    }
+    let mut largest: Option<(u64, &Path)> = None;
+    for run in runs {
+        let mut len = 0;
+        for path in &run.files {
+            len += std::fs::metadata(path)
+                .map_err(|e| Error::io(path, e))?
+                .len();
+        }
+        if largest.is_none_or(|(l, _)| len > l) {
+            largest = Some((len, &run.files[0]));
+        }
+    }
+    let Some((len, path)) = largest else {
+        return Ok(1);
+    };
+    let need = len.saturating_mul(BYTES_PER_CSV_BYTE);
+    terrabench_core::budget::check(&format!("converting the run of {}", path.display()), need)?;
+    Ok(terrabench_core::budget::at_once(wanted, need))
+}
+
+/// Reads, hashes and parses both files of `run` and encodes each as the run's row groups
+/// of its sensor's shard (`encoders`, in [`LAYOUTS`] order).
+fn read_run(
+    src: &Path,
+    run: &Run,
+    encoders: &[Arc<ShardEncoder>],
     progress: &dyn Progress,
-) -> Result<Vec<(NumericColumns, String)>> {
-    progress.start(jobs.len() as u64, "parsing CSV files");
-    let parsed: Vec<Result<(NumericColumns, String)>> = jobs
-        .par_iter()
-        .map(|&(l, path)| {
-            let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-            let names: Vec<&str> = LAYOUTS[l].channels.iter().map(|c| c.0).collect();
-            let cols = parse_numeric_csv(path, &bytes, "time", &names)?;
+) -> Result<(RunSummary, Vec<EncodedRecording>)> {
+    let id = run.id();
+    let mut summary = RunSummary {
+        sources: Vec::with_capacity(LAYOUTS.len()),
+        spans: BTreeMap::new(),
+        rates: [0.0; 2],
+    };
+    let mut encoded = Vec::with_capacity(LAYOUTS.len());
+    for (l, (layout, path)) in LAYOUTS.iter().zip(&run.files).enumerate() {
+        let (cols, sha256) = parse_file(layout, path)?;
+        progress.inc(1);
+        summary.sources.push(SourceFile {
+            path: relative_path(src, path),
+            sha256,
+        });
+        summary.rates[l] = inferred_rate_hz(&cols.t_ns);
+        summary.spans.insert(
+            layout.kind,
+            SensorSpan {
+                samples: cols.t_ns.len() as u64,
+                first_ns: cols.t_ns[0],
+                last_ns: cols.t_ns[cols.t_ns.len() - 1],
+            },
+        );
+        let mut table = layout.table();
+        table.append_rows(&id, cols.t_ns);
+        table.channels = cols.channels;
+        encoded.push(encoders[l].encode(&table, &table.recordings[0])?);
+    }
+    Ok((summary, encoded))
+}
+
+thread_local! {
+    /// The bytes of the file a thread parses, kept between files so their pages are
+    /// reused rather than faulted in anew.
+    static FILE_BYTES: RefCell<Vec<u8>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Files larger than this do not keep their buffer for the next file.
+const KEPT_BUFFER_BYTES: usize = 64 << 20;
+
+/// Reads and parses the file of `layout` at `path`, with its SHA-256; a file of one
+/// sample is an error (no rate to infer).
+fn parse_file(layout: &FileLayout, path: &Path) -> Result<(NumericColumns, String)> {
+    FILE_BYTES.with_borrow_mut(|bytes| {
+        bytes.clear();
+        std::fs::File::open(path)
+            .and_then(|mut f| f.read_to_end(bytes))
+            .map_err(|e| Error::io(path, e))?;
+        let names: Vec<&str> = layout.channels.iter().map(|c| c.0).collect();
+        let parsed = parse_numeric_csv(path, bytes, "time", &names).and_then(|cols| {
             if cols.t_ns.len() < 2 {
                 return Err(Error::invalid(
                     path,
                     "only one sample: cannot infer a sampling rate",
                 ));
             }
-            progress.inc(1);
-            Ok((cols, sha256_hex(&bytes)))
-        })
-        .collect();
-    progress.finish();
-    parsed.into_iter().collect()
+            Ok((cols, sha256_hex(bytes)))
+        });
+        if bytes.capacity() > KEPT_BUFFER_BYTES {
+            *bytes = Vec::new();
+        }
+        parsed
+    })
 }
 
 /// The sensors of the layouts: channels with units, and a nominal rate per sensor that
 /// every one of its files must agree with.
-fn sensor_specs(
-    jobs: &[(usize, &Path)],
-    parsed: &[(NumericColumns, String)],
-) -> Result<Vec<SensorSpec>> {
+fn sensor_specs(runs: &[Run], summaries: &[RunSummary]) -> Result<Vec<SensorSpec>> {
     let mut sensors = Vec::with_capacity(LAYOUTS.len());
     for (l, layout) in LAYOUTS.iter().enumerate() {
-        let rates: Vec<(&Path, &[i64])> = jobs
+        let rates: Vec<(f64, &Path)> = summaries
             .iter()
-            .zip(parsed)
-            .filter(|((jl, _), _)| *jl == l)
-            .map(|((_, path), (cols, _))| (*path, cols.t_ns.as_slice()))
+            .zip(runs)
+            .map(|(s, run)| (s.rates[l], run.files[l].as_path()))
             .collect();
-        let nominal = nominal_rate_hz(&rates, layout.prefix)?;
+        let nominal = consensus_rate_hz(&rates, &runs[0].files[l], layout.prefix)?;
         sensors.push(SensorSpec::scalar(
             layout.kind,
             nominal,
@@ -210,7 +331,6 @@ fn sensor_specs(
 /// a partner file are an error, or skipped with `skip_incomplete` (and so is a class
 /// folder left without a complete run).
 fn discover(src: &Path, opts: &CsvRunsOptions) -> Result<(Vec<Run>, Vec<Skipped>)> {
-    let skip_incomplete = opts.skip_incomplete;
     let class_dirs: Vec<(String, PathBuf)> = sorted_entries(src)?
         .into_iter()
         .filter(|(name, path)| !name.starts_with('.') && path.is_dir())
@@ -224,72 +344,85 @@ fn discover(src: &Path, opts: &CsvRunsOptions) -> Result<(Vec<Run>, Vec<Skipped>
     let mut runs = Vec::new();
     let mut skipped = Vec::new();
     for (class, dir) in opts.classes.select(src, class_dirs, &mut skipped)? {
-        let mut by_run: BTreeMap<String, [Option<PathBuf>; 2]> = BTreeMap::new();
-        for (name, path) in sorted_entries(&dir)? {
-            let Some(stem) = name.strip_suffix(".csv") else {
-                continue;
-            };
-            let layout = LAYOUTS.iter().position(|l| {
-                stem.strip_prefix(l.prefix)
-                    .is_some_and(|r| r.starts_with('_'))
-            });
-            match layout {
-                Some(l) => {
-                    let run = stem[LAYOUTS[l].prefix.len() + 1..].to_string();
-                    by_run.entry(run).or_default()[l] = Some(path);
-                }
-                None => skipped.push(Skipped {
-                    path: relative_path(src, &path),
-                    reason: "not an imu_<run>.csv or pro_<run>.csv file".into(),
-                }),
-            }
-        }
-        let mut complete = 0;
-        for (name, files) in by_run {
-            if let Some(missing) = files.iter().position(Option::is_none) {
-                let present = files
-                    .iter()
-                    .flatten()
-                    .next()
-                    .expect("a run has at least one file");
-                let partner = format!("{}_{name}.csv", LAYOUTS[missing].prefix);
-                if !skip_incomplete {
-                    return Err(Error::invalid(
-                        present,
-                        format!("run {name:?} has no partner file {partner} (use --skip-incomplete to convert the rest)"),
-                    ));
-                }
-                skipped.push(Skipped {
-                    path: relative_path(src, present),
-                    reason: format!("incomplete run: no partner file {partner}"),
-                });
-                continue;
-            }
-            complete += 1;
-            runs.push(Run {
-                class: class.clone(),
-                name,
-                files,
-            });
-        }
-        if complete == 0 && skip_incomplete {
+        let found = class_runs(src, &class, &dir, opts.skip_incomplete, &mut skipped)?;
+        if found.is_empty() && opts.skip_incomplete {
             skipped.push(Skipped {
                 path: format!("{class}/"),
                 reason: "no complete run (--skip-incomplete): class skipped".into(),
             });
-        } else if complete == 0 {
+        } else if found.is_empty() {
             return Err(Error::invalid(
                 &dir,
                 "class folder has no complete runs (expected imu_<run>.csv and pro_<run>.csv; \
                  --exclude-class leaves it out)",
             ));
         }
+        runs.extend(found);
     }
     if runs.is_empty() {
         return Err(Error::invalid(src, "no complete run in any class folder"));
     }
     runs.sort_by_key(Run::id);
     Ok((runs, skipped))
+}
+
+/// The complete runs of class folder `dir`; other files, and with `skip_incomplete` runs
+/// missing a partner file, go to `skipped` (without it, such a run is an error).
+fn class_runs(
+    src: &Path,
+    class: &str,
+    dir: &Path,
+    skip_incomplete: bool,
+    skipped: &mut Vec<Skipped>,
+) -> Result<Vec<Run>> {
+    let mut by_run: BTreeMap<String, [Option<PathBuf>; 2]> = BTreeMap::new();
+    for (name, path) in sorted_entries(dir)? {
+        let Some(stem) = name.strip_suffix(".csv") else {
+            continue;
+        };
+        let layout = LAYOUTS.iter().position(|l| {
+            stem.strip_prefix(l.prefix)
+                .is_some_and(|r| r.starts_with('_'))
+        });
+        match layout {
+            Some(l) => {
+                let run = stem[LAYOUTS[l].prefix.len() + 1..].to_string();
+                by_run.entry(run).or_default()[l] = Some(path);
+            }
+            None => skipped.push(Skipped {
+                path: relative_path(src, &path),
+                reason: "not an imu_<run>.csv or pro_<run>.csv file".into(),
+            }),
+        }
+    }
+    let mut runs = Vec::new();
+    for (name, files) in by_run {
+        match files {
+            [Some(imu), Some(pro)] => runs.push(Run {
+                class: class.to_string(),
+                name,
+                files: [imu, pro],
+            }),
+            [present, missing] => {
+                let (present, missing) = match (present, missing) {
+                    (Some(p), _) => (p, 1),
+                    (None, p) => (p.expect("a run has at least one file"), 0),
+                };
+                let partner = format!("{}_{name}.csv", LAYOUTS[missing].prefix);
+                if !skip_incomplete {
+                    return Err(Error::invalid(
+                        &present,
+                        format!("run {name:?} has no partner file {partner} (use --skip-incomplete to convert the rest)"),
+                    ));
+                }
+                skipped.push(Skipped {
+                    path: relative_path(src, &present),
+                    reason: format!("incomplete run: no partner file {partner}"),
+                });
+            }
+        }
+    }
+    Ok(runs)
 }
 
 /// Entries of a folder as (file name, path), sorted by name.

@@ -1,56 +1,82 @@
-//! What a bag file is, by its magic bytes: ROS 1 bags start with `#ROSBAG V2.0\n`
-//! (<http://wiki.ros.org/Bags/Format/2.0>), MCAP files with `\x89MCAP0\r\n`
-//! (<https://mcap.dev/spec#magic>). Used by `--format auto` and by each importer to say
-//! which `--format` a file given to the wrong one needs.
+//! What a file is, by its magic bytes: the formats whose [`Importer::magic`] says how
+//! their files start (ROS 1 bags `#ROSBAG V2.0\n`, <http://wiki.ros.org/Bags/Format/2.0>;
+//! MCAP files `\x89MCAP0\r\n`, <https://mcap.dev/spec#magic>). Used by `--format auto`
+//! ([`detect`]) and by each importer to say which `--format` a file given to the wrong
+//! one needs.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use super::relative_path;
+use super::registry::{Importer, Magic};
+use super::{relative_path, IMPORTERS};
 use crate::error::{Error, Result};
-
-/// Magic of a ROS 1 bag, format 2.0.
-pub const ROS1_MAGIC: &[u8] = b"#ROSBAG V2.0\n";
-/// Magic of an MCAP file (any version).
-pub const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// What a file is.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum FileKind {
-    /// A ROS 1 bag, format 2.0.
-    Ros1Bag,
-    /// A ROS 1 bag of another format version (e.g. `1.2`).
-    Ros1Other(String),
-    /// An MCAP file (ROS 2 bag).
-    Mcap,
+    /// A file of this importer's format.
+    Of(&'static Importer),
+    /// Another version of this importer's container (e.g. a ROS 1 bag of format 1.2),
+    /// which it does not read.
+    OtherVersion(&'static Importer, String),
     /// A file of zero bytes.
     Empty,
     /// Anything else.
     Unknown,
 }
 
+/// The importers detected by magic bytes, with their magic.
+fn detected() -> impl Iterator<Item = (&'static Importer, &'static Magic)> {
+    IMPORTERS
+        .iter()
+        .filter_map(|i| i.magic.as_ref().map(|m| (i, m)))
+}
+
+/// `neither A nor B` of the detected formats' nouns (`not A` for one).
+fn none_of_the_detected() -> String {
+    let nouns: Vec<&str> = detected().map(|(_, m)| m.noun).collect();
+    match nouns[..] {
+        [one] => format!("not {one}"),
+        _ => format!("neither {}", nouns.join(" nor ")),
+    }
+}
+
+/// The magic of `importer`, which it has when a [`FileKind`] names it.
+fn magic_of(importer: &Importer) -> &Magic {
+    importer
+        .magic
+        .as_ref()
+        .expect("file kinds name importers detected by their magic")
+}
+
 impl FileKind {
+    /// Whether this is a file of the format `name`.
+    pub fn is(&self, name: &str) -> bool {
+        matches!(self, FileKind::Of(i) if i.name == name)
+    }
+
     /// The file kind in words.
     pub fn describe(&self) -> String {
         match self {
-            FileKind::Ros1Bag => "is a ROS 1 bag (#ROSBAG V2.0)".into(),
-            FileKind::Ros1Other(v) => format!("is a ROS 1 bag of format {v}"),
-            FileKind::Mcap => "is an MCAP file (ROS 2 bag)".into(),
+            FileKind::Of(i) => {
+                let m = magic_of(i);
+                format!("is {} ({})", m.noun, m.detail)
+            }
+            FileKind::OtherVersion(i, v) => format!("is {} of format {v}", magic_of(i).noun),
             FileKind::Empty => "is empty (0 bytes)".into(),
-            FileKind::Unknown => "is neither a ROS 1 bag nor an MCAP file".into(),
+            FileKind::Unknown => format!("is {}", none_of_the_detected()),
         }
     }
 
     /// What to do with it.
-    pub fn hint(&self) -> &'static str {
+    pub fn hint(&self) -> String {
         match self {
-            FileKind::Ros1Bag => "use --format ros1-bag",
-            FileKind::Ros1Other(_) => {
-                "only format 2.0 is read; `rosbag fix` or `rosbag reindex` rewrites older bags"
+            FileKind::Of(i) => format!("use --format {}", i.name),
+            FileKind::OtherVersion(i, _) => {
+                magic_of(i).other_versions.map_or("", |o| o.1).to_string()
             }
-            FileKind::Mcap => "use --format mcap",
-            FileKind::Empty => "nothing to import",
-            FileKind::Unknown => "truncated or corrupt file, or another format",
+            FileKind::Empty => "nothing to import".into(),
+            FileKind::Unknown => "truncated or corrupt file, or another format".into(),
         }
     }
 }
@@ -58,21 +84,22 @@ impl FileKind {
 /// The kind of a file from its first bytes (16 are enough).
 pub fn kind_of(head: &[u8]) -> FileKind {
     if head.is_empty() {
-        FileKind::Empty
-    } else if head.starts_with(ROS1_MAGIC) {
-        FileKind::Ros1Bag
-    } else if head.starts_with(MCAP_MAGIC) {
-        FileKind::Mcap
-    } else if let Some(rest) = head.strip_prefix(b"#ROSBAG V") {
-        let version: String = rest
-            .iter()
-            .take_while(|&&b| b != b'\n')
-            .map(|&b| b as char)
-            .collect();
-        FileKind::Ros1Other(version)
-    } else {
-        FileKind::Unknown
+        return FileKind::Empty;
     }
+    if let Some((i, _)) = detected().find(|(_, m)| head.starts_with(m.bytes)) {
+        return FileKind::Of(i);
+    }
+    for (i, m) in detected() {
+        if let Some(rest) = m.other_versions.and_then(|o| head.strip_prefix(o.0)) {
+            let version: String = rest
+                .iter()
+                .take_while(|&&b| b != b'\n')
+                .map(|&b| b as char)
+                .collect();
+            return FileKind::OtherVersion(i, version);
+        }
+    }
+    FileKind::Unknown
 }
 
 /// The kind of the file at `path`, from its first bytes.
@@ -84,21 +111,35 @@ pub fn sniff(path: &Path) -> Result<FileKind> {
     Ok(kind_of(&head))
 }
 
-/// Which bag importer a source needs (`--format auto`): a file by its magic bytes, a
-/// folder by the `.bag` / `.mcap` files it holds (all of one kind). `None` when the source
-/// is not a bag source at all, so the caller can ask for `--format`.
-pub fn detect_bag_format(src: &Path) -> Result<Option<FileKind>> {
+/// What `--format auto` does, for `convert --help`: the formats it recognises, with
+/// their files' extensions.
+pub fn auto_help() -> String {
+    let formats: Vec<String> = detected()
+        .map(|(_, m)| format!("{} (`.{}`)", m.noun, m.extension))
+        .collect();
+    format!(
+        "Detect the format by the files' first bytes: {}, one file or a folder of them. \
+         Other layouts need their --format.",
+        formats.join(" or ")
+    )
+}
+
+/// The importer of a source for `--format auto`: a file by its magic bytes, a folder by
+/// the files with a detected format's extension it holds (all of one format). A source
+/// with none is a usage error listing the formats to name.
+pub fn detect(src: &Path) -> Result<&'static Importer> {
     let meta = std::fs::metadata(src).map_err(|e| Error::io(src, e))?;
     let files = if meta.is_file() {
         vec![(String::new(), src.to_path_buf())]
     } else {
-        find_files(src, &["bag", "mcap"])?
+        let extensions: Vec<&str> = detected().map(|(_, m)| m.extension).collect();
+        find_files(src, &extensions)?
     };
-    let mut found: Option<(FileKind, &Path)> = None;
+    let mut found: Option<(&'static Importer, FileKind, &Path)> = None;
     for (_, path) in &files {
         let kind = sniff(path)?;
-        let kind = match kind {
-            FileKind::Ros1Bag | FileKind::Mcap => kind,
+        let importer = match kind {
+            FileKind::Of(i) => i,
             other if meta.is_file() => {
                 return Err(Error::invalid(
                     path,
@@ -109,24 +150,38 @@ pub fn detect_bag_format(src: &Path) -> Result<Option<FileKind>> {
             _ => continue,
         };
         match &found {
-            None => found = Some((kind, path)),
-            Some((k, first)) if *k != kind => {
+            None => found = Some((importer, kind, path)),
+            Some((first, first_kind, first_path)) if *first != importer => {
                 return Err(Error::invalid(
                     src,
                     format!(
-                        "holds ROS 1 bags and MCAP files ({} {}, {} {}): convert them apart, \
-                         with --format ros1-bag and --format mcap",
-                        first.display(),
-                        k.describe(),
+                        "holds files of two formats ({} {}, {} {}): convert them apart, with \
+                         --format {} and --format {}",
+                        first_path.display(),
+                        first_kind.describe(),
                         path.display(),
-                        kind.describe()
+                        kind.describe(),
+                        first.name,
+                        importer.name
                     ),
                 ))
             }
             Some(_) => {}
         }
     }
-    Ok(found.map(|f| f.0))
+    found.map(|f| f.0).ok_or_else(|| {
+        let named: Vec<&str> = IMPORTERS
+            .iter()
+            .filter(|i| i.magic.is_none())
+            .map(|i| i.name)
+            .collect();
+        Error::Usage(format!(
+            "{}: holds {}, so its format cannot be detected; pass --format ({})",
+            src.display(),
+            none_of_the_detected(),
+            named.join(", ")
+        ))
+    })
 }
 
 /// Files under `src` (recursively) ending in one of `extensions`, sorted.
@@ -153,17 +208,35 @@ pub(crate) fn find_files(src: &Path, extensions: &[&str]) -> Result<Vec<(String,
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::importers::{mcap, ros1};
 
     #[test]
     fn magic_bytes_name_the_format() {
-        assert_eq!(kind_of(b"#ROSBAG V2.0\n\x00\x00"), FileKind::Ros1Bag);
-        assert_eq!(kind_of(b"\x89MCAP0\r\n"), FileKind::Mcap);
+        assert_eq!(
+            kind_of(b"#ROSBAG V2.0\n\x00\x00"),
+            FileKind::Of(&ros1::IMPORTER)
+        );
+        assert_eq!(kind_of(b"\x89MCAP0\r\n"), FileKind::Of(&mcap::IMPORTER));
         assert_eq!(
             kind_of(b"#ROSBAG V1.2\n"),
-            FileKind::Ros1Other("1.2".into())
+            FileKind::OtherVersion(&ros1::IMPORTER, "1.2".into())
         );
         assert_eq!(kind_of(b""), FileKind::Empty);
         assert_eq!(kind_of(b"PK\x03\x04"), FileKind::Unknown);
-        assert!(FileKind::Ros1Bag.hint().contains("ros1-bag"));
+        assert_eq!(
+            FileKind::Of(&ros1::IMPORTER).describe(),
+            "is a ROS 1 bag (#ROSBAG V2.0)"
+        );
+        assert_eq!(
+            FileKind::Of(&ros1::IMPORTER).hint(),
+            "use --format ros1-bag"
+        );
+        assert_eq!(
+            FileKind::Unknown.describe(),
+            "is neither an MCAP file nor a ROS 1 bag"
+        );
+        assert!(FileKind::OtherVersion(&ros1::IMPORTER, "1.2".into())
+            .hint()
+            .contains("rosbag reindex"));
     }
 }

@@ -1,6 +1,6 @@
 //! `--format image-folder`: a folder of PNG / JPEG images, labelled by where they lie.
 //!
-//! Two layouts, chosen by [`Layout`] (auto-detected by default):
+//! Two layouts, chosen by [`ImageFolderLayout`] (auto-detected by default):
 //!
 //! * **classes**: `SRC/<CLASS>/<stem>.png|jpg|jpeg`. Each image becomes the recording
 //!   `<CLASS>/<stem>`, labelled `<CLASS>`. A class folder without images is an error.
@@ -32,17 +32,38 @@ use std::path::{Path, PathBuf};
 use image::{DynamicImage, ImageFormat};
 use rayon::prelude::*;
 
-use super::assemble::{add_images, append_rows, Assembly};
 use super::classes::ClassSelection;
+use super::registry::{write_imported, ImportFlag, ImportOptions, Importer};
 use super::{relative_path, Imported};
+use crate::assembly::{add_images, Assembly};
 use crate::error::{Error, Result};
 use crate::manifest::{ImportInfo, SensorKind, SensorSpec, Skipped, SourceFile};
 use crate::shards::{ImageColumn, SensorTable};
 use terrabench_core::hash::sha256_hex;
 use terrabench_core::progress::Progress;
 
-/// Name of this importer in manifests and on the command line.
-pub const FORMAT: &str = "image-folder";
+/// The image-folder importer (`--format image-folder`), in memory.
+pub const IMPORTER: Importer = Importer {
+    name: "image-folder",
+    help: "Image folders `SRC/<CLASS>/*.png|jpg` (or images directly in SRC, class = stem).",
+    flags: &[
+        ImportFlag::Tiles,
+        ImportFlag::Classes,
+        ImportFlag::ExcludeClass,
+    ],
+    magic: None,
+    streams: false,
+    import: |src, opts: &ImportOptions, output, progress| {
+        let opts = ImageFolderOptions {
+            name: opts.name.clone(),
+            version: opts.version.clone(),
+            tiles: opts.tiles,
+            layout: ImageFolderLayout::Auto,
+            classes: opts.classes.clone(),
+        };
+        write_imported(import_image_folder(src, &opts, progress)?, output)
+    },
+};
 
 /// Time between consecutive tiles of one image (1 s): the image sensor's nominal rate is
 /// 1 Hz.
@@ -56,7 +77,7 @@ pub const EXTENSIONS: [&str; 3] = ["png", "jpg", "jpeg"];
 
 /// Where the class of an image comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Layout {
+pub enum ImageFolderLayout {
     /// Flat when `SRC` holds image files directly, class folders otherwise.
     #[default]
     Auto,
@@ -126,7 +147,7 @@ pub struct ImageFolderOptions {
     /// Cut every image into tiles; `None` stores each image whole and unchanged.
     pub tiles: Option<Tiling>,
     /// Where classes come from.
-    pub layout: Layout,
+    pub layout: ImageFolderLayout,
     /// Which class folders to read (class-folder layout only).
     pub classes: ClassSelection,
 }
@@ -297,18 +318,18 @@ fn dir_name(dir: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Whether `src` is read with the flat layout: as asked, or for [`Layout::Auto`] when it
+/// Whether `src` is read with the flat layout: as asked, or for [`ImageFolderLayout::Auto`] when it
 /// holds image files (which it must not next to class folders).
 fn is_flat(
     src: &Path,
-    layout: Layout,
+    layout: ImageFolderLayout,
     top_files: &[PathBuf],
     class_dirs: &[PathBuf],
 ) -> Result<bool> {
     match layout {
-        Layout::Flat => Ok(true),
-        Layout::Classes => Ok(false),
-        Layout::Auto => {
+        ImageFolderLayout::Flat => Ok(true),
+        ImageFolderLayout::Classes => Ok(false),
+        ImageFolderLayout::Auto => {
             if !top_files.is_empty() && !class_dirs.is_empty() {
                 return Err(Error::invalid(
                     src,
@@ -411,7 +432,7 @@ fn assemble(
     for (f, d) in found.iter().zip(decoded) {
         let table = &mut assembly.tables[0];
         let n = d.images.len() as i64;
-        append_rows(table, &f.id, (0..n).map(|k| k * TILE_PERIOD_NS));
+        table.append_rows(&f.id, (0..n).map(|k| k * TILE_PERIOD_NS));
         let column = table.images.as_mut().expect("an image table");
         column.append(&d.images);
         let source = SourceFile {
@@ -426,7 +447,7 @@ fn assemble(
         &opts.name,
         &opts.version,
         classes,
-        ImportInfo::new(FORMAT, skipped, Vec::new()),
+        ImportInfo::new(IMPORTER.name, skipped, Vec::new()),
     )
 }
 

@@ -24,8 +24,11 @@ use super::bags::samples::{
     push_compressed_image, push_imu, push_joints, push_raw_image, push_spectrum, push_twist,
     Samples,
 };
-use super::bags::{import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile};
-use super::detect::{kind_of, FileKind};
+use super::bags::{
+    import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile, BAG_FLAGS,
+};
+use super::detect::kind_of;
+use super::registry::{ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, SensorKind};
@@ -35,8 +38,23 @@ use crate::ros2::{
 use terrabench_core::output::Output;
 use terrabench_core::progress::Progress;
 
-/// Name of this importer in manifests and on the command line.
-pub const FORMAT: &str = "mcap";
+/// The MCAP importer (`--format mcap`), streaming.
+pub const IMPORTER: Importer = Importer {
+    name: "mcap",
+    help: "ROS 2 bags in MCAP storage (CDR): one `.mcap` file or a folder searched recursively.",
+    flags: &BAG_FLAGS,
+    magic: Some(Magic {
+        bytes: b"\x89MCAP0\r\n",
+        extension: "mcap",
+        noun: "an MCAP file",
+        detail: "ROS 2 bag",
+        other_versions: None,
+    }),
+    streams: true,
+    import: |src, opts: &ImportOptions, output, progress| {
+        import_mcap_into(src, &BagOptions::from(opts), output, progress)
+    },
+};
 
 /// Options of the MCAP importer (those of every bag importer).
 pub type McapOptions = BagOptions;
@@ -63,8 +81,7 @@ pub fn import_mcap_into(
 /// The MCAP container for the shared bag importer.
 fn mcap_format() -> BagFormat<'static> {
     BagFormat {
-        name: FORMAT,
-        extension: "mcap",
+        importer: &IMPORTER,
         decode: &decode_bag,
     }
 }
@@ -88,8 +105,8 @@ fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<
     // SAFETY: the file is opened read-only and not modified while mapped; a concurrent
     // writer could only make us read garbage, which the decoders reject.
     let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?;
-    let kind = kind_of(&map);
-    if kind != FileKind::Mcap {
+    let kind = kind_of(&map[..map.len().min(16)]);
+    if !kind.is(IMPORTER.name) {
         return Err(Error::invalid(
             path,
             format!(

@@ -1,8 +1,9 @@
-//! Importers: each turns one source layout into a [`crate::Manifest`] (without shards)
-//! plus one [`crate::SensorTable`] per sensor, validated in memory; nothing is written
-//! until [`crate::write_dataset`] assembles the folder atomically.
+//! Importers: each turns one source layout into a dataset folder, written through a
+//! staged output that appears only when the whole conversion succeeded. Every importer
+//! is an [`Importer`] (name, detection, flags, one import function) registered in
+//! [`IMPORTERS`]: `convert` and its `--format` values come from that table
+//! ([`registry`] says why every importer has that one shape).
 
-pub(crate) mod assemble;
 pub(crate) mod bags;
 pub mod classes;
 pub mod csv;
@@ -13,28 +14,29 @@ pub mod mcap;
 mod npy;
 mod numeric_csv;
 pub mod per_sample;
+pub mod registry;
 pub mod ros1;
 pub mod spectral_libs;
 
 use std::path::Path;
 
-use crate::manifest::Manifest;
-use crate::shards::SensorTable;
-
+pub use crate::assembly::Imported;
 pub use bags::{BagOptions, Labels};
 pub use csv_runs::{import_csv_runs, CsvRunsOptions};
 pub use mcap::{import_mcap, import_mcap_into, McapOptions};
+pub use registry::{check_flags, importer, ImportFlag, ImportOptions, Importer};
 pub use ros1::{import_ros1, import_ros1_into, Ros1Options};
 
-/// What an importer produces: a manifest still missing `shards` and `content_hash`
-/// (filled in by [`crate::write_dataset`]), and the sensor tables.
-#[derive(Debug, Clone)]
-pub struct Imported {
-    /// Manifest without shards or content hash.
-    pub manifest: Manifest,
-    /// One table per sensor, in the manifest's sensor order.
-    pub tables: Vec<SensorTable>,
-}
+/// Every importer, in `convert --help` order: a new one is its module and one line here.
+pub static IMPORTERS: [Importer; 7] = [
+    csv_runs::IMPORTER,
+    mcap::IMPORTER,
+    ros1::IMPORTER,
+    spectral_libs::USGS_IMPORTER,
+    spectral_libs::ENVI_IMPORTER,
+    image_folder::IMPORTER,
+    per_sample::IMPORTER,
+];
 
 /// `path` relative to `root`, `/`-separated, for manifests that do not depend on where
 /// the source folder lives.

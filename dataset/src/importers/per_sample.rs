@@ -32,10 +32,11 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::assemble::{add_images, add_lists, append_rows, extend_interleaved, Assembly};
 use super::csv::read_sidecar_csv;
 use super::image_folder::decode_image;
+use super::registry::{write_imported, ImportFlag, ImportOptions, Importer};
 use super::Imported;
+use crate::assembly::{add_images, add_lists, extend_interleaved, Assembly};
 use crate::error::{Error, Result};
 use crate::manifest::{Channel, ImportInfo, SensorKind, SensorSpec, SourceFile};
 use crate::shards::SensorTable;
@@ -45,8 +46,24 @@ use terrabench_core::progress::Progress;
 
 pub use super::npy::{read_npy_f32, write_npy_f32};
 
-/// Name of this importer in manifests and on the command line.
-pub const FORMAT: &str = "per-sample";
+/// The per-sample importer (`--format per-sample`), in memory.
+pub const IMPORTER: Importer = Importer {
+    name: "per-sample",
+    help: "Paper 004's per-sample layout: `NNNNNNN_img.jpg`, `_spec.npy`, `_imu.npy` + labels.csv.",
+    flags: &[ImportFlag::Labels, ImportFlag::ImuRateHz],
+    magic: None,
+    streams: false,
+    import: |src, opts: &ImportOptions, output, progress| {
+        let opts = PerSampleOptions {
+            name: opts.name.clone(),
+            version: opts.version.clone(),
+            labels: opts.labels.clone(),
+            imu_rate_hz: opts.imu_rate_hz.unwrap_or(PAPER_004_IMU_RATE_HZ),
+            imu_channels: None,
+        };
+        write_imported(import_per_sample(src, &opts, progress)?, output)
+    },
+};
 
 /// Name of the label file looked for in the source folder when none is given.
 pub const DEFAULT_LABELS: &str = "labels.csv";
@@ -360,7 +377,7 @@ fn assemble(
         &opts.name,
         &opts.version,
         classes,
-        ImportInfo::new(FORMAT, Vec::new(), Vec::new()),
+        ImportInfo::new(IMPORTER.name, Vec::new(), Vec::new()),
     ))
 }
 
@@ -401,7 +418,7 @@ fn imu_sensor(
             ));
         }
         let times = (0..*t).map(|k| seconds_to_ns(k as f64 / opts.imu_rate_hz));
-        append_rows(&mut table, &s.id, times);
+        table.append_rows(&s.id, times);
         extend_interleaved(&mut table.channels, values, c0);
     }
     let channels = names
@@ -435,7 +452,7 @@ fn spectrum_sensor(rows: &[(u64, &Sample, Decoded)]) -> Result<(SensorSpec, Sens
                 ),
             ));
         }
-        append_rows(&mut table, &s.id, [0]);
+        table.append_rows(&s.id, [0]);
         table.lists[0].values.extend_from_slice(v);
     }
     Ok((spec, table))
@@ -448,7 +465,7 @@ fn image_sensor(rows: &[(u64, &Sample, Decoded)]) -> (SensorSpec, SensorTable) {
     add_images(&mut spec, &mut table);
     for (_, s, d) in rows {
         let (bytes, w, h, format) = d.image.as_ref().expect("every index has the modality");
-        append_rows(&mut table, &s.id, [0]);
+        table.append_rows(&s.id, [0]);
         let column = table.images.as_mut().expect("an image table");
         column.push(bytes, *w, *h, format);
     }

@@ -5,12 +5,13 @@ use std::path::Path;
 
 use terrabench_core::NoProgress;
 use terrabench_dataset::importers::image_folder::{
-    decode_luma8, import_image_folder, ImageFolderOptions, Layout, Tiling, TILE_PERIOD_NS,
+    decode_luma8, import_image_folder, ImageFolderLayout, ImageFolderOptions, Tiling,
+    TILE_PERIOD_NS,
 };
 use terrabench_dataset::{write_dataset, Dataset, Error, SensorKind};
 use terrabench_e2e::shared_data;
 
-fn opts(tiles: Option<Tiling>, layout: Layout) -> ImageFolderOptions {
+fn opts(tiles: Option<Tiling>, layout: ImageFolderLayout) -> ImageFolderOptions {
     ImageFolderOptions {
         name: "textures".into(),
         version: "1".into(),
@@ -34,7 +35,11 @@ fn skimage_textures_whole_and_tiled() {
     let tmp = tempfile::tempdir().unwrap();
 
     // Whole images: the original bytes, unchanged.
-    let whole = import_and_open(&src, &tmp.path().join("whole"), &opts(None, Layout::Auto));
+    let whole = import_and_open(
+        &src,
+        &tmp.path().join("whole"),
+        &opts(None, ImageFolderLayout::Auto),
+    );
     let m = &whole.manifest;
     assert_eq!(m.classes, ["brick", "grass", "gravel"]);
     let ids: Vec<&str> = m.recordings.iter().map(|r| r.id.as_str()).collect();
@@ -62,7 +67,10 @@ fn skimage_textures_whole_and_tiled() {
     let tiled = import_and_open(
         &src,
         &tmp.path().join("tiled"),
-        &opts(Some(Tiling::Grid { cols: 4, rows: 4 }), Layout::Flat),
+        &opts(
+            Some(Tiling::Grid { cols: 4, rows: 4 }),
+            ImageFolderLayout::Flat,
+        ),
     );
     let tt = tiled.table(SensorKind::Image).unwrap();
     assert_eq!(tt.len(), 3 * 16);
@@ -95,7 +103,7 @@ fn skimage_textures_whole_and_tiled() {
                 width: 128,
                 height: 128,
             }),
-            Layout::Auto,
+            ImageFolderLayout::Auto,
         ),
         &NoProgress,
     )
@@ -125,7 +133,11 @@ fn class_folders_and_bad_input() {
         }
     }
     std::fs::write(src.join("GRASS").join("notes.txt"), "ignored").unwrap();
-    let ds = import_and_open(&src, &tmp.path().join("out"), &opts(None, Layout::Auto));
+    let ds = import_and_open(
+        &src,
+        &tmp.path().join("out"),
+        &opts(None, ImageFolderLayout::Auto),
+    );
     assert_eq!(ds.manifest.classes, ["ASPHALT", "GRASS"]);
     let ids: Vec<&str> = ds
         .manifest
@@ -140,7 +152,10 @@ fn class_folders_and_bad_input() {
     // 12×9 cut into 5×2 tiles: 2×4 pixels each, remainders dropped.
     let tiled = import_image_folder(
         &src,
-        &opts(Some(Tiling::Grid { cols: 5, rows: 2 }), Layout::Classes),
+        &opts(
+            Some(Tiling::Grid { cols: 5, rows: 2 }),
+            ImageFolderLayout::Classes,
+        ),
         &NoProgress,
     )
     .unwrap();
@@ -152,7 +167,10 @@ fn class_folders_and_bad_input() {
     let e = message(
         import_image_folder(
             &src,
-            &opts(Some(Tiling::Grid { cols: 13, rows: 2 }), Layout::Auto),
+            &opts(
+                Some(Tiling::Grid { cols: 13, rows: 2 }),
+                ImageFolderLayout::Auto,
+            ),
             &NoProgress,
         )
         .unwrap_err(),
@@ -169,7 +187,9 @@ fn class_folders_and_bad_input() {
             .collect::<Vec<_>>(),
     )
     .unwrap();
-    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    let e = message(
+        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
+    );
     assert!(
         e.contains("GRASS/z.png") && e.contains("not a PNG or JPEG"),
         "{e}"
@@ -178,7 +198,9 @@ fn class_folders_and_bad_input() {
     let mut trunc = terrabench_e2e::gray_png(12, 9, 0);
     trunc.truncate(40);
     std::fs::write(&bad, trunc).unwrap();
-    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    let e = message(
+        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
+    );
     assert!(
         e.contains("GRASS/z.png") && e.contains("corrupt png image"),
         "{e}"
@@ -188,28 +210,36 @@ fn class_folders_and_bad_input() {
     // Empty class folder.
     std::fs::create_dir(src.join("SAND")).unwrap();
     std::fs::write(src.join("SAND").join("readme.md"), "x").unwrap();
-    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    let e = message(
+        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
+    );
     assert!(e.contains("SAND") && e.contains("holds no image"), "{e}");
     std::fs::remove_dir_all(src.join("SAND")).unwrap();
 
     // Images next to class folders: ambiguous under auto-detection.
     tiny_png(&src.join("loose.png"), 4, 4);
-    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    let e = message(
+        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
+    );
     assert!(e.contains("both images"), "{e}");
     // Explicit flat layout takes only the loose file.
-    let flat = import_image_folder(&src, &opts(None, Layout::Flat), &NoProgress).unwrap();
+    let flat =
+        import_image_folder(&src, &opts(None, ImageFolderLayout::Flat), &NoProgress).unwrap();
     assert_eq!(flat.manifest.classes, ["loose"]);
 
     // Same stem twice in one class.
     std::fs::remove_file(src.join("loose.png")).unwrap();
     tiny_png(&src.join("GRASS").join("a.jpg"), 4, 4);
-    let e = message(import_image_folder(&src, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    let e = message(
+        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
+    );
     assert!(e.contains("GRASS/a"), "{e}");
 
     // Empty source folder.
     let empty = tmp.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
-    let e =
-        message(import_image_folder(&empty, &opts(None, Layout::Auto), &NoProgress).unwrap_err());
+    let e = message(
+        import_image_folder(&empty, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
+    );
     assert!(e.contains("no images found"), "{e}");
 }

@@ -89,13 +89,13 @@ impl Bag {
     /// Counts message `n` (1-based, file order) on its topic and, when the topic maps to
     /// a sensor, decodes it with `decode` (sensor, samples → header stamp in ns, `None`
     /// for a message without a header) into that sensor's samples.
-    pub(crate) fn add_message(
+    pub(crate) fn add_message<E: std::fmt::Display>(
         &mut self,
         meta: &MessageMeta,
         n: usize,
         path: &Path,
         overrides: Option<&TopicsFile>,
-        decode: impl FnOnce(SensorKind, &mut Samples) -> Result<Option<i64>, String>,
+        decode: impl FnOnce(SensorKind, &mut Samples) -> Result<Option<i64>, E>,
     ) -> Result<()> {
         let decision = *self
             .routes
@@ -118,14 +118,16 @@ impl Bag {
         };
         self.routes.claim(sensor, meta.topic, path)?;
         let samples = self.sensors.entry(sensor).or_insert_with(Samples::initial);
-        let at = |m: String| Error::invalid(path, format!("message {n} on {}: {m}", meta.topic));
+        let at = |m: &dyn std::fmt::Display| {
+            Error::invalid(path, format!("message {n} on {}: {m}", meta.topic))
+        };
         let before = samples.value_counts();
-        let stamp = decode(sensor, samples).map_err(at)?;
-        samples.check_finite(before).map_err(at)?;
+        let stamp = decode(sensor, samples).map_err(|e| at(&e))?;
+        samples.check_finite(before).map_err(|e| at(&e))?;
         let t = match (time_source, stamp) {
             (TimeSource::Header, Some(stamp)) => stamp,
             (TimeSource::Header, None) => {
-                return Err(at(format!(
+                return Err(at(&format!(
                     "{} has no header stamp: set time = \"log\" for this topic in --topics",
                     meta.schema
                 )))

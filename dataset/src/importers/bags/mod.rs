@@ -22,7 +22,8 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 
 use super::detect::{find_files, sniff};
-use super::Imported;
+use super::registry::{ImportFlag, ImportOptions, Importer};
+use super::{Imported, IMPORTERS};
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, Salvaged};
 pub(crate) use bag::Bag;
@@ -42,6 +43,10 @@ pub enum Labels {
     None,
 }
 
+/// The flags every bag importer takes: labels (a CSV or one class) and `--topics`.
+pub(crate) const BAG_FLAGS: [ImportFlag; 3] =
+    [ImportFlag::Labels, ImportFlag::Label, ImportFlag::Topics];
+
 /// Options shared by the bag importers (`mcap`, `ros1-bag`).
 #[derive(Debug, Clone)]
 pub struct BagOptions {
@@ -55,18 +60,40 @@ pub struct BagOptions {
     pub labels: Labels,
 }
 
+impl From<&ImportOptions> for BagOptions {
+    /// The bag options of a `convert` request: a labels CSV, else one class, else none.
+    fn from(opts: &ImportOptions) -> BagOptions {
+        let labels = match (&opts.labels, &opts.label) {
+            (Some(path), _) => Labels::Csv(path.clone()),
+            (None, Some(class)) => Labels::Whole(class.clone()),
+            (None, None) => Labels::None,
+        };
+        BagOptions {
+            name: opts.name.clone(),
+            version: opts.version.clone(),
+            topics: opts.topics.clone(),
+            labels,
+        }
+    }
+}
+
 /// Reads one bag file: (path relative to the source, path, `--topics` overrides) → bag.
 pub(crate) type DecodeBag = dyn Fn(&str, &Path, Option<&TopicsFile>) -> Result<Bag> + Sync;
 
-/// One container format: its name in manifests, the extension of its files, and how
-/// one file becomes a [`Bag`].
+/// One container format: its importer (name, and the extension of its files in its
+/// magic), and how one file becomes a [`Bag`].
 pub(crate) struct BagFormat<'a> {
-    /// Importer name (`mcap`, `ros1-bag`).
-    pub name: &'static str,
-    /// File extension without the dot.
-    pub extension: &'static str,
+    /// The importer (`mcap`, `ros1-bag`).
+    pub importer: &'static Importer,
     /// Reads one file.
     pub decode: &'a DecodeBag,
+}
+
+impl BagFormat<'_> {
+    /// The extension of the format's files, without the dot.
+    fn extension(&self) -> &'static str {
+        self.importer.magic.as_ref().map_or("", |m| m.extension)
+    }
 }
 
 /// Imports one bag or a folder of bags (searched recursively) of `format`.
@@ -99,7 +126,7 @@ pub(crate) fn import_bags(
         .iter_mut()
         .filter_map(|b| b.salvaged.take())
         .collect();
-    let mut imported = tables::assemble(src, opts, format.name, decoded, labels)?;
+    let mut imported = tables::assemble(src, opts, format.importer.name, decoded, labels)?;
     imported.manifest.import.salvaged = salvaged;
     Ok(imported)
 }
@@ -144,7 +171,7 @@ struct Plan<'o> {
 /// Finds the bags of `format` under `src`, reads the `--topics` file and the labels, and
 /// sorts the bags by recording id (refusing two with the same id).
 fn plan<'o>(src: &Path, opts: &'o BagOptions, format: &BagFormat) -> Result<Plan<'o>> {
-    let mut bags = discover(src, format.extension)?;
+    let mut bags = discover(src, format.extension())?;
     let overrides = match &opts.topics {
         Some(path) => Some((path, read_topics(path)?)),
         None => None,
@@ -189,7 +216,11 @@ fn discover(src: &Path, extension: &str) -> Result<Vec<(String, PathBuf)>> {
     }
     let found = find_files(src, &[extension])?;
     if found.is_empty() {
-        let others = find_files(src, &["mcap", "bag"])?;
+        let detected: Vec<&str> = IMPORTERS
+            .iter()
+            .filter_map(|i| i.magic.as_ref().map(|m| m.extension))
+            .collect();
+        let others = find_files(src, &detected)?;
         let hint = match others.first() {
             Some((rel, path)) => match sniff(path) {
                 Ok(kind) => format!(" ({rel} {}: {})", kind.describe(), kind.hint()),

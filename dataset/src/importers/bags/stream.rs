@@ -25,8 +25,8 @@ use super::tables::{
     append_samples, check_channels, finish, label_bag, layout, source_of, LayoutFlags,
 };
 use super::{BagFormat, BagOptions, TopicsFile};
+use crate::assembly::Assembly;
 use crate::error::{Error, Result};
-use crate::importers::assemble::Assembly;
 use crate::manifest::{Manifest, Salvaged, SensorKind, SensorSpan, SensorSpec};
 use crate::rates::{consensus_rate_hz, inferred_rate_hz};
 use crate::shards::{SensorTable, ShardWriter};
@@ -94,7 +94,8 @@ pub(super) fn stream_bags(
                 }
                 let salvaged: Vec<Salvaged> =
                     done.iter_mut().filter_map(|b| b.salvaged.take()).collect();
-                let mut manifest = assemble(opts, format.name, streams, &done, spans, labels)?;
+                let mut manifest =
+                    assemble(opts, format.importer.name, streams, &done, spans, labels)?;
                 manifest.import.salvaged = salvaged;
                 return publish_dataset(output, manifest);
             }

@@ -10,10 +10,8 @@ use super::bag::Bag;
 use super::labels::{clip, BagLabel, BagLabels};
 use super::samples::Samples;
 use super::{BagOptions, Labels};
+use crate::assembly::{add_images, add_lists, extend_interleaved, Assembly};
 use crate::error::{Error, Result};
-use crate::importers::assemble::{
-    add_images, add_lists, append_rows, extend_interleaved, Assembly,
-};
 use crate::importers::Imported;
 use crate::manifest::{Channel, ImportInfo, SensorKind, SensorSpec, Skipped, SourceFile};
 use crate::rates::nominal_rate_hz;
@@ -239,7 +237,7 @@ fn fill_table(table: &mut SensorTable, kind: SensorKind, decoded: usize, bags: &
 /// Appends the samples `s` of recording `id` (`decoded` scalar values per sample) to the
 /// table as that recording's rows.
 pub(super) fn append_samples(table: &mut SensorTable, id: &str, s: &Samples, decoded: usize) {
-    append_rows(table, id, s.t_ns.iter().copied());
+    table.append_rows(id, s.t_ns.iter().copied());
     extend_interleaved(&mut table.channels, &s.scalars, decoded);
     for (out, src_list) in table.lists.iter_mut().zip(&s.lists) {
         out.values.extend_from_slice(src_list);

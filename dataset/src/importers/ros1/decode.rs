@@ -6,6 +6,66 @@
 //! past the message, or bytes left over, is an error (the definition does not fit).
 
 use super::msgdef::{Arity, FieldType, Primitive, Schema};
+use super::path::FieldPath;
+
+/// Why a message does not decode by its connection's definition.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// The message ends before a value.
+    #[error("message ends at byte {len} but {need} more bytes are needed at byte {at}")]
+    Short {
+        /// The message's length.
+        len: usize,
+        /// Bytes the value needs.
+        need: usize,
+        /// Where the value starts.
+        at: usize,
+    },
+    /// An array count larger than the bytes left can hold.
+    #[error("array of {n} items at byte {at} does not fit in the {left} bytes left")]
+    ArrayTooLong {
+        /// The count.
+        n: usize,
+        /// Where the count is.
+        at: usize,
+        /// Bytes left after it.
+        left: usize,
+    },
+    /// A fixed-size array whose byte size overflows.
+    #[error("{n} items of {size} bytes overflow")]
+    Overflow {
+        /// Items.
+        n: usize,
+        /// Bytes per item.
+        size: usize,
+    },
+    /// A `float64` array whose byte size overflows.
+    #[error("array too large")]
+    ArrayTooLarge,
+    /// Bytes left after the last field.
+    #[error(
+        "{left} bytes left over after {used} of {len} bytes: the connection's definition does \
+         not fit the message"
+    )]
+    LeftOver {
+        /// Bytes not used.
+        left: usize,
+        /// Bytes used.
+        used: usize,
+        /// The message's length.
+        len: usize,
+    },
+    /// A field that does not decode, named `Type.field`.
+    #[error("{ty}.{field}: {source}")]
+    Field {
+        /// The type holding the field.
+        ty: String,
+        /// The field.
+        field: String,
+        /// What is wrong with it.
+        source: Box<DecodeError>,
+    },
+}
 
 /// A decoded value; strings and byte arrays borrow the message bytes.
 #[derive(Debug, Clone, PartialEq)]
@@ -96,7 +156,7 @@ impl Need {
 
 /// Decodes `data` as one message of `schema`'s top type; every byte must be used.
 #[cfg(test)]
-pub(crate) fn decode<'a>(schema: &Schema, data: &'a [u8]) -> Result<Value<'a>, String> {
+pub(crate) fn decode<'a>(schema: &Schema, data: &'a [u8]) -> Result<Value<'a>, DecodeError> {
     decode_needed(schema, data, &Need::All)
 }
 
@@ -106,16 +166,15 @@ pub(crate) fn decode_needed<'a>(
     schema: &Schema,
     data: &'a [u8],
     need: &Need,
-) -> Result<Value<'a>, String> {
+) -> Result<Value<'a>, DecodeError> {
     let mut r = Reader { data, pos: 0 };
     let v = r.message(schema, 0, need)?;
     if r.pos != data.len() {
-        return Err(format!(
-            "{} bytes left over after {} of {} bytes: the connection's definition does not fit the message",
-            data.len() - r.pos,
-            r.pos,
-            data.len()
-        ));
+        return Err(DecodeError::LeftOver {
+            left: data.len() - r.pos,
+            used: r.pos,
+            len: data.len(),
+        });
     }
     Ok(v)
 }
@@ -126,42 +185,45 @@ struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], DecodeError> {
         let end = self.pos.checked_add(n).filter(|&e| e <= self.data.len());
         let Some(end) = end else {
-            return Err(format!(
-                "message ends at byte {} but {n} more bytes are needed at byte {}",
-                self.data.len(),
-                self.pos
-            ));
+            return Err(DecodeError::Short {
+                len: self.data.len(),
+                need: n,
+                at: self.pos,
+            });
         };
         let s = &self.data[self.pos..end];
         self.pos = end;
         Ok(s)
     }
 
-    fn array<const N: usize>(&mut self) -> Result<[u8; N], String> {
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], DecodeError> {
         Ok(self.take(N)?.try_into().expect("N bytes taken"))
     }
 
-    fn u32(&mut self) -> Result<u32, String> {
+    fn u32(&mut self) -> Result<u32, DecodeError> {
         Ok(u32::from_le_bytes(self.array()?))
     }
 
     /// A `T[]` count, checked against the bytes left (each item takes `min_size`).
-    fn count(&mut self, min_size: usize) -> Result<usize, String> {
+    fn count(&mut self, min_size: usize) -> Result<usize, DecodeError> {
         let at = self.pos;
         let n = self.u32()? as usize;
         let left = self.data.len() - self.pos;
         if n.saturating_mul(min_size.max(1)) > left && !(min_size == 0 && n <= left) {
-            return Err(format!(
-                "array of {n} items at byte {at} does not fit in the {left} bytes left"
-            ));
+            return Err(DecodeError::ArrayTooLong { n, at, left });
         }
         Ok(n)
     }
 
-    fn message(&mut self, schema: &Schema, k: usize, need: &Need) -> Result<Value<'a>, String> {
+    fn message(
+        &mut self,
+        schema: &Schema,
+        k: usize,
+        need: &Need,
+    ) -> Result<Value<'a>, DecodeError> {
         let def = &schema.msgs[k];
         let mut fields = Vec::with_capacity(def.fields.len());
         for (fi, f) in def.fields.iter().enumerate() {
@@ -176,13 +238,17 @@ impl<'a> Reader<'a> {
                 }
                 (_, ty, arity) => self.field(schema, ty, arity),
             };
-            fields.push(v.map_err(|m| format!("{}.{}: {m}", def.name, f.name))?);
+            fields.push(v.map_err(|e| DecodeError::Field {
+                ty: def.name.clone(),
+                field: f.name.clone(),
+                source: Box::new(e),
+            })?);
         }
         Ok(Value::Msg(fields))
     }
 
     /// Steps over one field.
-    fn skip(&mut self, schema: &Schema, ty: FieldType, arity: Arity) -> Result<(), String> {
+    fn skip(&mut self, schema: &Schema, ty: FieldType, arity: Arity) -> Result<(), DecodeError> {
         let fixed = match ty {
             FieldType::Primitive(Primitive::String) => None,
             FieldType::Primitive(p) => Some(p.size()),
@@ -197,7 +263,7 @@ impl<'a> Reader<'a> {
             Some(size) => {
                 let bytes = size
                     .checked_mul(n)
-                    .ok_or_else(|| format!("{n} items of {size} bytes overflow"))?;
+                    .ok_or(DecodeError::Overflow { n, size })?;
                 self.take(bytes).map(|_| ())
             }
             None => {
@@ -218,7 +284,12 @@ impl<'a> Reader<'a> {
     }
 
     /// Decodes one field whole.
-    fn field(&mut self, schema: &Schema, ty: FieldType, arity: Arity) -> Result<Value<'a>, String> {
+    fn field(
+        &mut self,
+        schema: &Schema,
+        ty: FieldType,
+        arity: Arity,
+    ) -> Result<Value<'a>, DecodeError> {
         match (ty, arity) {
             (ty, Arity::One) => self.one(schema, ty),
             (FieldType::Primitive(Primitive::UInt8), Arity::Fixed(n)) => {
@@ -233,7 +304,7 @@ impl<'a> Reader<'a> {
                     Arity::Fixed(n) => n,
                     _ => self.count(8)?,
                 };
-                let bytes = self.take(n.checked_mul(8).ok_or("array too large")?)?;
+                let bytes = self.take(n.checked_mul(8).ok_or(DecodeError::ArrayTooLarge)?)?;
                 Ok(Value::F64s(
                     bytes
                         .chunks_exact(8)
@@ -254,7 +325,7 @@ impl<'a> Reader<'a> {
         }
     }
 
-    fn one(&mut self, schema: &Schema, ty: FieldType) -> Result<Value<'a>, String> {
+    fn one(&mut self, schema: &Schema, ty: FieldType) -> Result<Value<'a>, DecodeError> {
         let p = match ty {
             FieldType::Message(k) => return self.message(schema, k, &Need::All),
             FieldType::Primitive(p) => p,
@@ -289,122 +360,6 @@ fn element_size(schema: &Schema, ty: FieldType) -> usize {
     match ty {
         FieldType::Primitive(p) => p.size(),
         FieldType::Message(k) => schema.msgs[k].min_size,
-    }
-}
-
-/// A field path resolved against a schema: field indices from the top message down, with
-/// an item index where the path names one (`data[2]`).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub(crate) struct FieldPath {
-    steps: Vec<(usize, Option<usize>)>,
-    /// The type of the value the path ends at.
-    pub ty: FieldType,
-    /// Whether it ends at an array (no item index given on an array field).
-    pub arity: Arity,
-}
-
-impl FieldPath {
-    /// Resolves the dotted `path` (`twist.linear.x`, `data[0]`) in `schema`'s top type.
-    pub(crate) fn resolve(schema: &Schema, path: &str) -> Result<FieldPath, String> {
-        let mut k = 0;
-        let mut steps = Vec::new();
-        let segments: Vec<&str> = path.split('.').collect();
-        for (i, seg) in segments.iter().enumerate() {
-            let (name, item) = match seg.split_once('[') {
-                Some((n, rest)) => {
-                    let idx = rest
-                        .strip_suffix(']')
-                        .and_then(|s| s.parse::<usize>().ok())
-                        .ok_or_else(|| format!("bad field path {path:?}"))?;
-                    (n, Some(idx))
-                }
-                None => (*seg, None),
-            };
-            let def = &schema.msgs[k];
-            let (fi, f) = def
-                .fields
-                .iter()
-                .enumerate()
-                .find(|(_, f)| f.name == name)
-                .ok_or_else(|| format!("{} has no field {name:?} (path {path:?})", def.name))?;
-            if item.is_some() && f.arity == Arity::One {
-                return Err(format!(
-                    "{}.{name} is not an array (path {path:?})",
-                    def.name
-                ));
-            }
-            if let Some(idx) = item {
-                if let Arity::Fixed(n) = f.arity {
-                    if idx >= n {
-                        return Err(format!("{}.{name} has {n} items (path {path:?})", def.name));
-                    }
-                }
-            }
-            steps.push((fi, item));
-            let arity = if item.is_some() { Arity::One } else { f.arity };
-            if i + 1 == segments.len() {
-                return Ok(FieldPath {
-                    steps,
-                    ty: f.ty,
-                    arity,
-                });
-            }
-            match (f.ty, arity) {
-                (FieldType::Message(j), Arity::One) => k = j,
-                _ => {
-                    return Err(format!(
-                        "{}.{name} is not a message, so {path:?} cannot go on",
-                        def.name
-                    ))
-                }
-            }
-        }
-        Err(format!("empty field path {path:?}"))
-    }
-
-    /// The value at this path in a message decoded by the same schema (an item of a
-    /// `float64` array: see [`FieldPath::number`]).
-    pub(crate) fn get<'v, 'a>(&self, value: &'v Value<'a>) -> Result<&'v Value<'a>, String> {
-        let mut v = value;
-        for &(fi, item) in &self.steps {
-            let Value::Msg(fields) = v else {
-                return Err("not a message".into());
-            };
-            v = &fields[fi];
-            if let Some(idx) = item {
-                v = match v {
-                    Value::Array(items) => items.get(idx),
-                    _ => None,
-                }
-                .ok_or_else(|| format!("array has no item {idx}"))?;
-            }
-        }
-        Ok(v)
-    }
-
-    /// The number at this path.
-    pub(crate) fn number(&self, value: &Value) -> Result<f64, String> {
-        let (last, init) = self.steps.split_last().ok_or("empty path")?;
-        if let (fi, Some(idx)) = *last {
-            let mut v = value;
-            for &(fj, _) in init {
-                let Value::Msg(fields) = v else {
-                    return Err("not a message".into());
-                };
-                v = &fields[fj];
-            }
-            if let Value::Msg(fields) = v {
-                if let Value::F64s(items) = &fields[fi] {
-                    return items
-                        .get(idx)
-                        .copied()
-                        .ok_or_else(|| format!("array has no item {idx}"));
-                }
-            }
-        }
-        self.get(value)?
-            .as_f64()
-            .ok_or_else(|| "not a number".to_string())
     }
 }
 
@@ -516,15 +471,17 @@ mod tests {
         let schema = parse("p/T", "float64[] v\n").unwrap();
         let mut data = 2u32.to_le_bytes().to_vec();
         data.extend(1.0f64.to_le_bytes());
-        let e = decode(&schema, &data).unwrap_err();
+        let e = decode(&schema, &data).unwrap_err().to_string();
         assert!(e.contains("does not fit"), "{e}");
         data.extend(2.0f64.to_le_bytes());
         assert!(decode(&schema, &data).is_ok());
         data.push(0);
-        let e = decode(&schema, &data).unwrap_err();
+        let e = decode(&schema, &data).unwrap_err().to_string();
         assert!(e.contains("left over"), "{e}");
         // A count of 4 billion items is refused before anything is allocated.
-        let e = decode(&schema, &u32::MAX.to_le_bytes()).unwrap_err();
+        let e = decode(&schema, &u32::MAX.to_le_bytes())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("does not fit"), "{e}");
     }
 }

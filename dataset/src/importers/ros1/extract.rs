@@ -7,14 +7,61 @@
 //! `wheel` (motor currents, wheel speeds) stores the numeric fields `--topics` lists in
 //! `fields`, or else every numeric scalar field outside `header`.
 
-use super::decode::{FieldPath, Need, Value};
-use super::msgdef::{Arity, FieldType, Primitive, Schema};
+use super::decode::{DecodeError, Need, Value};
+use super::msgdef::{Arity, DefinitionError, FieldType, Primitive, Schema};
+use super::path::{FieldPath, PathError, ValueError};
 use crate::importers::bags::samples::{
     push_compressed_image, push_imu, push_joints, push_named, push_raw_image, push_spectrum,
     push_twist, Samples,
 };
 use crate::importers::bags::topics::ros2_name;
 use crate::manifest::SensorKind;
+
+/// Why a connection's messages cannot become samples of its sensor, or one message
+/// cannot.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExtractError {
+    /// The connection's definition does not parse.
+    #[error("message definition: {0}")]
+    Definition(#[from] DefinitionError),
+    /// The definition lacks a field the sensor reads.
+    #[error(transparent)]
+    Path(#[from] PathError),
+    /// A `--topics` field that is not a number.
+    #[error("field {0:?} is not a numeric scalar")]
+    NotNumeric(String),
+    /// `--topics` `fields` on another sensor than wheel.
+    #[error("`fields` in --topics applies to sensor wheel only, not {0}")]
+    FieldsNotWheel(SensorKind),
+    /// A type mapped to wheel without numbers.
+    #[error("{0} has no numeric fields to store as sensor wheel")]
+    NoNumbers(String),
+    /// A type that cannot be the sensor it is mapped to.
+    #[error("type {ty} cannot be stored as sensor {sensor}")]
+    WrongSensor {
+        /// The message type.
+        ty: String,
+        /// The sensor.
+        sensor: SensorKind,
+    },
+    /// The message does not decode.
+    #[error(transparent)]
+    Decode(#[from] DecodeError),
+    /// A decoded value is not what the sensor needs.
+    #[error(transparent)]
+    Value(#[from] ValueError),
+    /// A named wheel field's value is not a number.
+    #[error("{field}: {source}")]
+    Named {
+        /// The field.
+        field: String,
+        /// What is wrong.
+        source: ValueError,
+    },
+    /// The samples refuse the values (the shared bag checks: joints, images, spectra).
+    #[error("{0}")]
+    Samples(String),
+}
 
 /// How one connection's messages become samples.
 pub(super) struct Extractor {
@@ -58,41 +105,24 @@ enum Kind {
     Named(Vec<(String, FieldPath)>),
 }
 
-impl Extractor {
-    /// The extractor for messages of `msg_type` (definition `schema`) stored as `sensor`;
-    /// `fields` are the `--topics` fields of the topic. The error says which field the
-    /// definition lacks or why the type cannot be that sensor.
-    pub(super) fn new(
-        sensor: SensorKind,
-        msg_type: &str,
-        schema: &Schema,
-        fields: Option<&[String]>,
-    ) -> Result<Extractor, String> {
-        let p = |path: &str| FieldPath::resolve(schema, path);
-        let xyz = |base: &str| -> Result<[FieldPath; 3], String> {
-            Ok([
-                p(&format!("{base}.x"))?,
-                p(&format!("{base}.y"))?,
-                p(&format!("{base}.z"))?,
-            ])
-        };
-        let stamp = p("header.stamp")
-            .ok()
-            .filter(|f| f.ty == FieldType::Primitive(Primitive::Time) && f.arity == Arity::One);
-        let ros2 = ros2_name(msg_type);
-        let kind = match (sensor, ros2.as_ref(), fields) {
-            (SensorKind::Wheel, _, Some(fields)) => Kind::Named(
-                fields
-                    .iter()
-                    .map(|f| Ok((f.clone(), numeric(schema, f)?)))
-                    .collect::<Result<_, String>>()?,
-            ),
-            (_, _, Some(_)) => {
-                return Err(format!(
-                    "`fields` in --topics applies to sensor wheel only, not {sensor}"
-                ))
-            }
-            (SensorKind::Imu, "sensor_msgs/msg/Imu", None) => Kind::Imu {
+/// The kind of extraction of the types every sensor knows by name (`ros2` is the
+/// message type in ROS 2 spelling), with their fields resolved by `p`; `None` for other
+/// types.
+fn known_kind(
+    sensor: SensorKind,
+    ros2: &str,
+    p: &dyn Fn(&str) -> Result<FieldPath, PathError>,
+) -> Option<Result<Kind, PathError>> {
+    let xyz = |base: &str| -> Result<[FieldPath; 3], PathError> {
+        Ok([
+            p(&format!("{base}.x"))?,
+            p(&format!("{base}.y"))?,
+            p(&format!("{base}.z"))?,
+        ])
+    };
+    let kind = || -> Result<Option<Kind>, PathError> {
+        Ok(Some(match (sensor, ros2) {
+            (SensorKind::Imu, "sensor_msgs/msg/Imu") => Kind::Imu {
                 w: xyz("angular_velocity")?,
                 a: xyz("linear_acceleration")?,
                 q: [
@@ -103,54 +133,86 @@ impl Extractor {
                 ],
                 q_cov: p("orientation_covariance[0]")?,
             },
-            (SensorKind::Wheel, "sensor_msgs/msg/JointState", None) => Kind::Joints {
+            (SensorKind::Wheel, "sensor_msgs/msg/JointState") => Kind::Joints {
                 name: p("name")?,
                 velocity: p("velocity")?,
                 effort: p("effort")?,
             },
-            (SensorKind::Odometry, "nav_msgs/msg/Odometry", None) => Kind::Twist {
+            (SensorKind::Odometry, "nav_msgs/msg/Odometry") => Kind::Twist {
                 vx: p("twist.twist.linear.x")?,
                 wz: p("twist.twist.angular.z")?,
             },
-            (SensorKind::Odometry, "geometry_msgs/msg/TwistStamped", None) => Kind::Twist {
+            (SensorKind::Odometry, "geometry_msgs/msg/TwistStamped") => Kind::Twist {
                 vx: p("twist.linear.x")?,
                 wz: p("twist.angular.z")?,
             },
-            (SensorKind::Image, "sensor_msgs/msg/CompressedImage", None) => Kind::Compressed {
+            (SensorKind::Image, "sensor_msgs/msg/CompressedImage") => Kind::Compressed {
                 format: p("format")?,
                 data: p("data")?,
             },
-            (SensorKind::Image, "sensor_msgs/msg/Image", None) => Kind::Raw {
+            (SensorKind::Image, "sensor_msgs/msg/Image") => Kind::Raw {
                 size: [p("width")?, p("height")?, p("step")?],
                 encoding: p("encoding")?,
                 data: p("data")?,
             },
-            (SensorKind::Spectrum, "terrabench_msgs/msg/Spectrum", None) => Kind::Spectrum {
+            (SensorKind::Spectrum, "terrabench_msgs/msg/Spectrum") => Kind::Spectrum {
                 lists: [p("wavelengths_nm")?, p("values")?, p("dark")?, p("light")?],
             },
-            (SensorKind::Wheel, _, None) => {
-                let named = numeric_leaves(schema);
-                if named.is_empty() {
-                    return Err(format!(
-                        "{msg_type} has no numeric fields to store as sensor wheel"
-                    ));
+            _ => return Ok(None),
+        }))
+    };
+    kind().transpose()
+}
+
+impl Extractor {
+    /// The extractor for messages of `msg_type` (definition `schema`) stored as `sensor`;
+    /// `fields` are the `--topics` fields of the topic. The error says which field the
+    /// definition lacks or why the type cannot be that sensor.
+    pub(super) fn new(
+        sensor: SensorKind,
+        msg_type: &str,
+        schema: &Schema,
+        fields: Option<&[String]>,
+    ) -> Result<Extractor, ExtractError> {
+        let p = |path: &str| FieldPath::resolve(schema, path);
+        let stamp = p("header.stamp")
+            .ok()
+            .filter(|f| f.ty == FieldType::Primitive(Primitive::Time) && f.arity == Arity::One);
+        let kind = match (sensor, fields) {
+            (SensorKind::Wheel, Some(fields)) => Kind::Named(
+                fields
+                    .iter()
+                    .map(|f| Ok((f.clone(), numeric(schema, f)?)))
+                    .collect::<Result<_, ExtractError>>()?,
+            ),
+            (_, Some(_)) => return Err(ExtractError::FieldsNotWheel(sensor)),
+            (_, None) => match known_kind(sensor, ros2_name(msg_type).as_ref(), &p) {
+                Some(kind) => kind?,
+                None if sensor == SensorKind::Wheel => {
+                    let named = numeric_leaves(schema);
+                    if named.is_empty() {
+                        return Err(ExtractError::NoNumbers(msg_type.into()));
+                    }
+                    Kind::Named(named)
                 }
-                Kind::Named(named)
-            }
-            (sensor, _, None) => {
-                return Err(format!(
-                    "type {msg_type} cannot be stored as sensor {sensor}"
-                ))
-            }
+                None => {
+                    return Err(ExtractError::WrongSensor {
+                        ty: msg_type.into(),
+                        sensor,
+                    })
+                }
+            },
         };
         let need = Need::of(schema, &paths(&kind, stamp.as_ref()));
         Ok(Extractor { stamp, kind, need })
     }
 
     /// Pushes one decoded message into `s`; returns its header stamp (ns), if it has one.
-    pub(super) fn push(&self, v: &Value, s: &mut Samples) -> Result<Option<i64>, String> {
+    pub(super) fn push(&self, v: &Value, s: &mut Samples) -> Result<Option<i64>, ExtractError> {
         let num = |p: &FieldPath| p.number(v);
-        let nums = |ps: &[FieldPath]| -> Result<Vec<f64>, String> { ps.iter().map(num).collect() };
+        let nums =
+            |ps: &[FieldPath]| -> Result<Vec<f64>, ValueError> { ps.iter().map(num).collect() };
+        let samples = ExtractError::Samples;
         match &self.kind {
             Kind::Imu { w, a, q, q_cov } => {
                 let (w, a, q) = (nums(w)?, nums(a)?, nums(q)?);
@@ -168,44 +230,48 @@ impl Extractor {
                 effort,
             } => {
                 let names = strings(name.get(v)?)?;
-                push_joints(
-                    s,
-                    &names,
-                    &floats(velocity.get(v)?)?,
-                    &floats(effort.get(v)?)?,
-                )?;
+                let (vel, eff) = (floats(velocity.get(v)?)?, floats(effort.get(v)?)?);
+                push_joints(s, &names, &vel, &eff).map_err(samples)?;
             }
             Kind::Twist { vx, wz } => push_twist(s, num(vx)?, num(wz)?),
             Kind::Compressed { format, data } => {
-                push_compressed_image(s, bytes(data.get(v)?)?, string(format.get(v)?)?)?
+                let (data, format) = (bytes(data.get(v)?)?, string(format.get(v)?)?);
+                push_compressed_image(s, data, format).map_err(samples)?
             }
             Kind::Raw {
                 size,
                 encoding,
                 data,
             } => {
-                let u32_of = |p: &FieldPath| -> Result<u32, String> {
+                let u32_of = |p: &FieldPath| -> Result<u32, ValueError> {
                     match p.get(v)? {
-                        Value::UInt(n) => u32::try_from(*n).map_err(|_| "too large".to_string()),
-                        _ => Err("not an unsigned integer".into()),
+                        Value::UInt(n) => u32::try_from(*n).map_err(|_| ValueError::TooLarge),
+                        _ => Err(ValueError::NotUnsigned),
                     }
                 };
                 let dims = (u32_of(&size[0])?, u32_of(&size[1])?, u32_of(&size[2])?);
-                push_raw_image(s, bytes(data.get(v)?)?, dims, string(encoding.get(v)?)?)?;
+                let (data, encoding) = (bytes(data.get(v)?)?, string(encoding.get(v)?)?);
+                push_raw_image(s, data, dims, encoding).map_err(samples)?;
             }
             Kind::Spectrum { lists } => {
                 let l: Vec<Vec<f32>> = lists
                     .iter()
                     .map(|p| Ok(floats(p.get(v)?)?.iter().map(|&x| x as f32).collect()))
-                    .collect::<Result<_, String>>()?;
-                push_spectrum(s, &l[0], &l[1], &l[2], &l[3])?;
+                    .collect::<Result<_, ValueError>>()?;
+                push_spectrum(s, &l[0], &l[1], &l[2], &l[3]).map_err(samples)?;
             }
             Kind::Named(fields) => {
                 let values: Vec<(String, f64)> = fields
                     .iter()
-                    .map(|(n, p)| Ok((n.clone(), num(p).map_err(|e| format!("{n}: {e}"))?)))
-                    .collect::<Result<_, String>>()?;
-                push_named(s, &values)?;
+                    .map(|(n, p)| {
+                        let value = num(p).map_err(|source| ExtractError::Named {
+                            field: n.clone(),
+                            source,
+                        })?;
+                        Ok((n.clone(), value))
+                    })
+                    .collect::<Result<_, ExtractError>>()?;
+                push_named(s, &values).map_err(samples)?;
             }
         }
         match &self.stamp {
@@ -214,7 +280,7 @@ impl Extractor {
                 Value::Time(sec, nsec) => {
                     Ok(Some(i64::from(*sec) * 1_000_000_000 + i64::from(*nsec)))
                 }
-                _ => Err("header.stamp is not a time".into()),
+                _ => Err(ValueError::StampNotTime.into()),
             },
         }
     }
@@ -250,11 +316,11 @@ fn paths<'k>(kind: &'k Kind, stamp: Option<&'k FieldPath>) -> Vec<&'k FieldPath>
 }
 
 /// A numeric scalar field named by `path` (`--topics` `fields`).
-fn numeric(schema: &Schema, path: &str) -> Result<FieldPath, String> {
+fn numeric(schema: &Schema, path: &str) -> Result<FieldPath, ExtractError> {
     let f = FieldPath::resolve(schema, path)?;
     match (f.ty, f.arity) {
         (FieldType::Primitive(p), Arity::One) if is_number(p) => Ok(f),
-        _ => Err(format!("field {path:?} is not a numeric scalar")),
+        _ => Err(ExtractError::NotNumeric(path.into())),
     }
 }
 
@@ -291,37 +357,37 @@ fn numeric_leaves(schema: &Schema) -> Vec<(String, FieldPath)> {
         .collect()
 }
 
-fn bytes<'v>(v: &'v Value) -> Result<&'v [u8], String> {
+fn bytes<'v>(v: &'v Value) -> Result<&'v [u8], ValueError> {
     match v {
         Value::Bytes(b) => Ok(b),
-        _ => Err("not a byte array".into()),
+        _ => Err(ValueError::NotBytes),
     }
 }
 
-fn string<'v>(v: &'v Value) -> Result<&'v str, String> {
+fn string<'v>(v: &'v Value) -> Result<&'v str, ValueError> {
     match v {
-        Value::Str(b) => std::str::from_utf8(b).map_err(|_| "string is not UTF-8".into()),
-        _ => Err("not a string".into()),
+        Value::Str(b) => std::str::from_utf8(b).map_err(|_| ValueError::NotUtf8),
+        _ => Err(ValueError::NotString),
     }
 }
 
-fn strings<'v>(v: &'v Value) -> Result<Vec<&'v str>, String> {
+fn strings<'v>(v: &'v Value) -> Result<Vec<&'v str>, ValueError> {
     match v {
         Value::Array(items) => items.iter().map(string).collect(),
-        _ => Err("not a string array".into()),
+        _ => Err(ValueError::NotStrings),
     }
 }
 
 /// A numeric array's values (borrowed when they are `float64`).
-fn floats<'v>(v: &'v Value) -> Result<std::borrow::Cow<'v, [f64]>, String> {
+fn floats<'v>(v: &'v Value) -> Result<std::borrow::Cow<'v, [f64]>, ValueError> {
     match v {
         Value::F64s(items) => Ok(items.as_slice().into()),
         Value::Array(items) => items
             .iter()
-            .map(|x| x.as_f64().ok_or_else(|| "not a number array".to_string()))
-            .collect::<Result<Vec<f64>, String>>()
+            .map(|x| x.as_f64().ok_or(ValueError::NotNumbers))
+            .collect::<Result<Vec<f64>, ValueError>>()
             .map(Into::into),
-        _ => Err("not an array".into()),
+        _ => Err(ValueError::NotArray),
     }
 }
 

@@ -13,27 +13,71 @@
 //! with the byte offset where it ends; with `salvage` its complete messages are imported
 //! and what was lost is recorded in the manifest (`import.salvaged`).
 
+mod chunks;
 mod decode;
+mod error;
 mod extract;
+mod index;
 mod msgdef;
+mod path;
 mod reader;
+mod record;
+#[cfg(test)]
+mod testbag;
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::bags::bag::MessageMeta;
-use super::bags::{import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile};
-use super::detect::{kind_of, FileKind};
+use super::bags::{
+    import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile, BAG_FLAGS,
+};
+use super::detect::kind_of;
+use super::registry::{ImportFlag, ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, Salvaged};
-use extract::Extractor;
+use error::Failure;
+use extract::{ExtractError, Extractor};
 use msgdef::Schema;
+
+pub use error::{
+    ChunkError, CutOff, FieldError, Flaw, Flaws, IndexError, Place, RecordError, Ros1Error,
+};
 use terrabench_core::output::Output;
 use terrabench_core::progress::Progress;
 
-/// Name of this importer in manifests and on the command line.
-pub const FORMAT: &str = "ros1-bag";
+/// The ROS 1 importer (`--format ros1-bag`), streaming.
+pub const IMPORTER: Importer = Importer {
+    name: "ros1-bag",
+    help: "ROS 1 bags (format 2.0; chunks uncompressed, bz2 or lz4): one `.bag` file or a \
+           folder searched recursively. Messages are decoded from the definitions the bag \
+           carries.",
+    flags: &[
+        BAG_FLAGS[0],
+        BAG_FLAGS[1],
+        BAG_FLAGS[2],
+        ImportFlag::Salvage,
+    ],
+    magic: Some(Magic {
+        bytes: reader::MAGIC,
+        extension: "bag",
+        noun: "a ROS 1 bag",
+        detail: "#ROSBAG V2.0",
+        other_versions: Some((
+            b"#ROSBAG V",
+            "only format 2.0 is read; `rosbag fix` or `rosbag reindex` rewrites older bags",
+        )),
+    }),
+    streams: true,
+    import: |src, opts: &ImportOptions, output, progress| {
+        let opts = Ros1Options {
+            bag: BagOptions::from(opts),
+            salvage: opts.salvage,
+        };
+        import_ros1_into(src, &opts, output, progress)
+    },
+};
 
 /// Options of the ROS 1 importer.
 #[derive(Debug, Clone)]
@@ -73,14 +117,13 @@ fn with_format<T>(salvage: bool, f: impl FnOnce(&BagFormat) -> T) -> T {
         decode_bag(rel, path, overrides, salvage)
     };
     f(&BagFormat {
-        name: FORMAT,
-        extension: "bag",
+        importer: &IMPORTER,
         decode: &decode,
     })
 }
 
 /// Per connection, decided on its first mapped message: its schema and extractor.
-type Decoders = BTreeMap<u32, std::result::Result<(Schema, Extractor), String>>;
+type Decoders = BTreeMap<u32, std::result::Result<(Schema, Extractor), ExtractError>>;
 
 /// Reads the bag at `path` (`rel` relative to the source) with the topic overrides.
 fn decode_bag(
@@ -94,7 +137,7 @@ fn decode_bag(
     // writer could only make us read garbage, which the reader rejects.
     let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?;
     let kind = kind_of(&map[..map.len().min(16)]);
-    if kind != FileKind::Ros1Bag {
+    if !kind.is(IMPORTER.name) {
         return Err(Error::invalid(
             path,
             format!(
@@ -107,7 +150,6 @@ fn decode_bag(
     let mut bag = Bag::new(rel, &map);
     let mut decoders: Decoders = BTreeMap::new();
     let mut n = 0usize;
-    let mut failure: Option<Error> = None;
     let outcome = reader::read_bag(&map, salvage, |conn, message| {
         n += 1;
         let meta = MessageMeta {
@@ -116,10 +158,9 @@ fn decode_bag(
             schema: &conn.msg_type,
             log_time_ns: message.time_ns,
         };
-        let added = bag.add_message(&meta, n, path, overrides, |sensor, samples| {
+        bag.add_message(&meta, n, path, overrides, |sensor, samples| {
             let entry = decoders.entry(message.conn).or_insert_with(|| {
-                let schema = msgdef::parse(&conn.msg_type, &conn.definition)
-                    .map_err(|m| format!("message definition: {m}"))?;
+                let schema = msgdef::parse(&conn.msg_type, &conn.definition)?;
                 let fields = overrides.and_then(|o| o.fields(&conn.topic));
                 let extractor = Extractor::new(sensor, &conn.msg_type, &schema, fields)?;
                 Ok((schema, extractor))
@@ -127,17 +168,17 @@ fn decode_bag(
             let (schema, extractor) = entry.as_ref().map_err(Clone::clone)?;
             let value = decode::decode_needed(schema, message.data, &extractor.need)?;
             extractor.push(&value, samples)
-        });
-        added.map_err(|e| {
-            let text = e.to_string();
-            failure = Some(e);
-            text
         })
     });
-    let outcome = match (outcome, failure) {
-        (_, Some(e)) => return Err(e),
-        (Err(m), None) => return Err(Error::invalid(path, m)),
-        (Ok(o), None) => o,
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(Failure::Visit(e)) => return Err(e),
+        Err(Failure::Bag(source)) => {
+            return Err(Error::Ros1 {
+                path: path.to_path_buf(),
+                source: Box::new(source),
+            })
+        }
     };
     if let Some(d) = outcome.damage {
         let lost = match d.messages_lost {
@@ -181,7 +222,7 @@ mod tests {
     fn a_tiny_bag_imports_through_a_topics_mapping() {
         let dir = tempfile::tempdir().unwrap();
         let bag = dir.path().join("run.bag");
-        std::fs::write(&bag, reader::tests::tiny_bag(2, 5)).unwrap();
+        std::fs::write(&bag, testbag::tiny_bag(2, 5)).unwrap();
         // `p/T` has no default sensor: nothing maps without --topics.
         let e = import_ros1(&bag, &opts(false, None), &NoProgress).unwrap_err();
         assert!(e.to_string().contains("no topic maps"), "{e}");
@@ -195,6 +236,6 @@ mod tests {
         let t = &imported.tables[0];
         assert_eq!(t.channel_names, ["v"]);
         assert_eq!(t.channels[0], (0..10).map(|k| k as f32).collect::<Vec<_>>());
-        assert_eq!(imported.manifest.import.format, FORMAT);
+        assert_eq!(imported.manifest.import.format, IMPORTER.name);
     }
 }

@@ -127,6 +127,97 @@ pub(crate) struct Schema {
     pub msgs: Vec<MsgDef>,
 }
 
+/// What is wrong with a connection's message definition: the type and line, or the type
+/// that is missing.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DefinitionError {
+    /// A separator line is the last line.
+    #[error("definition of {top} ends after a separator")]
+    EndsAfterSeparator {
+        /// The connection's type.
+        top: String,
+    },
+    /// A separator not followed by `MSG: pkg/Type`.
+    #[error(
+        "definition of {top}, line {line}: expected `MSG: pkg/Type` after the separator, \
+         found {found:?}"
+    )]
+    NoTypeLine {
+        /// The connection's type.
+        top: String,
+        /// 1-based line.
+        line: usize,
+        /// The line found.
+        found: String,
+    },
+    /// One type defined twice.
+    #[error("definition of {top}: type {ty} is given twice")]
+    TypeTwice {
+        /// The connection's type.
+        top: String,
+        /// The repeated type.
+        ty: String,
+    },
+    /// A malformed field line.
+    #[error("definition of {ty}, line {line}: {problem}")]
+    Line {
+        /// The type the line belongs to.
+        ty: String,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong with it.
+        problem: LineError,
+    },
+    /// A type used and not defined.
+    #[error("type {ty} is used but not defined in the definition of {top}")]
+    Undefined {
+        /// The missing type.
+        ty: String,
+        /// The connection's type.
+        top: String,
+    },
+    /// A field of a type not defined.
+    #[error("type {base} of field {ty}.{field} is not defined in the definition of {top}")]
+    UndefinedField {
+        /// The field's type as written.
+        base: String,
+        /// The type holding the field.
+        ty: String,
+        /// The field.
+        field: String,
+        /// The connection's type.
+        top: String,
+    },
+    /// A type that contains itself (no message of it could end).
+    #[error("definition of {top}: type {ty} contains itself")]
+    ContainsItself {
+        /// The connection's type.
+        top: String,
+        /// The recursive type.
+        ty: String,
+    },
+}
+
+/// What is wrong with one line of a `.msg` text.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LineError {
+    /// Not `type name`.
+    #[error("expected `type name`, found {0:?}")]
+    NotTypeName(String),
+    /// A field name that is not an identifier.
+    #[error("bad field name {0:?}")]
+    BadName(String),
+    /// An array type without its `]`.
+    #[error("bad array type {0:?}")]
+    BadArray(String),
+    /// An array length that is not a number.
+    #[error("bad array length in {0:?}")]
+    BadLength(String),
+    /// An empty type.
+    #[error("bad type {0:?}")]
+    BadType(String),
+}
+
 /// One field as written, before its type is resolved.
 struct RawField {
     base: String,
@@ -134,13 +225,24 @@ struct RawField {
     name: String,
 }
 
+/// The fields of each type of a definition, by full name, as written.
+type Sections = BTreeMap<String, Vec<RawField>>;
+
 /// Parses the definition `text` of type `type_name` (`pkg/Type`, ROS 1 or ROS 2 style);
 /// the error names the type and line that is wrong, or the type that is missing.
-pub(crate) fn parse(type_name: &str, text: &str) -> Result<Schema, String> {
+pub(crate) fn parse(type_name: &str, text: &str) -> Result<Schema, DefinitionError> {
     let top = ros1_name(type_name);
-    let mut sections: BTreeMap<String, Vec<RawField>> = BTreeMap::new();
-    let mut order = vec![top.clone()];
-    let mut current = top.clone();
+    let sections = sections(&top, text)?;
+    let mut msgs = resolve(&top, &sections)?;
+    compute_min_sizes(&mut msgs, &top)?;
+    Ok(Schema { msgs })
+}
+
+/// The sections of a definition: the top type's fields, then each `MSG: pkg/Type`'s.
+fn sections(top: &str, text: &str) -> Result<Sections, DefinitionError> {
+    let mut sections = Sections::new();
+    let mut order = vec![top.to_string()];
+    let mut current = top.to_string();
     let mut fields = Vec::new();
     let mut lines = text.lines().enumerate().peekable();
     while let Some((i, line)) = lines.next() {
@@ -148,87 +250,91 @@ pub(crate) fn parse(type_name: &str, text: &str) -> Result<Schema, String> {
         if trimmed.len() >= 3 && trimmed.bytes().all(|b| b == b'=') {
             sections.insert(current.clone(), std::mem::take(&mut fields));
             // The next non-empty line names the type that follows.
-            let header = loop {
+            let (j, header) = loop {
                 match lines.next() {
                     Some((_, l)) if l.trim().is_empty() => continue,
                     Some((j, l)) => break (j, l.trim()),
-                    None => return Err(format!("definition of {top} ends after a separator")),
+                    None => return Err(DefinitionError::EndsAfterSeparator { top: top.into() }),
                 }
             };
-            let name = header.1.strip_prefix("MSG:").map(str::trim).ok_or_else(|| {
-                format!(
-                    "definition of {top}, line {}: expected `MSG: pkg/Type` after the separator, found {:?}",
-                    header.0 + 1,
-                    header.1
-                )
+            let name = header.strip_prefix("MSG:").map(str::trim).ok_or_else(|| {
+                DefinitionError::NoTypeLine {
+                    top: top.into(),
+                    line: j + 1,
+                    found: header.into(),
+                }
             })?;
             current = ros1_name(name);
             if sections.contains_key(&current) || order.contains(&current) {
-                return Err(format!(
-                    "definition of {top}: type {current} is given twice"
-                ));
+                return Err(DefinitionError::TypeTwice {
+                    top: top.into(),
+                    ty: current,
+                });
             }
             order.push(current.clone());
             continue;
         }
-        if let Some(f) =
-            parse_line(line).map_err(|m| format!("definition of {current}, line {}: {m}", i + 1))?
-        {
-            fields.push(f);
-        }
+        let field = parse_line(line).map_err(|problem| DefinitionError::Line {
+            ty: current.clone(),
+            line: i + 1,
+            problem,
+        })?;
+        fields.extend(field);
     }
     sections.insert(current, fields);
+    Ok(sections)
+}
 
-    // Resolve: only the types reachable from the top one, in first-use order.
+/// The types reachable from `top`, in first-use order (`top` first), their fields'
+/// types resolved; sizes still to be computed.
+fn resolve(top: &str, sections: &Sections) -> Result<Vec<MsgDef>, DefinitionError> {
     let mut index: BTreeMap<String, usize> = BTreeMap::new();
+    let mut queue = std::collections::VecDeque::from([top.to_string()]);
+    index.insert(top.to_string(), 0);
     let mut msgs: Vec<MsgDef> = Vec::new();
-    let mut queue = vec![top.clone()];
-    index.insert(top.clone(), 0);
-    let mut resolved: Vec<Vec<(String, FieldType, Arity)>> = Vec::new();
-    while let Some(name) = queue.first().cloned() {
-        queue.remove(0);
-        let raw = sections.get(&name).ok_or_else(|| {
-            format!("type {name} is used but not defined in the definition of {top}")
-        })?;
+    while let Some(name) = queue.pop_front() {
+        let raw = sections
+            .get(&name)
+            .ok_or_else(|| DefinitionError::Undefined {
+                ty: name.clone(),
+                top: top.into(),
+            })?;
         let pkg = name.split_once('/').map_or("", |(p, _)| p);
-        let mut out = Vec::with_capacity(raw.len());
+        let mut fields = Vec::with_capacity(raw.len());
         for f in raw {
             let ty = match Primitive::from_name(&f.base) {
                 Some(p) => FieldType::Primitive(p),
                 None => {
-                    let full = resolve_name(&f.base, pkg, &sections).ok_or_else(|| {
-                        format!(
-                            "type {} of field {}.{} is not defined in the definition of {top}",
-                            f.base, name, f.name
-                        )
+                    let full = resolve_name(&f.base, pkg, sections).ok_or_else(|| {
+                        DefinitionError::UndefinedField {
+                            base: f.base.clone(),
+                            ty: name.clone(),
+                            field: f.name.clone(),
+                            top: top.into(),
+                        }
                     })?;
                     let next = index.len();
                     let k = *index.entry(full.clone()).or_insert_with(|| {
-                        queue.push(full);
+                        queue.push_back(full);
                         next
                     });
                     FieldType::Message(k)
                 }
             };
-            out.push((f.name.clone(), ty, f.arity));
+            fields.push(Field {
+                name: f.name.clone(),
+                ty,
+                arity: f.arity,
+            });
         }
-        resolved.push(out);
-    }
-    let mut names: Vec<(usize, String)> = index.into_iter().map(|(n, i)| (i, n)).collect();
-    names.sort();
-    for ((_, name), fields) in names.into_iter().zip(resolved) {
         msgs.push(MsgDef {
             name,
-            fields: fields
-                .into_iter()
-                .map(|(name, ty, arity)| Field { name, ty, arity })
-                .collect(),
+            fields,
             min_size: 0,
             fixed_size: None,
         });
     }
-    compute_min_sizes(&mut msgs, &top)?;
-    Ok(Schema { msgs })
+    Ok(msgs)
 }
 
 /// `pkg/msg/Type` → `pkg/Type`.
@@ -241,11 +347,7 @@ fn ros1_name(name: &str) -> String {
 }
 
 /// The full name of type `base` used in package `pkg`, if the definition has it.
-fn resolve_name(
-    base: &str,
-    pkg: &str,
-    sections: &BTreeMap<String, Vec<RawField>>,
-) -> Option<String> {
+fn resolve_name(base: &str, pkg: &str, sections: &Sections) -> Option<String> {
     let candidates = if base == "Header" {
         vec!["std_msgs/Header".to_string()]
     } else if base.contains('/') {
@@ -273,7 +375,7 @@ fn resolve_name(
 }
 
 /// One line of a `.msg` text: a field, or `None` for blank lines, comments and constants.
-fn parse_line(line: &str) -> Result<Option<RawField>, String> {
+fn parse_line(line: &str) -> Result<Option<RawField>, LineError> {
     let hash = line.find('#');
     let eq = line.find('=');
     if let Some(e) = eq {
@@ -287,31 +389,31 @@ fn parse_line(line: &str) -> Result<Option<RawField>, String> {
     }
     let mut tokens = code.split_whitespace();
     let (Some(ty), Some(name), None) = (tokens.next(), tokens.next(), tokens.next()) else {
-        return Err(format!("expected `type name`, found {code:?}"));
+        return Err(LineError::NotTypeName(code.into()));
     };
     if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         || !name.starts_with(|c: char| c.is_ascii_alphabetic())
     {
-        return Err(format!("bad field name {name:?}"));
+        return Err(LineError::BadName(name.into()));
     }
     let (base, arity) = match ty.split_once('[') {
         None => (ty, Arity::One),
         Some((base, rest)) => {
             let inner = rest
                 .strip_suffix(']')
-                .ok_or_else(|| format!("bad array type {ty:?}"))?;
+                .ok_or_else(|| LineError::BadArray(ty.into()))?;
             if inner.is_empty() {
                 (base, Arity::Dynamic)
             } else {
                 let n = inner
                     .parse::<usize>()
-                    .map_err(|_| format!("bad array length in {ty:?}"))?;
+                    .map_err(|_| LineError::BadLength(ty.into()))?;
                 (base, Arity::Fixed(n))
             }
         }
     };
     if base.is_empty() {
-        return Err(format!("bad type {ty:?}"));
+        return Err(LineError::BadType(ty.into()));
     }
     Ok(Some(RawField {
         base: base.to_string(),
@@ -322,19 +424,20 @@ fn parse_line(line: &str) -> Result<Option<RawField>, String> {
 
 /// Fills each type's fewest wire bytes and, where every message of the type has the
 /// same size, that size; a type that contains itself is an error.
-fn compute_min_sizes(msgs: &mut [MsgDef], top: &str) -> Result<(), String> {
+fn compute_min_sizes(msgs: &mut [MsgDef], top: &str) -> Result<(), DefinitionError> {
     type Memo = [Option<(usize, bool)>];
     fn size(
         msgs: &[MsgDef],
         k: usize,
         memo: &mut Memo,
         depth: usize,
-    ) -> Result<(usize, bool), String> {
+    ) -> Result<(usize, bool), usize> {
+        // The error is the index of the type that contains itself.
         if let Some(s) = memo[k] {
             return Ok(s);
         }
         if depth > msgs.len() {
-            return Err(format!("type {} contains itself", msgs[k].name));
+            return Err(k);
         }
         let (mut total, mut fixed) = (0usize, true);
         for f in &msgs[k].fields {
@@ -356,7 +459,10 @@ fn compute_min_sizes(msgs: &mut [MsgDef], top: &str) -> Result<(), String> {
     let mut memo = vec![None; msgs.len()];
     for k in 0..msgs.len() {
         let (min, fixed) =
-            size(msgs, k, &mut memo, 0).map_err(|m| format!("definition of {top}: {m}"))?;
+            size(msgs, k, &mut memo, 0).map_err(|j| DefinitionError::ContainsItself {
+                top: top.into(),
+                ty: msgs[j].name.clone(),
+            })?;
         msgs[k].min_size = min;
         msgs[k].fixed_size = fixed.then_some(min);
     }
@@ -414,15 +520,17 @@ mod tests {
 
     #[test]
     fn missing_types_and_bad_lines_are_named() {
-        let e = parse("pkg/T", "Missing m\n").unwrap_err();
+        let e = parse("pkg/T", "Missing m\n").unwrap_err().to_string();
         assert!(e.contains("Missing") && e.contains("pkg/T.m"), "{e}");
-        let e = parse("pkg/T", "float64 x y\n").unwrap_err();
+        let e = parse("pkg/T", "float64 x y\n").unwrap_err().to_string();
         assert!(e.contains("line 1"), "{e}");
-        let e = parse("pkg/T", "float64[x] v\n").unwrap_err();
+        let e = parse("pkg/T", "float64[x] v\n").unwrap_err().to_string();
         assert!(e.contains("array length"), "{e}");
-        let e = parse("pkg/T", "float64 x\n=====\nnot a header\n").unwrap_err();
+        let e = parse("pkg/T", "float64 x\n=====\nnot a header\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("MSG:"), "{e}");
-        let e = parse("pkg/T", "T inner\n").unwrap_err();
+        let e = parse("pkg/T", "T inner\n").unwrap_err().to_string();
         assert!(e.contains("contains itself"), "{e}");
     }
 }

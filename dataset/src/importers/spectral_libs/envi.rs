@@ -9,12 +9,33 @@ use super::envi_header::LibraryHeader;
 use super::{assemble, Spectrum};
 use crate::error::{Error, Result};
 use crate::importers::csv::{parse_table, CsvTable};
+use crate::importers::registry::{write_imported, ImportFlag, ImportOptions, Importer};
 use crate::importers::Imported;
 use crate::manifest::{Skipped, SourceFile};
 use terrabench_core::hash::sha256_hex;
 
-/// Importer name of [`import_envi_sli`] in manifests and on the command line.
-pub const ENVI_FORMAT: &str = "envi-sli";
+/// The ENVI importer (`--format envi-sli`), in memory.
+pub const ENVI_IMPORTER: Importer = Importer {
+    name: "envi-sli",
+    help: "ENVI spectral library (`spectra.sli` + `.hdr`) with a metadata CSV (`spectra.csv`).",
+    flags: &[
+        ImportFlag::ClassColumn,
+        ImportFlag::Exclude,
+        ImportFlag::MinPerClass,
+    ],
+    magic: None,
+    streams: false,
+    import: |src, opts: &ImportOptions, output, _| {
+        let column = opts.class_column.as_deref().unwrap_or(DEFAULT_CLASS_COLUMN);
+        let mut envi = EnviSliOptions::new(&opts.name, &opts.version, column);
+        envi.exclude.clone_from(&opts.exclude);
+        envi.min_per_class = opts.min_per_class.unwrap_or(0);
+        write_imported(import_envi_sli(src, &envi)?, output)
+    },
+};
+
+/// The metadata column holding the class when none is named: earthlib's `LEVEL_3`.
+pub const DEFAULT_CLASS_COLUMN: &str = "LEVEL_3";
 
 /// Options of [`import_envi_sli`].
 #[derive(Debug, Clone)]
@@ -132,7 +153,7 @@ pub fn import_envi_sli(src: &Path, opts: &EnviSliOptions) -> Result<Imported> {
         ));
     }
     Ok(assemble(
-        ENVI_FORMAT,
+        ENVI_IMPORTER.name,
         &opts.name,
         &opts.version,
         header.wavelengths_nm,

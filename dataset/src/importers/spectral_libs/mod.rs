@@ -35,14 +35,14 @@ mod envi;
 mod envi_header;
 mod usgs;
 
-use super::assemble::{add_lists, append_rows, Assembly};
 use super::Imported;
+use crate::assembly::{add_lists, Assembly};
 use crate::manifest::{ImportInfo, SensorKind, SensorSpec, Skipped, SourceFile};
 use crate::shards::SensorTable;
 
-pub use envi::{import_envi_sli, EnviSliOptions, ENVI_FORMAT};
+pub use envi::{import_envi_sli, EnviSliOptions, DEFAULT_CLASS_COLUMN, ENVI_IMPORTER};
 pub use usgs::{
-    import_usgs_ascii, UsgsOptions, USGS_ASD_WAVELENGTHS, USGS_FORMAT, USGS_MISSING_BELOW,
+    import_usgs_ascii, UsgsOptions, USGS_ASD_WAVELENGTHS, USGS_IMPORTER, USGS_MISSING_BELOW,
     USGS_PREFIX, USGS_SUFFIX,
 };
 
@@ -92,7 +92,7 @@ fn assemble(
     let mut assembly = Assembly::new(vec![spec], vec![table]);
     for s in spectra {
         let table = &mut assembly.tables[0];
-        append_rows(table, &s.id, [0]);
+        table.append_rows(&s.id, [0]);
         table.lists[0].values.extend_from_slice(&s.values);
         if with_valid {
             let valid = s.valid.unwrap_or_else(|| vec![1.0; width]);

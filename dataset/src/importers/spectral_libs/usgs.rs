@@ -10,12 +10,23 @@ use rayon::prelude::*;
 
 use super::{assemble, um_to_nm, Spectrum};
 use crate::error::{Error, Result};
+use crate::importers::registry::{write_imported, ImportOptions, Importer};
 use crate::importers::Imported;
 use crate::manifest::SourceFile;
 use terrabench_core::hash::sha256_hex;
 
-/// Importer name of [`import_usgs_ascii`] in manifests and on the command line.
-pub const USGS_FORMAT: &str = "usgs-ascii";
+/// The USGS importer (`--format usgs-ascii`), in memory.
+pub const USGS_IMPORTER: Importer = Importer {
+    name: "usgs-ascii",
+    help: "USGS Spectral Library 7 ASCII files (`splib07a_*_AREF.txt` + wavelength file).",
+    flags: &[],
+    magic: None,
+    streams: false,
+    import: |src, opts: &ImportOptions, output, _| {
+        let imported = import_usgs_ascii(src, &UsgsOptions::new(&opts.name, &opts.version))?;
+        write_imported(imported, output)
+    },
+};
 /// A USGS value at or below this is the library's "missing" marker (`-1.23e34`).
 pub const USGS_MISSING_BELOW: f64 = -1e30;
 /// File-name prefix of USGS Spectral Library 7 (chapter A) files.
@@ -73,7 +84,7 @@ pub fn import_usgs_ascii(src: &Path, opts: &UsgsOptions) -> Result<Imported> {
         .map(|(name, path)| read_spectrum(name, path, width, opts, &wl_source))
         .collect::<Result<_>>()?;
     Ok(assemble(
-        USGS_FORMAT,
+        USGS_IMPORTER.name,
         &opts.name,
         &opts.version,
         wavelengths_nm,

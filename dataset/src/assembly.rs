@@ -1,18 +1,27 @@
 //! The step every importer ends with: decoded samples become sensor tables, the tables
 //! give each recording its span per sensor, and recordings and label intervals make the
-//! manifest draft of an [`Imported`]. Spans follow `docs/dataset-format.md`: a recording
+//! manifest draft of an [`Imported`] (or, for importers that write their shards as they
+//! go, a manifest from each recording's spans). Spans follow `docs/dataset-format.md`: a recording
 //! starts at its earliest sample over the sensors and ends (exclusive) one nominal period
 //! after its latest one, so single-sample recordings at 1 Hz span `[0, 1 s)`.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::ops::Range;
 
-use super::Imported;
 use crate::manifest::{
     ImportInfo, LabelInterval, ListSpec, Manifest, Recording, SensorKind, SensorSpan, SensorSpec,
     SourceFile,
 };
-use crate::shards::{ImageColumn, ListColumn, RecordingRows, SensorTable};
+use crate::shards::{ImageColumn, ListColumn, SensorTable};
+
+/// What an in-memory importer produces: a manifest still missing `shards` and
+/// `content_hash` (filled in by [`crate::write_dataset_into`]), and the sensor tables.
+#[derive(Debug, Clone)]
+pub struct Imported {
+    /// Manifest without shards or content hash.
+    pub manifest: Manifest,
+    /// One table per sensor, in the manifest's sensor order.
+    pub tables: Vec<SensorTable>,
+}
 
 /// An import being assembled: sensors with their filled tables, then the recordings and
 /// labels added over them.
@@ -129,23 +138,6 @@ impl Assembly {
     }
 }
 
-/// Appends the rows of recording `id`, at times `t_ns`, to `table` and returns them;
-/// their channel, list and image values are the caller's to append.
-pub(crate) fn append_rows(
-    table: &mut SensorTable,
-    id: &str,
-    t_ns: impl IntoIterator<Item = i64>,
-) -> Range<usize> {
-    let start = table.t_ns.len();
-    table.t_ns.extend(t_ns);
-    let rows = start..table.t_ns.len();
-    table.recordings.push(RecordingRows {
-        id: id.to_string(),
-        rows: rows.clone(),
-    });
-    rows
-}
-
 /// Appends row-major samples of `stride` interleaved values to the scalar channels:
 /// channel `c` takes the value at offset `c` of every sample (values past the last
 /// channel are dropped).
@@ -193,11 +185,11 @@ mod tests {
     #[test]
     fn spans_cover_every_sensor_and_one_period_more() {
         let mut imu = SensorTable::new(SensorKind::Imu, vec!["a".into()]);
-        append_rows(&mut imu, "r", [0, 500_000_000]);
+        imu.append_rows("r", [0, 500_000_000]);
         extend_interleaved(&mut imu.channels, &[1.0, 9.0, 2.0, 9.0], 2);
         assert_eq!(imu.channels, vec![vec![1.0, 2.0]]);
         let mut image = SensorTable::new(SensorKind::Image, Vec::new());
-        append_rows(&mut image, "r", [700_000_000]);
+        image.append_rows("r", [700_000_000]);
         let sensors = vec![
             SensorSpec::scalar(SensorKind::Imu, 2.0, Vec::new()),
             SensorSpec::scalar(SensorKind::Image, 1.0, Vec::new()),
