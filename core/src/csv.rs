@@ -61,7 +61,16 @@ pub fn split_fields<'a>(
 ) -> std::result::Result<(), String> {
     out.clear();
     if quoting == Quoting::None || !line.contains('"') {
-        out.extend(line.split(',').map(Cow::Borrowed));
+        // Commas found byte by byte: fields are short, and `str::split(',')` pays a
+        // memchr and a memcmp per field (the numeric importers' hottest loop).
+        let mut start = 0;
+        for (i, &b) in line.as_bytes().iter().enumerate() {
+            if b == b',' {
+                out.push(Cow::Borrowed(&line[start..i]));
+                start = i + 1;
+            }
+        }
+        out.push(Cow::Borrowed(&line[start..]));
         return Ok(());
     }
     let mut field = String::new();

@@ -280,12 +280,10 @@ fn gaps(t: &[i64], period: f64, interval: &mut dyn FnMut(i64)) -> Gaps {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::assembly::Assembly;
-    use crate::importers::{import_mcap, BagOptions, Labels};
+    use crate::assembly::{add_lists, Assembly};
     use crate::manifest::{Channel, ImportInfo};
     use crate::shards::SensorTable;
     use crate::write_dataset;
-    use terrabench_core::NoProgress;
 
     /// The summary as computed before inspection streamed: over the whole dataset loaded
     /// in memory, every sample interval of a sensor held for its median.
@@ -345,7 +343,8 @@ mod tests {
         serde_json::to_string_pretty(i).unwrap()
     }
 
-    /// Three recordings with jittered stamps and gaps; `c` has no wheel samples.
+    /// Three recordings with jittered stamps and gaps; `c` has no wheel samples; `a` and
+    /// `b` have a few spectra (a list column, as a spectrometer's).
     fn gappy(dir: &Path) {
         let mut imu = SensorTable::new(SensorKind::Imu, vec!["ax".into()]);
         let mut wheel = SensorTable::new(SensorKind::Wheel, vec!["v".into()]);
@@ -376,11 +375,19 @@ mod tests {
                 unit: "1".into(),
             }]
         };
+        let mut spectrum_spec = SensorSpec::scalar(SensorKind::Spectrum, 1.0, Vec::new());
+        let mut spectra = SensorTable::new(SensorKind::Spectrum, Vec::new());
+        add_lists(&mut spectrum_spec, &mut spectra, &[("values", "counts")], 3);
+        for (id, n) in [("a", 5), ("b", 4)] {
+            spectra.append_rows(id, (0..n).map(|k| k * 1_000_000_000 + k * 7_000_000));
+            spectra.lists[0].values.extend((0..3 * n).map(|v| v as f32));
+        }
         let sensors = vec![
             SensorSpec::scalar(SensorKind::Imu, 100.0, ch("ax")),
             SensorSpec::scalar(SensorKind::Wheel, 10.0, ch("v")),
+            spectrum_spec,
         ];
-        let mut asm = Assembly::new(sensors, vec![imu, wheel]);
+        let mut asm = Assembly::new(sensors, vec![imu, wheel, spectra]);
         for id in ["a", "b", "c"] {
             asm.add_recording(id, Vec::new());
         }
@@ -398,25 +405,13 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let toy = tmp.path().join("gappy");
         gappy(&toy);
-        let bags = tmp.path().join("bags");
-        crate::synth::generate(&bags, crate::synth::Preset::Tiny, 3, false, &NoProgress).unwrap();
-        let opts = BagOptions {
-            name: "tiny".into(),
-            version: "1".into(),
-            topics: None,
-            labels: Labels::Csv(bags.join("labels.csv")),
-        };
-        let imported = import_mcap(&bags, &opts, &NoProgress).unwrap();
-        let tiny = tmp.path().join("tiny");
-        write_dataset(&tiny, false, imported.manifest, &imported.tables).unwrap();
-        for ds in [&toy, &tiny] {
-            let streamed = inspect(ds).unwrap();
-            assert_eq!(
-                json(&streamed),
-                json(&in_memory(&Dataset::open(ds).unwrap()))
-            );
-            assert!(streamed.sensors.iter().all(|s| s.measured_rate_hz > 0.0));
-        }
+        let streamed = inspect(&toy).unwrap();
+        assert_eq!(
+            json(&streamed),
+            json(&in_memory(&Dataset::open(&toy).unwrap()))
+        );
+        assert!(streamed.sensors.iter().all(|s| s.measured_rate_hz > 0.0));
+        assert_eq!(streamed.sensors[2].lists.len(), 1);
         let toy = inspect(&toy).unwrap();
         assert!(toy.sensors[0].gaps.count > 0, "{:?}", toy.sensors[0].gaps);
         assert!(!toy.recordings[2].samples.contains_key(&SensorKind::Wheel));

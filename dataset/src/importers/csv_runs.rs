@@ -28,7 +28,9 @@ use crate::manifest::{
     Channel, ImportInfo, Manifest, SensorKind, SensorSpan, SensorSpec, Skipped, SourceFile,
 };
 use crate::rates::{consensus_rate_hz, inferred_rate_hz};
-use crate::shards::{for_each_ordered, EncodedRecording, SensorTable, ShardEncoder, ShardWriter};
+use crate::shards::{
+    finish_all, for_each_ordered, EncodedRecording, SensorTable, ShardEncoder, ShardWriter,
+};
 use crate::store::{create_shards_dir, publish_dataset, shard_info, shard_path};
 use terrabench_core::hash::sha256_hex;
 use terrabench_core::output::Output;
@@ -175,14 +177,11 @@ pub fn import_csv_runs(
     )?;
     progress.finish();
     let sensors = sensor_specs(&runs, &summaries)?;
-    let mut shards = Vec::with_capacity(writers.len());
-    for (layout, writer) in LAYOUTS.iter().zip(writers) {
-        shards.push(shard_info(
-            shard_path(layout.kind),
-            layout.kind,
-            writer.finish()?,
-        ));
-    }
+    let shards = LAYOUTS
+        .iter()
+        .zip(finish_all(writers)?)
+        .map(|(layout, written)| shard_info(shard_path(layout.kind), layout.kind, written))
+        .collect();
     let mut assembly = Assembly::new(sensors, Vec::new());
     for (run, summary) in runs.iter().zip(summaries) {
         let id = run.id();
@@ -198,33 +197,23 @@ pub fn import_csv_runs(
     publish_dataset(output, manifest)
 }
 
-/// How many runs to hold at once: two per thread, fewer when the memory budget
-/// ([`terrabench_core::budget`]) holds fewer of the largest run; refused (naming its
-/// first file) when even that one does not fit. The bytes written are the same whatever
-/// the count.
+/// How many runs to hold at once: two per thread, fewer when the memory budget holds
+/// fewer of the largest run ([`super::at_once`]). The bytes written are the same
+/// whatever the count.
 fn runs_at_once(runs: &[Run]) -> Result<usize> {
-    let wanted = 2 * rayon::current_num_threads().max(1);
-    if terrabench_core::budget::max_memory().is_none() {
-        return Ok(wanted);
-    }
-    let mut largest: Option<(u64, &Path)> = None;
-    for run in runs {
-        let mut len = 0;
-        for path in &run.files {
-            len += std::fs::metadata(path)
-                .map_err(|e| Error::io(path, e))?
-                .len();
-        }
-        if largest.is_none_or(|(l, _)| len > l) {
-            largest = Some((len, &run.files[0]));
-        }
-    }
-    let Some((len, path)) = largest else {
-        return Ok(1);
+    let sizes = || {
+        runs.iter().map(|run| {
+            let mut len = 0;
+            for path in &run.files {
+                len += std::fs::metadata(path)
+                    .map_err(|e| Error::io(path, e))?
+                    .len();
+            }
+            Ok((len, run.files[0].as_path()))
+        })
     };
-    let need = len.saturating_mul(BYTES_PER_CSV_BYTE);
-    terrabench_core::budget::check(&format!("converting the run of {}", path.display()), need)?;
-    Ok(terrabench_core::budget::at_once(wanted, need))
+    let wanted = 2 * rayon::current_num_threads();
+    super::at_once(wanted, sizes, BYTES_PER_CSV_BYTE, "converting the run of")
 }
 
 /// Reads, hashes and parses both files of `run` and encodes each as the run's row groups

@@ -38,6 +38,39 @@ pub static IMPORTERS: [Importer; 7] = [
     per_sample::IMPORTER,
 ];
 
+/// How many source items (bags, runs) to hold at once: `wanted`, or fewer when the
+/// memory budget ([`terrabench_core::budget`]) holds fewer of the largest of `sizes`
+/// (bytes of its files and a path naming it) at `bytes_per_byte` resident bytes per byte;
+/// refused, naming it (`doing` it), when even that one does not fit. Sizes are only
+/// looked up under a budget.
+pub(crate) fn at_once<'p, I>(
+    wanted: usize,
+    sizes: impl Fn() -> I,
+    bytes_per_byte: u64,
+    doing: &str,
+) -> crate::Result<usize>
+where
+    I: Iterator<Item = crate::Result<(u64, &'p Path)>>,
+{
+    let wanted = wanted.max(1);
+    if terrabench_core::budget::max_memory().is_none() {
+        return Ok(wanted);
+    }
+    let mut largest: Option<(u64, &Path)> = None;
+    for size in sizes() {
+        let (len, path) = size?;
+        if largest.is_none_or(|(l, _)| len > l) {
+            largest = Some((len, path));
+        }
+    }
+    let Some((len, path)) = largest else {
+        return Ok(1);
+    };
+    let need = len.saturating_mul(bytes_per_byte);
+    terrabench_core::budget::check(&format!("{doing} {}", path.display()), need)?;
+    Ok(terrabench_core::budget::at_once(wanted, need))
+}
+
 /// `path` relative to `root`, `/`-separated, for manifests that do not depend on where
 /// the source folder lives.
 pub(crate) fn relative_path(root: &Path, path: &Path) -> String {

@@ -62,11 +62,11 @@ pub(crate) fn parse_numeric_csv(
                 ),
             ));
         }
-        let t = parse_time(path, line_no, time_column, fields[time_idx].trim(), prev)?;
+        let t = parse_time(path, line_no, time_column, trim(&fields[time_idx]), prev)?;
         prev = Some((line_no, t));
         t_ns.push(t);
         for ((&idx, name), out) in channel_idx.iter().zip(channels).zip(columns.iter_mut()) {
-            out.push(parse_value(path, line_no, name, fields[idx].trim())?);
+            out.push(parse_value(path, line_no, name, trim(&fields[idx]))?);
         }
     }
     if t_ns.is_empty() {
@@ -76,6 +76,16 @@ pub(crate) fn parse_numeric_csv(
         t_ns,
         channels: columns,
     })
+}
+
+/// `field` without surrounding whitespace ([`str::trim`]), at the cost of two byte
+/// checks for the usual field that has none.
+fn trim(field: &str) -> &str {
+    let b = field.as_bytes();
+    match (b.first(), b.last()) {
+        (Some(first), Some(last)) if first.is_ascii_graphic() && last.is_ascii_graphic() => field,
+        _ => field.trim(),
+    }
 }
 
 /// The file as UTF-8 text without a byte-order mark; not UTF-8 (with the line of the

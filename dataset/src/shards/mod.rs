@@ -29,7 +29,7 @@ use crate::manifest::{SensorKind, ShardRecording};
 
 pub(crate) use pipeline::for_each_ordered;
 pub use read::{read_shard, read_shard_row_groups, row_group_rows};
-pub use write::{write_shard, EncodedRecording, ShardEncoder, ShardWriter};
+pub use write::{finish_all, write_shard, EncodedRecording, ShardEncoder, ShardWriter};
 
 /// Rows per Parquet row group at most (and per Arrow batch when writing and reading).
 /// Fixed, never derived from a memory budget: row groups, and so the shard bytes, depend

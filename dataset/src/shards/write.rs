@@ -7,6 +7,7 @@
 //! table or one recording at a time.
 
 use std::fs::File;
+use std::io::BufWriter;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -23,6 +24,9 @@ use super::{for_each_ordered, RecordingRows, SensorTable, WrittenShard, ROW_GROU
 use crate::error::{Error, Result};
 use crate::manifest::ShardRecording;
 use terrabench_core::hash::HashingWriter;
+
+/// Bytes buffered between the Parquet writer and the shard file.
+const WRITE_BUFFER_BYTES: usize = 1 << 20;
 
 /// How the row groups of one shard are encoded: its columns and the writer settings.
 /// Shared by the threads that encode row groups at once ([`ShardWriter::encoder`]).
@@ -114,7 +118,7 @@ impl ShardEncoder {
 /// hashing the bytes as they go to the file.
 pub struct ShardWriter {
     encoder: Arc<ShardEncoder>,
-    file: SerializedFileWriter<HashingWriter<File>>,
+    file: SerializedFileWriter<HashingWriter<BufWriter<File>>>,
     index: Vec<ShardRecording>,
     rows: u64,
 }
@@ -141,6 +145,8 @@ impl ShardWriter {
                 .set_column_compression(ColumnPath::from("data"), Compression::UNCOMPRESSED);
         }
         let file = File::create(path).map_err(|e| Error::io(path, e))?;
+        // Large writes: the Parquet writer's own buffer is 8 KiB, one system call each.
+        let file = BufWriter::with_capacity(WRITE_BUFFER_BYTES, file);
         // The Arrow writer sets the file up (the Arrow schema in its metadata); its row
         // groups are then written through the parts it is made of.
         let (file, factory) = ArrowWriter::try_new(
@@ -251,6 +257,9 @@ impl ShardWriter {
         let path = self.encoder.path.clone();
         let hashed = self.file.into_inner().map_err(|e| write_error(&path, e))?;
         let (file, bytes, sha256) = hashed.finish();
+        let file = file
+            .into_inner()
+            .map_err(|e| Error::io(&path, e.into_error()))?;
         file.sync_all().map_err(|e| Error::io(&path, e))?;
         Ok(WrittenShard {
             rows: self.rows,
@@ -259,6 +268,16 @@ impl ShardWriter {
             index: self.index,
         })
     }
+}
+
+/// Finishes every writer ([`ShardWriter::finish`]) at once, so their footers are written
+/// and their files synced to disk side by side; the shards come back in `writers`'
+/// order, or the first error in that order.
+pub fn finish_all(writers: Vec<ShardWriter>) -> Result<Vec<WrittenShard>> {
+    use rayon::prelude::*;
+    let finished: Vec<Result<WrittenShard>> =
+        writers.into_par_iter().map(ShardWriter::finish).collect();
+    finished.into_iter().collect()
 }
 
 /// An error of the Parquet writer on `path`.

@@ -16,8 +16,6 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use rayon::prelude::*;
-
 use super::bag::{check_topics_used, Bag};
 use super::labels::BagLabels;
 use super::samples::Samples;
@@ -27,9 +25,10 @@ use super::tables::{
 use super::{BagFormat, BagOptions, TopicsFile};
 use crate::assembly::Assembly;
 use crate::error::{Error, Result};
+use crate::importers::at_once;
 use crate::manifest::{Manifest, Salvaged, SensorKind, SensorSpan, SensorSpec};
 use crate::rates::{consensus_rate_hz, inferred_rate_hz};
-use crate::shards::{SensorTable, ShardWriter};
+use crate::shards::{finish_all, for_each_ordered, SensorTable, ShardWriter};
 use crate::store::{create_shards_dir, publish_dataset, shard_info, shard_path};
 use terrabench_core::output::Output;
 use terrabench_core::progress::Progress;
@@ -117,37 +116,37 @@ pub(super) fn stream_bags(
 const DECODED_BYTES_PER_BAG_BYTE: u64 = 3;
 
 /// How many bags to decode at once: as many as rayon has threads, fewer when the memory
-/// budget ([`terrabench_core::budget`]) holds fewer of the largest bag; refused (naming the bag)
-/// when even that one does not fit. The bytes written are the same whatever the count.
+/// budget holds fewer of the largest bag ([`crate::importers::at_once`]). The bytes
+/// written are the same whatever the count.
 fn bags_at_once(bags: &[(String, PathBuf)]) -> Result<usize> {
-    let threads = rayon::current_num_threads();
-    if terrabench_core::budget::max_memory().is_none() {
-        return Ok(threads.max(1));
-    }
-    let mut largest: Option<(u64, &PathBuf)> = None;
-    for (_, path) in bags {
-        let len = std::fs::metadata(path)
-            .map_err(|e| Error::io(path, e))?
-            .len();
-        if largest.is_none_or(|(l, _)| len > l) {
-            largest = Some((len, path));
-        }
-    }
-    let Some((len, path)) = largest else {
-        return Ok(1);
+    let sizes = || {
+        bags.iter().map(|(_, path)| {
+            let len = std::fs::metadata(path)
+                .map_err(|e| Error::io(path, e))?
+                .len();
+            Ok((len, path.as_path()))
+        })
     };
-    let need = len.saturating_mul(DECODED_BYTES_PER_BAG_BYTE);
-    terrabench_core::budget::check(&format!("decoding {}", path.display()), need)?;
-    Ok(terrabench_core::budget::at_once(threads, need))
+    at_once(
+        rayon::current_num_threads(),
+        sizes,
+        DECODED_BYTES_PER_BAG_BYTE,
+        "decoding",
+    )
 }
 
 /// A decoded bag with its samples dropped, and the span of each of its sensors.
 type Done = (Bag, BTreeMap<SensorKind, SensorSpan>);
 
+/// Every optional value kept: the layout of a sensor no bag has narrowed yet.
+const ALL: LayoutFlags = LayoutFlags {
+    orientation: true,
+    references: true,
+};
+
 /// One pass over the bags with the optional values of `flags` (all kept for a sensor
-/// not in it): every bag decoded, checked and written. A bag without values that no
-/// writer stores yet only updates `flags`; one without values a writer already stores
-/// updates them and stops the pass ([`Stop::Fewer`]).
+/// not in it): every bag decoded on rayon's threads while the calling thread checks and
+/// writes the bags before it ([`write_bag`]), in recording id order.
 fn pass(
     src: &Path,
     format: &BagFormat,
@@ -157,93 +156,121 @@ fn pass(
     flags: &mut BTreeMap<SensorKind, LayoutFlags>,
     progress: &dyn Progress,
 ) -> std::result::Result<(BTreeMap<SensorKind, SensorStream>, Vec<Done>), Stop> {
-    let all = LayoutFlags {
-        orientation: true,
-        references: true,
-    };
     let mut streams: BTreeMap<SensorKind, SensorStream> = BTreeMap::new();
     let mut done = Vec::with_capacity(bags.len());
     let at_once = bags_at_once(bags)?;
     progress.start(bags.len() as u64, "decoding bags");
-    for chunk in bags.chunks(at_once) {
-        let decoded: Vec<Result<Bag>> = chunk
-            .par_iter()
-            .map(|(rel, path)| {
-                let bag = (format.decode)(rel, path, overrides.map(|o| &o.1));
-                progress.inc(1);
-                bag
-            })
-            .collect();
-        for bag in decoded {
-            let mut bag = bag?;
-            let path = src.join(&bag.rel);
-            // Optional values this bag lacks: fewer columns from now on, and another
-            // pass when a writer already stores them.
-            let mut again = false;
-            for (kind, s) in &bag.sensors {
-                let now = *flags.get(kind).unwrap_or(&all);
-                if now.with(*kind, s) != now {
-                    flags.insert(*kind, now.with(*kind, s));
-                    again |= streams.contains_key(kind);
-                }
-            }
-            if again {
-                return Err(Stop::Fewer);
-            }
-            // Channels against the first bag's, before any row of this bag is written.
-            for kind in bag.sensors.keys() {
-                if let Some(stream) = streams.get(kind) {
-                    check_channels(src, &bag, *kind, &stream.first)?;
-                }
-            }
-            let mut spans = BTreeMap::new();
-            for (kind, s) in bag.sensors.iter_mut() {
-                let stream = match streams.entry(*kind) {
-                    std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
-                    std::collections::btree_map::Entry::Vacant(e) => {
-                        let (spec, template, decoded) =
-                            layout(*kind, s, *flags.get(kind).unwrap_or(&all), 0.0);
-                        let writer =
-                            ShardWriter::create(&stage.join(shard_path(*kind)), &template)?;
-                        e.insert(SensorStream {
-                            first: Samples {
-                                channels: s.channels.clone(),
-                                list_width: s.list_width,
-                                wavelengths: s.wavelengths.clone(),
-                                ..Samples::default()
-                            },
-                            spec,
-                            template,
-                            decoded,
-                            writer,
-                            rates: Vec::new(),
-                            first_path: path.clone(),
-                        })
-                    }
-                };
-                let mut table = stream.template.clone();
-                append_samples(&mut table, &bag.id, s, stream.decoded);
-                stream.writer.append(&table)?;
-                if s.t_ns.len() >= 2 {
-                    stream.rates.push((inferred_rate_hz(&s.t_ns), path.clone()));
-                }
-                if let (Some(&first_ns), Some(&last_ns)) = (s.t_ns.first(), s.t_ns.last()) {
-                    spans.insert(
-                        *kind,
-                        SensorSpan {
-                            samples: s.t_ns.len() as u64,
-                            first_ns,
-                            last_ns,
-                        },
-                    );
-                }
-            }
-            // Only the summary stays.
-            bag.sensors.clear();
-            done.push((bag, spans));
+    for_each_ordered(
+        bags,
+        at_once,
+        |(rel, path)| {
+            let bag = (format.decode)(rel, path, overrides.map(|o| &o.1));
+            progress.inc(1);
+            bag
+        },
+        |bag| {
+            done.push(write_bag(src, bag?, stage, flags, &mut streams)?);
+            Ok::<(), Stop>(())
+        },
+    )?;
+    Ok((streams, done))
+}
+
+/// Checks one decoded bag against the bags before it and appends its rows to the
+/// sensors' shards. A bag without optional values that no writer stores yet only
+/// narrows `flags`; one without values a writer already stores narrows them and stops
+/// the pass ([`Stop::Fewer`]) before any of its rows is written.
+fn write_bag(
+    src: &Path,
+    mut bag: Bag,
+    stage: &Path,
+    flags: &mut BTreeMap<SensorKind, LayoutFlags>,
+    streams: &mut BTreeMap<SensorKind, SensorStream>,
+) -> std::result::Result<Done, Stop> {
+    let path = src.join(&bag.rel);
+    let mut again = false;
+    for (kind, s) in &bag.sensors {
+        let now = *flags.get(kind).unwrap_or(&ALL);
+        if now.with(*kind, s) != now {
+            flags.insert(*kind, now.with(*kind, s));
+            again |= streams.contains_key(kind);
         }
     }
-    Ok((streams, done))
+    if again {
+        return Err(Stop::Fewer);
+    }
+    // Channels against the first bag's, before any row of this bag is written.
+    for kind in bag.sensors.keys() {
+        if let Some(stream) = streams.get(kind) {
+            check_channels(src, &bag, *kind, &stream.first)?;
+        }
+    }
+    let mut spans = BTreeMap::new();
+    for (kind, s) in &bag.sensors {
+        let stream = match streams.entry(*kind) {
+            std::collections::btree_map::Entry::Occupied(e) => e.into_mut(),
+            std::collections::btree_map::Entry::Vacant(e) => {
+                let flags = *flags.get(kind).unwrap_or(&ALL);
+                e.insert(SensorStream::new(*kind, s, flags, stage, &path)?)
+            }
+        };
+        stream.append(&bag.id, s, &path)?;
+        if let (Some(&first_ns), Some(&last_ns)) = (s.t_ns.first(), s.t_ns.last()) {
+            let samples = s.t_ns.len() as u64;
+            spans.insert(
+                *kind,
+                SensorSpan {
+                    samples,
+                    first_ns,
+                    last_ns,
+                },
+            );
+        }
+    }
+    // Only the summary stays.
+    bag.sensors.clear();
+    Ok((bag, spans))
+}
+
+impl SensorStream {
+    /// The stream of sensor `kind`, laid out after its first bag's samples `s` (at
+    /// `path`) and `flags`, writing `stage/`[`shard_path`].
+    fn new(
+        kind: SensorKind,
+        s: &Samples,
+        flags: LayoutFlags,
+        stage: &Path,
+        path: &Path,
+    ) -> Result<SensorStream> {
+        let (spec, template, decoded) = layout(kind, s, flags, 0.0);
+        let writer = ShardWriter::create(&stage.join(shard_path(kind)), &template)?;
+        Ok(SensorStream {
+            first: Samples {
+                channels: s.channels.clone(),
+                list_width: s.list_width,
+                wavelengths: s.wavelengths.clone(),
+                ..Samples::default()
+            },
+            spec,
+            template,
+            decoded,
+            writer,
+            rates: Vec::new(),
+            first_path: path.to_path_buf(),
+        })
+    }
+
+    /// Writes the samples `s` of recording `id` (the bag at `path`) and keeps its rate.
+    fn append(&mut self, id: &str, s: &Samples, path: &Path) -> Result<()> {
+        let mut table = self.template.clone();
+        append_samples(&mut table, id, s, self.decoded);
+        self.writer.append(&table)?;
+        if s.t_ns.len() >= 2 {
+            self.rates
+                .push((inferred_rate_hz(&s.t_ns), path.to_path_buf()));
+        }
+        Ok(())
+    }
 }
 
 /// The manifest of the written shards and the bags' summaries: one nominal rate per
@@ -257,7 +284,7 @@ fn assemble(
     labels: &BagLabels,
 ) -> Result<Manifest> {
     let mut sensors = Vec::with_capacity(streams.len());
-    let mut shards = Vec::with_capacity(streams.len());
+    let mut writers = Vec::with_capacity(streams.len());
     for (kind, stream) in streams {
         let rates: Vec<(f64, &Path)> = stream
             .rates
@@ -267,10 +294,13 @@ fn assemble(
         let mut spec = stream.spec;
         spec.nominal_rate_hz = consensus_rate_hz(&rates, &stream.first_path, kind.name())?;
         sensors.push(spec);
-        let rel = shard_path(kind);
-        let written = stream.writer.finish()?;
-        shards.push(shard_info(rel, kind, written));
+        writers.push(stream.writer);
     }
+    let shards = sensors
+        .iter()
+        .zip(finish_all(writers)?)
+        .map(|(spec, written)| shard_info(shard_path(spec.kind), spec.kind, written))
+        .collect();
     let mut assembly = Assembly::new(sensors, Vec::new());
     let mut skipped = Vec::new();
     for (b, spans) in bags.iter().zip(spans) {

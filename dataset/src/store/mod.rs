@@ -14,14 +14,17 @@
 
 use std::path::{Path, PathBuf};
 
+mod check;
+
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, SensorKind, SensorSpec, ShardInfo, MANIFEST_FILE};
-use crate::rates::{inferred_rate_hz, RATE_TOLERANCE};
 use crate::shards::{
-    read_shard_row_groups, row_group_rows, write_shard, SensorTable, ShardLayout, WrittenShard,
+    finish_all, read_shard_row_groups, SensorTable, ShardLayout, ShardWriter, WrittenShard,
 };
-use terrabench_core::hash::sha256_file;
+use check::{check_recordings, shard_of, verify_shards};
 use terrabench_core::output::{write_json_atomic, Output, OutputKind};
+
+pub use check::check_table;
 
 /// Folder inside a dataset holding the Parquet shards.
 pub const SHARDS_DIR: &str = "shards";
@@ -159,7 +162,7 @@ impl Dataset {
 }
 
 /// Recording ids a load is restricted to (`None`: all of them).
-type Only<'a> = Option<&'a std::collections::BTreeSet<&'a str>>;
+pub(crate) type Only<'a> = Option<&'a std::collections::BTreeSet<&'a str>>;
 
 /// The recordings `ids` of the verified `manifest` (their stamps only with
 /// `stamps_only`); an id the manifest does not list is a usage error.
@@ -251,165 +254,6 @@ fn read_checked(
     Ok(table)
 }
 
-/// The manifest's shard entry of sensor `kind`.
-fn shard_of<'m>(root: &Path, manifest: &'m Manifest, kind: SensorKind) -> Result<&'m ShardInfo> {
-    manifest
-        .shards
-        .iter()
-        .find(|s| s.sensor == kind)
-        .ok_or_else(|| {
-            Error::invalid(
-                root.join(MANIFEST_FILE),
-                format!("no shard for sensor {kind}"),
-            )
-        })
-}
-
-/// Reads the manifest of the dataset at `root` and checks every shard's size and SHA-256
-/// against it (streamed: memory does not grow with the shard), then its row groups
-/// against the manifest's index (Parquet footer), before anything is decoded.
-fn verify_shards(root: &Path) -> Result<Manifest> {
-    if !root.is_dir() {
-        return Err(Error::invalid(
-            root,
-            "not a dataset folder (no such directory)",
-        ));
-    }
-    let manifest = Manifest::read(root)?;
-    for spec in &manifest.sensors {
-        let shard = shard_of(root, &manifest, spec.kind)?;
-        let path = root.join(&shard.path);
-        let (len, digest) = sha256_file(&path).map_err(|e| Error::io(&path, e))?;
-        if len != shard.bytes {
-            return Err(Error::invalid(
-                &path,
-                format!("{len} bytes, the manifest says {}", shard.bytes),
-            ));
-        }
-        if digest != shard.sha256 {
-            return Err(Error::invalid(
-                &path,
-                format!(
-                    "checksum mismatch: manifest says {}, file is {digest}",
-                    shard.sha256
-                ),
-            ));
-        }
-        check_row_groups(&path, shard)?;
-    }
-    Ok(manifest)
-}
-
-/// Checks the shard's index against its Parquet footer: the row groups of each entry
-/// hold exactly its rows, and the index covers every row group.
-fn check_row_groups(path: &Path, shard: &ShardInfo) -> Result<()> {
-    let groups = row_group_rows(path)?;
-    let covered = shard.index.last().map_or(0, |e| e.row_groups.1);
-    if covered != groups.len() as u64 {
-        return Err(Error::invalid(
-            path,
-            format!(
-                "{} row groups, the index of dataset.json covers {covered}",
-                groups.len()
-            ),
-        ));
-    }
-    for e in &shard.index {
-        let held: u64 = groups[e.row_groups.0 as usize..e.row_groups.1 as usize]
-            .iter()
-            .sum();
-        if held != e.rows.1 - e.rows.0 {
-            return Err(Error::invalid(
-                path,
-                format!(
-                    "row groups {:?} of recording {:?} hold {held} rows, dataset.json says {}",
-                    e.row_groups,
-                    e.recording,
-                    e.rows.1 - e.rows.0
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Checks that the table of `spec` agrees with the manifest: its recordings are exactly
-/// the manifest's recordings that have this sensor, each with the sample count and first
-/// and last stamps the manifest gives, and every recording with two samples or more is
-/// sampled within [`RATE_TOLERANCE`] (plus the nominal rate's 1 mHz rounding) of the
-/// nominal rate (median interval, as the importers infer it). The message says what
-/// differs.
-pub fn check_table(
-    manifest: &Manifest,
-    spec: &SensorSpec,
-    table: &SensorTable,
-) -> std::result::Result<(), String> {
-    check_recordings(manifest, spec, table, None)
-}
-
-/// [`check_table`] for a table loaded with only the recordings of `only` (all with
-/// `None`): the manifest's other recordings are not expected in it.
-fn check_recordings(
-    manifest: &Manifest,
-    spec: &SensorSpec,
-    table: &SensorTable,
-    only: Only,
-) -> std::result::Result<(), String> {
-    let kind = spec.kind;
-    let mut spans: std::collections::BTreeMap<&str, &crate::manifest::SensorSpan> = manifest
-        .recordings
-        .iter()
-        .filter_map(|r| r.sensors.get(&kind).map(|span| (r.id.as_str(), span)))
-        .filter(|(_, span)| span.samples > 0)
-        .filter(|(id, _)| only.is_none_or(|ids| ids.contains(id)))
-        .collect();
-    for rec in &table.recordings {
-        let Some(span) = spans.remove(rec.id.as_str()) else {
-            return Err(format!(
-                "{kind} rows of recording {:?}, which the manifest does not list with a {kind} \
-                 sensor",
-                rec.id
-            ));
-        };
-        let t = &table.t_ns[rec.rows.clone()];
-        if t.len() as u64 != span.samples {
-            return Err(format!(
-                "recording {:?}: {} {kind} samples, the manifest says {}",
-                rec.id,
-                t.len(),
-                span.samples
-            ));
-        }
-        if (t.first(), t.last()) != (Some(&span.first_ns), Some(&span.last_ns)) {
-            return Err(format!(
-                "recording {:?}: {kind} samples span [{}, {}] ns, the manifest says [{}, {}]",
-                rec.id,
-                t.first().unwrap_or(&0),
-                t.last().unwrap_or(&0),
-                span.first_ns,
-                span.last_ns
-            ));
-        }
-        if t.len() >= 2 {
-            let rate = inferred_rate_hz(t);
-            let slack = RATE_TOLERANCE + 1e-3 / spec.nominal_rate_hz;
-            if ((rate - spec.nominal_rate_hz) / spec.nominal_rate_hz).abs() > slack {
-                return Err(format!(
-                    "recording {:?}: {kind} sampled at {rate:.3} Hz, the manifest's nominal rate \
-                     is {} Hz",
-                    rec.id, spec.nominal_rate_hz
-                ));
-            }
-        }
-    }
-    if let Some((id, _)) = spans.into_iter().next() {
-        return Err(format!(
-            "recording {id:?} has {kind} samples in the manifest and none in the shard"
-        ));
-    }
-    Ok(())
-}
-
 /// Writes a dataset folder atomically at `out` (a command with no input paths to protect;
 /// `convert` begins its [`Output`] itself and calls [`write_dataset_into`]).
 ///
@@ -433,15 +277,17 @@ pub fn write_dataset_into(
     tables: &[SensorTable],
 ) -> Result<Manifest> {
     create_shards_dir(&output)?;
-    let tmp = output.stage();
-    let mut shards = Vec::with_capacity(tables.len());
+    let mut writers = Vec::with_capacity(tables.len());
     for table in tables {
-        let rel = shard_path(table.kind);
-        let path = tmp.join(&rel);
-        let written = write_shard(&path, table)?;
-        shards.push(shard_info(rel, table.kind, written));
+        let mut writer = ShardWriter::create(&output.stage().join(shard_path(table.kind)), table)?;
+        writer.append(table)?;
+        writers.push(writer);
     }
-    manifest.shards = shards;
+    manifest.shards = tables
+        .iter()
+        .zip(finish_all(writers)?)
+        .map(|(table, written)| shard_info(shard_path(table.kind), table.kind, written))
+        .collect();
     publish_dataset(output, manifest)
 }
 
