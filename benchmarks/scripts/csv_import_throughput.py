@@ -9,10 +9,13 @@ finite values, rates), hashes sources and shards, and writes the manifest.
 
 Inputs: the Vulpi data (6 MB, 36 files) and the same tree replicated N times (more runs)
 so per-process start-up does not dominate. Reported: median of R repeats, MB/s of CSV
-input, and the ratio terrabench / pyarrow. Documented in docs/performance.md.
+input, and the ratio terrabench / pyarrow. `--bin` may be given more than once (e.g. a
+build before and after a change): the repeats interleave every binary and pyarrow, so
+load that comes and goes on a shared machine falls on all of them alike. Documented in
+docs/performance.md.
 
 usage: benchmarks/scripts/csv_import_throughput.py [--src ../shared/data/vulpi]
-       [--bin target/release/terrabench] [--repeats 7] [--replicate 16]
+       [--bin target/release/terrabench ...] [--repeats 7] [--replicate 16]
 """
 
 import argparse
@@ -67,22 +70,25 @@ def total_bytes(src: Path) -> int:
     return sum(f.stat().st_size for _, f in csv_files(src))
 
 
-def median_time(fn, repeats: int) -> float:
-    times = []
+def interleaved_medians(fns, repeats: int):
+    """Median wall time of each of `fns`, run one after the other in every repeat."""
+    times = [[] for _ in fns]
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        for fn, ts in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+    return [statistics.median(ts) for ts in times]
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--src", default="../shared/data/vulpi")
-    ap.add_argument("--bin", default="target/release/terrabench")
+    ap.add_argument("--bin", action="append", default=None)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--replicate", type=int, default=16)
     args = ap.parse_args()
+    bins = args.bin or ["target/release/terrabench"]
     src = Path(args.src)
     if not src.is_dir():
         sys.exit(f"{src}: source folder absent (see README, 'Data')")
@@ -94,37 +100,39 @@ def main() -> None:
         for label, tree in [("vulpi", src), (f"vulpi x{args.replicate}", big)]:
             mb = total_bytes(tree) / 1e6
             out_rs, out_py = tmp / "rs", tmp / "py"
-            cli_times = []
+            cli_times = {b: [] for b in bins}
 
-            def rust():
+            def rust(binary):
                 r = subprocess.run(
-                    [args.bin, "convert", str(tree), "--format", "csv-runs", "--out", str(out_rs), "--force", "--json"],
+                    [binary, "convert", str(tree), "--format", "csv-runs", "--out", str(out_rs), "--force", "--json"],
                     check=True, capture_output=True, text=True,
                 )
-                cli_times.append(json.loads(r.stdout)["elapsed_s"])
+                cli_times[binary].append(json.loads(r.stdout)["elapsed_s"])
 
             def py():
                 shutil.rmtree(out_py, ignore_errors=True)
                 pyarrow_convert(tree, out_py)
 
-            rust()  # warm the page cache for both sides
+            for b in bins:  # warm the page cache for every side
+                rust(b)
             py()
-            cli_times.clear()
-            t_rs = median_time(rust, args.repeats)
-            t_py = median_time(py, args.repeats)
-            t_cli = statistics.median(cli_times)
-            rows.append({
-                "input": label, "mb": round(mb, 2),
-                "terrabench_s": round(t_rs, 4), "terrabench_mb_s": round(mb / t_rs, 1),
-                "terrabench_in_process_s": round(t_cli, 4),
-                "pyarrow_s": round(t_py, 4), "pyarrow_mb_s": round(mb / t_py, 1),
-                "speedup_vs_pyarrow": round(t_py / t_rs, 2),
-            })
+            for ts in cli_times.values():
+                ts.clear()
+            fns = [lambda b=b: rust(b) for b in bins] + [py]
+            *t_rs, t_py = interleaved_medians(fns, args.repeats)
+            for b, t in zip(bins, t_rs):
+                rows.append({
+                    "input": label, "bin": b, "mb": round(mb, 2),
+                    "terrabench_s": round(t, 4), "terrabench_mb_s": round(mb / t, 1),
+                    "terrabench_in_process_s": round(statistics.median(cli_times[b]), 4),
+                    "pyarrow_s": round(t_py, 4), "pyarrow_mb_s": round(mb / t_py, 1),
+                    "speedup_vs_pyarrow": round(t_py / t, 2),
+                })
     print(json.dumps({"cores": os.cpu_count(), "pyarrow": pa.__version__, "repeats": args.repeats, "results": rows}, indent=2))
-    print("\n| input | MB | terrabench (whole process) | pyarrow read_csv + write_table | terrabench / pyarrow speed |")
-    print("|---|---|---|---|---|")
+    print("\n| input | binary | MB | terrabench (whole process) | pyarrow read_csv + write_table | terrabench / pyarrow speed |")
+    print("|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['input']} | {r['mb']} | {r['terrabench_s']} s ({r['terrabench_mb_s']} MB/s) | "
+        print(f"| {r['input']} | {r['bin']} | {r['mb']} | {r['terrabench_s']} s ({r['terrabench_mb_s']} MB/s) | "
               f"{r['pyarrow_s']} s ({r['pyarrow_mb_s']} MB/s) | {r['speedup_vs_pyarrow']}x |")
 
 

@@ -9,9 +9,12 @@ effort per joint), Odometry (twist linear x, angular z), Spectrum (values, dark,
 fixed-size lists) and CompressedImage (encoded bytes) messages with their header stamps,
 builds one table per sensor sorted by (recording, t_ns) and writes ZSTD-1 Parquet: the
 work `convert` does, minus validation, hashing and reading image sizes. Median of R repeats; ratio = rosbags time / terrabench time.
+`--bin` may be given more than once (a build before and after a change): the repeats
+interleave every binary and the Python side, so load that comes and goes on a shared
+machine falls on all of them alike.
 
 usage: benchmarks/scripts/mcap_import_throughput.py [--format mcap|ros1-bag] [--src DIR ...]
-       [--bin target/release/terrabench] [--repeats 5]
+       [--bin target/release/terrabench ...] [--repeats 5]
 """
 
 import argparse
@@ -86,24 +89,27 @@ def python_convert(src: Path, out: Path) -> None:
         pq.write_table(table, out / f"{kind}.parquet", compression="zstd", compression_level=1)
 
 
-def median_time(fn, repeats):
-    times = []
+def interleaved_medians(fns, repeats):
+    """Median wall time of each of `fns`, run one after the other in every repeat."""
+    times = [[] for _ in fns]
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        for fn, ts in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+    return [statistics.median(ts) for ts in times]
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--src", action="append", default=None)
-    ap.add_argument("--bin", default="target/release/terrabench")
+    ap.add_argument("--bin", action="append", default=None)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--format", choices=sorted(EXTENSION), default="mcap")
     args = ap.parse_args()
     global FORMAT
     FORMAT = args.format
+    bins = args.bin or ["target/release/terrabench"]
     sources = [Path(s) for s in (args.src or ["../shared/data/vulpi-mcap"])]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -111,20 +117,22 @@ def main():
         for src in sources:
             mb = sum(b.stat().st_size for b in bags(src)) / 1e6
             out_rs, out_py = tmp / "rs", tmp / "py"
-            rust = lambda: subprocess.run([args.bin, "convert", str(src), "--format", args.format, "--out", str(out_rs), "--force", "--json"],
-                                          check=True, capture_output=True)
+            rust = lambda binary: subprocess.run([binary, "convert", str(src), "--format", args.format, "--out", str(out_rs), "--force", "--json"],
+                                                 check=True, capture_output=True)
             def py():
                 shutil.rmtree(out_py, ignore_errors=True)
                 python_convert(src, out_py)
-            rust()
-            t_rs = median_time(rust, args.repeats)
-            t_py = median_time(py, max(1, args.repeats // 2))
-            rows.append({"input": str(src), "bags": len(bags(src)), "mb": round(mb, 1), "terrabench_s": round(t_rs, 3),
-                         "rosbags_pyarrow_s": round(t_py, 3), "speedup": round(t_py / t_rs, 1)})
+            for b in bins:
+                rust(b)
+            fns = [lambda b=b: rust(b) for b in bins] + [py]
+            *t_rs, t_py = interleaved_medians(fns, args.repeats)
+            for b, t in zip(bins, t_rs):
+                rows.append({"input": str(src), "bin": b, "bags": len(bags(src)), "mb": round(mb, 1), "terrabench_s": round(t, 3),
+                             "rosbags_pyarrow_s": round(t_py, 3), "speedup": round(t_py / t, 1)})
     print(json.dumps(rows, indent=2))
-    print("\n| input | bags | MB | terrabench | rosbags + pyarrow | speed-up |\n|---|---|---|---|---|---|")
+    print("\n| input | binary | bags | MB | terrabench | rosbags + pyarrow | speed-up |\n|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['input']} | {r['bags']} | {r['mb']} | {r['terrabench_s']} s | {r['rosbags_pyarrow_s']} s | {r['speedup']}x |")
+        print(f"| {r['input']} | {r['bin']} | {r['bags']} | {r['mb']} | {r['terrabench_s']} s | {r['rosbags_pyarrow_s']} s | {r['speedup']}x |")
 
 
 if __name__ == "__main__":

@@ -4,11 +4,12 @@
 use std::path::Path;
 
 use terrabench_core::NoProgress;
+use terrabench_dataset::importers::image_folder::ImageFolderLayout::{self, Auto, Classes, Flat};
 use terrabench_dataset::importers::image_folder::{
-    decode_luma8, import_image_folder, ImageFolderLayout, ImageFolderOptions, Tiling,
-    TILE_PERIOD_NS,
+    decode_luma8, import_image_folder, ImageFolderOptions, Tiling, TILE_PERIOD_NS,
 };
-use terrabench_dataset::{write_dataset, Dataset, Error, SensorKind};
+use terrabench_dataset::manifest::Recording;
+use terrabench_dataset::{write_dataset, Dataset, Error, SensorKind, SensorTable};
 use terrabench_e2e::shared_data;
 
 fn opts(tiles: Option<Tiling>, layout: ImageFolderLayout) -> ImageFolderOptions {
@@ -35,11 +36,7 @@ fn skimage_textures_whole_and_tiled() {
     let tmp = tempfile::tempdir().unwrap();
 
     // Whole images: the original bytes, unchanged.
-    let whole = import_and_open(
-        &src,
-        &tmp.path().join("whole"),
-        &opts(None, ImageFolderLayout::Auto),
-    );
+    let whole = import_and_open(&src, &tmp.path().join("whole"), &opts(None, Auto));
     let m = &whole.manifest;
     assert_eq!(m.classes, ["brick", "grass", "gravel"]);
     let ids: Vec<&str> = m.recordings.iter().map(|r| r.id.as_str()).collect();
@@ -64,36 +61,12 @@ fn skimage_textures_whole_and_tiled() {
     assert!(m.labels.iter().all(|l| l.class == l.recording));
 
     // Tiled 4×4: 16 PNG tiles of 128×128 per image, t = k s, pixels equal the crops.
-    let tiled = import_and_open(
-        &src,
-        &tmp.path().join("tiled"),
-        &opts(
-            Some(Tiling::Grid { cols: 4, rows: 4 }),
-            ImageFolderLayout::Flat,
-        ),
-    );
+    let grid = Some(Tiling::Grid { cols: 4, rows: 4 });
+    let tiled = import_and_open(&src, &tmp.path().join("tiled"), &opts(grid, Flat));
     let tt = tiled.table(SensorKind::Image).unwrap();
     assert_eq!(tt.len(), 3 * 16);
-    let timg = tt.images.as_ref().unwrap();
     for (r, rec) in tiled.manifest.recordings.iter().enumerate() {
-        let rows = tt.rows_of(&rec.id).unwrap();
-        assert_eq!(rows.len(), 16);
-        assert_eq!(rec.sensors[&SensorKind::Image].samples, 16);
-        assert_eq!(rec.end_ns, 16 * TILE_PERIOD_NS);
-        let (w, h, full) = decode_luma8(img.data(r)).unwrap();
-        assert_eq!((w, h), (512, 512));
-        for (k, row) in rows.enumerate() {
-            assert_eq!(tt.t_ns[row], k as i64 * TILE_PERIOD_NS);
-            assert_eq!((timg.width[row], timg.height[row]), (128, 128));
-            assert_eq!(timg.format[row], "png");
-            let (tw, th, px) = decode_luma8(timg.data(row)).unwrap();
-            assert_eq!((tw, th), (128, 128), "decoded tile size");
-            let (c0, r0) = ((k % 4) * 128, (k / 4) * 128);
-            for y in 0..128 {
-                let src_row = &full[(r0 + y) * 512 + c0..(r0 + y) * 512 + c0 + 128];
-                assert_eq!(&px[y * 128..(y + 1) * 128], src_row, "tile {k} row {y}");
-            }
-        }
+        assert_tiles_are_crops(tt, rec, img.data(r));
     }
     // Same tiles by tile size.
     let by_size = import_image_folder(
@@ -103,12 +76,36 @@ fn skimage_textures_whole_and_tiled() {
                 width: 128,
                 height: 128,
             }),
-            ImageFolderLayout::Auto,
+            Auto,
         ),
         &NoProgress,
     )
     .unwrap();
     assert_eq!(by_size.tables[0].images, tt.images);
+}
+
+/// Asserts recording `rec` of the tiled `table` holds the 16 tiles of 128×128 of the
+/// 512×512 image `original`, row by row, at 1 s apart.
+fn assert_tiles_are_crops(table: &SensorTable, rec: &Recording, original: &[u8]) {
+    let timg = table.images.as_ref().unwrap();
+    let rows = table.rows_of(&rec.id).unwrap();
+    assert_eq!(rows.len(), 16);
+    assert_eq!(rec.sensors[&SensorKind::Image].samples, 16);
+    assert_eq!(rec.end_ns, 16 * TILE_PERIOD_NS);
+    let (w, h, full) = decode_luma8(original).unwrap();
+    assert_eq!((w, h), (512, 512));
+    for (k, row) in rows.enumerate() {
+        assert_eq!(table.t_ns[row], k as i64 * TILE_PERIOD_NS);
+        assert_eq!((timg.width[row], timg.height[row]), (128, 128));
+        assert_eq!(timg.format[row], "png");
+        let (tw, th, px) = decode_luma8(timg.data(row)).unwrap();
+        assert_eq!((tw, th), (128, 128), "decoded tile size");
+        let (c0, r0) = ((k % 4) * 128, (k / 4) * 128);
+        for y in 0..128 {
+            let src_row = &full[(r0 + y) * 512 + c0..(r0 + y) * 512 + c0 + 128];
+            assert_eq!(&px[y * 128..(y + 1) * 128], src_row, "tile {k} row {y}");
+        }
+    }
 }
 
 fn tiny_png(path: &Path, w: u32, h: u32) {
@@ -119,10 +116,8 @@ fn message(e: Error) -> String {
     e.to_string()
 }
 
-#[test]
-fn class_folders_and_bad_input() {
-    let tmp = tempfile::tempdir().unwrap();
-    let src = tmp.path().join("src");
+/// A source of two class folders with two tiny images each (and a stray text file).
+fn class_folders(src: &Path) {
     for (class, files) in [
         ("ASPHALT", ["a.png", "b.PNG"]),
         ("GRASS", ["a.png", "c.png"]),
@@ -133,11 +128,19 @@ fn class_folders_and_bad_input() {
         }
     }
     std::fs::write(src.join("GRASS").join("notes.txt"), "ignored").unwrap();
-    let ds = import_and_open(
-        &src,
-        &tmp.path().join("out"),
-        &opts(None, ImageFolderLayout::Auto),
-    );
+}
+
+/// The error of importing `src` with `tiles` and `layout`.
+fn import_error(src: &Path, tiles: Option<Tiling>, layout: ImageFolderLayout) -> String {
+    message(import_image_folder(src, &opts(tiles, layout), &NoProgress).unwrap_err())
+}
+
+#[test]
+fn class_folders_are_the_classes_and_tiles_cut_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("src");
+    class_folders(&src);
+    let ds = import_and_open(&src, &tmp.path().join("out"), &opts(None, Auto));
     assert_eq!(ds.manifest.classes, ["ASPHALT", "GRASS"]);
     let ids: Vec<&str> = ds
         .manifest
@@ -148,48 +151,28 @@ fn class_folders_and_bad_input() {
     assert_eq!(ids, ["ASPHALT/a", "ASPHALT/b", "GRASS/a", "GRASS/c"]);
     let (w, h, px) = decode_luma8(ds.tables[0].images.as_ref().unwrap().data(0)).unwrap();
     assert_eq!((w, h, px[13]), (12, 9, 2));
-
     // 12×9 cut into 5×2 tiles: 2×4 pixels each, remainders dropped.
-    let tiled = import_image_folder(
-        &src,
-        &opts(
-            Some(Tiling::Grid { cols: 5, rows: 2 }),
-            ImageFolderLayout::Classes,
-        ),
-        &NoProgress,
-    )
-    .unwrap();
+    let grid = Some(Tiling::Grid { cols: 5, rows: 2 });
+    let tiled = import_image_folder(&src, &opts(grid, Classes), &NoProgress).unwrap();
     let img = tiled.tables[0].images.as_ref().unwrap();
     assert_eq!(img.width.len(), 4 * 10);
     assert!(img.width.iter().all(|&w| w == 2) && img.height.iter().all(|&h| h == 4));
-
     // Image smaller than the tile grid.
-    let e = message(
-        import_image_folder(
-            &src,
-            &opts(
-                Some(Tiling::Grid { cols: 13, rows: 2 }),
-                ImageFolderLayout::Auto,
-            ),
-            &NoProgress,
-        )
-        .unwrap_err(),
-    );
+    let e = import_error(&src, Some(Tiling::Grid { cols: 13, rows: 2 }), Auto);
     assert!(e.contains("smaller than the tile grid 13×2"), "{e}");
     assert!(e.contains("ASPHALT/a.png"), "{e}");
+}
 
+#[test]
+fn bad_image_folders_name_the_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("src");
+    class_folders(&src);
     // Corrupt image: random bytes named .png.
     let bad = src.join("GRASS").join("z.png");
-    std::fs::write(
-        &bad,
-        (0..999u32)
-            .map(|i| (i * 7919 % 251) as u8)
-            .collect::<Vec<_>>(),
-    )
-    .unwrap();
-    let e = message(
-        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
-    );
+    let noise: Vec<u8> = (0..999u32).map(|i| (i * 7919 % 251) as u8).collect();
+    std::fs::write(&bad, noise).unwrap();
+    let e = import_error(&src, None, Auto);
     assert!(
         e.contains("GRASS/z.png") && e.contains("not a PNG or JPEG"),
         "{e}"
@@ -198,48 +181,30 @@ fn class_folders_and_bad_input() {
     let mut trunc = terrabench_e2e::gray_png(12, 9, 0);
     trunc.truncate(40);
     std::fs::write(&bad, trunc).unwrap();
-    let e = message(
-        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
-    );
+    let e = import_error(&src, None, Auto);
     assert!(
         e.contains("GRASS/z.png") && e.contains("corrupt png image"),
         "{e}"
     );
     std::fs::remove_file(&bad).unwrap();
-
     // Empty class folder.
     std::fs::create_dir(src.join("SAND")).unwrap();
     std::fs::write(src.join("SAND").join("readme.md"), "x").unwrap();
-    let e = message(
-        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
-    );
+    let e = import_error(&src, None, Auto);
     assert!(e.contains("SAND") && e.contains("holds no image"), "{e}");
     std::fs::remove_dir_all(src.join("SAND")).unwrap();
-
     // Images next to class folders: ambiguous under auto-detection.
     tiny_png(&src.join("loose.png"), 4, 4);
-    let e = message(
-        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
-    );
-    assert!(e.contains("both images"), "{e}");
+    assert!(import_error(&src, None, Auto).contains("both images"));
     // Explicit flat layout takes only the loose file.
-    let flat =
-        import_image_folder(&src, &opts(None, ImageFolderLayout::Flat), &NoProgress).unwrap();
+    let flat = import_image_folder(&src, &opts(None, Flat), &NoProgress).unwrap();
     assert_eq!(flat.manifest.classes, ["loose"]);
-
     // Same stem twice in one class.
     std::fs::remove_file(src.join("loose.png")).unwrap();
     tiny_png(&src.join("GRASS").join("a.jpg"), 4, 4);
-    let e = message(
-        import_image_folder(&src, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
-    );
-    assert!(e.contains("GRASS/a"), "{e}");
-
+    assert!(import_error(&src, None, Auto).contains("GRASS/a"));
     // Empty source folder.
     let empty = tmp.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
-    let e = message(
-        import_image_folder(&empty, &opts(None, ImageFolderLayout::Auto), &NoProgress).unwrap_err(),
-    );
-    assert!(e.contains("no images found"), "{e}");
+    assert!(import_error(&empty, None, Auto).contains("no images found"));
 }

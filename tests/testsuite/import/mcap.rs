@@ -22,6 +22,38 @@ fn convert_mcap(src: &Path, out: &Path, extra: &[&str]) {
     terrabench_ok(&args);
 }
 
+/// Asserts that every recording of `a` holds the samples of `kind` of its bag in `b`
+/// (`bag_id` of its id), bit for bit, `b`'s stamps `base_ns` later, at the same rate.
+fn assert_same_samples(
+    a: &Dataset,
+    b: &Dataset,
+    kind: SensorKind,
+    bag_id: &dyn Fn(&str) -> String,
+    base_ns: i64,
+) {
+    let (ta, tb) = (a.table(kind).unwrap(), b.table(kind).unwrap());
+    assert_eq!(ta.len(), tb.len(), "{kind} sample count");
+    assert_eq!(ta.channels.len(), tb.channels.len());
+    for rec in &ta.recordings {
+        let rows_b = tb
+            .rows_of(&bag_id(&rec.id))
+            .unwrap_or_else(|| panic!("no bag for {}", rec.id));
+        assert_eq!(rec.rows.len(), rows_b.len(), "{} {kind}", rec.id);
+        for (i, j) in rec.rows.clone().zip(rows_b) {
+            let id = &rec.id;
+            assert_eq!(ta.t_ns[i], tb.t_ns[j] - base_ns, "{id} {kind} row {i}");
+            for c in 0..ta.channels.len() {
+                let (x, y) = (ta.channels[c][i], tb.channels[c][j]);
+                assert_eq!(x.to_bits(), y.to_bits(), "{id} {kind} channel {c}");
+            }
+        }
+    }
+    assert_eq!(
+        a.manifest.sensor(kind).unwrap().nominal_rate_hz,
+        b.manifest.sensor(kind).unwrap().nominal_rate_hz
+    );
+}
+
 #[test]
 fn vulpi_bags_equal_the_csv_import() {
     let tmp = tempfile::tempdir().unwrap();
@@ -42,35 +74,7 @@ fn vulpi_bags_equal_the_csv_import() {
     let bag_id = |csv_id: &str| csv_id.to_lowercase().replace('/', "_");
     let base_ns = 1_600_000_000 * 1_000_000_000i64;
     for kind in [SensorKind::Imu, SensorKind::Wheel] {
-        let (ta, tb) = (a.table(kind).unwrap(), b.table(kind).unwrap());
-        assert_eq!(ta.len(), tb.len(), "{kind} sample count");
-        assert_eq!(ta.channels.len(), tb.channels.len());
-        for rec in &ta.recordings {
-            let rows_b = tb
-                .rows_of(&bag_id(&rec.id))
-                .unwrap_or_else(|| panic!("no bag for {}", rec.id));
-            assert_eq!(rec.rows.len(), rows_b.len(), "{} {kind}", rec.id);
-            for (i, j) in rec.rows.clone().zip(rows_b) {
-                assert_eq!(
-                    ta.t_ns[i],
-                    tb.t_ns[j] - base_ns,
-                    "{} {kind} row {i}: timestamps",
-                    rec.id
-                );
-                for c in 0..ta.channels.len() {
-                    assert_eq!(
-                        ta.channels[c][i].to_bits(),
-                        tb.channels[c][j].to_bits(),
-                        "{} {kind} channel {c}",
-                        rec.id
-                    );
-                }
-            }
-        }
-        assert_eq!(
-            a.manifest.sensor(kind).unwrap().nominal_rate_hz,
-            b.manifest.sensor(kind).unwrap().nominal_rate_hz
-        );
+        assert_same_samples(&a, &b, kind, &bag_id, base_ns);
     }
     for (ra, la) in a.manifest.recordings.iter().zip(&a.manifest.labels) {
         let lb = b
@@ -176,6 +180,41 @@ enum Corrupt {
     Jump(usize),
 }
 
+/// The CDR of IMU message `k`, stamped `t` (ns), damaged as `corrupt` says.
+fn imu_message(k: usize, t: i64, corrupt: Option<Corrupt>) -> Vec<u8> {
+    let stamp = match corrupt {
+        Some(Corrupt::Jump(j)) if j == k => Time::from_ns(t + 1_600_000_000_000_000_000),
+        _ => Time::from_ns(t),
+    };
+    let wx = match corrupt {
+        Some(Corrupt::Nan(j)) if j == k => f64::NAN,
+        _ => k as f64,
+    };
+    let imu = Imu {
+        header: Header {
+            stamp,
+            frame_id: "imu".into(),
+        },
+        orientation_covariance: [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        angular_velocity: Vector3 {
+            x: wx,
+            y: 0.5,
+            z: -0.5,
+        },
+        linear_acceleration: Vector3 {
+            x: 0.1,
+            y: 0.2,
+            z: 9.8,
+        },
+        ..Default::default()
+    };
+    let mut data = ros2::encode(&imu);
+    if corrupt == Some(Corrupt::Truncate(k)) {
+        data.truncate(20);
+    }
+    data
+}
+
 /// Writes a small bag with an IMU and a wheel topic, chunked with `compression`.
 fn write_bag(path: &Path, compression: Option<mcap::Compression>, corrupt: Option<Corrupt>) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
@@ -203,36 +242,7 @@ fn write_bag(path: &Path, compression: Option<mcap::Compression>, corrupt: Optio
             stamp: Time::from_ns(t),
             frame_id: "imu".into(),
         };
-        let stamp = match corrupt {
-            Some(Corrupt::Jump(j)) if j == k => Time::from_ns(t + 1_600_000_000_000_000_000),
-            _ => header.stamp,
-        };
-        let imu = Imu {
-            header: Header {
-                stamp,
-                frame_id: "imu".into(),
-            },
-            orientation_covariance: [-1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-            angular_velocity: Vector3 {
-                x: if corrupt == Some(Corrupt::Nan(k)) {
-                    f64::NAN
-                } else {
-                    k as f64
-                },
-                y: 0.5,
-                z: -0.5,
-            },
-            linear_acceleration: Vector3 {
-                x: 0.1,
-                y: 0.2,
-                z: 9.8,
-            },
-            ..Default::default()
-        };
-        let mut data = ros2::encode(&imu);
-        if corrupt == Some(Corrupt::Truncate(k)) {
-            data.truncate(20);
-        }
+        let data = imu_message(k, t, corrupt);
         let header_msg = mcap::records::MessageHeader {
             channel_id: imu_ch,
             sequence: k as u32,
@@ -306,182 +316,125 @@ fn fails(args: &[&str], out: &Path, expect: &[&str]) {
     assert!(!out.exists(), "output written despite the error");
 }
 
+/// `convert BAG --format mcap --out OUT` with `extra` fails with one line that holds
+/// every `expect`, and writes nothing.
+fn mcap_fails(bag: &Path, out: &Path, extra: &[&str], expect: &[&str]) {
+    let mut args = vec![
+        "convert",
+        bag.to_str().unwrap(),
+        "--format",
+        "mcap",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    fails(&args, out, expect);
+}
+
 #[test]
-fn bad_bags_and_sidecars_are_clear_errors() {
+fn corrupt_bags_are_clear_errors() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
-    let o = out.to_str().unwrap();
     // A truncated copy of a real bag.
     if let Some(real) = shared_data("vulpi-mcap/concrete_1/concrete_1.mcap") {
         let bytes = std::fs::read(real).unwrap();
         let cut = tmp.path().join("cut.mcap");
         std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
-        fails(
-            &[
-                "convert",
-                cut.to_str().unwrap(),
-                "--format",
-                "mcap",
-                "--out",
-                o,
-            ],
-            &out,
-            &["cut.mcap", "message"],
-        );
+        mcap_fails(&cut, &out, &[], &["cut.mcap", "message"]);
     }
     // A message whose CDR is malformed.
     let bad = tmp.path().join("bad.mcap");
-    write_bag(
-        &bad,
-        Some(mcap::Compression::Zstd),
-        Some(Corrupt::Truncate(17)),
-    );
-    fails(
-        &[
-            "convert",
-            bad.to_str().unwrap(),
-            "--format",
-            "mcap",
-            "--out",
-            o,
-        ],
-        &out,
-        &["bad.mcap", "message", "on /imu", "malformed CDR"],
-    );
+    let zstd = Some(mcap::Compression::Zstd);
+    write_bag(&bad, zstd, Some(Corrupt::Truncate(17)));
+    let expect = ["bad.mcap", "message", "on /imu", "malformed CDR"];
+    mcap_fails(&bad, &out, &[], &expect);
     // A NaN value and a stamp flung 1.6e9 s away: refused with bag, topic and message.
-    let mcap_fails = |bag: &Path, expect: &[&str]| {
-        fails(
-            &[
-                "convert",
-                bag.to_str().unwrap(),
-                "--format",
-                "mcap",
-                "--out",
-                o,
-            ],
-            &out,
-            expect,
-        )
-    };
     let nan = tmp.path().join("nan.mcap");
     write_bag(&nan, None, Some(Corrupt::Nan(33)));
-    mcap_fails(
-        &nan,
-        &[
-            "nan.mcap",
-            "on /imu",
-            "value NaN of channel wx is not finite",
-        ],
-    );
+    let expect = [
+        "nan.mcap",
+        "on /imu",
+        "value NaN of channel wx is not finite",
+    ];
+    mcap_fails(&nan, &out, &[], &expect);
     let jump = tmp.path().join("jump.mcap");
     write_bag(&jump, None, Some(Corrupt::Jump(120)));
-    mcap_fails(
-        &jump,
-        &[
-            "jump.mcap",
-            "/imu",
-            "sample 121",
-            "away from its neighbours",
-        ],
-    );
-    // A topics file naming a topic the bag lacks, and an unknown sensor.
+    let expect = [
+        "jump.mcap",
+        "/imu",
+        "sample 121",
+        "away from its neighbours",
+    ];
+    mcap_fails(&jump, &out, &[], &expect);
+}
+
+#[test]
+fn bad_topics_files_are_clear_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
     let good = tmp.path().join("good.mcap");
     write_bag(&good, None, None);
-    let g = good.to_str().unwrap();
+    // A topics file naming a topic the bag lacks, and an unknown sensor.
     let topics = tmp.path().join("topics.toml");
+    let t = topics.to_str().unwrap();
     std::fs::write(
         &topics,
         "[[topic]]\ntopic = \"/camera\"\nsensor = \"image\"\n",
     )
     .unwrap();
-    fails(
-        &[
-            "convert",
-            g,
-            "--format",
-            "mcap",
-            "--out",
-            o,
-            "--topics",
-            topics.to_str().unwrap(),
-        ],
-        &out,
-        &["topics.toml", "topic /camera is not in any bag"],
-    );
+    let expect = ["topics.toml", "topic /camera is not in any bag"];
+    mcap_fails(&good, &out, &["--topics", t], &expect);
     std::fs::write(&topics, "[[topic]]\ntopic = \"/imu\"\nsensor = \"lidar\"\n").unwrap();
-    fails(
-        &[
-            "convert",
-            g,
-            "--format",
-            "mcap",
-            "--out",
-            o,
-            "--topics",
-            topics.to_str().unwrap(),
-        ],
-        &out,
-        &["topics.toml", "unknown sensor \"lidar\""],
-    );
-    // Labels naming a missing bag, and end before start.
+    let expect = ["topics.toml", "unknown sensor \"lidar\""];
+    mcap_fails(&good, &out, &["--topics", t], &expect);
+}
+
+#[test]
+fn bad_label_sidecars_are_clear_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let good = tmp.path().join("good.mcap");
+    write_bag(&good, None, None);
     let labels = tmp.path().join("labels.csv");
-    std::fs::write(&labels, "bag,start_s,end_s,terrain\nother.mcap,0,1,GRASS\n").unwrap();
-    fails(
-        &[
-            "convert",
-            g,
-            "--format",
-            "mcap",
-            "--out",
-            o,
-            "--labels",
-            labels.to_str().unwrap(),
-        ],
-        &out,
-        &[
-            "labels.csv:2",
-            "bag \"other.mcap\" is not among the converted bags",
-        ],
-    );
-    std::fs::write(
-        &labels,
-        "bag,start_s,end_s,terrain\ngood.mcap,1.5,0.5,GRASS\n",
-    )
-    .unwrap();
-    fails(
-        &[
-            "convert",
-            g,
-            "--format",
-            "mcap",
-            "--out",
-            o,
-            "--labels",
-            labels.to_str().unwrap(),
-        ],
-        &out,
+    let l = labels.to_str().unwrap();
+    let refused = |rows: &str, expect: &[&str]| {
+        std::fs::write(&labels, format!("bag,start_s,end_s,terrain\n{rows}")).unwrap();
+        mcap_fails(&good, &out, &["--labels", l], expect);
+    };
+    // Labels naming a missing bag, and end before start.
+    let missing = [
+        "labels.csv:2",
+        "bag \"other.mcap\" is not among the converted bags",
+    ];
+    refused("other.mcap,0,1,GRASS\n", &missing);
+    refused(
+        "good.mcap,1.5,0.5,GRASS\n",
         &["labels.csv:2", "end_s 0.5 is before start_s 1.5"],
     );
     // Overlapping rows name the later line and the earlier one.
-    std::fs::write(
-        &labels,
-        "bag,start_s,end_s,terrain\ngood.mcap,0,1.0,GRASS\ngood.mcap,0.5,1.5,SAND\n",
-    )
-    .unwrap();
-    let with_labels = ["convert", g, "--format", "mcap", "--out", o, "--labels"];
-    let l = labels.to_str().unwrap();
-    fails(
-        &[&with_labels[..], &[l]].concat(),
-        &out,
+    refused(
+        "good.mcap,0,1.0,GRASS\ngood.mcap,0.5,1.5,SAND\n",
         &["labels.csv:3", "overlaps the one on line 2"],
     );
+}
+
+#[test]
+fn labels_past_a_bag_are_dropped_and_the_clock_is_recorded() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let good = tmp.path().join("good.mcap");
+    write_bag(&good, None, None);
+    let g = good.to_str().unwrap();
+    let labels = tmp.path().join("labels.csv");
+    let l = labels.to_str().unwrap();
     // A label wholly past the bag's end (2 s of samples) is dropped with a warning.
     std::fs::write(
         &labels,
         "bag,start_s,end_s,terrain\ngood.mcap,0,1.0,GRASS\ngood.mcap,5,6,SAND\n",
     )
     .unwrap();
-    let r = terrabench(&[&with_labels[..], &[l]].concat());
+    let o = out.to_str().unwrap();
+    let r = terrabench(&["convert", g, "--format", "mcap", "--out", o, "--labels", l]);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     assert!(
         r.stderr.contains("labels.csv:3") && r.stderr.contains("lies outside bag good.mcap"),
@@ -498,16 +451,12 @@ fn bad_bags_and_sidecars_are_clear_errors() {
         "bag,start_s,end_s,terrain\ngood.mcap,0.5,1.0,GRASS\n",
     )
     .unwrap();
+    let topics = tmp.path().join("topics.toml");
     std::fs::write(&topics, "time = \"log\"\n").unwrap();
     convert_mcap(
         &good,
         &out,
-        &[
-            "--labels",
-            labels.to_str().unwrap(),
-            "--topics",
-            topics.to_str().unwrap(),
-        ],
+        &["--labels", l, "--topics", topics.to_str().unwrap()],
     );
     let ds = Dataset::open(&out).unwrap();
     assert_eq!(ds.manifest.labels.len(), 1);

@@ -143,97 +143,69 @@ fn import_err(src: &Path, o: &PerSampleOptions) -> String {
         .to_string()
 }
 
+/// Asserts importing `src` with `o` fails with a message holding every one of `parts`.
+fn refused(src: &Path, o: &PerSampleOptions, parts: &[&str]) {
+    let e = import_err(src, o);
+    assert!(
+        parts.iter().all(|p| e.contains(p)),
+        "{e} lacks one of {parts:?}"
+    );
+}
+
 #[test]
-fn bad_input_names_the_file() {
+fn bad_files_are_named() {
     let tmp = tempfile::tempdir().unwrap();
     let src = tmp.path().join("src");
-
-    // 2-D spectrum.
+    // 2-D spectrum; spectrum with another band count.
     make_folder(&src, 3);
-    write_npy_f32(
-        &src.join("0000002_spec.npy"),
-        &[1, BANDS as u64],
-        &spectrum(2),
-    )
-    .unwrap();
-    let e = import_err(&src, &opts());
-    assert!(e.contains("0000002_spec.npy") && e.contains("1-D"), "{e}");
-
-    // Spectrum with another band count.
-    write_npy_f32(&src.join("0000002_spec.npy"), &[3], &[1.0, 2.0, 3.0]).unwrap();
-    let e = import_err(&src, &opts());
-    assert!(
-        e.contains("0000002_spec.npy") && e.contains("3 spectral bands"),
-        "{e}"
-    );
+    let spec = src.join("0000002_spec.npy");
+    write_npy_f32(&spec, &[1, BANDS as u64], &spectrum(2)).unwrap();
+    refused(&src, &opts(), &["0000002_spec.npy", "1-D"]);
+    write_npy_f32(&spec, &[3], &[1.0, 2.0, 3.0]).unwrap();
+    refused(&src, &opts(), &["0000002_spec.npy", "3 spectral bands"]);
     make_folder(&src, 3);
-
     // IMU with a different channel count; 1-D IMU.
     write_npy_f32(&src.join("0000003_imu.npy"), &[2, 3], &[0.0; 6]).unwrap();
-    let e = import_err(&src, &opts());
-    assert!(
-        e.contains("0000003_imu.npy") && e.contains("3 IMU channels"),
-        "{e}"
-    );
+    refused(&src, &opts(), &["0000003_imu.npy", "3 IMU channels"]);
     write_npy_f32(&src.join("0000003_imu.npy"), &[6], &[0.0; 6]).unwrap();
-    let e = import_err(&src, &opts());
-    assert!(e.contains("0000003_imu.npy") && e.contains("2-D"), "{e}");
+    refused(&src, &opts(), &["0000003_imu.npy", "2-D"]);
     make_folder(&src, 3);
-
     // Wrong number of channel names.
     let mut o = opts();
     o.imu_channels = Some(vec!["wx".into()]);
-    let e = import_err(&src, &o);
-    assert!(e.contains("channel names"), "{e}");
-
+    refused(&src, &o, &["channel names"]);
     // Not a .npy file at all; a corrupt image.
     std::fs::write(src.join("0000001_imu.npy"), b"garbage").unwrap();
-    let e = import_err(&src, &opts());
-    assert!(
-        e.contains("0000001_imu.npy") && e.contains("not a .npy"),
-        "{e}"
-    );
+    refused(&src, &opts(), &["0000001_imu.npy", "not a .npy"]);
     make_folder(&src, 3);
     std::fs::write(src.join("0000001_img.png"), [7u8; 64]).unwrap();
-    let e = import_err(&src, &opts());
-    assert!(e.contains("0000001_img.png"), "{e}");
+    refused(&src, &opts(), &["0000001_img.png"]);
     make_folder(&src, 3);
-
     // Missing modality file for an index.
     std::fs::remove_file(src.join("0000002_imu.npy")).unwrap();
-    let e = import_err(&src, &opts());
-    assert!(
-        e.contains("0000002_imu.npy") && e.contains("missing"),
-        "{e}"
-    );
+    refused(&src, &opts(), &["0000002_imu.npy", "missing"]);
+    // An empty folder.
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    refused(&empty, &opts(), &["no per-sample files"]);
+}
+
+#[test]
+fn bad_labels_and_rates_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("src");
     make_folder(&src, 3);
-
     // Label CSV naming an unknown index (line 3), bad header, duplicate.
-    std::fs::write(
-        src.join("labels.csv"),
-        "index,label\n0000001,grass\n0000009,sand\n",
-    )
-    .unwrap();
-    let e = import_err(&src, &opts());
-    assert!(e.contains("labels.csv:3") && e.contains("0000009"), "{e}");
-    std::fs::write(src.join("labels.csv"), "id,terrain\n").unwrap();
-    let e = import_err(&src, &opts());
-    assert!(
-        e.contains("labels.csv:1") && e.contains("index,label"),
-        "{e}"
-    );
-    std::fs::write(
-        src.join("labels.csv"),
-        "index,label\n1,grass\n0000001,sand\n",
-    )
-    .unwrap();
-    let e = import_err(&src, &opts());
-    assert!(e.contains("labels.csv:3") && e.contains("twice"), "{e}");
-
+    let labels = src.join("labels.csv");
+    std::fs::write(&labels, "index,label\n0000001,grass\n0000009,sand\n").unwrap();
+    refused(&src, &opts(), &["labels.csv:3", "0000009"]);
+    std::fs::write(&labels, "id,terrain\n").unwrap();
+    refused(&src, &opts(), &["labels.csv:1", "index,label"]);
+    std::fs::write(&labels, "index,label\n1,grass\n0000001,sand\n").unwrap();
+    refused(&src, &opts(), &["labels.csv:3", "twice"]);
     // Missing label file; explicit label file elsewhere; bad rate.
-    std::fs::remove_file(src.join("labels.csv")).unwrap();
-    let e = import_err(&src, &opts());
-    assert!(e.contains("labels.csv"), "{e}");
+    std::fs::remove_file(&labels).unwrap();
+    refused(&src, &opts(), &["labels.csv"]);
     let elsewhere = tmp.path().join("l.csv");
     std::fs::write(&elsewhere, "index,label\n2,grass\n").unwrap();
     let mut o = opts();
@@ -242,10 +214,5 @@ fn bad_input_names_the_file() {
     assert_eq!(ok.manifest.labels.len(), 1);
     assert_eq!(ok.manifest.labels[0].recording, "0000002");
     o.imu_rate_hz = 0.0;
-    assert!(import_err(&src, &o).contains("IMU rate"));
-
-    // An empty folder.
-    let empty = tmp.path().join("empty");
-    std::fs::create_dir(&empty).unwrap();
-    assert!(import_err(&empty, &opts()).contains("no per-sample files"));
+    refused(&src, &o, &["IMU rate"]);
 }

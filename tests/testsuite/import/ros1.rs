@@ -117,6 +117,61 @@ fn assert_rows_are(table: &SensorTable, expected: &Value, time: &str, what: &str
     }
 }
 
+/// Converts the `rosbags`-written bag `name` (in `bags`, messages `want`) with the
+/// default mapping (header stamps) and with `topics` (TwistStamped as odometry, record
+/// clock, the Odometry topic ignored), checking every row.
+fn rosbags_bag_reads_back(bags: &Path, name: &str, want: &Value, topics: &Path, tmp: &Path) {
+    let bag = bags.join(name);
+    // Default mapping, header stamps.
+    let out = tmp.join(format!("{name}.default"));
+    let stderr = convert(&bag, &out, &["--format", "ros1-bag"]);
+    assert!(
+        stderr.contains("skipped topic /cmd_vel_stamped"),
+        "{stderr}"
+    );
+    let ds = Dataset::open(&out).unwrap();
+    let table = |kind| ds.table(kind).unwrap();
+    assert_rows_are(table(SensorKind::Imu), &want["/imu/data"], "stamp_ns", name);
+    assert_rows_are(
+        table(SensorKind::Odometry),
+        &want["/odom"],
+        "stamp_ns",
+        name,
+    );
+    let wheel = table(SensorKind::Wheel);
+    assert_eq!(
+        wheel.channel_names,
+        [
+            "left_wheel.velocity",
+            "right_wheel.velocity",
+            "left_wheel.effort",
+            "right_wheel.effort"
+        ]
+    );
+    assert_rows_are(wheel, &want["/joint_states"], "stamp_ns", name);
+    // TwistStamped as odometry on the record clock, the Odometry topic ignored.
+    let out = tmp.join(format!("{name}.twist"));
+    convert(
+        &bag,
+        &out,
+        &["--topics", &path_str(topics), "--label", "grass"],
+    );
+    let ds = Dataset::open(&out).unwrap();
+    let table = |kind| ds.table(kind).unwrap();
+    let twist = &want["/cmd_vel_stamped"];
+    assert_rows_are(table(SensorKind::Odometry), twist, "log_ns", name);
+    assert_rows_are(table(SensorKind::Imu), &want["/imu/data"], "log_ns", name);
+    let topics = &ds.manifest.import.topics;
+    let twist = topics
+        .iter()
+        .find(|t| t.topic == "/cmd_vel_stamped")
+        .unwrap();
+    assert_eq!(twist.schema, "geometry_msgs/TwistStamped");
+    assert_eq!(twist.time_source, Some(TimeSource::Log));
+    assert_eq!(twist.messages, 80);
+    assert_eq!(ds.manifest.labels.len(), 1);
+}
+
 #[test]
 fn rosbags_written_bags_read_back_exactly() {
     let tmp = tempfile::tempdir().unwrap();
@@ -133,70 +188,7 @@ fn rosbags_written_bags_read_back_exactly() {
     )
     .unwrap();
     for name in ["none.bag", "bz2.bag", "lz4.bag"] {
-        let want = &expected[name];
-        let bag = bags.join(name);
-        // Default mapping, header stamps.
-        let out = tmp.path().join(format!("{name}.default"));
-        let stderr = convert(&bag, &out, &["--format", "ros1-bag"]);
-        assert!(
-            stderr.contains("skipped topic /cmd_vel_stamped"),
-            "{stderr}"
-        );
-        let ds = Dataset::open(&out).unwrap();
-        assert_rows_are(
-            ds.table(SensorKind::Imu).unwrap(),
-            &want["/imu/data"],
-            "stamp_ns",
-            name,
-        );
-        assert_rows_are(
-            ds.table(SensorKind::Odometry).unwrap(),
-            &want["/odom"],
-            "stamp_ns",
-            name,
-        );
-        let wheel = ds.table(SensorKind::Wheel).unwrap();
-        assert_eq!(
-            wheel.channel_names,
-            [
-                "left_wheel.velocity",
-                "right_wheel.velocity",
-                "left_wheel.effort",
-                "right_wheel.effort"
-            ]
-        );
-        assert_rows_are(wheel, &want["/joint_states"], "stamp_ns", name);
-        // TwistStamped as odometry on the record clock, the Odometry topic ignored.
-        let out = tmp.path().join(format!("{name}.twist"));
-        convert(
-            &bag,
-            &out,
-            &["--topics", &path_str(&topics), "--label", "grass"],
-        );
-        let ds = Dataset::open(&out).unwrap();
-        assert_rows_are(
-            ds.table(SensorKind::Odometry).unwrap(),
-            &want["/cmd_vel_stamped"],
-            "log_ns",
-            name,
-        );
-        assert_rows_are(
-            ds.table(SensorKind::Imu).unwrap(),
-            &want["/imu/data"],
-            "log_ns",
-            name,
-        );
-        let twist = ds
-            .manifest
-            .import
-            .topics
-            .iter()
-            .find(|t| t.topic == "/cmd_vel_stamped")
-            .unwrap();
-        assert_eq!(twist.schema, "geometry_msgs/TwistStamped");
-        assert_eq!(twist.time_source, Some(TimeSource::Log));
-        assert_eq!(twist.messages, 80);
-        assert_eq!(ds.manifest.labels.len(), 1);
+        rosbags_bag_reads_back(&bags, name, &expected[name], &topics, tmp.path());
     }
     // A folder of all three: one recording per bag.
     let out = tmp.path().join("folder");

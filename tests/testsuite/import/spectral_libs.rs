@@ -283,65 +283,63 @@ fn earthlib_class_counts_match_the_metadata_and_split_grouped() {
     assert_eq!(m.import.skipped.len(), 1 + small.len());
 }
 
+/// Asserts importing the library in `dir` with `opts` fails with a message holding
+/// every one of `parts`.
+fn envi_refused(dir: &Path, opts: &EnviSliOptions, parts: &[&str]) {
+    let e = err_of(import_envi_sli(dir, opts));
+    assert!(
+        parts.iter().all(|p| e.contains(p)),
+        "{e} lacks one of {parts:?}"
+    );
+}
+
+/// A fresh copy of the earthlib library files from `src`.
+fn earthlib_copy(src: &Path) -> tempfile::TempDir {
+    let tmp = tempfile::tempdir().unwrap();
+    for name in ["spectra.sli", "spectra.sli.hdr", "spectra.csv"] {
+        copy(src, tmp.path(), name);
+    }
+    tmp
+}
+
 #[test]
 fn earthlib_bad_inputs_name_the_file() {
     let Some(src) = shared_data("spectra/earthlib") else {
         return;
     };
-    let fresh = || {
-        let tmp = tempfile::tempdir().unwrap();
-        for name in ["spectra.sli", "spectra.sli.hdr", "spectra.csv"] {
-            copy(&src, tmp.path(), name);
-        }
-        tmp
-    };
     let opts = earthlib_opts();
-
     // Truncated library.
-    let tmp = fresh();
+    let tmp = earthlib_copy(&src);
     let sli = tmp.path().join("spectra.sli");
     let bytes = std::fs::read(&sli).unwrap();
     std::fs::write(&sli, &bytes[..bytes.len() - 4]).unwrap();
-    let e = err_of(import_envi_sli(tmp.path(), &opts));
-    assert!(
-        e.contains("spectra.sli: 5227916 bytes") && e.contains("= 5227920"),
-        "{e}"
+    envi_refused(
+        tmp.path(),
+        &opts,
+        &["spectra.sli: 5227916 bytes", "= 5227920"],
     );
-
     // Metadata row missing.
-    let tmp = fresh();
+    let tmp = earthlib_copy(&src);
     let csv = tmp.path().join("spectra.csv");
     let text = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     std::fs::write(&csv, lines[..lines.len() - 1].join("\n")).unwrap();
-    let e = err_of(import_envi_sli(tmp.path(), &opts));
-    assert!(
-        e.contains("spectra.csv: 7260 metadata rows") && e.contains("lines = 7261"),
-        "{e}"
-    );
-
+    let expect = ["spectra.csv: 7260 metadata rows", "lines = 7261"];
+    envi_refused(tmp.path(), &opts, &expect);
     // A row with a missing field: csv:line.
     let mut broken = lines.clone();
     let cut = broken[5].rsplit_once(',').unwrap().0.to_string();
     broken[5] = &cut;
     std::fs::write(&csv, broken.join("\n")).unwrap();
-    let e = err_of(import_envi_sli(tmp.path(), &opts));
-    assert!(
-        e.contains("spectra.csv:6: 8 fields, the header has 9"),
-        "{e}"
-    );
-
+    let expect = ["spectra.csv:6: 8 fields, the header has 9"];
+    envi_refused(tmp.path(), &opts, &expect);
     // Unknown class column.
-    let tmp = fresh();
+    let tmp = earthlib_copy(&src);
     let mut bad = opts.clone();
     bad.class_column = "LEVEL_9".into();
-    let e = err_of(import_envi_sli(tmp.path(), &bad));
-    assert!(
-        e.contains("spectra.csv: unknown class column \"LEVEL_9\""),
-        "{e}"
-    );
-
-    // Header without `byte order`, and with a big-endian one.
+    let expect = ["spectra.csv: unknown class column \"LEVEL_9\""];
+    envi_refused(tmp.path(), &bad, &expect);
+    // Header without `byte order`, with a big-endian one, with another data type.
     let hdr = tmp.path().join("spectra.sli.hdr");
     let text = std::fs::read_to_string(&hdr).unwrap();
     let without: Vec<&str> = text
@@ -349,21 +347,12 @@ fn earthlib_bad_inputs_name_the_file() {
         .filter(|l| !l.starts_with("byte order"))
         .collect();
     std::fs::write(&hdr, without.join("\n")).unwrap();
-    let e = err_of(import_envi_sli(tmp.path(), &opts));
-    assert!(
-        e.contains("spectra.sli.hdr: header key 'byte order' is missing"),
-        "{e}"
-    );
+    let expect = ["spectra.sli.hdr: header key 'byte order' is missing"];
+    envi_refused(tmp.path(), &opts, &expect);
     std::fs::write(&hdr, text.replace("byte order = 0", "byte order = 1")).unwrap();
-    let e = err_of(import_envi_sli(tmp.path(), &opts));
-    assert!(
-        e.contains("spectra.sli.hdr:10: byte order = 1, expected 0"),
-        "{e}"
-    );
+    let expect = ["spectra.sli.hdr:10: byte order = 1, expected 0"];
+    envi_refused(tmp.path(), &opts, &expect);
     std::fs::write(&hdr, text.replace("data type = 4", "data type = 5")).unwrap();
-    let e = err_of(import_envi_sli(tmp.path(), &opts));
-    assert!(
-        e.contains("spectra.sli.hdr:7: data type = 5, expected 4"),
-        "{e}"
-    );
+    let expect = ["spectra.sli.hdr:7: data type = 5, expected 4"];
+    envi_refused(tmp.path(), &opts, &expect);
 }

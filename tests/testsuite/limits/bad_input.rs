@@ -52,8 +52,13 @@ fn convert(src: &Path, out: &Path, extra: &[&str]) -> terrabench_e2e::CliOutput 
 
 /// Converts `src` into `root/out` and asserts the failure contract; returns stderr.
 fn fails(root: &Path, src: &Path, expect: &[&str]) -> String {
+    fails_with(root, src, &[], expect)
+}
+
+/// [`fails`] with `extra` flags after `convert SRC --format csv-runs --out OUT`.
+fn fails_with(root: &Path, src: &Path, extra: &[&str], expect: &[&str]) -> String {
     let out = root.join("out");
-    let r = convert(src, &out, &[]);
+    let r = convert(src, &out, extra);
     assert_ne!(r.code, Some(0), "conversion should fail");
     let err = r.stderr.trim_end();
     assert_eq!(err.lines().count(), 1, "not one line: {err}");
@@ -380,4 +385,62 @@ fn inconsistent_rate_is_an_error() {
             "inferred rate 100.000 Hz differs from the other imu files (50.000 Hz)",
         ],
     );
+}
+
+#[test]
+fn flags_of_other_formats_are_refused_by_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    for (flags, expect) in [
+        (
+            &["--salvage"][..],
+            "--salvage applies to --format ros1-bag only",
+        ),
+        (
+            &["--tiles", "4x3"],
+            "--tiles applies to --format image-folder only",
+        ),
+        (
+            &["--label", "GRASS"],
+            "--label applies to --format mcap, ros1-bag only",
+        ),
+        (
+            &["--labels", "l.csv"],
+            "--labels applies to --format mcap, ros1-bag, per-sample only",
+        ),
+        (
+            &["--class-column", "X"],
+            "--class-column applies to --format envi-sli only",
+        ),
+        (
+            &["--imu-rate-hz", "50"],
+            "--imu-rate-hz applies to --format per-sample only",
+        ),
+    ] {
+        let read_as = "(this source is read as --format csv-runs)";
+        fails_with(tmp.path(), &src, flags, &[expect, read_as]);
+    }
+}
+
+#[test]
+fn a_source_whose_format_cannot_be_detected_lists_the_formats_to_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    let out = tmp.path().join("out");
+    let r = terrabench(&[
+        "convert",
+        src.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_ne!(r.code, Some(0));
+    let err = r.stderr.trim_end();
+    assert_eq!(err.lines().count(), 1, "not one line: {err}");
+    for part in [
+        "holds neither an MCAP file nor a ROS 1 bag, so its format cannot be detected",
+        "pass --format (csv-runs, usgs-ascii, envi-sli, image-folder, per-sample)",
+    ] {
+        assert!(err.contains(part), "{err:?} lacks {part:?}");
+    }
+    assert!(!out.exists(), "output folder left behind");
 }

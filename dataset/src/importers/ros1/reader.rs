@@ -431,4 +431,32 @@ mod tests {
             "{e}"
         );
     }
+
+    #[test]
+    fn errors_are_typed_with_their_offsets() {
+        use super::super::error::IndexError;
+        let read = |b: &[u8], salvage| read_bag(b, salvage, |_, _| Ok::<(), ()>(()));
+        // The last chunk info miscounts connection 0.
+        let mut bag = tiny_bag(2, 3);
+        let n = bag.len();
+        bag[n - 4] = 7;
+        match read(&bag, false) {
+            Err(Failure::Bag(Ros1Error::ChunkInfo {
+                source: IndexError::Counts { declared, found, .. },
+                ..
+            })) => assert_eq!((declared[&0], found[&0]), (7, 3)),
+            other => panic!("{other:?}"),
+        }
+        // Cut just after the magic and a part of the bag header.
+        match read(&tiny_bag(1, 1)[..MAGIC.len() + 6], true) {
+            Err(Failure::Bag(Ros1Error::BagHeaderCut { offset, len })) => {
+                assert_eq!((offset, len), (MAGIC.len(), MAGIC.len() + 6))
+            }
+            other => panic!("{other:?}"),
+        }
+        // A visitor's error comes back as the visitor's.
+        let bag = tiny_bag(1, 2);
+        let e = read_bag(&bag, false, |_, _| Err("no")).unwrap_err();
+        assert!(matches!(e, Failure::Visit("no")), "{e:?}");
+    }
 }
