@@ -87,10 +87,14 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
         peak_rss_bytes: crate::provenance::peak_rss_bytes(),
         max_memory_bytes: terrabench_core::budget::max_memory(),
     };
+    // One write for the whole summary, not one per line (the shard index is long).
+    let mut out = std::io::BufWriter::new(out);
     if args.json {
-        return super::print_json(out, &summary);
+        super::print_json(&mut out, &summary)?;
+    } else {
+        print_text(&mut out, &summary)?;
     }
-    print_text(out, &summary)
+    Ok(out.flush()?)
 }
 
 /// `--name`, else the source folder's name.

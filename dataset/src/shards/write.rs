@@ -26,7 +26,7 @@ use crate::manifest::ShardRecording;
 use terrabench_core::hash::HashingWriter;
 
 /// Bytes buffered between the Parquet writer and the shard file.
-const WRITE_BUFFER_BYTES: usize = 1 << 20;
+const WRITE_BUFFER_BYTES: usize = 256 << 10;
 
 /// How the row groups of one shard are encoded: its columns and the writer settings.
 /// Shared by the threads that encode row groups at once ([`ShardWriter::encoder`]).

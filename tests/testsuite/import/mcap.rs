@@ -9,17 +9,16 @@ use terrabench_dataset::ros2::{self, Header, Imu, JointState, RosMessage, Time, 
 use terrabench_dataset::{Dataset, SensorKind};
 use terrabench_e2e::{convert_vulpi, shared_data, terrabench, terrabench_ok};
 
-fn convert_mcap(src: &Path, out: &Path, extra: &[&str]) {
-    let mut args = vec![
-        "convert",
-        src.to_str().unwrap(),
-        "--format",
-        "mcap",
-        "--out",
-        out.to_str().unwrap(),
-    ];
+/// `convert SRC --format mcap --out OUT`, then `extra`.
+fn mcap_args<'a>(src: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let (src, out) = (src.to_str().unwrap(), out.to_str().unwrap());
+    let mut args = vec!["convert", src, "--format", "mcap", "--out", out];
     args.extend_from_slice(extra);
-    terrabench_ok(&args);
+    args
+}
+
+fn convert_mcap(src: &Path, out: &Path, extra: &[&str]) {
+    terrabench_ok(&mcap_args(src, out, extra));
 }
 
 /// Asserts that every recording of `a` holds the samples of `kind` of its bag in `b`
@@ -319,16 +318,7 @@ fn fails(args: &[&str], out: &Path, expect: &[&str]) {
 /// `convert BAG --format mcap --out OUT` with `extra` fails with one line that holds
 /// every `expect`, and writes nothing.
 fn mcap_fails(bag: &Path, out: &Path, extra: &[&str], expect: &[&str]) {
-    let mut args = vec![
-        "convert",
-        bag.to_str().unwrap(),
-        "--format",
-        "mcap",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    fails(&args, out, expect);
+    fails(&mcap_args(bag, out, extra), out, expect);
 }
 
 #[test]
@@ -368,12 +358,18 @@ fn corrupt_bags_are_clear_errors() {
     mcap_fails(&jump, &out, &[], &expect);
 }
 
-#[test]
-fn bad_topics_files_are_clear_errors() {
+/// A folder with `good.mcap` (an undamaged [`write_bag`]), its path and an output path.
+fn good_bag() -> (tempfile::TempDir, std::path::PathBuf, std::path::PathBuf) {
     let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("out");
     let good = tmp.path().join("good.mcap");
     write_bag(&good, None, None);
+    let out = tmp.path().join("out");
+    (tmp, good, out)
+}
+
+#[test]
+fn bad_topics_files_are_clear_errors() {
+    let (tmp, good, out) = good_bag();
     // A topics file naming a topic the bag lacks, and an unknown sensor.
     let topics = tmp.path().join("topics.toml");
     let t = topics.to_str().unwrap();
@@ -391,10 +387,7 @@ fn bad_topics_files_are_clear_errors() {
 
 #[test]
 fn bad_label_sidecars_are_clear_errors() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("out");
-    let good = tmp.path().join("good.mcap");
-    write_bag(&good, None, None);
+    let (tmp, good, out) = good_bag();
     let labels = tmp.path().join("labels.csv");
     let l = labels.to_str().unwrap();
     let refused = |rows: &str, expect: &[&str]| {
@@ -420,11 +413,7 @@ fn bad_label_sidecars_are_clear_errors() {
 
 #[test]
 fn labels_past_a_bag_are_dropped_and_the_clock_is_recorded() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("out");
-    let good = tmp.path().join("good.mcap");
-    write_bag(&good, None, None);
-    let g = good.to_str().unwrap();
+    let (tmp, good, out) = good_bag();
     let labels = tmp.path().join("labels.csv");
     let l = labels.to_str().unwrap();
     // A label wholly past the bag's end (2 s of samples) is dropped with a warning.
@@ -433,8 +422,7 @@ fn labels_past_a_bag_are_dropped_and_the_clock_is_recorded() {
         "bag,start_s,end_s,terrain\ngood.mcap,0,1.0,GRASS\ngood.mcap,5,6,SAND\n",
     )
     .unwrap();
-    let o = out.to_str().unwrap();
-    let r = terrabench(&["convert", g, "--format", "mcap", "--out", o, "--labels", l]);
+    let r = terrabench(&mcap_args(&good, &out, &["--labels", l]));
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     assert!(
         r.stderr.contains("labels.csv:3") && r.stderr.contains("lies outside bag good.mcap"),

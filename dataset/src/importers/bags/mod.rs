@@ -32,6 +32,31 @@ use terrabench_core::output::Output;
 use terrabench_core::progress::Progress;
 pub(crate) use topics::{read_topics, TopicsFile};
 
+/// Why reading a bag's container stopped: the container is unreadable (`C`, its reader's
+/// typed error), or the visitor its messages went to refused one (`E`).
+#[derive(Debug)]
+pub(crate) enum Failure<C, E> {
+    /// The container is unreadable.
+    Container(C),
+    /// The visitor refused a message.
+    Visit(E),
+}
+
+impl<C, E> From<C> for Failure<C, E> {
+    fn from(e: C) -> Self {
+        Failure::Container(e)
+    }
+}
+
+impl<C: std::fmt::Display, E: std::fmt::Display> std::fmt::Display for Failure<C, E> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::Container(e) => write!(f, "{e}"),
+            Failure::Visit(e) => write!(f, "{e}"),
+        }
+    }
+}
+
 /// Where labels come from.
 #[derive(Debug, Clone)]
 pub enum Labels {

@@ -115,9 +115,9 @@ pub(super) fn stream_bags(
 /// one thread, 47.0 MB with two); 3 leaves a margin for bags of other layouts.
 const DECODED_BYTES_PER_BAG_BYTE: u64 = 3;
 
-/// How many bags to decode at once: as many as rayon has threads, fewer when the memory
-/// budget holds fewer of the largest bag ([`crate::importers::at_once`]). The bytes
-/// written are the same whatever the count.
+/// How many bags to hold at once: one per rayon thread decoding and the one being
+/// written, fewer when the memory budget holds fewer of the largest bag
+/// ([`crate::importers::at_once`]). The bytes written are the same whatever the count.
 fn bags_at_once(bags: &[(String, PathBuf)]) -> Result<usize> {
     let sizes = || {
         bags.iter().map(|(_, path)| {
@@ -128,7 +128,7 @@ fn bags_at_once(bags: &[(String, PathBuf)]) -> Result<usize> {
         })
     };
     at_once(
-        rayon::current_num_threads(),
+        rayon::current_num_threads() + 1,
         sizes,
         DECODED_BYTES_PER_BAG_BYTE,
         "decoding",

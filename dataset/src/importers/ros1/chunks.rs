@@ -9,9 +9,10 @@ use std::io::Read;
 
 use rayon::prelude::*;
 
-use super::error::{ChunkError, Failure, FieldError, Place, RecordError, Ros1Error};
+use super::error::{ChunkError, FieldError, Place, RecordError, Ros1Error};
 use super::reader::{Connection, Message, Visit, MAX_CHUNK_BYTES};
 use super::record::{next_record, Fields, Next, Record, OP_CHUNK, OP_CONNECTION, OP_MESSAGE};
+use crate::importers::bags::Failure;
 
 /// Chunks decompressed in parallel at a time, at most.
 const BATCH: usize = 16;
@@ -103,8 +104,8 @@ pub(super) fn walk_chunk<E>(
     connections: &mut BTreeMap<u32, Connection>,
     counts: &mut BTreeMap<u32, u32>,
     visit: &mut Visit<E>,
-) -> Result<(), Failure<E>> {
-    let at = |source| Failure::Bag(Ros1Error::Chunk { chunk, source });
+) -> Result<(), Failure<Ros1Error, E>> {
+    let at = |source| Failure::Container(Ros1Error::Chunk { chunk, source });
     let mut pos = 0;
     loop {
         let next = next_record(data, pos).map_err(|b| {

@@ -417,27 +417,3 @@ pub enum Ros1Error {
         source: IndexError,
     },
 }
-
-/// Why reading a bag stopped: the bag, or the visitor its messages went to.
-#[derive(Debug)]
-pub(super) enum Failure<E> {
-    /// The bag is unreadable.
-    Bag(Ros1Error),
-    /// The visitor refused a message.
-    Visit(E),
-}
-
-impl<E> From<Ros1Error> for Failure<E> {
-    fn from(e: Ros1Error) -> Self {
-        Failure::Bag(e)
-    }
-}
-
-impl<E: std::fmt::Display> std::fmt::Display for Failure<E> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Failure::Bag(e) => write!(f, "{e}"),
-            Failure::Visit(e) => write!(f, "{e}"),
-        }
-    }
-}

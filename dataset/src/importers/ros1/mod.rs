@@ -29,6 +29,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::bags::bag::MessageMeta;
+use super::bags::Failure;
 use super::bags::{
     import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile, BAG_FLAGS,
 };
@@ -37,7 +38,6 @@ use super::registry::{ImportFlag, ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, Salvaged};
-use error::Failure;
 use extract::{ExtractError, Extractor};
 use msgdef::Schema;
 
@@ -173,7 +173,7 @@ fn decode_bag(
     let outcome = match outcome {
         Ok(o) => o,
         Err(Failure::Visit(e)) => return Err(e),
-        Err(Failure::Bag(source)) => {
+        Err(Failure::Container(source)) => {
             return Err(Error::Ros1 {
                 path: path.to_path_buf(),
                 source: Box::new(source),

@@ -18,12 +18,13 @@ use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 use super::chunks::{add_connection, decompress, message, unpack_batch, walk_chunk};
-use super::error::{Failure, Flaw, Flaws, Ros1Error};
+use super::error::{Flaw, Flaws, Ros1Error};
 use super::index::{check_chunk_infos, check_index, read_index, ChunkCounts, Index};
 use super::record::{
     next_record, BadRecord, Next, Record, OP_BAG_HEADER, OP_CHUNK, OP_CONNECTION, OP_INDEX,
     OP_MESSAGE,
 };
+use crate::importers::bags::Failure;
 
 /// The magic line a ROS 1 bag of format 2.0 starts with.
 pub(super) const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
@@ -189,7 +190,7 @@ fn read_chunks<E>(
     records: &[Record],
     connections: &mut BTreeMap<u32, Connection>,
     visit: &mut Visit<E>,
-) -> Result<ChunkCounts, Failure<E>> {
+) -> Result<ChunkCounts, Failure<Ros1Error, E>> {
     let mut last_chunk: Option<(usize, BTreeMap<u32, u32>)> = None;
     let mut per_chunk = ChunkCounts::new();
     let mut unpacked: BTreeMap<usize, Cow<[u8]>> = BTreeMap::new();
@@ -213,7 +214,7 @@ fn read_chunks<E>(
                 visit(&connections[&m.conn], &m).map_err(Failure::Visit)?;
             }
             op => {
-                return Err(Failure::Bag(Ros1Error::AmongChunks {
+                return Err(Failure::Container(Ros1Error::AmongChunks {
                     offset: r.offset,
                     op,
                 }))
@@ -233,7 +234,7 @@ pub(super) fn read_bag<E>(
     bytes: &[u8],
     salvage: bool,
     mut visit: impl FnMut(&Connection, &Message) -> Result<(), E>,
-) -> Result<Outcome, Failure<E>> {
+) -> Result<Outcome, Failure<Ros1Error, E>> {
     let (header, index_pos, conn_count, chunk_count) = bag_header(bytes)?;
     let (data_end, misplaced) = chunk_section_end(bytes.len(), header.end, index_pos);
     let mut index = match misplaced {
@@ -251,7 +252,7 @@ pub(super) fn read_bag<E>(
     let flaws: Vec<Flaw> = cut.iter().map(|c| c.1.clone()).chain(misplaced).collect();
     let offset = cut.as_ref().map_or(bytes.len(), |c| c.0);
     if !flaws.is_empty() && !salvage {
-        return Err(Failure::Bag(Ros1Error::Truncated {
+        return Err(Failure::Container(Ros1Error::Truncated {
             offset,
             flaws: Flaws(flaws),
             complete: scan.records.iter().filter(|r| r.op == OP_CHUNK).count(),
@@ -292,7 +293,7 @@ fn read_partial<E>(
     p: &Record,
     connections: &mut BTreeMap<u32, Connection>,
     visit: &mut impl FnMut(&Connection, &Message) -> Result<(), E>,
-) -> Result<u64, Failure<E>> {
+) -> Result<u64, Failure<Ros1Error, E>> {
     let Ok(data) = decompress(p, true) else {
         return Ok(0);
     };
@@ -311,7 +312,7 @@ fn read_partial<E>(
     );
     match walked {
         Err(Failure::Visit(e)) => Err(Failure::Visit(e)),
-        Ok(()) | Err(Failure::Bag(_)) => Ok(recovered),
+        Ok(()) | Err(Failure::Container(_)) => Ok(recovered),
     }
 }
 
@@ -441,15 +442,18 @@ mod tests {
         let n = bag.len();
         bag[n - 4] = 7;
         match read(&bag, false) {
-            Err(Failure::Bag(Ros1Error::ChunkInfo {
-                source: IndexError::Counts { declared, found, .. },
+            Err(Failure::Container(Ros1Error::ChunkInfo {
+                source:
+                    IndexError::Counts {
+                        declared, found, ..
+                    },
                 ..
             })) => assert_eq!((declared[&0], found[&0]), (7, 3)),
             other => panic!("{other:?}"),
         }
         // Cut just after the magic and a part of the bag header.
         match read(&tiny_bag(1, 1)[..MAGIC.len() + 6], true) {
-            Err(Failure::Bag(Ros1Error::BagHeaderCut { offset, len })) => {
+            Err(Failure::Container(Ros1Error::BagHeaderCut { offset, len })) => {
                 assert_eq!((offset, len), (MAGIC.len(), MAGIC.len() + 6))
             }
             other => panic!("{other:?}"),

@@ -15,7 +15,10 @@
 //! are reported once and skipped. Labels come from a sidecar CSV (`bag,start_s,end_s,
 //! terrain`, seconds from the bag's first stamp, `[start_s, end_s)`) or one class for
 //! every bag; unlabelled time stays unlabelled. Everything but the container and the CDR
-//! decoding is shared with the ROS 1 importer (`importers::bags`).
+//! decoding is shared with the ROS 1 importer (`importers::bags`). The container is read
+//! in place (`container`): messages of uncompressed chunks are never copied.
+
+mod container;
 
 use std::path::Path;
 
@@ -25,7 +28,7 @@ use super::bags::samples::{
     Samples,
 };
 use super::bags::{
-    import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile, BAG_FLAGS,
+    import_bags, import_bags_into, Bag, BagFormat, BagOptions, Failure, TopicsFile, BAG_FLAGS,
 };
 use super::detect::kind_of;
 use super::registry::{ImportOptions, Importer, Magic};
@@ -116,24 +119,16 @@ fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<
             ),
         ));
     }
-    let stream = mcap::MessageStream::new(&map)
-        .map_err(|e| Error::invalid(path, format!("not a readable MCAP file: {e}")))?;
     let mut bag = Bag::new(rel, &map);
-    for (index, message) in stream.enumerate() {
-        let n = index + 1;
-        let message = message.map_err(|e| {
-            Error::invalid(
-                path,
-                format!("message {n}: {e} (truncated or corrupt file?)"),
-            )
-        })?;
-        let channel = &message.channel;
+    let mut n = 0usize;
+    let read = container::read_messages(&map, &mut |channel, header, data| {
+        n += 1;
         let schema = channel.schema.as_ref().map_or("", |s| s.name.as_str());
         let meta = MessageMeta {
             connection: u32::from(channel.id),
             topic: &channel.topic,
             schema,
-            log_time_ns: message.log_time as i64,
+            log_time_ns: header.log_time as i64,
         };
         bag.add_message(&meta, n, path, overrides, |sensor, samples| {
             if channel.message_encoding != "cdr" {
@@ -142,8 +137,18 @@ fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<
                     channel.message_encoding
                 ));
             }
-            decode_into(sensor, schema, &message.data, samples).map(Some)
-        })?;
+            decode_into(sensor, schema, data, samples).map(Some)
+        })
+    });
+    match read {
+        Ok(()) => {}
+        Err(Failure::Visit(e)) => return Err(e),
+        Err(Failure::Container(e)) => {
+            return Err(Error::invalid(
+                path,
+                format!("message {}: {e} (truncated or corrupt file?)", n + 1),
+            ))
+        }
     }
     bag.finish(path)
 }
