@@ -140,14 +140,14 @@ pub fn detect(src: &Path) -> Result<&'static Importer> {
         let kind = sniff(path)?;
         let importer = match kind {
             FileKind::Of(i) => i,
-            other if meta.is_file() => {
+            FileKind::OtherVersion(..) | FileKind::Empty | FileKind::Unknown if meta.is_file() => {
                 return Err(Error::invalid(
                     path,
-                    format!("{} ({})", other.describe(), other.hint()),
+                    format!("{} ({})", kind.describe(), kind.hint()),
                 ))
             }
             // A folder's stray file: its importer reports it.
-            _ => continue,
+            FileKind::OtherVersion(..) | FileKind::Empty | FileKind::Unknown => continue,
         };
         match &found {
             None => found = Some((importer, kind, path)),

@@ -92,7 +92,7 @@ pub(super) fn finish(
 fn outside(opts: &BagOptions, rel: &str, base_ns: i64, span: (i64, i64), l: &BagLabel) -> Skipped {
     let file = match &opts.labels {
         Labels::Csv(path) => format!("{}:{}", path.display(), l.line),
-        _ => rel.to_string(),
+        Labels::Whole(_) | Labels::None => rel.to_string(),
     };
     Skipped {
         path: file,
@@ -260,6 +260,6 @@ fn units(kind: SensorKind, channel: &str) -> &'static str {
         (SensorKind::Wheel, _) => "as published",
         (SensorKind::Odometry, "vx") => "m/s",
         (SensorKind::Odometry, _) => "rad/s",
-        _ => "1",
+        (SensorKind::Spectrum | SensorKind::Image, _) => "1",
     }
 }

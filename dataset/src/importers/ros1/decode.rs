@@ -106,7 +106,15 @@ impl Value<'_> {
             Value::F32(v) => f64::from(v),
             Value::Int(v) => v as f64,
             Value::UInt(v) => v as f64,
-            _ => return None,
+            Value::Bool(_)
+            | Value::Str(_)
+            | Value::Time(..)
+            | Value::Duration(..)
+            | Value::Bytes(_)
+            | Value::F64s(_)
+            | Value::Array(_)
+            | Value::Msg(_)
+            | Value::Skipped => return None,
         })
     }
 }
@@ -302,7 +310,8 @@ impl<'a> Reader<'a> {
             (FieldType::Primitive(Primitive::Float64), arity) => {
                 let n = match arity {
                     Arity::Fixed(n) => n,
-                    _ => self.count(8)?,
+                    // `One` took the first arm.
+                    Arity::One | Arity::Dynamic => self.count(8)?,
                 };
                 let bytes = self.take(n.checked_mul(8).ok_or(DecodeError::ArrayTooLarge)?)?;
                 Ok(Value::F64s(
@@ -315,7 +324,8 @@ impl<'a> Reader<'a> {
             (ty, arity) => {
                 let n = match arity {
                     Arity::Fixed(n) => n,
-                    _ => self.count(element_size(schema, ty))?,
+                    // `One` took the first arm.
+                    Arity::One | Arity::Dynamic => self.count(element_size(schema, ty))?,
                 };
                 (0..n)
                     .map(|_| self.one(schema, ty))

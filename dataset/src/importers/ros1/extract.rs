@@ -244,10 +244,10 @@ impl Extractor {
                 data,
             } => {
                 let u32_of = |p: &FieldPath| -> Result<u32, ValueError> {
-                    match p.get(v)? {
-                        Value::UInt(n) => u32::try_from(*n).map_err(|_| ValueError::TooLarge),
-                        _ => Err(ValueError::NotUnsigned),
-                    }
+                    let Value::UInt(n) = p.get(v)? else {
+                        return Err(ValueError::NotUnsigned);
+                    };
+                    u32::try_from(*n).map_err(|_| ValueError::TooLarge)
                 };
                 let dims = (u32_of(&size[0])?, u32_of(&size[1])?, u32_of(&size[2])?);
                 let (data, encoding) = (bytes(data.get(v)?)?, string(encoding.get(v)?)?);
@@ -274,15 +274,13 @@ impl Extractor {
                 push_named(s, &values).map_err(samples)?;
             }
         }
-        match &self.stamp {
-            None => Ok(None),
-            Some(p) => match p.get(v)? {
-                Value::Time(sec, nsec) => {
-                    Ok(Some(i64::from(*sec) * 1_000_000_000 + i64::from(*nsec)))
-                }
-                _ => Err(ValueError::StampNotTime.into()),
-            },
-        }
+        let Some(stamp) = &self.stamp else {
+            return Ok(None);
+        };
+        let Value::Time(sec, nsec) = stamp.get(v)? else {
+            return Err(ValueError::StampNotTime.into());
+        };
+        Ok(Some(i64::from(*sec) * 1_000_000_000 + i64::from(*nsec)))
     }
 }
 
@@ -318,10 +316,10 @@ fn paths<'k>(kind: &'k Kind, stamp: Option<&'k FieldPath>) -> Vec<&'k FieldPath>
 /// A numeric scalar field named by `path` (`--topics` `fields`).
 fn numeric(schema: &Schema, path: &str) -> Result<FieldPath, ExtractError> {
     let f = FieldPath::resolve(schema, path)?;
-    match (f.ty, f.arity) {
-        (FieldType::Primitive(p), Arity::One) if is_number(p) => Ok(f),
-        _ => Err(ExtractError::NotNumeric(path.into())),
-    }
+    let numeric = matches!((f.ty, f.arity), (FieldType::Primitive(p), Arity::One) if is_number(p));
+    numeric
+        .then_some(f)
+        .ok_or_else(|| ExtractError::NotNumeric(path.into()))
 }
 
 fn is_number(p: Primitive) -> bool {
@@ -339,13 +337,16 @@ fn numeric_leaves(schema: &Schema) -> Vec<(String, FieldPath)> {
             let path = format!("{prefix}{}", f.name);
             match (f.ty, f.arity) {
                 (_, Arity::Fixed(_) | Arity::Dynamic) => {}
-                (FieldType::Primitive(p), Arity::One) if is_number(p) => out.push(path),
-                (FieldType::Message(j), Arity::One)
-                    if depth < 16 && !(depth == 0 && f.name == "header") =>
-                {
-                    walk(schema, j, &format!("{path}."), out, depth + 1)
+                (FieldType::Primitive(p), Arity::One) => {
+                    if is_number(p) {
+                        out.push(path)
+                    }
                 }
-                _ => {}
+                (FieldType::Message(j), Arity::One) => {
+                    if depth < 16 && !(depth == 0 && f.name == "header") {
+                        walk(schema, j, &format!("{path}."), out, depth + 1)
+                    }
+                }
             }
         }
     }
@@ -358,37 +359,39 @@ fn numeric_leaves(schema: &Schema) -> Vec<(String, FieldPath)> {
 }
 
 fn bytes<'v>(v: &'v Value) -> Result<&'v [u8], ValueError> {
-    match v {
-        Value::Bytes(b) => Ok(b),
-        _ => Err(ValueError::NotBytes),
-    }
+    let Value::Bytes(b) = v else {
+        return Err(ValueError::NotBytes);
+    };
+    Ok(b)
 }
 
 fn string<'v>(v: &'v Value) -> Result<&'v str, ValueError> {
-    match v {
-        Value::Str(b) => std::str::from_utf8(b).map_err(|_| ValueError::NotUtf8),
-        _ => Err(ValueError::NotString),
-    }
+    let Value::Str(b) = v else {
+        return Err(ValueError::NotString);
+    };
+    std::str::from_utf8(b).map_err(|_| ValueError::NotUtf8)
 }
 
 fn strings<'v>(v: &'v Value) -> Result<Vec<&'v str>, ValueError> {
-    match v {
-        Value::Array(items) => items.iter().map(string).collect(),
-        _ => Err(ValueError::NotStrings),
-    }
+    let Value::Array(items) = v else {
+        return Err(ValueError::NotStrings);
+    };
+    items.iter().map(string).collect()
 }
 
 /// A numeric array's values (borrowed when they are `float64`).
 fn floats<'v>(v: &'v Value) -> Result<std::borrow::Cow<'v, [f64]>, ValueError> {
-    match v {
-        Value::F64s(items) => Ok(items.as_slice().into()),
-        Value::Array(items) => items
-            .iter()
-            .map(|x| x.as_f64().ok_or(ValueError::NotNumbers))
-            .collect::<Result<Vec<f64>, ValueError>>()
-            .map(Into::into),
-        _ => Err(ValueError::NotArray),
+    if let Value::F64s(items) = v {
+        return Ok(items.as_slice().into());
     }
+    let Value::Array(items) = v else {
+        return Err(ValueError::NotArray);
+    };
+    items
+        .iter()
+        .map(|x| x.as_f64().ok_or(ValueError::NotNumbers))
+        .collect::<Result<Vec<f64>, ValueError>>()
+        .map(Into::into)
 }
 
 #[cfg(test)]

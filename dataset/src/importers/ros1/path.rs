@@ -171,16 +171,14 @@ impl FieldPath {
                     arity,
                 });
             }
-            match (f.ty, arity) {
-                (FieldType::Message(j), Arity::One) => k = j,
-                _ => {
-                    return Err(PathError::NotMessage {
-                        ty: def.name.clone(),
-                        field: name.into(),
-                        path: path.into(),
-                    })
-                }
-            }
+            let (FieldType::Message(j), Arity::One) = (f.ty, arity) else {
+                return Err(PathError::NotMessage {
+                    ty: def.name.clone(),
+                    field: name.into(),
+                    path: path.into(),
+                });
+            };
+            k = j;
         }
         Err(PathError::Empty(path.into()))
     }
@@ -195,11 +193,10 @@ impl FieldPath {
             };
             v = &fields[fi];
             if let Some(idx) = item {
-                v = match v {
-                    Value::Array(items) => items.get(idx),
-                    _ => None,
-                }
-                .ok_or(ValueError::NoItem(idx))?;
+                let Value::Array(items) = v else {
+                    return Err(ValueError::NoItem(idx));
+                };
+                v = items.get(idx).ok_or(ValueError::NoItem(idx))?;
             }
         }
         Ok(v)
