@@ -444,3 +444,22 @@ fn a_source_whose_format_cannot_be_detected_lists_the_formats_to_name() {
     }
     assert!(!out.exists(), "output folder left behind");
 }
+
+#[test]
+fn a_budget_too_small_for_the_largest_run_is_refused_before_writing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = good_source(tmp.path());
+    let expect = ["memory budget", "converting the run of", "imu_1.csv"];
+    fails_with(tmp.path(), &src, &["--max-memory", "1K"], &expect);
+    // A budget that holds one run converts, to the same bytes as without one.
+    let (unbudgeted, budgeted) = (tmp.path().join("a"), tmp.path().join("b"));
+    assert_eq!(convert(&src, &unbudgeted, &[]).code, Some(0));
+    assert_eq!(
+        convert(&src, &budgeted, &["--max-memory", "64M"]).code,
+        Some(0)
+    );
+    for file in ["dataset.json", "shards/imu.parquet", "shards/wheel.parquet"] {
+        let read = |d: &Path| fs::read(d.join(file)).unwrap();
+        assert_eq!(read(&unbudgeted), read(&budgeted), "{file}");
+    }
+}
