@@ -27,8 +27,9 @@ pub use mcap::{import_mcap, import_mcap_into, McapOptions};
 pub use registry::{check_flags, importer, ImportFlag, ImportOptions, Importer};
 pub use ros1::{import_ros1, import_ros1_into, Ros1Options};
 
-/// Every importer, in `convert --help` order: a new one is its module and one line here.
-pub static IMPORTERS: [Importer; 7] = [
+/// Every importer, in `convert --help` order: a new one is its module, its `mod` line
+/// above and one line here.
+pub static IMPORTERS: &[Importer] = &[
     csv_runs::IMPORTER,
     mcap::IMPORTER,
     ros1::IMPORTER,

@@ -10,7 +10,7 @@ fn convert_help_offers_every_registered_format_and_flag() {
     // clap folds long help lines; compare on single spaces.
     let flat = help.split_whitespace().collect::<Vec<_>>().join(" ");
     assert!(flat.contains("auto:"), "{help}");
-    for importer in &IMPORTERS {
+    for importer in IMPORTERS {
         assert!(
             flat.contains(&format!("{}:", importer.name)),
             "{}",
