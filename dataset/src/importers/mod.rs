@@ -1,8 +1,9 @@
-//! Importers: each turns one source layout into a [`crate::Manifest`] (without shards)
-//! plus one [`crate::SensorTable`] per sensor, validated in memory; nothing is written
-//! until [`crate::write_dataset`] assembles the folder atomically.
+//! Importers: each turns one source layout into a dataset folder, written through a
+//! staged output that appears only when the whole conversion succeeded. Every importer
+//! is an [`Importer`] (name, detection, flags, one import function) registered in
+//! [`IMPORTERS`]: `convert` and its `--format` values come from that table
+//! ([`registry`] says why every importer has that one shape).
 
-pub(crate) mod assemble;
 pub(crate) mod bags;
 pub mod classes;
 pub mod csv;
@@ -13,27 +14,62 @@ pub mod mcap;
 mod npy;
 mod numeric_csv;
 pub mod per_sample;
+pub mod registry;
 pub mod ros1;
 pub mod spectral_libs;
 
 use std::path::Path;
 
-use crate::manifest::Manifest;
-use crate::shards::SensorTable;
-
+pub use crate::assembly::Imported;
 pub use bags::{BagOptions, Labels};
 pub use csv_runs::{import_csv_runs, CsvRunsOptions};
 pub use mcap::{import_mcap, import_mcap_into, McapOptions};
+pub use registry::{check_flags, importer, ImportFlag, ImportOptions, Importer};
 pub use ros1::{import_ros1, import_ros1_into, Ros1Options};
 
-/// What an importer produces: a manifest still missing `shards` and `content_hash`
-/// (filled in by [`crate::write_dataset`]), and the sensor tables.
-#[derive(Debug, Clone)]
-pub struct Imported {
-    /// Manifest without shards or content hash.
-    pub manifest: Manifest,
-    /// One table per sensor, in the manifest's sensor order.
-    pub tables: Vec<SensorTable>,
+/// Every importer, in `convert --help` order: a new one is its module, its `mod` line
+/// above and one line here.
+pub static IMPORTERS: &[Importer] = &[
+    csv_runs::IMPORTER,
+    mcap::IMPORTER,
+    ros1::IMPORTER,
+    spectral_libs::USGS_IMPORTER,
+    spectral_libs::ENVI_IMPORTER,
+    image_folder::IMPORTER,
+    per_sample::IMPORTER,
+];
+
+/// How many source items (bags, runs) to hold at once: `wanted`, or fewer when the
+/// memory budget ([`terrabench_core::budget`]) holds fewer of the largest of `sizes`
+/// (bytes of its files and a path naming it) at `bytes_per_byte` resident bytes per byte;
+/// refused, naming it (`doing` it), when even that one does not fit. Sizes are only
+/// looked up under a budget.
+pub(crate) fn at_once<'p, I>(
+    wanted: usize,
+    sizes: impl Fn() -> I,
+    bytes_per_byte: u64,
+    doing: &str,
+) -> crate::Result<usize>
+where
+    I: Iterator<Item = crate::Result<(u64, &'p Path)>>,
+{
+    let wanted = wanted.max(1);
+    if terrabench_core::budget::max_memory().is_none() {
+        return Ok(wanted);
+    }
+    let mut largest: Option<(u64, &Path)> = None;
+    for size in sizes() {
+        let (len, path) = size?;
+        if largest.is_none_or(|(l, _)| len > l) {
+            largest = Some((len, path));
+        }
+    }
+    let Some((len, path)) = largest else {
+        return Ok(1);
+    };
+    let need = len.saturating_mul(bytes_per_byte);
+    terrabench_core::budget::check(&format!("{doing} {}", path.display()), need)?;
+    Ok(terrabench_core::budget::at_once(wanted, need))
 }
 
 /// `path` relative to `root`, `/`-separated, for manifests that do not depend on where

@@ -15,7 +15,10 @@
 //! are reported once and skipped. Labels come from a sidecar CSV (`bag,start_s,end_s,
 //! terrain`, seconds from the bag's first stamp, `[start_s, end_s)`) or one class for
 //! every bag; unlabelled time stays unlabelled. Everything but the container and the CDR
-//! decoding is shared with the ROS 1 importer (`importers::bags`).
+//! decoding is shared with the ROS 1 importer (`importers::bags`). The container is read
+//! in place (`container`): messages of uncompressed chunks are never copied.
+
+mod container;
 
 use std::path::Path;
 
@@ -24,8 +27,11 @@ use super::bags::samples::{
     push_compressed_image, push_imu, push_joints, push_raw_image, push_spectrum, push_twist,
     Samples,
 };
-use super::bags::{import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile};
-use super::detect::{kind_of, FileKind};
+use super::bags::{
+    import_bags, import_bags_into, Bag, BagFormat, BagOptions, Failure, TopicsFile, BAG_FLAGS,
+};
+use super::detect::kind_of;
+use super::registry::{ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, SensorKind};
@@ -35,8 +41,23 @@ use crate::ros2::{
 use terrabench_core::output::Output;
 use terrabench_core::progress::Progress;
 
-/// Name of this importer in manifests and on the command line.
-pub const FORMAT: &str = "mcap";
+/// The MCAP importer (`--format mcap`), streaming.
+pub const IMPORTER: Importer = Importer {
+    name: "mcap",
+    help: "ROS 2 bags in MCAP storage (CDR): one `.mcap` file or a folder searched recursively.",
+    flags: &BAG_FLAGS,
+    magic: Some(Magic {
+        bytes: b"\x89MCAP0\r\n",
+        extension: "mcap",
+        noun: "an MCAP file",
+        detail: "ROS 2 bag",
+        other_versions: None,
+    }),
+    streams: true,
+    import: |src, opts: &ImportOptions, output, progress| {
+        import_mcap_into(src, &BagOptions::from(opts), output, progress)
+    },
+};
 
 /// Options of the MCAP importer (those of every bag importer).
 pub type McapOptions = BagOptions;
@@ -63,8 +84,7 @@ pub fn import_mcap_into(
 /// The MCAP container for the shared bag importer.
 fn mcap_format() -> BagFormat<'static> {
     BagFormat {
-        name: FORMAT,
-        extension: "mcap",
+        importer: &IMPORTER,
         decode: &decode_bag,
     }
 }
@@ -88,8 +108,8 @@ fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<
     // SAFETY: the file is opened read-only and not modified while mapped; a concurrent
     // writer could only make us read garbage, which the decoders reject.
     let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?;
-    let kind = kind_of(&map);
-    if kind != FileKind::Mcap {
+    let kind = kind_of(&map[..map.len().min(16)]);
+    if !kind.is(IMPORTER.name) {
         return Err(Error::invalid(
             path,
             format!(
@@ -99,24 +119,16 @@ fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<
             ),
         ));
     }
-    let stream = mcap::MessageStream::new(&map)
-        .map_err(|e| Error::invalid(path, format!("not a readable MCAP file: {e}")))?;
     let mut bag = Bag::new(rel, &map);
-    for (index, message) in stream.enumerate() {
-        let n = index + 1;
-        let message = message.map_err(|e| {
-            Error::invalid(
-                path,
-                format!("message {n}: {e} (truncated or corrupt file?)"),
-            )
-        })?;
-        let channel = &message.channel;
+    let mut n = 0usize;
+    let read = container::read_messages(&map, &mut |channel, header, data| {
+        n += 1;
         let schema = channel.schema.as_ref().map_or("", |s| s.name.as_str());
         let meta = MessageMeta {
             connection: u32::from(channel.id),
             topic: &channel.topic,
             schema,
-            log_time_ns: message.log_time as i64,
+            log_time_ns: header.log_time as i64,
         };
         bag.add_message(&meta, n, path, overrides, |sensor, samples| {
             if channel.message_encoding != "cdr" {
@@ -125,8 +137,18 @@ fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<
                     channel.message_encoding
                 ));
             }
-            decode_into(sensor, schema, &message.data, samples).map(Some)
-        })?;
+            decode_into(sensor, schema, data, samples).map(Some)
+        })
+    });
+    match read {
+        Ok(()) => {}
+        Err(Failure::Visit(e)) => return Err(e),
+        Err(Failure::Container(e)) => {
+            return Err(Error::invalid(
+                path,
+                format!("message {}: {e} (truncated or corrupt file?)", n + 1),
+            ))
+        }
     }
     bag.finish(path)
 }
