@@ -9,14 +9,11 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 /// Everything that can go wrong while importing, reading, splitting or windowing.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The operating system refused to read or write a path.
-    #[error("{path}: {source}")]
-    Io {
-        /// File or folder concerned.
-        path: PathBuf,
-        /// Underlying error.
-        source: std::io::Error,
-    },
+    /// What the core crate refuses: a path the OS cannot read or write, content that is
+    /// unusable, an output that exists or is locked, the memory budget. Constructed through
+    /// [`Error::io`] and [`Error::invalid`] so the wording has one home.
+    #[error(transparent)]
+    Core(#[from] terrabench_core::Error),
     /// A text input is malformed at a given line (1-based, the header is line 1).
     #[error("{path}:{line}: {message}")]
     Parse {
@@ -27,38 +24,9 @@ pub enum Error {
         /// What is wrong on that line.
         message: String,
     },
-    /// A file or folder is well-formed but its content is unusable.
-    #[error("{path}: {message}")]
-    Invalid {
-        /// File or folder concerned.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
-    /// The output folder exists and replacing it was not asked for.
-    #[error("{path}: output already exists (pass --force to replace it)")]
-    OutputExists {
-        /// The existing output path.
-        path: PathBuf,
-    },
-    /// Another process holds the lock of an output being written.
-    #[error(
-        "{path}: another terrabench process is writing it (lock {lock}); wait for it to \
-         finish or choose another output"
-    )]
-    Locked {
-        /// The output path.
-        path: PathBuf,
-        /// The lock file.
-        lock: PathBuf,
-    },
     /// A request does not fit the dataset or split (unknown sensor, bad parameter, ...).
     #[error("{0}")]
     Usage(String),
-    /// A run would need more memory than the budget set by `--max-memory` leaves
-    /// ([`terrabench_core::budget`]).
-    #[error("memory budget exceeded: {0}")]
-    MemoryBudget(String),
     /// A ROS 1 bag whose container is unreadable: where and what.
     #[error("{path}: {source}")]
     Ros1 {
@@ -85,18 +53,12 @@ pub enum Error {
 impl Error {
     /// Wraps an I/O error with the path it concerns.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io {
-            path: path.into(),
-            source,
-        }
+        Error::Core(terrabench_core::Error::io(path, source))
     }
 
-    /// A content error about `path`.
+    /// A content error about `path`: the file or folder is well-formed but unusable.
     pub fn invalid(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
-        Error::Invalid {
-            path: path.into(),
-            message: message.into(),
-        }
+        Error::Core(terrabench_core::Error::invalid(path, message))
     }
 
     /// A parse error about `path` at 1-based `line`.
@@ -105,21 +67,6 @@ impl Error {
             path: path.into(),
             line,
             message: message.into(),
-        }
-    }
-}
-
-/// The core crate's errors are the dataset's own, variant for variant.
-impl From<terrabench_core::Error> for Error {
-    fn from(e: terrabench_core::Error) -> Self {
-        use terrabench_core::Error as Core;
-        match e {
-            Core::Io { path, source } => Error::Io { path, source },
-            Core::Invalid { path, message } => Error::Invalid { path, message },
-            Core::OutputExists { path } => Error::OutputExists { path },
-            Core::Locked { path, lock } => Error::Locked { path, lock },
-            Core::Usage(message) => Error::Usage(message),
-            Core::MemoryBudget(message) => Error::MemoryBudget(message),
         }
     }
 }

@@ -44,7 +44,7 @@ fn same_seed_same_bytes_different_seed_different_bytes() {
     // An existing output is refused without force, replaced with it; no temporary left.
     assert!(matches!(
         generate(&a, SynthPreset::Tiny, 9, false, &NoProgress),
-        Err(Error::OutputExists { .. })
+        Err(Error::Core(terrabench_core::Error::OutputExists { .. }))
     ));
     generate(&a, SynthPreset::Tiny, 11, true, &NoProgress).unwrap();
     let names: Vec<_> = std::fs::read_dir(dir.path())
