@@ -244,20 +244,32 @@ fn sensor_summary(spec: &SensorSpec, tally: SensorTally) -> SensorSummary {
         seen += n;
         (seen > mid).then_some(dt)
     });
-    SensorSummary {
-        kind: spec.kind,
-        nominal_rate_hz: spec.nominal_rate_hz,
-        measured_rate_hz: median.map_or(0.0, |dt| 1e9 / dt as f64),
-        channels: spec.channels.clone(),
-        lists: spec.lists.clone(),
-        wavelength_range_nm: spec
-            .wavelengths_nm
-            .first()
-            .zip(spec.wavelengths_nm.last())
-            .map(|(a, b)| (*a, *b)),
-        images: spec.images,
-        samples: tally.samples,
-        gaps: tally.gaps,
+    SensorSummary::new(
+        spec,
+        median.map_or(0.0, |dt| 1e9 / dt as f64),
+        tally.samples,
+        tally.gaps,
+    )
+}
+
+impl SensorSummary {
+    /// The summary of `spec`'s sensor given what was measured over its samples.
+    fn new(spec: &SensorSpec, measured_rate_hz: f64, samples: usize, gaps: Gaps) -> Self {
+        SensorSummary {
+            kind: spec.kind,
+            nominal_rate_hz: spec.nominal_rate_hz,
+            measured_rate_hz,
+            channels: spec.channels.clone(),
+            lists: spec.lists.clone(),
+            wavelength_range_nm: spec
+                .wavelengths_nm
+                .first()
+                .zip(spec.wavelengths_nm.last())
+                .map(|(a, b)| (*a, *b)),
+            images: spec.images,
+            samples,
+            gaps,
+        }
     }
 }
 
@@ -312,21 +324,7 @@ mod tests {
                 let mid = dts.len() / 2;
                 1e9 / *dts.select_nth_unstable(mid).1 as f64
             };
-            sensors.push(SensorSummary {
-                kind: spec.kind,
-                nominal_rate_hz: spec.nominal_rate_hz,
-                measured_rate_hz,
-                channels: spec.channels.clone(),
-                lists: spec.lists.clone(),
-                wavelength_range_nm: spec
-                    .wavelengths_nm
-                    .first()
-                    .zip(spec.wavelengths_nm.last())
-                    .map(|(a, b)| (*a, *b)),
-                images: spec.images,
-                samples: table.len(),
-                gaps: all,
-            });
+            sensors.push(SensorSummary::new(spec, measured_rate_hz, table.len(), all));
         }
         Inspection {
             name: m.name.clone(),

@@ -337,6 +337,15 @@ fn attribute_forms(s: &str) -> [String; 2] {
     [base.clone(), base.replace('<', "&lt;").replace('>', "&gt;")]
 }
 
+/// Fails on any page console message or uncaught error Chromium logged on `stderr`.
+fn assert_no_console_messages(stderr: &str) {
+    let bad: Vec<&str> = stderr
+        .lines()
+        .filter(|l| l.contains("CONSOLE") || l.contains("Uncaught"))
+        .collect();
+    assert!(bad.is_empty(), "console messages:\n{}", bad.join("\n"));
+}
+
 #[test]
 fn rendered_board_opens_in_chromium_without_console_errors() {
     let Some(bin) = chromium() else { return };
@@ -382,12 +391,7 @@ fn rendered_board_opens_in_chromium_without_console_errors() {
     assert!(!dom.contains("<team>"), "an entry name became markup");
     // No script, and the browser logged no page console message nor uncaught error.
     assert!(!dom.to_lowercase().contains("<script"));
-    let bad: Vec<&str> = run
-        .stderr
-        .lines()
-        .filter(|l| l.contains("CONSOLE") || l.contains("Uncaught"))
-        .collect();
-    assert!(bad.is_empty(), "console messages:\n{}", bad.join("\n"));
+    assert_no_console_messages(&run.stderr);
 
     // 2. A screenshot for a human.
     let artifacts = repo_root().join("target").join("test-artifacts");
@@ -403,12 +407,7 @@ fn rendered_board_opens_in_chromium_without_console_errors() {
         ],
     );
     assert!(run.success, "chromium --screenshot failed:\n{}", run.stderr);
-    let bad: Vec<&str> = run
-        .stderr
-        .lines()
-        .filter(|l| l.contains("CONSOLE") || l.contains("Uncaught"))
-        .collect();
-    assert!(bad.is_empty(), "console messages:\n{}", bad.join("\n"));
+    assert_no_console_messages(&run.stderr);
     let bytes = std::fs::read(&png).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
     assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "not a PNG");
     // A blank 1280 × 2400 page compresses to a few kB; the rendered board is far larger.
