@@ -27,13 +27,16 @@ pub enum Error {
     /// A request does not fit the dataset or split (unknown sensor, bad parameter, ...).
     #[error("{0}")]
     Usage(String),
-    /// A ROS 1 bag whose container is unreadable: where and what.
+    /// A container file (a ROS 1 bag, ...) whose structure is unreadable: which file, and
+    /// the container reader's own typed error (for a ROS 1 bag an
+    /// `importers::ros1::Ros1Error`, with its byte offsets), so this module depends on no
+    /// reader.
     #[error("{path}: {source}")]
-    Ros1 {
-        /// The bag.
+    Container {
+        /// The container file.
         path: PathBuf,
-        /// What is wrong, with its byte offsets.
-        source: Box<crate::importers::ros1::Ros1Error>,
+        /// What is wrong, as the reader's error type says it.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// The Parquet writer failed on a shard (the disk full, the file gone): not the
     /// input's fault.

@@ -17,6 +17,7 @@ pub mod per_sample;
 pub mod registry;
 pub mod ros1;
 pub mod spectral_libs;
+mod tiling;
 
 use std::path::Path;
 

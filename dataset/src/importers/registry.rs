@@ -16,7 +16,7 @@
 use std::path::{Path, PathBuf};
 
 use super::classes::ClassSelection;
-use super::image_folder::Tiling;
+use super::tiling::Tiling;
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::Manifest;

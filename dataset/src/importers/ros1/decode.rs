@@ -6,7 +6,6 @@
 //! past the message, or bytes left over, is an error (the definition does not fit).
 
 use super::msgdef::{Arity, FieldType, Primitive, Schema};
-use super::path::FieldPath;
 
 /// Why a message does not decode by its connection's definition.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -129,37 +128,6 @@ pub(crate) enum Need {
     All,
     /// A message: per field, what to do.
     Fields(Vec<Need>),
-}
-
-impl Need {
-    /// What reading `paths` of `schema`'s top type needs: each path's last field whole,
-    /// the messages on the way field by field.
-    pub(crate) fn of(schema: &Schema, paths: &[&FieldPath]) -> Need {
-        let top = Need::Fields(vec![Need::Skip; schema.msgs[0].fields.len()]);
-        let mut root = top;
-        for path in paths {
-            let mut node = &mut root;
-            let mut k = 0;
-            for (i, &(fi, item)) in path.steps.iter().enumerate() {
-                let Need::Fields(fields) = node else { break };
-                let last = i + 1 == path.steps.len();
-                if last || item.is_some() {
-                    fields[fi] = Need::All;
-                    break;
-                }
-                let FieldType::Message(j) = schema.msgs[k].fields[fi].ty else {
-                    fields[fi] = Need::All;
-                    break;
-                };
-                if fields[fi] == Need::Skip {
-                    fields[fi] = Need::Fields(vec![Need::Skip; schema.msgs[j].fields.len()]);
-                }
-                node = &mut fields[fi];
-                k = j;
-            }
-        }
-        root
-    }
 }
 
 /// Decodes `data` as one message of `schema`'s top type; every byte must be used.
@@ -376,6 +344,7 @@ fn element_size(schema: &Schema, ty: FieldType) -> usize {
 #[cfg(test)]
 mod tests {
     use super::super::msgdef::parse;
+    use super::super::path::{need_of, FieldPath};
     use super::*;
 
     fn le(parts: &[&[u8]]) -> Vec<u8> {
@@ -451,7 +420,7 @@ mod tests {
         data.extend([9, 9]);
         let bx = FieldPath::resolve(&schema, "b.x").unwrap();
         let cov = FieldPath::resolve(&schema, "cov[1]").unwrap();
-        let need = Need::of(&schema, &[&bx, &cov]);
+        let need = need_of(&schema, &[&bx, &cov]);
         let v = decode_needed(&schema, &data, &need).unwrap();
         assert_eq!(bx.get(&v).unwrap(), &Value::F64(6.0));
         assert_eq!(cov.number(&v), Ok(2.0));

@@ -2,7 +2,7 @@
 //! <http://wiki.ros.org/Bags/Format/2.0>), typed, with where it is: the byte offset of the
 //! record in the file (or in its chunk's data), the chunk's offset, the connection id.
 //! Every message says what the record is, where, and what is wrong with it; the importer
-//! names the file ([`crate::Error::Ros1`]).
+//! names the file ([`crate::Error::Container`]).
 
 use std::collections::BTreeMap;
 

@@ -203,7 +203,7 @@ impl Extractor {
                 }
             },
         };
-        let need = Need::of(schema, &paths(&kind, stamp.as_ref()));
+        let need = super::path::need_of(schema, &paths(&kind, stamp.as_ref()));
         Ok(Extractor { stamp, kind, need })
     }
 

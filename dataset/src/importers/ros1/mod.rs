@@ -174,7 +174,7 @@ fn decode_bag(
         Ok(o) => o,
         Err(Failure::Visit(e)) => return Err(e),
         Err(Failure::Container(source)) => {
-            return Err(Error::Ros1 {
+            return Err(Error::Container {
                 path: path.to_path_buf(),
                 source: Box::new(source),
             })

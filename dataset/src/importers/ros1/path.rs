@@ -3,7 +3,7 @@
 //! ([`Value`]): how the ROS 1 importer finds the fields a sensor needs without a
 //! hard-coded layout.
 
-use super::decode::Value;
+use super::decode::{Need, Value};
 use super::msgdef::{Arity, FieldType, Schema};
 
 /// Why a field path does not name a field of a definition.
@@ -221,4 +221,33 @@ impl FieldPath {
         }
         self.get(value)?.as_f64().ok_or(ValueError::NotNumber)
     }
+}
+
+/// What reading `paths` of `schema`'s top type needs: each path's last field whole,
+/// the messages on the way field by field.
+pub(crate) fn need_of(schema: &Schema, paths: &[&FieldPath]) -> Need {
+    let top = Need::Fields(vec![Need::Skip; schema.msgs[0].fields.len()]);
+    let mut root = top;
+    for path in paths {
+        let mut node = &mut root;
+        let mut k = 0;
+        for (i, &(fi, item)) in path.steps.iter().enumerate() {
+            let Need::Fields(fields) = node else { break };
+            let last = i + 1 == path.steps.len();
+            if last || item.is_some() {
+                fields[fi] = Need::All;
+                break;
+            }
+            let FieldType::Message(j) = schema.msgs[k].fields[fi].ty else {
+                fields[fi] = Need::All;
+                break;
+            };
+            if fields[fi] == Need::Skip {
+                fields[fi] = Need::Fields(vec![Need::Skip; schema.msgs[j].fields.len()]);
+            }
+            node = &mut fields[fi];
+            k = j;
+        }
+    }
+    root
 }
