@@ -20,16 +20,40 @@ pub enum KillPoint {
     /// A unit file and its checksum sidecar are in a run's staging folder
     /// (`runner::resume::write_unit`).
     UnitWritten,
+    /// A board write staged one new prediction file (`board::Step::FileWritten`).
+    BoardFileWritten,
+    /// A board write staged every new file; `board.json` is not replaced yet.
+    BoardStaged,
+    /// A board write replaced `board.json`; stale files are not removed yet.
+    BoardSwapped,
 }
 
 impl KillPoint {
     /// Every kill point.
-    pub const ALL: [KillPoint; 1] = [KillPoint::UnitWritten];
+    pub const ALL: [KillPoint; 4] = [
+        KillPoint::UnitWritten,
+        KillPoint::BoardFileWritten,
+        KillPoint::BoardStaged,
+        KillPoint::BoardSwapped,
+    ];
 
     /// The point's name in [`KILL_AT`].
     pub fn name(self) -> &'static str {
         match self {
             KillPoint::UnitWritten => "unit-written",
+            KillPoint::BoardFileWritten => "board-file-written",
+            KillPoint::BoardStaged => "board-staged",
+            KillPoint::BoardSwapped => "board-swapped",
+        }
+    }
+
+    /// The kill point of a board write's step.
+    pub fn of_board(step: terrabench_leaderboards::board::Step) -> KillPoint {
+        use terrabench_leaderboards::board::Step;
+        match step {
+            Step::FileWritten => KillPoint::BoardFileWritten,
+            Step::Staged => KillPoint::BoardStaged,
+            Step::Swapped => KillPoint::BoardSwapped,
         }
     }
 

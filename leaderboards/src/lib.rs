@@ -26,6 +26,7 @@ pub mod render;
 pub mod results;
 pub mod scoring;
 pub mod seeds;
+pub mod signing;
 pub mod truth;
 
 pub use error::{Error, Result};

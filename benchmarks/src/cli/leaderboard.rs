@@ -30,17 +30,24 @@ pub enum LeaderboardAction {
     /// prediction files are byte-identical: marks them "reproduced" (with the re-measured
     /// latency) or "not reproduced" (with the first differing window).
     Reproduce(ReproduceArgs),
-    /// Check a board: its content hash, every stored prediction file's hash, every entry's
-    /// scores re-computed against the task's truth, the paired comparisons.
+    /// Check a board: its content hash, every level against the reproductions signed by a
+    /// listed key, every stored prediction file's hash, every entry's scores re-computed
+    /// against the task's truth, the paired comparisons; notes stale files.
     Verify(VerifyArgs),
     /// Add the figures a board predates (metrics added to terrabench since its entries
     /// were scored) from its stored prediction files, re-scored against the task's truth:
     /// no model re-runs and no stored figure changes. Recorded in the board's history;
     /// the board is rendered afterwards. `submit` does the same before it adds entries.
+    /// A level record of an older board (one unsigned reproduction) is kept as an unsigned
+    /// attempt, and the entry's level becomes what its signed attempts give; a task file
+    /// whose text changed (same benchmark id) is recorded again.
     Rescore(VerifyArgs),
-    /// Write the board's README.md and index.html (SVG plots) again; refuses a board whose
-    /// content does not match its hash.
+    /// Write the board's README.md and index.html (SVG plots) again; refuses a board that
+    /// does not verify (as `verify`).
     Render(RenderArgs),
+    /// Make a signing key pair for `reproduce --sign`: NAME.key (secret, unencrypted,
+    /// owner-only, never overwritten) and NAME.pub (commit it to the boards' keys folder).
+    Keygen(KeygenArgs),
     /// Regenerate the board tables of Markdown documents from the boards: every block
     /// between a line `<!-- board-table: BOARD VIEW -->` and a line `<!-- board-table: end
     /// -->` becomes that view of BOARDS/BOARD/board.json, in the board's own formats; every
@@ -91,6 +98,21 @@ pub struct ReproduceArgs {
     /// `--task`: the task file, if not the board's.
     #[command(flatten)]
     pub task: BoardTask,
+    /// Sign each attempt with this secret key (made by `leaderboard keygen`): only a
+    /// signed attempt by a listed key sets the entry's level.
+    #[arg(long, value_name = "KEY")]
+    pub sign: Option<PathBuf>,
+}
+
+/// Arguments of `leaderboard keygen`.
+#[derive(Debug, clap::Args)]
+pub struct KeygenArgs {
+    /// Folder for the key pair (created if missing; keep it outside the repository).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Name of the key pair (its file stem).
+    #[arg(long, default_value = "maintainer")]
+    pub name: String,
 }
 
 /// Arguments of `leaderboard verify` and `leaderboard rescore`.
@@ -108,6 +130,9 @@ pub struct VerifyArgs {
 pub struct RenderArgs {
     /// Board folder.
     pub board: PathBuf,
+    /// `--task`: the task file, if not the board's.
+    #[command(flatten)]
+    pub task: BoardTask,
 }
 
 /// Arguments of `leaderboard doc-tables`.

@@ -20,8 +20,8 @@ pub use bench::{BalancingArg, BenchArgs, PresetArg};
 pub use convert::{ConvertArgs, SourceFormat};
 pub use dataset::{InspectArgs, ProtocolArg, SplitArgs};
 pub use leaderboard::{
-    DocTablesArgs, InitArgs, LeaderboardAction, LeaderboardArgs, RenderArgs, ReproduceArgs,
-    SubmitArgs, VerifyArgs,
+    DocTablesArgs, InitArgs, KeygenArgs, LeaderboardAction, LeaderboardArgs, RenderArgs,
+    ReproduceArgs, SubmitArgs, VerifyArgs,
 };
 pub use runs::{AuditArgs, ExportArgs, FeaturesArg, MergeArgs, ScoreArgs};
 pub use shared::{BoardTask, Force, Json, WindowChoice};

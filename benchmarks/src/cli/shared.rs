@@ -126,14 +126,20 @@ pub mod prints {
     }
 }
 
-/// `--task` of the board commands that read a board's task (`submit`, `reproduce`,
-/// `verify`): another copy of the task file the board is bound to.
+/// `--task` and `--keys` of the board commands that check a board against its task
+/// (`submit`, `reproduce`, `verify`, `rescore`, `render`): another copy of the task file
+/// the board is bound to, and the folder of the public keys whose signatures count.
 #[derive(Debug, clap::Args)]
 pub struct BoardTask {
     /// Task file the truth is derived from [default: the board's]; must give the board's
     /// benchmark.
     #[arg(long)]
     pub task: Option<PathBuf>,
+    /// Folder of the maintainers' public keys (`*.pub`, minisign's format): a level above
+    /// re-scored counts only with a reproduction signed by one of them [default: `keys`
+    /// beside the board folder, as leaderboards/keys/ is for the published boards].
+    #[arg(long, value_name = "DIR")]
+    pub keys: Option<PathBuf>,
 }
 
 /// `--window-s` of the commands that take one window length of a task (`export`,

@@ -8,9 +8,17 @@
 //!   prediction file hashes to what `results.json` says, every test window is present
 //!   exactly once with valid probabilities, and the metrics `results.json` claims equal the
 //!   re-scored ones;
-//! - [`verify`]: every stored prediction file re-scored and every hash checked;
-//! - [`Verification`]: re-scored, reproduced or not reproduced (`docs/trust.md`).
+//! - [`verify`]: every stored prediction file re-scored, every hash and every level
+//!   checked (a level above re-scored needs an [`Attempt`] signed by a listed key);
+//! - [`Verification`]: re-scored, reproduced, reproduced within ε or not reproduced
+//!   (`docs/trust.md`).
+//!
+//! Every write starts from a board that passes [`verify`] and is all or nothing
+//! ([`commit`]): new prediction files never overwrite a stored one, and the one rename of
+//! `board.json` switches from the old board to the new.
 
+mod attempts;
+mod commit;
 mod submit;
 mod verify;
 
@@ -24,6 +32,11 @@ use crate::metrics::ACCURACY;
 use crate::results::{BenchmarkInfo, Latency, Provenance, Recipe, Scores, VariantScores};
 use crate::truth::Truth;
 
+pub use attempts::{
+    add_attempt, attempt_message, check_levels, derived_level, migrate_levels, why_not_counted,
+    Attempt, EPSILON,
+};
+pub use commit::{stale_files, Against, Step, Writer};
 pub use submit::{init, submit, SubmitReport};
 pub use verify::{record_reproduction, rescore, verify, VerifyReport};
 
@@ -77,9 +90,13 @@ pub struct BoardEntry {
     /// re-runs it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub recipe: Option<Recipe>,
-    /// How far the entry is verified.
+    /// How far the entry is verified: the level its signed [`BoardEntry::attempts`] give
+    /// ([`derived_level`]), with that attempt's record.
     #[serde(default)]
     pub verification: Verification,
+    /// Every reproduction attempt, oldest first (none is ever removed).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub attempts: Vec<Attempt>,
 }
 
 /// A whole `board.json`.
@@ -160,15 +177,13 @@ impl BoardFile {
                  with `leaderboard init --force` and `leaderboard submit`",
             ));
         }
-        let expected = self.compute_hash();
-        if self.content_sha256 != expected {
+        // The message never gives the hash the content has: it would make an edit pass.
+        if self.content_sha256 != self.compute_hash() {
             return Err(Error::format(
                 path,
-                format!(
-                    "content does not match its hash (edited by hand?): recorded {}, \
-                     content hashes to {expected}",
-                    self.content_sha256
-                ),
+                "content does not match its hash (edited by hand, or written by another \
+                 tool): restore the board from version control; boards change only through \
+                 `terrabench leaderboard`",
             ));
         }
         Ok(())
@@ -239,6 +254,8 @@ pub enum Verification {
     Rescored,
     /// `leaderboard reproduce` re-ran its recipe and got a byte-identical prediction file.
     Reproduced(Reproduction),
+    /// A re-run gave every decision equal and every probability within [`EPSILON`].
+    ReproducedWithinEpsilon(Reproduction),
     /// `leaderboard reproduce` re-ran its recipe and got other predictions.
     NotReproduced(Reproduction),
 }
@@ -249,7 +266,17 @@ impl Verification {
         match self {
             Verification::Rescored => "re-scored",
             Verification::Reproduced(_) => "reproduced",
+            Verification::ReproducedWithinEpsilon(_) => "reproduced within ε",
             Verification::NotReproduced(_) => "not reproduced",
+        }
+    }
+
+    /// The attempt's record behind a level above re-scored.
+    pub fn record(&self) -> Option<&Reproduction> {
+        match self {
+            Verification::Rescored => None,
+            Verification::Reproduced(r) | Verification::ReproducedWithinEpsilon(r) => Some(r),
+            Verification::NotReproduced(r) => Some(r),
         }
     }
 }
@@ -271,6 +298,13 @@ pub struct Reproduction {
     /// The first window whose prediction differs (not reproduced only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub first_difference: Option<String>,
+    /// The largest difference of any probability between the stored and the re-run file,
+    /// when they differ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_difference: Option<f64>,
+    /// The signature of the attempt ([`attempt_message`]), when it was signed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signature: Option<crate::signing::Signature>,
 }
 
 /// The bytes of the file `path` and their `sha256:` hash.

@@ -1,13 +1,14 @@
 //! Creating a board bound to a task ([`init`]) and adding a run's entries to it
 //! ([`submit`]): each entry verified against the truth the caller derived from the board's
-//! task, all or nothing.
+//! task, on a board that verifies whole, all or nothing ([`super::commit`]).
 
 use std::path::{Component, Path, PathBuf};
 
-use super::verify::{fill_figures, open_for};
+use super::commit::{fresh_path, stage, swap, tidy, unstage, Against, Writer};
+use super::verify::{fill_figures, open_verified};
 use super::{
     rank, read_hashed, rescore_file, Actor, BoardEntry, BoardFile, BoardTask, Verification,
-    BOARD_JSON, PREDICTIONS_DIR, RESULTS_JSON,
+    BOARD_JSON, RESULTS_JSON,
 };
 use crate::bootstrap::{DEFAULT_RESAMPLES, DEFAULT_SEED};
 use crate::compare::{compare, Comparison};
@@ -43,21 +44,25 @@ pub struct SubmitReport {
 struct Verified {
     entry: BoardEntry,
     bytes: Vec<u8>,
+    /// Extension of its prediction file (`parquet` or `csv`).
+    ext: String,
 }
 
 /// Verifies every entry of the run in `run_dir` against the benchmark and, when all pass,
 /// adds them to the board in `board_dir` (made by [`init`]; a folder without a board is
-/// refused); render it afterwards with [`crate::render::render`].
+/// refused, and so is a board that does not pass [`super::verify`]); render it afterwards
+/// with [`crate::render::render`]. Call under the board's lock.
 ///
-/// `benchmark` and `truths` come from the caller, who derives them from the task, the
-/// dataset and the split (trusted); `truths` holds one [`Truth`] per window length. Each
+/// `against` comes from the caller, who derives it from the task, the dataset and the
+/// split (trusted); its truths hold one [`Truth`] per window length. Each
 /// entry's prediction file must hash to what `results.json` says, pass
 /// [`crate::evaluate::evaluate`], and the scores `results.json` claims must equal the
 /// recomputed ones exactly. All or nothing: when any entry is rejected nothing is written.
 ///
 /// An entry name that `bench` and `score` would refuse ([`EntryName::check`]) is refused.
 /// Accepted entries' prediction files are copied to `predictions/<stem>.<ext>` (the entry
-/// name's [`EntryName::file_stem`] and the source's extension). An entry of the same name
+/// name's [`EntryName::file_stem`] and the source's extension), or, when a replaced
+/// entry's file has that name, beside it ([`super::commit`]). An entry of the same name
 /// as one on the board is refused unless `replace`, which is recorded in the board's
 /// history. Entries already on the board that predate a figure get it first, from their
 /// stored prediction files (recorded as `rescore`, as [`super::rescore`] does). Entries
@@ -67,26 +72,26 @@ struct Verified {
 pub fn submit(
     board_dir: &Path,
     run_dir: &Path,
-    benchmark: &BenchmarkInfo,
-    truths: &[Truth],
+    against: &Against,
     replace: bool,
-    actor: &Actor,
+    writer: &mut Writer,
 ) -> Result<SubmitReport> {
     let results_path = run_dir.join(RESULTS_JSON);
     let results = ResultsFile::read(&results_path)?;
     let rp = results_path.display();
-    if results.benchmark.id != benchmark.id {
+    if results.benchmark.id != against.benchmark.id {
         return Err(Error::rejected(format!(
             "{rp}: results.json is for benchmark {}; the task gives {} (another split, \
              dataset or task?)",
-            results.benchmark.id, benchmark.id
+            results.benchmark.id, against.benchmark.id
         )));
     }
-    let mut board = open_for(board_dir, benchmark)?;
-    fill_figures(board_dir, &mut board, truths, actor)?;
+    let mut board = open_verified(board_dir, against)?;
+    tidy(board_dir, &board)?;
+    fill_figures(board_dir, &mut board, against.truths, &writer.actor)?;
     let mut verified: Vec<Verified> = Vec::new();
     for entry in &results.entries {
-        let v = verify_entry(run_dir, &results, entry, truths)?;
+        let v = verify_entry(run_dir, &results, entry, against.truths)?;
         if !replace && board.entries.iter().any(|e| e.name == v.entry.name) {
             return Err(Error::rejected(format!(
                 "{rp}: entry {:?} is already on the board; pass --replace to replace it \
@@ -94,36 +99,43 @@ pub fn submit(
                 v.entry.name
             )));
         }
+        let stem = EntryName::file_stem(&v.entry.name);
         let clash = verified
             .iter()
             .map(|v| &v.entry)
             .chain(board.entries.iter())
-            .find(|e| e.name != v.entry.name && e.predictions == v.entry.predictions);
+            .find(|e| e.name != v.entry.name && EntryName::file_stem(&e.name) == stem);
         if let Some(other) = clash {
             return Err(Error::rejected(format!(
-                "{rp}: entry {:?}: its prediction file name {} is already used by entry {:?}; \
-                 rename one",
-                v.entry.name, v.entry.predictions, other.name
+                "{rp}: entry {:?}: its prediction file name {stem} is already used by entry \
+                 {:?}; rename one",
+                v.entry.name, other.name
             )));
         }
         verified.push(v);
     }
-    let report = store(board_dir, &mut board, verified)?;
-    board.comparisons = comparisons(board_dir, &board.entries, truths)?;
-    let new: Vec<String> = report
-        .accepted
-        .iter()
-        .filter(|n| !report.replaced.contains(n))
-        .cloned()
-        .collect();
-    if !new.is_empty() {
-        board.record("submit", new, actor);
+    let mut staged = Vec::new();
+    let done = place(board_dir, &mut board, verified, writer, &mut staged).and_then(|report| {
+        board.comparisons = comparisons(board_dir, &board.entries, against.truths)?;
+        let new: Vec<String> = report
+            .accepted
+            .iter()
+            .filter(|n| !report.replaced.contains(n))
+            .cloned()
+            .collect();
+        if !new.is_empty() {
+            board.record("submit", new, &writer.actor);
+        }
+        if !report.replaced.is_empty() {
+            board.record("replace", report.replaced.clone(), &writer.actor);
+        }
+        swap(board_dir, &mut board, writer)?;
+        Ok(report)
+    });
+    if done.is_err() {
+        unstage(board_dir, &staged);
     }
-    if !report.replaced.is_empty() {
-        board.record("replace", report.replaced.clone(), actor);
-    }
-    board.write(&board_dir.join(BOARD_JSON))?;
-    Ok(report)
+    done
 }
 
 /// Checks one entry of a run: its window length is the task's, its prediction file is
@@ -173,7 +185,8 @@ fn verify_entry(
             name: name.clone(),
             model: entry.model.clone(),
             window_s: entry.window_s,
-            predictions: format!("{PREDICTIONS_DIR}/{}.{ext}", EntryName::file_stem(name)),
+            // Set when the file is placed on the board ([`place`]).
+            predictions: String::new(),
             predictions_sha256: sha,
             scores,
             variants: entry.variants.clone(),
@@ -183,8 +196,10 @@ fn verify_entry(
             provenance: results.provenance.clone(),
             recipe: entry.recipe.clone(),
             verification: Verification::Rescored,
+            attempts: Vec::new(),
         },
         bytes,
+        ext,
     })
 }
 
@@ -218,26 +233,28 @@ fn unchanged_predictions(
     Ok((path, bytes, sha))
 }
 
-/// Writes the verified entries' prediction files into the board folder and puts the
-/// entries on the board (replacing entries of the same name), best pooled accuracy first.
-fn store(board_dir: &Path, board: &mut BoardFile, verified: Vec<Verified>) -> Result<SubmitReport> {
-    let pred_dir = board_dir.join(PREDICTIONS_DIR);
-    std::fs::create_dir_all(&pred_dir).map_err(|source| Error::Io {
-        path: pred_dir.clone(),
-        source,
-    })?;
+/// Stages the verified entries' prediction files in the board folder under names no
+/// stored file has ([`fresh_path`]; `staged` collects them) and puts the entries on the
+/// board (replacing entries of the same name, whose attempts go with them), best pooled
+/// accuracy first.
+fn place(
+    board_dir: &Path,
+    board: &mut BoardFile,
+    verified: Vec<Verified>,
+    writer: &mut Writer,
+    staged: &mut Vec<String>,
+) -> Result<SubmitReport> {
     let mut report = SubmitReport::default();
-    for v in verified {
-        crate::write_atomic(&board_dir.join(&v.entry.predictions), &v.bytes)?;
+    for mut v in verified {
+        let stem = EntryName::file_stem(&v.entry.name);
+        let (rel, write) = fresh_path(board_dir, &stem, &v.ext, &v.entry.predictions_sha256)?;
+        if write {
+            stage(board_dir, &rel, &v.bytes, writer)?;
+            staged.push(rel.clone());
+        }
+        v.entry.predictions = rel;
         report.accepted.push(v.entry.name.clone());
         if let Some(old) = board.entries.iter_mut().find(|e| e.name == v.entry.name) {
-            if old.predictions != v.entry.predictions {
-                let stale = board_dir.join(&old.predictions);
-                std::fs::remove_file(&stale).map_err(|source| Error::Io {
-                    path: stale,
-                    source,
-                })?;
-            }
             report.replaced.push(v.entry.name.clone());
             *old = v.entry;
         } else {

@@ -1,13 +1,16 @@
-//! Checking a whole board ([`verify`]): its content hash, every stored prediction file's
-//! hash, every entry's scores re-computed from its stored file against the task's truth,
-//! and the comparisons re-derived; adding the figures a board predates from the same
-//! re-scoring ([`rescore`], and every [`super::submit`]); and recording what a
-//! reproduction found ([`record_reproduction`]).
+//! Checking a whole board ([`verify`]): its content hash, every entry's level against its
+//! signed attempts, every stored prediction file's hash, every entry's scores re-computed
+//! from its stored file against the task's truth, and the comparisons re-derived. Every
+//! write starts from a board that passes these checks ([`open_verified`]): adding the
+//! figures a board predates ([`rescore`], and every [`super::submit`]) and recording a
+//! reproduction attempt ([`record_reproduction`]).
 
 use std::path::Path;
 
+use super::attempts::{add_attempt, check_levels, migrate_levels};
+use super::commit::{stale_files, swap, tidy, Against, Writer};
 use super::submit::comparisons;
-use super::{read_hashed, rescore_file, Actor, BoardEntry, BoardFile, Verification, BOARD_JSON};
+use super::{read_hashed, rescore_file, Actor, Attempt, BoardEntry, BoardFile, BOARD_JSON};
 use crate::error::{Error, Result};
 use crate::results::{BenchmarkInfo, Scores};
 use crate::truth::Truth;
@@ -19,30 +22,18 @@ pub struct VerifyReport {
     pub entries: usize,
     /// The checks that passed, in words.
     pub checks: Vec<String>,
-    /// What is not an error but worth saying: figures some entries predate.
+    /// What is not an error but worth saying: figures some entries predate, stale files.
     pub notes: Vec<String>,
 }
 
-/// Verifies the board in `board_dir` against `benchmark` and `truths` (derived by the
-/// caller from the board's task): refuses the first inconsistency it finds, naming it.
-/// A figure an entry predates (a metric added since it was scored) is no inconsistency:
-/// the report's notes name it.
-pub fn verify(
-    board_dir: &Path,
-    benchmark: &BenchmarkInfo,
-    truths: &[Truth],
-) -> Result<VerifyReport> {
-    let board = open_for(board_dir, benchmark)?;
-    for e in &board.entries {
-        rescored(board_dir, e, truths)?;
-    }
-    if comparisons(board_dir, &board.entries, truths)? != board.comparisons {
-        return Err(Error::rejected(format!(
-            "{}: the paired comparisons differ from the ones the stored predictions give",
-            board_dir.join(BOARD_JSON).display()
-        )));
-    }
-    let notes = crate::metrics::ALL
+/// Verifies the board in `board_dir` against `against` (derived by the caller from the
+/// board's task): refuses the first inconsistency it finds, naming it. A figure an entry
+/// predates (a metric added since it was scored) is no inconsistency, nor is a stale file
+/// (left by a write that failed or was killed; the next write removes it): the report's
+/// notes name them.
+pub fn verify(board_dir: &Path, against: &Against) -> Result<VerifyReport> {
+    let board = open_verified(board_dir, against)?;
+    let mut notes: Vec<String> = crate::metrics::ALL
         .iter()
         .filter_map(|m| {
             let lacking = board
@@ -60,10 +51,21 @@ pub fn verify(
             })
         })
         .collect();
+    for path in stale_files(board_dir, &board)? {
+        notes.push(format!(
+            "stale file {} (no entry names it: left by a write that failed or was killed; \
+             the next write to the board removes it)",
+            path.display()
+        ));
+    }
     Ok(VerifyReport {
         entries: board.entries.len(),
         checks: vec![
             "board.json content matches its hash".into(),
+            format!(
+                "every level is the one the attempts signed by a key in {} give",
+                against.keys.dir().display()
+            ),
             "every stored prediction file matches its hash".into(),
             "every entry's scores equal the ones its predictions give against the task's truth"
                 .into(),
@@ -73,20 +75,68 @@ pub fn verify(
     })
 }
 
-/// Adds to the board in `board_dir` every figure its entries predate, from their stored
-/// prediction files re-scored against `truths` (each entry checked as [`verify`] checks
-/// it, so no stored figure changes), records it in the history (`rescore`, naming the
-/// entries) and writes the board; returns those entries' names (none: nothing written).
+/// The board in `board_dir`, checked whole: its content hash, its benchmark, every level,
+/// every stored file and figure, the comparisons ([`check_whole`]).
+pub(super) fn open_verified(board_dir: &Path, against: &Against) -> Result<BoardFile> {
+    let board = open_for(board_dir, against.benchmark)?;
+    check_whole(board_dir, &board, against)?;
+    Ok(board)
+}
+
+/// Every check of [`verify`] but the content hash, on `board` (read from `board_dir`).
+fn check_whole(board_dir: &Path, board: &BoardFile, against: &Against) -> Result<()> {
+    check_levels(board, against.keys, &board_dir.join(BOARD_JSON))?;
+    for e in &board.entries {
+        rescored(board_dir, e, against.truths)?;
+    }
+    if comparisons(board_dir, &board.entries, against.truths)? != board.comparisons {
+        return Err(Error::rejected(format!(
+            "{}: the paired comparisons differ from the ones the stored predictions give",
+            board_dir.join(BOARD_JSON).display()
+        )));
+    }
+    Ok(())
+}
+
+/// Brings the board in `board_dir` up to date without changing a stored figure: every
+/// figure its entries predate added from their stored prediction files (each entry checked
+/// as [`verify`] checks it), every level record of an older board kept as an unsigned
+/// attempt ([`migrate_levels`]), and the recorded task text hash set to `task_sha256`
+/// when it differs (the binding is the benchmark id, checked by the caller). Each is
+/// recorded in the history (`rescore`, `migrate`, `rebind`); returns the entries whose
+/// figures or levels changed (none and no rebind: nothing written). Call under the
+/// board's lock.
 pub fn rescore(
     board_dir: &Path,
-    benchmark: &BenchmarkInfo,
-    truths: &[Truth],
-    actor: &Actor,
+    against: &Against,
+    task_sha256: Option<&str>,
+    writer: &mut Writer,
 ) -> Result<Vec<String>> {
-    let mut board = open_for(board_dir, benchmark)?;
-    let names = fill_figures(board_dir, &mut board, truths, actor)?;
-    if !names.is_empty() {
-        board.write(&board_dir.join(BOARD_JSON))?;
+    let mut board = open_for(board_dir, against.benchmark)?;
+    let migrated = migrate_levels(&mut board, against.keys);
+    check_whole(board_dir, &board, against)?;
+    tidy(board_dir, &board)?;
+    if !migrated.is_empty() {
+        board.record("migrate", migrated.clone(), &writer.actor);
+    }
+    let mut names = fill_figures(board_dir, &mut board, against.truths, &writer.actor)?;
+    let rebind = match (task_sha256, board.task.as_mut()) {
+        (Some(sha), Some(t)) if t.sha256 != sha => {
+            t.sha256 = sha.to_string();
+            true
+        }
+        _ => false,
+    };
+    if rebind {
+        board.record("rebind", Vec::new(), &writer.actor);
+    }
+    for n in migrated {
+        if !names.contains(&n) {
+            names.push(n);
+        }
+    }
+    if !names.is_empty() || rebind {
+        swap(board_dir, &mut board, writer)?;
     }
     Ok(names)
 }
@@ -138,10 +188,11 @@ fn rescored(board_dir: &Path, e: &BoardEntry, truths: &[Truth]) -> Result<Scores
     let path = board_dir.join(&e.predictions);
     let (_, sha) = read_hashed(&path)?;
     if sha != e.predictions_sha256 {
+        // Neither hash is printed: the file's would make an edit of board.json pass.
         return Err(reject(format!(
-            "{} hashes to {sha}, board.json says {}",
-            path.display(),
-            e.predictions_sha256
+            "{} does not match the sha256 board.json records for it (replaced or edited \
+             since it was stored): restore the board from version control",
+            path.display()
         )));
     }
     let truth = crate::truth::at(truths, e.window_s)
@@ -155,21 +206,19 @@ fn rescored(board_dir: &Path, e: &BoardEntry, truths: &[Truth]) -> Result<Scores
     Ok(scores)
 }
 
-/// Sets entry `name`'s verification to what a reproduction found, and records it in the
-/// board's history.
+/// Adds `attempt` to entry `name` of the board in `board_dir` (checked whole first), sets
+/// the entry's level to what its signed attempts give and records it in the history.
+/// Call under the board's lock.
 pub fn record_reproduction(
     board_dir: &Path,
+    against: &Against,
     name: &str,
-    verification: Verification,
-    actor: &Actor,
+    attempt: Attempt,
+    writer: &mut Writer,
 ) -> Result<()> {
-    let mut board = BoardFile::open(board_dir)?;
-    let entry = board
-        .entries
-        .iter_mut()
-        .find(|e| e.name == name)
-        .ok_or_else(|| Error::rejected(format!("the board has no entry {name:?}")))?;
-    entry.verification = verification;
-    board.record("reproduce", vec![name.to_string()], actor);
-    board.write(&board_dir.join(BOARD_JSON))
+    let mut board = open_verified(board_dir, against)?;
+    tidy(board_dir, &board)?;
+    add_attempt(&mut board, against.keys, name, attempt)?;
+    board.record("reproduce", vec![name.to_string()], &writer.actor);
+    swap(board_dir, &mut board, writer)
 }

@@ -110,6 +110,23 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
 /// computed with another rounding, e.g. another CPU's vector kernels; a forged or
 /// different model differs in its decisions.)
 pub fn first_difference(a: &PredictionSet, b: &PredictionSet) -> Option<String> {
+    differences(a, b).map(|d| d.text)
+}
+
+/// How two prediction files of one benchmark differ ([`differences`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Differences {
+    /// In words, as [`first_difference`] gives it.
+    pub text: String,
+    /// Whether every window has the same decision (and both files the same windows).
+    pub decisions_equal: bool,
+    /// The largest difference of any probability of any window (0 when no row gives
+    /// probabilities in both).
+    pub max_probability: f32,
+}
+
+/// How `a` and `b` differ, or `None` when every row is equal ([`first_difference`]).
+pub fn differences(a: &PredictionSet, b: &PredictionSet) -> Option<Differences> {
     let describe = |p: &Prediction| {
         let top = p
             .probabilities
@@ -119,11 +136,15 @@ pub fn first_difference(a: &PredictionSet, b: &PredictionSet) -> Option<String> 
         format!("{}{top}", p.predicted.as_deref().unwrap_or("declined"))
     };
     if a.rows.len() != b.rows.len() {
-        return Some(format!(
-            "{} windows in one, {} in the other",
-            a.rows.len(),
-            b.rows.len()
-        ));
+        return Some(Differences {
+            text: format!(
+                "{} windows in one, {} in the other",
+                a.rows.len(),
+                b.rows.len()
+            ),
+            decisions_equal: false,
+            max_probability: 0.0,
+        });
     }
     let (mut rows, mut decisions, mut max_dp) = (0usize, 0usize, 0f32);
     let mut first = None;
@@ -132,7 +153,7 @@ pub fn first_difference(a: &PredictionSet, b: &PredictionSet) -> Option<String> 
             continue;
         }
         rows += 1;
-        decisions += usize::from(x.predicted != y.predicted);
+        decisions += usize::from(x.predicted != y.predicted || x.window_id != y.window_id);
         if let (Some(p), Some(q)) = (&x.probabilities, &y.probabilities) {
             max_dp = p
                 .iter()
@@ -152,12 +173,14 @@ pub fn first_difference(a: &PredictionSet, b: &PredictionSet) -> Option<String> 
             )
         });
     }
-    first.map(|first| {
-        format!(
+    first.map(|first| Differences {
+        text: format!(
             "{first}; {rows} of {} windows differ, {decisions} in their decision, \
              probabilities by at most {max_dp:.1e}",
             a.rows.len()
-        )
+        ),
+        decisions_equal: decisions == 0,
+        max_probability: max_dp,
     })
 }
 

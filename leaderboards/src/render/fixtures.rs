@@ -117,6 +117,7 @@ pub fn entry(
         },
         recipe: None,
         verification: Default::default(),
+        attempts: Vec::new(),
     }
 }
 

@@ -25,11 +25,17 @@ pub(crate) fn protocol(b: &crate::results::BenchmarkInfo) -> String {
 }
 
 /// The legend of the verification levels, under the ranking of both renderings.
-pub(crate) const LEVELS_LEGEND: [(&str, &str); 3] = [
+pub(crate) const LEVELS_LEGEND: [(&str, &str); 4] = [
     (
         "reproduced",
         "`terrabench leaderboard reproduce` re-ran the entry's recorded recipe (task, preset, \
-         configuration hash, seed) and got a byte-identical prediction file.",
+         configuration hash, seed) and got a byte-identical prediction file, in an attempt \
+         signed by a maintainer's key.",
+    ),
+    (
+        "reproduced within ε",
+        "a signed re-run gave every decision equal and every probability within 1e-5 (the \
+         largest difference is stated): the same model rounded by other kernels.",
     ),
     (
         "re-scored",
@@ -70,10 +76,17 @@ pub(crate) fn verification_note(entry: &BoardEntry) -> String {
         ),
         None => String::new(),
     };
-    match &entry.verification {
+    let level = match &entry.verification {
         Verification::Rescored => "Verification: re-scored. Its predictions were checked \
             against the truth; latency, size, training time and variants are claimed."
             .into(),
+        Verification::ReproducedWithinEpsilon(r) => format!(
+            "Verification: reproduced within ε {}: every decision equal, probabilities by at \
+             most {:.1e}.{}",
+            done(r),
+            r.max_difference.unwrap_or(0.0),
+            latency(r)
+        ),
         Verification::Reproduced(r) => format!(
             "Verification: reproduced {}: a byte-identical prediction file.{}",
             done(r),
@@ -86,7 +99,29 @@ pub(crate) fn verification_note(entry: &BoardEntry) -> String {
             r.first_difference.as_deref().unwrap_or(NONE),
             latency(r)
         ),
+    };
+    if entry.attempts.is_empty() {
+        return level;
     }
+    let attempts: Vec<String> = entry
+        .attempts
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let r = a.record();
+            let signed = r
+                .signature
+                .as_ref()
+                .map_or("unsigned, not counted".to_string(), |s| {
+                    format!("signed by key {}", s.key_id)
+                });
+            let diff = r.max_difference.map_or(String::new(), |d| {
+                format!(", probabilities by at most {d:.1e}")
+            });
+            format!("{}. {} {}{diff} ({signed})", i + 1, a.verdict(), done(r))
+        })
+        .collect();
+    format!("{level} Reproduction attempts: {}.", attempts.join("; "))
 }
 
 /// `p50 / p99` of a latency in milliseconds (the unit is left to the caller).

@@ -219,6 +219,7 @@ fn entry(
         },
         recipe: None,
         verification: Default::default(),
+        attempts: Vec::new(),
     }
 }
 

@@ -1,9 +1,11 @@
 //! Leaderboards: verified submission, integrity of the stored files, reproduction of
-//! entries from their recipes, schema evolution (figures a board predates), and the
-//! rendered page in a real browser.
+//! entries from their recipes, schema evolution (figures a board predates), the trust
+//! promises (signed levels, all-or-nothing writes, the task binding), and the rendered
+//! page in a real browser.
 
 mod html;
 mod integrity;
 mod reproduce;
 mod schema;
 mod submit;
+mod trust;

@@ -8,7 +8,7 @@ use terrabench_leaderboards::board::BoardFile;
 use terrabench_leaderboards::results::RESULTS_SCHEMA_VERSION;
 use terrabench_leaderboards::Error;
 
-use super::submit::{actor, benchmark, snapshot, submit_to, truth, Run};
+use super::submit::{rescore_board, snapshot, submit_to, truth, verify_board, Run};
 
 #[test]
 fn a_newer_results_schema_is_refused() {
@@ -69,8 +69,7 @@ fn figures_a_board_or_run_predates_are_no_error_and_rescore_adds_them() {
     predating_balanced_accuracy(&mut v);
     let mut old: BoardFile = serde_json::from_value(v).unwrap();
     old.write(&path).unwrap();
-    let report =
-        terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()]).unwrap();
+    let report = verify_board(&board_dir).unwrap();
     assert_eq!(
         report.notes,
         [
@@ -82,9 +81,7 @@ fn figures_a_board_or_run_predates_are_no_error_and_rescore_adds_them() {
     let md = std::fs::read_to_string(board_dir.join("README.md")).unwrap();
     assert!(md.contains("balanced accuracy —"), "{md}");
     // `rescore` adds it from the stored files: every other field as it was.
-    let names =
-        terrabench_leaderboards::board::rescore(&board_dir, &benchmark(), &[truth()], &actor())
-            .unwrap();
+    let names = rescore_board(&board_dir).unwrap();
     assert_eq!(names, ["svm", "pnn"]);
     let new = BoardFile::read(&path).unwrap();
     assert_eq!(new.entries, full.entries);
@@ -92,14 +89,11 @@ fn figures_a_board_or_run_predates_are_no_error_and_rescore_adds_them() {
     let last = new.history.last().unwrap();
     assert_eq!((last.action.as_str(), &last.entries), ("rescore", &names));
     assert_eq!(new.history.len(), old.history.len() + 1);
-    let report =
-        terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()]).unwrap();
+    let report = verify_board(&board_dir).unwrap();
     assert!(report.notes.is_empty());
     // Nothing left to add: nothing written.
     let before = snapshot(&board_dir);
-    let none =
-        terrabench_leaderboards::board::rescore(&board_dir, &benchmark(), &[truth()], &actor())
-            .unwrap();
+    let none = rescore_board(&board_dir).unwrap();
     assert!(none.is_empty());
     assert_eq!(snapshot(&board_dir), before);
     // The next submit fills a board that predates the figure before adding entries.
@@ -122,9 +116,7 @@ fn a_figure_this_build_does_not_know_fails_verification() {
     v["entries"][0]["scores"]["pooled"]["figure_from_the_future"] = serde_json::json!(0.5);
     let mut newer: BoardFile = serde_json::from_value(v).unwrap();
     newer.write(&path).unwrap();
-    let e = terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()])
-        .unwrap_err()
-        .to_string();
+    let e = verify_board(&board_dir).unwrap_err().to_string();
     assert!(
         e.contains("board.json says pooled.figure_from_the_future = 0.5, its stored predictions give nothing"),
         "{e}"

@@ -8,7 +8,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use terrabench_leaderboards::board::{init, submit, Actor, BoardFile, BoardTask, SubmitReport};
+use terrabench_leaderboards::board::{
+    init, submit, Actor, Against, BoardFile, BoardTask, SubmitReport, VerifyReport, Writer,
+};
 use terrabench_leaderboards::evaluate::evaluate;
 use terrabench_leaderboards::predictions::{
     write_parquet, Prediction, PredictionSet, PredictionsMeta,
@@ -17,6 +19,7 @@ use terrabench_leaderboards::results::{
     BenchmarkInfo, EntryResult, EntryTiming, Hardware, Provenance, ResultsFile, RESULTS_SCHEMA,
     RESULTS_SCHEMA_VERSION,
 };
+use terrabench_leaderboards::signing::Keyring;
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
 use terrabench_leaderboards::{sha256_hex, Error};
 
@@ -248,12 +251,46 @@ pub(super) fn submit_to(
     truths: &[Truth],
 ) -> terrabench_leaderboards::Result<SubmitReport> {
     ensure_board(board);
-    submit(board, run_dir, &benchmark(), truths, true, &actor())
+    let (b, keys) = (benchmark(), Keyring::default());
+    let against = Against {
+        benchmark: &b,
+        truths,
+        keys: &keys,
+    };
+    submit(board, run_dir, &against, true, &mut Writer::new(actor()))
+}
+
+/// `board::verify` of the board at `dir` against the fabricated benchmark, no keys listed.
+pub(super) fn verify_board(dir: &Path) -> terrabench_leaderboards::Result<VerifyReport> {
+    let (b, t, keys) = (benchmark(), [truth()], Keyring::default());
+    let against = Against {
+        benchmark: &b,
+        truths: &t,
+        keys: &keys,
+    };
+    terrabench_leaderboards::board::verify(dir, &against)
+}
+
+/// `board::rescore` of the board at `dir`, as [`verify_board`] checks it.
+pub(super) fn rescore_board(dir: &Path) -> terrabench_leaderboards::Result<Vec<String>> {
+    let (b, t, keys) = (benchmark(), [truth()], Keyring::default());
+    let against = Against {
+        benchmark: &b,
+        truths: &t,
+        keys: &keys,
+    };
+    terrabench_leaderboards::board::rescore(dir, &against, None, &mut Writer::new(actor()))
 }
 
 /// The error of submitting `run_dir` to `board` without `--replace` (no board is made).
 fn submit_without_replace(board: &Path, run_dir: &Path) -> String {
-    submit(board, run_dir, &benchmark(), &[truth()], false, &actor())
+    let (b, t, keys) = (benchmark(), [truth()], Keyring::default());
+    let against = Against {
+        benchmark: &b,
+        truths: &t,
+        keys: &keys,
+    };
+    submit(board, run_dir, &against, false, &mut Writer::new(actor()))
         .unwrap_err()
         .to_string()
 }
@@ -358,7 +395,7 @@ fn a_board_must_exist_and_a_hand_edit_is_caught() {
     let err = submit_without_replace(&board_dir, &run_dir);
     assert!(err.contains("leaderboard init"), "{err}");
     submit_to(&board_dir, &run_dir, &[truth()]).unwrap();
-    terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()]).unwrap();
+    verify_board(&board_dir).unwrap();
     // Any figure edited by hand breaks the content hash: read, render and verify refuse.
     let path = board_dir.join("board.json");
     let text = std::fs::read_to_string(&path).unwrap();
@@ -371,18 +408,14 @@ fn a_board_must_exist_and_a_hand_edit_is_caught() {
         terrabench_leaderboards::render::render(&board_dir, &edited)
             .unwrap_err()
             .to_string(),
-        terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()])
-            .unwrap_err()
-            .to_string(),
+        verify_board(&board_dir).unwrap_err().to_string(),
     ] {
         assert!(e.contains("does not match its hash"), "{e}");
     }
     // Re-hashed by a forger, the edit is still caught by re-scoring.
     let mut forged = edited;
     forged.write(&path).unwrap();
-    let e = terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()])
-        .unwrap_err()
-        .to_string();
+    let e = verify_board(&board_dir).unwrap_err().to_string();
     assert!(e.contains("board.json says pooled.accuracy = 0.999"), "{e}");
 }
 

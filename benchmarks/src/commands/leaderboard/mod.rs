@@ -4,9 +4,10 @@
 //! A board is bound to a task when it is created ([`init`]); every truth a submission,
 //! verification or reproduction is checked against is derived from that task (its dataset
 //! and split file, cut into windows here), never from a submission. A new board is
-//! assembled in a staging folder and published whole; an existing board is updated in
-//! place under its lock, so concurrent submissions queue up instead of losing each other's
-//! entries, and every file is replaced atomically. [`doc_tables`] reads boards only: it
+//! assembled in a staging folder and published whole; an existing board is checked whole
+//! and updated in place under its lock, so concurrent submissions queue up instead of
+//! losing each other's entries, and each update is all or nothing
+//! (`terrabench_leaderboards::board`, "commit"). [`doc_tables`] reads boards only: it
 //! rewrites the board tables of Markdown documents from them.
 
 mod doc_tables;
@@ -18,11 +19,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use terrabench_core::hash::sha256_hex;
 use terrabench_core::output::TargetLock;
-use terrabench_leaderboards::board::BoardFile;
+use terrabench_leaderboards::board::{Against, BoardFile, Writer};
+use terrabench_leaderboards::signing::Keyring;
 use terrabench_leaderboards::truth::Truth;
 
-use crate::cli::{LeaderboardAction, LeaderboardArgs, VerifyArgs};
+use crate::cli::{BoardTask, KeygenArgs, LeaderboardAction, LeaderboardArgs, VerifyArgs};
 use crate::runner::run::{prepare, truths};
 use crate::task::Task;
 
@@ -32,34 +35,15 @@ pub fn run(args: &LeaderboardArgs, out: &mut dyn Write) -> Result<()> {
         LeaderboardAction::Init(a) => init::run(a, out),
         LeaderboardAction::Submit(a) => submit::run(a, out),
         LeaderboardAction::Reproduce(a) => reproduce::run(a, out),
-        LeaderboardAction::Verify(a) => {
-            let board = BoardFile::open(&a.board)?;
-            let task = board_task(&a.board, &board, a.task.task.as_deref())?;
-            let report = terrabench_leaderboards::board::verify(
-                &a.board,
-                &task.benchmark,
-                &audited_truths(&task)?,
-            )?;
-            writeln!(
-                out,
-                "board {} verified: {} entr{}",
-                a.board.display(),
-                report.entries,
-                if report.entries == 1 { "y" } else { "ies" }
-            )?;
-            for c in &report.checks {
-                writeln!(out, "  ok  {c}")?;
-            }
-            for n in &report.notes {
-                writeln!(out, "  note  {n}")?;
-            }
-            Ok(())
-        }
+        LeaderboardAction::Verify(a) => verify(a, out),
         LeaderboardAction::Rescore(a) => rescore(a, out),
         LeaderboardAction::DocTables(a) => doc_tables::run(a, out),
+        LeaderboardAction::Keygen(a) => keygen(a, out),
         LeaderboardAction::Render(a) => {
-            let board = BoardFile::open(&a.board)?;
-            render(&a.board, &board)?;
+            let checked = Checked::of(&a.board, &a.task)?;
+            let _lock = TargetLock::acquire(&a.board)?;
+            terrabench_leaderboards::board::verify(&a.board, &checked.against())?;
+            rerender(&a.board)?;
             writeln!(
                 out,
                 "rendered {} and {}",
@@ -71,9 +55,119 @@ pub fn run(args: &LeaderboardArgs, out: &mut dyn Write) -> Result<()> {
     }
 }
 
+/// What a board command checks a board against: the board's task, its audited truths and
+/// the listed keys.
+struct Checked {
+    task: Task,
+    task_path: PathBuf,
+    truths: Vec<Truth>,
+    keys: Keyring,
+}
+
+impl Checked {
+    /// The task the board in `board_dir` is bound to (`--task`, or the one it records),
+    /// checked to give the board's benchmark id (the binding: `docs/trust.md`), its
+    /// audited truths, and the keys of `--keys` (default: `keys` beside the board folder).
+    fn of(board_dir: &Path, args: &BoardTask) -> Result<Checked> {
+        let board = BoardFile::open(board_dir)?;
+        let (task, task_path) = board_task(board_dir, &board, args.task.as_deref())?;
+        let truths = audited_truths(&task)?;
+        let keys_dir = args.keys.clone().unwrap_or_else(|| {
+            let abs = std::path::absolute(board_dir).unwrap_or_else(|_| board_dir.into());
+            abs.parent()
+                .map_or_else(|| "keys".into(), |p| p.join("keys"))
+        });
+        let keys = Keyring::load(&keys_dir)?;
+        Ok(Checked {
+            task,
+            task_path,
+            truths,
+            keys,
+        })
+    }
+
+    fn against(&self) -> Against<'_> {
+        Against {
+            benchmark: &self.task.benchmark,
+            truths: &self.truths,
+            keys: &self.keys,
+        }
+    }
+
+    /// `sha256:` of the task file's text now.
+    fn task_text_sha256(&self) -> Result<String> {
+        let text = std::fs::read(&self.task_path)
+            .with_context(|| format!("reading {}", self.task_path.display()))?;
+        Ok(sha256_hex(&text))
+    }
+}
+
+/// The writer of a board change: the actor, and the kill points of a board write (armed
+/// only in test builds).
+fn writer<'a>() -> Writer<'a> {
+    Writer::new(crate::provenance::actor())
+        .observed(|step| crate::test_hooks::reached(crate::test_hooks::KillPoint::of_board(step)))
+}
+
+/// Runs `leaderboard verify`.
+fn verify(a: &VerifyArgs, out: &mut dyn Write) -> Result<()> {
+    let checked = Checked::of(&a.board, &a.task)?;
+    let report = terrabench_leaderboards::board::verify(&a.board, &checked.against())?;
+    writeln!(
+        out,
+        "board {} verified: {} entr{}",
+        a.board.display(),
+        report.entries,
+        if report.entries == 1 { "y" } else { "ies" }
+    )?;
+    writeln!(
+        out,
+        "  ok  bound to task {} (its benchmark id is the board's)",
+        checked.task_path.display()
+    )?;
+    for c in &report.checks {
+        writeln!(out, "  ok  {c}")?;
+    }
+    let board = BoardFile::open(&a.board)?;
+    if board
+        .task
+        .as_ref()
+        .is_some_and(|t| t.sha256 != checked.task_text_sha256().unwrap_or_default())
+    {
+        writeln!(
+            out,
+            "  note  the task file's text changed since the board recorded it (same benchmark \
+             id, so the binding holds; `terrabench leaderboard rescore` records the new text)"
+        )?;
+    }
+    for n in &report.notes {
+        writeln!(out, "  note  {n}")?;
+    }
+    Ok(())
+}
+
+/// Runs `leaderboard keygen`.
+fn keygen(a: &KeygenArgs, out: &mut dyn Write) -> Result<()> {
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let (secret, public) = terrabench_leaderboards::signing::keygen(&a.out, &a.name)?;
+    writeln!(
+        out,
+        "secret key {} (unencrypted, readable by you only: keep it off the repository and \
+         shared disks)\npublic key {} (commit it to the boards' keys folder, e.g. \
+         leaderboards/keys/, so its signatures count)",
+        secret.display(),
+        public.display()
+    )?;
+    Ok(())
+}
+
 /// The task a board is bound to (`given`, or the one it recorded, relative to the board
-/// folder), checked to give the board's benchmark.
-fn board_task(board_dir: &Path, board: &BoardFile, given: Option<&Path>) -> Result<Task> {
+/// folder) and its path, checked to give the board's benchmark.
+fn board_task(
+    board_dir: &Path,
+    board: &BoardFile,
+    given: Option<&Path>,
+) -> Result<(Task, PathBuf)> {
     let path: PathBuf = match (given, &board.task) {
         (Some(p), _) => p.to_path_buf(),
         (None, Some(t)) => board_dir.join(&t.path),
@@ -94,21 +188,20 @@ fn board_task(board_dir: &Path, board: &BoardFile, given: Option<&Path>) -> Resu
             task.benchmark.id
         );
     }
-    Ok(task)
+    Ok((task, path))
 }
 
-/// Runs `leaderboard rescore`: the figures the board's entries predate, added from their
-/// stored prediction files under the board's lock, and the board rendered.
+/// Runs `leaderboard rescore`: the figures the board's entries predate added from their
+/// stored prediction files, old level records migrated and the task text recorded again,
+/// under the board's lock, and the board rendered.
 fn rescore(a: &VerifyArgs, out: &mut dyn Write) -> Result<()> {
-    let board = BoardFile::open(&a.board)?;
-    let task = board_task(&a.board, &board, a.task.task.as_deref())?;
-    let truths = audited_truths(&task)?;
+    let checked = Checked::of(&a.board, &a.task)?;
     let _lock = TargetLock::acquire(&a.board)?;
     let names = terrabench_leaderboards::board::rescore(
         &a.board,
-        &task.benchmark,
-        &truths,
-        &crate::provenance::actor(),
+        &checked.against(),
+        Some(&checked.task_text_sha256()?),
+        &mut writer(),
     )?;
     rerender(&a.board)?;
     if names.is_empty() {
@@ -116,9 +209,9 @@ fn rescore(a: &VerifyArgs, out: &mut dyn Write) -> Result<()> {
     } else {
         writeln!(
             out,
-            "board {}: figures added to {} entries from their stored predictions (every \
-             stored figure unchanged; recorded in the history): README.md and index.html \
-             rendered",
+            "board {}: {} entries brought up to date from their stored predictions (figures \
+             added, old level records kept as unsigned attempts; every stored figure \
+             unchanged; recorded in the history): README.md and index.html rendered",
             a.board.display(),
             names.len()
         )?;

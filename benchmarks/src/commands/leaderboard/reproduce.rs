@@ -1,8 +1,11 @@
 //! `leaderboard reproduce BOARD [--entry NAME]`: re-runs entries made by built-in presets
 //! from their recipes (preset, training overrides) on the board's task, and checks that the
 //! new prediction files are byte-identical to the stored ones (training on the CPU backend
-//! is deterministic). The verdict, with who, when, at which code, on which machine and the
-//! re-measured latency, is recorded on the entry (`docs/trust.md`).
+//! is deterministic). Each re-run is an attempt added to the entry's list: reproduced
+//! (byte-identical), reproduced within ε (every decision equal, probabilities within
+//! [`EPSILON`]) or not reproduced, with who, when, at which code, on which machine and the
+//! re-measured latency; signed with `--sign KEY`, it sets the entry's level when the key
+//! is listed (`docs/trust.md`).
 
 use std::io::Write;
 use std::path::Path;
@@ -10,10 +13,10 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 use terrabench_core::output::TargetLock;
 use terrabench_leaderboards::board::{
-    record_reproduction, BoardEntry, BoardFile, Reproduction, Verification,
+    attempt_message, record_reproduction, Attempt, BoardEntry, BoardFile, Reproduction, EPSILON,
 };
 use terrabench_leaderboards::entry_name::EntryName;
-use terrabench_leaderboards::predictions::{first_difference, read};
+use terrabench_leaderboards::predictions::{differences, read};
 use terrabench_leaderboards::results::{Recipe, ResultsFile};
 use terrabench_models::presets::Preset;
 
@@ -23,8 +26,9 @@ use crate::task::{ModelSpec, Task};
 
 /// Runs `leaderboard reproduce`.
 pub(super) fn run(a: &ReproduceArgs, out: &mut dyn Write) -> Result<()> {
+    let checked = super::Checked::of(&a.board, &a.task)?;
     let board = BoardFile::open(&a.board)?;
-    let task = super::board_task(&a.board, &board, a.task.task.as_deref())?;
+    let task = &checked.task;
     let chosen: Vec<&BoardEntry> = match &a.entry {
         Some(name) => {
             let e = board
@@ -47,22 +51,34 @@ pub(super) fn run(a: &ReproduceArgs, out: &mut dyn Write) -> Result<()> {
             .collect(),
     };
     for entry in chosen {
-        let verdict = reproduce(&task, &a.board, entry)?;
+        let mut attempt = reproduce(task, &a.board, entry)?;
+        if let Some(key) = &a.sign {
+            let message = attempt_message(&board.benchmark.id, entry, &attempt);
+            let comment = format!(
+                "terrabench reproduction of {}: {}",
+                entry.name,
+                attempt.verdict()
+            );
+            attempt.record_mut().signature = Some(terrabench_leaderboards::signing::sign(
+                key, &message, &comment,
+            )?);
+        }
         let _lock = TargetLock::acquire(&a.board)?;
         record_reproduction(
             &a.board,
+            &checked.against(),
             &entry.name,
-            verdict.clone(),
-            &crate::provenance::actor(),
+            attempt.clone(),
+            &mut super::writer(),
         )?;
-        report(out, entry, &verdict)?;
+        report(out, entry, &attempt)?;
     }
     super::rerender(&a.board)?;
     Ok(())
 }
 
 /// Re-runs `entry`'s recipe on `task` and compares its prediction file with the board's.
-fn reproduce(task: &Task, board_dir: &Path, entry: &BoardEntry) -> Result<Verification> {
+fn reproduce(task: &Task, board_dir: &Path, entry: &BoardEntry) -> Result<Attempt> {
     let recipe = entry.recipe.as_ref().expect("chosen entries have a recipe");
     let preset: Preset = recipe.preset.parse()?;
     let mut task = task_for(task, entry, recipe, preset)?;
@@ -90,17 +106,25 @@ fn reproduce(task: &Task, board_dir: &Path, entry: &BoardEntry) -> Result<Verifi
         machine: crate::provenance::hardware().cpu,
         latency: new.timing.latency.clone(),
         first_difference: None,
+        max_difference: None,
+        signature: None,
     };
     if old_bytes == new_bytes {
-        return Ok(Verification::Reproduced(done));
+        return Ok(Attempt::Reproduced(done));
     }
-    done.first_difference = Some(difference(
+    let (text, within) = difference(
         board_dir.join(&entry.predictions).as_path(),
         &run_dir.join(&new.predictions),
         recipe,
         &results,
-    )?);
-    Ok(Verification::NotReproduced(done))
+        &mut done,
+    )?;
+    done.first_difference = Some(text);
+    Ok(if within {
+        Attempt::ReproducedWithinEpsilon(done)
+    } else {
+        Attempt::NotReproduced(done)
+    })
 }
 
 /// The board's task with the entry's recipe as its only model, named so that the run's
@@ -129,10 +153,23 @@ fn task_for(task: &Task, entry: &BoardEntry, recipe: &Recipe, preset: Preset) ->
     Task::from_file(file, task.path.clone(), &base_dir)
 }
 
-/// Where the two prediction files differ, and whether the configuration did.
-fn difference(old: &Path, new: &Path, recipe: &Recipe, results: &ResultsFile) -> Result<String> {
+/// Where the two prediction files differ, and whether the configuration did (in words),
+/// and whether they are within ε: every decision equal and every probability within
+/// [`EPSILON`] (the largest difference is set on `done`).
+fn difference(
+    old: &Path,
+    new: &Path,
+    recipe: &Recipe,
+    results: &ResultsFile,
+    done: &mut Reproduction,
+) -> Result<(String, bool)> {
     let (a, b) = (read(old)?, read(new)?);
-    let mut what = first_difference(&a, &b)
+    let d = differences(&a, &b);
+    let max = d.as_ref().map_or(0.0, |d| f64::from(d.max_probability));
+    done.max_difference = Some(max);
+    let within = d.as_ref().is_none_or(|d| d.decisions_equal) && max <= EPSILON;
+    let mut what = d
+        .map(|d| d.text)
         .unwrap_or_else(|| "the rows are equal; the files differ in their metadata".into());
     let config = results
         .entries
@@ -146,29 +183,44 @@ fn difference(old: &Path, new: &Path, recipe: &Recipe, results: &ResultsFile) ->
             config.unwrap_or_default()
         ));
     }
-    Ok(what)
+    Ok((what, within))
 }
 
-fn report(out: &mut dyn Write, entry: &BoardEntry, verdict: &Verification) -> Result<()> {
+/// One line on what `attempt` of `entry` gave.
+fn report(out: &mut dyn Write, entry: &BoardEntry, attempt: &Attempt) -> Result<()> {
     let ms = |l: Option<&terrabench_leaderboards::results::Latency>| {
         l.map_or("—".to_string(), |l| format!("{:.4} ms", l.total_p50_ms))
     };
-    match verdict {
-        Verification::Reproduced(r) => writeln!(
+    let r = attempt.record();
+    let signed = if r.signature.is_some() {
+        "signed"
+    } else {
+        "unsigned: it does not change the entry's level"
+    };
+    match attempt {
+        Attempt::Reproduced(_) => writeln!(
             out,
-            "reproduced: {} (byte-identical predictions at {}; latency p50 {} here, {} claimed)",
+            "reproduced: {} (byte-identical predictions at {}; latency p50 {} here, {} \
+             claimed; {signed})",
             entry.name,
             r.code_version,
             ms(r.latency.as_ref()),
             ms(entry.latency.as_ref())
         )?,
-        Verification::NotReproduced(r) => writeln!(
+        Attempt::ReproducedWithinEpsilon(_) => writeln!(
             out,
-            "not reproduced: {}: {}",
+            "reproduced within ε: {} (every decision equal, probabilities by at most {:.1e} \
+             <= {EPSILON:e}; {signed}): {}",
+            entry.name,
+            r.max_difference.unwrap_or(0.0),
+            r.first_difference.as_deref().unwrap_or("")
+        )?,
+        Attempt::NotReproduced(_) => writeln!(
+            out,
+            "not reproduced: {} ({signed}): {}",
             entry.name,
             r.first_difference.as_deref().unwrap_or("")
         )?,
-        Verification::Rescored => {}
     }
     Ok(())
 }

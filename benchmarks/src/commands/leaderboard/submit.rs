@@ -11,23 +11,20 @@ use crate::cli::SubmitArgs;
 
 /// Runs `leaderboard submit`.
 pub(super) fn run(a: &SubmitArgs, out: &mut dyn Write) -> Result<()> {
-    let board = BoardFile::open(&a.board)?;
-    let task = super::board_task(&a.board, &board, a.task.task.as_deref())?;
-    let mut inputs = task.inputs();
+    let checked = super::Checked::of(&a.board, &a.task)?;
+    let mut inputs = checked.task.inputs();
     inputs.push(&a.run);
     refuse_inputs(&a.board, &inputs)?;
-    let truths = super::audited_truths(&task)?;
     // Updated in place: wait for other submissions to this board to finish, then read it
-    // again (they may have changed it).
+    // again (they may have changed it) and check it whole before building on it.
     let _lock = TargetLock::acquire(&a.board)?;
     let before = BoardFile::open(&a.board)?.entries.len();
     let report = submit(
         &a.board,
         &a.run,
-        &task.benchmark,
-        &truths,
+        &checked.against(),
         a.replace,
-        &crate::provenance::actor(),
+        &mut super::writer(),
     )
     .with_context(|| format!("submitting {} to {}", a.run.display(), a.board.display()))?;
     let after = super::rerender(&a.board)?.entries.len();

@@ -13,7 +13,7 @@ use super::super::table::{code, number, text, Cell, Column, Header, Role, Row, S
 use super::super::tables::{col, col_sub, data, difference_cell, metric_head};
 use super::super::{bytes, duration, figure, fixed, interval, models, ms, p_value, pct, secs};
 use super::super::{entry_windows, NONE};
-use crate::board::{BoardEntry, BoardFile, Verification};
+use crate::board::{BoardEntry, BoardFile};
 use crate::compare::Comparison;
 use crate::metrics::{Metric, ALL};
 use crate::results::Latency;
@@ -92,10 +92,7 @@ pub(crate) fn presets(board: &BoardFile) -> Table {
                 cells.push(cell);
             }
             let p50 = |l: Option<&Latency>| l.map_or(NONE.into(), |l| ms(l.total_p50_ms));
-            let remeasured = match &e.verification {
-                Verification::Rescored => None,
-                Verification::Reproduced(r) | Verification::NotReproduced(r) => r.latency.as_ref(),
-            };
+            let remeasured = e.verification.record().and_then(|r| r.latency.as_ref());
             cells.extend([
                 number(format!(
                     "{} ± {}",
