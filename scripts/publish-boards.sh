@@ -5,7 +5,9 @@
 # 000's visual track on the demo's data, and submits each run to a
 # fresh board (--force: the published board is replaced whole; re-scored from the
 # prediction files, then rendered), then reproduces entries of each board from their
-# recipes (`leaderboard reproduce`: byte-identical prediction files, docs/trust.md).
+# recipes (`leaderboard reproduce`: byte-identical prediction files, docs/trust.md),
+# signing each attempt with SIGN=path/to/maintainer.key when given (its public key in
+# leaderboards/keys/; unsigned attempts are kept but leave the entries re-scored).
 # Runs land in out/runs/ (override with OUT=...). BOARDS="vulpi-partition ..." publishes
 # only those. About 45 minutes on 2 cores. Build on a committed tree: the boards record
 # the binary's code version (`-dirty` otherwise).
@@ -53,7 +55,7 @@ for task in $BOARDS; do
   $tb leaderboard init "leaderboards/$task" --task "benchmarks/tasks/$task.toml" --force
   $tb leaderboard submit "$run" --board "leaderboards/$task"
   for entry in ${REPRODUCE[$task]}; do
-    $tb leaderboard reproduce "leaderboards/$task" --entry "$entry"
+    $tb leaderboard reproduce "leaderboards/$task" --entry "$entry" ${SIGN:+--sign "$SIGN"}
   done
   $tb leaderboard verify "leaderboards/$task"
 done

@@ -43,14 +43,8 @@ fn honest_entries_reproduce_and_forged_recipes_do_not() {
     let run = tmp.path().join("run");
     terrabench_ok(&["bench", &s(&task), "--out", &s(&run)]);
 
-    // A maintainer's key pair: the public key listed beside the board, the secret not.
     let secret = tmp.path().join("secret");
-    terrabench_ok(&["leaderboard", "keygen", "--out", &s(&secret), "--name", "m"]);
-    std::fs::create_dir_all(tmp.path().join("keys")).unwrap();
-    std::fs::copy(secret.join("m.pub"), tmp.path().join("keys/m.pub")).unwrap();
-    let key = s(&secret.join("m.key"));
-    let r = terrabench(&["leaderboard", "keygen", "--out", &s(&secret), "--name", "m"]);
-    assert_ne!(r.code, Some(0), "a key pair was overwritten");
+    let key = maintainer_key(tmp.path(), &secret);
 
     // Honest: both entries reproduce byte for byte; the re-measured latency is recorded.
     let board = tmp.path().join("board");
@@ -89,8 +83,12 @@ fn honest_entries_reproduce_and_forged_recipes_do_not() {
     assert_eq!(cnn["verification"]["level"], "reproduced");
     terrabench_ok(&["leaderboard", "verify", &s(&board)]);
     forged_signature_is_refused(&board, &secret);
+    forged_recipes_do_not_reproduce(tmp.path(), &run, &task, &key);
+}
 
-    // Forged: the run claims another seed for cnn and another preset for the SVM entry.
+/// A run whose recipes claim another seed for cnn and another preset for the SVM entry:
+/// signed attempts mark both not reproduced, naming the first differing window.
+fn forged_recipes_do_not_reproduce(dir: &Path, run: &Path, task: &Path, key: &str) {
     let results = run.join("results.json");
     let mut r: Value = serde_json::from_slice(&std::fs::read(&results).unwrap()).unwrap();
     for e in r["entries"].as_array_mut().unwrap() {
@@ -100,10 +98,10 @@ fn honest_entries_reproduce_and_forged_recipes_do_not() {
         }
     }
     std::fs::write(&results, serde_json::to_vec_pretty(&r).unwrap()).unwrap();
-    let forged = tmp.path().join("forged");
-    init_board(&forged, &task);
-    terrabench_ok(&["leaderboard", "submit", &s(&run), "--board", &s(&forged)]);
-    let out = terrabench_ok(&["leaderboard", "reproduce", &s(&forged), "--sign", &key]);
+    let forged = dir.join("forged");
+    init_board(&forged, task);
+    terrabench_ok(&["leaderboard", "submit", &s(run), "--board", &s(&forged)]);
+    let out = terrabench_ok(&["leaderboard", "reproduce", &s(&forged), "--sign", key]);
     assert!(
         out.contains("not reproduced: cnn (signed): window "),
         "{out}"
@@ -195,4 +193,15 @@ fn forged_signature_is_refused(board: &Path, secret: &Path) {
     let r = terrabench(&["leaderboard", "verify", &s(board)]);
     assert_ne!(r.code, Some(0));
     assert!(r.stderr.contains("which is not listed"), "{}", r.stderr);
+}
+
+/// A maintainer's key pair made in `secret`, its public key listed in `dir/keys` (beside
+/// the boards of `dir`); returns the secret key's path. A second keygen of the name fails.
+fn maintainer_key(dir: &Path, secret: &Path) -> String {
+    terrabench_ok(&["leaderboard", "keygen", "--out", &s(secret), "--name", "m"]);
+    std::fs::create_dir_all(dir.join("keys")).unwrap();
+    std::fs::copy(secret.join("m.pub"), dir.join("keys/m.pub")).unwrap();
+    let r = terrabench(&["leaderboard", "keygen", "--out", &s(secret), "--name", "m"]);
+    assert_ne!(r.code, Some(0), "a key pair was overwritten");
+    s(&secret.join("m.key"))
 }

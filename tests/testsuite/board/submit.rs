@@ -251,46 +251,34 @@ pub(super) fn submit_to(
     truths: &[Truth],
 ) -> terrabench_leaderboards::Result<SubmitReport> {
     ensure_board(board);
-    let (b, keys) = (benchmark(), Keyring::default());
-    let against = Against {
-        benchmark: &b,
+    with_against(truths, |a| submit(board, run_dir, a, true, &mut Writer::new(actor())))
+}
+
+/// `f` of what the fabricated benchmark's boards are checked against: `truths`, no keys.
+fn with_against<R>(truths: &[Truth], f: impl FnOnce(&Against) -> R) -> R {
+    let (benchmark, keys) = (benchmark(), Keyring::default());
+    f(&Against {
+        benchmark: &benchmark,
         truths,
         keys: &keys,
-    };
-    submit(board, run_dir, &against, true, &mut Writer::new(actor()))
+    })
 }
 
 /// `board::verify` of the board at `dir` against the fabricated benchmark, no keys listed.
 pub(super) fn verify_board(dir: &Path) -> terrabench_leaderboards::Result<VerifyReport> {
-    let (b, t, keys) = (benchmark(), [truth()], Keyring::default());
-    let against = Against {
-        benchmark: &b,
-        truths: &t,
-        keys: &keys,
-    };
-    terrabench_leaderboards::board::verify(dir, &against)
+    with_against(&[truth()], |a| terrabench_leaderboards::board::verify(dir, a))
 }
 
 /// `board::rescore` of the board at `dir`, as [`verify_board`] checks it.
 pub(super) fn rescore_board(dir: &Path) -> terrabench_leaderboards::Result<Vec<String>> {
-    let (b, t, keys) = (benchmark(), [truth()], Keyring::default());
-    let against = Against {
-        benchmark: &b,
-        truths: &t,
-        keys: &keys,
-    };
-    terrabench_leaderboards::board::rescore(dir, &against, None, &mut Writer::new(actor()))
+    let mut w = Writer::new(actor());
+    with_against(&[truth()], |a| terrabench_leaderboards::board::rescore(dir, a, None, &mut w))
 }
 
 /// The error of submitting `run_dir` to `board` without `--replace` (no board is made).
 fn submit_without_replace(board: &Path, run_dir: &Path) -> String {
-    let (b, t, keys) = (benchmark(), [truth()], Keyring::default());
-    let against = Against {
-        benchmark: &b,
-        truths: &t,
-        keys: &keys,
-    };
-    submit(board, run_dir, &against, false, &mut Writer::new(actor()))
+    let mut w = Writer::new(actor());
+    with_against(&[truth()], |a| submit(board, run_dir, a, false, &mut w))
         .unwrap_err()
         .to_string()
 }

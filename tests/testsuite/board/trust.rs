@@ -70,6 +70,22 @@ impl Fixture {
         }
     }
 
+    /// A copy of the other run with a second entry whose name is 300 characters long.
+    fn long_name_run(&self) -> PathBuf {
+        let long = self.root.join("long");
+        for (rel, bytes) in snapshot(&self.other) {
+            std::fs::create_dir_all(long.join(&rel).parent().unwrap()).unwrap();
+            std::fs::write(long.join(rel), bytes).unwrap();
+        }
+        let rp = long.join("results.json");
+        let mut r: Value = serde_json::from_slice(&std::fs::read(&rp).unwrap()).unwrap();
+        let mut second = r["entries"][0].clone();
+        second["name"] = Value::from("p".repeat(300));
+        r["entries"].as_array_mut().unwrap().push(second);
+        std::fs::write(&rp, serde_json::to_vec(&r).unwrap()).unwrap();
+        long
+    }
+
     /// A copy of the board beside it (the same relative path to the task).
     fn copy(&self, name: &str) -> PathBuf {
         let to = self.root.join(name);
@@ -190,18 +206,7 @@ fn replace_is_all_or_nothing_even_when_killed() {
     let fx = Fixture::new(tmp.path());
     // The first entry replaces svm-paper001, the second's name is 300 characters.
     // Refused, and not one byte of the board changes.
-    let long = tmp.path().join("long");
-    std::fs::create_dir_all(&long).unwrap();
-    for (rel, bytes) in snapshot(&fx.other) {
-        std::fs::create_dir_all(long.join(&rel).parent().unwrap()).unwrap();
-        std::fs::write(long.join(rel), bytes).unwrap();
-    }
-    let rp = long.join("results.json");
-    let mut r: Value = serde_json::from_slice(&std::fs::read(&rp).unwrap()).unwrap();
-    let mut second = r["entries"][0].clone();
-    second["name"] = Value::from("p".repeat(300));
-    r["entries"].as_array_mut().unwrap().push(second);
-    std::fs::write(&rp, serde_json::to_vec(&r).unwrap()).unwrap();
+    let long = fx.long_name_run();
     let before = snapshot(&fx.board);
     let b = s(&fx.board);
     let args = [
