@@ -562,14 +562,12 @@ fn a_rejected_submission_leaves_the_board_unchanged() {
     );
     assert_eq!(snapshot(&board), before);
 
-    // A truth for another window length only: the entries' window length is unknown.
+    // A truth for another window length only: the board's own entries no longer verify
+    // against it, so nothing is built on the board.
     let mut t = truth();
     t.window_s = 4.0;
     let err = submit_to(&board, &first.dir, &[t]).unwrap_err().to_string();
-    assert!(
-        err.contains("window length 2 s is not one of the task's"),
-        "{err}"
-    );
+    assert!(err.contains("no window length 2 s in the task"), "{err}");
     assert_eq!(snapshot(&board), before);
 }
 

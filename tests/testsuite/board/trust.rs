@@ -219,7 +219,7 @@ fn replace_is_all_or_nothing_even_when_killed() {
     ];
     let out = terrabench(&args);
     assert_ne!(out.code, Some(0));
-    assert!(out.stderr.contains("at most 200 bytes"), "{}", out.stderr);
+    assert!(out.stderr.contains("(at most 200)"), "{}", out.stderr);
     assert_eq!(
         snapshot(&fx.board),
         before,
