@@ -179,3 +179,42 @@ pub(super) fn unstage(board_dir: &Path, staged: &[String]) {
         let _ = std::fs::remove_file(board_dir.join(rel));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::fixtures;
+
+    #[test]
+    fn new_files_never_overwrite_and_unnamed_files_are_stale() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::create_dir_all(d.join(PREDICTIONS_DIR)).unwrap();
+        let (old, new) = (b"old".as_slice(), b"new".as_slice());
+        std::fs::write(d.join("predictions/svm.parquet"), old).unwrap();
+        let sha = |b: &[u8]| crate::sha256_hex(b);
+        // The same content: nothing to write; other content: a name beside it.
+        assert_eq!(
+            fresh_path(d, "svm", "parquet", &sha(old)).unwrap(),
+            ("predictions/svm.parquet".to_string(), false)
+        );
+        let (rel, write) = fresh_path(d, "svm", "parquet", &sha(new)).unwrap();
+        assert!(write && rel.starts_with("predictions/svm~") && rel.ends_with(".parquet"));
+        assert_eq!(
+            fresh_path(d, "pnn", "csv", &sha(new)).unwrap().0,
+            "predictions/pnn.csv"
+        );
+        // Every file no entry names is stale, and the staging files of atomic writes.
+        let mut board = fixtures::single_window_no_latency();
+        board.entries.truncate(1);
+        board.entries[0].predictions = "predictions/svm.parquet".into();
+        std::fs::write(d.join(&rel), new).unwrap();
+        std::fs::write(d.join(".board.json.tmp-77"), "").unwrap();
+        std::fs::write(d.join("notes.txt"), "").unwrap();
+        let stale = stale_files(d, &board).unwrap();
+        assert_eq!(stale, [d.join(".board.json.tmp-77"), d.join(&rel)]);
+        assert_eq!(tidy(d, &board).unwrap(), stale);
+        assert!(stale_files(d, &board).unwrap().is_empty());
+        assert!(d.join("notes.txt").is_file() && d.join("predictions/svm.parquet").is_file());
+    }
+}

@@ -208,16 +208,29 @@ fn rescored(board_dir: &Path, e: &BoardEntry, truths: &[Truth]) -> Result<Scores
 
 /// Adds `attempt` to entry `name` of the board in `board_dir` (checked whole first), sets
 /// the entry's level to what its signed attempts give and records it in the history.
-/// Call under the board's lock.
+/// Refused when the entry's prediction file is no longer `predictions_sha256`, the one
+/// the attempt was compared with (the entry was replaced meanwhile). Call under the
+/// board's lock.
 pub fn record_reproduction(
     board_dir: &Path,
     against: &Against,
     name: &str,
+    predictions_sha256: &str,
     attempt: Attempt,
     writer: &mut Writer,
 ) -> Result<()> {
     let mut board = open_verified(board_dir, against)?;
     tidy(board_dir, &board)?;
+    if board
+        .entries
+        .iter()
+        .any(|e| e.name == name && e.predictions_sha256 != predictions_sha256)
+    {
+        return Err(Error::rejected(format!(
+            "{}: entry {name:?} was replaced while it was reproduced: reproduce it again",
+            board_dir.display()
+        )));
+    }
     add_attempt(&mut board, against.keys, name, attempt)?;
     board.record("reproduce", vec![name.to_string()], &writer.actor);
     swap(board_dir, &mut board, writer)

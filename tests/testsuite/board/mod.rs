@@ -8,4 +8,5 @@ mod integrity;
 mod reproduce;
 mod schema;
 mod submit;
+mod support;
 mod trust;

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use terrabench_leaderboards::board::{
-    init, submit, Actor, Against, BoardFile, BoardTask, SubmitReport, VerifyReport, Writer,
+    init, submit, Actor, BoardFile, BoardTask, SubmitReport, Writer,
 };
 use terrabench_leaderboards::evaluate::evaluate;
 use terrabench_leaderboards::predictions::{
@@ -19,9 +19,11 @@ use terrabench_leaderboards::results::{
     BenchmarkInfo, EntryResult, EntryTiming, Hardware, Provenance, ResultsFile, RESULTS_SCHEMA,
     RESULTS_SCHEMA_VERSION,
 };
-use terrabench_leaderboards::signing::Keyring;
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
 use terrabench_leaderboards::{sha256_hex, Error};
+
+use super::support::with_against;
+pub(super) use super::support::{rescore_board, snapshot, verify_board};
 
 const CLASSES: [&str; 3] = ["asphalt", "grass", "gravel"];
 const WINDOW_S: f64 = 2.0;
@@ -201,27 +203,6 @@ impl Run {
     }
 }
 
-/// Every file under `dir` with its bytes.
-pub(super) fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    if !dir.exists() {
-        return out;
-    }
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().to_path_buf();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
-}
-
 /// Who the tests are.
 pub(super) fn actor() -> Actor {
     Actor {
@@ -251,28 +232,9 @@ pub(super) fn submit_to(
     truths: &[Truth],
 ) -> terrabench_leaderboards::Result<SubmitReport> {
     ensure_board(board);
-    with_against(truths, |a| submit(board, run_dir, a, true, &mut Writer::new(actor())))
-}
-
-/// `f` of what the fabricated benchmark's boards are checked against: `truths`, no keys.
-fn with_against<R>(truths: &[Truth], f: impl FnOnce(&Against) -> R) -> R {
-    let (benchmark, keys) = (benchmark(), Keyring::default());
-    f(&Against {
-        benchmark: &benchmark,
-        truths,
-        keys: &keys,
+    with_against(truths, |a| {
+        submit(board, run_dir, a, true, &mut Writer::new(actor()))
     })
-}
-
-/// `board::verify` of the board at `dir` against the fabricated benchmark, no keys listed.
-pub(super) fn verify_board(dir: &Path) -> terrabench_leaderboards::Result<VerifyReport> {
-    with_against(&[truth()], |a| terrabench_leaderboards::board::verify(dir, a))
-}
-
-/// `board::rescore` of the board at `dir`, as [`verify_board`] checks it.
-pub(super) fn rescore_board(dir: &Path) -> terrabench_leaderboards::Result<Vec<String>> {
-    let mut w = Writer::new(actor());
-    with_against(&[truth()], |a| terrabench_leaderboards::board::rescore(dir, a, None, &mut w))
 }
 
 /// The error of submitting `run_dir` to `board` without `--replace` (no board is made).

@@ -68,6 +68,7 @@ pub(super) fn run(a: &ReproduceArgs, out: &mut dyn Write) -> Result<()> {
             &a.board,
             &checked.against(),
             &entry.name,
+            &entry.predictions_sha256,
             attempt.clone(),
             &mut super::writer(),
         )?;
