@@ -94,7 +94,8 @@ pub struct BoardEntry {
     /// ([`derived_level`]), with that attempt's record.
     #[serde(default)]
     pub verification: Verification,
-    /// Every reproduction attempt, oldest first (none is ever removed).
+    /// Every reproduction attempt, oldest first: none is removed while the entry stands
+    /// (a replaced entry starts with none: the attempts were of the old file).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub attempts: Vec<Attempt>,
 }
