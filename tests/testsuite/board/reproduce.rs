@@ -20,13 +20,18 @@ fn board_json(board: &Path) -> Value {
     serde_json::from_slice(&std::fs::read(board.join("board.json")).unwrap()).unwrap()
 }
 
-fn level<'a>(board: &'a Value, entry: &str) -> &'a Value {
-    &board["entries"]
+/// Entry `name` of the board JSON `board`.
+fn entry<'a>(board: &'a Value, name: &str) -> &'a Value {
+    board["entries"]
         .as_array()
         .unwrap()
         .iter()
-        .find(|e| e["name"] == entry)
-        .unwrap_or_else(|| panic!("no entry {entry}"))["verification"]
+        .find(|e| e["name"] == name)
+        .unwrap_or_else(|| panic!("no entry {name}"))
+}
+
+fn level<'a>(board: &'a Value, name: &str) -> &'a Value {
+    &entry(board, name)["verification"]
 }
 
 #[test]
@@ -73,12 +78,7 @@ fn honest_entries_reproduce_and_forged_recipes_do_not() {
     // An unsigned attempt is kept beside the signed one and changes no level.
     terrabench_ok(&["leaderboard", "reproduce", &s(&board), "--entry", "cnn"]);
     let b = board_json(&board);
-    let cnn = b["entries"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["name"] == "cnn")
-        .unwrap();
+    let cnn = entry(&b, "cnn");
     assert_eq!(cnn["attempts"].as_array().unwrap().len(), 2, "{cnn}");
     assert_eq!(cnn["verification"]["level"], "reproduced");
     terrabench_ok(&["leaderboard", "verify", &s(&board)]);
@@ -141,10 +141,13 @@ fn minisign_checks(board: &Path, dir: &Path, entry: &str) {
     std::fs::write(&msg, attempt_message(&b.benchmark.id, e, attempt)).unwrap();
     let sig = &attempt.record().signature.as_ref().unwrap().minisig;
     std::fs::write(dir.join("attempt.txt.minisig"), sig).unwrap();
-    let out = Command::new("minisign")
-        .args(["-V", "-p", &s(&dir.join("keys/m.pub")), "-m", &s(&msg)])
-        .output()
-        .unwrap();
+    let check = || {
+        Command::new("minisign")
+            .args(["-V", "-p", &s(&dir.join("keys/m.pub")), "-m", &s(&msg)])
+            .output()
+            .unwrap()
+    };
+    let out = check();
     assert!(
         out.status.success(),
         "{}",
@@ -154,11 +157,7 @@ fn minisign_checks(board: &Path, dir: &Path, entry: &str) {
     let mut text = std::fs::read(&msg).unwrap();
     text[0] ^= 1;
     std::fs::write(&msg, text).unwrap();
-    let out = Command::new("minisign")
-        .args(["-V", "-p", &s(&dir.join("keys/m.pub")), "-m", &s(&msg)])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
+    assert!(!check().status.success());
 }
 
 /// The signatures of the board's first entry re-made with a key that is not listed (the

@@ -232,15 +232,10 @@ fn replace_is_all_or_nothing_even_when_killed() {
     for point in ["board-file-written:1", "board-staged:1", "board-swapped:1"] {
         let copy = fx.copy(&format!("k-{}", point.replace(':', "-")));
         let c = s(&copy);
+        let other = s(&fx.other);
+        let replace = ["leaderboard", "submit", &other, "--board", &c, "--replace"];
         let killed = Command::new(terrabench_bin())
-            .args([
-                "leaderboard",
-                "submit",
-                &s(&fx.other),
-                "--board",
-                &c,
-                "--replace",
-            ])
+            .args(replace)
             .env("TERRABENCH_KILL_AT", point)
             .output()
             .unwrap();
@@ -260,14 +255,7 @@ fn replace_is_all_or_nothing_even_when_killed() {
             v.contains("note  stale file"),
             "{point}: the kill left a file: {v}"
         );
-        terrabench_ok(&[
-            "leaderboard",
-            "submit",
-            &s(&fx.other),
-            "--board",
-            &c,
-            "--replace",
-        ]);
+        terrabench_ok(&replace);
         let v = terrabench_ok(&["leaderboard", "verify", &c]);
         assert!(!v.contains("stale file"), "{point}: {v}");
     }
