@@ -8,7 +8,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use terrabench_leaderboards::board::{init, submit, Actor, BoardFile, BoardTask, SubmitReport};
+use terrabench_leaderboards::board::{
+    init, submit, Actor, BoardFile, BoardTask, SubmitReport, Writer,
+};
 use terrabench_leaderboards::evaluate::evaluate;
 use terrabench_leaderboards::predictions::{
     write_parquet, Prediction, PredictionSet, PredictionsMeta,
@@ -19,6 +21,9 @@ use terrabench_leaderboards::results::{
 };
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
 use terrabench_leaderboards::{sha256_hex, Error};
+
+use super::support::with_against;
+pub(super) use super::support::{rescore_board, snapshot, verify_board};
 
 const CLASSES: [&str; 3] = ["asphalt", "grass", "gravel"];
 const WINDOW_S: f64 = 2.0;
@@ -198,27 +203,6 @@ impl Run {
     }
 }
 
-/// Every file under `dir` with its bytes.
-pub(super) fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    if !dir.exists() {
-        return out;
-    }
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                let rel = p.strip_prefix(dir).unwrap().to_path_buf();
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
-}
-
 /// Who the tests are.
 pub(super) fn actor() -> Actor {
     Actor {
@@ -248,12 +232,15 @@ pub(super) fn submit_to(
     truths: &[Truth],
 ) -> terrabench_leaderboards::Result<SubmitReport> {
     ensure_board(board);
-    submit(board, run_dir, &benchmark(), truths, true, &actor())
+    with_against(truths, |a| {
+        submit(board, run_dir, a, true, &mut Writer::new(actor()))
+    })
 }
 
 /// The error of submitting `run_dir` to `board` without `--replace` (no board is made).
 fn submit_without_replace(board: &Path, run_dir: &Path) -> String {
-    submit(board, run_dir, &benchmark(), &[truth()], false, &actor())
+    let mut w = Writer::new(actor());
+    with_against(&[truth()], |a| submit(board, run_dir, a, false, &mut w))
         .unwrap_err()
         .to_string()
 }
@@ -358,7 +345,7 @@ fn a_board_must_exist_and_a_hand_edit_is_caught() {
     let err = submit_without_replace(&board_dir, &run_dir);
     assert!(err.contains("leaderboard init"), "{err}");
     submit_to(&board_dir, &run_dir, &[truth()]).unwrap();
-    terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()]).unwrap();
+    verify_board(&board_dir).unwrap();
     // Any figure edited by hand breaks the content hash: read, render and verify refuse.
     let path = board_dir.join("board.json");
     let text = std::fs::read_to_string(&path).unwrap();
@@ -371,18 +358,14 @@ fn a_board_must_exist_and_a_hand_edit_is_caught() {
         terrabench_leaderboards::render::render(&board_dir, &edited)
             .unwrap_err()
             .to_string(),
-        terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()])
-            .unwrap_err()
-            .to_string(),
+        verify_board(&board_dir).unwrap_err().to_string(),
     ] {
         assert!(e.contains("does not match its hash"), "{e}");
     }
     // Re-hashed by a forger, the edit is still caught by re-scoring.
     let mut forged = edited;
     forged.write(&path).unwrap();
-    let e = terrabench_leaderboards::board::verify(&board_dir, &benchmark(), &[truth()])
-        .unwrap_err()
-        .to_string();
+    let e = verify_board(&board_dir).unwrap_err().to_string();
     assert!(e.contains("board.json says pooled.accuracy = 0.999"), "{e}");
 }
 
@@ -541,14 +524,12 @@ fn a_rejected_submission_leaves_the_board_unchanged() {
     );
     assert_eq!(snapshot(&board), before);
 
-    // A truth for another window length only: the entries' window length is unknown.
+    // A truth for another window length only: the board's own entries no longer verify
+    // against it, so nothing is built on the board.
     let mut t = truth();
     t.window_s = 4.0;
     let err = submit_to(&board, &first.dir, &[t]).unwrap_err().to_string();
-    assert!(
-        err.contains("window length 2 s is not one of the task's"),
-        "{err}"
-    );
+    assert!(err.contains("no window length 2 s in the task"), "{err}");
     assert_eq!(snapshot(&board), before);
 }
 
