@@ -3,7 +3,7 @@
 //! of the data, and a second one over that signature and a trusted comment), so the
 //! `minisign` tool checks them too (`minisign -V -p KEY.pub -m MESSAGE`).
 //!
-//! A signature covers the [`reproduction_message`]: board (its benchmark id), entry,
+//! A signature covers the message the board builds for an attempt ([`crate::board::attempt_message`]): board (its benchmark id), entry,
 //! prediction file hash, recipe hash, code version, CPU, verdict and the largest
 //! probability difference, who and when. The maintainers' public keys are the files
 //! `*.pub` of a folder ([`Keyring`], `leaderboards/keys/` for the published boards); a
@@ -190,47 +190,6 @@ pub fn sign(secret: &Path, message: &[u8], trusted_comment: &str) -> Result<Sign
         key_id: key_id(sig.keynum()),
         minisig: sig.into_string(),
     })
-}
-
-/// The facts a reproduction signature covers.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SignedFacts<'a> {
-    /// The board's benchmark id.
-    pub benchmark_id: &'a str,
-    /// The entry's name.
-    pub entry: &'a str,
-    /// `sha256:` of the board's prediction file the re-run was compared with.
-    pub predictions_sha256: &'a str,
-    /// `sha256:` of the entry's recipe (its JSON).
-    pub recipe_sha256: String,
-    /// The verdict's name (`reproduced`, `reproduced-within-epsilon`, `not-reproduced`).
-    pub verdict: &'a str,
-    /// The largest probability difference, when the files differ.
-    pub max_difference: Option<f64>,
-    /// The reproduction record: who, when, code version, CPU.
-    pub record: &'a crate::board::Reproduction,
-}
-
-/// The text a reproduction signature signs: one `key: value` line per fact, in a fixed
-/// order, so anyone can rebuild it from the board and check it with `minisign`.
-pub fn reproduction_message(f: &SignedFacts) -> Vec<u8> {
-    let diff = f
-        .max_difference
-        .map_or("none".to_string(), |d| format!("{d:e}"));
-    format!(
-        "terrabench reproduction 1\nbenchmark: {}\nentry: {}\npredictions: {}\nrecipe: {}\n\
-         verdict: {}\nmax_difference: {diff}\ncode_version: {}\ncpu: {}\nby: {}\nat: {}\n",
-        f.benchmark_id,
-        f.entry,
-        f.predictions_sha256,
-        f.recipe_sha256,
-        f.verdict,
-        f.record.code_version,
-        f.record.machine,
-        f.record.by,
-        f.record.at
-    )
-    .into_bytes()
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{BoardEntry, BoardFile, Reproduction, Verification};
 use crate::error::{Error, Result};
-use crate::signing::{reproduction_message, Keyring, SignedFacts};
+use crate::signing::Keyring;
 
 /// The largest probability difference (over every window and class) for which a re-run
 /// with every decision equal counts as *reproduced within ε*.
@@ -216,6 +216,47 @@ pub fn add_attempt(
     entry.attempts.push(attempt);
     entry.verification = derived_level(keys, &id, entry);
     Ok(())
+}
+
+/// The facts a reproduction signature covers.
+#[derive(Debug, Clone, PartialEq)]
+struct SignedFacts<'a> {
+    /// The board's benchmark id.
+    benchmark_id: &'a str,
+    /// The entry's name.
+    entry: &'a str,
+    /// `sha256:` of the board's prediction file the re-run was compared with.
+    predictions_sha256: &'a str,
+    /// `sha256:` of the entry's recipe (its JSON).
+    recipe_sha256: String,
+    /// The verdict's name (`reproduced`, `reproduced-within-epsilon`, `not-reproduced`).
+    verdict: &'a str,
+    /// The largest probability difference, when the files differ.
+    max_difference: Option<f64>,
+    /// The reproduction record: who, when, code version, CPU.
+    record: &'a Reproduction,
+}
+
+/// The text a reproduction signature signs: one `key: value` line per fact, in a fixed
+/// order, so anyone can rebuild it from the board and check it with `minisign`.
+fn reproduction_message(f: &SignedFacts) -> Vec<u8> {
+    let diff = f
+        .max_difference
+        .map_or("none".to_string(), |d| format!("{d:e}"));
+    format!(
+        "terrabench reproduction 1\nbenchmark: {}\nentry: {}\npredictions: {}\nrecipe: {}\n\
+         verdict: {}\nmax_difference: {diff}\ncode_version: {}\ncpu: {}\nby: {}\nat: {}\n",
+        f.benchmark_id,
+        f.entry,
+        f.predictions_sha256,
+        f.recipe_sha256,
+        f.verdict,
+        f.record.code_version,
+        f.record.machine,
+        f.record.by,
+        f.record.at
+    )
+    .into_bytes()
 }
 
 #[cfg(test)]

@@ -19,6 +19,7 @@
 
 mod attempts;
 mod commit;
+mod comparisons;
 mod submit;
 mod verify;
 

@@ -5,18 +5,16 @@
 use std::path::{Component, Path, PathBuf};
 
 use super::commit::{fresh_path, stage, swap, tidy, unstage, Against, Writer};
+use super::comparisons::comparisons;
 use super::verify::{fill_figures, open_verified};
 use super::{
     rank, read_hashed, rescore_file, Actor, BoardEntry, BoardFile, BoardTask, Verification,
     BOARD_JSON, RESULTS_JSON,
 };
-use crate::bootstrap::{DEFAULT_RESAMPLES, DEFAULT_SEED};
-use crate::compare::{compare, Comparison};
 use crate::entry_name::EntryName;
 use crate::error::{Error, Result};
-use crate::evaluate::{decisions, recording_groups};
 use crate::results::{BenchmarkInfo, ResultsFile};
-use crate::truth::{same_window, Truth};
+use crate::truth::Truth;
 
 /// Writes a new, empty board for `benchmark`, bound to `task`, into the folder
 /// `board_dir` (which the caller created, empty).
@@ -263,47 +261,4 @@ fn place(
     }
     rank(&mut board.entries);
     Ok(report)
-}
-
-/// At each window length (ascending), the best-ranked entry of `entries` (sorted best
-/// first) against every other, on decisions re-derived from the stored prediction files.
-pub(super) fn comparisons(
-    board_dir: &Path,
-    entries: &[BoardEntry],
-    truths: &[Truth],
-) -> Result<Vec<Comparison>> {
-    let mut truths: Vec<&Truth> = truths.iter().collect();
-    truths.sort_by(|a, b| a.window_s.total_cmp(&b.window_s));
-    let mut out = Vec::new();
-    for truth in truths {
-        let at: Vec<&BoardEntry> = entries
-            .iter()
-            .filter(|e| same_window(e.window_s, truth.window_s))
-            .collect();
-        if at.len() < 2 {
-            continue;
-        }
-        let decided = |e: &BoardEntry| -> Result<Vec<Option<u16>>> {
-            let path = board_dir.join(&e.predictions);
-            let set = crate::predictions::read(&path)?;
-            decisions(truth, &set, &path.display().to_string())
-        };
-        let labels: Vec<u16> = truth.windows.iter().map(|w| w.label).collect();
-        let groups = recording_groups(truth);
-        let best = decided(at[0])?;
-        for other in &at[1..] {
-            out.push(compare(
-                &at[0].name,
-                &other.name,
-                truth.window_s,
-                &labels,
-                &best,
-                &decided(other)?,
-                &groups,
-                DEFAULT_RESAMPLES,
-                DEFAULT_SEED,
-            ));
-        }
-    }
-    Ok(out)
 }

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use super::attempts::{add_attempt, check_levels, migrate_levels};
 use super::commit::{stale_files, swap, tidy, Against, Writer};
-use super::submit::comparisons;
+use super::comparisons::comparisons;
 use super::{read_hashed, rescore_file, Actor, Attempt, BoardEntry, BoardFile, BOARD_JSON};
 use crate::error::{Error, Result};
 use crate::results::{BenchmarkInfo, Scores};
