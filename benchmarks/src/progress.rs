@@ -32,17 +32,34 @@ pub fn epoch_bar(label: String) -> (ProgressBar, Observer) {
     (bar, observer)
 }
 
-/// A [`Progress`] drawing one indicatif bar per stage on stderr.
+/// A [`Progress`] drawing one indicatif bar per stage on stderr: counts of units, or
+/// ([`Bars::bytes`]) bytes with their rate and the time left.
 #[derive(Default)]
 pub struct Bars {
     bar: Mutex<Option<ProgressBar>>,
+    bytes: bool,
+}
+
+impl Bars {
+    /// Bars over bytes (downloads): done / total, rate, ETA.
+    pub fn bytes() -> Bars {
+        Bars {
+            bar: Mutex::default(),
+            bytes: true,
+        }
+    }
 }
 
 impl Progress for Bars {
     fn start(&self, total: u64, stage: &str) {
         let bar = ProgressBar::new(total);
+        let template = if self.bytes {
+            "{msg:24} [{bar:30}] {bytes}/{total_bytes} {bytes_per_sec} eta {eta}"
+        } else {
+            "{msg:24} [{bar:30}] {pos}/{len} {elapsed}"
+        };
         bar.set_style(
-            ProgressStyle::with_template("{msg:24} [{bar:30}] {pos}/{len} {elapsed}")
+            ProgressStyle::with_template(template)
                 .expect("valid template")
                 .progress_chars("=> "),
         );

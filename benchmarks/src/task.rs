@@ -104,15 +104,92 @@ only_policy!(
     "global" => "uses statistics of test windows (it leaks)"
 );
 
-/// `[dataset]`.
+/// `[dataset]`: a dataset folder (`path`, with the command that `make`s it), or a
+/// dataset of the catalogue by name (`catalogue = "vulpi"`), found in the cache or fetched
+/// (`terrabench fetch NAME`). Exactly one of `path` and `catalogue` is given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawDatasetSection", into = "RawDatasetSection")]
+pub enum DatasetSection {
+    /// A dataset folder.
+    Path {
+        /// Dataset folder, relative to the task file.
+        path: PathBuf,
+        /// Command that makes the dataset, shown when it is absent.
+        make: Option<String>,
+    },
+    /// A catalogue dataset.
+    Catalogue {
+        /// Its catalogue name.
+        name: String,
+    },
+}
+
+/// `[dataset]` as written.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct DatasetSection {
-    /// Dataset folder, relative to the task file.
-    pub path: PathBuf,
-    /// Command that makes the dataset, shown when it is absent.
-    #[serde(default)]
-    pub make: Option<String>,
+struct RawDatasetSection {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    path: Option<PathBuf>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    catalogue: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    make: Option<String>,
+}
+
+impl TryFrom<RawDatasetSection> for DatasetSection {
+    type Error = String;
+
+    fn try_from(raw: RawDatasetSection) -> std::result::Result<Self, String> {
+        match (raw.path, raw.catalogue, raw.make) {
+            (Some(path), None, make) => Ok(DatasetSection::Path { path, make }),
+            (None, Some(name), None) => Ok(DatasetSection::Catalogue { name }),
+            (None, Some(_), Some(_)) => {
+                Err("`make` goes with `path`: a catalogue dataset is made by `terrabench fetch`".into())
+            }
+            (Some(_), Some(_), _) => Err("give either `path` or `catalogue`, not both".into()),
+            (None, None, _) => Err("give `path` (a dataset folder) or `catalogue` (a dataset name, \
+                                   `terrabench datasets` lists them)"
+                .into()),
+        }
+    }
+}
+
+impl From<DatasetSection> for RawDatasetSection {
+    fn from(d: DatasetSection) -> Self {
+        match d {
+            DatasetSection::Path { path, make } => RawDatasetSection {
+                path: Some(path),
+                catalogue: None,
+                make,
+            },
+            DatasetSection::Catalogue { name } => RawDatasetSection {
+                path: None,
+                catalogue: Some(name),
+                make: None,
+            },
+        }
+    }
+}
+
+impl DatasetSection {
+    /// The dataset folder: `path` resolved against `base`, or the catalogue dataset in
+    /// the cache (fetched first when it is not there, saying so on stderr).
+    fn resolve(&self, base: &Path, what: &str) -> Result<PathBuf> {
+        match self {
+            DatasetSection::Path { path, make } => {
+                let dir = base.join(path);
+                if !dir.join("dataset.json").exists() {
+                    let hint = make
+                        .as_ref()
+                        .map_or(String::new(), |m| format!("; make it with `{m}`"));
+                    bail!("{what}: dataset {} is missing{hint}", dir.display());
+                }
+                Ok(dir)
+            }
+            DatasetSection::Catalogue { name } => crate::commands::catalogue::resolve(name)
+                .with_context(|| format!("{what}: catalogue dataset {name}")),
+        }
+    }
 }
 
 /// `[split]`.
@@ -435,29 +512,16 @@ impl Task {
             format!("task {}", p.display())
         });
         file.check().with_context(|| what.clone())?;
-        let ds_path = base.join(&file.dataset.path);
         let split_path = base.join(&file.split.path);
-        for (present, name, p, make) in [
-            (
-                ds_path.join("dataset.json").exists(),
-                "dataset",
-                &ds_path,
-                &file.dataset.make,
-            ),
-            (
-                split_path.exists(),
-                "split file",
-                &split_path,
-                &file.split.make,
-            ),
-        ] {
-            if !present {
-                let hint = make
-                    .as_ref()
-                    .map_or(String::new(), |m| format!("; make it with `{m}`"));
-                bail!("{what}: {name} {} is missing{hint}", p.display());
-            }
+        if !split_path.exists() {
+            let hint = file
+                .split
+                .make
+                .as_ref()
+                .map_or(String::new(), |m| format!("; make it with `{m}`"));
+            bail!("{what}: split file {} is missing{hint}", split_path.display());
         }
+        let ds_path = file.dataset.resolve(base, &what)?;
         // Checked as `Dataset::open` checks it (every recording's stamps against the
         // manifest), one recording at a time, before the split is compared with it.
         let manifest = Dataset::verify(&ds_path).with_context(|| what.clone())?;

@@ -6,6 +6,9 @@
 //! split files assign its segments to train / validation / test per fold, and windows are
 //! cut from those segments for feature extraction.
 //!
+//! A folder of CSV runs (`vulpi-runs/<CLASS>/imu_N.csv` + `pro_N.csv`, as `terrabench fetch
+//! vulpi` downloads them) through every stage:
+//!
 //! ```no_run
 //! use terrabench_core::output::{Output, OutputKind};
 //! use terrabench_core::NoProgress;
@@ -20,7 +23,7 @@
 //!     classes: Default::default(),
 //! };
 //! let output = Output::begin("vulpi-ds".as_ref(), OutputKind::Dataset, &[], false)?;
-//! importers::import_csv_runs("../shared/data/vulpi".as_ref(), &opts, output, &NoProgress)?;
+//! importers::import_csv_runs("vulpi-runs".as_ref(), &opts, output, &NoProgress)?;
 //!
 //! let ds = Dataset::open("vulpi-ds".as_ref())?;
 //! let params = splits::SplitParams {
@@ -41,6 +44,7 @@
 //! ```
 
 pub(crate) mod assembly;
+pub mod catalogue;
 pub mod duplicates;
 pub mod error;
 pub mod importers;

@@ -290,6 +290,39 @@ pub struct TopicInfo {
     pub messages: u64,
 }
 
+/// Where a fetched dataset's files came from: the catalogue entry, its source and
+/// commit, and every file with the checksums it was verified by.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The catalogue entry's name.
+    pub catalogue: String,
+    /// The source: a repository URL, or a base URL.
+    pub source: String,
+    /// The repository's pinned commit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commit: Option<String>,
+    /// What was converted, relative to the source's root.
+    pub root: String,
+    /// Where the files were read from (the source, or a mirror).
+    pub fetched_from: String,
+    /// Every file, as verified.
+    pub files: Vec<FileChecksum>,
+}
+
+/// One verified source file of a fetched dataset.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileChecksum {
+    /// Path relative to the source's root.
+    pub path: String,
+    /// Bytes.
+    pub size: u64,
+    /// SHA-256 of the content.
+    pub sha256: String,
+    /// Git blob id, for a file of a repository.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub git_blob: Option<String>,
+}
+
 /// The manifest of a dataset folder.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
@@ -313,7 +346,13 @@ pub struct Manifest {
     pub shards: Vec<ShardInfo>,
     /// Provenance of the conversion.
     pub import: ImportInfo,
-    /// SHA-256 over this manifest with `content_hash` empty (see [`Manifest::compute_hash`]).
+    /// Where the source files came from, for a dataset fetched from the catalogue
+    /// (`terrabench fetch`). Outside the content hash: the same files converted by
+    /// `convert` or fetched from any mirror give the same dataset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
+    /// SHA-256 over this manifest with `content_hash` empty and no `provenance` (see
+    /// [`Manifest::compute_hash`]).
     pub content_hash: String,
 }
 
@@ -353,16 +392,19 @@ impl Manifest {
             labels,
             shards: Vec::new(),
             import,
+            provenance: None,
             content_hash: String::new(),
         }
     }
 
-    /// The hash over every field but `content_hash` itself: SHA-256 of the compact JSON
-    /// serialization of the manifest with `content_hash` set to the empty string. As the
-    /// manifest lists every shard's SHA-256, this pins the data too.
+    /// The hash over every field but `content_hash` itself and `provenance`: SHA-256 of
+    /// the compact JSON serialization of the manifest with `content_hash` set to the
+    /// empty string and no provenance. As the manifest lists every shard's SHA-256, this
+    /// pins the data too.
     pub fn compute_hash(&self) -> String {
         let mut blank = self.clone();
         blank.content_hash.clear();
+        blank.provenance = None;
         json_hash(&blank)
     }
 

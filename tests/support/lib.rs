@@ -441,6 +441,7 @@ pub fn toy_dataset(
             topics: Vec::new(),
             salvaged: Vec::new(),
         },
+        provenance: None,
         content_hash: String::new(),
     };
     manifest.content_hash = manifest.compute_hash();

@@ -8,6 +8,7 @@
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod catalogue;
 mod convert;
 mod dataset;
 mod leaderboard;
@@ -17,6 +18,7 @@ mod slurm;
 mod synthetic;
 
 pub use bench::{BalancingArg, BenchArgs, PresetArg};
+pub use catalogue::{DatasetsArgs, FetchArgs};
 pub use convert::{ConvertArgs, SourceFormat};
 pub use dataset::{InspectArgs, ProtocolArg, SplitArgs};
 pub use leaderboard::{
@@ -31,7 +33,8 @@ pub use synthetic::{DemoArgs, ScenesArgs, SynthArgs};
 /// Examples shown after the subcommand list of `terrabench --help`, one command a line.
 const EXAMPLES: &str = "\
 Examples (the Vulpi data of paper 001; `terrabench demo` needs no data at all):
-  terrabench convert ../shared/data/vulpi --format csv-runs --out out/vulpi --name vulpi
+  terrabench datasets
+  terrabench fetch vulpi --out out/vulpi
   terrabench inspect out/vulpi
   terrabench split out/vulpi --protocol partition --out out/vulpi-partition.json
   terrabench bench out/vulpi --split out/vulpi-partition.json --model svm-paper001
@@ -85,6 +88,13 @@ impl Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// List the catalogue: the public datasets `fetch` downloads by name, what each is,
+    /// its size and licence, and whether it is in the cache.
+    Datasets(DatasetsArgs),
+    /// Download a catalogue dataset (resumable, parallel, every file's size and checksums
+    /// verified) into the cache (TERRABENCH_HOME, default the XDG cache), convert it with
+    /// the catalogue's options and record where it came from in dataset.json.
+    Fetch(FetchArgs),
     /// Convert recordings (a source folder) into a dataset folder: dataset.json plus one
     /// Parquet shard per sensor at its native rate. The folder appears only when the whole
     /// conversion succeeded.

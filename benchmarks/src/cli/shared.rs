@@ -77,6 +77,9 @@ pub mod replaces {
         /// A dataset folder (`convert`).
         Dataset => "Replace an existing dataset (only a terrabench dataset, never the source; \
                     the old one is removed once the new one is complete)";
+        /// A fetched dataset (`fetch`).
+        Fetched => "Replace an existing --out dataset (only a terrabench dataset), or convert the \
+                    cached files again into the cache's dataset";
         /// A folder of synthetic recordings or scenes (`synth`).
         Recordings => "Replace an existing folder of synthetic recordings (only one `synth` wrote)";
         /// A split file (`split`).
@@ -104,6 +107,11 @@ pub mod prints {
         /// `convert`'s summary.
         ConvertSummary => "Print a JSON summary (recordings, shards, content hash, throughput) \
                            on stdout";
+        /// The catalogue (`datasets`).
+        Catalogue => "Print the catalogue as JSON (every entry, its size, whether it is cached)";
+        /// `fetch`'s summary.
+        FetchSummary => "Print a JSON summary (dataset folder, content hash, bytes transferred) on \
+                         stdout";
         /// `inspect`'s summary of a dataset.
         InspectSummary => "Print the summary as JSON instead of text";
         /// `split`'s summary.

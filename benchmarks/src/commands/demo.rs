@@ -13,7 +13,7 @@ use anyhow::{Context, Result};
 use terrabench_models::presets::Preset;
 
 use crate::cli::DemoArgs;
-use crate::task::TaskFile;
+use crate::task::{DatasetSection, TaskFile};
 
 /// The shipped synthetic task; the demo writes it into its folder with local paths.
 pub const SYNTH_TASK: &str = include_str!("../../tasks/synth-default.toml");
@@ -142,7 +142,10 @@ pub fn run(args: &DemoArgs, out: &mut dyn Write) -> Result<()> {
 fn demo_task(preset: &str) -> Result<(TaskFile, &'static [&'static str])> {
     let mut task: TaskFile =
         toml::from_str(SYNTH_TASK).context("the embedded synth-default task")?;
-    task.dataset.path = "dataset".into();
+    task.dataset = DatasetSection::Path {
+        path: "dataset".into(),
+        make: None,
+    };
     task.split.path = "split.json".into();
     if preset != "tiny" {
         return Ok((task, &["--protocol", "grouped", "--folds", "4"]));

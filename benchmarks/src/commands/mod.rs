@@ -6,6 +6,7 @@ use crate::cli::Command;
 
 pub mod audit;
 pub mod bench;
+pub mod catalogue;
 pub mod convert;
 pub mod demo;
 pub mod export;
@@ -22,6 +23,8 @@ pub mod synth;
 pub fn run(cli: crate::cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
     terrabench_core::budget::set_max_memory(cli.max_memory);
     let done = match cli.command {
+        Command::Datasets(args) => catalogue::list(&args, out),
+        Command::Fetch(args) => catalogue::fetch(&args, out),
         Command::Convert(args) => convert::run(&args, out),
         Command::Inspect(args) => inspect::run(&args, out),
         Command::Split(args) => split::run(&args, out),

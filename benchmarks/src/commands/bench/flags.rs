@@ -27,7 +27,7 @@ pub(super) fn ad_hoc_task(args: &BenchArgs, split: &Path, preset: Preset) -> Res
     let file = TaskFile {
         name: format!("{preset} on {}", args.dataset.display()),
         description: "ad-hoc task from `terrabench bench` flags".into(),
-        dataset: DatasetSection {
+        dataset: DatasetSection::Path {
             path: dataset,
             make: None,
         },
