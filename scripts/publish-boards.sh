@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every shipped task (benchmarks/tasks/) and publishes its board in leaderboards/:
-# converts the Vulpi recordings of paper 001 (needs ../shared/data/vulpi), runs the Vulpi
+# fetches the Vulpi recordings of paper 001 (`terrabench fetch vulpi`, or from a mirror:
+# TERRABENCH_MIRROR), converts earthlib (EARTHLIB=the earthlib 1.1.0 library folder), runs the Vulpi
 # partition, grouped and MW-sweep tasks, the earthlib spectra, the synthetic demo and paper
 # 000's visual track on the demo's data, and submits each run to a
 # fresh board (--force: the published board is replaced whole; re-scored from the
@@ -11,10 +12,9 @@
 # the binary's code version (`-dirty` otherwise).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SRC=${SRC:-../shared/data/vulpi}
 OUT=${OUT:-out}
-if [ ! -d "$SRC" ]; then
-  echo "error: $SRC is absent: the Vulpi tasks need the Vulpi recordings (see README, 'Data')" >&2
+if [ -z "${EARTHLIB:-}" ] || [ ! -d "$EARTHLIB" ]; then
+  echo "error: set EARTHLIB to the earthlib 1.1.0 library folder (spectra.sli, spectra.csv): the earthlib task needs it" >&2
   exit 1
 fi
 BOARDS=${BOARDS:-vulpi-partition vulpi-grouped vulpi-mw-sweep earthlib-spectra synth-default synth-visual}
@@ -25,9 +25,10 @@ if [ -z "${TB:-}" ]; then
 fi
 tb=${TB:-target/release/terrabench}
 mkdir -p "$OUT/runs"
-# Deterministic conversion: the content hash the committed split files name.
-$tb convert "$SRC" --format csv-runs --out out/vulpi --name vulpi --force
-$tb convert ../shared/data/spectra/earthlib --format envi-sli --exclude LEVEL_4=simulated \
+# The Vulpi tasks name their dataset by catalogue name: fetched into the cache (a
+# deterministic conversion: the content hash the committed split files name).
+$tb fetch vulpi
+$tb convert "$EARTHLIB" --format envi-sli --exclude LEVEL_4=simulated \
     --out out/earthlib --name earthlib --force
 $tb split out/earthlib --protocol grouped --folds 5 --seed 21 --out out/earthlib-grouped.json --force
 # Entries re-run from their recipes on each board: the cheap ones, and paper 001's CNN.

@@ -14,7 +14,7 @@ build before and after a change): the repeats interleave every binary and pyarro
 load that comes and goes on a shared machine falls on all of them alike. Documented in
 docs/performance.md.
 
-usage: benchmarks/scripts/csv_import_throughput.py [--src ../shared/data/vulpi]
+usage: benchmarks/scripts/csv_import_throughput.py --src VULPI_RUNS
        [--bin target/release/terrabench ...] [--repeats 7] [--replicate 16]
 """
 
@@ -83,7 +83,7 @@ def interleaved_medians(fns, repeats: int):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--src", default="../shared/data/vulpi")
+    ap.add_argument("--src", required=True, help="the Vulpi CSV runs (the data/vulpi folder of BorealTC)")
     ap.add_argument("--bin", action="append", default=None)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--replicate", type=int, default=16)

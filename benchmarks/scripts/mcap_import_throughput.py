@@ -110,7 +110,9 @@ def main():
     global FORMAT
     FORMAT = args.format
     bins = args.bin or ["target/release/terrabench"]
-    sources = [Path(s) for s in (args.src or ["../shared/data/vulpi-mcap"])]
+    if not args.src:
+        ap.error("--src BAGS: a folder of ROS 2 bags (e.g. the Vulpi runs as MCAP bags)")
+    sources = [Path(s) for s in args.src]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

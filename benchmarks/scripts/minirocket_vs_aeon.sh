@@ -12,13 +12,12 @@
 # SEEDS_ONLY=1 skips the seed-21 comparison.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-SRC=${SRC:-../shared/data/vulpi}
 OUT=${OUT:-target/minirocket-vs-aeon}
 cargo build --release -q --workspace --bins
 tb=target/release/terrabench
 mkdir -p "$OUT"
 root=$(pwd)
-[ -f out/vulpi/dataset.json ] || $tb convert "$SRC" --format csv-runs --out out/vulpi --name vulpi >/dev/null
+[ -f out/vulpi/dataset.json ] || $tb fetch vulpi --out out/vulpi >/dev/null
 for variant in imu imu-wheel; do
   sensors='["imu"]'
   [ "$variant" = imu-wheel ] && sensors='["imu", "wheel"]'

@@ -1,10 +1,16 @@
-//! Shared helpers of the end-to-end tests: where the shared real data lives, how to run
-//! the `terrabench` CLI in-process, and how to call the Python reference implementations
+//! Shared helpers of the end-to-end tests: where the real data comes from ([`data`]: the
+//! test mirror, fetched through a loopback HTTP server, [`http`]), how to run the
+//! `terrabench` CLI, and how to call the Python reference implementations
 //! (pyarrow, numpy, scikit-learn, ...) that the golden tests compare against.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+pub mod data;
+pub mod http;
+
+pub use data::{fetch_vulpi, mirror_path, test_data, test_env, vulpi_source, GET_DATA};
 
 /// Root of the repository (the workspace).
 pub fn repo_root() -> PathBuf {
@@ -12,25 +18,6 @@ pub fn repo_root() -> PathBuf {
         .parent()
         .expect("tests/ is inside the repo")
         .to_path_buf()
-}
-
-/// `../shared/data/<rel>` seen from the repository root, or `None` (with a clear note on
-/// stderr) when the shared data is absent, e.g. on a machine without the data checkout.
-/// Under CI (`CI` set) absence is a failure, not a skip.
-pub fn shared_data(rel: &str) -> Option<PathBuf> {
-    let path = repo_root().join("..").join("shared").join("data").join(rel);
-    if path.exists() {
-        return Some(path);
-    }
-    let msg = format!(
-        "shared data {} is absent: this test needs ../shared/data (see README, 'Data')",
-        path.display()
-    );
-    if std::env::var_os("CI").is_some() {
-        panic!("{msg}");
-    }
-    eprintln!("SKIPPED: {msg}");
-    None
 }
 
 /// The Python interpreter used for reference checks (`TERRABENCH_PYTHON` or `python3`).
@@ -184,10 +171,18 @@ pub fn dataset_files(ds: &Path) -> BTreeMap<String, Vec<u8>> {
     out
 }
 
-/// Runs the `terrabench` binary with `args`.
+/// Runs the `terrabench` binary with `args` in the tests' environment ([`test_env`]).
 pub fn terrabench(args: &[&str]) -> CliOutput {
+    terrabench_env(args, &[])
+}
+
+/// Runs the `terrabench` binary with `args` in the tests' environment ([`test_env`]: the
+/// test cache and mirror) plus `env`.
+pub fn terrabench_env(args: &[&str], env: &[(&str, &str)]) -> CliOutput {
     let out = Command::new(terrabench_bin())
         .args(args)
+        .envs(test_env())
+        .envs(env.iter().copied())
         .output()
         .expect("terrabench starts");
     CliOutput {
@@ -388,20 +383,6 @@ pub fn init_board(board: &Path, task: &Path) {
 /// `args` as the `&[&str]` that [`terrabench`] and [`terrabench_ok`] take.
 pub fn strs(args: &[String]) -> Vec<&str> {
     args.iter().map(String::as_str).collect()
-}
-
-/// Converts `../shared/data/vulpi` into `out` (csv-runs), or `None` when the data is absent.
-pub fn convert_vulpi(out: &Path) -> Option<PathBuf> {
-    let src = shared_data("vulpi")?;
-    terrabench_ok(&[
-        "convert",
-        src.to_str().expect("utf-8 path"),
-        "--format",
-        "csv-runs",
-        "--out",
-        out.to_str().expect("utf-8 path"),
-    ]);
-    Some(src)
 }
 
 /// A small in-memory dataset for property tests: `runs[i] = (class index, seconds)`;

@@ -23,7 +23,7 @@ fn top_level_help_lists_every_subcommand_with_an_example() {
         assert!(text.contains(cmd), "--help does not mention {cmd}:\n{text}");
     }
     assert!(
-        text.contains("terrabench convert ../shared/data/vulpi"),
+        text.contains("terrabench fetch vulpi --out out/vulpi"),
         "{text}"
     );
 }

@@ -9,6 +9,7 @@
 mod board;
 mod cli_help;
 mod doc_tables;
+mod fetch;
 mod golden;
 mod import;
 mod limits;

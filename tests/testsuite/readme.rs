@@ -1,12 +1,13 @@
 //! The README's quick start runs as written, in order, on a fresh checkout: the command
 //! block marked `<!-- readme-test: quick-start -->` is executed line by line in a copy of
-//! the repository layout (task files and split files copied, `tests/python` and
-//! `../shared` linked), with `terrabench` the binary of this build.
+//! the repository layout (task files and split files copied, `tests/python` linked), with
+//! `terrabench` the binary of this build, an empty cache (`TERRABENCH_HOME`) and the
+//! loopback test mirror as `TERRABENCH_MIRROR`, so its first command, `fetch`, downloads.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use terrabench_e2e::{python, python_has, repo_root, shared_data, terrabench_bin};
+use terrabench_e2e::{python, python_has, repo_root, terrabench_bin, test_env, vulpi_source};
 
 /// The commands of the README block that follows `marker`, comments removed.
 fn readme_block(marker: &str) -> Vec<String> {
@@ -40,8 +41,8 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
-/// `root/repo` laid out like a checkout, beside `root/shared`.
-fn fresh_layout(root: &Path, shared: &Path) -> PathBuf {
+/// `root/repo` laid out like a checkout.
+fn fresh_layout(root: &Path) -> PathBuf {
     let repo = root.join("repo");
     copy_dir(
         &repo_root().join("benchmarks").join("tasks"),
@@ -53,23 +54,23 @@ fn fresh_layout(root: &Path, shared: &Path) -> PathBuf {
         repo.join("tests").join("python"),
     )
     .unwrap();
-    std::os::unix::fs::symlink(shared, root.join("shared")).unwrap();
     repo
 }
 
 #[test]
 fn readme_quick_start_runs_as_written() {
-    let Some(vulpi) = shared_data("vulpi") else {
-        return;
-    };
-    if !python_has(&["numpy", "pyarrow", "sklearn"]) {
+    if vulpi_source().is_none() || !python_has(&["numpy", "pyarrow", "sklearn"]) {
         return;
     }
-    let shared = vulpi.parent().unwrap().parent().unwrap().to_path_buf();
     let tmp = tempfile::tempdir().unwrap();
-    let repo = fresh_layout(tmp.path(), &shared);
+    let repo = fresh_layout(tmp.path());
+    let home = tmp.path().join("home");
     let commands = readme_block("<!-- readme-test: quick-start -->");
     assert!(commands.len() >= 8, "{commands:?}");
+    assert!(
+        commands[0].starts_with("terrabench fetch vulpi"),
+        "the quick start begins with the fetch: {commands:?}"
+    );
     for line in &commands {
         let words: Vec<&str> = line.split_whitespace().collect();
         let program = match words[0] {
@@ -80,6 +81,8 @@ fn readme_quick_start_runs_as_written() {
         let out = Command::new(program)
             .args(&words[1..])
             .current_dir(&repo)
+            .envs(test_env())
+            .env("TERRABENCH_HOME", &home)
             .output()
             .unwrap();
         assert!(

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use proptest::prelude::*;
 use terrabench_dataset::splits::{make_split, Protocol, Segment, SplitFile, SplitParams};
-use terrabench_e2e::{convert_vulpi, terrabench, terrabench_ok, toy_dataset};
+use terrabench_e2e::{fetch_vulpi, terrabench, terrabench_ok, toy_dataset};
 
 type Key = (String, i64, i64);
 
@@ -65,7 +65,7 @@ fn check_split(split: &SplitFile) -> BTreeSet<Key> {
 fn split_vulpi(dir: &Path, protocol: &str, name: &str) -> Option<(SplitFile, String, String)> {
     let ds = dir.join("vulpi");
     if !ds.exists() {
-        convert_vulpi(&ds)?;
+        fetch_vulpi(&ds)?;
     }
     let out = dir.join(name);
     let cli = terrabench(&[

@@ -7,7 +7,7 @@ use proptest::prelude::*;
 use terrabench_dataset::splits::{make_split, Protocol, Segment, SplitParams};
 use terrabench_dataset::windows::{windows_in, Balancing, WindowPlan, WindowSet, WindowSpec};
 use terrabench_dataset::{Dataset, SensorKind};
-use terrabench_e2e::{convert_vulpi, toy_dataset};
+use terrabench_e2e::{fetch_vulpi, toy_dataset};
 
 /// Independent check of one window set against its segments and the raw tables.
 fn check_windows(ds: &Dataset, set: &WindowSet, segments: &[Segment]) {
@@ -37,7 +37,7 @@ fn check_windows(ds: &Dataset, set: &WindowSet, segments: &[Segment]) {
 fn vulpi_windows_are_balanced_per_class_and_exact() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("vulpi");
-    let Some(_) = convert_vulpi(&out) else { return };
+    let Some(_) = fetch_vulpi(&out) else { return };
     let ds = Dataset::open(&out).unwrap();
     let params = SplitParams {
         protocol: Protocol::Partition { partition_s: 5.0 },

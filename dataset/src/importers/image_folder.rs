@@ -5,7 +5,7 @@
 //! * **classes**: `SRC/<CLASS>/<stem>.png|jpg|jpeg`. Each image becomes the recording
 //!   `<CLASS>/<stem>`, labelled `<CLASS>`. A class folder without images is an error.
 //! * **flat**: `SRC/<stem>.png|jpg|jpeg` (e.g. one texture per class, as in
-//!   `shared/data/textures/skimage`). Each image becomes the recording `<stem>`, labelled
+//!   the scikit-image texture photographs). Each image becomes the recording `<stem>`, labelled
 //!   with the class `<stem>`.
 //!
 //! Auto-detection picks *flat* when `SRC` holds image files directly and *classes*

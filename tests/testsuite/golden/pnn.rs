@@ -18,7 +18,7 @@ use serde_json::{json, Value};
 use terrabench::runner::features;
 use terrabench::runner::run::prepare;
 use terrabench::task::Task;
-use terrabench_e2e::{convert_vulpi, python_has, repo_root, run_python_json};
+use terrabench_e2e::{fetch_vulpi, python_has, repo_root, run_python_json};
 use terrabench_models::pnn::{Pnn, PnnConfig};
 use terrabench_models::presets::FeatureKind;
 use terrabench_models::rng::SplitMix64;
@@ -200,7 +200,7 @@ fn pnn_matches_numpy_on_synthetic_spectra() {
 /// preset `pnn-paper003`, on a fresh conversion in `dir`.
 fn vulpi_partition(dir: &Path) -> Option<Problem> {
     let ds = dir.join("vulpi");
-    convert_vulpi(&ds)?;
+    fetch_vulpi(&ds)?;
     let split = repo_root().join("benchmarks/tasks/splits/vulpi-partition.json");
     let task_path = dir.join("task.toml");
     std::fs::write(

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use terrabench_dataset::{Dataset, SensorKind};
-use terrabench_e2e::{convert_vulpi, python_has, run_python, terrabench_ok};
+use terrabench_e2e::{fetch_vulpi, python_has, run_python, terrabench_ok};
 
 fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
     let mut out = BTreeMap::new();
@@ -27,7 +27,7 @@ fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 fn vulpi_has_18_recordings_4_classes_and_native_rates() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("vulpi");
-    let Some(_) = convert_vulpi(&out) else { return };
+    let Some(_) = fetch_vulpi(&out) else { return };
     let ds = Dataset::open(&out).unwrap();
     let m = &ds.manifest;
     assert_eq!(m.recordings.len(), 18);
@@ -68,7 +68,7 @@ fn vulpi_has_18_recordings_4_classes_and_native_rates() {
 fn pyarrow_reads_every_shard_and_values_equal_the_csv() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("vulpi");
-    let Some(src) = convert_vulpi(&out) else {
+    let Some(src) = fetch_vulpi(&out) else {
         return;
     };
     if !python_has(&["pyarrow", "numpy"]) {
@@ -101,8 +101,8 @@ fn pyarrow_reads_every_shard_and_values_equal_the_csv() {
 fn converting_twice_gives_byte_identical_shards_and_manifest() {
     let tmp = tempfile::tempdir().unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
-    let Some(_) = convert_vulpi(&a) else { return };
-    convert_vulpi(&b);
+    let Some(_) = fetch_vulpi(&a) else { return };
+    fetch_vulpi(&b);
     let (fa, fb) = (files_of(&a), files_of(&b));
     assert_eq!(
         fa.keys().collect::<Vec<_>>(),

@@ -10,7 +10,7 @@ use terrabench_dataset::importers::image_folder::{
 };
 use terrabench_dataset::manifest::Recording;
 use terrabench_dataset::{write_dataset, Dataset, Error, SensorKind, SensorTable};
-use terrabench_e2e::shared_data;
+use terrabench_e2e::test_data;
 
 fn opts(tiles: Option<Tiling>, layout: ImageFolderLayout) -> ImageFolderOptions {
     ImageFolderOptions {
@@ -30,7 +30,7 @@ fn import_and_open(src: &Path, out: &Path, o: &ImageFolderOptions) -> Dataset {
 
 #[test]
 fn skimage_textures_whole_and_tiled() {
-    let Some(src) = shared_data("textures/skimage") else {
+    let Some(src) = test_data("textures/skimage") else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();

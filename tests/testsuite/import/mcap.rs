@@ -7,7 +7,7 @@ use std::path::Path;
 
 use terrabench_dataset::ros2::{self, Header, Imu, JointState, RosMessage, Time, Vector3};
 use terrabench_dataset::{Dataset, SensorKind};
-use terrabench_e2e::{convert_vulpi, shared_data, terrabench, terrabench_ok};
+use terrabench_e2e::{fetch_vulpi, test_data, terrabench, terrabench_ok};
 
 /// `convert SRC --format mcap --out OUT`, then `extra`.
 fn mcap_args<'a>(src: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
@@ -56,11 +56,11 @@ fn assert_same_samples(
 #[test]
 fn vulpi_bags_equal_the_csv_import() {
     let tmp = tempfile::tempdir().unwrap();
-    let Some(bags) = shared_data("vulpi-mcap") else {
+    let Some(bags) = test_data("vulpi-mcap") else {
         return;
     };
     let (csv_out, mcap_out) = (tmp.path().join("csv"), tmp.path().join("mcap"));
-    convert_vulpi(&csv_out);
+    fetch_vulpi(&csv_out);
     let labels = bags.join("labels.csv");
     convert_mcap(&bags, &mcap_out, &["--labels", labels.to_str().unwrap()]);
     let (a, b) = (
@@ -111,7 +111,7 @@ fn vulpi_bags_equal_the_csv_import() {
 #[test]
 fn husky_bag_has_imu_and_odometry_and_skips_fix() {
     let tmp = tempfile::tempdir().unwrap();
-    let Some(bag) = shared_data("bags/husky-robot-localization/test1.mcap") else {
+    let Some(bag) = test_data("bags/husky-robot-localization/test1.mcap") else {
         return;
     };
     let out = tmp.path().join("husky");
@@ -326,7 +326,7 @@ fn corrupt_bags_are_clear_errors() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     // A truncated copy of a real bag.
-    if let Some(real) = shared_data("vulpi-mcap/concrete_1/concrete_1.mcap") {
+    if let Some(real) = test_data("vulpi-mcap/concrete_1/concrete_1.mcap") {
         let bytes = std::fs::read(real).unwrap();
         let cut = tmp.path().join("cut.mcap");
         std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();

@@ -9,7 +9,7 @@ use std::path::Path;
 use serde_json::Value;
 use terrabench_dataset::manifest::TimeSource;
 use terrabench_dataset::{Dataset, SensorKind, SensorTable};
-use terrabench_e2e::{path_str, python_has, run_python_json, shared_data, terrabench};
+use terrabench_e2e::{path_str, python_has, run_python_json, test_data, terrabench};
 
 fn convert(src: &Path, out: &Path, extra: &[&str]) -> String {
     let (src, out) = (path_str(src), path_str(out));
@@ -51,7 +51,7 @@ fn assert_same_rows(a: &SensorTable, b: &SensorTable, what: &str) {
 
 #[test]
 fn husky_ros1_bag_equals_its_mcap_conversion() {
-    let Some(dir) = shared_data("bags/husky-robot-localization") else {
+    let Some(dir) = test_data("bags/husky-robot-localization") else {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
@@ -207,7 +207,7 @@ fn rosbags_written_bags_read_back_exactly() {
 fn wrong_formats_are_named() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
-    let Some(dir) = shared_data("bags/husky-robot-localization") else {
+    let Some(dir) = test_data("bags/husky-robot-localization") else {
         return;
     };
     let e = convert_fails(&dir.join("test1.bag"), &out, &["--format", "mcap"]);
@@ -302,7 +302,7 @@ fn truncated_bag_is_refused_then_salvaged(bag: &Path, tmp: &Path, kind: SensorKi
 #[test]
 fn truncated_bags_fail_with_the_offset_and_salvage_imports_the_rest() {
     let tmp = tempfile::tempdir().unwrap();
-    if let Some(husky) = shared_data("bags/husky-robot-localization/test1.bag") {
+    if let Some(husky) = test_data("bags/husky-robot-localization/test1.bag") {
         truncated_bag_is_refused_then_salvaged(&husky, tmp.path(), SensorKind::Imu);
     }
     let bags = tmp.path().join("bags");

@@ -1,4 +1,4 @@
-//! Spectral-library importers on the real libraries in ../shared/data/spectra: the USGS
+//! Spectral-library importers on the real libraries (the test mirror's `fixtures/spectra`): the USGS
 //! Spectral Library 7 ASCII folder (62 spectra × 2151 channels) and the earthlib ENVI
 //! library (per-class counts against an independent count over its metadata CSV), a
 //! grouped split over the earthlib dataset, and damaged copies of both for the errors.
@@ -11,7 +11,7 @@ use terrabench_dataset::importers::spectral_libs::{
 };
 use terrabench_dataset::splits::{make_split, Protocol, SplitParams};
 use terrabench_dataset::{write_dataset, Dataset, SensorKind};
-use terrabench_e2e::shared_data;
+use terrabench_e2e::test_data;
 
 fn usgs_opts() -> UsgsOptions {
     UsgsOptions::new("usgs-splib07", "1")
@@ -59,7 +59,7 @@ fn err_of<T: std::fmt::Debug>(r: terrabench_dataset::Result<T>) -> String {
 
 #[test]
 fn usgs_folder_has_62_spectra_of_2151_channels() {
-    let Some(src) = shared_data("spectra/usgs-splib07") else {
+    let Some(src) = test_data("spectra/usgs-splib07") else {
         return;
     };
     let imported = import_usgs_ascii(&src, &usgs_opts()).unwrap();
@@ -122,7 +122,7 @@ fn usgs_folder_has_62_spectra_of_2151_channels() {
 
 #[test]
 fn usgs_class_map_takes_the_longest_prefix() {
-    let Some(src) = shared_data("spectra/usgs-splib07") else {
+    let Some(src) = test_data("spectra/usgs-splib07") else {
         return;
     };
     let mut opts = usgs_opts();
@@ -152,7 +152,7 @@ fn usgs_class_map_takes_the_longest_prefix() {
 
 #[test]
 fn usgs_bad_inputs_name_the_file() {
-    let Some(src) = shared_data("spectra/usgs-splib07") else {
+    let Some(src) = test_data("spectra/usgs-splib07") else {
         return;
     };
     let spectrum = "splib07a_Brick_GDS347_Paving_Tan_ASDFRa_AREF.txt";
@@ -217,7 +217,7 @@ fn usgs_bad_inputs_name_the_file() {
 
 #[test]
 fn earthlib_class_counts_match_the_metadata_and_split_grouped() {
-    let Some(src) = shared_data("spectra/earthlib") else {
+    let Some(src) = test_data("spectra/earthlib") else {
         return;
     };
     let imported = import_envi_sli(&src, &earthlib_opts()).unwrap();
@@ -304,7 +304,7 @@ fn earthlib_copy(src: &Path) -> tempfile::TempDir {
 
 #[test]
 fn earthlib_bad_inputs_name_the_file() {
-    let Some(src) = shared_data("spectra/earthlib") else {
+    let Some(src) = test_data("spectra/earthlib") else {
         return;
     };
     let opts = earthlib_opts();

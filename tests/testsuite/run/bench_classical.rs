@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 use tempfile::TempDir;
-use terrabench_e2e::{bench_json, convert_vulpi, terrabench, terrabench_ok};
+use terrabench_e2e::{bench_json, fetch_vulpi, terrabench, terrabench_ok};
 
 /// The Vulpi data converted into a new temporary folder, with its partition and grouped
 /// split files.
@@ -22,7 +22,7 @@ impl Vulpi {
     fn convert() -> Option<Vulpi> {
         let tmp = tempfile::tempdir().unwrap();
         let ds = tmp.path().join("vulpi");
-        convert_vulpi(&ds)?;
+        fetch_vulpi(&ds)?;
         let (partition, grouped) = (
             tmp.path().join("partition.json"),
             tmp.path().join("grouped.json"),
@@ -246,7 +246,7 @@ fn bad_bench_input_gives_clear_errors() {
     );
     // A split made for another dataset (other content hash) is refused.
     let other = v.tmp.path().join("other");
-    let src = terrabench_e2e::shared_data("vulpi").unwrap();
+    let src = terrabench_e2e::vulpi_source().unwrap();
     terrabench_ok(&[
         "convert",
         src.to_str().unwrap(),

@@ -7,35 +7,20 @@ use std::path::{Path, PathBuf};
 
 use terrabench_e2e::path_str as s;
 use terrabench_e2e::{
-    init_board, python_has, repo_root, run_python, shared_data, terrabench, terrabench_ok,
+    init_board, python_has, repo_root, run_python, terrabench, terrabench_ok, vulpi_source,
 };
 use terrabench_leaderboards::predictions::{read_parquet, PredictionSet};
 
-/// Vulpi converted as the shipped tasks expect (`--name vulpi`, so the committed split
-/// matches), and a copy of `vulpi-partition.toml` pointing at it with only the SVM.
+/// A copy of `vulpi-partition.toml` (its dataset named by catalogue name, so fetched
+/// into the test cache from the loopback mirror) with only the SVM.
 fn vulpi_task(dir: &Path) -> Option<PathBuf> {
-    let src = shared_data("vulpi")?;
-    let ds = dir.join("vulpi");
-    terrabench_ok(&[
-        "convert",
-        &s(&src),
-        "--format",
-        "csv-runs",
-        "--out",
-        &s(&ds),
-        "--name",
-        "vulpi",
-    ]);
+    vulpi_source()?;
     let shipped = repo_root().join("benchmarks/tasks/vulpi-partition.toml");
     let text = std::fs::read_to_string(shipped).unwrap();
     let head = &text[..text.find("[[models]]").unwrap()];
     let split = repo_root().join("benchmarks/tasks/splits/vulpi-partition.json");
-    let text =
-        head.replace(
-            "path = \"../../out/vulpi\"",
-            &format!("path = {:?}", s(&ds)),
-        )
-        .replace(
+    assert!(head.contains("catalogue = \"vulpi\""), "{head}");
+    let text = head.replace(
             "path = \"splits/vulpi-partition.json\"",
             &format!("path = {:?}", s(&split)),
         ) + "[[models]]\npreset = \"svm-paper001\"\n";

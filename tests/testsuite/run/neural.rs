@@ -10,7 +10,7 @@ use terrabench_dataset::splits::SplitFile;
 use terrabench_dataset::windows::{Balancing, WindowPlan, WindowSpec};
 use terrabench_dataset::Dataset;
 use terrabench_e2e::path_str as s;
-use terrabench_e2e::{convert_vulpi, terrabench, terrabench_ok, tiny_partition};
+use terrabench_e2e::{fetch_vulpi, terrabench, terrabench_ok, tiny_partition};
 use terrabench_models::presets::{Overrides, Preset};
 use terrabench_models::FeatureMatrix;
 
@@ -151,7 +151,7 @@ fn bad_neural_input_is_a_clear_error(dir: &Path, ds: &str, split: &str) {
 fn cnn_on_vulpi_learns_in_three_epochs() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = tmp.path().join("vulpi");
-    if convert_vulpi(&ds).is_none() {
+    if fetch_vulpi(&ds).is_none() {
         return;
     }
     let split = tmp.path().join("split.json");
