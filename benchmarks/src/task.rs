@@ -143,13 +143,15 @@ impl TryFrom<RawDatasetSection> for DatasetSection {
         match (raw.path, raw.catalogue, raw.make) {
             (Some(path), None, make) => Ok(DatasetSection::Path { path, make }),
             (None, Some(name), None) => Ok(DatasetSection::Catalogue { name }),
-            (None, Some(_), Some(_)) => {
-                Err("`make` goes with `path`: a catalogue dataset is made by `terrabench fetch`".into())
-            }
+            (None, Some(_), Some(_)) => Err(
+                "`make` goes with `path`: a catalogue dataset is made by `terrabench fetch`".into(),
+            ),
             (Some(_), Some(_), _) => Err("give either `path` or `catalogue`, not both".into()),
-            (None, None, _) => Err("give `path` (a dataset folder) or `catalogue` (a dataset name, \
+            (None, None, _) => Err(
+                "give `path` (a dataset folder) or `catalogue` (a dataset name, \
                                    `terrabench datasets` lists them)"
-                .into()),
+                    .into(),
+            ),
         }
     }
 }
@@ -519,7 +521,10 @@ impl Task {
                 .make
                 .as_ref()
                 .map_or(String::new(), |m| format!("; make it with `{m}`"));
-            bail!("{what}: split file {} is missing{hint}", split_path.display());
+            bail!(
+                "{what}: split file {} is missing{hint}",
+                split_path.display()
+            );
         }
         let ds_path = file.dataset.resolve(base, &what)?;
         // Checked as `Dataset::open` checks it (every recording's stamps against the

@@ -129,7 +129,9 @@ fn respond(
     let body = match std::fs::read(file) {
         Ok(b) if fault != Some(Fault::NotFound) => b,
         _ => {
-            s.write_all(b"HTTP/1.1 404 Not Found\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")?;
+            s.write_all(
+                b"HTTP/1.1 404 Not Found\r\nContent-Length: 0\r\nConnection: close\r\n\r\n",
+            )?;
             return Ok(0);
         }
     };

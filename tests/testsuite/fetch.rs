@@ -92,7 +92,15 @@ fn a_fetch_equals_a_convert_and_a_second_fetch_transfers_nothing() {
     let converted = site.tmp.path().join("converted");
     let src = vulpi_source().unwrap();
     let out = terrabench_env(
-        &["convert", s(&src), "--format", "csv-runs", "--out", s(&converted), "--json"],
+        &[
+            "convert",
+            s(&src),
+            "--format",
+            "csv-runs",
+            "--out",
+            s(&converted),
+            "--json",
+        ],
         &[],
     );
     let summary: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
@@ -114,9 +122,16 @@ fn a_fetch_equals_a_convert_and_a_second_fetch_transfers_nothing() {
     // Into another folder: converted from the cached files, still nothing transferred.
     let other = site.tmp.path().join("other");
     let third = site.fetch_json(&["--out", s(&other)]);
-    assert_eq!((third["downloaded"].clone(), third["reused"].clone()), (0.into(), 36.into()));
+    assert_eq!(
+        (third["downloaded"].clone(), third["reused"].clone()),
+        (0.into(), 36.into())
+    );
     assert_eq!(third["content_hash"], VULPI_HASH);
-    assert_eq!(site.server.bytes_sent(), sent, "a cached fetch transferred bytes");
+    assert_eq!(
+        site.server.bytes_sent(),
+        sent,
+        "a cached fetch transferred bytes"
+    );
     // A task naming the dataset by catalogue name finds it in the cache.
     let task = repo_root().join("benchmarks/tasks/vulpi-partition.toml");
     let home = site.home();
@@ -170,9 +185,13 @@ fn an_interrupted_download_resumes_where_it_stopped() {
         .home()
         .join("files")
         .join(format!("sha256-{VICTIM_SHA}.part"));
-    let had = std::fs::metadata(&part).expect("the partial download is kept").len();
+    let had = std::fs::metadata(&part)
+        .expect("the partial download is kept")
+        .len();
     assert!(had > 0);
-    assert!(!site.cached_files().contains(&format!("sha256-{VICTIM_SHA}")));
+    assert!(!site
+        .cached_files()
+        .contains(&format!("sha256-{VICTIM_SHA}")));
     site.server.clear_faults();
     let done = site.fetch_json(&[]);
     assert_eq!(done["content_hash"], VULPI_HASH);
@@ -198,7 +217,10 @@ fn a_full_disk_is_named() {
     std::os::unix::fs::symlink("/dev/full", &part).unwrap();
     let out = site.fetch(&["--jobs", "1"]);
     assert_ne!(out.code, Some(0));
-    out.assert_stderr_contains(&[&format!("sha256-{VICTIM_SHA}.part"), "no space left on the device"]);
+    out.assert_stderr_contains(&[
+        &format!("sha256-{VICTIM_SHA}.part"),
+        "no space left on the device",
+    ]);
     assert!(!site.home().join("datasets").join("vulpi-1.0.0").exists());
 }
 
@@ -248,7 +270,10 @@ fn datasets_lists_the_catalogue_and_what_is_cached() {
     assert!(before[2]["cached"].is_null());
     site.fetch_json(&[]);
     let after = list();
-    assert!(after[2]["cached"].as_str().unwrap().ends_with("datasets/vulpi-1.0.0"));
+    assert!(after[2]["cached"]
+        .as_str()
+        .unwrap()
+        .ends_with("datasets/vulpi-1.0.0"));
 }
 
 #[test]
@@ -260,7 +285,13 @@ fn the_husky_bag_fetched_equals_its_conversion() {
     let tmp = tempfile::tempdir().unwrap();
     let home = tmp.path().join("home");
     let fetched = terrabench_env(
-        &["fetch", "husky-robot-localization", "--mirror", &server.url, "--json"],
+        &[
+            "fetch",
+            "husky-robot-localization",
+            "--mirror",
+            &server.url,
+            "--json",
+        ],
         &[("TERRABENCH_HOME", s(&home))],
     );
     assert_eq!(fetched.code, Some(0), "{}", fetched.stderr);
@@ -268,7 +299,15 @@ fn the_husky_bag_fetched_equals_its_conversion() {
     let out = tmp.path().join("converted");
     let bag = root.join("test/test1.bag");
     let converted = terrabench_env(
-        &["convert", s(&bag), "--out", s(&out), "--name", "husky-robot-localization", "--json"],
+        &[
+            "convert",
+            s(&bag),
+            "--out",
+            s(&out),
+            "--name",
+            "husky-robot-localization",
+            "--json",
+        ],
         &[],
     );
     let converted: serde_json::Value = serde_json::from_str(&converted.stdout).unwrap();

@@ -73,7 +73,9 @@ pub fn list(args: &DatasetsArgs, out: &mut dyn Write) -> Result<()> {
             l.files,
             l.bytes as f64 / 1e6,
             l.licence,
-            l.cached.as_deref().map_or("not cached".into(), |d| format!("cached: {d}")),
+            l.cached
+                .as_deref()
+                .map_or("not cached".into(), |d| format!("cached: {d}")),
             l.description,
             l.citation,
             l.source

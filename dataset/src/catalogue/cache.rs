@@ -31,7 +31,11 @@ impl Home {
 
     /// `TERRABENCH_HOME`, else `$XDG_CACHE_HOME/terrabench`, else `$HOME/.cache/terrabench`.
     pub fn from_env() -> FetchResult<Home> {
-        let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+        let var = |k: &str| {
+            std::env::var_os(k)
+                .filter(|v| !v.is_empty())
+                .map(PathBuf::from)
+        };
         if let Some(home) = var("TERRABENCH_HOME") {
             return Ok(Home::at(home));
         }

@@ -77,7 +77,10 @@ pub fn cached(entry: &Entry, home: &Home) -> Option<(PathBuf, Manifest)> {
         && p.files.iter().zip(&entry.files).all(|(got, want)| {
             got.path == want.path
                 && want.sha256.as_ref().is_none_or(|s| *s == got.sha256)
-                && want.git_blob.as_ref().is_none_or(|b| Some(b) == got.git_blob.as_ref())
+                && want
+                    .git_blob
+                    .as_ref()
+                    .is_none_or(|b| Some(b) == got.git_blob.as_ref())
         });
     (p.catalogue == entry.name && same_files).then_some((dir, manifest))
 }
@@ -231,12 +234,22 @@ fn link_tree(entry: &Entry, home: &Home, tree: &Path) -> FetchResult<()> {
 }
 
 /// Converts the tree with the entry's importer into the folder `into`.
-fn import(entry: &Entry, tree: &Path, into: &Path, progress: &dyn Progress) -> FetchResult<Manifest> {
+fn import(
+    entry: &Entry,
+    tree: &Path,
+    into: &Path,
+    progress: &dyn Progress,
+) -> FetchResult<Manifest> {
     let importer = entry.importer();
     let opts = entry.import_options(tree);
     crate::importers::check_flags(importer, &opts)?;
     let output = Output::begin(into, OutputKind::Dataset, &[tree], false)?;
-    Ok((importer.import)(&tree.join(&entry.import.root), &opts, output, progress)?)
+    Ok((importer.import)(
+        &tree.join(&entry.import.root),
+        &opts,
+        output,
+        progress,
+    )?)
 }
 
 fn provenance(entry: &Entry, base: &Base, digests: &[Digests]) -> Provenance {
@@ -273,7 +286,10 @@ fn publish(
 ) -> FetchResult<Manifest> {
     move_tree(imported, output.stage())?;
     manifest.provenance = Some(provenance);
-    write_json_atomic(&output.stage().join(crate::manifest::MANIFEST_FILE), &manifest)?;
+    write_json_atomic(
+        &output.stage().join(crate::manifest::MANIFEST_FILE),
+        &manifest,
+    )?;
     output.publish()?;
     Ok(manifest)
 }

@@ -25,7 +25,10 @@ pub use error::{FetchError, FetchResult};
 /// The entries, one registration line per dataset: (file name, TOML text).
 const ENTRIES: &[(&str, &str)] = &[
     ("vulpi.toml", include_str!("../../catalogue/vulpi.toml")),
-    ("borealtc.toml", include_str!("../../catalogue/borealtc.toml")),
+    (
+        "borealtc.toml",
+        include_str!("../../catalogue/borealtc.toml"),
+    ),
     (
         "husky-robot-localization.toml",
         include_str!("../../catalogue/husky-robot-localization.toml"),
@@ -191,7 +194,10 @@ impl Entry {
     /// Total size of the files whose size is known, and how many files have none.
     pub fn known_bytes(&self) -> (u64, usize) {
         let known = self.files.iter().filter_map(|f| f.size).sum();
-        (known, self.files.iter().filter(|f| f.size.is_none()).count())
+        (
+            known,
+            self.files.iter().filter(|f| f.size.is_none()).count(),
+        )
     }
 
     /// `NAME-VERSION`: the entry's folder in the cache.
@@ -206,7 +212,9 @@ impl Entry {
             .map_err(|e| e.to_string())?;
         if let Source::Git { commit, .. } = &self.source {
             if commit.len() != 40 || !commit.bytes().all(|b| b.is_ascii_hexdigit()) {
-                return Err(format!("commit {commit:?} is not a full 40-digit commit id"));
+                return Err(format!(
+                    "commit {commit:?} is not a full 40-digit commit id"
+                ));
             }
         }
         let mut seen = std::collections::BTreeSet::new();
@@ -216,7 +224,11 @@ impl Entry {
                 return Err(format!("{} is listed twice", f.path));
             }
         }
-        if self.files.iter().all(|f| !in_root(&f.path, &self.import.root)) {
+        if self
+            .files
+            .iter()
+            .all(|f| !in_root(&f.path, &self.import.root))
+        {
             return Err(format!("no file lies in root {}", self.import.root));
         }
         Ok(())
@@ -235,17 +247,28 @@ fn in_root(path: &str, root: &str) -> bool {
 fn check_file(f: &File) -> Result<(), String> {
     let safe = !f.path.is_empty()
         && !f.path.starts_with('/')
-        && f.path.split('/').all(|c| !c.is_empty() && c != "." && c != "..");
+        && f.path
+            .split('/')
+            .all(|c| !c.is_empty() && c != "." && c != "..");
     if !safe {
-        return Err(format!("file path {:?} must be relative, without . or ..", f.path));
+        return Err(format!(
+            "file path {:?} must be relative, without . or ..",
+            f.path
+        ));
     }
     if f.sha256.is_none() && f.git_blob.is_none() {
-        return Err(format!("{}: neither sha256 nor git_blob: it cannot be verified", f.path));
+        return Err(format!(
+            "{}: neither sha256 nor git_blob: it cannot be verified",
+            f.path
+        ));
     }
     for (what, hex, len) in [("sha256", &f.sha256, 64), ("git_blob", &f.git_blob, 40)] {
         if let Some(h) = hex {
             if h.len() != len || !h.bytes().all(|b| matches!(b, b'0'..=b'9' | b'a'..=b'f')) {
-                return Err(format!("{}: {what} {h:?} is not {len} lower-case hex digits", f.path));
+                return Err(format!(
+                    "{}: {what} {h:?} is not {len} lower-case hex digits",
+                    f.path
+                ));
             }
         }
     }

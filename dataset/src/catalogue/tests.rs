@@ -34,10 +34,26 @@ fn an_unknown_name_lists_the_known_ones() {
 fn bad_entries_are_refused_naming_the_file() {
     let good = include_str!("../../catalogue/husky-robot-localization.toml");
     for (from, to, msg) in [
-        ("format = \"ros1-bag\"", "format = \"rosbag\"", "is not an importer"),
-        ("1cb953379378d13b3e0935ed73d0c7407bd80543", "1cb9533", "not a full 40-digit"),
-        ("path = \"test/test1.bag\"", "path = \"../test1.bag\"", "must be relative"),
-        ("format = \"ros1-bag\"", "format = \"ros1-bag\"\nskip_incomplete = true", "--skip-incomplete applies"),
+        (
+            "format = \"ros1-bag\"",
+            "format = \"rosbag\"",
+            "is not an importer",
+        ),
+        (
+            "1cb953379378d13b3e0935ed73d0c7407bd80543",
+            "1cb9533",
+            "not a full 40-digit",
+        ),
+        (
+            "path = \"test/test1.bag\"",
+            "path = \"../test1.bag\"",
+            "must be relative",
+        ),
+        (
+            "format = \"ros1-bag\"",
+            "format = \"ros1-bag\"\nskip_incomplete = true",
+            "--skip-incomplete applies",
+        ),
     ] {
         let text = good.replace(from, to);
         let e = parse_entry("x.toml", &text).unwrap_err().to_string();

@@ -117,8 +117,13 @@ mod tests {
             sha256: None,
             git_blob: Some("ce013625030ba8dba906f756967f9e9ca394464a".into()),
         };
-        let e = verify(&p, &file, "http://h/data/x.csv").unwrap_err().to_string();
-        assert!(e.starts_with("data/x.csv (from http://h/data/x.csv): git blob id is"), "{e}");
+        let e = verify(&p, &file, "http://h/data/x.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("data/x.csv (from http://h/data/x.csv): git blob id is"),
+            "{e}"
+        );
         assert!(!p.exists());
     }
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use terrabench_dataset::ros2::{self, Header, Imu, JointState, RosMessage, Time, Vector3};
 use terrabench_dataset::{Dataset, SensorKind};
-use terrabench_e2e::{fetch_vulpi, test_data, terrabench, terrabench_ok};
+use terrabench_e2e::{fetch_vulpi, terrabench, terrabench_ok, test_data};
 
 /// `convert SRC --format mcap --out OUT`, then `extra`.
 fn mcap_args<'a>(src: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {

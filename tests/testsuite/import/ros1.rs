@@ -9,7 +9,7 @@ use std::path::Path;
 use serde_json::Value;
 use terrabench_dataset::manifest::TimeSource;
 use terrabench_dataset::{Dataset, SensorKind, SensorTable};
-use terrabench_e2e::{path_str, python_has, run_python_json, test_data, terrabench};
+use terrabench_e2e::{path_str, python_has, run_python_json, terrabench, test_data};
 
 fn convert(src: &Path, out: &Path, extra: &[&str]) -> String {
     let (src, out) = (path_str(src), path_str(out));

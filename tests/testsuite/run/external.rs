@@ -21,9 +21,9 @@ fn vulpi_task(dir: &Path) -> Option<PathBuf> {
     let split = repo_root().join("benchmarks/tasks/splits/vulpi-partition.json");
     assert!(head.contains("catalogue = \"vulpi\""), "{head}");
     let text = head.replace(
-            "path = \"splits/vulpi-partition.json\"",
-            &format!("path = {:?}", s(&split)),
-        ) + "[[models]]\npreset = \"svm-paper001\"\n";
+        "path = \"splits/vulpi-partition.json\"",
+        &format!("path = {:?}", s(&split)),
+    ) + "[[models]]\npreset = \"svm-paper001\"\n";
     let task = dir.join("task.toml");
     std::fs::write(&task, text).unwrap();
     Some(task)
