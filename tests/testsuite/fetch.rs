@@ -195,13 +195,8 @@ fn an_interrupted_download_resumes_where_it_stopped() {
     site.server.clear_faults();
     let done = site.fetch_json(&[]);
     assert_eq!(done["content_hash"], VULPI_HASH);
-    let resumed = site
-        .server
-        .requests()
-        .into_iter()
-        .filter(|r| r.path == VICTIM)
-        .last()
-        .unwrap();
+    let requests = site.server.requests();
+    let resumed = requests.iter().rfind(|r| r.path == VICTIM).unwrap();
     assert_eq!(resumed.range_from, Some(had), "{resumed:?}");
     assert_eq!(resumed.sent, 131_341 - had);
 }

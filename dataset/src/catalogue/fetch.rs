@@ -135,6 +135,10 @@ pub fn fetch(
     })
 }
 
+/// One file verified in the cache, with the bytes transferred for it (`None`: it was
+/// cached already).
+type Ensured = (Digests, Option<u64>);
+
 /// The verified files of a fetch.
 struct Files {
     digests: Vec<Digests>,
@@ -160,7 +164,7 @@ fn ensure_files(
     let downloader = Downloader::new();
     let next = AtomicUsize::new(0);
     let failed = AtomicBool::new(false);
-    let results: Mutex<Vec<Option<FetchResult<(Digests, Option<u64>)>>>> =
+    let results: Mutex<Vec<Option<FetchResult<Ensured>>>> =
         Mutex::new(entry.files.iter().map(|_| None).collect());
     std::thread::scope(|s| {
         for _ in 0..threads.clamp(1, 16) {
@@ -201,7 +205,7 @@ fn ensure_one(
     base: &Base,
     downloader: &Downloader,
     progress: &dyn Progress,
-) -> FetchResult<(Digests, Option<u64>)> {
+) -> FetchResult<Ensured> {
     let _lock = home.lock_file(file)?;
     let path = home.file_path(file);
     if path.exists() {
