@@ -9,7 +9,12 @@
 //!
 //! `TERRABENCH_KILL_AT=POINT:N` aborts the process the N-th time it reaches POINT
 //! (counted over the process), e.g. `unit-written:3` after a run's third unit file. A new
-//! kill point is a [`KillPoint`] variant and a [`reached`] call at its place.
+//! kill point is a [`KillPoint`] variant and a [`reached`] call at its place; the steps of
+//! replacing an output (in the core crate, which cannot call this one) reach theirs
+//! through the hook [`install`] sets.
+
+#[cfg(feature = "test-hooks")]
+use terrabench_core::output::ReplaceStep;
 
 /// The environment variable that arms a kill point (`POINT:N`).
 pub const KILL_AT: &str = "TERRABENCH_KILL_AT";
@@ -20,16 +25,29 @@ pub enum KillPoint {
     /// A unit file and its checksum sidecar are in a run's staging folder
     /// (`runner::resume::write_unit`).
     UnitWritten,
+    /// An output being replaced has its old copy renamed to its backup, the new copy not
+    /// yet in place
+    /// ([`terrabench_core::output::ReplaceStep::OldSetAside`]).
+    OldSetAside,
+    /// The new copy of a replaced output is in place, its backup not yet removed
+    /// ([`terrabench_core::output::ReplaceStep::NewInPlace`]).
+    NewInPlace,
 }
 
 impl KillPoint {
     /// Every kill point.
-    pub const ALL: [KillPoint; 1] = [KillPoint::UnitWritten];
+    pub const ALL: [KillPoint; 3] = [
+        KillPoint::UnitWritten,
+        KillPoint::OldSetAside,
+        KillPoint::NewInPlace,
+    ];
 
     /// The point's name in [`KILL_AT`].
     pub fn name(self) -> &'static str {
         match self {
             KillPoint::UnitWritten => "unit-written",
+            KillPoint::OldSetAside => "old-set-aside",
+            KillPoint::NewInPlace => "new-in-place",
         }
     }
 
@@ -38,6 +56,18 @@ impl KillPoint {
     pub fn at(self, n: usize) -> String {
         format!("{}:{n}", self.name())
     }
+}
+
+/// Connects the output module's replacement steps to their kill points; with the
+/// `test-hooks` feature only (otherwise nothing is set).
+pub fn install() {
+    #[cfg(feature = "test-hooks")]
+    terrabench_core::output::set_replace_hook(|step| {
+        reached(match step {
+            ReplaceStep::OldSetAside => KillPoint::OldSetAside,
+            ReplaceStep::NewInPlace => KillPoint::NewInPlace,
+        })
+    });
 }
 
 /// The process reached `point`: with the `test-hooks` feature, it is aborted if

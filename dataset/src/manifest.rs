@@ -16,7 +16,7 @@ use crate::time::{ns_to_seconds, period_ns};
 use terrabench_core::hash::json_hash;
 
 /// Value of [`Manifest::format`].
-pub const FORMAT_NAME: &str = "terrabench-dataset";
+pub const FORMAT_NAME: &str = terrabench_core::output::OutputKind::Dataset.marker_tag().1;
 /// Version of the dataset format this crate writes and reads. Version 2 added the
 /// per-recording row-group index of every shard ([`ShardInfo::index`]); version 1
 /// datasets are refused with the command that converts them again.

@@ -21,6 +21,7 @@ pub mod synth;
 /// Runs one command, writing its normal output to `out`.
 pub fn run(cli: crate::cli::Cli, out: &mut dyn Write) -> anyhow::Result<()> {
     terrabench_core::budget::set_max_memory(cli.max_memory);
+    crate::test_hooks::install();
     let done = match cli.command {
         Command::Convert(args) => convert::run(&args, out),
         Command::Inspect(args) => inspect::run(&args, out),

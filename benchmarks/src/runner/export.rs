@@ -35,7 +35,7 @@ use super::{features, Prepared, Side};
 use crate::task::Task;
 
 /// Value of [`ExportFile::schema`].
-pub const EXPORT_SCHEMA: &str = "terrabench-export";
+pub const EXPORT_SCHEMA: &str = terrabench_core::output::OutputKind::Export.marker_tag().1;
 
 /// One data column of the export.
 #[derive(Debug, Serialize)]

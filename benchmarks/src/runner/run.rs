@@ -22,7 +22,7 @@ use terrabench_models::FeatureMatrix;
 use super::finalize::finalize;
 use super::latency::measure_latency_of;
 use super::resume::{verified_units, write_unit, CODE_VERSION};
-use super::units::{unit_key, write_json, RunFile, UnitFile, RUN_SCHEMA};
+use super::units::{config_hash, unit_key, write_json, RunFile, UnitFile, RUN_SCHEMA};
 use super::{features, run_fold, FoldInputs, ModelSource, Prepared};
 use crate::featurize::Featurizer;
 use crate::task::{EntrySpec, Task};
@@ -98,11 +98,11 @@ pub fn run_with(
     for shared in &report.shared_content {
         eprintln!("warning: {shared} (reported, not refused)");
     }
-    let units = shard_units(task, entries.len(), opts.shard);
+    let units = shard_units(task, entries.len(), opts.shard)?;
     let stage = output.stage();
     let done = match opts.resume {
         true => {
-            let done = verified_units(task, &prepared, &entries, &units, stage);
+            let done = verified_units(task, &prepared, &entries, &units, stage, sources)?;
             eprintln!(
                 "resuming {}: {} of {} units done and verified, {} to run",
                 out.display(),
@@ -249,15 +249,27 @@ impl Matrix<'_> {
     }
 }
 
-/// The (entry, fold position) units of the run matrix that shard `shard` runs.
-fn shard_units(task: &Task, entries: usize, shard: Option<(usize, usize)>) -> Vec<(usize, usize)> {
+/// The (entry, fold position) units of the run matrix that shard `shard` runs; a shard
+/// count above the number of units (some shards would be empty) is refused.
+fn shard_units(
+    task: &Task,
+    entries: usize,
+    shard: Option<(usize, usize)>,
+) -> Result<Vec<(usize, usize)>> {
     let n_folds = task.split.folds.len();
-    (0..entries)
+    let total = entries * n_folds;
+    if let Some((i, n)) = shard.filter(|&(_, n)| n > total) {
+        bail!(
+            "--shard {i}/{n}: the run has only {total} units (entries × folds), so shards \
+             past {total} would be empty; use at most {total} shards"
+        );
+    }
+    Ok((0..entries)
         .flat_map(|e| (0..n_folds).map(move |f| (e, f)))
         .enumerate()
         .filter(|(u, _)| shard.is_none_or(|(i, n)| u % n == i))
         .map(|(_, x)| x)
-        .collect()
+        .collect())
 }
 
 fn write_run_file(
@@ -299,7 +311,7 @@ fn write_checkpoint_index(
         })
         .collect();
     let index = serde_json::json!({
-        "schema": "terrabench-checkpoints",
+        "schema": OutputKind::Checkpoints.marker_tag().1,
         "benchmark_id": task.benchmark.id,
         "models": files,
         "load_with": "terrabench_models::load_model",
@@ -419,10 +431,8 @@ impl EntryRun<'_> {
             variants: o.variants,
             validation_accuracy: o.validation_accuracy,
             notes: o.notes,
-            config_sha256: match o.model.config() {
-                serde_json::Value::Null => None,
-                config => Some(terrabench_core::hash::json_hash(&config)),
-            },
+            config_sha256: config_hash(o.model.as_ref()),
+            overrides: Some((&self.spec.overrides).into()),
             model_size_bytes: o.model.size_bytes(),
             code_version: CODE_VERSION.into(),
             fit_s: o.fit_s,

@@ -8,10 +8,13 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use terrabench_leaderboards::results::Latency;
 
+use terrabench_models::presets::Overrides;
+use terrabench_models::Classifier;
+
 use crate::task::ModelRef;
 
 /// Value of [`RunFile::schema`].
-pub const RUN_SCHEMA: &str = "terrabench-run";
+pub const RUN_SCHEMA: &str = terrabench_core::output::OutputKind::Run.marker_tag().1;
 
 /// `run.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -59,6 +62,10 @@ pub struct UnitFile {
     /// that do not describe themselves.
     #[serde(default)]
     pub config_sha256: Option<String>,
+    /// The entry's training overrides it was fitted with (`bench --resume` reuses only
+    /// units fitted with the task's); `None` in units written before they were recorded.
+    #[serde(default)]
+    pub overrides: Option<UnitOverrides>,
     /// Fitted model size (bytes).
     pub model_size_bytes: usize,
     /// Code version that fitted it (`bench --resume` reuses only units of its own).
@@ -70,6 +77,50 @@ pub struct UnitFile {
     pub predict_s: f64,
     /// Per-window latency of this fold's model (fold 0 only).
     pub latency: Option<Latency>,
+}
+
+/// The training overrides of a task entry (`max_epochs`, `seed`, `learning_rate`), as a
+/// unit records them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UnitOverrides {
+    /// `max_epochs` of the entry, if set.
+    pub max_epochs: Option<usize>,
+    /// The entry's seed, if set.
+    pub seed: Option<u64>,
+    /// `learning_rate` of the entry, if set.
+    pub learning_rate: Option<f64>,
+}
+
+impl From<&Overrides> for UnitOverrides {
+    fn from(o: &Overrides) -> Self {
+        UnitOverrides {
+            max_epochs: o.max_epochs,
+            seed: o.seed,
+            learning_rate: o.learning_rate,
+        }
+    }
+}
+
+impl std::fmt::Display for UnitOverrides {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let show = |v: Option<String>| v.unwrap_or_else(|| "unset".into());
+        write!(
+            f,
+            "max_epochs {}, seed {}, learning_rate {}",
+            show(self.max_epochs.map(|v| v.to_string())),
+            show(self.seed.map(|v| v.to_string())),
+            show(self.learning_rate.map(|v| v.to_string()))
+        )
+    }
+}
+
+/// `sha256:` of a model's configuration (`Classifier::config`), `None` for models that do
+/// not describe themselves: what a unit records and a resumed run compares.
+pub(crate) fn config_hash(model: &dyn Classifier) -> Option<String> {
+    match model.config() {
+        serde_json::Value::Null => None,
+        config => Some(terrabench_core::hash::json_hash(&config)),
+    }
 }
 
 /// `<entry>/fold-<k>`, a unit's key in [`RunFile::units`].

@@ -9,9 +9,13 @@
 //!   message instead of silently losing one of the two results. Staging copies left by a
 //!   killed writer are removed by the next one, which holds the lock.
 //! - **Never destructive**: an existing target is replaced only with `force`, and only
-//!   when it is an output of the same kind that terrabench wrote (recognised by its
-//!   marker file, [`OutputKind::marker`]); a target equal to, inside, or containing any
-//!   input of the command is refused, `force` or not.
+//!   when it is an output of the same kind that terrabench wrote (its marker file,
+//!   [`OutputKind::marker`], parses as a JSON object carrying the kind's tag,
+//!   [`OutputKind::marker_tag`]: a file of that name alone is not enough); a target equal
+//!   to, inside, or containing any input of the command is refused, `force` or not.
+//! - **Never both copies lost**: a replaced target is renamed to a backup
+//!   (`.NAME.old-PID`) before the new copy takes its name and removed only after; the next
+//!   writer of a target killed in between restores the backup if the target is missing.
 //!
 //! Names that become paths (entry names, `--name`) go through [`check_name`], so they
 //! cannot leave their folder.
@@ -82,37 +86,87 @@ impl OutputKind {
         }
     }
 
+    /// The field and value that the marker (a split file: the file itself) holds as a
+    /// JSON object, telling terrabench's output of this kind from a file that only has
+    /// the marker's name. Every writer writes its marker with this field.
+    pub const fn marker_tag(self) -> (&'static str, &'static str) {
+        match self {
+            OutputKind::Dataset => ("format", "terrabench-dataset"),
+            OutputKind::Recordings => ("generator", "terrabench synth"),
+            OutputKind::Scenes => ("generator", "terrabench synth --preset scenes"),
+            OutputKind::Split => ("format", SPLIT_FORMAT_TAG),
+            OutputKind::Run => ("schema", "terrabench-run"),
+            OutputKind::Export => ("schema", "terrabench-export"),
+            OutputKind::Board => ("schema", "terrabench-board"),
+            OutputKind::Checkpoints => ("schema", "terrabench-checkpoints"),
+        }
+    }
+
     fn is_file(self) -> bool {
         self == OutputKind::Split
     }
 
-    /// Why the existing `path` is not an output of this kind, if it is not one.
+    /// Why the existing `path` is not an output of this kind, if it is not one: an empty
+    /// folder, or one whose marker parses as a JSON object carrying [`Self::marker_tag`]
+    /// (a split file: the file itself), is one; a marker's name alone is not enough.
     fn not_mine(self, path: &Path) -> Option<String> {
-        if self.is_file() {
-            if !path.is_file() {
-                return Some("it is a folder, not a file".into());
+        let marker = match self.is_file() {
+            true if !path.is_file() => return Some("it is a folder, not a file".into()),
+            true => path.to_path_buf(),
+            false if !path.is_dir() => return Some("it is a file, not a folder".into()),
+            false => {
+                let empty = std::fs::read_dir(path).is_ok_and(|mut d| d.next().is_none());
+                if empty {
+                    return None;
+                }
+                path.join(self.marker())
             }
-            let mut head = vec![0u8; 4096];
-            let n = File::open(path)
-                .and_then(|mut f| std::io::Read::read(&mut f, &mut head))
-                .unwrap_or(0);
-            let head = String::from_utf8_lossy(&head[..n]);
-            let tag = format!("\"format\": \"{}\"", SPLIT_FORMAT_TAG);
-            return (!head.contains(&tag))
-                .then(|| format!("it is not {} (no {tag} in it)", self.noun()));
+        };
+        if !marker.is_file() {
+            return Some(format!("it is not {} (no {} in it)", self.noun(), self.marker()));
         }
-        if !path.is_dir() {
-            return Some("it is a file, not a folder".into());
-        }
-        let empty = std::fs::read_dir(path).is_ok_and(|mut d| d.next().is_none());
-        if empty || path.join(self.marker()).is_file() {
-            return None;
-        }
-        Some(format!(
-            "it is not {} (no {} in it)",
-            self.noun(),
-            self.marker()
-        ))
+        let (field, value) = self.marker_tag();
+        let tagged = File::open(&marker)
+            .ok()
+            .and_then(|f| serde_json::from_reader(std::io::BufReader::new(f)).ok())
+            .is_some_and(|v: serde_json::Value| v.get(field).and_then(|f| f.as_str()) == Some(value));
+        let shown = match self.is_file() {
+            true => "the file".to_string(),
+            false => self.marker().to_string(),
+        };
+        (!tagged).then(|| {
+            format!(
+                "it is not {} ({shown} is not terrabench's: no JSON object with \"{field}\": \"{value}\")",
+                self.noun()
+            )
+        })
+    }
+}
+
+/// A step of [`Output::publish`] replacing an existing folder, where a test-only hook
+/// ([`set_replace_hook`]) may stop the process as a crash would.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReplaceStep {
+    /// The old folder has been renamed to its backup (`.NAME.old-PID`); the new one is
+    /// not in place yet.
+    OldSetAside,
+    /// The new folder is in place; the backup is not removed yet.
+    NewInPlace,
+}
+
+/// The hook called at each [`ReplaceStep`], if a binary set one.
+static REPLACE_HOOK: std::sync::OnceLock<fn(ReplaceStep)> = std::sync::OnceLock::new();
+
+/// Sets the function called at each [`ReplaceStep`] (once per process; later calls are
+/// ignored). Only test builds set one, to kill the process between the renames and check
+/// that the next writer recovers.
+pub fn set_replace_hook(hook: fn(ReplaceStep)) {
+    let _ = REPLACE_HOOK.set(hook);
+}
+
+fn replace_step(step: ReplaceStep) {
+    if let Some(hook) = REPLACE_HOOK.get() {
+        hook(step);
     }
 }
 
@@ -389,16 +443,15 @@ pub fn resolve(path: &Path) -> Result<PathBuf> {
     }
 }
 
-/// Removes staging copies (`.NAME.tmp-…`, no further dot) that killed writers left next
-/// to `parent/name`. Called with the target's lock held, so none belongs to a live
-/// writer.
 /// What every writer of `target` does first: checks its name and that it is none of the
-/// `inputs`, creates its parent folders and takes its lock; returns (parent, name, lock).
+/// `inputs`, creates its parent folders, takes its lock and mends what a writer killed
+/// while replacing it left ([`recover`]); returns (parent, name, lock).
 fn claim(target: &Path, inputs: &[&Path]) -> Result<(PathBuf, String, TargetLock)> {
     let (parent, name) = target_name(target)?;
     refuse_inputs(target, inputs)?;
     std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
     let lock = TargetLock::try_acquire(target)?;
+    recover(&parent, &name, target)?;
     Ok((parent, name, lock))
 }
 
@@ -410,7 +463,11 @@ fn stage_path(parent: &Path, name: &str) -> PathBuf {
 /// Staging copies (`.NAME.tmp-PID`) that earlier writers of `parent/name` left behind;
 /// only called under the target's lock, so none of them is being written.
 fn stale_stages(parent: &Path, name: &str) -> Vec<PathBuf> {
-    let prefix = format!(".{name}.tmp-");
+    siblings_with_prefix(parent, &format!(".{name}.tmp-"))
+}
+
+/// Entries of `parent` named `PREFIX` + a non-empty rest without a dot.
+fn siblings_with_prefix(parent: &Path, prefix: &str) -> Vec<PathBuf> {
     let Ok(entries) = std::fs::read_dir(parent) else {
         return Vec::new();
     };
@@ -419,13 +476,16 @@ fn stale_stages(parent: &Path, name: &str) -> Vec<PathBuf> {
         .filter(|entry| {
             let file = entry.file_name();
             let file = file.to_string_lossy();
-            file.strip_prefix(&prefix)
+            file.strip_prefix(prefix)
                 .is_some_and(|rest| !rest.is_empty() && !rest.contains('.'))
         })
         .map(|entry| entry.path())
         .collect()
 }
 
+/// Removes staging copies (`.NAME.tmp-…`, no further dot) that killed writers left next
+/// to `parent/name`. Called with the target's lock held, so none belongs to a live
+/// writer.
 fn remove_stale(parent: &Path, name: &str) {
     for stale in stale_stages(parent, name) {
         remove_path(&stale);
@@ -457,17 +517,18 @@ fn remove_path(path: &Path) {
     };
 }
 
-/// Moves `stage` onto `target`; an existing target is set aside first and removed once
-/// the new folder is in place.
+/// Moves `stage` onto `target`; an existing target is renamed to its backup first
+/// (`.NAME.old-PID`, which no writer takes for a staging copy) and removed only once the
+/// new folder is in place, so at every point one complete copy exists under a known name:
+/// a writer killed between the renames leaves the backup, which the next writer of the
+/// target restores ([`recover`]).
 fn replace_folder(stage: &Path, target: &Path) -> Result<()> {
-    let aside = target.with_file_name(format!(
-        ".{}.tmp-old{}",
-        target.file_name().expect("checked").to_string_lossy(),
-        std::process::id()
-    ));
+    let (parent, name) = target_name(target)?;
+    let aside = backup_path(&parent, &name);
     let had_old = target.exists() || target.is_symlink();
     if had_old {
         std::fs::rename(target, &aside).map_err(|e| Error::io(target, e))?;
+        replace_step(ReplaceStep::OldSetAside);
     }
     if let Err(e) = std::fs::rename(stage, target) {
         if had_old {
@@ -476,7 +537,40 @@ fn replace_folder(stage: &Path, target: &Path) -> Result<()> {
         return Err(Error::io(target, e));
     }
     if had_old {
+        sync_parent(target);
+        replace_step(ReplaceStep::NewInPlace);
         remove_path(&aside);
+    }
+    Ok(())
+}
+
+/// The backup an existing `parent/name` is renamed to while this process replaces it.
+fn backup_path(parent: &Path, name: &str) -> PathBuf {
+    parent.join(format!(".{name}.old-{}", std::process::id()))
+}
+
+/// Backups (`.NAME.old-PID`) that writers killed while replacing `parent/name` left.
+fn backups(parent: &Path, name: &str) -> Vec<PathBuf> {
+    siblings_with_prefix(parent, &format!(".{name}.old-"))
+}
+
+/// Mends what a writer killed during [`replace_folder`] left, under the target's lock:
+/// with the target missing, the newest backup (a complete old copy: it was renamed whole)
+/// is renamed back onto it; then every other backup is removed (the new copy was in
+/// place, or a newer backup was restored).
+fn recover(parent: &Path, name: &str, target: &Path) -> Result<()> {
+    let mut left = backups(parent, name);
+    if left.is_empty() {
+        return Ok(());
+    }
+    left.sort_by_key(|p| std::fs::symlink_metadata(p).and_then(|m| m.modified()).ok());
+    if !(target.exists() || target.is_symlink()) {
+        let newest = left.pop().expect("not empty");
+        std::fs::rename(&newest, target).map_err(|e| Error::io(&newest, e))?;
+        sync_parent(target);
+    }
+    for stale in left {
+        remove_path(&stale);
     }
     Ok(())
 }

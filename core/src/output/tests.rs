@@ -4,26 +4,31 @@ use super::*;
 
 fn write_dataset_like(dir: &Path) {
     std::fs::create_dir_all(dir).unwrap();
-    std::fs::write(dir.join("dataset.json"), "{}").unwrap();
+    std::fs::write(dir.join("dataset.json"), DATASET_V1).unwrap();
 }
+
+/// Markers as the writers write them (with their kind's tag).
+const DATASET_V1: &str = "{\"format\": \"terrabench-dataset\", \"v\": 1}";
+const DATASET_V2: &str = "{\"format\": \"terrabench-dataset\", \"v\": 2}";
+const RUN: &str = "{\"schema\": \"terrabench-run\"}";
 
 #[test]
 fn published_output_replaces_only_its_own_kind() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("ds");
     let o = Output::begin(&out, OutputKind::Dataset, &[], false).unwrap();
-    std::fs::write(o.stage().join("dataset.json"), "{\"v\":1}").unwrap();
+    std::fs::write(o.stage().join("dataset.json"), DATASET_V1).unwrap();
     o.publish().unwrap();
     assert!(out.join("dataset.json").is_file());
     // Exists: refused without force, replaced with force.
     let e = Output::begin(&out, OutputKind::Dataset, &[], false).unwrap_err();
     assert!(matches!(e, Error::OutputExists { .. }), "{e}");
     let o = Output::begin(&out, OutputKind::Dataset, &[], true).unwrap();
-    std::fs::write(o.stage().join("dataset.json"), "{\"v\":2}").unwrap();
+    std::fs::write(o.stage().join("dataset.json"), DATASET_V2).unwrap();
     o.publish().unwrap();
     assert_eq!(
         std::fs::read_to_string(out.join("dataset.json")).unwrap(),
-        "{\"v\":2}"
+        DATASET_V2
     );
     // Not a run directory: refused even with force.
     let e = Output::begin(&out, OutputKind::Run, &[], true)
@@ -108,7 +113,7 @@ fn resume_adopts_the_newest_stale_stage_or_copies_the_target() {
         b"{}"
     );
     assert!(!old.exists() && !new.exists(), "adopted or removed");
-    std::fs::write(o.stage().join("run.json"), "{}").unwrap();
+    std::fs::write(o.stage().join("run.json"), RUN).unwrap();
     o.publish().unwrap();
     // No staging left: the published run is copied, and stays until the new one replaces it.
     let o = Output::resume(&out, OutputKind::Run, &[]).unwrap();
@@ -174,4 +179,45 @@ fn names_cannot_leave_their_folder() {
     for good in ["cnn", "svm-paper001-s21@1.7s", "rf_v2+ext"] {
         check_name("--name", good).unwrap();
     }
+}
+
+#[test]
+fn a_marker_s_name_alone_does_not_make_a_folder_replaceable() {
+    let tmp = tempfile::tempdir().unwrap();
+    let thesis = tmp.path().join("thesis");
+    std::fs::create_dir(&thesis).unwrap();
+    std::fs::write(thesis.join("dataset.json"), "{}").unwrap();
+    std::fs::write(thesis.join("thesis.tex"), "\\chapter{}").unwrap();
+    for kind in [OutputKind::Dataset, OutputKind::Run] {
+        let e = Output::begin(&thesis, kind, &[], true).unwrap_err().to_string();
+        assert!(e.contains("refusing to replace it"), "{e}");
+    }
+    std::fs::write(thesis.join("dataset.json"), "not json").unwrap();
+    assert!(Output::begin(&thesis, OutputKind::Dataset, &[], true).is_err());
+    // Another kind's tag is not this kind's.
+    std::fs::write(thesis.join("dataset.json"), RUN).unwrap();
+    assert!(Output::begin(&thesis, OutputKind::Dataset, &[], true).is_err());
+    assert!(thesis.join("thesis.tex").is_file() && thesis.join("dataset.json").is_file());
+}
+
+#[test]
+fn a_writer_killed_between_the_renames_is_recovered_by_the_next() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("ds");
+    // Killed after the old copy was set aside: no target, a backup and a staging copy.
+    let backup = tmp.path().join(".ds.old-999999");
+    write_dataset_like(&backup);
+    write_dataset_like(&tmp.path().join(".ds.tmp-999999"));
+    let o = Output::begin(&out, OutputKind::Dataset, &[], true).unwrap();
+    assert_eq!(std::fs::read_to_string(out.join("dataset.json")).unwrap(), DATASET_V1);
+    assert!(!backup.exists());
+    drop(o);
+    assert!(out.join("dataset.json").is_file(), "a failed retry keeps the restored copy");
+    // Killed after the new copy was in place: the backup is removed, the new copy kept.
+    write_dataset_like(&backup);
+    std::fs::write(out.join("dataset.json"), DATASET_V2).unwrap();
+    let o = Output::begin(&out, OutputKind::Dataset, &[], true).unwrap();
+    assert!(!backup.exists());
+    assert_eq!(std::fs::read_to_string(out.join("dataset.json")).unwrap(), DATASET_V2);
+    drop(o);
 }

@@ -404,7 +404,7 @@ fn generate_plans(
         runs,
     };
     let mut marker = serde_json::json!({
-        "generator": "terrabench synth",
+        "generator": OutputKind::Recordings.marker_tag().1,
         "terrabench_version": env!("CARGO_PKG_VERSION"),
         "preset": preset.name(),
         "seed": seed,

@@ -7,6 +7,7 @@ mod external;
 mod neural;
 mod one_engine;
 mod outputs;
+mod replace;
 mod resume;
 mod runner;
 mod self_supervised;

@@ -87,3 +87,32 @@ fn killed_runs_resume_to_the_uninterrupted_results() {
     );
     assert_eq!(run_outcome(&whole), expected);
 }
+
+/// The recipe is part of a unit: a task whose `max_epochs` changed after a finished run
+/// reruns that entry's units on `--resume` (saying so), keeps the others, and ends equal
+/// to a fresh run of the edited task.
+#[test]
+fn resume_reruns_units_fitted_with_another_recipe() {
+    let tmp = tempfile::tempdir().unwrap();
+    let one_epoch = MODELS.replace("max_epochs = 2", "max_epochs = 1");
+    let task = tiny_task(tmp.path(), &one_epoch);
+    let run = tmp.path().join("run");
+    terrabench_ok(&["bench", &s(&task), "--out", &s(&run)]);
+
+    let text = std::fs::read_to_string(&task).unwrap();
+    std::fs::write(&task, text.replace("max_epochs = 1", "max_epochs = 2")).unwrap();
+    let fresh = tmp.path().join("fresh");
+    terrabench_ok(&["bench", &s(&task), "--out", &s(&fresh)]);
+
+    let log = resume(&task, &run);
+    assert!(
+        log.contains("2 of 4 units done and verified, 2 to run"),
+        "{log}"
+    );
+    assert!(
+        log.contains("unit cnn-paper001/fold-0: recipe changed: fitted with max_epochs 1"),
+        "{log}"
+    );
+    assert!(log.contains("the task has max_epochs 2"), "{log}");
+    assert_eq!(run_outcome(&run), run_outcome(&fresh));
+}

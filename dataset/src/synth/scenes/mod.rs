@@ -234,7 +234,7 @@ pub fn generate(out: &Path, seed: u64, n_scenes: usize, force: bool) -> Result<S
         .map(|s| write_scene(staging.stage(), seed, s))
         .collect::<Result<Vec<_>>>()?;
     let manifest = SceneManifest {
-        generator: "terrabench synth --preset scenes".into(),
+        generator: OutputKind::Scenes.marker_tag().1.into(),
         terrabench_version: env!("CARGO_PKG_VERSION").into(),
         seed,
         scenes,
