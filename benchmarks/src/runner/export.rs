@@ -213,6 +213,7 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
     // how many per sample.
     let mut sources_of: Vec<(usize, Raw, usize)> = Vec::new();
     let n = p.len();
+    let mut planned = Vec::new();
     for (si, &kind) in p.sensors.iter().enumerate() {
         let spec = task
             .manifest
@@ -220,14 +221,16 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo
             .expect("the task checked its sensors");
         match raw_sensor(kind, spec, p.min_samples[si]) {
             RawSensor::Skipped(note) => skipped.push(note),
-            RawSensor::Columns(raw) => {
-                for r in raw {
-                    cols.push(Column::new(&r.info, vec![0.0; n * r.info.length]));
-                    sources_of.push((si, r.source, r.width));
-                    infos.push(r.info);
-                }
-            }
+            RawSensor::Columns(raw) => planned.extend(raw.into_iter().map(|r| (si, r))),
         }
+    }
+    let values: usize = planned.iter().map(|(_, r)| n * r.info.length).sum();
+    let what = format!("the raw columns of {n} windows ({values} values)");
+    terrabench_core::budget::check(&what, values as u64 * 4)?;
+    for (si, r) in planned {
+        cols.push(Column::new(&r.info, vec![0.0; n * r.info.length]));
+        sources_of.push((si, r.source, r.width));
+        infos.push(r.info);
     }
     if cols.is_empty() {
         return Ok((cols, infos, skipped));

@@ -21,8 +21,8 @@ fn percentile_ms(sorted_ns: &[u64], q: f64) -> f64 {
     sorted_ns[i] as f64 / 1e6
 }
 
-/// Times `n` windows of `set` (spread evenly through it) through `featurizer` and
-/// `model`, single-threaded.
+/// Times `n` windows of `set` (spread evenly through it; at most all of them, so a huge
+/// `n` allocates nothing more) through `featurizer` and `model`, single-threaded.
 pub fn measure_latency(
     featurizer: &mut Featurizer,
     set: &WindowSet,
@@ -30,7 +30,7 @@ pub fn measure_latency(
     n: usize,
 ) -> Result<Latency> {
     single_threaded(|| {
-        let mut timer = Timer::new(featurizer, model, n);
+        let mut timer = Timer::new(featurizer, model, n.min(set.len()));
         for i in spread(set.len(), n) {
             timer.time(set, i)?;
         }
@@ -54,7 +54,7 @@ pub fn measure_latency_of(
         recordings[p.windows[i].recording as usize] = true;
     }
     single_threaded(|| {
-        let mut timer = Timer::new(featurizer, model, n);
+        let mut timer = Timer::new(featurizer, model, n.min(p.len()));
         p.each_window(task, &|r| recordings[r], |set, i, id| match timed[id] {
             true => timer.time(set, i),
             false => Ok(()),

@@ -87,7 +87,10 @@ pub(crate) fn verified_units(
                 done.insert((e, f));
             }
             Some(why) => {
-                eprintln!("unit {}: {why}; running it again", unit_key(&spec.name, fold));
+                eprintln!(
+                    "unit {}: {why}; running it again",
+                    unit_key(&spec.name, fold)
+                );
                 let _ = std::fs::remove_file(&path);
                 let _ = std::fs::remove_file(sidecar(&path));
             }
@@ -105,7 +108,12 @@ fn expected_config(
     sources: &dyn for<'e> Fn(&'e EntrySpec) -> Result<ModelSource<'e>>,
 ) -> Result<Option<String>> {
     let source = sources(spec)?;
-    let f = Featurizer::for_manifest(source.features, &task.manifest, &p.sensors, p.plan.length_ns)?;
+    let f = Featurizer::for_manifest(
+        source.features,
+        &task.manifest,
+        &p.sensors,
+        p.plan.length_ns,
+    )?;
     let model = (source.make)(f.blocks()).with_context(|| format!("entry {}", spec.name))?;
     Ok(config_hash(model.as_ref()))
 }
@@ -127,10 +135,15 @@ fn mismatch(
     } else if u.window_s != spec.window_s || u.test_ids != test_ids {
         Some("its test windows are not the task's".into())
     } else if u.code_version != CODE_VERSION {
-        Some(format!("fitted by code version {:?}, not {CODE_VERSION:?}", u.code_version))
+        Some(format!(
+            "fitted by code version {:?}, not {CODE_VERSION:?}",
+            u.code_version
+        ))
     } else if u.overrides != Some(wanted) {
         let had = u.overrides.map_or("not recorded".into(), |o| o.to_string());
-        Some(format!("recipe changed: fitted with {had}, the task has {wanted}"))
+        Some(format!(
+            "recipe changed: fitted with {had}, the task has {wanted}"
+        ))
     } else if u.config_sha256.as_deref() != config {
         Some(format!(
             "recipe changed: model configuration {} is not the task's {}",

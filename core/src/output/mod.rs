@@ -123,13 +123,19 @@ impl OutputKind {
             }
         };
         if !marker.is_file() {
-            return Some(format!("it is not {} (no {} in it)", self.noun(), self.marker()));
+            return Some(format!(
+                "it is not {} (no {} in it)",
+                self.noun(),
+                self.marker()
+            ));
         }
         let (field, value) = self.marker_tag();
         let tagged = File::open(&marker)
             .ok()
             .and_then(|f| serde_json::from_reader(std::io::BufReader::new(f)).ok())
-            .is_some_and(|v: serde_json::Value| v.get(field).and_then(|f| f.as_str()) == Some(value));
+            .is_some_and(|v: serde_json::Value| {
+                v.get(field).and_then(|f| f.as_str()) == Some(value)
+            });
         let shown = match self.is_file() {
             true => "the file".to_string(),
             false => self.marker().to_string(),

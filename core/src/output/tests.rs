@@ -189,7 +189,9 @@ fn a_marker_s_name_alone_does_not_make_a_folder_replaceable() {
     std::fs::write(thesis.join("dataset.json"), "{}").unwrap();
     std::fs::write(thesis.join("thesis.tex"), "\\chapter{}").unwrap();
     for kind in [OutputKind::Dataset, OutputKind::Run] {
-        let e = Output::begin(&thesis, kind, &[], true).unwrap_err().to_string();
+        let e = Output::begin(&thesis, kind, &[], true)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("refusing to replace it"), "{e}");
     }
     std::fs::write(thesis.join("dataset.json"), "not json").unwrap();
@@ -209,15 +211,24 @@ fn a_writer_killed_between_the_renames_is_recovered_by_the_next() {
     write_dataset_like(&backup);
     write_dataset_like(&tmp.path().join(".ds.tmp-999999"));
     let o = Output::begin(&out, OutputKind::Dataset, &[], true).unwrap();
-    assert_eq!(std::fs::read_to_string(out.join("dataset.json")).unwrap(), DATASET_V1);
+    assert_eq!(
+        std::fs::read_to_string(out.join("dataset.json")).unwrap(),
+        DATASET_V1
+    );
     assert!(!backup.exists());
     drop(o);
-    assert!(out.join("dataset.json").is_file(), "a failed retry keeps the restored copy");
+    assert!(
+        out.join("dataset.json").is_file(),
+        "a failed retry keeps the restored copy"
+    );
     // Killed after the new copy was in place: the backup is removed, the new copy kept.
     write_dataset_like(&backup);
     std::fs::write(out.join("dataset.json"), DATASET_V2).unwrap();
     let o = Output::begin(&out, OutputKind::Dataset, &[], true).unwrap();
     assert!(!backup.exists());
-    assert_eq!(std::fs::read_to_string(out.join("dataset.json")).unwrap(), DATASET_V2);
+    assert_eq!(
+        std::fs::read_to_string(out.join("dataset.json")).unwrap(),
+        DATASET_V2
+    );
     drop(o);
 }

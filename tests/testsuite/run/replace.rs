@@ -62,7 +62,11 @@ fn a_convert_killed_between_its_renames_loses_no_copy() {
             .status()
             .unwrap();
         assert!(!status.success(), "{point:?}: the convert was to be killed");
-        assert_eq!(backups(tmp.path()).len(), 1, "{point:?}: the old copy is kept aside");
+        assert_eq!(
+            backups(tmp.path()).len(),
+            1,
+            "{point:?}: the old copy is kept aside"
+        );
         match point {
             KillPoint::OldSetAside => assert!(!ds.exists(), "killed before the new copy moved in"),
             _ => assert_eq!(manifest(&ds), old, "the new copy (same input) is in place"),
@@ -87,10 +91,16 @@ fn force_needs_terrabench_s_own_marker() {
     std::fs::create_dir(&thesis).unwrap();
     std::fs::write(thesis.join("dataset.json"), "{}").unwrap();
     std::fs::write(thesis.join("thesis.tex"), "\\chapter{Terrain}").unwrap();
-    let r = terrabench(&strs(&convert_force(&bags, &bags.join("labels.csv"), &thesis)));
+    let r = terrabench(&strs(&convert_force(
+        &bags,
+        &bags.join("labels.csv"),
+        &thesis,
+    )));
     assert_eq!(r.code, Some(1), "{}", r.stderr);
     assert!(
-        r.stderr.contains("refusing to replace it: it is not a dataset (dataset.json is not terrabench's"),
+        r.stderr.contains(
+            "refusing to replace it: it is not a dataset (dataset.json is not terrabench's"
+        ),
         "{}",
         r.stderr
     );

@@ -302,3 +302,72 @@ fn dry_run_writes_the_scripts_and_submits_nothing() {
     assert_eq!(too_many.code, Some(1));
     too_many.assert_stderr_contains(&["has only 4 units"]);
 }
+
+#[test]
+fn values_that_would_inject_commands_are_refused_and_nothing_is_written() {
+    // No cluster needed: every case is refused before anything is written.
+    let tmp = tempfile::tempdir().unwrap();
+    let task = tiny_task(tmp.path(), MODELS);
+    let pwned = tmp.path().join("pwned");
+    let inject = format!("short\ntouch {}", pwned.display());
+    let sbatch_arg = format!("--sbatch-arg=--qos=low\ntouch {}", pwned.display());
+    let cases: [(&str, Vec<&str>); 5] = [
+        ("--partition", vec!["--partition", &inject]),
+        ("--account", vec!["--account", &inject]),
+        ("--time", vec!["--time", &inject]),
+        ("--mem", vec!["--mem", &inject]),
+        ("--sbatch-arg", vec![&sbatch_arg]),
+    ];
+    for (i, (flag, extra)) in cases.iter().enumerate() {
+        let run = tmp.path().join(format!("run{i}"));
+        let (task, run_s) = (s(&task), s(&run));
+        let mut args = vec!["slurm", "submit", &task, "--out", &run_s, "--dry-run"];
+        args.extend(extra.iter().copied());
+        let r = terrabench_e2e::terrabench(&args);
+        assert_eq!(r.code, Some(1), "{flag}: {}", r.stderr);
+        r.assert_stderr_contains(&[flag, "control character"]);
+        assert!(!tmp.path().join(format!("run{i}.slurm")).exists(), "{flag}");
+    }
+    // A working directory whose name holds a newline (it would end `#SBATCH --chdir=`).
+    let workdir = tmp.path().join(format!("w\ntouch {}", pwned.display()));
+    std::fs::create_dir_all(&workdir).unwrap();
+    let run = tmp.path().join("run-w");
+    let r = Command::new(terrabench_bin())
+        .args(["slurm", "submit", &s(&task), "--out", &s(&run), "--dry-run"])
+        .current_dir(&workdir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("the working directory") && stderr.contains("control character"),
+        "{stderr}"
+    );
+    assert!(!tmp.path().join("run-w.slurm").exists());
+    assert!(!pwned.exists());
+}
+
+#[test]
+fn a_submission_record_claiming_huge_counts_is_refused_at_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let task = tiny_task(tmp.path(), MODELS);
+    let run = tmp.path().join("run");
+    terrabench_ok(&submit_args(&s(&task), &s(&run), &["--dry-run"]));
+    let record = tmp.path().join("run.slurm/submission.json");
+    let text = std::fs::read_to_string(&record).unwrap();
+    for (shards, units) in [
+        ("1000000000000", "1000000000000"),
+        ("10000000", "4"),
+        ("4", "1"),
+    ] {
+        let edited = text
+            .replace("\"shards\": 3", &format!("\"shards\": {shards}"))
+            .replace("\"units\": 4", &format!("\"units\": {units}"));
+        std::fs::write(&record, edited).unwrap();
+        let t = Instant::now();
+        let r = terrabench_e2e::terrabench(&["slurm", "status", &s(&run)]);
+        assert_eq!(r.code, Some(1), "{}", r.stderr);
+        r.assert_stderr_contains(&["submission.json", "shards over"]);
+        assert!(t.elapsed() < Duration::from_secs(10));
+    }
+}

@@ -78,6 +78,26 @@ pub(crate) fn random_ordering(n: usize, seed: u64, index: u64) -> Vec<usize> {
     order
 }
 
+/// The most random orderings `--orderings` may ask for, however many recordings there are.
+pub(crate) const MAX_ORDERINGS: usize = 10_000;
+
+/// Refuses `--orderings n` above the number of distinct orderings of `recordings`
+/// recordings (`recordings!`) or above [`MAX_ORDERINGS`], before anything is fitted.
+pub(crate) fn check_orderings(n: usize, recordings: usize) -> anyhow::Result<()> {
+    let distinct = (1..=recordings).try_fold(1usize, |acc, k| acc.checked_mul(k));
+    let cap = distinct.map_or(MAX_ORDERINGS, |d| d.min(MAX_ORDERINGS));
+    if n > cap {
+        let why = match distinct {
+            Some(d) if d <= MAX_ORDERINGS => {
+                format!("{recordings} recordings have only {d} distinct orderings")
+            }
+            _ => format!("at most {MAX_ORDERINGS} orderings are scored"),
+        };
+        anyhow::bail!("--orderings {n}: {why}; use at most {cap}");
+    }
+    Ok(())
+}
+
 /// Number of places where consecutive labels of a series differ.
 pub(crate) fn class_changes(labels: &[u16]) -> usize {
     labels.windows(2).filter(|p| p[0] != p[1]).count()
@@ -95,6 +115,21 @@ mod tests {
             start_ns,
             end_ns: start_ns + 10,
         }
+    }
+
+    #[test]
+    fn orderings_are_bounded_by_the_distinct_ones_and_a_cap() {
+        check_orderings(6, 3).unwrap();
+        let e = check_orderings(1_000_000_000, 3).unwrap_err().to_string();
+        assert!(
+            e.contains("3 recordings have only 6 distinct orderings"),
+            "{e}"
+        );
+        check_orderings(MAX_ORDERINGS, 40).unwrap();
+        let e = check_orderings(MAX_ORDERINGS + 1, 40)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at most 10000 orderings"), "{e}");
     }
 
     #[test]

@@ -267,6 +267,7 @@ pub(super) fn run(
         blocks: RecordingBlocks::new(&p.windows),
         classes: &m.classes,
     };
+    super::orderings::check_orderings(args.orderings, series.blocks.len())?;
     let model = preset
         .clustering()
         .with_context(|| format!("{preset} is not a clustering preset"))?;

@@ -24,6 +24,10 @@ pub mod submit;
 /// The `schema` of `submission.json`.
 pub const SUBMISSION_SCHEMA: &str = "terrabench-slurm-submission";
 
+/// The most shards (array tasks) one submission may have: `submit` refuses more, and
+/// `status` refuses a record claiming more before it allocates anything per shard.
+pub const MAX_SHARDS: usize = 100_000;
+
 /// `RUN_DIR.slurm/submission.json`: what `slurm submit` prepared and every `sbatch` made
 /// since, so `slurm status` knows which job ran which shard.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -80,6 +84,27 @@ impl Submission {
                 "{}: schema {:?}, expected {SUBMISSION_SCHEMA:?}",
                 path.display(),
                 s.schema
+            );
+        }
+        if s.shards == 0 || s.shards > s.units || s.shards > MAX_SHARDS {
+            bail!(
+                "{}: {} shards over {} units: a submission has 1 to min(units, {MAX_SHARDS}) \
+                 shards; the record was edited or is damaged",
+                path.display(),
+                s.shards,
+                s.units
+            );
+        }
+        if let Some(i) = s
+            .jobs
+            .iter()
+            .flat_map(|j| &j.indices)
+            .find(|&&i| i >= s.shards)
+        {
+            bail!(
+                "{}: job index {i} is not one of its {} shards",
+                path.display(),
+                s.shards
             );
         }
         Ok(s)

@@ -109,7 +109,44 @@ pub struct Scripts<'a> {
     pub force: bool,
 }
 
-/// `s` quoted for bash: unchanged when it is plain, else in single quotes.
+impl Resources {
+    /// Refuses a value with a control character (a newline would end its `#SBATCH` line
+    /// and start a command of the script), naming the flag.
+    pub fn check(&self) -> anyhow::Result<()> {
+        let values = [
+            ("--partition", self.partition.as_deref()),
+            ("--time", Some(self.time.as_str())),
+            ("--mem", Some(self.mem.as_str())),
+            ("--account", self.account.as_deref()),
+        ];
+        for (flag, value) in values {
+            if let Some(v) = value {
+                check_value(flag, v)?;
+            }
+        }
+        for v in &self.sbatch_args {
+            check_value("--sbatch-arg", v)?;
+        }
+        Ok(())
+    }
+}
+
+/// Refuses `value` (of `what`: a flag, or a path's role) if it holds a control character
+/// (C0, DEL or C1: newline, carriage return, escape, ...), which no Slurm option or path
+/// of a job needs and which quoting cannot make safe in a `#SBATCH` line.
+pub fn check_value(what: &str, value: &str) -> anyhow::Result<()> {
+    match value.chars().find(|c| c.is_control()) {
+        None => Ok(()),
+        Some(c) => anyhow::bail!(
+            "{what} {value:?}: holds the control character {c:?}, which a job script cannot \
+             carry"
+        ),
+    }
+}
+
+/// `s` quoted for bash (and for a `#SBATCH` line, which sbatch splits with the same
+/// quotes): unchanged when it is plain, else in single quotes. The one quoting of every
+/// value and path the scripts interpolate.
 pub fn quote(s: &str) -> String {
     let plain = !s.is_empty()
         && s.chars()
@@ -152,22 +189,22 @@ impl Scripts<'_> {
             h.push_str(&opt);
             h.push('\n');
         };
-        line(format!("--job-name={name}"));
-        line(format!("--output={}", output.display()));
-        line(format!("--chdir={}", self.workdir.display()));
+        line(format!("--job-name={}", quote(name)));
+        line(format!("--output={}", qp(output)));
+        line(format!("--chdir={}", qp(self.workdir)));
         line("--nodes=1".into());
         line("--ntasks=1".into());
         line(format!("--cpus-per-task={}", r.cpus_per_task));
-        line(format!("--mem={}", r.mem));
-        line(format!("--time={}", r.time));
+        line(format!("--mem={}", quote(&r.mem)));
+        line(format!("--time={}", quote(&r.time)));
         if let Some(p) = &r.partition {
-            line(format!("--partition={p}"));
+            line(format!("--partition={}", quote(p)));
         }
         if let Some(a) = &r.account {
-            line(format!("--account={a}"));
+            line(format!("--account={}", quote(a)));
         }
         for extra in &r.sbatch_args {
-            line(extra.clone());
+            line(quote(extra));
         }
         h
     }
@@ -203,7 +240,8 @@ impl Scripts<'_> {
             status = qp(&l.root.join("status")),
             cpus = self.resources.cpus_per_task,
             budget = memory_budget(&self.resources.mem).map_or(String::new(), |b| format!(
-                "export TERRABENCH_MAX_MEMORY=${{TERRABENCH_MAX_MEMORY:-{b}}}\n"
+                "export TERRABENCH_MAX_MEMORY=${{TERRABENCH_MAX_MEMORY:-{}}}\n",
+                quote(&b)
             )),
             tb = qp(self.terrabench),
             shards = qp(&l.root.join("shards")),
@@ -318,7 +356,7 @@ mod tests {
         let a = s.array();
         assert!(a.starts_with("#!/bin/bash\n#SBATCH --job-name=terrabench-vulpi-partition-1\n"));
         for line in [
-            "#SBATCH --output=/r/run one.slurm/logs/shard-%a.out",
+            "#SBATCH --output='/r/run one.slurm/logs/shard-%a.out'",
             "#SBATCH --chdir=/w",
             "#SBATCH --cpus-per-task=3",
             "#SBATCH --mem=2G",
@@ -337,7 +375,7 @@ mod tests {
         assert!(!a.contains("SLURM_ARRAY_TASK_COUNT"), "{a}");
         let m = s.merge();
         assert!(
-            m.contains("#SBATCH --output=/r/run one.slurm/logs/merge.out\n"),
+            m.contains("#SBATCH --output='/r/run one.slurm/logs/merge.out'\n"),
             "{m}"
         );
         assert!(m.contains(
@@ -345,6 +383,111 @@ mod tests {
         ), "{m}");
         let forced = Scripts { force: true, ..s }.merge();
         assert!(forced.ends_with("--out '/r/run one' --force\n"), "{forced}");
+    }
+
+    /// Writes `text` as an executable file at `path`.
+    fn executable(path: &Path, text: &str) {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::write(path, text).unwrap();
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+
+    /// Runs `script` with bash (`bash -n` first), `env` set; returns what the fake
+    /// `terrabench` it calls recorded: one argument a line.
+    fn run_script(script: &Path, record: &Path, env: &[(&str, &str)]) -> Vec<String> {
+        let syntax = std::process::Command::new("bash")
+            .arg("-n")
+            .arg(script)
+            .status()
+            .unwrap();
+        assert!(syntax.success(), "bash -n {}", script.display());
+        let status = std::process::Command::new("bash")
+            .arg(script)
+            .envs(env.iter().copied())
+            .status()
+            .unwrap();
+        assert!(status.success(), "{}", script.display());
+        std::fs::read_to_string(record)
+            .unwrap()
+            .lines()
+            .map(String::from)
+            .collect()
+    }
+
+    #[test]
+    fn paths_with_quotes_and_spaces_reach_the_commands_intact() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("it's a \"dir\" $(touch pwned)");
+        std::fs::create_dir(&dir).unwrap();
+        let record = tmp.path().join("args");
+        let tb = dir.join("terra bench's");
+        executable(
+            &tb,
+            &format!(
+                "#!/bin/sh\nprintf '%s\\n' \"$@\" > {}\n",
+                quote(&record.to_string_lossy())
+            ),
+        );
+        let l = Layout::new(&dir.join("run; rm -rf x")).unwrap();
+        std::fs::create_dir_all(&l.root).unwrap();
+        let task = dir.join("ta'sk `id`.toml");
+        let r = resources();
+        let s = Scripts {
+            layout: &l,
+            terrabench: &tb,
+            task: &task,
+            name: "n",
+            shards: 2,
+            resources: &r,
+            workdir: &dir,
+            force: true,
+        };
+        for (path, text) in [(l.array_script(), s.array()), (l.merge_script(), s.merge())] {
+            std::fs::write(&path, text).unwrap();
+        }
+        let p = |p: &Path| p.to_string_lossy().into_owned();
+        let got = run_script(&l.array_script(), &record, &[("SLURM_ARRAY_TASK_ID", "1")]);
+        let want = [
+            "bench",
+            &p(&task),
+            "--shard",
+            "1/2",
+            "--out",
+            &p(&l.shard_dir(1)),
+            "--resume",
+        ];
+        assert_eq!(got, want);
+        assert!(l.root.join("status/shard-1").is_file());
+        let got = run_script(&l.merge_script(), &record, &[]);
+        let (s0, s1, out) = (p(&l.shard_dir(0)), p(&l.shard_dir(1)), p(&l.run_dir));
+        assert_eq!(got, ["merge", &s0, &s1, "--out", &out, "--force"]);
+        assert!(!dir.join("pwned").exists() && !tmp.path().join("pwned").exists());
+    }
+
+    #[test]
+    fn values_with_control_characters_are_refused() {
+        for (field, bad) in [
+            ("--partition", "short\ntouch /tmp/x"),
+            ("--time", "1:00\r"),
+            ("--mem", "4G\u{1b}[2J"),
+            ("--account", "a\u{85}b"),
+            ("--sbatch-arg", "--qos=low\ntouch /tmp/x"),
+        ] {
+            let mut r = resources();
+            match field {
+                "--partition" => r.partition = Some(bad.into()),
+                "--time" => r.time = bad.into(),
+                "--mem" => r.mem = bad.into(),
+                "--account" => r.account = Some(bad.into()),
+                _ => r.sbatch_args = vec![bad.into()],
+            }
+            let e = r.check().unwrap_err().to_string();
+            assert!(
+                e.starts_with(field) && e.contains("control character"),
+                "{e}"
+            );
+        }
+        resources().check().unwrap();
     }
 
     #[test]

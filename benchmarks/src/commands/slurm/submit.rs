@@ -22,14 +22,7 @@ pub fn run(args: &SlurmSubmitArgs, out: &mut dyn Write) -> Result<()> {
     let terrabench = std::env::current_exe()
         .and_then(std::fs::canonicalize)
         .context("finding the terrabench binary the jobs should run")?;
-    let resources = Resources {
-        partition: args.partition.clone(),
-        time: args.time.clone(),
-        cpus_per_task: args.cpus_per_task,
-        mem: args.mem.clone(),
-        account: args.account.clone(),
-        sbatch_args: args.sbatch_args.clone(),
-    };
+    let resources = resources(args);
     write_scripts(args, &layout, &task, &terrabench, &resources)?;
     let mut record = Submission {
         schema: SUBMISSION_SCHEMA.into(),
@@ -59,8 +52,21 @@ pub fn run(args: &SlurmSubmitArgs, out: &mut dyn Write) -> Result<()> {
     print_submitted(out, &layout, &job)
 }
 
+/// The `sbatch` resources the flags ask for.
+fn resources(args: &SlurmSubmitArgs) -> Resources {
+    Resources {
+        partition: args.partition.clone(),
+        time: args.time.clone(),
+        cpus_per_task: args.cpus_per_task,
+        mem: args.mem.clone(),
+        account: args.account.clone(),
+        sbatch_args: args.sbatch_args.clone(),
+    }
+}
+
 /// Refuses, before anything is written, a submission that could not run: no shard or
-/// more shards than units, no core, a path the job scripts cannot carry, an output that
+/// more shards than units (or than [`super::MAX_SHARDS`]), no core, a value or path the
+/// job scripts cannot carry (a control character; white space in a path), an output that
 /// the shards or the merge would refuse, or an earlier submission without `--force`.
 fn refuse_bad_request(
     args: &SlurmSubmitArgs,
@@ -86,11 +92,29 @@ fn refuse_bad_request(
     if args.cpus_per_task == 0 {
         bail!("--cpus-per-task 0: each array task needs at least one core");
     }
-    for p in [&layout.run_dir, &layout.root, task_path] {
+    let workdir = std::env::current_dir().context("reading the current directory")?;
+    let terrabench = std::env::current_exe().context("finding the terrabench binary")?;
+    for (what, p) in [
+        ("--out", &layout.run_dir),
+        ("the working directory", &workdir),
+        ("the task file", &task_path.to_path_buf()),
+        ("the terrabench binary", &terrabench),
+    ] {
+        super::script::check_value(what, &p.to_string_lossy())?;
+    }
+    resources(args).check()?;
+    if args.shards > super::MAX_SHARDS {
+        bail!(
+            "--shards {}: at most {} shards (array tasks) per submission",
+            args.shards,
+            super::MAX_SHARDS
+        );
+    }
+    for p in [&layout.run_dir, &layout.root, task_path, &workdir] {
         if p.to_string_lossy().chars().any(char::is_whitespace) {
             bail!(
-                "{}: a path with white space cannot be given to `#SBATCH --output`; choose \
-                 another folder",
+                "{}: a path with white space cannot be given to `#SBATCH --output` or \
+                 `--chdir`; choose another folder",
                 p.display()
             );
         }
