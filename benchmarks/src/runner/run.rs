@@ -93,12 +93,12 @@ pub fn run_with(
     let started = std::time::Instant::now();
     let (output, models) = claim_outputs(task, out, opts)?;
     let entries = chosen_entries(task, opts.only.as_deref())?;
+    let units = shard_units(task, entries.len(), opts.shard)?;
     let prepared = prepare(task)?;
     let report = super::audit::audit(task, &prepared)?;
     for shared in &report.shared_content {
         eprintln!("warning: {shared} (reported, not refused)");
     }
-    let units = shard_units(task, entries.len(), opts.shard)?;
     let stage = output.stage();
     let done = match opts.resume {
         true => {

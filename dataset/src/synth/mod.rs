@@ -360,6 +360,38 @@ pub fn generate_hours(
     )
 }
 
+/// Memory one run holds while it is simulated and written, per second of driving: the
+/// peak resident set of `synth --preset default` on one thread (54 MB) less that of
+/// `--preset tiny` (13 MB), over the default preset's longest run (238 s), is 172 KB/s;
+/// rounded up.
+const RUN_BYTES_PER_S: f64 = 200_000.0;
+
+/// How many runs to simulate at once: all (in parallel) without a memory budget; under
+/// one, as many as its headroom holds ([`terrabench_core::budget::at_once`]), after
+/// refusing a plan whose longest run alone cannot fit, before anything is written.
+fn runs_at_once(plans: &[RunPlan]) -> Result<usize> {
+    let need = |p: &RunPlan| (p.duration_s() * RUN_BYTES_PER_S) as u64;
+    let Some(longest) = plans
+        .iter()
+        .max_by(|a, b| a.duration_s().total_cmp(&b.duration_s()))
+    else {
+        return Ok(1);
+    };
+    if terrabench_core::budget::max_memory().is_none() {
+        return Ok(plans.len());
+    }
+    let what = format!(
+        "simulating run {} ({:.0} s of driving)",
+        longest.id,
+        longest.duration_s()
+    );
+    terrabench_core::budget::check(&what, need(longest))?;
+    Ok(terrabench_core::budget::at_once(
+        rayon::current_num_threads(),
+        need(longest),
+    ))
+}
+
 fn generate_plans(
     out: &Path,
     preset: SynthPreset,
@@ -369,18 +401,23 @@ fn generate_plans(
     force: bool,
     progress: &dyn Progress,
 ) -> Result<SynthSummary> {
+    let at_once = runs_at_once(&plans)?;
     let staging = Output::begin(out, OutputKind::Recordings, &[], force)?;
     progress.start(plans.len() as u64, "synth");
-    let runs: Vec<RunSummary> = plans
-        .par_iter()
-        .map(|plan| {
-            let rec = simulate(plan, seed);
-            let bag = format!("{}.mcap", plan.id);
-            let bytes = writer::write_mcap(&staging.stage().join(&bag), &rec.messages)?;
-            progress.inc(1);
-            Ok(summarize(&rec, bag, bytes))
-        })
-        .collect::<Result<_>>()?;
+    let mut runs: Vec<RunSummary> = Vec::with_capacity(plans.len());
+    for batch in plans.chunks(at_once) {
+        let done: Vec<RunSummary> = batch
+            .par_iter()
+            .map(|plan| {
+                let rec = simulate(plan, seed);
+                let bag = format!("{}.mcap", plan.id);
+                let bytes = writer::write_mcap(&staging.stage().join(&bag), &rec.messages)?;
+                progress.inc(1);
+                Ok(summarize(&rec, bag, bytes))
+            })
+            .collect::<Result<_>>()?;
+        runs.extend(done);
+    }
     progress.finish();
 
     let mut csv = String::from("bag,start_s,end_s,terrain\n");

@@ -93,3 +93,90 @@ fn absurd_windows_partitions_and_folds_are_refused_at_once() {
     );
     assert!(!tmp.path().join("x.json").exists());
 }
+
+/// Runs `terrabench args` under `ulimit -v LIMIT_KIB × 4` (threads reserve address space);
+/// expects success.
+fn succeeds_within_limit(args: &[String]) {
+    let quoted: Vec<String> = std::iter::once(s(&terrabench_bin()))
+        .chain(args.iter().cloned())
+        .map(|a| format!("'{}'", a.replace('\'', "'\\''")))
+        .collect();
+    let script = format!("ulimit -v {} && exec {}", LIMIT_KIB * 4, quoted.join(" "));
+    let out = Command::new("bash").args(["-c", &script]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+}
+
+#[test]
+fn counts_from_flags_are_bounded_before_anything_is_allocated() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (ds, split) = tiny_partition(tmp.path(), "0.2");
+    let run = s(&tmp.path().join("run"));
+    refused_quickly(
+        &bench(&ds, &split, &["--shard", "0/99999999999", "--out", &run]),
+        "--shard 0/99999999999: the run has only 2 units",
+    );
+    let mut orderings = bench(&ds, &split, &["--orderings", "1000000000"]);
+    orderings[5] = "fmm-paper000".into();
+    refused_quickly(&orderings, "--orderings 1000000000: ");
+    // Latency windows are capped at the windows there are (a huge count once panicked on
+    // capacity overflow, or aborted allocating 100 GB).
+    for (i, n) in ["18446744073709551615", "4294967296"].iter().enumerate() {
+        let out = s(&tmp.path().join(format!("lat{i}")));
+        succeeds_within_limit(&bench(
+            &ds,
+            &split,
+            &["--latency-windows", n, "--out", &out],
+        ));
+        let results: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(Path::new(&out).join("results.json")).unwrap())
+                .unwrap();
+        let timed = results["entries"][0]["timing"]["latency"]["windows"]
+            .as_u64()
+            .unwrap();
+        assert!(timed > 0 && timed < 10_000, "{timed}");
+    }
+    assert!(!tmp.path().join("run").exists());
+}
+
+#[test]
+fn export_and_synth_honour_or_refuse_the_memory_budget() {
+    let tmp = tempfile::tempdir().unwrap();
+    let task = terrabench_e2e::tiny_task(tmp.path(), terrabench_e2e::SVM_ONLY);
+    let exported = tmp.path().join("export");
+    refused_quickly(
+        &args(&[
+            "export",
+            &s(&task),
+            "--out",
+            &s(&exported),
+            "--max-memory",
+            "1",
+        ]),
+        "memory budget exceeded",
+    );
+    assert!(!exported.exists());
+    let bags = tmp.path().join("synth");
+    let synth = |out: &Path, extra: &[&str]| {
+        let mut a = args(&["synth", "--preset", "tiny", "--seed", "5", "--out", &s(out)]);
+        a.extend(args(extra));
+        a
+    };
+    refused_quickly(
+        &synth(&bags, &["--max-memory", "1"]),
+        "memory budget exceeded: simulating run",
+    );
+    assert!(!bags.exists());
+    // A budget that holds one run at a time gives the same bytes.
+    let (free, budgeted) = (tmp.path().join("free"), tmp.path().join("budgeted"));
+    succeeds_within_limit(&synth(&free, &[]));
+    succeeds_within_limit(&synth(&budgeted, &["--max-memory", "40M"]));
+    for e in std::fs::read_dir(&free).unwrap() {
+        let name = e.unwrap().file_name();
+        assert_eq!(
+            std::fs::read(free.join(&name)).unwrap(),
+            std::fs::read(budgeted.join(&name)).unwrap(),
+            "{name:?}"
+        );
+    }
+}

@@ -107,11 +107,11 @@ fn class_changes(manifest: &Manifest, ids: &[String], order: &[usize]) -> u64 {
     c.windows(2).filter(|p| p[0] != p[1]).count() as u64
 }
 
-/// `model`'s orderings report on the tiny data: per recording, the one real change; 8
-/// seeded permutations of the recordings with the class changes their order gives, the
+/// `model`'s orderings report on the tiny data: per recording, the one real change; 6
+/// seeded permutations (as many as 3 recordings have orderings) of the recordings with the class changes their order gives, the
 /// same for the same seed and others for another.
 fn assert_orderings(ds: &Path, split: &Path, model: &str, manifest: &Manifest) {
-    let r = orderings_report(ds, split, model, 8, 21);
+    let r = orderings_report(ds, split, model, 6, 21);
     assert_eq!(r["order"], "sorted recording ids, concatenated");
     assert_eq!(r["per_recording"]["sequences"], 3);
     assert_eq!(
@@ -127,9 +127,9 @@ fn assert_orderings(ds: &Path, split: &Path, model: &str, manifest: &Manifest) {
     let changes = |order: &[usize]| class_changes(manifest, &ids, order);
     assert_eq!(r["class_changes"].as_u64().unwrap(), changes(&[0, 1, 2]));
     let o = &r["orderings"];
-    assert_eq!(o["n"], 8);
+    assert_eq!(o["n"], 6);
     let per = o["per_ordering"].as_array().unwrap();
-    assert_eq!(per.len(), 8);
+    assert_eq!(per.len(), 6);
     for p in per {
         let order = indices(&p["order"]);
         let mut sorted = order.clone();
@@ -138,9 +138,9 @@ fn assert_orderings(ds: &Path, split: &Path, model: &str, manifest: &Manifest) {
         assert_eq!(p["class_changes"].as_u64().unwrap(), changes(&order));
     }
     // Same seed, same orderings and figures; another seed, other orderings.
-    let again = orderings_report(ds, split, model, 8, 21);
+    let again = orderings_report(ds, split, model, 6, 21);
     assert_eq!(again["orderings"]["per_ordering"], o["per_ordering"]);
-    let other = orderings_report(ds, split, model, 8, 22);
+    let other = orderings_report(ds, split, model, 6, 22);
     let orders = |v: &serde_json::Value| {
         v["orderings"]["per_ordering"]
             .as_array()
