@@ -9,7 +9,7 @@
 //! counts of a `deep-cnn`'s conv → BN → ReLU stages, e.g. `16,32`.
 //!
 //! ```sh
-//! cargo run --release -p terrabench --example cnn_designs -- TASK.toml RUN_DIR DESIGN SEED...
+//! cargo run --release -p terrabench --features experiments --example cnn_designs -- TASK.toml RUN_DIR DESIGN SEED...
 //! ```
 
 use std::path::PathBuf;

@@ -9,7 +9,7 @@
 //! (`TrainConfig::mixup_alpha`), the candidate member design compared the same way.
 //!
 //! ```sh
-//! cargo run --release -p terrabench --example ensemble_sizes -- TASK.toml RUN_DIR MAX [--mixup ALPHA] SEED...
+//! cargo run --release -p terrabench --features experiments --example ensemble_sizes -- TASK.toml RUN_DIR MAX [--mixup ALPHA] SEED...
 //! ```
 
 use std::path::PathBuf;

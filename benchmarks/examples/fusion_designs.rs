@@ -8,12 +8,12 @@
 //!   retrained on every training row;
 //!
 //! over every fold of a task, and prints each design's fold-mean accuracy on the folds'
-//! validation partitions (what selects) beside its pooled test accuracy (what is reported
-//! for the selected design only). The design with the best validation accuracy is named;
-//! ties go to the simpler design (listed first).
+//! validation partitions, the only figure the choice reads (no test figure is printed: the
+//! selected design's test accuracy is reported by a run of it alone). The design with the
+//! best validation accuracy is named; ties go to the simpler design (listed first).
 //!
 //! ```sh
-//! cargo run --release -p terrabench --example fusion_designs -- TASK.toml RUN_DIR
+//! cargo run --release -p terrabench --features experiments --example fusion_designs -- TASK.toml RUN_DIR
 //! ```
 
 use std::path::PathBuf;
@@ -82,20 +82,12 @@ fn main() -> Result<()> {
     };
     let results =
         run_with(&task, &PathBuf::from(out), &opts, &source)?.expect("a whole run is scored");
-    println!(
-        "{:<28} {:>22} {:>16}",
-        "design", "validation (fold mean)", "test (pooled)"
-    );
+    println!("{:<28} {:>22}", "design", "validation (fold mean)");
     let mut best: Option<(&str, f64)> = None;
     for e in &results.entries {
         let val: Vec<f64> = e.validation_accuracy.iter().flatten().copied().collect();
         let mean = val.iter().sum::<f64>() / val.len().max(1) as f64;
-        println!(
-            "{:<28} {:>21.4} {:>15.2} %",
-            e.name,
-            mean,
-            100.0 * e.scores.pooled.accuracy()
-        );
+        println!("{:<28} {:>22.4}", e.name, mean);
         if best.is_none_or(|(_, b)| mean > b) {
             best = Some((&e.name, mean));
         }

@@ -23,7 +23,7 @@ pub fn tiny_task(dir: &Path, window_s: f64, stride_s: f64, models: &str) -> Task
         topics: None,
         labels: Labels::Csv(bags.join("labels.csv")),
     };
-    let imported = import_mcap(&bags, &opts, &NoProgress).unwrap();
+    let imported = import_mcap(&bags, &opts.into(), &NoProgress).unwrap();
     let ds = dir.join("ds");
     let manifest = write_dataset(&ds, false, imported.manifest, &imported.tables).unwrap();
     let params = SplitParams {

@@ -426,6 +426,7 @@ impl Manifest {
 
     /// Structural checks every manifest must pass; returns what is wrong.
     pub fn validate(&self) -> std::result::Result<(), String> {
+        self.validate_names()?;
         self.validate_index()?;
         if self.recordings.windows(2).any(|w| w[0].id >= w[1].id) {
             return Err("recordings are not sorted by unique id".into());
@@ -457,6 +458,22 @@ impl Manifest {
 }
 
 impl Manifest {
+    /// Refuses a dataset name, version, class name or recording id holding a control
+    /// character (C0, DEL, C1: a newline, an ESC sequence), which `inspect`, the tables
+    /// and the boards would otherwise print raw to a terminal.
+    pub(crate) fn validate_names(&self) -> std::result::Result<(), String> {
+        let names = [("dataset name", &self.name), ("dataset version", &self.version)]
+            .into_iter()
+            .chain(self.classes.iter().map(|c| ("class name", c)))
+            .chain(self.recordings.iter().map(|r| ("recording id", &r.id)));
+        for (what, name) in names {
+            if let Some(c) = name.chars().find(|c| c.is_control()) {
+                return Err(format!("{what} {name:?} holds the control character {c:?}"));
+            }
+        }
+        Ok(())
+    }
+
     /// Checks every shard's row-group index against the recordings: each recording with
     /// samples of the shard's sensor has exactly one entry, in recording order, with as
     /// many rows as the manifest's sample count; rows and row groups follow each other

@@ -270,7 +270,7 @@ mod tests {
         let e = check_flags(csv, &opts).unwrap_err().to_string();
         assert_eq!(
             e,
-            "--salvage applies to --format ros1-bag only (this source is read as --format \
+            "--salvage applies to --format mcap, ros1-bag only (this source is read as --format \
              csv-runs)"
         );
         opts.salvage = false;

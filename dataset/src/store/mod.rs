@@ -301,9 +301,13 @@ pub fn create_shards_dir(output: &Output) -> Result<PathBuf> {
 }
 
 /// Completes a dataset whose shards are written in `output`'s staging folder and listed
-/// in `manifest.shards` ([`shard_info`]): fills in the content hash, writes
-/// `dataset.json` and publishes the folder.
+/// in `manifest.shards` ([`shard_info`]): refuses a name or class with a control
+/// character, naming it, fills in the content hash,
+/// writes `dataset.json` and publishes the folder.
 pub fn publish_dataset(output: Output, mut manifest: Manifest) -> Result<Manifest> {
+    manifest
+        .validate_names()
+        .map_err(|m| Error::invalid(output.target(), m))?;
     manifest.content_hash = manifest.compute_hash();
     write_json_atomic(&output.stage().join(MANIFEST_FILE), &manifest)?;
     output.publish()?;

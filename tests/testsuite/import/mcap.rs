@@ -1,6 +1,7 @@
 //! `convert --format mcap`: the Vulpi runs as ROS 2 bags (written by the independent
 //! `rosbags` library) give the same data as the CSV import; a real Husky bag; chunk
-//! compression; and bad input (truncated file, malformed CDR, bad topics file, bad labels).
+//! compression; and bad input (truncated file, malformed CDR, a flipped bit that fails a
+//! chunk's or the summary's CRC, bad topics file, bad labels).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -214,11 +215,14 @@ fn imu_message(k: usize, t: i64, corrupt: Option<Corrupt>) -> Vec<u8> {
     data
 }
 
-/// Writes a small bag with an IMU and a wheel topic, chunked with `compression`.
+/// Writes a small bag with an IMU and a wheel topic, chunked with `compression` (every
+/// chunk, the data section and the summary with their CRC).
 fn write_bag(path: &Path, compression: Option<mcap::Compression>, corrupt: Option<Corrupt>) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    // Small chunks, so a file has several (each with its CRC).
     let mut w = mcap::WriteOptions::new()
         .compression(compression)
+        .chunk_size(Some(2048))
         .profile("ros2")
         .create(file)
         .unwrap();
@@ -460,4 +464,53 @@ fn labels_past_a_bag_are_dropped_and_the_clock_is_recorded() {
         .topics
         .iter()
         .all(|t| t.time_source == Some(terrabench_dataset::manifest::TimeSource::Log)));
+}
+
+#[test]
+fn a_flipped_bit_fails_its_chunk_s_crc_and_salvage_keeps_the_chunks_that_verify() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bags");
+    std::fs::create_dir(&dir).unwrap();
+    let bag = dir.join("run.mcap");
+    write_bag(&bag, Some(mcap::Compression::Zstd), None);
+    let good = std::fs::read(&bag).unwrap();
+    let summary = mcap::Summary::read(&good).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() > 2, "several chunks");
+    let chunk = &summary.chunk_indexes[1];
+    assert!(chunk.compression == "zstd");
+    let mut bad = good.clone();
+    let at = (chunk.chunk_start_offset + chunk.chunk_length - 8) as usize;
+    bad[at] ^= 0x04;
+    std::fs::write(&bag, &bad).unwrap();
+    let out = tmp.path().join("out");
+    let name = format!("the chunk at byte {} fails its check", chunk.chunk_start_offset);
+    mcap_fails(&dir, &out, &["--label", "GRASS"], &[&name, "--salvage"]);
+    let r = terrabench(&mcap_args(&dir, &out, &["--label", "GRASS", "--salvage"]));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let ds = Dataset::open(&out).unwrap();
+    let kept = ds.table(SensorKind::Imu).unwrap().len();
+    assert!(kept > 0 && kept < 200, "{kept} of 200 IMU messages kept");
+    let salvaged = &ds.manifest.import.salvaged;
+    assert_eq!(salvaged.len(), 1);
+    assert_eq!(salvaged[0].offset, chunk.chunk_start_offset);
+    assert!(salvaged[0].reason.contains(&name), "{}", salvaged[0].reason);
+    // A bit flipped in the summary (after the data end) fails the summary's CRC.
+    let mut bad = good.clone();
+    let at = bad.len() - 8 - 30;
+    bad[at] ^= 0x01;
+    std::fs::write(&bag, &bad).unwrap();
+    let out = tmp.path().join("out2");
+    mcap_fails(&dir, &out, &["--label", "GRASS"], &["the summary (bytes", "fails its CRC"]);
+}
+
+#[test]
+fn class_names_with_control_characters_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bags");
+    std::fs::create_dir(&dir).unwrap();
+    write_bag(&dir.join("run.mcap"), None, None);
+    let out = tmp.path().join("out");
+    for class in ["GRASS\ntouch x", "GR\u{1b}[2JASS", "GRASS\u{85}"] {
+        mcap_fails(&dir, &out, &["--label", class], &["class name", "control character"]);
+    }
 }

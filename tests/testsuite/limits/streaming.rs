@@ -28,7 +28,7 @@ fn same_as_in_memory(src: &Path, labels: Labels, extra: &[&str], out: &Path, mem
         topics: None,
         labels,
     };
-    let imported = import_mcap(src, &opts, &NoProgress).unwrap();
+    let imported = import_mcap(src, &opts.into(), &NoProgress).unwrap();
     write_dataset(mem, false, imported.manifest, &imported.tables).unwrap();
     let (a, b) = (dataset_files(out), dataset_files(mem));
     assert_eq!(

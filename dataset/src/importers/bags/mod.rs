@@ -68,9 +68,14 @@ pub enum Labels {
     None,
 }
 
-/// The flags every bag importer takes: labels (a CSV or one class) and `--topics`.
-pub(crate) const BAG_FLAGS: [ImportFlag; 3] =
-    [ImportFlag::Labels, ImportFlag::Label, ImportFlag::Topics];
+/// The flags every bag importer takes: labels (a CSV or one class), `--topics` and
+/// `--salvage` (keep what verifies of a damaged file).
+pub(crate) const BAG_FLAGS: [ImportFlag; 4] = [
+    ImportFlag::Labels,
+    ImportFlag::Label,
+    ImportFlag::Topics,
+    ImportFlag::Salvage,
+];
 
 /// Options shared by the bag importers (`mcap`, `ros1-bag`).
 #[derive(Debug, Clone)]
@@ -112,6 +117,26 @@ pub(crate) struct BagFormat<'a> {
     pub importer: &'static Importer,
     /// Reads one file.
     pub decode: &'a DecodeBag,
+}
+
+/// A bag importer's reader of one file, told whether to salvage a damaged one.
+pub(crate) type SalvagingDecode = fn(&str, &Path, Option<&TopicsFile>, bool) -> Result<Bag>;
+
+/// Runs `f` with the container format of `importer`, whose files `decode` reads,
+/// salvaging damaged files when `salvage` (`--salvage`).
+pub(crate) fn with_salvage<T>(
+    importer: &'static Importer,
+    decode: SalvagingDecode,
+    salvage: bool,
+    f: impl FnOnce(&BagFormat) -> T,
+) -> T {
+    let decode = move |rel: &str, path: &Path, overrides: Option<&TopicsFile>| {
+        decode(rel, path, overrides, salvage)
+    };
+    f(&BagFormat {
+        importer,
+        decode: &decode,
+    })
 }
 
 impl BagFormat<'_> {

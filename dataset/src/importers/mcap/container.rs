@@ -6,6 +6,13 @@
 //! channel records linked and a differing redefinition refused (`ChannelAccumulator`),
 //! every message on a channel defined before it, records after the data end parsed but
 //! not re-checked (the summary repeats schemas and channels), the magic at both ends.
+//!
+//! The CRC-32s the file records are checked (a zero CRC means "not recorded"): each
+//! chunk's `uncompressed_crc` before any of its messages is visited, the data section's
+//! (`DataEnd`: the bytes from the file's start to that record) and the summary's
+//! (`Footer`: from the summary's start through the footer's offsets). With `salvage`, a
+//! chunk that fails its CRC (or does not decompress) is skipped and the file's other
+//! chunks kept; every flaw is returned, so the caller can record what was lost.
 
 use std::borrow::Cow;
 
@@ -49,6 +56,31 @@ pub enum McapReadError {
         offset: usize,
         /// What is wrong.
         source: McapError,
+    },
+    /// A chunk whose records do not match its recorded CRC (or do not decompress).
+    #[error("the chunk at byte {offset} fails its check: {why}")]
+    Chunk {
+        /// Offset of the chunk record.
+        offset: usize,
+        /// Its recorded and computed CRC, or the decompression error.
+        why: String,
+    },
+    /// The data section or the summary does not match its recorded CRC.
+    #[error(
+        "the {section} (bytes {start} to {end}) fails its CRC: recorded {recorded:08x}, \
+         computed {computed:08x}"
+    )]
+    SectionCrc {
+        /// `data section` or `summary`.
+        section: &'static str,
+        /// First byte covered.
+        start: usize,
+        /// End (exclusive) of the bytes covered.
+        end: usize,
+        /// The CRC the file records.
+        recorded: u32,
+        /// The CRC of its bytes.
+        computed: u32,
     },
     /// A message on a channel no record defined before it (the offset of the message, or
     /// of the chunk holding it).
@@ -99,6 +131,10 @@ fn records(
 struct Reader<'a, 'v, E> {
     channels: ChannelAccumulator<'a>,
     visit: &'v mut Visit<'v, 'a, E>,
+    /// Skip chunks that fail their check (recorded in `flaws`) instead of failing.
+    salvage: bool,
+    /// What was skipped.
+    flaws: Vec<McapReadError>,
 }
 
 impl<'a, E> Reader<'a, '_, E> {
@@ -131,8 +167,10 @@ impl<'a, E> Reader<'a, '_, E> {
         Ok(())
     }
 
-    /// Walks the records of the chunk at `offset`: in place when uncompressed, else
-    /// decompressed once.
+    /// Walks the records of the chunk at `offset` once they verify: in place when
+    /// uncompressed (its CRC computed first), else decompressed once (the crate checks
+    /// the CRC of the decompressed bytes) and then walked. A chunk that fails is an
+    /// error, or skipped with `salvage`.
     fn chunk(
         &mut self,
         offset: usize,
@@ -144,10 +182,17 @@ impl<'a, E> Reader<'a, '_, E> {
             unreachable!("parse_record borrows a chunk's data from the file");
         };
         if !header.compression.is_empty() {
-            for record in ChunkReader::new(header, data).map_err(bad)? {
-                self.record(offset, record.map_err(bad)?)?;
-            }
-            return Ok(());
+            let records: Result<Vec<Record<'a>>, McapError> =
+                ChunkReader::new(header, data).map_err(bad)?.collect();
+            return match records {
+                Ok(records) => records
+                    .into_iter()
+                    .try_for_each(|record| self.record(offset, record)),
+                Err(e) => self.flaw(McapReadError::Chunk {
+                    offset,
+                    why: e.to_string(),
+                }),
+            };
         }
         if data.len() as u64 != header.uncompressed_size {
             return Err(Failure::Container(McapReadError::ChunkSize {
@@ -155,6 +200,16 @@ impl<'a, E> Reader<'a, '_, E> {
                 declared: header.uncompressed_size,
                 found: data.len(),
             }));
+        }
+        let computed = crc32fast::hash(data);
+        if header.uncompressed_crc != 0 && header.uncompressed_crc != computed {
+            return self.flaw(McapReadError::Chunk {
+                offset,
+                why: format!(
+                    "CRC recorded {:08x}, computed {computed:08x}",
+                    header.uncompressed_crc
+                ),
+            });
         }
         for framed in records(data, 0, data.len()) {
             let (at, op, body) = framed.map_err(Failure::Container)?;
@@ -165,15 +220,49 @@ impl<'a, E> Reader<'a, '_, E> {
         }
         Ok(())
     }
+
+    /// A chunk that fails its check: skipped and kept in `flaws` with `salvage`, else the
+    /// error.
+    fn flaw(&mut self, flaw: McapReadError) -> Result<(), Failure<McapReadError, E>> {
+        match self.salvage {
+            true => {
+                self.flaws.push(flaw);
+                Ok(())
+            }
+            false => Err(Failure::Container(flaw)),
+        }
+    }
+}
+
+/// The CRC-32 of `buf[start..end]` against `recorded` (0: none recorded).
+fn section_crc(
+    buf: &[u8],
+    section: &'static str,
+    (start, end): (usize, usize),
+    recorded: u32,
+) -> Result<(), McapReadError> {
+    let computed = crc32fast::hash(&buf[start.min(end)..end]);
+    match recorded == 0 || recorded == computed {
+        true => Ok(()),
+        false => Err(McapReadError::SectionCrc {
+            section,
+            start,
+            end,
+            recorded,
+            computed,
+        }),
+    }
 }
 
 /// Reads the MCAP file `buf` (which starts with the magic): every message, in file
 /// order, goes to `visit` with its channel and header; the first error of the file or of
-/// `visit` ends the read.
+/// `visit` ends the read. With `salvage`, chunks and sections that fail their CRC are
+/// skipped instead (messages of a chunk that fails are never visited) and returned.
 pub(super) fn read_messages<'a, E>(
     buf: &'a [u8],
+    salvage: bool,
     visit: &mut Visit<'_, 'a, E>,
-) -> Result<(), Failure<McapReadError, E>> {
+) -> Result<Vec<McapReadError>, Failure<McapReadError, E>> {
     // A cut file does not end with the magic: its last record is then cut off, and the
     // messages before it are read first.
     let closed = buf.len() >= 2 * MAGIC.len() && buf.ends_with(MAGIC);
@@ -185,21 +274,38 @@ pub(super) fn read_messages<'a, E>(
     let mut reader = Reader {
         channels: ChannelAccumulator::default(),
         visit,
+        salvage,
+        flaws: Vec::new(),
     };
     let mut past_data_end = false;
     for framed in records(buf, MAGIC.len(), end) {
         let (offset, op, body) = framed.map_err(Failure::Container)?;
         let record = parse_record(op, body)
             .map_err(|source| Failure::Container(McapReadError::Record { offset, source }))?;
-        match record {
+        let checked = match record {
+            Record::Footer(f) => {
+                let start = usize::try_from(f.summary_start).unwrap_or(usize::MAX);
+                let start = if f.summary_start == 0 { offset } else { start };
+                // Opcode, length, summary start and summary offset start.
+                section_crc(buf, "summary", (start, offset + 25), f.summary_crc)
+            }
             // The summary repeats schemas and channels: parsed, not re-checked.
-            _ if past_data_end => {}
-            Record::DataEnd(_) => past_data_end = true,
-            record => reader.record(offset, record)?,
+            _ if past_data_end => Ok(()),
+            Record::DataEnd(d) => {
+                past_data_end = true;
+                section_crc(buf, "data section", (0, offset), d.data_section_crc)
+            }
+            record => {
+                reader.record(offset, record)?;
+                Ok(())
+            }
+        };
+        if let Err(flaw) = checked {
+            reader.flaw(flaw)?;
         }
     }
     match closed {
-        true => Ok(()),
+        true => Ok(reader.flaws),
         false => Err(Failure::Container(McapReadError::NoEndMagic)),
     }
 }
@@ -241,11 +347,12 @@ mod tests {
     /// Every message as (topic, log time, payload), read in place.
     fn in_place(buf: &[u8]) -> Result<Vec<(String, u64, Vec<u8>)>, String> {
         let mut got = Vec::new();
-        read_messages(buf, &mut |c, h, d| {
+        let flaws = read_messages(buf, false, &mut |c, h, d| {
             got.push((c.topic.clone(), h.log_time, d.to_vec()));
             Ok::<(), String>(())
         })
         .map_err(|e| e.to_string())?;
+        assert!(flaws.is_empty());
         Ok(got)
     }
 
@@ -280,7 +387,7 @@ mod tests {
             (9, false),
         ] {
             let mut seen = 0;
-            let e = read_messages(&buf[..cut], &mut |_, _, _| {
+            let e = read_messages(&buf[..cut], false, &mut |_, _, _| {
                 seen += 1;
                 Ok::<(), ()>(())
             })
@@ -289,7 +396,50 @@ mod tests {
             assert_eq!(seen == 500, all, "cut at {cut}: {seen} messages");
         }
         // A visitor's refusal comes back as its own.
-        let e = read_messages(&buf, &mut |_, _, _| Err("no")).unwrap_err();
+        let e = read_messages(&buf, false, &mut |_, _, _| Err("no")).unwrap_err();
         assert!(matches!(e, Failure::Visit("no")), "{e:?}");
+    }
+
+    /// Offsets of the chunk records of `buf`.
+    fn chunks(buf: &[u8]) -> Vec<usize> {
+        records(buf, MAGIC.len(), buf.len() - MAGIC.len())
+            .map(Result::unwrap)
+            .filter(|r| r.1 == mcap::records::op::CHUNK)
+            .map(|r| r.0)
+            .collect()
+    }
+
+    #[test]
+    fn a_flipped_bit_fails_the_crc_of_its_chunk_or_section_and_salvage_keeps_the_rest() {
+        for compression in [None, Some(mcap::Compression::Zstd)] {
+            let buf = bag(compression, 2000);
+            let all = in_place(&buf).unwrap();
+            let starts = chunks(&buf);
+            assert!(starts.len() > 2, "{compression:?}: several chunks");
+            // A bit near the end of the second chunk's data.
+            let mut bad = buf.clone();
+            let at = starts[2] - 20;
+            bad[at] ^= 0x10;
+            let e = in_place(&bad).unwrap_err();
+            let name = format!("the chunk at byte {} fails its check", starts[1]);
+            assert!(e.contains(&name), "{compression:?}: {e}");
+            let mut kept = 0;
+            let flaws = read_messages(&bad, true, &mut |_, _, _| {
+                kept += 1;
+                Ok::<(), ()>(())
+            })
+            .unwrap();
+            let what: Vec<String> = flaws.iter().map(ToString::to_string).collect();
+            assert!(what[0].contains(&name), "{what:?}");
+            assert!(what.iter().any(|w| w.contains("the data section")), "{what:?}");
+            assert!(kept > 0 && kept < all.len(), "{kept} of {}", all.len());
+        }
+        // A bit in the summary (after the data end).
+        let buf = bag(Some(mcap::Compression::Zstd), 200);
+        let mut bad = buf.clone();
+        let at = bad.len() - MAGIC.len() - 30;
+        bad[at] ^= 1;
+        let e = in_place(&bad).unwrap_err();
+        assert!(e.contains("the summary (bytes"), "{e}");
     }
 }

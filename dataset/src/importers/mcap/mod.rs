@@ -16,7 +16,10 @@
 //! terrain`, seconds from the bag's first stamp, `[start_s, end_s)`) or one class for
 //! every bag; unlabelled time stays unlabelled. Everything but the container and the CDR
 //! decoding is shared with the ROS 1 importer (`importers::bags`). The container is read
-//! in place (`container`): messages of uncompressed chunks are never copied.
+//! in place (`container`): messages of uncompressed chunks are never copied. Every CRC the
+//! file records (chunks, data section, summary) is checked; a mismatch is refused naming
+//! the chunk or section and its byte offset, and `--salvage` imports the chunks that
+//! verify instead (what was skipped is recorded in the manifest, `import.salvaged`).
 
 mod container;
 
@@ -28,13 +31,13 @@ use super::bags::samples::{
     Samples,
 };
 use super::bags::{
-    import_bags, import_bags_into, Bag, BagFormat, BagOptions, Failure, TopicsFile, BAG_FLAGS,
+    import_bags, import_bags_into, with_salvage, Bag, BagOptions, Failure, TopicsFile, BAG_FLAGS,
 };
 use super::detect::kind_of;
 use super::registry::{ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
-use crate::manifest::{Manifest, SensorKind};
+use crate::manifest::{Manifest, Salvaged, SensorKind};
 use crate::ros2::{
     self, CompressedImage, Image, Imu, JointState, Odometry, RosMessage, Spectrum, TwistStamped,
 };
@@ -55,17 +58,40 @@ pub const IMPORTER: Importer = Importer {
     }),
     streams: true,
     import: |src, opts: &ImportOptions, output, progress| {
-        import_mcap_into(src, &BagOptions::from(opts), output, progress)
+        let opts = McapOptions {
+            bag: BagOptions::from(opts),
+            salvage: opts.salvage,
+        };
+        import_mcap_into(src, &opts, output, progress)
     },
 };
 
-/// Options of the MCAP importer (those of every bag importer).
-pub type McapOptions = BagOptions;
+/// Options of the MCAP importer.
+#[derive(Debug, Clone)]
+pub struct McapOptions {
+    /// Options every bag importer shares.
+    pub bag: BagOptions,
+    /// Import the chunks of a damaged file that pass their CRC check (warned and
+    /// recorded in the manifest) instead of refusing the file.
+    pub salvage: bool,
+}
+
+impl From<BagOptions> for McapOptions {
+    /// Strict options: a damaged file is refused.
+    fn from(bag: BagOptions) -> McapOptions {
+        McapOptions {
+            bag,
+            salvage: false,
+        }
+    }
+}
 
 /// Imports one bag or a folder of bags.
 pub fn import_mcap(src: &Path, opts: &McapOptions, progress: &dyn Progress) -> Result<Imported> {
-    check_options(opts)?;
-    import_bags(src, opts, &mcap_format(), progress)
+    check_options(&opts.bag)?;
+    with_salvage(&IMPORTER, decode_bag, opts.salvage, |format| {
+        import_bags(src, &opts.bag, format, progress)
+    })
 }
 
 /// Imports one bag or a folder of bags like [`import_mcap`], streaming: one bag at a time
@@ -77,20 +103,14 @@ pub fn import_mcap_into(
     output: Output,
     progress: &dyn Progress,
 ) -> Result<Manifest> {
-    check_options(opts)?;
-    import_bags_into(src, opts, &mcap_format(), output, progress)
-}
-
-/// The MCAP container for the shared bag importer.
-fn mcap_format() -> BagFormat<'static> {
-    BagFormat {
-        importer: &IMPORTER,
-        decode: &decode_bag,
-    }
+    check_options(&opts.bag)?;
+    with_salvage(&IMPORTER, decode_bag, opts.salvage, |format| {
+        import_bags_into(src, &opts.bag, format, output, progress)
+    })
 }
 
 /// Refuses `--topics` options that apply to ROS 1 bags only.
-fn check_options(opts: &McapOptions) -> Result<()> {
+fn check_options(opts: &BagOptions) -> Result<()> {
     if let Some(path) = &opts.topics {
         if let Some(topic) = super::bags::read_topics(path)?.first_with_fields() {
             return Err(Error::invalid(
@@ -102,8 +122,14 @@ fn check_options(opts: &McapOptions) -> Result<()> {
     Ok(())
 }
 
-/// Reads the bag at `path` (`rel` relative to the source) with the topic overrides.
-fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<Bag> {
+/// Reads the bag at `path` (`rel` relative to the source) with the topic overrides;
+/// with `salvage`, chunks that fail their CRC are skipped and recorded.
+fn decode_bag(
+    rel: &str,
+    path: &Path,
+    overrides: Option<&TopicsFile>,
+    salvage: bool,
+) -> Result<Bag> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     // SAFETY: the file is opened read-only and not modified while mapped; a concurrent
     // writer could only make us read garbage, which the decoders reject.
@@ -121,7 +147,7 @@ fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<
     }
     let mut bag = Bag::new(rel, &map);
     let mut n = 0usize;
-    let read = container::read_messages(&map, &mut |channel, header, data| {
+    let read = container::read_messages(&map, salvage, &mut |channel, header, data| {
         n += 1;
         let schema = channel.schema.as_ref().map_or("", |s| s.name.as_str());
         let meta = MessageMeta {
@@ -140,17 +166,51 @@ fn decode_bag(rel: &str, path: &Path, overrides: Option<&TopicsFile>) -> Result<
             decode_into(sensor, schema, data, samples).map(Some)
         })
     });
-    match read {
-        Ok(()) => {}
+    let flaws = match read {
+        Ok(flaws) => flaws,
         Err(Failure::Visit(e)) => return Err(e),
         Err(Failure::Container(e)) => {
             return Err(Error::invalid(
                 path,
-                format!("message {}: {e} (truncated or corrupt file?)", n + 1),
+                format!(
+                    "message {}: {e} (truncated or corrupt file?{})",
+                    n + 1,
+                    match e {
+                        container::McapReadError::Chunk { .. }
+                        | container::McapReadError::SectionCrc { .. } => {
+                            " --salvage keeps the chunks that verify"
+                        }
+                        _ => "",
+                    }
+                ),
             ))
         }
-    }
+    };
+    bag.salvaged = salvaged(rel, &flaws, n as u64);
     bag.finish(path)
+}
+
+/// What a salvaged read skipped (`flaws`, in file order), for the manifest; `None` when
+/// nothing was.
+fn salvaged(rel: &str, flaws: &[container::McapReadError], kept: u64) -> Option<Salvaged> {
+    let first = flaws.first()?;
+    let offset = match first {
+        container::McapReadError::Chunk { offset, .. } => *offset,
+        container::McapReadError::SectionCrc { start, .. } => *start,
+        _ => 0,
+    };
+    let what: Vec<String> = flaws.iter().map(ToString::to_string).collect();
+    Some(Salvaged {
+        path: rel.to_string(),
+        offset: offset as u64,
+        bytes_lost: 0,
+        messages_kept: kept,
+        messages_lost: None,
+        reason: format!(
+            "{}; kept {kept} messages of the chunks that verify",
+            what.join("; ")
+        ),
+    })
 }
 
 /// Decodes one CDR message of `schema` into `samples`; returns its header stamp (ns).

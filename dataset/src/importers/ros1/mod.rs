@@ -31,10 +31,11 @@ use std::path::Path;
 use super::bags::bag::MessageMeta;
 use super::bags::Failure;
 use super::bags::{
-    import_bags, import_bags_into, Bag, BagFormat, BagOptions, TopicsFile, BAG_FLAGS,
+    import_bags, import_bags_into, with_salvage, Bag, BagFormat, BagOptions, TopicsFile,
+    BAG_FLAGS,
 };
 use super::detect::kind_of;
-use super::registry::{ImportFlag, ImportOptions, Importer, Magic};
+use super::registry::{ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, Salvaged};
@@ -53,12 +54,7 @@ pub const IMPORTER: Importer = Importer {
     help: "ROS 1 bags (format 2.0; chunks uncompressed, bz2 or lz4): one `.bag` file or a \
            folder searched recursively. Messages are decoded from the definitions the bag \
            carries.",
-    flags: &[
-        BAG_FLAGS[0],
-        BAG_FLAGS[1],
-        BAG_FLAGS[2],
-        ImportFlag::Salvage,
-    ],
+    flags: &BAG_FLAGS,
     magic: Some(Magic {
         bytes: reader::MAGIC,
         extension: "bag",
@@ -113,13 +109,7 @@ pub fn import_ros1_into(
 
 /// Runs `f` with the ROS 1 container format (salvaging truncated bags when `salvage`).
 fn with_format<T>(salvage: bool, f: impl FnOnce(&BagFormat) -> T) -> T {
-    let decode = move |rel: &str, path: &Path, overrides: Option<&TopicsFile>| {
-        decode_bag(rel, path, overrides, salvage)
-    };
-    f(&BagFormat {
-        importer: &IMPORTER,
-        decode: &decode,
-    })
+    with_salvage(&IMPORTER, decode_bag, salvage, f)
 }
 
 /// Per connection, decided on its first mapped message: its schema and extractor.
