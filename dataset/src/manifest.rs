@@ -462,10 +462,13 @@ impl Manifest {
     /// character (C0, DEL, C1: a newline, an ESC sequence), which `inspect`, the tables
     /// and the boards would otherwise print raw to a terminal.
     pub(crate) fn validate_names(&self) -> std::result::Result<(), String> {
-        let names = [("dataset name", &self.name), ("dataset version", &self.version)]
-            .into_iter()
-            .chain(self.classes.iter().map(|c| ("class name", c)))
-            .chain(self.recordings.iter().map(|r| ("recording id", &r.id)));
+        let names = [
+            ("dataset name", &self.name),
+            ("dataset version", &self.version),
+        ]
+        .into_iter()
+        .chain(self.classes.iter().map(|c| ("class name", c)))
+        .chain(self.recordings.iter().map(|r| ("recording id", &r.id)));
         for (what, name) in names {
             if let Some(c) = name.chars().find(|c| c.is_control()) {
                 return Err(format!("{what} {name:?} holds the control character {c:?}"));

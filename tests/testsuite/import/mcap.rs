@@ -483,7 +483,10 @@ fn a_flipped_bit_fails_its_chunk_s_crc_and_salvage_keeps_the_chunks_that_verify(
     bad[at] ^= 0x04;
     std::fs::write(&bag, &bad).unwrap();
     let out = tmp.path().join("out");
-    let name = format!("the chunk at byte {} fails its check", chunk.chunk_start_offset);
+    let name = format!(
+        "the chunk at byte {} fails its check",
+        chunk.chunk_start_offset
+    );
     mcap_fails(&dir, &out, &["--label", "GRASS"], &[&name, "--salvage"]);
     let r = terrabench(&mcap_args(&dir, &out, &["--label", "GRASS", "--salvage"]));
     assert_eq!(r.code, Some(0), "{}", r.stderr);
@@ -500,7 +503,12 @@ fn a_flipped_bit_fails_its_chunk_s_crc_and_salvage_keeps_the_chunks_that_verify(
     bad[at] ^= 0x01;
     std::fs::write(&bag, &bad).unwrap();
     let out = tmp.path().join("out2");
-    mcap_fails(&dir, &out, &["--label", "GRASS"], &["the summary (bytes", "fails its CRC"]);
+    mcap_fails(
+        &dir,
+        &out,
+        &["--label", "GRASS"],
+        &["the summary (bytes", "fails its CRC"],
+    );
 }
 
 #[test]
@@ -511,6 +519,11 @@ fn class_names_with_control_characters_are_refused() {
     write_bag(&dir.join("run.mcap"), None, None);
     let out = tmp.path().join("out");
     for class in ["GRASS\ntouch x", "GR\u{1b}[2JASS", "GRASS\u{85}"] {
-        mcap_fails(&dir, &out, &["--label", class], &["class name", "control character"]);
+        mcap_fails(
+            &dir,
+            &out,
+            &["--label", class],
+            &["class name", "control character"],
+        );
     }
 }

@@ -119,6 +119,27 @@ pub(crate) struct BagFormat<'a> {
     pub decode: &'a DecodeBag,
 }
 
+/// Largest uncompressed chunk a bag importer accepts (rosbag writes 768 KiB chunks by
+/// default, MCAP writers a few MiB).
+pub(crate) const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+/// The bytes `reader` decompresses, at most `size + 1` (so a chunk that holds more than it
+/// declares is caught by its caller's size check) and never allocated beyond 16 MiB ahead
+/// of what is read; with `partial`, what decompressed before an error.
+pub(crate) fn inflate(
+    reader: &mut dyn std::io::Read,
+    size: u64,
+    partial: bool,
+) -> std::result::Result<Vec<u8>, String> {
+    use std::io::Read;
+    let mut out = Vec::with_capacity(size.min(16 << 20) as usize);
+    match reader.take(size + 1).read_to_end(&mut out) {
+        Ok(_) => Ok(out),
+        Err(_) if partial => Ok(out),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// A bag importer's reader of one file, told whether to salvage a damaged one.
 pub(crate) type SalvagingDecode = fn(&str, &Path, Option<&TopicsFile>, bool) -> Result<Bag>;
 

@@ -1,8 +1,11 @@
 //! The MCAP container (<https://mcap.dev/spec>) read in place: the magic, then records
 //! (`u8 opcode, u64 length, body`), each parsed by the `mcap` crate's `parse_record` over
 //! the mapped file, so schemas, channels and the messages of uncompressed chunks are
-//! borrowed, never copied; a compressed chunk (zstd, lz4) is decompressed once by the
-//! crate's `ChunkReader`. The checks are those of the crate's `MessageStream`: schema and
+//! borrowed, never copied; a compressed chunk (zstd, lz4) is decompressed once, whole and
+//! bounded by its declared size, and its records parsed from those bytes once they pass
+//! the chunk's CRC (the crate's `ChunkReader` parses as it decompresses, so a damaged
+//! chunk could make it allocate what a garbled record length claims). The checks are
+//! those of the crate's `MessageStream`: schema and
 //! channel records linked and a differing redefinition refused (`ChannelAccumulator`),
 //! every message on a channel defined before it, records after the data end parsed but
 //! not re-checked (the summary repeats schemas and channels), the magic at both ends.
@@ -16,11 +19,11 @@
 
 use std::borrow::Cow;
 
-use mcap::read::{parse_record, ChannelAccumulator, ChunkReader};
+use mcap::read::{parse_record, ChannelAccumulator};
 use mcap::records::{MessageHeader, Record};
 use mcap::{Channel, McapError, MAGIC};
 
-use crate::importers::bags::Failure;
+use crate::importers::bags::{inflate, Failure, MAX_CHUNK_BYTES};
 
 /// Why an MCAP file cannot be read.
 #[derive(Debug, thiserror::Error)]
@@ -168,8 +171,8 @@ impl<'a, E> Reader<'a, '_, E> {
     }
 
     /// Walks the records of the chunk at `offset` once they verify: in place when
-    /// uncompressed (its CRC computed first), else decompressed once (the crate checks
-    /// the CRC of the decompressed bytes) and then walked. A chunk that fails is an
+    /// uncompressed, else decompressed once ([`decompress`]); the CRC is checked before
+    /// any record is parsed. A chunk that fails is an
     /// error, or skipped with `salvage`.
     fn chunk(
         &mut self,
@@ -177,22 +180,25 @@ impl<'a, E> Reader<'a, '_, E> {
         header: mcap::records::ChunkHeader,
         data: Cow<'a, [u8]>,
     ) -> Result<(), Failure<McapReadError, E>> {
-        let bad = |source| Failure::Container(McapReadError::Record { offset, source });
         let Cow::Borrowed(data) = data else {
             unreachable!("parse_record borrows a chunk's data from the file");
         };
         if !header.compression.is_empty() {
-            let records: Result<Vec<Record<'a>>, McapError> =
-                ChunkReader::new(header, data).map_err(bad)?.collect();
-            return match records {
-                Ok(records) => records
-                    .into_iter()
-                    .try_for_each(|record| self.record(offset, record)),
-                Err(e) => self.flaw(McapReadError::Chunk {
-                    offset,
-                    why: e.to_string(),
-                }),
+            let bytes = match decompress(&header, data) {
+                Ok(bytes) => bytes,
+                Err(why) => return self.flaw(McapReadError::Chunk { offset, why }),
             };
+            if let Some(why) = crc_mismatch(header.uncompressed_crc, &bytes) {
+                return self.flaw(McapReadError::Chunk { offset, why });
+            }
+            for framed in records(&bytes, 0, bytes.len()) {
+                let (at, op, body) = framed.map_err(Failure::Container)?;
+                let record = parse_record(op, body).map_err(|source| {
+                    Failure::Container(McapReadError::Record { offset: at, source })
+                })?;
+                self.record(offset, record.into_owned())?;
+            }
+            return Ok(());
         }
         if data.len() as u64 != header.uncompressed_size {
             return Err(Failure::Container(McapReadError::ChunkSize {
@@ -201,15 +207,8 @@ impl<'a, E> Reader<'a, '_, E> {
                 found: data.len(),
             }));
         }
-        let computed = crc32fast::hash(data);
-        if header.uncompressed_crc != 0 && header.uncompressed_crc != computed {
-            return self.flaw(McapReadError::Chunk {
-                offset,
-                why: format!(
-                    "CRC recorded {:08x}, computed {computed:08x}",
-                    header.uncompressed_crc
-                ),
-            });
+        if let Some(why) = crc_mismatch(header.uncompressed_crc, data) {
+            return self.flaw(McapReadError::Chunk { offset, why });
         }
         for framed in records(data, 0, data.len()) {
             let (at, op, body) = framed.map_err(Failure::Container)?;
@@ -232,6 +231,43 @@ impl<'a, E> Reader<'a, '_, E> {
             false => Err(Failure::Container(flaw)),
         }
     }
+}
+
+/// A chunk's compressed `data` decompressed whole: at most its declared uncompressed size
+/// (itself at most [`MAX_CHUNK_BYTES`]), and exactly that size, or why not. Nothing is
+/// parsed before the bytes are checked, so a damaged chunk cannot make a record claim a
+/// huge length.
+fn decompress(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+    let size = header.uncompressed_size;
+    if size > MAX_CHUNK_BYTES {
+        return Err(format!(
+            "it declares {size} bytes uncompressed (at most {MAX_CHUNK_BYTES})"
+        ));
+    }
+    let bytes = match header.compression.as_str() {
+        "zstd" => zstd::stream::read::Decoder::new(data)
+            .map_err(|e| e.to_string())
+            .and_then(|mut d| inflate(&mut d, size, false)),
+        "lz4" => lz4::Decoder::new(data)
+            .map_err(|e| e.to_string())
+            .and_then(|mut d| inflate(&mut d, size, false)),
+        other => return Err(format!("unknown compression {other:?}")),
+    }
+    .map_err(|e| format!("{} decompression failed: {e}", header.compression))?;
+    match bytes.len() as u64 == size {
+        true => Ok(bytes),
+        false => Err(format!(
+            "it holds {} bytes uncompressed, its header says {size}",
+            bytes.len()
+        )),
+    }
+}
+
+/// Why `data` does not match the chunk CRC `recorded` (0: none recorded), if it does not.
+fn crc_mismatch(recorded: u32, data: &[u8]) -> Option<String> {
+    let computed = crc32fast::hash(data);
+    (recorded != 0 && recorded != computed)
+        .then(|| format!("CRC recorded {recorded:08x}, computed {computed:08x}"))
 }
 
 /// The CRC-32 of `buf[start..end]` against `recorded` (0: none recorded).
@@ -400,12 +436,12 @@ mod tests {
         assert!(matches!(e, Failure::Visit("no")), "{e:?}");
     }
 
-    /// Offsets of the chunk records of `buf`.
-    fn chunks(buf: &[u8]) -> Vec<usize> {
+    /// Offsets and ends of the chunk records of `buf`.
+    fn chunks(buf: &[u8]) -> Vec<(usize, usize)> {
         records(buf, MAGIC.len(), buf.len() - MAGIC.len())
             .map(Result::unwrap)
             .filter(|r| r.1 == mcap::records::op::CHUNK)
-            .map(|r| r.0)
+            .map(|r| (r.0, r.0 + 9 + r.2.len()))
             .collect()
     }
 
@@ -418,10 +454,10 @@ mod tests {
             assert!(starts.len() > 2, "{compression:?}: several chunks");
             // A bit near the end of the second chunk's data.
             let mut bad = buf.clone();
-            let at = starts[2] - 20;
+            let at = starts[1].1 - 20;
             bad[at] ^= 0x10;
             let e = in_place(&bad).unwrap_err();
-            let name = format!("the chunk at byte {} fails its check", starts[1]);
+            let name = format!("the chunk at byte {} fails its check", starts[1].0);
             assert!(e.contains(&name), "{compression:?}: {e}");
             let mut kept = 0;
             let flaws = read_messages(&bad, true, &mut |_, _, _| {
@@ -431,7 +467,10 @@ mod tests {
             .unwrap();
             let what: Vec<String> = flaws.iter().map(ToString::to_string).collect();
             assert!(what[0].contains(&name), "{what:?}");
-            assert!(what.iter().any(|w| w.contains("the data section")), "{what:?}");
+            assert!(
+                what.iter().any(|w| w.contains("the data section")),
+                "{what:?}"
+            );
             assert!(kept > 0 && kept < all.len(), "{kept} of {}", all.len());
         }
         // A bit in the summary (after the data end).

@@ -10,9 +10,10 @@ use std::io::Read;
 use rayon::prelude::*;
 
 use super::error::{ChunkError, FieldError, Place, RecordError, Ros1Error};
-use super::reader::{Connection, Message, Visit, MAX_CHUNK_BYTES};
+use super::reader::{Connection, Message, Visit};
 use super::record::{next_record, Fields, Next, Record, OP_CHUNK, OP_CONNECTION, OP_MESSAGE};
 use crate::importers::bags::Failure;
+use crate::importers::bags::{inflate, MAX_CHUNK_BYTES};
 
 /// Chunks decompressed in parallel at a time, at most.
 const BATCH: usize = 16;
@@ -58,14 +59,7 @@ pub(super) fn decompress<'a>(r: &Record<'a>, partial: bool) -> Result<Cow<'a, [u
     if size > MAX_CHUNK_BYTES {
         return Err(at(ChunkError::TooLarge { size }));
     }
-    let inflate = |reader: &mut dyn Read| -> Result<Vec<u8>, String> {
-        let mut out = Vec::with_capacity(size.min(16 << 20) as usize);
-        match reader.take(size + 1).read_to_end(&mut out) {
-            Ok(_) => Ok(out),
-            Err(_) if partial => Ok(out),
-            Err(e) => Err(e.to_string()),
-        }
-    };
+    let inflate = |reader: &mut dyn Read| inflate(reader, size, partial);
     let data: Cow<[u8]> = match compression {
         b"none" => Cow::Borrowed(r.data),
         b"bz2" => Cow::Owned(

@@ -31,8 +31,7 @@ use std::path::Path;
 use super::bags::bag::MessageMeta;
 use super::bags::Failure;
 use super::bags::{
-    import_bags, import_bags_into, with_salvage, Bag, BagFormat, BagOptions, TopicsFile,
-    BAG_FLAGS,
+    import_bags, import_bags_into, with_salvage, Bag, BagFormat, BagOptions, TopicsFile, BAG_FLAGS,
 };
 use super::detect::kind_of;
 use super::registry::{ImportOptions, Importer, Magic};

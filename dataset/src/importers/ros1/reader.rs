@@ -29,8 +29,7 @@ use crate::importers::bags::Failure;
 /// The magic line a ROS 1 bag of format 2.0 starts with.
 pub(super) const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
 
-/// Largest uncompressed chunk accepted (rosbag writes 768 KiB chunks by default).
-pub(super) const MAX_CHUNK_BYTES: u64 = 1 << 30;
+pub(super) use crate::importers::bags::MAX_CHUNK_BYTES;
 
 /// A connection: a topic with its message type and definition.
 #[derive(Debug, Clone, PartialEq, Eq)]
