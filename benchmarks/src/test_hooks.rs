@@ -9,7 +9,12 @@
 //!
 //! `TERRABENCH_KILL_AT=POINT:N` aborts the process the N-th time it reaches POINT
 //! (counted over the process), e.g. `unit-written:3` after a run's third unit file. A new
-//! kill point is a [`KillPoint`] variant and a [`reached`] call at its place.
+//! kill point is a [`KillPoint`] variant and a [`reached`] call at its place; the steps of
+//! replacing an output (in the core crate, which cannot call this one) reach theirs
+//! through the hook [`install`] sets.
+
+#[cfg(feature = "test-hooks")]
+use terrabench_core::output::ReplaceStep;
 
 /// The environment variable that arms a kill point (`POINT:N`).
 pub const KILL_AT: &str = "TERRABENCH_KILL_AT";
@@ -26,15 +31,24 @@ pub enum KillPoint {
     BoardStaged,
     /// A board write replaced `board.json`; stale files are not removed yet.
     BoardSwapped,
+    /// An output being replaced has its old copy renamed to its backup, the new copy not
+    /// yet in place
+    /// ([`terrabench_core::output::ReplaceStep::OldSetAside`]).
+    OldSetAside,
+    /// The new copy of a replaced output is in place, its backup not yet removed
+    /// ([`terrabench_core::output::ReplaceStep::NewInPlace`]).
+    NewInPlace,
 }
 
 impl KillPoint {
     /// Every kill point.
-    pub const ALL: [KillPoint; 4] = [
+    pub const ALL: [KillPoint; 6] = [
         KillPoint::UnitWritten,
         KillPoint::BoardFileWritten,
         KillPoint::BoardStaged,
         KillPoint::BoardSwapped,
+        KillPoint::OldSetAside,
+        KillPoint::NewInPlace,
     ];
 
     /// The point's name in [`KILL_AT`].
@@ -44,6 +58,8 @@ impl KillPoint {
             KillPoint::BoardFileWritten => "board-file-written",
             KillPoint::BoardStaged => "board-staged",
             KillPoint::BoardSwapped => "board-swapped",
+            KillPoint::OldSetAside => "old-set-aside",
+            KillPoint::NewInPlace => "new-in-place",
         }
     }
 
@@ -62,6 +78,18 @@ impl KillPoint {
     pub fn at(self, n: usize) -> String {
         format!("{}:{n}", self.name())
     }
+}
+
+/// Connects the output module's replacement steps to their kill points; with the
+/// `test-hooks` feature only (otherwise nothing is set).
+pub fn install() {
+    #[cfg(feature = "test-hooks")]
+    terrabench_core::output::set_replace_hook(|step| {
+        reached(match step {
+            ReplaceStep::OldSetAside => KillPoint::OldSetAside,
+            ReplaceStep::NewInPlace => KillPoint::NewInPlace,
+        })
+    });
 }
 
 /// The process reached `point`: with the `test-hooks` feature, it is aborted if

@@ -1,19 +1,29 @@
 //! The MCAP container (<https://mcap.dev/spec>) read in place: the magic, then records
 //! (`u8 opcode, u64 length, body`), each parsed by the `mcap` crate's `parse_record` over
 //! the mapped file, so schemas, channels and the messages of uncompressed chunks are
-//! borrowed, never copied; a compressed chunk (zstd, lz4) is decompressed once by the
-//! crate's `ChunkReader`. The checks are those of the crate's `MessageStream`: schema and
+//! borrowed, never copied; a compressed chunk (zstd, lz4) is decompressed once, whole and
+//! bounded by its declared size, and its records parsed from those bytes once they pass
+//! the chunk's CRC (the crate's `ChunkReader` parses as it decompresses, so a damaged
+//! chunk could make it allocate what a garbled record length claims). The checks are
+//! those of the crate's `MessageStream`: schema and
 //! channel records linked and a differing redefinition refused (`ChannelAccumulator`),
 //! every message on a channel defined before it, records after the data end parsed but
 //! not re-checked (the summary repeats schemas and channels), the magic at both ends.
+//!
+//! The CRC-32s the file records are checked (a zero CRC means "not recorded"): each
+//! chunk's `uncompressed_crc` before any of its messages is visited, the data section's
+//! (`DataEnd`: the bytes from the file's start to that record) and the summary's
+//! (`Footer`: from the summary's start through the footer's offsets). With `salvage`, a
+//! chunk that fails its CRC (or does not decompress) is skipped and the file's other
+//! chunks kept; every flaw is returned, so the caller can record what was lost.
 
 use std::borrow::Cow;
 
-use mcap::read::{parse_record, ChannelAccumulator, ChunkReader};
+use mcap::read::{parse_record, ChannelAccumulator};
 use mcap::records::{MessageHeader, Record};
 use mcap::{Channel, McapError, MAGIC};
 
-use crate::importers::bags::Failure;
+use crate::importers::bags::{inflate, Failure, MAX_CHUNK_BYTES};
 
 /// Why an MCAP file cannot be read.
 #[derive(Debug, thiserror::Error)]
@@ -49,6 +59,31 @@ pub enum McapReadError {
         offset: usize,
         /// What is wrong.
         source: McapError,
+    },
+    /// A chunk whose records do not match its recorded CRC (or do not decompress).
+    #[error("the chunk at byte {offset} fails its check: {why}")]
+    Chunk {
+        /// Offset of the chunk record.
+        offset: usize,
+        /// Its recorded and computed CRC, or the decompression error.
+        why: String,
+    },
+    /// The data section or the summary does not match its recorded CRC.
+    #[error(
+        "the {section} (bytes {start} to {end}) fails its CRC: recorded {recorded:08x}, \
+         computed {computed:08x}"
+    )]
+    SectionCrc {
+        /// `data section` or `summary`.
+        section: &'static str,
+        /// First byte covered.
+        start: usize,
+        /// End (exclusive) of the bytes covered.
+        end: usize,
+        /// The CRC the file records.
+        recorded: u32,
+        /// The CRC of its bytes.
+        computed: u32,
     },
     /// A message on a channel no record defined before it (the offset of the message, or
     /// of the chunk holding it).
@@ -99,6 +134,10 @@ fn records(
 struct Reader<'a, 'v, E> {
     channels: ChannelAccumulator<'a>,
     visit: &'v mut Visit<'v, 'a, E>,
+    /// Skip chunks that fail their check (recorded in `flaws`) instead of failing.
+    salvage: bool,
+    /// What was skipped.
+    flaws: Vec<McapReadError>,
 }
 
 impl<'a, E> Reader<'a, '_, E> {
@@ -131,21 +170,33 @@ impl<'a, E> Reader<'a, '_, E> {
         Ok(())
     }
 
-    /// Walks the records of the chunk at `offset`: in place when uncompressed, else
-    /// decompressed once.
+    /// Walks the records of the chunk at `offset` once they verify: in place when
+    /// uncompressed, else decompressed once ([`decompress`]); the CRC is checked before
+    /// any record is parsed. A chunk that fails is an
+    /// error, or skipped with `salvage`.
     fn chunk(
         &mut self,
         offset: usize,
         header: mcap::records::ChunkHeader,
         data: Cow<'a, [u8]>,
     ) -> Result<(), Failure<McapReadError, E>> {
-        let bad = |source| Failure::Container(McapReadError::Record { offset, source });
         let Cow::Borrowed(data) = data else {
             unreachable!("parse_record borrows a chunk's data from the file");
         };
         if !header.compression.is_empty() {
-            for record in ChunkReader::new(header, data).map_err(bad)? {
-                self.record(offset, record.map_err(bad)?)?;
+            let bytes = match decompress(&header, data) {
+                Ok(bytes) => bytes,
+                Err(why) => return self.flaw(McapReadError::Chunk { offset, why }),
+            };
+            if let Some(why) = crc_mismatch(header.uncompressed_crc, &bytes) {
+                return self.flaw(McapReadError::Chunk { offset, why });
+            }
+            for framed in records(&bytes, 0, bytes.len()) {
+                let (at, op, body) = framed.map_err(Failure::Container)?;
+                let record = parse_record(op, body).map_err(|source| {
+                    Failure::Container(McapReadError::Record { offset: at, source })
+                })?;
+                self.record(offset, record.into_owned())?;
             }
             return Ok(());
         }
@@ -156,6 +207,9 @@ impl<'a, E> Reader<'a, '_, E> {
                 found: data.len(),
             }));
         }
+        if let Some(why) = crc_mismatch(header.uncompressed_crc, data) {
+            return self.flaw(McapReadError::Chunk { offset, why });
+        }
         for framed in records(data, 0, data.len()) {
             let (at, op, body) = framed.map_err(Failure::Container)?;
             let record = parse_record(op, body).map_err(|source| {
@@ -165,15 +219,86 @@ impl<'a, E> Reader<'a, '_, E> {
         }
         Ok(())
     }
+
+    /// A chunk that fails its check: skipped and kept in `flaws` with `salvage`, else the
+    /// error.
+    fn flaw(&mut self, flaw: McapReadError) -> Result<(), Failure<McapReadError, E>> {
+        match self.salvage {
+            true => {
+                self.flaws.push(flaw);
+                Ok(())
+            }
+            false => Err(Failure::Container(flaw)),
+        }
+    }
+}
+
+/// A chunk's compressed `data` decompressed whole: at most its declared uncompressed size
+/// (itself at most [`MAX_CHUNK_BYTES`]), and exactly that size, or why not. Nothing is
+/// parsed before the bytes are checked, so a damaged chunk cannot make a record claim a
+/// huge length.
+fn decompress(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+    let size = header.uncompressed_size;
+    if size > MAX_CHUNK_BYTES {
+        return Err(format!(
+            "it declares {size} bytes uncompressed (at most {MAX_CHUNK_BYTES})"
+        ));
+    }
+    let bytes = match header.compression.as_str() {
+        "zstd" => zstd::stream::read::Decoder::new(data)
+            .map_err(|e| e.to_string())
+            .and_then(|mut d| inflate(&mut d, size, false)),
+        "lz4" => lz4::Decoder::new(data)
+            .map_err(|e| e.to_string())
+            .and_then(|mut d| inflate(&mut d, size, false)),
+        other => return Err(format!("unknown compression {other:?}")),
+    }
+    .map_err(|e| format!("{} decompression failed: {e}", header.compression))?;
+    match bytes.len() as u64 == size {
+        true => Ok(bytes),
+        false => Err(format!(
+            "it holds {} bytes uncompressed, its header says {size}",
+            bytes.len()
+        )),
+    }
+}
+
+/// Why `data` does not match the chunk CRC `recorded` (0: none recorded), if it does not.
+fn crc_mismatch(recorded: u32, data: &[u8]) -> Option<String> {
+    let computed = crc32fast::hash(data);
+    (recorded != 0 && recorded != computed)
+        .then(|| format!("CRC recorded {recorded:08x}, computed {computed:08x}"))
+}
+
+/// The CRC-32 of `buf[start..end]` against `recorded` (0: none recorded).
+fn section_crc(
+    buf: &[u8],
+    section: &'static str,
+    (start, end): (usize, usize),
+    recorded: u32,
+) -> Result<(), McapReadError> {
+    let computed = crc32fast::hash(&buf[start.min(end)..end]);
+    match recorded == 0 || recorded == computed {
+        true => Ok(()),
+        false => Err(McapReadError::SectionCrc {
+            section,
+            start,
+            end,
+            recorded,
+            computed,
+        }),
+    }
 }
 
 /// Reads the MCAP file `buf` (which starts with the magic): every message, in file
 /// order, goes to `visit` with its channel and header; the first error of the file or of
-/// `visit` ends the read.
+/// `visit` ends the read. With `salvage`, chunks and sections that fail their CRC are
+/// skipped instead (messages of a chunk that fails are never visited) and returned.
 pub(super) fn read_messages<'a, E>(
     buf: &'a [u8],
+    salvage: bool,
     visit: &mut Visit<'_, 'a, E>,
-) -> Result<(), Failure<McapReadError, E>> {
+) -> Result<Vec<McapReadError>, Failure<McapReadError, E>> {
     // A cut file does not end with the magic: its last record is then cut off, and the
     // messages before it are read first.
     let closed = buf.len() >= 2 * MAGIC.len() && buf.ends_with(MAGIC);
@@ -185,21 +310,38 @@ pub(super) fn read_messages<'a, E>(
     let mut reader = Reader {
         channels: ChannelAccumulator::default(),
         visit,
+        salvage,
+        flaws: Vec::new(),
     };
     let mut past_data_end = false;
     for framed in records(buf, MAGIC.len(), end) {
         let (offset, op, body) = framed.map_err(Failure::Container)?;
         let record = parse_record(op, body)
             .map_err(|source| Failure::Container(McapReadError::Record { offset, source }))?;
-        match record {
+        let checked = match record {
+            Record::Footer(f) => {
+                let start = usize::try_from(f.summary_start).unwrap_or(usize::MAX);
+                let start = if f.summary_start == 0 { offset } else { start };
+                // Opcode, length, summary start and summary offset start.
+                section_crc(buf, "summary", (start, offset + 25), f.summary_crc)
+            }
             // The summary repeats schemas and channels: parsed, not re-checked.
-            _ if past_data_end => {}
-            Record::DataEnd(_) => past_data_end = true,
-            record => reader.record(offset, record)?,
+            _ if past_data_end => Ok(()),
+            Record::DataEnd(d) => {
+                past_data_end = true;
+                section_crc(buf, "data section", (0, offset), d.data_section_crc)
+            }
+            record => {
+                reader.record(offset, record)?;
+                Ok(())
+            }
+        };
+        if let Err(flaw) = checked {
+            reader.flaw(flaw)?;
         }
     }
     match closed {
-        true => Ok(()),
+        true => Ok(reader.flaws),
         false => Err(Failure::Container(McapReadError::NoEndMagic)),
     }
 }
@@ -241,11 +383,12 @@ mod tests {
     /// Every message as (topic, log time, payload), read in place.
     fn in_place(buf: &[u8]) -> Result<Vec<(String, u64, Vec<u8>)>, String> {
         let mut got = Vec::new();
-        read_messages(buf, &mut |c, h, d| {
+        let flaws = read_messages(buf, false, &mut |c, h, d| {
             got.push((c.topic.clone(), h.log_time, d.to_vec()));
             Ok::<(), String>(())
         })
         .map_err(|e| e.to_string())?;
+        assert!(flaws.is_empty());
         Ok(got)
     }
 
@@ -280,7 +423,7 @@ mod tests {
             (9, false),
         ] {
             let mut seen = 0;
-            let e = read_messages(&buf[..cut], &mut |_, _, _| {
+            let e = read_messages(&buf[..cut], false, &mut |_, _, _| {
                 seen += 1;
                 Ok::<(), ()>(())
             })
@@ -289,7 +432,53 @@ mod tests {
             assert_eq!(seen == 500, all, "cut at {cut}: {seen} messages");
         }
         // A visitor's refusal comes back as its own.
-        let e = read_messages(&buf, &mut |_, _, _| Err("no")).unwrap_err();
+        let e = read_messages(&buf, false, &mut |_, _, _| Err("no")).unwrap_err();
         assert!(matches!(e, Failure::Visit("no")), "{e:?}");
+    }
+
+    /// Offsets and ends of the chunk records of `buf`.
+    fn chunks(buf: &[u8]) -> Vec<(usize, usize)> {
+        records(buf, MAGIC.len(), buf.len() - MAGIC.len())
+            .map(Result::unwrap)
+            .filter(|r| r.1 == mcap::records::op::CHUNK)
+            .map(|r| (r.0, r.0 + 9 + r.2.len()))
+            .collect()
+    }
+
+    #[test]
+    fn a_flipped_bit_fails_the_crc_of_its_chunk_or_section_and_salvage_keeps_the_rest() {
+        for compression in [None, Some(mcap::Compression::Zstd)] {
+            let buf = bag(compression, 2000);
+            let all = in_place(&buf).unwrap();
+            let starts = chunks(&buf);
+            assert!(starts.len() > 2, "{compression:?}: several chunks");
+            // A bit near the end of the second chunk's data.
+            let mut bad = buf.clone();
+            let at = starts[1].1 - 20;
+            bad[at] ^= 0x10;
+            let e = in_place(&bad).unwrap_err();
+            let name = format!("the chunk at byte {} fails its check", starts[1].0);
+            assert!(e.contains(&name), "{compression:?}: {e}");
+            let mut kept = 0;
+            let flaws = read_messages(&bad, true, &mut |_, _, _| {
+                kept += 1;
+                Ok::<(), ()>(())
+            })
+            .unwrap();
+            let what: Vec<String> = flaws.iter().map(ToString::to_string).collect();
+            assert!(what[0].contains(&name), "{what:?}");
+            assert!(
+                what.iter().any(|w| w.contains("the data section")),
+                "{what:?}"
+            );
+            assert!(kept > 0 && kept < all.len(), "{kept} of {}", all.len());
+        }
+        // A bit in the summary (after the data end).
+        let buf = bag(Some(mcap::Compression::Zstd), 200);
+        let mut bad = buf.clone();
+        let at = bad.len() - MAGIC.len() - 30;
+        bad[at] ^= 1;
+        let e = in_place(&bad).unwrap_err();
+        assert!(e.contains("the summary (bytes"), "{e}");
     }
 }
