@@ -4,6 +4,7 @@
 //! the CLI in-process; `main.rs` only parses, runs and turns errors into one line on
 //! stderr with a non-zero exit.
 
+mod catalogue;
 pub mod cli;
 pub mod commands;
 pub mod featurize;

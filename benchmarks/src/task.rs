@@ -188,7 +188,7 @@ impl DatasetSection {
                 }
                 Ok(dir)
             }
-            DatasetSection::Catalogue { name } => crate::commands::catalogue::resolve(name)
+            DatasetSection::Catalogue { name } => crate::catalogue::resolve(name)
                 .with_context(|| format!("{what}: catalogue dataset {name}")),
         }
     }

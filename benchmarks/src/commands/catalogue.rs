@@ -5,13 +5,12 @@
 //! after saying so on stderr.
 
 use std::io::Write;
-use std::path::PathBuf;
 
 use anyhow::Result;
 use serde::Serialize;
 use terrabench_dataset::catalogue::cache::Home;
 use terrabench_dataset::catalogue::fetch::{self as fetching, base_for, cached, FetchOptions};
-use terrabench_dataset::catalogue::{entries, entry, Entry};
+use terrabench_dataset::catalogue::{entries, entry};
 
 use crate::cli::{DatasetsArgs, FetchArgs};
 use crate::progress::Bars;
@@ -145,28 +144,4 @@ pub fn fetch(args: &FetchArgs, out: &mut dyn Write) -> Result<()> {
     }
     writeln!(out, "  content hash {}", summary.content_hash)?;
     Ok(())
-}
-
-/// The dataset folder of catalogue entry `name` for a task: the cached one, else fetched
-/// into the cache (from `TERRABENCH_MIRROR` when set) after saying so on stderr.
-pub fn resolve(name: &str) -> Result<PathBuf> {
-    let entry: &Entry = entry(name)?;
-    let home = Home::from_env()?;
-    if let Some((dir, _)) = cached(entry, &home) {
-        return Ok(dir);
-    }
-    let base = base_for(entry, None);
-    eprintln!(
-        "dataset {name} is not in the cache {}: fetching it from {} (terrabench fetch {name})",
-        home.root().display(),
-        base.locate("")
-    );
-    let opts = FetchOptions {
-        home,
-        base,
-        out: None,
-        force: false,
-        threads: 4,
-    };
-    Ok(fetching::fetch(entry, &opts, &Bars::bytes(), &Bars::default())?.dir)
 }
