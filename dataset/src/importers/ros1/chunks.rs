@@ -9,8 +9,8 @@ use std::io::Read;
 
 use rayon::prelude::*;
 
+use super::connection::{Connection, Message, Visit};
 use super::error::{ChunkError, FieldError, Place, RecordError, Ros1Error};
-use super::reader::{Connection, Message, Visit};
 use super::record::{next_record, Fields, Next, Record, OP_CHUNK, OP_CONNECTION, OP_MESSAGE};
 use crate::importers::bags::Failure;
 use crate::importers::bags::{inflate, MAX_CHUNK_BYTES};

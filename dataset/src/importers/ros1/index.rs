@@ -6,8 +6,8 @@
 use std::collections::BTreeMap;
 
 use super::chunks::add_connection;
-use super::error::{Flaw, IndexError, Ros1Error};
-use super::reader::{bad_record, Connection};
+use super::connection::Connection;
+use super::error::{bad_record, Flaw, IndexError, Ros1Error};
 use super::record::{next_record, Next, Record, OP_CHUNK_INFO, OP_CONNECTION};
 
 /// A chunk info record: the chunk's offset, its message count per connection, and the

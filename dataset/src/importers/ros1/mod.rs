@@ -14,6 +14,7 @@
 //! and what was lost is recorded in the manifest (`import.salvaged`).
 
 mod chunks;
+mod connection;
 mod decode;
 mod error;
 mod extract;

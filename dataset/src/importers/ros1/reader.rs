@@ -18,39 +18,16 @@ use std::borrow::Cow;
 use std::collections::BTreeMap;
 
 use super::chunks::{add_connection, decompress, message, unpack_batch, walk_chunk};
-use super::error::{Flaw, Flaws, Ros1Error};
+use super::connection::{Connection, Message, Visit};
+use super::error::{bad_record, Flaw, Flaws, Ros1Error};
 use super::index::{check_chunk_infos, check_index, read_index, ChunkCounts, Index};
 use super::record::{
-    next_record, BadRecord, Next, Record, OP_BAG_HEADER, OP_CHUNK, OP_CONNECTION, OP_INDEX,
-    OP_MESSAGE,
+    next_record, Next, Record, OP_BAG_HEADER, OP_CHUNK, OP_CONNECTION, OP_INDEX, OP_MESSAGE,
 };
 use crate::importers::bags::Failure;
 
 /// The magic line a ROS 1 bag of format 2.0 starts with.
 pub(super) const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
-
-pub(super) use crate::importers::bags::MAX_CHUNK_BYTES;
-
-/// A connection: a topic with its message type and definition.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub(super) struct Connection {
-    /// Topic.
-    pub topic: String,
-    /// Message type (`sensor_msgs/Imu`).
-    pub msg_type: String,
-    /// The `message_definition` text.
-    pub definition: String,
-}
-
-/// One message: its connection id, record time and serialized bytes.
-pub(super) struct Message<'a> {
-    /// Connection id.
-    pub conn: u32,
-    /// Record (log) time, ns since the epoch.
-    pub time_ns: i64,
-    /// Serialized message.
-    pub data: &'a [u8],
-}
 
 /// Where a bag is cut off, and what could still be read.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -76,22 +53,11 @@ pub(super) struct Outcome {
     pub damage: Option<Damage>,
 }
 
-/// The visitor every message goes to, with its connection.
-pub(super) type Visit<'v, E> = dyn FnMut(&Connection, &Message) -> Result<(), E> + 'v;
-
 /// The chunk section: its complete records, where it is cut off, and the cut chunk.
 struct Scan<'a> {
     records: Vec<Record<'a>>,
     cut: Option<(usize, Flaw)>,
     partial: Option<Record<'a>>,
-}
-
-/// A malformed record header of the file.
-pub(super) fn bad_record(b: BadRecord) -> Ros1Error {
-    Ros1Error::Record {
-        offset: b.offset,
-        source: b.source,
-    }
 }
 
 /// The bag header record after the magic line, with its `index_pos`, `conn_count` and

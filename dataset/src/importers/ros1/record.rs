@@ -3,7 +3,68 @@
 //! name=value` fields with `op` giving the record type. Every length is checked against
 //! the bytes that are there before anything is sliced.
 
-use super::error::{CutOff, FieldError};
+/// A record header field that is malformed or missing.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FieldError {
+    /// The length of a field runs past the header.
+    #[error("a header field length is cut off")]
+    LengthCut,
+    /// A field runs past the header.
+    #[error("a header field of {len} bytes runs past the header")]
+    PastHeader {
+        /// Its declared length.
+        len: usize,
+    },
+    /// A field without `=`.
+    #[error("a header field has no `=`")]
+    NoEquals,
+    /// A field the record needs is not there.
+    #[error("no `{0}` field")]
+    Missing(&'static str),
+    /// A field of the wrong width.
+    #[error("field `{name}` has {found} bytes, expected {expected}")]
+    Width {
+        /// The field.
+        name: &'static str,
+        /// Its bytes.
+        found: usize,
+        /// The bytes its type takes.
+        expected: usize,
+    },
+    /// A text field that is not UTF-8.
+    #[error("field `{0}` is not UTF-8")]
+    NotUtf8(&'static str),
+}
+
+/// How a record is cut off by the end of the bytes it lies in.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CutOff {
+    /// Fewer bytes than a header length.
+    #[error("only {left} bytes left, too few for a record")]
+    TooShort {
+        /// Bytes left.
+        left: usize,
+    },
+    /// The header runs past the end.
+    #[error("its header declares {declared} bytes, only {left} are left")]
+    Header {
+        /// Declared header bytes.
+        declared: usize,
+        /// Bytes left after the length.
+        left: usize,
+    },
+    /// The data length is missing.
+    #[error("its data length is cut off")]
+    DataLength,
+    /// The data runs past the end.
+    #[error("it declares {declared} data bytes, only {left} are left")]
+    Data {
+        /// Declared data bytes.
+        declared: usize,
+        /// Bytes left after the length.
+        left: usize,
+    },
+}
 
 /// Message data record.
 pub(super) const OP_MESSAGE: u8 = 0x02;
