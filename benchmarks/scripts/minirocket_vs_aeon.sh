@@ -10,16 +10,19 @@
 # SEEDS="22 23": also both accuracies at those seeds (the two draw channel combinations and
 # bias series with different generators, so one seed's difference is partly the draw);
 # SEEDS_ONLY=1 skips the seed-21 comparison.
+# PRESET=multirocket-hydra: the `multirocket-hydra` preset against aeon's
+# MultiRocketHydraClassifier (needs torch) instead; VARIANTS="imu-wheel" runs one variant.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 SRC=${SRC:-../shared/data/vulpi}
-OUT=${OUT:-target/minirocket-vs-aeon}
+PRESET=${PRESET:-minirocket}
+OUT=${OUT:-target/$PRESET-vs-aeon}
 cargo build --release -q --workspace --bins
-tb=target/release/terrabench
+tb=${CARGO_TARGET_DIR:-target}/release/terrabench
 mkdir -p "$OUT"
 root=$(pwd)
 [ -f out/vulpi/dataset.json ] || $tb convert "$SRC" --format csv-runs --out out/vulpi --name vulpi >/dev/null
-for variant in imu imu-wheel; do
+for variant in ${VARIANTS:-imu imu-wheel}; do
   sensors='["imu"]'
   [ "$variant" = imu-wheel ] && sensors='["imu", "wheel"]'
   task="$OUT/vulpi-partition-$variant.toml"
@@ -42,14 +45,14 @@ alignment = "native-interval"
 normalization = "training-only"
 
 [[models]]
-preset = "minirocket"
+preset = "$PRESET"
 TOML
   $tb export "$task" --out "$OUT/export-$variant" --features imu-clock-sequence --force >/dev/null
   for seed in ${SEEDS:-}; do
     python3 benchmarks/scripts/minirocket_aeon.py "$OUT/export-$variant" "$OUT/aeon-$variant-s$seed.parquet" \
-      "$seed" > /dev/null
+      "$seed" "$PRESET" > /dev/null
     aeon=$($tb score "$task" --predictions "$OUT/aeon-$variant-s$seed.parquet" \
-      --out "$OUT/run-aeon-$variant-s$seed" --name aeon-minirocket --force --json |
+      --out "$OUT/run-aeon-$variant-s$seed" --name "aeon-$PRESET" --force --json |
       python3 -c 'import json,sys; print(json.load(sys.stdin)["entries"][0]["scores"]["pooled"]["accuracy"])')
     rust=$($tb bench "$task" --out "$OUT/run-rust-$variant-s$seed" --seed "$seed" --force >/dev/null &&
       python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["entries"][0]["scores"]["pooled"]["accuracy"])' \
@@ -58,13 +61,13 @@ TOML
   done
   [ -n "${SEEDS_ONLY:-}" ] && continue
   python3 benchmarks/scripts/minirocket_aeon.py "$OUT/export-$variant" "$OUT/aeon-$variant.parquet" \
-    > "$OUT/aeon-$variant.json"
+    21 "$PRESET" > "$OUT/aeon-$variant.json"
   $tb score "$task" --predictions "$OUT/aeon-$variant.parquet" --out "$OUT/run-aeon-$variant" \
-    --name aeon-minirocket --force >/dev/null
+    --name "aeon-$PRESET" --force >/dev/null
   $tb bench "$task" --out "$OUT/run-rust-$variant" --force >/dev/null
-  python3 - "$OUT" "$variant" <<'PY'
+  python3 - "$OUT" "$variant" "$PRESET" <<'PY'
 import json, sys
-out, v = sys.argv[1], sys.argv[2]
+out, v, preset = sys.argv[1], sys.argv[2], sys.argv[3]
 aeon = json.load(open(f"{out}/aeon-{v}.json"))
 scored = json.load(open(f"{out}/run-aeon-{v}/results.json"))["entries"][0]["scores"]["pooled"]
 rust = json.load(open(f"{out}/run-rust-{v}/results.json"))
@@ -72,11 +75,11 @@ e = rust["entries"][0]
 t = e["timing"]
 rust_s = sum(t["fit_s"]) + sum(t["predict_s"])
 print(f"{v}: windows {aeon['windows']}, rows [T, C] = {aeon['shape']}")
-print(f"  aeon MiniRocket + ridge: pooled accuracy {100 * scored['accuracy']:.2f} % "
+print(f"  aeon {preset} + ridge: pooled accuracy {100 * scored['accuracy']:.2f} % "
       f"(its own count {100 * aeon['accuracy']:.2f} %), alphas {['%.3g' % a for a in aeon['alphas']]}, "
       f"5-fold fit + predict {aeon['fit_predict_total_s']:.1f} s "
       f"(fit {sum(aeon['fit_s']):.1f} s, predict {sum(aeon['predict_s']):.1f} s)")
-print(f"  Rust minirocket:         pooled accuracy {100 * e['scores']['pooled']['accuracy']:.2f} %, "
+print(f"  Rust {preset}: pooled accuracy {100 * e['scores']['pooled']['accuracy']:.2f} %, "
       f"5-fold fit + predict {rust_s:.1f} s (fit {sum(t['fit_s']):.1f} s, predict {sum(t['predict_s']):.1f} s; "
       f"folds in parallel, whole run {rust['timing']['total_s']:.1f} s)")
 print(f"  difference {100 * (e['scores']['pooled']['accuracy'] - scored['accuracy']):+.2f} points, "

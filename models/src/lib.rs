@@ -11,7 +11,8 @@
 //!   and [`self_supervised`]: paper 000's visual SVM trained on the clusters' labels;
 //! - [`segmentation`]: paper 002's colour clustering of terrain images (SLIC, DBSCAN over
 //!   superpixels, unique renumbering) and per-class traversal costs;
-//! - [`minirocket`]: MiniRocket + ridge, the time-series classification baseline;
+//! - [`minirocket`]: MiniRocket + ridge, the time-series classification baseline, and
+//!   [`mr_hydra`]: MultiRocket-Hydra + ridge ([`hydra`], [`multirocket`]: its transforms);
 //! - [`presets`]: the named configurations the benchmarks run ([`presets::Preset`]:
 //!   `svm-paper001`, `cnn`, ...), and [`registry`]: every saved model kind, for
 //!   [`load_model`].
@@ -31,9 +32,12 @@ pub mod classes;
 pub mod classifier;
 pub mod error;
 pub mod features;
+pub mod hydra;
 pub mod matrix;
 pub mod minirocket;
 pub mod mixture;
+pub mod mr_hydra;
+pub mod multirocket;
 pub mod neural;
 pub mod pnn;
 pub mod presets;
@@ -61,9 +65,7 @@ pub(crate) mod testdata {
 
     /// Standard normal by Box–Muller.
     pub fn normal(rng: &mut SplitMix64) -> f64 {
-        let u = rng.next_f64().max(1e-300);
-        let v = rng.next_f64();
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+        rng.normal()
     }
 
     /// `k` Gaussian blobs in `d` dimensions, `per` rows each, centres `spread` apart,

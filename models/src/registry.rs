@@ -7,6 +7,7 @@ use crate::classifier::{Classifier, Envelope};
 use crate::error::{ModelError, Result};
 use crate::minirocket::MiniRocket;
 use crate::mixture::{FmmClassifier, HmmClassifier, FMM_KIND, HMM_KIND};
+use crate::mr_hydra::MultiRocketHydra;
 use crate::neural::ensemble::SeedEnsemble;
 use crate::neural::fusion::FusionClassifier;
 use crate::neural::NeuralClassifier;
@@ -21,6 +22,7 @@ pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
         crate::svm::SAVED_KIND => Box::new(saved.model::<Svm>()?),
         crate::pnn::SAVED_KIND => Box::new(saved.model::<Pnn>()?),
         crate::minirocket::SAVED_KIND => Box::new(saved.model::<MiniRocket>()?),
+        crate::mr_hydra::SAVED_KIND => Box::new(saved.model::<MultiRocketHydra>()?),
         FMM_KIND => Box::new(saved.model::<FmmClassifier>()?),
         HMM_KIND => Box::new(saved.model::<HmmClassifier>()?),
         crate::self_supervised::SAVED_KIND => Box::new(saved.model::<SelfSupervisedSvm>()?),
@@ -32,7 +34,7 @@ pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
         other => return Err(ModelError::UnknownModelKind {
             kind: other.to_string(),
             known:
-                "svm, pnn, minirocket, fmm, hmm, self-supervised-svm, neural, seed-ensemble, fusion"
+                "svm, pnn, minirocket, multirocket-hydra, fmm, hmm, self-supervised-svm, neural, seed-ensemble, fusion"
                     .into(),
         }),
     })

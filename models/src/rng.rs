@@ -31,6 +31,12 @@ impl SplitMix64 {
     pub fn below(&mut self, n: usize) -> usize {
         ((self.next_f64() * n as f64) as usize).min(n.saturating_sub(1))
     }
+    /// Standard normal by Box–Muller (the cosine of two uniforms; Hydra's kernel weights).
+    pub fn normal(&mut self) -> f64 {
+        let u = self.next_f64().max(1e-300);
+        let v = self.next_f64();
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
 }
 
 #[cfg(test)]

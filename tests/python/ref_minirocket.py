@@ -6,7 +6,8 @@ IN: {"dilations": [[n_timepoints, n_features, max_dilations], ...],
      "quantiles": n,
      "transforms": [{"fit_x": [[[...]]] (1 x C x T), "x": [[[...]]] (n x C x T),
                      "n_kernels": k, "seed": s}, ...],
-     "ridge": [{"x": [[...]], "y": [...], "test_x": [[...]]}, ...]}
+     "ridge": [{"x": [[...]], "y": [...], "test_x": [[...]],
+                "standardize": true (default; false: the ridge on x as it is)}, ...]}
 OUT: {"indices": [[a, b, c], ...] (the 84 kernels),
       "dilations": [{"dilations": [...], "features_per_dilation": [...]}, ...],
       "quantiles": [...],
@@ -51,8 +52,9 @@ def transform(case):
 def ridge(case):
     x, y = np.asarray(case["x"]), np.asarray(case["y"])
     alphas = np.logspace(-3, 3, 10)
+    steps = [StandardScaler()] if case.get("standardize", True) else []
     model = make_pipeline(
-        StandardScaler(), RidgeClassifierCV(alphas=alphas, store_cv_results=True)
+        *steps, RidgeClassifierCV(alphas=alphas, store_cv_results=True)
     )
     model.fit(x, y)
     clf = model[-1]

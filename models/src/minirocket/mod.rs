@@ -92,23 +92,24 @@ impl MiniRocket {
     pub fn alpha(&self) -> Option<f64> {
         self.fitted.as_ref().map(|f| f.ridge.alpha)
     }
+}
 
-    /// Series shape `[T, C]` of rows `d` wide under the configured shape.
-    fn shape(&self, d: usize) -> Result<[usize; 2]> {
-        match self.config.input {
-            None => Ok([d, 1]),
-            Some([t, c]) if t * c == d && t > 0 => Ok([t, c]),
-            Some(s) => Err(ModelError::input(format!(
-                "MiniRocket configured for rows of shape {s:?}, got rows of {d} values"
-            ))),
-        }
+/// Series shape `[T, C]` of rows `d` wide under the configured shape `input` (`None`:
+/// one univariate series per row); `model` names the model in the error.
+pub(crate) fn row_shape(input: Option<[usize; 2]>, d: usize, model: &str) -> Result<[usize; 2]> {
+    match input {
+        None => Ok([d, 1]),
+        Some([t, c]) if t * c == d && t > 0 => Ok([t, c]),
+        Some(s) => Err(ModelError::input(format!(
+            "{model} configured for rows of shape {s:?}, got rows of {d} values"
+        ))),
     }
 }
 
-/// Rows of `x` (`[T, C]` time-major) as channel-major series, zero-padded to at least 9
-/// samples.
-fn series(x: &FeatureMatrix, [t, c]: [usize; 2]) -> Vec<f32> {
-    let tp = t.max(KERNEL_LEN);
+/// Rows of `x` (`[T, C]` time-major) as channel-major series, zero-padded at the end to
+/// at least `min_len` samples.
+pub(crate) fn series(x: &FeatureMatrix, [t, c]: [usize; 2], min_len: usize) -> Vec<f32> {
+    let tp = t.max(min_len);
     let mut out = vec![0.0f32; x.rows() * c * tp];
     for (row, s) in x.iter_rows().zip(out.chunks_exact_mut(c * tp)) {
         for (k, sample) in row.chunks_exact(c).enumerate() {
@@ -121,7 +122,7 @@ fn series(x: &FeatureMatrix, [t, c]: [usize; 2]) -> Vec<f32> {
 }
 
 /// Whether every column of `x` is constant (all windows alike: nothing to learn).
-fn all_constant(x: &FeatureMatrix) -> bool {
+pub(crate) fn all_constant(x: &FeatureMatrix) -> bool {
     let first = x.row(0);
     x.iter_rows().all(|r| r == first)
 }
@@ -131,7 +132,7 @@ impl Classifier for MiniRocket {
 
     fn fit_checked(&mut self, input: FitInput<'_>) -> Result<FitReport> {
         let (train, labels, n_classes) = (input.train(), input.labels(), input.n_classes());
-        let shape = self.shape(train.cols())?;
+        let shape = row_shape(self.config.input, train.cols(), "MiniRocket")?;
         if all_constant(train) {
             return Err(ModelError::ConstantFeatures(train.cols()));
         }
@@ -140,7 +141,7 @@ impl Classifier for MiniRocket {
         let (t, c) = (shape[0].max(KERNEL_LEN), shape[1]);
         let nf = cfg.num_features.max(kernels::N_KERNELS);
         let mut params = Parameters::draw(t, c, nf, cfg.max_dilations_per_kernel, &mut rng)?;
-        let s = series(train, shape);
+        let s = series(train, shape, KERNEL_LEN);
         transform::fit_biases(&mut params, &s, &mut rng)?;
         let features = transform::transform(&params, &s)?;
         let features = FeatureMatrix::new(train.rows(), params.n_features(), features)?;
@@ -166,7 +167,7 @@ impl Classifier for MiniRocket {
     fn predict_proba(&self, x: &FeatureMatrix) -> Result<Matrix> {
         let f = self.fitted.as_ref().ok_or(ModelError::NotFitted)?;
         x.check_features(f.n_in, "MiniRocket input")?;
-        let features = transform::transform(&f.params, &series(x, f.shape))?;
+        let features = transform::transform(&f.params, &series(x, f.shape, KERNEL_LEN))?;
         let features = FeatureMatrix::new(x.rows(), f.params.n_features(), features)?;
         f.ridge.scores(&features)
     }

@@ -154,6 +154,20 @@ impl RidgeClassifier {
         n_classes: usize,
         alphas: &[f64],
     ) -> Result<RidgeClassifier> {
+        let scaler = Standardizer::fit_population(x)?;
+        Self::fit_with(x, labels, n_classes, alphas, scaler)
+    }
+
+    /// [`RidgeClassifier::fit`] with the features' preprocessing given: `scaler`, fitted
+    /// on `x` by the caller (MultiRocket-Hydra scales its two blocks itself and hands a
+    /// scaler that only drops constant columns, which leaves the fit unchanged).
+    pub fn fit_with(
+        x: &FeatureMatrix,
+        labels: &[u16],
+        n_classes: usize,
+        alphas: &[f64],
+        scaler: Standardizer,
+    ) -> Result<RidgeClassifier> {
         if alphas.is_empty() || alphas.iter().any(|&a| !(a > 0.0 && a.is_finite())) {
             return Err(ModelError::parameter(
                 "ridge",
@@ -162,7 +176,6 @@ impl RidgeClassifier {
                 "a non-empty list of positive finite numbers",
             ));
         }
-        let scaler = Standardizer::fit_population(x)?;
         let (n, p) = (x.rows(), scaler.n_out());
         let centred = Centred::new(scaler.transform(x)?, n, p);
         let targets = Mat::from_fn(n, n_classes, |i, k| {

@@ -17,7 +17,7 @@ use crate::error::{ModelError, Result};
 use crate::rng::SplitMix64;
 
 /// Per-thread buffers of one series' convolutions at one dilation.
-struct Scratch {
+pub(crate) struct Scratch {
     /// `C_α` per channel, `C × T`.
     alpha: Vec<f32>,
     /// `3x` shifted by `(k − 4)d` per position `k` and channel, `9 × C × T`.
@@ -29,7 +29,8 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn new(p: &Parameters) -> Scratch {
+    /// Buffers for series of the parameters' shape.
+    pub(crate) fn new(p: &Parameters) -> Scratch {
         let ct = p.n_channels * p.n_timepoints;
         Scratch {
             alpha: vec![0.0; ct],
@@ -97,10 +98,10 @@ impl Scratch {
 }
 
 /// A combination: (dilation index, kernel, channels, first feature).
-type Combo<'a> = (usize, usize, &'a [usize], usize);
+pub(crate) type Combo<'a> = (usize, usize, &'a [usize], usize);
 
 /// Every combination, in the parameters' order.
-fn combinations(p: &Parameters) -> Vec<Combo<'_>> {
+pub(crate) fn combinations(p: &Parameters) -> Vec<Combo<'_>> {
     let mut v = Vec::with_capacity(p.n_combinations());
     let (mut start, mut feature) = (0, 0);
     for (j, &nf) in p.features_per_dilation.iter().enumerate() {
@@ -125,9 +126,17 @@ fn ppv_range(j: usize, kernel: usize, dilation: usize, t: usize) -> std::ops::Ra
     }
 }
 
-/// Features of one series `x` (channel-major `C × T`) into `out` (length
-/// [`Parameters::n_features`]).
-fn transform_one(p: &Parameters, combos: &[Combo], x: &[f32], s: &mut Scratch, out: &mut [f32]) {
+/// Visits the output of every combination for one series `x` (channel-major `C × T`):
+/// `pool(z, first, biases)` with `z` the output over the combination's pooling range
+/// ([`ppv_range`]) and `biases` its features' biases (those from `first` on). One home of
+/// the convolution for MiniRocket's PPV and MultiRocket's four pooling operators.
+pub(crate) fn for_each_output(
+    p: &Parameters,
+    combos: &[Combo],
+    x: &[f32],
+    s: &mut Scratch,
+    mut pool: impl FnMut(&[f32], usize, &[f32]),
+) {
     let t = p.n_timepoints;
     let all = std::mem::take(&mut s.all);
     for (j, &dilation) in p.dilations.iter().enumerate() {
@@ -136,21 +145,26 @@ fn transform_one(p: &Parameters, combos: &[Combo], x: &[f32], s: &mut Scratch, o
         for &(_, kernel, channels, first) in &combos[j * N_KERNELS..(j + 1) * N_KERNELS] {
             s.kernel_output(t, channels, kernel);
             let z = &s.out[ppv_range(j, kernel, dilation, t)];
-            let len = z.len() as f64;
-            for (f, &b) in out[first..first + nf]
-                .iter_mut()
-                .zip(&p.biases[first..first + nf])
-            {
-                let count = z.iter().filter(|&&v| v > b).count();
-                *f = (count as f64 / len) as f32;
-            }
+            pool(z, first, &p.biases[first..first + nf]);
         }
     }
     s.all = all;
 }
 
+/// PPV features of one series `x` (channel-major `C × T`) into `out` (length
+/// [`Parameters::n_features`]).
+fn transform_one(p: &Parameters, combos: &[Combo], x: &[f32], s: &mut Scratch, out: &mut [f32]) {
+    for_each_output(p, combos, x, s, |z, first, biases| {
+        let len = z.len() as f64;
+        for (f, &b) in out[first..first + biases.len()].iter_mut().zip(biases) {
+            let count = z.iter().filter(|&&v| v > b).count();
+            *f = (count as f64 / len) as f32;
+        }
+    });
+}
+
 /// Checks that `series` holds whole series of the parameters' shape; returns their count.
-fn n_series(p: &Parameters, series: &[f32]) -> Result<usize> {
+pub(crate) fn n_series(p: &Parameters, series: &[f32]) -> Result<usize> {
     let len = p.n_channels * p.n_timepoints;
     if len == 0 || !series.len().is_multiple_of(len) {
         return Err(ModelError::FeatureLength {

@@ -10,6 +10,7 @@ use crate::error::{ModelError, Result};
 use crate::features::rms::RMS_LOG_RATIOS;
 use crate::minirocket::{MiniRocket, MiniRocketConfig};
 use crate::mixture::{Clustering, FmmClassifier, HmmClassifier, MixtureConfig};
+use crate::mr_hydra::{MultiRocketHydra, MultiRocketHydraConfig};
 use crate::neural::ensemble::{EnsembleConfig, SeedEnsemble};
 use crate::neural::fusion::{
     FusionClassifier, FusionConfig, FusionMode, ModalityConfig, TestExperts,
@@ -145,28 +146,46 @@ pub(super) fn svm_paper000_labels(_: &[Vec<usize>], _: &Overrides) -> Result<Box
     })))
 }
 
+/// The one `[T, C]` block of a MiniRocket-family preset's rows (`None`: univariate rows).
+fn series_shape(preset: Preset, blocks: &[Vec<usize>]) -> Result<Option<[usize; 2]>> {
+    match blocks {
+        [] => Ok(None),
+        [b] if b.len() == 2 => Ok(Some([b[0], b[1]])),
+        _ => Err(ModelError::FeatureBlocks {
+            preset: preset.name(),
+            expected: "one [T, C] block (or none, for univariate rows)",
+            got: blocks.to_vec(),
+        }),
+    }
+}
+
 /// MiniRocket with aeon's defaults for rows of the one `[T, C]` block (univariate rows
 /// when no shape is given); `overrides.seed` replaces its seed.
 pub(super) fn minirocket(
     blocks: &[Vec<usize>],
     overrides: &Overrides,
 ) -> Result<Box<dyn Classifier>> {
-    let input = match blocks {
-        [] => None,
-        [b] if b.len() == 2 => Some([b[0], b[1]]),
-        _ => {
-            return Err(ModelError::FeatureBlocks {
-                preset: Preset::MiniRocket.name(),
-                expected: "one [T, C] block (or none, for univariate rows)",
-                got: blocks.to_vec(),
-            })
-        }
-    };
+    let input = series_shape(Preset::MiniRocket, blocks)?;
     let mut config = MiniRocketConfig::default_for(Preset::MiniRocket.name(), input);
     if let Some(seed) = overrides.seed {
         config.seed = seed;
     }
     Ok(Box::new(MiniRocket::new(config)))
+}
+
+/// MultiRocket-Hydra with aeon's defaults for rows of the one `[T, C]` block;
+/// `overrides.seed` replaces its seed.
+pub(super) fn multirocket_hydra(
+    blocks: &[Vec<usize>],
+    overrides: &Overrides,
+) -> Result<Box<dyn Classifier>> {
+    let preset = Preset::MultiRocketHydra;
+    let input = series_shape(preset, blocks)?;
+    let mut config = MultiRocketHydraConfig::default_for(preset.name(), input);
+    if let Some(seed) = overrides.seed {
+        config.seed = seed;
+    }
+    Ok(Box::new(MultiRocketHydra::new(config)))
 }
 
 /// Paper 000's finite Gaussian mixture (ε = 1e-3, τ = 0.7).

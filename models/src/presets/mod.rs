@@ -168,6 +168,14 @@ presets! {
         build: Classical(configs::minirocket),
         description: "MiniRocket (Dempster et al. 2021; 9,996 PPV features, aeon's defaults) + standardized ridge, alpha by leave-one-out",
     }
+    /// MultiRocket-Hydra + ridge (Dempster et al. 2023; Tan et al. 2022) on the raw
+    /// channels at the IMU clock.
+    MultiRocketHydra = "multirocket-hydra" {
+        training: Supervised,
+        features: ImuClockSequence,
+        build: Classical(configs::multirocket_hydra),
+        description: "MultiRocket-Hydra (Hydra k=8, g=64 + MultiRocket's 49,728 features, aeon's defaults; sparse / standard scaling) + ridge, alpha by leave-one-out",
+    }
     /// Paper 001's spectrogram CNN.
     CnnPaper001 = "cnn-paper001" {
         training: EarlyStopping,
@@ -296,8 +304,8 @@ impl Preset {
     /// block, as [`Preset::features`] produces them: one block for every preset but the
     /// fusion ones, which read reflectance, IMU differences and image tile), with
     /// `overrides` applied to the neural presets' training options. Classical presets
-    /// ignore the shapes and the overrides, but for `minirocket`, which reads its `[T, C]`
-    /// block shape and takes `overrides.seed`.
+    /// ignore the shapes and the overrides, but for `minirocket` and `multirocket-hydra`,
+    /// which read their `[T, C]` block shape and take `overrides.seed`.
     pub fn build(
         self,
         blocks: &[Vec<usize>],

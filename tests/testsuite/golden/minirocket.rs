@@ -21,10 +21,11 @@ use terrabench_models::minirocket::kernels::{fit_dilations, quantiles, Parameter
 use terrabench_models::minirocket::ridge::{default_alphas, RidgeClassifier};
 use terrabench_models::minirocket::transform::{fit_biases_from, transform};
 use terrabench_models::rng::SplitMix64;
+use terrabench_models::standardize::Standardizer;
 use terrabench_models::FeatureMatrix;
 
 /// `n` series of `c × t` (channel-major), integer-valued in -9..=9 or real-valued.
-fn series(n: usize, c: usize, t: usize, integer: bool, seed: u64) -> Vec<f32> {
+pub(super) fn series(n: usize, c: usize, t: usize, integer: bool, seed: u64) -> Vec<f32> {
     let mut rng = SplitMix64::new(seed);
     (0..n * c * t)
         .map(|_| {
@@ -39,7 +40,7 @@ fn series(n: usize, c: usize, t: usize, integer: bool, seed: u64) -> Vec<f32> {
 }
 
 /// Series as nested `[n][c][t]` JSON.
-fn nested(x: &[f32], c: usize, t: usize) -> Value {
+pub(super) fn nested(x: &[f32], c: usize, t: usize) -> Value {
     let v: Vec<Vec<Vec<f64>>> = x
         .chunks(c * t)
         .map(|s| {
@@ -88,7 +89,7 @@ fn ridge_case(n: usize, p: usize, k: usize, seed: u64) -> (FeatureMatrix, Vec<u1
 
 /// Ridge problems: more features than rows (scikit-learn's "gram" mode), fewer (its
 /// "cov" mode: the same LOO, another factorisation), two classes (one target column).
-fn ridge_cases() -> Vec<(FeatureMatrix, Vec<u16>, FeatureMatrix)> {
+pub(super) fn ridge_cases() -> Vec<(FeatureMatrix, Vec<u16>, FeatureMatrix)> {
     vec![
         ridge_case(60, 300, 3, 1),
         ridge_case(90, 12, 4, 2),
@@ -96,7 +97,7 @@ fn ridge_cases() -> Vec<(FeatureMatrix, Vec<u16>, FeatureMatrix)> {
     ]
 }
 
-fn rows(x: &FeatureMatrix) -> Value {
+pub(super) fn rows(x: &FeatureMatrix) -> Value {
     json!(x
         .iter_rows()
         .map(|r| r.iter().map(|&v| v as f64).collect::<Vec<_>>())
@@ -207,10 +208,21 @@ fn check_kernels_dilations_and_quantiles(out: &Value) {
 }
 
 /// Ridge case `i` (`x`, `y`, test rows `test`): α, leave-one-out errors, decisions and
-/// predictions against scikit-learn's `RidgeClassifierCV` (`theirs`).
-fn check_ridge(i: usize, (x, y, test): &(FeatureMatrix, Vec<u16>, FeatureMatrix), theirs: &Value) {
+/// predictions against scikit-learn's `RidgeClassifierCV` (`theirs`), after its
+/// `StandardScaler` (`standardize`) or on `x` as it is.
+pub(super) fn check_ridge(
+    i: usize,
+    (x, y, test): &(FeatureMatrix, Vec<u16>, FeatureMatrix),
+    theirs: &Value,
+    standardize: bool,
+) {
     let n_classes = *y.iter().max().unwrap() as usize + 1;
-    let model = RidgeClassifier::fit(x, y, n_classes, &default_alphas()).unwrap();
+    let model = if standardize {
+        RidgeClassifier::fit(x, y, n_classes, &default_alphas()).unwrap()
+    } else {
+        let keep = Standardizer::fit(x, false).unwrap();
+        RidgeClassifier::fit_with(x, y, n_classes, &default_alphas(), keep).unwrap()
+    };
     let alpha = theirs["alpha"].as_f64().unwrap();
     assert!(
         (model.alpha - alpha).abs() <= 1e-12 * alpha,
@@ -302,6 +314,6 @@ fn minirocket_and_ridge_match_aeon_and_scikit_learn() {
         .zip(out["ridge"].as_array().unwrap())
         .enumerate()
     {
-        check_ridge(i, case, theirs);
+        check_ridge(i, case, theirs, true);
     }
 }

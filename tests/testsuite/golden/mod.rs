@@ -1,5 +1,5 @@
 //! Golden tests: features, metrics and classical models against independent reference
-//! implementations (numpy / scipy, scikit-learn, hmmlearn, aeon).
+//! implementations (numpy / scipy, scikit-learn, hmmlearn, aeon; aeon's Hydra through committed fixtures).
 
 use serde_json::Value;
 
@@ -7,6 +7,7 @@ mod features;
 mod metrics;
 mod minirocket;
 mod mixture;
+mod mr_hydra;
 mod pnn;
 mod svm;
 
