@@ -49,7 +49,8 @@ fn parameters(theirs: &Value, c: usize, t: usize, fit_x: &[f32], tolerance: f32)
         Vec::new(),
     )
     .unwrap();
-    fit_biases_from(&mut p, fit_x, &vec![0; p.n_combinations()]).unwrap();
+    let combinations = vec![0; p.n_combinations()];
+    fit_biases_from(&mut p, fit_x, &combinations).unwrap();
     let biases: Vec<f32> = floats(&theirs["biases"])
         .iter()
         .map(|&b| b as f32)
