@@ -332,7 +332,7 @@ fn truncated_bags_fail_with_the_offset_and_salvage_imports_the_rest() {
             "{reason}"
         );
     }
-    // --salvage belongs to ros1-bag.
+    // --salvage belongs to the bag formats.
     let elsewhere = tempfile::tempdir().unwrap();
     let r = terrabench(&[
         "convert",
@@ -344,7 +344,8 @@ fn truncated_bags_fail_with_the_offset_and_salvage_imports_the_rest() {
         &path_str(&elsewhere.path().join("x")),
     ]);
     assert!(
-        r.stderr.contains("--salvage applies to --format ros1-bag"),
+        r.stderr
+            .contains("--salvage applies to --format mcap, ros1-bag"),
         "{}",
         r.stderr
     );

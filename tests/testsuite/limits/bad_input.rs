@@ -394,7 +394,7 @@ fn flags_of_other_formats_are_refused_by_name() {
     for (flags, expect) in [
         (
             &["--salvage"][..],
-            "--salvage applies to --format ros1-bag only",
+            "--salvage applies to --format mcap, ros1-bag only",
         ),
         (
             &["--tiles", "4x3"],
