@@ -21,7 +21,7 @@ pub mod spectral_libs;
 use std::path::Path;
 
 pub use crate::assembly::Imported;
-pub use bags::{BagOptions, Labels};
+pub use bags::{BagOptions, Labels, SalvageOptions};
 pub use csv_runs::{import_csv_runs, CsvRunsOptions};
 pub use mcap::{import_mcap, import_mcap_into, McapOptions};
 pub use registry::{check_flags, importer, ImportFlag, ImportOptions, Importer};

@@ -119,6 +119,36 @@ pub(crate) struct BagFormat<'a> {
     pub decode: &'a DecodeBag,
 }
 
+/// Options of an importer of bags that may be damaged (`mcap`, `ros1-bag`).
+#[derive(Debug, Clone)]
+pub struct SalvageOptions {
+    /// Options every bag importer shares.
+    pub bag: BagOptions,
+    /// Import what verifies of a damaged bag (a cut ROS 1 bag's complete messages, an
+    /// MCAP file's chunks that pass their CRC; warned and recorded in the manifest)
+    /// instead of refusing it.
+    pub salvage: bool,
+}
+
+impl From<&ImportOptions> for SalvageOptions {
+    fn from(opts: &ImportOptions) -> SalvageOptions {
+        SalvageOptions {
+            bag: BagOptions::from(opts),
+            salvage: opts.salvage,
+        }
+    }
+}
+
+impl From<BagOptions> for SalvageOptions {
+    /// Strict options: a damaged bag is refused.
+    fn from(bag: BagOptions) -> SalvageOptions {
+        SalvageOptions {
+            bag,
+            salvage: false,
+        }
+    }
+}
+
 /// Largest uncompressed chunk a bag importer accepts (rosbag writes 768 KiB chunks by
 /// default, MCAP writers a few MiB).
 pub(crate) const MAX_CHUNK_BYTES: u64 = 1 << 30;

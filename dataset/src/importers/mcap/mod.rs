@@ -31,7 +31,8 @@ use super::bags::samples::{
     Samples,
 };
 use super::bags::{
-    import_bags, import_bags_into, with_salvage, Bag, BagOptions, Failure, TopicsFile, BAG_FLAGS,
+    import_bags, import_bags_into, with_salvage, Bag, BagOptions, Failure, SalvageOptions,
+    TopicsFile, BAG_FLAGS,
 };
 use super::detect::kind_of;
 use super::registry::{ImportOptions, Importer, Magic};
@@ -58,33 +59,12 @@ pub const IMPORTER: Importer = Importer {
     }),
     streams: true,
     import: |src, opts: &ImportOptions, output, progress| {
-        let opts = McapOptions {
-            bag: BagOptions::from(opts),
-            salvage: opts.salvage,
-        };
-        import_mcap_into(src, &opts, output, progress)
+        import_mcap_into(src, &McapOptions::from(opts), output, progress)
     },
 };
 
 /// Options of the MCAP importer.
-#[derive(Debug, Clone)]
-pub struct McapOptions {
-    /// Options every bag importer shares.
-    pub bag: BagOptions,
-    /// Import the chunks of a damaged file that pass their CRC check (warned and
-    /// recorded in the manifest) instead of refusing the file.
-    pub salvage: bool,
-}
-
-impl From<BagOptions> for McapOptions {
-    /// Strict options: a damaged file is refused.
-    fn from(bag: BagOptions) -> McapOptions {
-        McapOptions {
-            bag,
-            salvage: false,
-        }
-    }
-}
+pub type McapOptions = SalvageOptions;
 
 /// Imports one bag or a folder of bags.
 pub fn import_mcap(src: &Path, opts: &McapOptions, progress: &dyn Progress) -> Result<Imported> {

@@ -31,7 +31,8 @@ use std::path::Path;
 use super::bags::bag::MessageMeta;
 use super::bags::Failure;
 use super::bags::{
-    import_bags, import_bags_into, with_salvage, Bag, BagFormat, BagOptions, TopicsFile, BAG_FLAGS,
+    import_bags, import_bags_into, with_salvage, Bag, BagFormat, BagOptions, SalvageOptions,
+    TopicsFile, BAG_FLAGS,
 };
 use super::detect::kind_of;
 use super::registry::{ImportOptions, Importer, Magic};
@@ -66,23 +67,12 @@ pub const IMPORTER: Importer = Importer {
     }),
     streams: true,
     import: |src, opts: &ImportOptions, output, progress| {
-        let opts = Ros1Options {
-            bag: BagOptions::from(opts),
-            salvage: opts.salvage,
-        };
-        import_ros1_into(src, &opts, output, progress)
+        import_ros1_into(src, &Ros1Options::from(opts), output, progress)
     },
 };
 
 /// Options of the ROS 1 importer.
-#[derive(Debug, Clone)]
-pub struct Ros1Options {
-    /// Options every bag importer shares.
-    pub bag: BagOptions,
-    /// Import the complete messages of a bag that is cut off (warned and recorded in the
-    /// manifest) instead of refusing it.
-    pub salvage: bool,
-}
+pub type Ros1Options = SalvageOptions;
 
 /// Imports one ROS 1 bag or a folder of them.
 pub fn import_ros1(src: &Path, opts: &Ros1Options, progress: &dyn Progress) -> Result<Imported> {
