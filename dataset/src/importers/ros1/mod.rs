@@ -31,8 +31,8 @@ use std::path::Path;
 use super::bags::bag::MessageMeta;
 use super::bags::Failure;
 use super::bags::{
-    import_bags, import_bags_into, with_salvage, Bag, BagFormat, BagOptions, SalvageOptions,
-    TopicsFile, BAG_FLAGS,
+    import_bags, import_bags_into, with_salvage, Bag, BagFormat, SalvageOptions, TopicsFile,
+    BAG_FLAGS,
 };
 use super::detect::kind_of;
 use super::registry::{ImportOptions, Importer, Magic};
@@ -182,7 +182,7 @@ fn decode_bag(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::importers::bags::Labels;
+    use crate::importers::bags::{BagOptions, Labels};
     use terrabench_core::NoProgress;
 
     fn opts(salvage: bool, topics: Option<std::path::PathBuf>) -> Ros1Options {
