@@ -294,6 +294,37 @@ pub fn write_task(dir: &Path, ds: &str, split: &str, windows: &str, models: &str
     task
 }
 
+/// The split with fold 0's first training partition stretched (in every fold that lists
+/// it) over the test partition right after it, and the lists left unsorted, re-hashed so
+/// the file itself reads as intact.
+pub fn leaking_split(split: &Path, out: &Path) {
+    let mut f = terrabench_dataset::splits::SplitFile::read(split).unwrap();
+    let fold0 = &f.folds[0];
+    let (train, test) = fold0
+        .train
+        .iter()
+        .find_map(|a| {
+            fold0
+                .test
+                .iter()
+                .find(|t| t.recording == a.recording && t.start_ns == a.end_ns)
+                .map(|t| (a.clone(), t.clone()))
+        })
+        .expect("a training partition right before a test partition");
+    let mut stretched = train.clone();
+    stretched.end_ns = test.start_ns + test.len_ns() / 2;
+    for fold in &mut f.folds {
+        for list in [&mut fold.train, &mut fold.validation, &mut fold.test] {
+            if let Some(pos) = list.iter().position(|x| *x == train) {
+                list.remove(pos);
+                list.push(stretched.clone());
+            }
+        }
+    }
+    f.split_hash = f.compute_hash();
+    f.write(out).unwrap();
+}
+
 /// `[[models]]` of the one preset `svm-paper001`.
 pub const SVM_ONLY: &str = "[[models]]\npreset = \"svm-paper001\"\n";
 

@@ -12,6 +12,7 @@ mod doc_tables;
 mod golden;
 mod import;
 mod limits;
+mod python;
 mod readme;
 mod run;
 mod scenes;

@@ -104,9 +104,32 @@ fn sensor_names(sensors: &[SensorKind]) -> String {
     names.join(", ")
 }
 
+/// Why [`audit`] refused a task: the first violation found, with the message the CLI
+/// prints (this type adds nothing to it). Callers that sort errors by kind (the Python
+/// package raises `AuditError` for these) find it with `anyhow::Error::downcast_ref`.
+#[derive(Debug)]
+pub struct AuditRefusal(pub anyhow::Error);
+
+impl fmt::Display for AuditRefusal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&self.0, f)
+    }
+}
+
+impl std::error::Error for AuditRefusal {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
+
 /// Runs every check on `prepared` (one per window length of `task`); errors name the
-/// first violation found.
+/// first violation found, as an [`AuditRefusal`].
 pub fn audit(task: &Task, prepared: &[(f64, Prepared)]) -> Result<AuditReport> {
+    checks(task, prepared).map_err(|e| AuditRefusal(e).into())
+}
+
+/// The checks of [`audit`].
+fn checks(task: &Task, prepared: &[(f64, Prepared)]) -> Result<AuditReport> {
     let what = task
         .path
         .as_ref()

@@ -15,7 +15,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{bail, Context, Result};
 use arrow_array::{
     ArrayRef, FixedSizeListArray, Float32Array, Int64Array, RecordBatch, StringArray, UInt32Array,
 };
@@ -28,40 +28,14 @@ use serde::Serialize;
 use terrabench_models::presets::FeatureKind;
 
 use terrabench_core::output::{Output, OutputKind};
-use terrabench_dataset::manifest::SensorSpec;
-use terrabench_dataset::SensorKind;
 
-use super::{features, Prepared, Side};
+pub use super::columns::ColumnInfo;
+use super::columns::{gather, Column, TaskWindows};
+use super::{Prepared, Side};
 use crate::task::Task;
 
 /// Value of [`ExportFile::schema`].
 pub const EXPORT_SCHEMA: &str = "terrabench-export";
-
-/// One data column of the export.
-#[derive(Debug, Serialize)]
-pub struct ColumnInfo {
-    /// Column name: `<sensor>.<channel>` (raw) or `features`.
-    pub name: String,
-    /// Sensor (raw columns).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub sensor: Option<String>,
-    /// Nominal rate (Hz) of the sensor (raw columns).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rate_hz: Option<f64>,
-    /// Unit of the values.
-    pub unit: String,
-    /// Values per row: samples × width (raw) or the feature count.
-    pub length: usize,
-    /// Samples per window (raw columns).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub samples: Option<usize>,
-    /// Values per sample (1 for scalar channels; bands for spectra).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub width: Option<usize>,
-    /// Row shape of each feature block (feature columns), e.g. `[[7, 11, 10]]`.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub blocks: Option<Vec<Vec<usize>>>,
-}
 
 /// Files and window counts of one fold.
 #[derive(Debug, Serialize)]
@@ -121,147 +95,6 @@ pub struct ExportSummary {
     pub peak_rss_bytes: Option<u64>,
 }
 
-/// A data column over every window of the task, before selection by fold and side.
-struct Column {
-    field: Field,
-    length: usize,
-    values: Vec<f32>,
-}
-
-impl Column {
-    /// The column `info` describes, holding `values` (`info.length` per window).
-    fn new(info: &ColumnInfo, values: Vec<f32>) -> Column {
-        Column {
-            field: list_field(&info.name, info.length),
-            length: info.length,
-            values,
-        }
-    }
-}
-
-/// Where a raw column's values come from in a sensor window.
-#[derive(Clone, Copy)]
-enum Raw {
-    /// A scalar channel.
-    Channel(usize),
-    /// A list (spectrum) of `width` values per sample.
-    List(usize),
-}
-
-/// One raw column of a sensor: where its values come from in a sensor window, values
-/// per sample, and its entry in `task.json`.
-struct RawColumn {
-    source: Raw,
-    width: usize,
-    info: ColumnInfo,
-}
-
-/// How a sensor is exported raw.
-enum RawSensor {
-    /// Its columns in export order: each channel (one value per sample), then each list
-    /// (`width` values per sample).
-    Columns(Vec<RawColumn>),
-    /// Not exported raw (images), with the note `task.json` lists under `skipped`.
-    Skipped(String),
-}
-
-/// The raw columns of sensor `kind` (`spec`), `samples` samples per window.
-fn raw_sensor(kind: SensorKind, spec: &SensorSpec, samples: usize) -> RawSensor {
-    if spec.images {
-        return RawSensor::Skipped(format!(
-            "{kind}: images are not exported raw (use --features image-tile)"
-        ));
-    }
-    let channels = spec
-        .channels
-        .iter()
-        .enumerate()
-        .map(|(c, ch)| (Raw::Channel(c), &ch.name, &ch.unit, 1));
-    let lists = spec
-        .lists
-        .iter()
-        .enumerate()
-        .map(|(l, list)| (Raw::List(l), &list.name, &list.unit, list.width));
-    let columns = channels
-        .chain(lists)
-        .map(|(source, name, unit, width)| RawColumn {
-            source,
-            width,
-            info: ColumnInfo {
-                name: format!("{kind}.{name}"),
-                sensor: Some(kind.to_string()),
-                rate_hz: Some(spec.nominal_rate_hz),
-                unit: unit.clone(),
-                length: samples * width,
-                samples: Some(samples),
-                width: Some(width),
-                blocks: None,
-            },
-        });
-    RawSensor::Columns(columns.collect())
-}
-
-/// The raw columns of every window of `p`, filled recording by recording
-/// ([`Prepared::each_window`]: one recording's samples in memory at a time), each
-/// window's values straight into its rows (window id = row): the same columns as over the
-/// whole dataset's window set. A column holds `n × samples × width` values, `samples`
-/// being the fewest any window has of its sensor ([`Prepared::min_samples`], known from
-/// the cut).
-fn raw_columns(task: &Task, p: &Prepared) -> Result<(Vec<Column>, Vec<ColumnInfo>, Vec<String>)> {
-    let (mut cols, mut infos, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
-    // Per column: its sensor's index in the window sets, where its values come from and
-    // how many per sample.
-    let mut sources_of: Vec<(usize, Raw, usize)> = Vec::new();
-    let n = p.len();
-    for (si, &kind) in p.sensors.iter().enumerate() {
-        let spec = task
-            .manifest
-            .sensor(kind)
-            .expect("the task checked its sensors");
-        match raw_sensor(kind, spec, p.min_samples[si]) {
-            RawSensor::Skipped(note) => skipped.push(note),
-            RawSensor::Columns(raw) => {
-                for r in raw {
-                    cols.push(Column::new(&r.info, vec![0.0; n * r.info.length]));
-                    sources_of.push((si, r.source, r.width));
-                    infos.push(r.info);
-                }
-            }
-        }
-    }
-    if cols.is_empty() {
-        return Ok((cols, infos, skipped));
-    }
-    p.each_window(task, &|_| true, |set, i, id| {
-        for (col, &(si, source, width)) in cols.iter_mut().zip(&sources_of) {
-            let w = set.samples(i, si);
-            let row = &mut col.values[id * col.length..(id + 1) * col.length];
-            let samples = p.min_samples[si];
-            match source {
-                Raw::Channel(c) => row.copy_from_slice(&w.channel(c)[..samples]),
-                Raw::List(l) => {
-                    for k in 0..samples {
-                        row[k * width..(k + 1) * width].copy_from_slice(w.list_row(l, k));
-                    }
-                }
-            }
-        }
-        Ok(())
-    })?;
-    Ok((cols, infos, skipped))
-}
-
-fn list_field(name: &str, length: usize) -> Field {
-    Field::new(
-        name,
-        DataType::FixedSizeList(
-            Arc::new(Field::new("item", DataType::Float32, false)),
-            length as i32,
-        ),
-        false,
-    )
-}
-
 /// Exports the windows of `task` at window length index `window` into `out`: raw samples,
 /// or the rows of the `features` extractor.
 pub fn export(
@@ -273,28 +106,16 @@ pub fn export(
 ) -> Result<ExportSummary> {
     let started = Instant::now();
     let output = Output::begin(out, OutputKind::Export, &task.inputs(), force)?;
-    let window_s = *task
-        .file
-        .windows
-        .length_s
-        .get(window)
-        .ok_or_else(|| anyhow!("the task has no window length #{window}"))?;
-    let prepared = vec![(window_s, Prepared::new(task, window_s)?)];
-    // The exported folds are as leak-free as the runner's.
-    super::audit::audit(task, &prepared)?;
-    let p = &prepared[0].1;
-    let (cols, infos, skipped) = match features {
-        None => raw_columns(task, p)?,
-        Some(kind) => feature_columns(task, p, kind)?,
-    };
-    if cols.is_empty() {
+    // The exported folds are as leak-free as the runner's: TaskWindows audits them.
+    let windows = TaskWindows::new(task, window, features)?;
+    if windows.columns.is_empty() {
         bail!("nothing to export: the task's sensors have no raw channels (try --features)");
     }
     let stage = output.stage();
     let source = FoldSource {
         task,
-        p,
-        cols: &cols,
+        p: &windows.prepared,
+        cols: &windows.columns,
     };
     let (folds, mut bytes) = source.write_folds(stage, FoldSource::write_rows)?;
     let m = &task.manifest;
@@ -307,11 +128,11 @@ pub fn export(
         dataset_version: m.version.clone(),
         dataset_content_hash: m.content_hash.clone(),
         classes: m.classes.clone(),
-        window_s,
+        window_s: windows.window_s,
         features: features.map_or("raw", FeatureKind::name).to_string(),
-        columns: infos,
+        columns: windows.infos,
         folds,
-        skipped,
+        skipped: windows.skipped,
     };
     let mut json = serde_json::to_vec_pretty(&file)?;
     json.push(b'\n');
@@ -324,28 +145,6 @@ pub fn export(
         seconds: started.elapsed().as_secs_f64(),
         peak_rss_bytes: crate::provenance::peak_rss_bytes(),
     })
-}
-
-/// The one `features` column of extractor `kind`.
-fn feature_columns(
-    task: &Task,
-    p: &Prepared,
-    kind: FeatureKind,
-) -> Result<(Vec<Column>, Vec<ColumnInfo>, Vec<String>)> {
-    let (f, x) = features(task, p, kind).with_context(|| format!("computing {kind} features"))?;
-    let length = x.cols();
-    let info = ColumnInfo {
-        name: "features".into(),
-        sensor: None,
-        rate_hz: None,
-        unit: kind.name().to_string(),
-        length,
-        samples: None,
-        width: None,
-        blocks: Some(f.blocks().to_vec()),
-    };
-    let col = Column::new(&info, x.as_slice().to_vec());
-    Ok((vec![col], vec![info], Vec::new()))
 }
 
 /// What the fold files of an export are cut from: the task, its prepared windows and the
@@ -429,10 +228,7 @@ impl<'a> FoldSource<'a> {
             )),
             _ => {
                 let c = &self.cols[c - 5];
-                let mut values = Vec::with_capacity(rows.len() * c.length);
-                for &i in rows {
-                    values.extend_from_slice(&c.values[i * c.length..(i + 1) * c.length]);
-                }
+                let values = gather(&[c], rows);
                 let DataType::FixedSizeList(item, size) = c.field.data_type() else {
                     unreachable!("list_field makes fixed-size lists")
                 };
@@ -510,6 +306,7 @@ fn file_properties() -> WriterProperties {
 
 #[cfg(test)]
 mod tests {
+    use super::super::columns::{raw_sensor, Raw, RawSensor};
     use super::*;
     use terrabench_dataset::Dataset;
 

@@ -15,12 +15,14 @@
 //!   [`finalize`] scores them into `results.json` through
 //!   `terrabench_leaderboards::evaluate`, the same scorer boards use; [`merge`] joins
 //!   shards;
-//! - [`export`] and [`score`]: a task's windows out, external predictions back in.
+//! - [`columns`], [`export`] and [`score`]: a task's windows out (to Parquet, or to the
+//!   Python package's arrays), external predictions back in.
 //!
 //! Every output (run directory, export, checkpoints) goes through [`write_output`], one
 //! home for staging, locking and refusing to overwrite inputs.
 
 pub mod audit;
+pub mod columns;
 pub mod export;
 pub mod finalize;
 pub mod fit_rows;

@@ -13,7 +13,7 @@ use terrabench_leaderboards::bootstrap::DEFAULT_SEED;
 use terrabench_leaderboards::evaluate::evaluate;
 use terrabench_leaderboards::predictions::read;
 use terrabench_leaderboards::results::{
-    EntryResult, EntryTiming, ResultsFile, RESULTS_SCHEMA, RESULTS_SCHEMA_VERSION,
+    EntryResult, EntryTiming, ResultsFile, Scores, RESULTS_SCHEMA, RESULTS_SCHEMA_VERSION,
 };
 
 use super::run::prepare;
@@ -49,18 +49,54 @@ pub fn score_external(
             .file_stem()
             .map_or("external".into(), |s| s.to_string_lossy().into_owned()),
     };
-    check_name("entry name (--name, or the prediction file's model)", &name)?;
     let source = predictions.display().to_string();
     let evaluation = evaluate(&truth, &set, &source)?;
     let ext = predictions.extension().map_or("parquet".to_string(), |e| {
         e.to_string_lossy().to_lowercase()
     });
-    let rel = format!("predictions/{name}.{ext}");
-    let stage = output.stage();
-    std::fs::create_dir_all(stage.join("predictions"))?;
     let bytes =
         std::fs::read(predictions).with_context(|| format!("reading {}", predictions.display()))?;
-    std::fs::write(stage.join(&rel), &bytes)?;
+    let run = ExternalRun {
+        name,
+        model: set.meta.model.clone(),
+        window_s: *window_s,
+        scores: evaluation.scores,
+        file_ext: &ext,
+        file_bytes: &bytes,
+        note: format!("external predictions from {source}"),
+    };
+    write_external_run(task, output, run)
+}
+
+/// An external entry scored, ready to be written as a run directory.
+pub struct ExternalRun<'a> {
+    /// Entry name: becomes the prediction file's name in the run directory.
+    pub name: String,
+    /// Model name from the prediction file's metadata, if any (else the entry name).
+    pub model: Option<String>,
+    /// Window length (s) the predictions are for.
+    pub window_s: f64,
+    /// Its figures, from [`evaluate`].
+    pub scores: Scores,
+    /// Extension of the prediction file (`parquet` or `csv`).
+    pub file_ext: &'a str,
+    /// The prediction file's bytes, copied into the run directory and hashed.
+    pub file_bytes: &'a [u8],
+    /// The entry's note (where the predictions came from).
+    pub note: String,
+}
+
+/// Writes `run` into the claimed run directory `output` (`results.json` with `producer:
+/// external`, the prediction file, `run.json`) and publishes it: what `score --out` and
+/// the Python package's `Results.save` write. The entry name is checked to stay a file
+/// name inside the run directory.
+pub fn write_external_run(task: &Task, output: Output, run: ExternalRun) -> Result<ResultsFile> {
+    let name = run.name;
+    check_name("entry name (--name, or the prediction file's model)", &name)?;
+    let rel = format!("predictions/{name}.{}", run.file_ext);
+    let stage = output.stage();
+    std::fs::create_dir_all(stage.join("predictions"))?;
+    std::fs::write(stage.join(&rel), run.file_bytes)?;
     let mut seeds = BTreeMap::new();
     seeds.insert("split".to_string(), task.split.params.seed);
     seeds.insert("bootstrap".to_string(), DEFAULT_SEED);
@@ -69,21 +105,18 @@ pub fn score_external(
         schema_version: RESULTS_SCHEMA_VERSION,
         benchmark: task.benchmark.clone(),
         entries: vec![EntryResult {
-            name: name.clone(),
-            model: set.meta.model.clone().unwrap_or_else(|| name.clone()),
-            window_s: *window_s,
-            predictions: rel.clone(),
-            predictions_sha256: terrabench_core::hash::sha256_hex(&bytes),
+            model: run.model.unwrap_or_else(|| name.clone()),
+            name,
+            window_s: run.window_s,
+            predictions: rel,
+            predictions_sha256: terrabench_core::hash::sha256_hex(run.file_bytes),
             seed: None,
-            scores: evaluation.scores,
+            scores: run.scores,
             variants: Vec::new(),
             validation_accuracy: Vec::new(),
             recipe: None,
             model_size_bytes: None,
-            notes: vec![format!(
-                "external predictions from {}",
-                predictions.display()
-            )],
+            notes: vec![run.note],
             timing: EntryTiming::default(),
         }],
         provenance: provenance(seeds, false, "external"),

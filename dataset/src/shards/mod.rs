@@ -13,6 +13,7 @@
 
 mod pipeline;
 mod read;
+mod to_arrow;
 mod write;
 
 use std::ops::Range;

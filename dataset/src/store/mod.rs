@@ -140,25 +140,39 @@ impl Dataset {
         Ok(())
     }
 
+    /// The whole table of sensor `kind` of the dataset at `root`, whose `manifest`
+    /// [`Dataset::open_manifest`] returned: every recording, checked against the manifest
+    /// as [`Dataset::open`] checks it, without loading the other sensors. A sensor the
+    /// dataset lacks is a usage error naming those it has.
+    pub fn read_sensor(root: &Path, manifest: &Manifest, kind: SensorKind) -> Result<SensorTable> {
+        let spec = manifest
+            .sensor(kind)
+            .ok_or_else(|| no_sensor(root, kind, manifest.sensors.iter().map(|s| s.kind)))?;
+        read_checked(root, manifest, spec, None, false)
+    }
+
     /// Index of a sensor's table, or a usage error naming the sensors the dataset has.
     pub fn table_index(&self, kind: SensorKind) -> Result<usize> {
         self.tables
             .iter()
             .position(|t| t.kind == kind)
-            .ok_or_else(|| {
-                let have: Vec<&str> = self.tables.iter().map(|t| t.kind.name()).collect();
-                Error::Usage(format!(
-                    "{}: dataset has no {kind} sensor (it has: {})",
-                    self.root.display(),
-                    have.join(", ")
-                ))
-            })
+            .ok_or_else(|| no_sensor(&self.root, kind, self.tables.iter().map(|t| t.kind)))
     }
 
     /// The table of a sensor.
     pub fn table(&self, kind: SensorKind) -> Result<&SensorTable> {
         Ok(&self.tables[self.table_index(kind)?])
     }
+}
+
+/// The usage error for a sensor `kind` the dataset at `root` lacks, naming those it has.
+fn no_sensor(root: &Path, kind: SensorKind, have: impl Iterator<Item = SensorKind>) -> Error {
+    let have: Vec<&str> = have.map(|k| k.name()).collect();
+    Error::Usage(format!(
+        "{}: dataset has no {kind} sensor (it has: {})",
+        root.display(),
+        have.join(", ")
+    ))
 }
 
 /// Recording ids a load is restricted to (`None`: all of them).

@@ -29,7 +29,7 @@ mod csv;
 mod parquet;
 
 pub use self::csv::read_csv;
-pub use self::parquet::{read_parquet, write_parquet};
+pub use self::parquet::{read_batches, read_parquet, write_parquet};
 
 /// Metadata key of [`PredictionsMeta::benchmark_id`].
 pub const META_BENCHMARK_ID: &str = "terrabench.benchmark_id";

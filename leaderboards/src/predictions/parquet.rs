@@ -260,31 +260,45 @@ pub fn read_parquet(path: &Path) -> Result<PredictionSet> {
         )
     };
     let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(parquet_err)?;
-    let mut meta = read_meta(
-        path,
-        builder.metadata().file_metadata().key_value_metadata(),
-    )?;
-    let layout = Layout::of(path, builder.schema().clone(), &mut meta)?;
-    let reader = builder.build().map_err(parquet_err)?;
-    let mut cols = Columns::new(|n| layout.index(n).is_some(), layout.probabilities.len());
-    for batch in reader {
-        let batch = batch.map_err(|e| {
-            Error::format(path, format!("reading Parquet: {}", parquet_message(&e)))
-        })?;
-        layout.append(path, &batch, &mut cols)?;
-    }
-    assemble(path, meta, cols, |i| format!("row {i}"))
-}
-
-/// The [`PredictionsMeta`] of a file's key-value metadata.
-fn read_meta(path: &Path, kv: Option<&Vec<KeyValue>>) -> Result<PredictionsMeta> {
-    let kv: BTreeMap<String, String> = kv
+    let kv: BTreeMap<String, String> = builder
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
         .map(|kv| {
             kv.iter()
                 .filter_map(|k| k.value.clone().map(|v| (k.key.clone(), v)))
                 .collect()
         })
         .unwrap_or_default();
+    let schema = builder.schema().clone();
+    let reader = builder.build().map_err(parquet_err)?;
+    let batches = reader.map(|b| {
+        b.map_err(|e| Error::format(path, format!("reading Parquet: {}", parquet_message(&e))))
+    });
+    read_batches(path, schema, &kv, batches)
+}
+
+/// Reads a prediction table from Arrow record batches of `schema` with key-value metadata
+/// `kv` (a Parquet file's, or the schema metadata of a table handed over through the
+/// Arrow C stream interface): the columns and checks of [`read_parquet`]. `source` names
+/// the table in errors.
+pub fn read_batches(
+    source: &Path,
+    schema: SchemaRef,
+    kv: &BTreeMap<String, String>,
+    batches: impl IntoIterator<Item = Result<RecordBatch>>,
+) -> Result<PredictionSet> {
+    let mut meta = read_meta(source, kv)?;
+    let layout = Layout::of(source, schema, &mut meta)?;
+    let mut cols = Columns::new(|n| layout.index(n).is_some(), layout.probabilities.len());
+    for batch in batches {
+        layout.append(source, &batch?, &mut cols)?;
+    }
+    assemble(source, meta, cols, |i| format!("row {i}"))
+}
+
+/// The [`PredictionsMeta`] of a file's key-value metadata.
+fn read_meta(path: &Path, kv: &BTreeMap<String, String>) -> Result<PredictionsMeta> {
     Ok(PredictionsMeta {
         benchmark_id: kv.get(META_BENCHMARK_ID).cloned(),
         dataset_content_hash: kv.get(META_DATASET_CONTENT_HASH).cloned(),

@@ -5,10 +5,10 @@
 use std::path::Path;
 
 use serde_json::Value;
-use terrabench_dataset::splits::SplitFile;
 use terrabench_e2e::path_str as s;
 use terrabench_e2e::{
-    flag_bench, results, strs, terrabench, terrabench_ok, tiny_partition, write_task, SVM_ONLY,
+    flag_bench, leaking_split, results, strs, terrabench, terrabench_ok, tiny_partition,
+    write_task, SVM_ONLY,
 };
 
 /// The flag form's ad-hoc task written as a task file.
@@ -54,37 +54,6 @@ fn flag_form_and_task_form_give_the_same_scores() {
     assert!(text.contains(&acc), "{acc} not in\n{text}");
     assert!(text.contains("95% CI (recording)"), "{text}");
     assert!(!text.contains("results.json in"), "{text}");
-}
-
-/// The split with fold 0's first training partition stretched (in every fold that lists
-/// it) over the test partition right after it, and the lists left unsorted, re-hashed so
-/// the file itself reads as intact.
-fn leaking_split(split: &Path, out: &Path) {
-    let mut f = SplitFile::read(split).unwrap();
-    let fold0 = &f.folds[0];
-    let (train, test) = fold0
-        .train
-        .iter()
-        .find_map(|a| {
-            fold0
-                .test
-                .iter()
-                .find(|t| t.recording == a.recording && t.start_ns == a.end_ns)
-                .map(|t| (a.clone(), t.clone()))
-        })
-        .expect("a training partition right before a test partition");
-    let mut stretched = train.clone();
-    stretched.end_ns = test.start_ns + test.len_ns() / 2;
-    for fold in &mut f.folds {
-        for list in [&mut fold.train, &mut fold.validation, &mut fold.test] {
-            if let Some(pos) = list.iter().position(|x| *x == train) {
-                list.remove(pos);
-                list.push(stretched.clone());
-            }
-        }
-    }
-    f.split_hash = f.compute_hash();
-    f.write(out).unwrap();
 }
 
 #[test]

@@ -1,0 +1,138 @@
+#!/usr/bin/env python3
+"""Every fold's windows of a task into NumPy: `terrabench.Task` against the pandas +
+NumPy code a user writes today, in the same run.
+
+The baseline reads every imu_/pro_ CSV of the Vulpi run folders with `pandas.read_csv`,
+keeps one NumPy array per recording and sensor, and cuts each fold side's windows with
+`np.searchsorted` into one (windows, channels, samples) float32 array per sensor: the
+same arrays `Task(path).folds[k].<side>.sensor(name)` gives. It is handed the windows'
+recordings and spans (read, untimed, from `terrabench export`'s id columns), so it does
+not re-implement the runner's cutting and per-class balancing: only the reading and
+slicing are timed. terrabench additionally verifies the dataset's checksums and audits
+the split before handing out a window.
+
+Each side runs in its own process (time from start to the last array, peak RSS from
+getrusage), alternating, `--repeats` times; medians are reported, with the share of the
+baseline's windows equal to terrabench's bit for bit. Documented in docs/performance.md.
+
+usage: benchmarks/scripts/python_folds_vs_pandas.py --task benchmarks/tasks/vulpi-partition.toml
+       --csv ../shared/data/vulpi --export out/export-raw [--repeats 5]
+"""
+
+import argparse
+import json
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+SIDES = ("train", "validation", "test")
+
+
+def run_terrabench(task_path: str) -> dict:
+    import terrabench as tb
+
+    started = time.perf_counter()
+    task = tb.Task(task_path)
+    sensors = sorted({c.sensor for c in task.columns})
+    arrays = {}
+    for fold in task.folds:
+        for side in SIDES:
+            w = getattr(fold, side)
+            for s in sensors:
+                arrays[(fold.index, side, s)] = w.sensor(s)
+    seconds = time.perf_counter() - started
+    return {"seconds": seconds, "arrays": arrays}
+
+
+def run_pandas(csv_root: str, export: str) -> dict:
+    import numpy as np
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    meta = json.loads((Path(export) / "task.json").read_text())
+    samples = {c["sensor"]: c["samples"] for c in meta["columns"]}
+    spans = {}
+    for f in meta["folds"]:
+        for side in SIDES:
+            t = pq.read_table(Path(export) / f[side][0], columns=["recording", "start_ns"])
+            spans[(f["fold"], side)] = (t.column("recording").to_pylist(), t.column("start_ns").to_numpy())
+    started = time.perf_counter()  # untimed above: the window list a user would get from export
+    prefixes = {"imu": "imu", "wheel": "pro"}
+    data = {}
+    for cls in sorted(p for p in Path(csv_root).iterdir() if p.is_dir()):
+        for imu in sorted(cls.glob("imu_*.csv")):
+            run = imu.stem.split("_", 1)[1]
+            rec = f"{cls.name}/{run}"
+            for sensor, prefix in prefixes.items():
+                df = pd.read_csv(cls / f"{prefix}_{run}.csv")
+                t = np.round(df["time"].to_numpy() * 1e9).astype(np.int64)
+                values = df.drop(columns="time").to_numpy(dtype=np.float32).T.copy()
+                data[(rec, sensor)] = (t, values)
+    arrays = {}
+    for (fold, side), (recs, starts) in spans.items():
+        for sensor, n in samples.items():
+            out = np.empty((len(recs), data[(recs[0], sensor)][1].shape[0], n), np.float32) if recs else np.empty((0, 0, n), np.float32)
+            for i, (rec, start) in enumerate(zip(recs, starts)):
+                t, values = data[(rec, sensor)]
+                lo = np.searchsorted(t, start, side="left")
+                out[i] = values[:, lo : lo + n]
+            arrays[(fold, side, sensor)] = out
+    seconds = time.perf_counter() - started
+    return {"seconds": seconds, "arrays": arrays}
+
+
+def child(args) -> None:
+    """One side in this process: prints its time, peak RSS and a digest of its arrays."""
+    import numpy as np
+
+    r = run_terrabench(args.task) if args.side == "terrabench" else run_pandas(args.csv, args.export)
+    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    if args.dump:
+        np.savez(args.dump, **{"|".join(map(str, k)): v for k, v in r["arrays"].items()})
+    windows = sum(len(v) for k, v in r["arrays"].items() if k[2] == "imu")
+    print(json.dumps({"seconds": r["seconds"], "peak_rss_mb": rss_mb, "windows": windows}))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--task", default="benchmarks/tasks/vulpi-partition.toml")
+    ap.add_argument("--csv", default="../shared/data/vulpi")
+    ap.add_argument("--export", default="out/export-raw")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--side", help=argparse.SUPPRESS)
+    ap.add_argument("--dump", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.side:
+        return child(args)
+    import numpy as np
+
+    base = [sys.executable, __file__, "--task", args.task, "--csv", args.csv, "--export", args.export]
+    results = {"terrabench": [], "pandas": []}
+    dumps = {s: Path(args.export).parent / f"folds-{s}.npz" for s in results}
+    for r in range(args.repeats):
+        for side in results:
+            extra = ["--dump", str(dumps[side])] if r == 0 else []
+            out = subprocess.run(base + ["--side", side] + extra, capture_output=True, text=True, check=True)
+            results[side].append(json.loads(out.stdout))
+    a, b = np.load(dumps["terrabench"]), np.load(dumps["pandas"])
+    keys = sorted(a.files)
+    assert keys == sorted(b.files), "the two sides cut different fold sides"
+    equal = sum(int((a[k] == b[k]).all(axis=(1, 2)).sum()) for k in keys if a[k].shape == b[k].shape)
+    total = sum(len(a[k]) for k in keys)
+    med = {s: {m: statistics.median(x[m] for x in v) for m in ("seconds", "peak_rss_mb")} for s, v in results.items()}
+    print(json.dumps({
+        "windows_all_folds": results["terrabench"][0]["windows"],
+        "repeats": args.repeats,
+        "terrabench": med["terrabench"],
+        "pandas_numpy": med["pandas"],
+        "speedup": med["pandas"]["seconds"] / med["terrabench"]["seconds"],
+        "peak_rss_ratio": med["pandas"]["peak_rss_mb"] / med["terrabench"]["peak_rss_mb"],
+        "windows_equal_bit_for_bit": f"{equal}/{total}",
+    }, indent=1))
+
+
+if __name__ == "__main__":
+    main()
