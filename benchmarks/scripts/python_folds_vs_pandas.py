@@ -2,10 +2,12 @@
 """Every fold's windows of a task into NumPy: `terrabench.Task` against the pandas +
 NumPy code a user writes today, in the same run.
 
-The baseline reads every imu_/pro_ CSV of the Vulpi run folders with `pandas.read_csv`,
-keeps one NumPy array per recording and sensor, and cuts each fold side's windows with
-`np.searchsorted` into one (windows, channels, samples) float32 array per sensor: the
-same arrays `Task(path).folds[k].<side>.sensor(name)` gives. It is handed the windows'
+The baselines read every imu_/pro_ CSV of the Vulpi run folders with `pandas.read_csv`,
+keep one frame and one NumPy array per recording and sensor, and cut each fold side's
+windows into one (windows, channels, samples) float32 array per sensor, the same arrays
+`Task(path).folds[k].<side>.sensor(name)` gives: `pandas-mask` selects each window's
+rows by time with a boolean mask (the pandas idiom), `pandas-searchsorted` finds them by
+binary search on the sorted stamps (what a careful NumPy user writes). It is handed the windows'
 recordings and spans (read, untimed, from `terrabench export`'s id columns), so it does
 not re-implement the runner's cutting and per-class balancing: only the reading and
 slicing are timed. terrabench additionally verifies the dataset's checksums and audits
@@ -47,7 +49,7 @@ def run_terrabench(task_path: str) -> dict:
     return {"seconds": seconds, "arrays": arrays}
 
 
-def run_pandas(csv_root: str, export: str) -> dict:
+def run_pandas(csv_root: str, export: str, mask: bool) -> dict:
     import numpy as np
     import pandas as pd
     import pyarrow.parquet as pq
@@ -70,15 +72,20 @@ def run_pandas(csv_root: str, export: str) -> dict:
                 df = pd.read_csv(cls / f"{prefix}_{run}.csv")
                 t = np.round(df["time"].to_numpy() * 1e9).astype(np.int64)
                 values = df.drop(columns="time").to_numpy(dtype=np.float32).T.copy()
-                data[(rec, sensor)] = (t, values)
+                df["t_ns"] = t
+                data[(rec, sensor)] = (t, values, df)
     arrays = {}
     for (fold, side), (recs, starts) in spans.items():
         for sensor, n in samples.items():
             out = np.empty((len(recs), data[(recs[0], sensor)][1].shape[0], n), np.float32) if recs else np.empty((0, 0, n), np.float32)
             for i, (rec, start) in enumerate(zip(recs, starts)):
-                t, values = data[(rec, sensor)]
-                lo = np.searchsorted(t, start, side="left")
-                out[i] = values[:, lo : lo + n]
+                t, values, df = data[(rec, sensor)]
+                if mask:  # the pandas idiom: select the window's rows by time
+                    rows = df[df["t_ns"] >= start].drop(columns=["time", "t_ns"])
+                    out[i] = rows.to_numpy(dtype=np.float32)[:n].T
+                else:  # sorted stamps: binary search
+                    lo = np.searchsorted(t, start, side="left")
+                    out[i] = values[:, lo : lo + n]
             arrays[(fold, side, sensor)] = out
     seconds = time.perf_counter() - started
     return {"seconds": seconds, "arrays": arrays}
@@ -88,7 +95,10 @@ def child(args) -> None:
     """One side in this process: prints its time, peak RSS and a digest of its arrays."""
     import numpy as np
 
-    r = run_terrabench(args.task) if args.side == "terrabench" else run_pandas(args.csv, args.export)
+    if args.side == "terrabench":
+        r = run_terrabench(args.task)
+    else:
+        r = run_pandas(args.csv, args.export, mask=args.side == "pandas-mask")
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     if args.dump:
         np.savez(args.dump, **{"|".join(map(str, k)): v for k, v in r["arrays"].items()})
@@ -110,28 +120,26 @@ def main() -> None:
     import numpy as np
 
     base = [sys.executable, __file__, "--task", args.task, "--csv", args.csv, "--export", args.export]
-    results = {"terrabench": [], "pandas": []}
+    results = {"terrabench": [], "pandas-searchsorted": [], "pandas-mask": []}
     dumps = {s: Path(args.export).parent / f"folds-{s}.npz" for s in results}
     for r in range(args.repeats):
         for side in results:
             extra = ["--dump", str(dumps[side])] if r == 0 else []
             out = subprocess.run(base + ["--side", side] + extra, capture_output=True, text=True, check=True)
             results[side].append(json.loads(out.stdout))
-    a, b = np.load(dumps["terrabench"]), np.load(dumps["pandas"])
+    a = np.load(dumps["terrabench"])
     keys = sorted(a.files)
-    assert keys == sorted(b.files), "the two sides cut different fold sides"
-    equal = sum(int((a[k] == b[k]).all(axis=(1, 2)).sum()) for k in keys if a[k].shape == b[k].shape)
-    total = sum(len(a[k]) for k in keys)
     med = {s: {m: statistics.median(x[m] for x in v) for m in ("seconds", "peak_rss_mb")} for s, v in results.items()}
-    print(json.dumps({
-        "windows_all_folds": results["terrabench"][0]["windows"],
-        "repeats": args.repeats,
-        "terrabench": med["terrabench"],
-        "pandas_numpy": med["pandas"],
-        "speedup": med["pandas"]["seconds"] / med["terrabench"]["seconds"],
-        "peak_rss_ratio": med["pandas"]["peak_rss_mb"] / med["terrabench"]["peak_rss_mb"],
-        "windows_equal_bit_for_bit": f"{equal}/{total}",
-    }, indent=1))
+    report = {"windows_all_folds": results["terrabench"][0]["windows"], "repeats": args.repeats, "terrabench": med["terrabench"]}
+    for side in ("pandas-searchsorted", "pandas-mask"):
+        b = np.load(dumps[side])
+        assert keys == sorted(b.files), "the two sides cut different fold sides"
+        equal = sum(int((a[k] == b[k]).all(axis=(1, 2)).sum()) for k in keys if a[k].shape == b[k].shape)
+        report[side] = dict(med[side])
+        report[side]["speedup"] = med[side]["seconds"] / med["terrabench"]["seconds"]
+        report[side]["peak_rss_ratio"] = med[side]["peak_rss_mb"] / med["terrabench"]["peak_rss_mb"]
+        report[side]["windows_equal_bit_for_bit"] = f"{equal}/{sum(len(a[k]) for k in keys)}"
+    print(json.dumps(report, indent=1))
 
 
 if __name__ == "__main__":

@@ -74,7 +74,7 @@ def test_a_leaking_split_is_refused_with_the_cli_message(leaky_task_path, cli, t
     done = cli("export", leaky_task_path, "--out", tmp_path / "export")
     assert done.returncode != 0
     assert done.stderr.strip() == f"error: {refused.value}"
-    assert "shares samples with training window" in str(refused.value)
+    assert str(refused.value).startswith("audit of task "), refused.value
 
 
 def test_an_unknown_feature_kind_is_refused():
@@ -92,6 +92,7 @@ def test_dataset_classes_recordings_and_tables(task_path):
     spec = ds.sensor("imu")
     assert imu.column_names[:2] == ["recording", "t_ns"]
     assert imu.column_names[2:] == [name for name, _ in spec["channels"]]
-    assert imu.schema.field("t_ns").type == "int64"
+    assert str(imu.schema.field("t_ns").type) == "int64"
+    assert imu.num_rows == sum(len(c) for c in imu.column("t_ns").chunks) > 0
     with pytest.raises(tb.Error, match="has no sensor"):
         ds.table("sonar")

@@ -74,34 +74,35 @@ def test_a_saved_run_goes_on_a_board(scored, task_path, tmp_path):
 
 
 def _refused(task, table, cli, task_path, tmp_path):
-    """The PredictionError for `table`, and the CLI's message for the same file."""
+    """The PredictionError's message for `table`, checked equal to the CLI's for the
+    same table written as a file (the file's path in place of "predictions table")."""
     with pytest.raises(tb.PredictionError) as refused:
         task.score(table)
+    tmp_path.mkdir()
     file = tmp_path / "bad.parquet"
     pq.write_table(table, file)
     done = cli("score", task_path, "--predictions", file, "--out", tmp_path / "run")
     assert done.returncode != 0
-    return str(refused.value), done.stderr
+    message = str(refused.value)
+    assert done.stderr.strip() == "error: " + message.replace("predictions table", str(file))
+    return message
 
 
 def test_bad_predictions_are_refused_naming_the_window(scored, cli, task_path, tmp_path):
     task, _, table = scored
     first = table.column("window_id")[0].as_py()
-    missing, cli_missing = _refused(task, table.slice(1), cli, task_path, tmp_path / "a")
-    assert str(first) in missing, missing
-    assert missing.split("rejected: ")[-1].replace("predictions table", "") in cli_missing.replace(
-        str(tmp_path / "a" / "bad.parquet"), ""
-    )
+    missing = _refused(task, table.slice(1), cli, task_path, tmp_path / "missing")
+    assert f"test windows missing, first: ids {first}" in missing, missing
     twice = pa.concat_tables([table, table.slice(0, 1)])
-    duplicated, _ = _refused(task, twice, cli, task_path, tmp_path / "b")
-    assert f"window {first}" in duplicated, duplicated
+    duplicated = _refused(task, twice, cli, task_path, tmp_path / "twice")
+    assert f"(window {first}): window given twice" in duplicated, duplicated
     p = table.column(f"p_{task.classes[0]}").to_numpy().copy()
     p[0] = np.nan
     nan = table.set_column(2, f"p_{task.classes[0]}", pa.array(p))
-    with_nan, _ = _refused(task, nan, cli, task_path, tmp_path / "c")
-    assert "row 0" in with_nan or f"window {first}" in with_nan, with_nan
+    with_nan = _refused(task, nan, cli, task_path, tmp_path / "nan")
+    assert f"row 0 (window {first})" in with_nan and "NaN" in with_nan, with_nan
     other = table.rename_columns([*table.column_names[:-1], "p_lava"])
-    wrong_class, _ = _refused(task, other, cli, task_path, tmp_path / "d")
+    wrong_class = _refused(task, other, cli, task_path, tmp_path / "classes")
     assert "lava" in wrong_class, wrong_class
 
 
