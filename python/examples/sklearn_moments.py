@@ -31,12 +31,7 @@ def main(task_path: str, out: str) -> None:
         p[:, model.classes_] = model.predict_proba(fold.test.x)
         predictions[fold.index] = (fold.test.window_ids, p)
     results = task.score(predictions, name="sklearn-rf-moments")
-    out_dir = Path(out)
-    results.save(out_dir / "run", force=True)
-    board = out_dir / "board"
-    if not (board / "board.json").exists():
-        tb.init_board(board, task_path)
-    print(tb.submit(out_dir / "run", board, replace=True), end="")
+    print(tb.publish(results, Path(out) / "run", Path(out) / "board", task_path), end="")
     print(f"{results} (task loaded in {loaded:.1f} s, {time.perf_counter() - started:.1f} s in all)")
 
 

@@ -90,12 +90,7 @@ def main(task_path: str, out: str) -> None:
     for fold in task.folds:
         predictions[fold.index] = (fold.test.window_ids, train_fold(fold, sensors, len(task.classes)))
     results = task.score(predictions, name="torch-cnn1d")
-    out_dir = Path(out)
-    results.save(out_dir / "run", force=True)
-    board = out_dir / "board"
-    if not (board / "board.json").exists():
-        tb.init_board(board, task_path)
-    print(tb.submit(out_dir / "run", board, replace=True), end="")
+    print(tb.publish(results, Path(out) / "run", Path(out) / "board", task_path), end="")
     print(f"{results} ({time.perf_counter() - started:.0f} s)")
 
 

@@ -314,13 +314,12 @@ pub struct ShardLayout<'a> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    #[test]
-    fn lists_and_images_round_trip() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("s.parquet");
+    /// A spectrum table of two recordings (three rows) with a channel, a list of width 2
+    /// and images.
+    pub(crate) fn sample_table() -> SensorTable {
         let mut t = SensorTable::new(SensorKind::Spectrum, vec!["integration_ms".into()]);
         t.append_rows("a", [1, 2]);
         t.append_rows("b", [3]);
@@ -335,6 +334,14 @@ mod tests {
             img.push(d, i as u32, 2 * i as u32, "png");
         }
         t.images = Some(img);
+        t
+    }
+
+    #[test]
+    fn lists_and_images_round_trip() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.parquet");
+        let t = sample_table();
         write_shard(&path, &t).unwrap();
         let lists = vec![("values".to_string(), 2)];
         let layout = ShardLayout {

@@ -62,35 +62,42 @@ impl SensorTable {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::shards::ListColumn;
+    use arrow_array::types::Int32Type;
 
     #[test]
     fn a_table_becomes_one_batch_with_its_values() {
-        let mut t = SensorTable::new(crate::SensorKind::Imu, vec!["ax".into()]);
-        t.append_rows("a", [1, 2]);
-        t.append_rows("b", [3]);
-        t.channels[0] = vec![0.5, 1.5, 2.5];
-        t.lists.push(ListColumn {
-            name: "values".into(),
-            width: 2,
-            values: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
-        });
-        let batch = t.into_batch().unwrap();
+        let t = crate::shards::tests::sample_table();
+        let batch = t.clone().into_batch().unwrap();
         assert_eq!(batch.num_rows(), 3);
-        let names: Vec<&str> = batch
-            .schema_ref()
-            .fields()
-            .iter()
-            .map(|f| f.name().as_str())
-            .collect();
-        assert_eq!(names, ["recording", "t_ns", "ax", "values"]);
-        let rec = batch
-            .column(0)
-            .as_any()
-            .downcast_ref::<DictionaryArray<arrow_array::types::Int32Type>>()
-            .unwrap();
+        let schema = batch.schema();
+        let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "recording",
+                "t_ns",
+                "integration_ms",
+                "values",
+                "data",
+                "width",
+                "height",
+                "format"
+            ]
+        );
+        let rec = batch.column(0).as_any();
+        let rec = rec.downcast_ref::<DictionaryArray<Int32Type>>().unwrap();
         assert_eq!(rec.keys().values().to_vec(), [0, 0, 1]);
-        let ax = batch.column(2).as_any().downcast_ref::<Float32Array>();
-        assert_eq!(ax.unwrap().values().to_vec(), [0.5, 1.5, 2.5]);
+        let ch = batch.column(2).as_any().downcast_ref::<Float32Array>();
+        assert_eq!(ch.unwrap().values().to_vec(), t.channels[0]);
+        let list = batch
+            .column(3)
+            .as_any()
+            .downcast_ref::<FixedSizeListArray>();
+        let values = list
+            .unwrap()
+            .values()
+            .as_any()
+            .downcast_ref::<Float32Array>();
+        assert_eq!(values.unwrap().values().to_vec(), t.lists[0].values);
     }
 }

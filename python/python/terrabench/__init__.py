@@ -40,6 +40,7 @@ __all__ = [
     "Task",
     "Windows",
     "init_board",
+    "publish",
     "submit",
 ]
 __version__: str = _native.__version__
@@ -376,3 +377,15 @@ def submit(run_dir: str, board: str, replace: bool = False) -> str:
 def init_board(board: str, task: str) -> str:
     """Creates an empty board for a task (``terrabench leaderboard init``)."""
     return _native.cli(["leaderboard", "init", str(board), "--task", str(task)])
+
+
+def publish(results: Results, run_dir: str, board: str, task: str) -> str:
+    """Saves ``results`` as ``run_dir`` (replacing an earlier run there), creates the
+    board for ``task`` unless it exists, and submits the run to it (replacing an entry
+    of the same name). Returns what ``leaderboard submit`` prints."""
+    from pathlib import Path
+
+    results.save(run_dir, force=True)
+    if not (Path(board) / "board.json").exists():
+        init_board(board, task)
+    return submit(run_dir, board, replace=True)
