@@ -69,12 +69,16 @@ def test_normalize_fits_on_train_only(task_path):
 
 
 def test_a_leaking_split_is_refused_with_the_cli_message(leaky_task_path, cli, tmp_path):
-    with pytest.raises(tb.AuditError) as refused:
+    # A split whose segments overlap across sides is refused when the task opens (an
+    # Error); one that reads as valid but leaks through its windows, by the audit (an
+    # AuditError, a subclass). Either way with the CLI's message and nothing handed out.
+    with pytest.raises(tb.Error) as refused:
         tb.Task(leaky_task_path)
     done = cli("export", leaky_task_path, "--out", tmp_path / "export")
-    assert done.returncode != 0
+    assert done.returncode != 0 and not (tmp_path / "export").exists()
     assert done.stderr.strip() == f"error: {refused.value}"
-    assert str(refused.value).startswith("audit of task "), refused.value
+    message = str(refused.value)
+    assert any(s in message for s in ("overlap", "shares samples with training window", "split file is not intact")), message
 
 
 def test_an_unknown_feature_kind_is_refused():
