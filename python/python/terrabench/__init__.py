@@ -48,29 +48,34 @@ __version__: str = _native.__version__
 SIDES = ("train", "validation", "test")
 
 
+def _forward(name: str, doc: str) -> property:
+    """A read-only property returning the native object's attribute ``name``."""
+    return property(lambda self: getattr(self._native, name), doc=doc)
+
+
 class Dataset:
     """A dataset folder (``dataset.json`` and its shards), manifest verified on open."""
 
     def __init__(self, path: str) -> None:
-        self._ds = _native.Dataset(str(path))
+        self._native = _native.Dataset(str(path))
 
-    path = property(lambda self: self._ds.path, doc="The dataset folder.")
-    name = property(lambda self: self._ds.name, doc="Dataset name.")
-    version = property(lambda self: self._ds.version, doc="Dataset version.")
-    content_hash = property(lambda self: self._ds.content_hash, doc="Content hash.")
-    classes = property(lambda self: self._ds.classes, doc="Class names, in order.")
-    sensors = property(lambda self: self._ds.sensors, doc="Sensor names.")
+    path = _forward("path", "The dataset folder.")
+    name = _forward("name", "Dataset name.")
+    version = _forward("version", "Dataset version.")
+    content_hash = _forward("content_hash", "Content hash.")
+    classes = _forward("classes", "Class names, in order.")
+    sensors = _forward("sensors", "Sensor names.")
 
     @cached_property
     def recordings(self) -> List[Dict[str, Any]]:
         """Recordings: ``id``, ``start_ns``, ``end_ns``, ``sensors`` and ``labels``
         (``(start_ns, end_ns, class)`` intervals)."""
-        return self._ds.recordings
+        return self._native.recordings
 
     def sensor(self, name: str) -> Dict[str, Any]:
         """A sensor's nominal rate, channels ``(name, unit)``, lists ``(name, width,
         unit)`` and whether it holds images."""
-        return self._ds.sensor(name)
+        return self._native.sensor(name)
 
     def table(self, sensor: str) -> "Any":
         """The sensor's whole table as a ``pyarrow.Table`` (``recording``, ``t_ns``,
@@ -78,7 +83,7 @@ class Dataset:
         handed over from Rust through the Arrow C data interface without a copy."""
         import pyarrow as pa
 
-        return pa.table(self._ds.table_stream(sensor))
+        return pa.table(self._native.table_stream(sensor))
 
     def __repr__(self) -> str:
         return f"Dataset({self.name!r} v{self.version}, {len(self.recordings)} recordings, sensors {self.sensors})"
@@ -231,13 +236,13 @@ class Task:
         self.path = str(path)
         self.normalize = normalize
 
-    name = property(lambda self: self._native.name, doc="Task name.")
-    benchmark_id = property(lambda self: self._native.benchmark_id, doc="Benchmark id.")
-    classes = property(lambda self: self._native.classes, doc="Class names in order.")
-    window_s = property(lambda self: self._native.window_s, doc="Window length (s).")
-    features = property(lambda self: self._native.features, doc="Extractor name, or None (raw).")
-    skipped = property(lambda self: self._native.skipped, doc="Sensors not in raw windows, with why.")
-    recording_ids = property(lambda self: self._native.recording_ids, doc="Recording ids, dataset order.")
+    name = _forward("name", "Task name.")
+    benchmark_id = _forward("benchmark_id", "Benchmark id.")
+    classes = _forward("classes", "Class names in order.")
+    window_s = _forward("window_s", "Window length (s).")
+    features = _forward("features", "Extractor name, or None (raw).")
+    skipped = _forward("skipped", "Sensors not in raw windows, with why.")
+    recording_ids = _forward("recording_ids", "Recording ids, dataset order.")
 
     @cached_property
     def columns(self) -> List[Column]:
@@ -321,7 +326,7 @@ class Results:
     def __init__(self, native: Any) -> None:
         self._native = native
 
-    name = property(lambda self: self._native.name, doc="Entry name.")
+    name = _forward("name", "Entry name.")
 
     @cached_property
     def scores(self) -> Dict[str, Any]:
