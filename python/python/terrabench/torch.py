@@ -18,8 +18,7 @@ def _torch() -> Any:
         import torch
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError(
-            "terrabench.torch needs PyTorch: pip install torch (CPU wheels: "
-            "pip install torch --index-url https://download.pytorch.org/whl/cpu)"
+            "terrabench.torch needs PyTorch: pip install torch"
         ) from e
     return torch
 
