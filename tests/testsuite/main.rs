@@ -13,6 +13,7 @@ mod fetch;
 mod golden;
 mod import;
 mod limits;
+mod python;
 mod readme;
 mod run;
 mod scenes;
