@@ -172,15 +172,12 @@ impl Parameters {
             self.n_kernels,
             self.n_groups_per,
         );
-        s.diff.clear();
-        for ch in x.chunks_exact(t) {
-            s.diff.extend(ch.windows(2).map(|w| w[1] - w[0]));
-        }
+        let diff = crate::multirocket::difference(x, c, t);
         let block = h * k;
         let mut o = 0;
         for (di, &d) in self.dilations.iter().enumerate() {
             for r in 0..self.divisor {
-                let (src, l) = if r == 0 { (x, t) } else { (&s.diff[..], t - 1) };
+                let (src, l) = if r == 0 { (x, t) } else { (&diff[..], t - 1) };
                 let (soft, hard) = out[o..o + 2 * block].split_at_mut(block);
                 soft.fill(0.0);
                 hard.fill(0.0);
@@ -231,7 +228,6 @@ fn shape_of(n_kernels: usize, n_groups: usize, n_channels: usize) -> Result<(usi
 
 /// Per-thread buffers.
 struct Scratch {
-    diff: Vec<f32>,
     input: Vec<f32>,
     z: Vec<f32>,
 }
@@ -239,7 +235,6 @@ struct Scratch {
 impl Scratch {
     fn new(p: &Parameters) -> Scratch {
         Scratch {
-            diff: Vec::with_capacity(p.n_channels * p.n_timepoints),
             input: vec![0.0; p.n_timepoints],
             z: vec![0.0; p.n_kernels * p.n_timepoints],
         }

@@ -43,13 +43,11 @@ pub struct Parameters {
     pub diff: kernels::Parameters,
 }
 
-/// First difference of every series (channel-major `C × T` each): `C × (T − 1)` each.
+/// First difference of every series (channel-major `C × T` each, `T ≥ 1`): `C × (T − 1)`
+/// each (MultiRocket's and Hydra's second representation).
 pub fn difference(series: &[f32], n_channels: usize, n_timepoints: usize) -> Vec<f32> {
     let mut out = Vec::with_capacity(series.len() / n_timepoints.max(1) * (n_timepoints - 1));
-    for ch in series
-        .chunks_exact(n_timepoints)
-        .take(series.len() / n_timepoints)
-    {
+    for ch in series.chunks_exact(n_timepoints) {
         out.extend(ch.windows(2).map(|w| w[1] - w[0]));
     }
     debug_assert_eq!(out.len() % n_channels.max(1), 0);
