@@ -20,7 +20,9 @@
 //! aeon, the difference's biases are fitted with channel combinations drawn for it, and
 //! its transform then reads the series' combinations (`_transform_multi` takes
 //! `n_channels_per_combination` and `channel_indices` from the first parameter set for
-//! both); [`Parameters::from_aeon`] keeps that.
+//! both); [`Parameters::from_aeon`] keeps that. Its transform of the difference also
+//! sizes the four look-back positions by the series' length `T`, not `T − 1`: they reach
+//! `(4 − k)d − 1` samples back (its bias fit reaches `(4 − k)d`); kept too.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -137,7 +139,7 @@ impl Parameters {
         out.par_chunks_mut(width.max(1))
             .zip(series.par_chunks(len))
             .for_each_init(
-                || (Scratch::new(b), Scratch::new(d)),
+                || (Scratch::new(b), Scratch::with_short_look_back(d, 1)),
                 |(sb, sd), (row, x)| {
                     let (rb, rd) = row.split_at_mut(split);
                     let nf = b.n_features();

@@ -42,6 +42,10 @@ def transform(case):
     fit_x = np.asarray(case["fit_x"], dtype=np.float32)
     x = np.asarray(case["x"], dtype=np.float32)
     mr = MultiRocket(n_kernels=case["n_kernels"], random_state=case["seed"])
+    if fit_x.shape[:2] == (1, 1):
+        # aeon squeezes one univariate series to 1-D and fails; two copies of it give
+        # the same biases (every draw picks the same series).
+        fit_x = np.concatenate([fit_x, fit_x])
     mr.fit(fit_x)
     features = np.asarray(mr.transform(x), dtype=np.float64)
     return {

@@ -26,6 +26,9 @@ pub(crate) struct Scratch {
     out: Vec<f32>,
     /// Every channel, `0..C`.
     all: Vec<usize>,
+    /// Samples the four look-back positions fall short by (0; 1 in aeon's MultiRocket
+    /// transform of the first difference, which sizes them by the series' length).
+    short: usize,
 }
 
 impl Scratch {
@@ -37,6 +40,15 @@ impl Scratch {
             gamma: vec![0.0; KERNEL_LEN * ct],
             out: vec![0.0; p.n_timepoints],
             all: (0..p.n_channels).collect(),
+            short: 0,
+        }
+    }
+
+    /// Buffers whose look-back positions fall `short` samples short (see the field).
+    pub(crate) fn with_short_look_back(p: &Parameters, short: usize) -> Scratch {
+        Scratch {
+            short,
+            ..Scratch::new(p)
         }
     }
 
@@ -55,7 +67,7 @@ impl Scratch {
                 let g = &mut self.gamma[(k * n_ch + c) * t..(k * n_ch + c + 1) * t];
                 g.iter_mut().for_each(|v| *v = 0.0);
                 if k < 4 {
-                    let s = (4 - k) * dilation;
+                    let s = (4 - k) * dilation - self.short;
                     for i in s..t {
                         alpha[i] += -xc[i - s];
                         g[i] = 3.0 * xc[i - s];

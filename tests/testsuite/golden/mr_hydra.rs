@@ -49,7 +49,8 @@ fn parameters(theirs: &Value, c: usize, t: usize, fit_x: &[f32], tolerance: f32)
         Vec::new(),
     )
     .unwrap();
-    fit_biases_from(&mut p, fit_x, &vec![0; p.n_combinations()]).unwrap();
+    let examples = vec![0; p.n_combinations()];
+    fit_biases_from(&mut p, fit_x, &examples).unwrap();
     let biases: Vec<f32> = floats(&theirs["biases"])
         .iter()
         .map(|&b| b as f32)
@@ -187,10 +188,16 @@ fn check_hydra(i: usize, case: &Value) {
     let scaler = SparseScaler::fit(&features).unwrap();
     let mut scaled = vec![0.0f32; p.n_features()];
     let expected = case["scaled"].as_array().unwrap();
+    // A column constant over the rows has σ = 0 and ε = 1e-8; torch's float32 mean of
+    // it may be off by an ulp, which aeon's scaler turns into the same ±24 in every row
+    // (0 here). The ridge centres such a column away, so only the others are compared.
+    let constant: Vec<bool> = (0..p.n_features())
+        .map(|j| features.iter_rows().all(|r| r[j] == features.get(0, j)))
+        .collect();
     for (r, want) in features.iter_rows().zip(expected) {
         scaler.transform_row(r, &mut scaled);
-        for (a, b) in scaled.iter().zip(floats(want)) {
-            assert!(close(*a, b), "case {i}: scaled {a} vs {b}");
+        for ((a, b), &skip) in scaled.iter().zip(floats(want)).zip(&constant) {
+            assert!(skip || close(*a, b), "case {i}: scaled {a} vs {b}");
         }
     }
 }
