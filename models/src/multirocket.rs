@@ -20,7 +20,9 @@
 //! aeon, the difference's biases are fitted with channel combinations drawn for it, and
 //! its transform then reads the series' combinations (`_transform_multi` takes
 //! `n_channels_per_combination` and `channel_indices` from the first parameter set for
-//! both); [`Parameters::from_aeon`] keeps that.
+//! both); [`Parameters::from_aeon`] keeps that. Its transform of the difference also
+//! sizes the four look-back positions by the series' length `T`, not `T − 1`: they reach
+//! `(4 − k)d − 1` samples back (its bias fit reaches `(4 − k)d`); kept too.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -43,13 +45,11 @@ pub struct Parameters {
     pub diff: kernels::Parameters,
 }
 
-/// First difference of every series (channel-major `C × T` each): `C × (T − 1)` each.
+/// First difference of every series (channel-major `C × T` each, `T ≥ 1`): `C × (T − 1)`
+/// each (MultiRocket's and Hydra's second representation).
 pub fn difference(series: &[f32], n_channels: usize, n_timepoints: usize) -> Vec<f32> {
     let mut out = Vec::with_capacity(series.len() / n_timepoints.max(1) * (n_timepoints - 1));
-    for ch in series
-        .chunks_exact(n_timepoints)
-        .take(series.len() / n_timepoints)
-    {
+    for ch in series.chunks_exact(n_timepoints) {
         out.extend(ch.windows(2).map(|w| w[1] - w[0]));
     }
     debug_assert_eq!(out.len() % n_channels.max(1), 0);
@@ -139,7 +139,7 @@ impl Parameters {
         out.par_chunks_mut(width.max(1))
             .zip(series.par_chunks(len))
             .for_each_init(
-                || (Scratch::new(b), Scratch::new(d)),
+                || (Scratch::new(b), Scratch::with_short_look_back(d, 1)),
                 |(sb, sd), (row, x)| {
                     let (rb, rd) = row.split_at_mut(split);
                     let nf = b.n_features();
