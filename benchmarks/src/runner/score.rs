@@ -21,6 +21,9 @@ use super::units::{write_json, RunFile, RUN_SCHEMA};
 use crate::provenance::provenance;
 use crate::task::Task;
 
+/// What an external run's entry name is called in its refusal.
+const ENTRY_NAME: &str = "entry name (--name, or the prediction file's model)";
+
 /// Scores `predictions` for window length index `window` of `task`, writing `out`. The
 /// entry is called `name`, else the file's model metadata, else its file stem; the name
 /// becomes a file name in the run directory, so it is checked to stay inside it.
@@ -49,6 +52,8 @@ pub fn score_external(
             .file_stem()
             .map_or("external".into(), |s| s.to_string_lossy().into_owned()),
     };
+    // Refused before the predictions are evaluated, as `bench` refuses it before running.
+    check_name(ENTRY_NAME, &name)?;
     let source = predictions.display().to_string();
     let evaluation = evaluate(&truth, &set, &source)?;
     let ext = predictions.extension().map_or("parquet".to_string(), |e| {
@@ -92,7 +97,7 @@ pub struct ExternalRun<'a> {
 /// name inside the run directory.
 pub fn write_external_run(task: &Task, output: Output, run: ExternalRun) -> Result<ResultsFile> {
     let name = run.name;
-    check_name("entry name (--name, or the prediction file's model)", &name)?;
+    check_name(ENTRY_NAME, &name)?;
     let rel = format!("predictions/{name}.{}", run.file_ext);
     let stage = output.stage();
     std::fs::create_dir_all(stage.join("predictions"))?;
