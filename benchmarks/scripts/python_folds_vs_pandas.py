@@ -18,7 +18,9 @@ getrusage), alternating, `--repeats` times; medians are reported, with the share
 baseline's windows equal to terrabench's bit for bit. Documented in docs/performance.md.
 
 usage: benchmarks/scripts/python_folds_vs_pandas.py --task benchmarks/tasks/vulpi-partition.toml
-       --csv ../shared/data/vulpi --export out/export-raw [--repeats 5]
+       --csv VULPI --export out/export-raw [--repeats 5]
+(VULPI: the folder of the Vulpi CSV runs, `CLASS/imu_N.csv` + `pro_N.csv`, as the
+catalogue entry `vulpi` lists them: `terrabench datasets`.)
 """
 
 import argparse
@@ -109,7 +111,7 @@ def child(args) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--task", default="benchmarks/tasks/vulpi-partition.toml")
-    ap.add_argument("--csv", default="../shared/data/vulpi")
+    ap.add_argument("--csv", required=True, help="folder of the Vulpi CSV runs (VULPI)")
     ap.add_argument("--export", default="out/export-raw")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--side", help=argparse.SUPPRESS)
