@@ -337,6 +337,24 @@ fn discover(src: &Path, extension: &str) -> Result<Vec<(String, PathBuf)>> {
     Ok(found)
 }
 
+/// The bag file at `path` mapped into memory, refused (naming what it is instead) unless
+/// its first bytes are `importer`'s magic; `what` names the format in that refusal
+/// ("an MCAP file").
+pub(crate) fn map_bag(path: &Path, importer: &Importer, what: &str) -> Result<memmap2::Mmap> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    // SAFETY: the file is opened read-only and not modified while mapped; a concurrent
+    // writer could only make us read garbage, which the container readers reject.
+    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?;
+    let kind = super::detect::kind_of(&map[..map.len().min(16)]);
+    if !kind.is(importer.name) {
+        return Err(Error::invalid(
+            path,
+            format!("not {what}: the file {} ({})", kind.describe(), kind.hint()),
+        ));
+    }
+    Ok(map)
+}
+
 /// Recording id of a bag: its relative path without the extension; `name/name` →
 /// `name` (a rosbag2 folder).
 pub(crate) fn recording_id(rel: &str) -> String {

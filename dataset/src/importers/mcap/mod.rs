@@ -31,10 +31,9 @@ use super::bags::samples::{
     Samples,
 };
 use super::bags::{
-    import_bags, import_bags_into, with_salvage, Bag, BagOptions, Failure, SalvageOptions,
+    import_bags, import_bags_into, map_bag, with_salvage, Bag, BagOptions, Failure, SalvageOptions,
     TopicsFile, BAG_FLAGS,
 };
-use super::detect::kind_of;
 use super::registry::{ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
@@ -110,21 +109,7 @@ fn decode_bag(
     overrides: Option<&TopicsFile>,
     salvage: bool,
 ) -> Result<Bag> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    // SAFETY: the file is opened read-only and not modified while mapped; a concurrent
-    // writer could only make us read garbage, which the decoders reject.
-    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?;
-    let kind = kind_of(&map[..map.len().min(16)]);
-    if !kind.is(IMPORTER.name) {
-        return Err(Error::invalid(
-            path,
-            format!(
-                "not an MCAP file: the file {} ({})",
-                kind.describe(),
-                kind.hint()
-            ),
-        ));
-    }
+    let map = map_bag(path, &IMPORTER, "an MCAP file")?;
     let mut bag = Bag::new(rel, &map);
     let mut n = 0usize;
     let read = container::read_messages(&map, salvage, &mut |channel, header, data| {

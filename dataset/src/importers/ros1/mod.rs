@@ -30,12 +30,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::bags::bag::MessageMeta;
-use super::bags::Failure;
 use super::bags::{
     import_bags, import_bags_into, with_salvage, Bag, BagFormat, SalvageOptions, TopicsFile,
     BAG_FLAGS,
 };
-use super::detect::kind_of;
+use super::bags::{map_bag, Failure};
 use super::registry::{ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
@@ -112,21 +111,7 @@ fn decode_bag(
     overrides: Option<&TopicsFile>,
     salvage: bool,
 ) -> Result<Bag> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    // SAFETY: the file is opened read-only and not modified while mapped; a concurrent
-    // writer could only make us read garbage, which the reader rejects.
-    let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| Error::io(path, e))?;
-    let kind = kind_of(&map[..map.len().min(16)]);
-    if !kind.is(IMPORTER.name) {
-        return Err(Error::invalid(
-            path,
-            format!(
-                "not a ROS 1 bag: the file {} ({})",
-                kind.describe(),
-                kind.hint()
-            ),
-        ));
-    }
+    let map = map_bag(path, &IMPORTER, "a ROS 1 bag")?;
     let mut bag = Bag::new(rel, &map);
     let mut decoders: Decoders = BTreeMap::new();
     let mut n = 0usize;
