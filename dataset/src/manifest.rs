@@ -246,6 +246,10 @@ pub struct ImportInfo {
     /// Damaged bags imported with `--salvage`: what was kept and what was lost.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub salvaged: Vec<Salvaged>,
+    /// Labels kept only in part, because they reached past their recording's samples:
+    /// where each came from and what was cut.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub clipped: Vec<Skipped>,
 }
 
 /// A truncated bag imported with `--salvage`: its complete messages were kept.
@@ -365,6 +369,7 @@ impl ImportInfo {
             skipped,
             topics,
             salvaged: Vec::new(),
+            clipped: Vec::new(),
         }
     }
 }

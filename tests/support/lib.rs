@@ -452,6 +452,7 @@ pub fn toy_dataset(
             skipped: Vec::new(),
             topics: Vec::new(),
             salvaged: Vec::new(),
+            clipped: Vec::new(),
         },
         provenance: None,
         content_hash: String::new(),

@@ -166,6 +166,9 @@ fn warn_skipped(manifest: &terrabench_dataset::Manifest) {
     for s in &manifest.import.salvaged {
         eprintln!("warning: salvaged {}: {}", s.path, s.reason);
     }
+    for s in &manifest.import.clipped {
+        eprintln!("warning: clipped {}: {}", s.path, s.reason);
+    }
 }
 
 fn print_text(out: &mut dyn Write, summary: &Summary) -> Result<()> {

@@ -416,7 +416,7 @@ fn bad_label_sidecars_are_clear_errors() {
 }
 
 #[test]
-fn labels_past_a_bag_are_dropped_and_the_clock_is_recorded() {
+fn labels_past_a_bag_are_dropped_or_clipped_with_a_warning_and_the_clock_is_recorded() {
     let (tmp, good, out) = good_bag();
     let labels = tmp.path().join("labels.csv");
     let l = labels.to_str().unwrap();
@@ -435,6 +435,35 @@ fn labels_past_a_bag_are_dropped_and_the_clock_is_recorded() {
     );
     let ds = Dataset::open(&out).unwrap();
     assert_eq!(ds.manifest.classes, ["GRASS"]);
+    assert_eq!(ds.manifest.import.skipped.len(), 1);
+    assert!(ds.manifest.import.clipped.is_empty());
+    std::fs::remove_dir_all(&out).unwrap();
+    // A label reaching past the bag's end is clipped with a warning naming its line and
+    // what was kept; an empty interval is dropped with its own message, not "outside".
+    std::fs::write(
+        &labels,
+        "bag,start_s,end_s,terrain\ngood.mcap,0,1.0,GRASS\ngood.mcap,1.5,9,SAND\ngood.mcap,1.2,1.2,MUD\n",
+    )
+    .unwrap();
+    let r = terrabench(&mcap_args(&good, &out, &["--labels", l]));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("warning: clipped")
+            && r.stderr.contains("labels.csv:3")
+            && r.stderr.contains("reaches past bag good.mcap")
+            && r.stderr.contains("kept as [1.5, "),
+        "{}",
+        r.stderr
+    );
+    assert!(
+        r.stderr.contains("labels.csv:4") && r.stderr.contains("is empty (start_s = end_s)"),
+        "{}",
+        r.stderr
+    );
+    assert!(!r.stderr.contains("lies outside"), "{}", r.stderr);
+    let ds = Dataset::open(&out).unwrap();
+    assert_eq!(ds.manifest.classes, ["GRASS", "SAND"]);
+    assert_eq!(ds.manifest.import.clipped.len(), 1);
     assert_eq!(ds.manifest.import.skipped.len(), 1);
     std::fs::remove_dir_all(&out).unwrap();
     // A good bag with labels converts, and the topic override to log time is recorded.

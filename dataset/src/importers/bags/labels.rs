@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use super::Labels;
 use crate::error::{Error, Result};
 use crate::importers::csv::read_sidecar_csv;
-use crate::time::parse_seconds_to_ns;
+use crate::manifest::Skipped;
+use crate::time::{ns_to_seconds, parse_seconds_to_ns};
 
 /// One label of a bag: half-open `[start, end)` in ns from the bag start, its class, and
 /// the sidecar line it came from (0 for a whole-bag label).
@@ -93,18 +94,158 @@ pub(super) fn read_labels(labels: &Labels, bags: &[(String, PathBuf)]) -> Result
     Ok(out)
 }
 
-/// The part of label `[start, end)` (ns from the bag start `base_ns`, `end = i64::MAX`
-/// for "to the end") inside the recording span `[span_start, span_end)`, if not empty.
-pub(super) fn clip(
+/// How label `[start, end)` (ns from the bag start) meets a recording's span.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Fit {
+    /// Wholly inside: kept as it is (absolute ns).
+    Inside(i64, i64),
+    /// Reaching past the span on one side or both: kept in part (absolute ns).
+    Clipped(i64, i64),
+    /// `start = end`: nothing to keep.
+    Empty,
+    /// No overlap with the span.
+    Outside,
+}
+
+/// How label `[start, end)` (ns from the bag start `base_ns`, `end = i64::MAX` for "to
+/// the end", which is never a clip) fits the recording span `[span_start, span_end)`.
+pub(super) fn fit(
     base_ns: i64,
     (span_start, span_end): (i64, i64),
     (start, end): (i64, i64),
-) -> Option<(i64, i64)> {
-    let lo = base_ns.saturating_add(start).max(span_start);
-    let hi = if end == i64::MAX {
-        span_end
+) -> Fit {
+    if start == end {
+        return Fit::Empty;
+    }
+    let (abs_start, abs_end) = (
+        base_ns.saturating_add(start),
+        if end == i64::MAX {
+            span_end
+        } else {
+            base_ns.saturating_add(end)
+        },
+    );
+    let (lo, hi) = (abs_start.max(span_start), abs_end.min(span_end));
+    if hi <= lo {
+        Fit::Outside
+    } else if end == i64::MAX || (lo, hi) == (abs_start, abs_end) {
+        Fit::Inside(lo, hi)
     } else {
-        base_ns.saturating_add(end).min(span_end)
-    };
-    (hi > lo).then_some((lo, hi))
+        Fit::Clipped(lo, hi)
+    }
+}
+
+/// What labelling the bags left out or cut, for the manifest: labels dropped (wholly
+/// outside their bag, or empty) go to `import.skipped`, labels kept in part to
+/// `import.clipped`; the CLI prints both as warnings.
+#[derive(Debug, Default)]
+pub(super) struct LabelReport {
+    /// Labels left out, with why.
+    pub skipped: Vec<Skipped>,
+    /// Labels kept in part, with what was cut.
+    pub clipped: Vec<Skipped>,
+}
+
+impl LabelReport {
+    /// Files label `l` of bag `rel` under the way it fits the bag's span (`base_ns` its
+    /// first stamp; `labels_file` the sidecar, when the labels came from one).
+    pub fn note(
+        &mut self,
+        labels_file: Option<&std::path::Path>,
+        rel: &str,
+        base_ns: i64,
+        span: (i64, i64),
+        l: &BagLabel,
+        fit: Fit,
+    ) {
+        let path = match labels_file {
+            Some(file) => format!("{}:{}", file.display(), l.line),
+            None => rel.to_string(),
+        };
+        let label = format!(
+            "label {:?} [{}, {}) s",
+            l.class,
+            ns_to_seconds(l.start),
+            ns_to_seconds(l.end)
+        );
+        let samples = format!(
+            "its samples span [0, {}) s",
+            ns_to_seconds(span.1 - base_ns)
+        );
+        let (list, reason) = match fit {
+            Fit::Inside(..) => return,
+            Fit::Empty => (
+                &mut self.skipped,
+                format!("{label} of bag {rel} is empty (start_s = end_s): dropped"),
+            ),
+            Fit::Outside => (
+                &mut self.skipped,
+                format!("{label} lies outside bag {rel} ({samples}): dropped"),
+            ),
+            Fit::Clipped(lo, hi) => (
+                &mut self.clipped,
+                format!(
+                    "{label} reaches past bag {rel} ({samples}): kept as [{}, {}) s",
+                    ns_to_seconds(lo - base_ns),
+                    ns_to_seconds(hi - base_ns)
+                ),
+            ),
+        };
+        list.push(Skipped { path, reason });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const S: i64 = 1_000_000_000;
+
+    #[test]
+    fn fit_tells_inside_clipped_empty_and_outside_apart() {
+        // A bag starting at 100 s whose samples span [100 s, 102 s).
+        let (base, span) = (100 * S, (100 * S, 102 * S));
+        assert_eq!(fit(base, span, (0, S)), Fit::Inside(100 * S, 101 * S));
+        assert_eq!(fit(base, span, (S, 5 * S)), Fit::Clipped(101 * S, 102 * S));
+        assert_eq!(fit(base, span, (-S, S)), Fit::Clipped(100 * S, 101 * S));
+        assert_eq!(fit(base, span, (S, S)), Fit::Empty);
+        assert_eq!(fit(base, span, (3 * S, 4 * S)), Fit::Outside);
+        // Half-open: a label starting where the samples end holds none of them.
+        assert_eq!(fit(base, span, (2 * S, 3 * S)), Fit::Outside);
+        // "To the end" is the whole span, never a clip.
+        assert_eq!(
+            fit(base, span, (0, i64::MAX)),
+            Fit::Inside(100 * S, 102 * S)
+        );
+    }
+
+    #[test]
+    fn the_report_files_drops_and_clips_apart() {
+        let (base, span) = (0, (0, 2 * S));
+        let label = |start, end| BagLabel {
+            start,
+            end,
+            class: "GRASS".into(),
+            line: 7,
+        };
+        let mut report = LabelReport::default();
+        let file = std::path::Path::new("labels.csv");
+        for (start, end) in [(0, S), (S, 3 * S), (S, S), (5 * S, 6 * S)] {
+            let l = label(start, end);
+            report.note(
+                Some(file),
+                "a.mcap",
+                base,
+                span,
+                &l,
+                fit(base, span, (start, end)),
+            );
+        }
+        assert_eq!(report.clipped.len(), 1);
+        assert!(report.clipped[0].reason.contains("kept as [1, 2) s"));
+        assert_eq!(report.clipped[0].path, "labels.csv:7");
+        assert_eq!(report.skipped.len(), 2);
+        assert!(report.skipped[0].reason.contains("is empty"));
+        assert!(report.skipped[1].reason.contains("lies outside bag a.mcap"));
+    }
 }

@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::bag::{check_topics_used, Bag};
-use super::labels::BagLabels;
+use super::labels::{BagLabels, LabelReport};
 use super::samples::Samples;
 use super::tables::{
     append_samples, check_channels, finish, label_bag, layout, source_of, LayoutFlags,
@@ -302,12 +302,12 @@ fn assemble(
         .map(|(spec, written)| shard_info(shard_path(spec.kind), spec.kind, written))
         .collect();
     let mut assembly = Assembly::new(sensors, Vec::new());
-    let mut skipped = Vec::new();
+    let mut report = LabelReport::default();
     for (b, spans) in bags.iter().zip(spans) {
         let span = assembly.add_recording_spans(&b.id, vec![source_of(b)], spans);
-        label_bag(&mut assembly, opts, labels, b, span, &mut skipped);
+        label_bag(&mut assembly, opts, labels, b, span, &mut report);
     }
-    let mut manifest = finish(assembly, opts, format, bags, skipped).manifest;
+    let mut manifest = finish(assembly, opts, format, bags, report).manifest;
     manifest.shards = shards;
     Ok(manifest)
 }

@@ -7,16 +7,15 @@ use std::path::{Path, PathBuf};
 
 use super::bag::merge_topics;
 use super::bag::Bag;
-use super::labels::{clip, BagLabel, BagLabels};
+use super::labels::{fit, BagLabels, Fit, LabelReport};
 use super::samples::Samples;
 use super::{BagOptions, Labels};
 use crate::assembly::{add_images, add_lists, extend_interleaved, Assembly};
 use crate::error::{Error, Result};
 use crate::importers::Imported;
-use crate::manifest::{Channel, ImportInfo, SensorKind, SensorSpec, Skipped, SourceFile};
+use crate::manifest::{Channel, ImportInfo, SensorKind, SensorSpec, SourceFile};
 use crate::rates::nominal_rate_hz;
 use crate::shards::SensorTable;
-use crate::time::ns_to_seconds;
 
 /// Turns decoded bags (sorted by id) into the manifest and tables.
 pub(super) fn assemble(
@@ -39,12 +38,12 @@ pub(super) fn assemble(
         tables.push(table);
     }
     let mut assembly = Assembly::new(sensors, tables);
-    let mut skipped = Vec::new();
+    let mut report = LabelReport::default();
     for b in &bags {
         let span = assembly.add_recording(&b.id, vec![source_of(b)]);
-        label_bag(&mut assembly, opts, &labels, b, span, &mut skipped);
+        label_bag(&mut assembly, opts, &labels, b, span, &mut report);
     }
-    Ok(finish(assembly, opts, format, &bags, skipped))
+    Ok(finish(assembly, opts, format, &bags, report))
 }
 
 /// The source file entry of bag `b`.
@@ -56,54 +55,42 @@ pub(super) fn source_of(b: &Bag) -> SourceFile {
 }
 
 /// Adds the sidecar's labels of bag `b` (whose recording spans `span`), clipped to the
-/// span; a label wholly outside it goes to `skipped`.
+/// span; `report` notes every label dropped or clipped.
 pub(super) fn label_bag(
     assembly: &mut Assembly,
     opts: &BagOptions,
     labels: &BagLabels,
     b: &Bag,
     span: (i64, i64),
-    skipped: &mut Vec<Skipped>,
+    report: &mut LabelReport,
 ) {
+    let file = match &opts.labels {
+        Labels::Csv(path) => Some(path.as_path()),
+        Labels::Whole(_) | Labels::None => None,
+    };
     for l in labels.get(&b.rel).into_iter().flatten() {
-        match clip(b.base_ns, span, (l.start, l.end)) {
-            Some((lo, hi)) => assembly.label(&b.id, lo, hi, &l.class),
-            None => skipped.push(outside(opts, &b.rel, b.base_ns, span, l)),
+        let fits = fit(b.base_ns, span, (l.start, l.end));
+        match fits {
+            Fit::Inside(lo, hi) | Fit::Clipped(lo, hi) => assembly.label(&b.id, lo, hi, &l.class),
+            Fit::Empty | Fit::Outside => {}
         }
+        report.note(file, &b.rel, b.base_ns, span, l, fits);
     }
 }
 
 /// The import of the assembled recordings and labels: classes from the labels, the
-/// bags' topics and what was skipped.
+/// bags' topics, what was skipped and what was clipped.
 pub(super) fn finish(
     assembly: Assembly,
     opts: &BagOptions,
     format: &str,
     bags: &[Bag],
-    skipped: Vec<Skipped>,
+    report: LabelReport,
 ) -> Imported {
     let classes = assembly.label_classes();
-    let import = ImportInfo::new(format, skipped, merge_topics(bags));
+    let mut import = ImportInfo::new(format, report.skipped, merge_topics(bags));
+    import.clipped = report.clipped;
     assembly.finish(&opts.name, &opts.version, classes, import)
-}
-
-/// The report of label `l` of bag `rel`, which lies wholly outside the bag's span: left
-/// out of the dataset, and said so (the sidecar's line, the interval and the bag's span).
-fn outside(opts: &BagOptions, rel: &str, base_ns: i64, span: (i64, i64), l: &BagLabel) -> Skipped {
-    let file = match &opts.labels {
-        Labels::Csv(path) => format!("{}:{}", path.display(), l.line),
-        Labels::Whole(_) | Labels::None => rel.to_string(),
-    };
-    Skipped {
-        path: file,
-        reason: format!(
-            "label {:?} [{}, {}) s lies outside bag {rel} (its samples span [0, {}) s): dropped",
-            l.class,
-            ns_to_seconds(l.start),
-            ns_to_seconds(l.end),
-            ns_to_seconds(span.1 - base_ns)
-        ),
-    }
 }
 
 /// The spec and empty table of sensor `kind` from the bags that have it, and how many

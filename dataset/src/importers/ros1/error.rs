@@ -31,6 +31,13 @@ pub enum Flaw {
         /// How it is cut.
         cut: CutOff,
     },
+    /// The file ends where the bag header puts the index: the whole index section is
+    /// gone, the chunks before it may be complete.
+    #[error("the file ends at byte {index_pos}, where the bag header puts its index: the index section is gone")]
+    IndexMissing {
+        /// Where the header puts the index (the file's length).
+        index_pos: usize,
+    },
     /// The bag was never closed.
     #[error("the bag has no index (index_pos 0: it was never closed, e.g. the recorder stopped)")]
     NoIndex,

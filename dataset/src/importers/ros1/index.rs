@@ -40,6 +40,13 @@ pub(super) fn read_index(
         chunk_infos: Vec::new(),
         cut: None,
     };
+    if data_end == bytes.len() && (conn_count > 0 || chunk_count > 0) {
+        let flaw = Flaw::IndexMissing {
+            index_pos: data_end,
+        };
+        index.cut = Some((data_end, flaw));
+        return Ok(index);
+    }
     let mut pos = data_end;
     loop {
         match next_record(bytes, pos).map_err(bad_record)? {

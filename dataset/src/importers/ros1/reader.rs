@@ -212,7 +212,11 @@ pub(super) fn read_bag<E>(
     };
     let scan = scan_chunks(bytes, header.end, data_end)?;
     let cut = scan.cut.or(index.cut);
-    let in_index = matches!(cut, Some((_, Flaw::IndexCut { .. })));
+    // Damage confined to the index loses no message: every chunk before it was read.
+    let in_index = matches!(
+        cut,
+        Some((_, Flaw::IndexCut { .. } | Flaw::IndexMissing { .. }))
+    );
     // The latest flaw first: the cut, then a misplaced index.
     let flaws: Vec<Flaw> = cut.iter().map(|c| c.1.clone()).chain(misplaced).collect();
     let offset = cut.as_ref().map_or(bytes.len(), |c| c.0);
@@ -338,6 +342,32 @@ mod tests {
         assert!(d.messages_recovered >= 1, "{d:?}");
         assert_eq!(v.len(), 4 + d.messages_recovered as usize);
         assert_eq!(outcome.messages as usize, v.len());
+    }
+
+    /// The bag's `index_pos` from its header record.
+    fn index_pos(bag: &[u8]) -> usize {
+        let (_, pos, _, _) = bag_header(bag).unwrap();
+        pos as usize
+    }
+
+    #[test]
+    fn a_bag_whose_index_is_gone_salvages_every_message_of_its_complete_chunks() {
+        let bag = tiny_bag(3, 4);
+        let cut = index_pos(&bag);
+        assert!(cut < bag.len());
+        let e = values(&bag[..cut], false).unwrap_err();
+        assert!(e.contains("--salvage"), "{e}");
+        let (v, outcome) = values(&bag[..cut], true).unwrap();
+        assert_eq!(v, (0..12).map(|k| k as f64).collect::<Vec<_>>());
+        let d = outcome.damage.unwrap();
+        assert_eq!((d.bytes_lost, d.messages_recovered), (0, 0), "{d:?}");
+        // Its connection records, as written inside the chunks, are enough: a bag with
+        // index_pos zeroed (never closed) reads the same.
+        let mut open = bag[..cut].to_vec();
+        let at = open.windows(10).position(|w| w == b"index_pos=").unwrap() + 10;
+        open[at..at + 8].copy_from_slice(&0u64.to_le_bytes());
+        let (w, _) = values(&open, true).unwrap();
+        assert_eq!(w, v);
     }
 
     #[test]
