@@ -180,3 +180,34 @@ fn export_and_synth_honour_or_refuse_the_memory_budget() {
         );
     }
 }
+
+#[test]
+fn scenes_honour_or_refuse_the_memory_budget() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenes = |out: &Path, extra: &[&str]| {
+        let mut a = args(&[
+            "synth",
+            "--preset",
+            "scenes",
+            "--seed",
+            "5",
+            "--out",
+            &s(out),
+        ]);
+        a.extend(args(extra));
+        a
+    };
+    let refused = tmp.path().join("refused");
+    refused_quickly(
+        &scenes(&refused, &["--max-memory", "1"]),
+        "memory budget exceeded: rendering one scene",
+    );
+    assert!(!refused.exists());
+    let (free, budgeted) = (tmp.path().join("free"), tmp.path().join("budgeted"));
+    succeeds_within_limit(&scenes(&free, &[]));
+    succeeds_within_limit(&scenes(&budgeted, &["--max-memory", "20M"]));
+    assert_eq!(
+        terrabench_e2e::dir_files(&free, &free),
+        terrabench_e2e::dir_files(&budgeted, &budgeted)
+    );
+}

@@ -219,20 +219,33 @@ fn write_png(path: &Path, px: &[u8], rgb: bool) -> Result<()> {
     std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
 }
 
+/// Memory one scene holds while it is rendered and written: the peak resident set of
+/// `synth --preset scenes` on two threads (15.7 MB) less that on one (12.2 MB), rounded
+/// up.
+const SCENE_BYTES: u64 = 4_000_000;
+
 /// Generates `n_scenes` scenes for `seed` into the folder `out` (atomic, through
 /// [`terrabench_core::output`]: refused if `out` exists unless `force`, which replaces only an
-/// earlier scenes folder). Scenes are rendered in parallel, each from its own streams.
+/// earlier scenes folder). Scenes are rendered in parallel, each from its own streams, as
+/// many at once as the memory budget holds; a budget that cannot hold one is refused
+/// before anything is written.
 pub fn generate(out: &Path, seed: u64, n_scenes: usize, force: bool) -> Result<SceneManifest> {
     if n_scenes == 0 || n_scenes > 99 {
         return Err(Error::Usage(format!(
             "scenes: {n_scenes} scenes requested, expected 1 to 99"
         )));
     }
+    terrabench_core::budget::check("rendering one scene", SCENE_BYTES)?;
+    let at_once = terrabench_core::budget::at_once(rayon::current_num_threads(), SCENE_BYTES);
     let staging = Output::begin(out, OutputKind::Scenes, &[], force)?;
-    let scenes = (0..n_scenes)
-        .into_par_iter()
-        .map(|s| write_scene(staging.stage(), seed, s))
-        .collect::<Result<Vec<_>>>()?;
+    let mut scenes = Vec::with_capacity(n_scenes);
+    for batch in (0..n_scenes).collect::<Vec<_>>().chunks(at_once) {
+        let written = batch
+            .par_iter()
+            .map(|&s| write_scene(staging.stage(), seed, s))
+            .collect::<Result<Vec<_>>>()?;
+        scenes.extend(written);
+    }
     let manifest = SceneManifest {
         generator: OutputKind::Scenes.marker_tag().1.into(),
         terrabench_version: env!("CARGO_PKG_VERSION").into(),
