@@ -8,6 +8,7 @@ mod catalogue;
 pub mod cli;
 pub mod commands;
 pub mod featurize;
+pub mod printable;
 mod progress;
 pub mod provenance;
 pub mod runner;

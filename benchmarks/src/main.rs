@@ -2,6 +2,8 @@
 
 use std::process::ExitCode;
 
+use terrabench::printable::{printable, Printable};
+
 fn main() -> ExitCode {
     let cli = match terrabench::Cli::parse_args(std::env::args_os()) {
         Ok(cli) => cli,
@@ -12,17 +14,19 @@ fn main() -> ExitCode {
         }
         // A usage error is one line too, like every other failure.
         Err(e) => {
-            eprintln!("{}", one_line(&e.render().to_string()));
+            eprintln!("{}", printable(&one_line(&e.render().to_string())));
             return ExitCode::from(2);
         }
     };
-    let stdout = std::io::stdout();
-    let mut out = stdout.lock();
-    match terrabench::run(cli, &mut out) {
+    // No control sequence from the input reaches the terminal (`terrabench::printable`).
+    let mut out = Printable::new(std::io::stdout().lock());
+    let result = terrabench::run(cli, &mut out);
+    drop(out);
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // `{:#}` joins the context chain with ": " on one line.
-            eprintln!("error: {e:#}");
+            eprintln!("{}", printable(&format!("error: {e:#}")));
             ExitCode::FAILURE
         }
     }

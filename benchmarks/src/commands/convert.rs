@@ -154,20 +154,25 @@ fn tiling(args: &ConvertArgs) -> Result<Option<Tiling>> {
 }
 
 fn warn_skipped(manifest: &terrabench_dataset::Manifest) {
+    use crate::printable::printable;
     for t in manifest.import.topics.iter().filter(|t| t.sensor.is_none()) {
         eprintln!(
             "warning: skipped topic {} ({}, {} messages): no sensor mapping",
-            t.topic, t.schema, t.messages
+            printable(&t.topic),
+            printable(&t.schema),
+            t.messages
         );
     }
-    for s in &manifest.import.skipped {
-        eprintln!("warning: skipped {}: {}", s.path, s.reason);
+    let import = &manifest.import;
+    for (what, notes) in [("skipped", &import.skipped), ("clipped", &import.clipped)] {
+        for s in notes {
+            let (path, reason) = (printable(&s.path), printable(&s.reason));
+            eprintln!("warning: {what} {path}: {reason}");
+        }
     }
-    for s in &manifest.import.salvaged {
-        eprintln!("warning: salvaged {}: {}", s.path, s.reason);
-    }
-    for s in &manifest.import.clipped {
-        eprintln!("warning: clipped {}: {}", s.path, s.reason);
+    for s in &import.salvaged {
+        let (path, reason) = (printable(&s.path), printable(&s.reason));
+        eprintln!("warning: salvaged {path}: {reason}");
     }
 }
 

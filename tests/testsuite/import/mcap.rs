@@ -556,3 +556,34 @@ fn class_names_with_control_characters_are_refused() {
         );
     }
 }
+
+#[test]
+fn no_control_sequence_from_the_input_reaches_the_terminal() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("bags");
+    std::fs::create_dir(&dir).unwrap();
+    write_bag(&dir.join("run.mcap"), None, None);
+    // Printed paths (stdout) and error messages (stderr) carry ESC as its escape.
+    let out = tmp.path().join("out\u{1b}[2J");
+    let r = terrabench(&mcap_args(&dir, &out, &["--label", "GRASS"]));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(r.stdout.contains("out\\u{1b}[2J"), "{}", r.stdout);
+    let missing = tmp.path().join("gone\u{1b}]0;owned\u{7}");
+    let r = terrabench(&mcap_args(
+        &missing,
+        &tmp.path().join("o2"),
+        &["--label", "GRASS"],
+    ));
+    assert_ne!(r.code, Some(0));
+    assert!(
+        r.stderr.contains("gone\\u{1b}]0;owned\\u{7}"),
+        "{}",
+        r.stderr
+    );
+    for text in [&r.stdout, &r.stderr] {
+        assert!(
+            !text.contains('\u{1b}') && !text.contains('\u{7}'),
+            "{text:?}"
+        );
+    }
+}
