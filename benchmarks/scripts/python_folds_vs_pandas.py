@@ -15,7 +15,8 @@ the split before handing out a window.
 
 Each side runs in its own process (time from start to the last array, peak RSS from
 getrusage), alternating, `--repeats` times; medians are reported, with the share of the
-baseline's windows equal to terrabench's bit for bit. Documented in docs/performance.md.
+baseline's windows equal to terrabench's bit for bit and the 1-minute load average
+before and after the run. Documented in docs/performance.md.
 
 usage: benchmarks/scripts/python_folds_vs_pandas.py --task benchmarks/tasks/vulpi-partition.toml
        --csv VULPI --export out/export-raw [--repeats 5]
@@ -25,6 +26,7 @@ catalogue entry `vulpi` lists them: `terrabench datasets`.)
 
 import argparse
 import json
+import os
 import resource
 import statistics
 import subprocess
@@ -121,6 +123,7 @@ def main() -> None:
         return child(args)
     import numpy as np
 
+    load_before = os.getloadavg()[0]
     base = [sys.executable, __file__, "--task", args.task, "--csv", args.csv, "--export", args.export]
     results = {"terrabench": [], "pandas-searchsorted": [], "pandas-mask": []}
     dumps = {s: Path(args.export).parent / f"folds-{s}.npz" for s in results}
@@ -132,7 +135,12 @@ def main() -> None:
     a = np.load(dumps["terrabench"])
     keys = sorted(a.files)
     med = {s: {m: statistics.median(x[m] for x in v) for m in ("seconds", "peak_rss_mb")} for s, v in results.items()}
-    report = {"windows_all_folds": results["terrabench"][0]["windows"], "repeats": args.repeats, "terrabench": med["terrabench"]}
+    report = {
+        "windows_all_folds": results["terrabench"][0]["windows"],
+        "repeats": args.repeats,
+        "load_average_1min": [load_before, os.getloadavg()[0]],
+        "terrabench": med["terrabench"],
+    }
     for side in ("pandas-searchsorted", "pandas-mask"):
         b = np.load(dumps[side])
         assert keys == sorted(b.files), "the two sides cut different fold sides"

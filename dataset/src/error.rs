@@ -24,6 +24,18 @@ pub enum Error {
         /// What is wrong on that line.
         message: String,
     },
+    /// A split file that reads but breaks a split's rules ([`SplitFile::verify`]): the
+    /// file, and the rule as a [`SplitError`], so a caller can tell a leak between a
+    /// fold's sides ([`SplitError::is_leak`]) from a malformed file.
+    ///
+    /// [`SplitFile::verify`]: crate::splits::SplitFile::verify
+    #[error("{path}: {error}")]
+    Split {
+        /// The split file.
+        path: PathBuf,
+        /// The rule it breaks.
+        error: crate::splits::SplitError,
+    },
     /// A request does not fit the dataset or split (unknown sensor, bad parameter, ...).
     #[error("{0}")]
     Usage(String),

@@ -1,12 +1,13 @@
-//! One exception hierarchy: `terrabench.Error` for every refusal, `AuditError` when the
-//! audit refuses a task (a leaking split), `PredictionError` for predictions that cannot
+//! One exception hierarchy: `terrabench.Error` for every refusal, `AuditError` when a
+//! task is refused for a leak between the sides of a fold (by the audit, or by the split
+//! reader: [`terrabench::runner::audit::is_leak`]), `PredictionError` for predictions that cannot
 //! be scored (missing, duplicated or unknown windows, NaN, wrong classes). Each carries
 //! the message the CLI prints for the same input (`{:#}`: the context chain on one line).
 
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
-use terrabench::runner::audit::AuditRefusal;
+use terrabench::runner::audit::is_leak;
 
 create_exception!(
     _native,
@@ -18,7 +19,7 @@ create_exception!(
     _native,
     AuditError,
     Error,
-    "The audit refused the task: its split leaks between train, validation and test."
+    "The task was refused for a leak: its split lets train, validation and test share data."
 );
 create_exception!(
     _native,
@@ -36,11 +37,12 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// `e` as the exception of its kind: [`AuditError`] for an [`AuditRefusal`],
-/// [`PredictionError`] for a prediction file's or table's rejection, else [`Error`].
+/// `e` as the exception of its kind: [`AuditError`] for a leak ([`is_leak`]: the
+/// audit's refusals and the split reader's leaks), [`PredictionError`] for a prediction
+/// file's or table's rejection, else [`Error`].
 pub fn from_anyhow(e: anyhow::Error) -> PyErr {
     let message = format!("{e:#}");
-    if e.downcast_ref::<AuditRefusal>().is_some() {
+    if is_leak(&e) {
         return AuditError::new_err(message);
     }
     if let Some(err) = e.downcast_ref::<terrabench_leaderboards::Error>() {

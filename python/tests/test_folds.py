@@ -1,6 +1,7 @@
 """A task's folds from Python hold exactly what `terrabench export` writes."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -68,17 +69,34 @@ def test_normalize_fits_on_train_only(task_path):
         assert np.allclose(b.test.x, want, atol=1e-5)
 
 
-def test_a_leaking_split_is_refused_with_the_cli_message(leaky_task_path, cli, tmp_path):
-    # A split whose segments overlap across sides is refused when the task opens (an
-    # Error); one that reads as valid but leaks through its windows, by the audit (an
-    # AuditError, a subclass). Either way with the CLI's message and nothing handed out.
+def _refusals(task_path, cli, out):
+    """The package's exception and the CLI's stderr for the same task."""
     with pytest.raises(tb.Error) as refused:
-        tb.Task(leaky_task_path)
-    done = cli("export", leaky_task_path, "--out", tmp_path / "export")
-    assert done.returncode != 0 and not (tmp_path / "export").exists()
+        tb.Task(task_path)
+    done = cli("export", task_path, "--out", out)
+    assert done.returncode != 0 and not out.exists()
     assert done.stderr.strip() == f"error: {refused.value}"
-    message = str(refused.value)
-    assert any(s in message for s in ("overlap", "shares samples with training window", "split file is not intact")), message
+    return refused.value
+
+
+def test_a_leaking_split_is_refused_as_an_audit_error_with_the_cli_message(leaky_task_path, cli, tmp_path):
+    # Its training segment overlaps a test segment of the same fold: the split reader
+    # refuses it before the audit runs, and a leak is an AuditError whoever finds it.
+    refused = _refusals(leaky_task_path, cli, tmp_path / "export")
+    assert isinstance(refused, tb.AuditError), repr(refused)
+    assert "overlap" in str(refused), refused
+
+
+def test_a_malformed_split_is_a_plain_error(leaky_task_path, cli, tmp_path):
+    # The same split with its hash broken: refused as not intact, which is no leak.
+    src = Path(leaky_task_path)
+    split = json.loads((src.parent / "split.json").read_text())
+    split["split_hash"] = "sha256:" + "0" * 64
+    (tmp_path / "split.json").write_text(json.dumps(split))
+    text = src.read_text().replace('"../ds"', json.dumps(str(src.parent.parent / "ds")))
+    (tmp_path / "task.toml").write_text(text)
+    refused = _refusals(tmp_path / "task.toml", cli, tmp_path / "export")
+    assert type(refused) is tb.Error and "split hash mismatch" in str(refused), repr(refused)
 
 
 def test_an_unknown_feature_kind_is_refused():

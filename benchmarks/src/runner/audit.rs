@@ -28,13 +28,13 @@
 
 use std::collections::HashMap;
 use std::fmt;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
 use serde::Serialize;
 use terrabench_dataset::duplicates::{self, SharedPair};
 use terrabench_dataset::splits::{FoldSides, Protocol, SpanIndex};
-use terrabench_dataset::SensorKind;
+use terrabench_dataset::{Dataset, SensorKind};
 
 use super::fit_rows::check_fit_rows;
 use super::{Prepared, Side};
@@ -122,14 +122,81 @@ impl std::error::Error for AuditRefusal {
     }
 }
 
+/// True when `e` refuses a task because its data would leak between the sides of a fold:
+/// the audit refused it ([`AuditRefusal`]), or its split file was refused on reading for
+/// a leak (two sides sharing an instant, or under the grouped protocol a recording:
+/// [`terrabench_dataset::splits::SplitError::is_leak`]) rather than for being malformed. The one rule by which the
+/// Python package raises `AuditError` rather than `Error`.
+pub fn is_leak(e: &anyhow::Error) -> bool {
+    e.chain().any(|cause| {
+        cause.is::<AuditRefusal>()
+            || matches!(
+                cause.downcast_ref::<terrabench_dataset::Error>(),
+                Some(terrabench_dataset::Error::Split { error, .. }) if error.is_leak()
+            )
+    })
+}
+
 /// Runs every check on `prepared` (one per window length of `task`); errors name the
 /// first violation found, as an [`AuditRefusal`].
 pub fn audit(task: &Task, prepared: &[(f64, Prepared)]) -> Result<AuditReport> {
-    checks(task, prepared).map_err(|e| AuditRefusal(e).into())
+    checks(task, prepared, None).map_err(|e| AuditRefusal(e).into())
 }
 
-/// The checks of [`audit`].
-fn checks(task: &Task, prepared: &[(f64, Prepared)]) -> Result<AuditReport> {
+/// [`audit`] with the content scan (check 3) done by a pass that read every recording
+/// anyway ([`ContentScan::add`]), so the dataset is read once for both.
+pub fn audit_scanned(
+    task: &Task,
+    prepared: &[(f64, Prepared)],
+    scan: ContentScan,
+) -> Result<AuditReport> {
+    checks(task, prepared, Some(scan)).map_err(|e| AuditRefusal(e).into())
+}
+
+/// The raw samples of a task's recordings hashed for check 3 ([`duplicates::Scanner`]),
+/// recording by recording, by the audit itself or by a pass that reads them for their
+/// windows' values ([`super::columns::TaskWindows`]); it times its own hashing.
+pub struct ContentScan {
+    scanner: duplicates::Scanner,
+    recordings: usize,
+    spent: Duration,
+}
+
+impl ContentScan {
+    /// An empty scan of `task`'s dataset.
+    pub fn new(task: &Task) -> ContentScan {
+        ContentScan {
+            scanner: duplicates::Scanner::new(&task.manifest),
+            recordings: 0,
+            spent: Duration::ZERO,
+        }
+    }
+
+    /// Hashes one recording, loaded whole (every sensor, every sample).
+    pub fn add(&mut self, part: &Dataset) {
+        let started = Instant::now();
+        self.scanner.add(part);
+        self.recordings += 1;
+        self.spent += started.elapsed();
+    }
+
+    /// Every recording of `task` read and hashed.
+    fn read(task: &Task) -> Result<ContentScan> {
+        let mut scan = ContentScan::new(task);
+        task.each_recording(&|_| true, false, |part, _| {
+            scan.add(part);
+            Ok(())
+        })?;
+        Ok(scan)
+    }
+}
+
+/// The checks of [`audit`], on `scan` if given (else scanning here).
+fn checks(
+    task: &Task,
+    prepared: &[(f64, Prepared)],
+    scan: Option<ContentScan>,
+) -> Result<AuditReport> {
     let what = task
         .path
         .as_ref()
@@ -142,7 +209,7 @@ fn checks(task: &Task, prepared: &[(f64, Prepared)]) -> Result<AuditReport> {
         .check_against(&task.manifest)
         .map_err(|e| anyhow!("audit of {what}: the split does not match the dataset: {e}"))?;
     let (shared_content, content_check) =
-        check_content(task).with_context(|| format!("audit of {what}"))?;
+        check_content(task, scan).with_context(|| format!("audit of {what}"))?;
     let grouped = matches!(split.params.protocol, Protocol::Grouped);
     let windows = prepared
         .iter()
@@ -207,19 +274,25 @@ fn audit_windows(task: &Task, window_s: f64, p: &Prepared, at: &str) -> Result<A
     })
 }
 
-/// Hashes the dataset's raw samples recording by recording ([`duplicates::Scanner`])
-/// and refuses a pair of recordings sharing content where one copy is tested and the
-/// other fitted on in some fold. Returns the other sharing pairs and the check's line for
-/// the report.
-fn check_content(task: &Task) -> Result<(Vec<SharedContent>, String)> {
-    let started = Instant::now();
+/// Refuses a pair of recordings sharing raw samples (`scan`, or hashed here recording by
+/// recording: [`ContentScan`]) where one copy is tested and the other fitted on in some
+/// fold. Returns the other sharing pairs and the check's line for the report.
+fn check_content(task: &Task, scan: Option<ContentScan>) -> Result<(Vec<SharedContent>, String)> {
     let m = &task.manifest;
-    let mut scanner = duplicates::Scanner::new(m);
-    task.each_recording(&|_| true, false, |part, _| {
-        scanner.add(part);
-        Ok(())
-    })?;
-    let scan = scanner.finish();
+    let scanned = match scan {
+        Some(scan) => scan,
+        None => ContentScan::read(task)?,
+    };
+    if scanned.recordings != m.recordings.len() {
+        bail!(
+            "internal error (a bug in terrabench, please report it): the content scan hashed \
+             {} of the {} recordings",
+            scanned.recordings,
+            m.recordings.len()
+        );
+    }
+    let started = Instant::now();
+    let scan = scanned.scanner.finish();
     let sides = FoldSides::new(&task.split);
     let id = |r: u32| m.recordings[r as usize].id.clone();
     let mut shared = Vec::new();
@@ -259,7 +332,7 @@ fn check_content(task: &Task) -> Result<(Vec<SharedContent>, String)> {
         scan.samples,
         m.sensors.len(),
         scan.blocks,
-        started.elapsed().as_secs_f64() * 1e3,
+        (scanned.spent + started.elapsed()).as_secs_f64() * 1e3,
         shared.len()
     );
     Ok((shared, line))
@@ -338,4 +411,42 @@ fn check_grouped(task: &Task, p: &Prepared, at: &str, sides: [&[usize]; 3]) -> R
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use terrabench_dataset::splits::SplitError;
+
+    #[test]
+    fn leaks_are_the_audits_refusals_and_the_split_readers_leaks() {
+        let split = |error| {
+            anyhow::Error::from(terrabench_dataset::Error::Split {
+                path: "split.json".into(),
+                error,
+            })
+            .context("task t.toml")
+        };
+        let overlap = split(SplitError::Overlap {
+            fold: 0,
+            first: "train",
+            a: "r [0, 9) ns (C)".into(),
+            second: "test",
+            b: "r [5, 9) ns (C)".into(),
+        });
+        assert!(is_leak(&overlap));
+        assert_eq!(
+            format!("{overlap:#}"),
+            "task t.toml: split.json: fold 0: train segment r [0, 9) ns (C) and test segment \
+             r [5, 9) ns (C) overlap"
+        );
+        let malformed = split(SplitError::FoldIndex {
+            position: 1,
+            index: 2,
+        });
+        assert!(!is_leak(&malformed));
+        let refused = anyhow::Error::from(AuditRefusal(anyhow!("windows share samples")));
+        assert!(is_leak(&refused.context("exporting")));
+        assert!(!is_leak(&anyhow!("split file is missing")));
+    }
 }

@@ -14,10 +14,11 @@ use anyhow::{anyhow, Context, Result};
 use arrow_schema::{DataType, Field};
 use serde::Serialize;
 use terrabench_dataset::manifest::SensorSpec;
-use terrabench_dataset::SensorKind;
+use terrabench_dataset::{Dataset, SensorKind};
 use terrabench_models::presets::FeatureKind;
 
-use super::{features, Prepared, Side};
+use super::audit::{audit_scanned, ContentScan};
+use super::{features_and_recordings, Prepared, Side};
 use crate::task::Task;
 
 /// Data columns, their `task.json` entries, and the notes on sensors left out.
@@ -133,12 +134,13 @@ pub(crate) fn raw_sensor(kind: SensorKind, spec: &SensorSpec, samples: usize) ->
 }
 
 /// The raw columns of every window of `p`, filled recording by recording
-/// ([`Prepared::each_window`]: one recording's samples in memory at a time), each
+/// ([`Prepared::each_window_and_recording`]: one recording's samples in memory at a
+/// time, each recording also hashed into `scan`), each
 /// window's values straight into its rows (window id = row): the same columns as over the
 /// whole dataset's window set. A column holds `n × samples × width` values, `samples`
 /// being the fewest any window has of its sensor ([`Prepared::min_samples`], known from
 /// the cut).
-fn raw_columns(task: &Task, p: &Prepared) -> Result<Columns> {
+fn raw_columns(task: &Task, p: &Prepared, scan: &mut ContentScan) -> Result<Columns> {
     let (mut cols, mut infos, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
     // Per column: its sensor's index in the window sets, where its values come from and
     // how many per sample.
@@ -164,10 +166,8 @@ fn raw_columns(task: &Task, p: &Prepared) -> Result<Columns> {
         sources_of.push((si, r.source, r.width));
         infos.push(r.info);
     }
-    if cols.is_empty() {
-        return Ok((cols, infos, skipped));
-    }
-    p.each_window(task, &|_| true, |set, i, id| {
+    let mut hash = |part: &Dataset| scan.add(part);
+    p.each_window_and_recording(task, Some(&mut hash), |set, i, id| {
         for (col, &(si, source, width)) in cols.iter_mut().zip(&sources_of) {
             let w = set.samples(i, si);
             let row = &mut col.values[id * col.length..(id + 1) * col.length];
@@ -198,9 +198,16 @@ fn list_field(name: &str, length: usize) -> Field {
     )
 }
 
-/// The one `features` column of extractor `kind`.
-fn feature_columns(task: &Task, p: &Prepared, kind: FeatureKind) -> Result<Columns> {
-    let (f, x) = features(task, p, kind).with_context(|| format!("computing {kind} features"))?;
+/// The one `features` column of extractor `kind` (the recordings read also fill `scan`).
+fn feature_columns(
+    task: &Task,
+    p: &Prepared,
+    kind: FeatureKind,
+    scan: &mut ContentScan,
+) -> Result<Columns> {
+    let mut hash = |part: &Dataset| scan.add(part);
+    let (f, x) = features_and_recordings(task, p, kind, Some(&mut hash))
+        .with_context(|| format!("computing {kind} features"))?;
     let length = x.cols();
     let info = ColumnInfo {
         name: "features".into(),
@@ -234,10 +241,11 @@ pub struct TaskWindows {
 }
 
 impl TaskWindows {
-    /// Cuts the windows of window length index `window` of `task`, audits them (an
-    /// [`super::audit::AuditRefusal`] when they leak: the folds handed out are as
-    /// leak-free as the runner's), then computes the raw columns (`features` `None`) or
-    /// the rows of extractor `features`.
+    /// Cuts the windows of window length index `window` of `task` (from the stamps),
+    /// reads every recording once for both the raw columns (`features` `None`) or the
+    /// rows of extractor `features` and the audit's content scan, then audits the windows
+    /// (an [`super::audit::AuditRefusal`] when they leak: nothing is returned, so the
+    /// folds handed out are as leak-free as the runner's).
     pub fn new(task: &Task, window: usize, features: Option<FeatureKind>) -> Result<TaskWindows> {
         let window_s = *task
             .file
@@ -245,13 +253,15 @@ impl TaskWindows {
             .length_s
             .get(window)
             .ok_or_else(|| anyhow!("the task has no window length #{window}"))?;
-        let mut prepared = vec![(window_s, Prepared::new(task, window_s)?)];
-        super::audit::audit(task, &prepared)?;
-        let (_, prepared) = prepared.pop().expect("one window length");
+        let prepared = Prepared::new(task, window_s)?;
+        let mut scan = ContentScan::new(task);
         let (columns, infos, skipped) = match features {
-            None => raw_columns(task, &prepared)?,
-            Some(kind) => feature_columns(task, &prepared, kind)?,
+            None => raw_columns(task, &prepared, &mut scan)?,
+            Some(kind) => feature_columns(task, &prepared, kind, &mut scan)?,
         };
+        let mut prepared = vec![(window_s, prepared)];
+        audit_scanned(task, &prepared, scan)?;
+        let (_, prepared) = prepared.pop().expect("one window length");
         Ok(TaskWindows {
             window_s,
             prepared,

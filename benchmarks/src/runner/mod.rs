@@ -41,7 +41,7 @@ use terrabench_core::output::{Output, OutputKind};
 pub use terrabench_dataset::splits::Side;
 use terrabench_dataset::splits::{Segment, SplitFile};
 use terrabench_dataset::windows::{Window, WindowPlan, WindowSet, WindowSpec};
-use terrabench_dataset::{Manifest, SensorKind};
+use terrabench_dataset::{Dataset, Manifest, SensorKind};
 use terrabench_leaderboards::results::VariantScores;
 use terrabench_leaderboards::scoring::score;
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
@@ -135,14 +135,19 @@ impl Prepared {
         let mut windows = Vec::new();
         let mut min_samples = vec![usize::MAX; task.sensors.len()];
         // Cutting needs the stamps only.
+        let pass = Pass {
+            stamps_only: true,
+            unsegmented: false,
+        };
         cut_each(
             task,
             &plan,
             &segments,
             &task.sensors,
             &|_| true,
-            true,
-            |set| {
+            pass,
+            |_, set| {
+                let Some(set) = set else { return Ok(()) };
                 windows.extend_from_slice(&set.windows);
                 for i in 0..set.len() {
                     for (s, least) in min_samples.iter_mut().enumerate() {
@@ -193,6 +198,31 @@ impl Prepared {
         &self,
         task: &Task,
         wanted: &dyn Fn(usize) -> bool,
+        f: impl FnMut(&WindowSet, usize, usize) -> Result<()>,
+    ) -> Result<()> {
+        self.visit(task, wanted, None, f)
+    }
+
+    /// [`Prepared::each_window`] over every window, with `whole` (when given) also
+    /// called for every recording of the dataset, those without windows too, loaded
+    /// whole before its windows: one read of the dataset for the audit's content scan
+    /// ([`audit::ContentScan`]) and the windows' values or features.
+    pub fn each_window_and_recording(
+        &self,
+        task: &Task,
+        whole: Option<&mut dyn FnMut(&Dataset)>,
+        f: impl FnMut(&WindowSet, usize, usize) -> Result<()>,
+    ) -> Result<()> {
+        self.visit(task, &|_| true, whole, f)
+    }
+
+    /// The pass of [`Prepared::each_window_and_recording`] over the recordings `wanted`
+    /// picks.
+    fn visit(
+        &self,
+        task: &Task,
+        wanted: &dyn Fn(usize) -> bool,
+        mut whole: Option<&mut dyn FnMut(&Dataset)>,
         mut f: impl FnMut(&WindowSet, usize, usize) -> Result<()>,
     ) -> Result<()> {
         // Next window id of each segment (all of a segment's windows are in one set).
@@ -200,14 +230,22 @@ impl Prepared {
         for (id, w) in self.windows.iter().enumerate().rev() {
             next[w.segment as usize] = id;
         }
+        let pass = Pass {
+            stamps_only: false,
+            unsegmented: whole.is_some(),
+        };
         cut_each(
             task,
             &self.plan,
             &self.segments,
             &self.sensors,
             wanted,
-            false,
-            |set| {
+            pass,
+            |part, set| {
+                if let Some(whole) = whole.as_mut() {
+                    whole(part);
+                }
+                let Some(set) = set else { return Ok(()) };
                 for (i, w) in set.windows.iter().enumerate() {
                     let id = next[w.segment as usize];
                     if self.windows.get(id) != Some(w) {
@@ -257,28 +295,50 @@ pub fn features(
     p: &Prepared,
     kind: FeatureKind,
 ) -> Result<(Featurizer, FeatureMatrix)> {
+    features_and_recordings(task, p, kind, None)
+}
+
+/// [`features`], with `whole` (when given) called for every recording read
+/// ([`Prepared::each_window_and_recording`]): the features and the audit's content scan
+/// from one read of the dataset.
+pub fn features_and_recordings(
+    task: &Task,
+    p: &Prepared,
+    kind: FeatureKind,
+    whole: Option<&mut dyn FnMut(&Dataset)>,
+) -> Result<(Featurizer, FeatureMatrix)> {
     let mut f = Featurizer::for_manifest(kind, &task.manifest, &p.sensors, p.plan.length_ns)?;
     let width = f.width();
     let mut data = f.zero_rows(p.len())?;
-    p.each_window(task, &|_| true, |set, i, id| {
+    p.each_window_and_recording(task, whole, |set, i, id| {
         f.extract_into(set, i, &mut data[id * width..(id + 1) * width])
     })?;
     let x = FeatureMatrix::new(p.len(), width, data)?;
     Ok((f, x))
 }
 
+/// What a pass over a task's recordings ([`cut_each`]) reads.
+#[derive(Clone, Copy)]
+struct Pass {
+    /// Decode only the stamps: enough to cut windows, not to read them.
+    stamps_only: bool,
+    /// Load the recordings no segment lies in too (a content scan hashes every one).
+    unsegmented: bool,
+}
+
 /// Cuts the windows of `plan` in `segments` carrying `sensors`, one recording of `task`
-/// at a time (those `wanted` picks by manifest index, and only those with a segment;
-/// decoding only their stamps with `stamps_only`), and calls `f` with each recording's
-/// window set, whose windows' `segment` indices point into `segments`.
+/// at a time (those `wanted` picks by manifest index, and only those with a segment
+/// unless `pass.unsegmented`; decoding only their stamps with `pass.stamps_only`), and
+/// calls `f` with each recording loaded and its window set (`None` without a segment),
+/// whose windows' `segment` indices point into `segments`.
 fn cut_each(
     task: &Task,
     plan: &WindowPlan,
     segments: &[Segment],
     sensors: &[SensorKind],
     wanted: &dyn Fn(usize) -> bool,
-    stamps_only: bool,
-    mut f: impl FnMut(&WindowSet) -> Result<()>,
+    pass: Pass,
+    mut f: impl FnMut(&Dataset, Option<&WindowSet>) -> Result<()>,
 ) -> Result<()> {
     let m = &task.manifest;
     let mut of_recording: Vec<Vec<usize>> = vec![Vec::new(); m.recordings.len()];
@@ -291,15 +351,18 @@ fn cut_each(
         })?;
         of_recording[r].push(i);
     }
-    let wanted = |r: usize| !of_recording[r].is_empty() && wanted(r);
-    task.each_recording(&wanted, stamps_only, |part, r| {
+    let wanted = |r: usize| (pass.unsegmented || !of_recording[r].is_empty()) && wanted(r);
+    task.each_recording(&wanted, pass.stamps_only, |part, r| {
         let own = &of_recording[r];
+        if own.is_empty() {
+            return f(part, None);
+        }
         let chosen: Vec<Segment> = own.iter().map(|&i| segments[i].clone()).collect();
         let mut set = plan.extract(part, &chosen, sensors)?;
         for w in &mut set.windows {
             w.segment = own[w.segment as usize] as u32;
         }
-        f(&set)
+        f(part, Some(&set))
     })
 }
 

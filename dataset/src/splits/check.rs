@@ -201,6 +201,34 @@ pub enum SplitError {
     },
 }
 
+impl SplitError {
+    /// True when the rule broken keeps one side of a fold from seeing another's data
+    /// (the same instant, or under the grouped protocol the same recording, on two sides
+    /// of a fold): a leak, which the audit refuses too, rather than a malformed file.
+    pub fn is_leak(&self) -> bool {
+        match self {
+            SplitError::Shared { .. }
+            | SplitError::Overlap { .. }
+            | SplitError::Recording { .. } => true,
+            SplitError::FoldCount { .. }
+            | SplitError::FoldIndex { .. }
+            | SplitError::Empty { .. }
+            | SplitError::Repeated { .. }
+            | SplitError::TestCount { .. }
+            | SplitError::Excluded { .. }
+            | SplitError::Clock { .. }
+            | SplitError::Classes { .. }
+            | SplitError::Parameters(_)
+            | SplitError::UnknownRecording { .. }
+            | SplitError::Unlabelled { .. }
+            | SplitError::Relabelled { .. }
+            | SplitError::NotProtocol { .. }
+            | SplitError::Missing { .. }
+            | SplitError::Relisted { .. } => false,
+        }
+    }
+}
+
 /// Where a segment is listed: a list of a fold, or the file's `excluded` list.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Listed {
@@ -425,5 +453,22 @@ mod tests {
             err.to_string(),
             "fold 2: segment r [0, 5) ns (C) is listed twice in test"
         );
+        assert!(
+            !err.is_leak(),
+            "a repeated segment is malformed, not a leak"
+        );
+    }
+
+    #[test]
+    fn sides_sharing_an_instant_are_a_leak() {
+        let train = ("train", vec![&seg("r", 0, 60)]);
+        let (same, later) = (seg("r", 0, 60), seg("r", 50, 100));
+        for (test, shared) in [(&same, true), (&later, false)] {
+            let err = check_disjoint(0, &train, &("test", vec![test])).unwrap_err();
+            assert!(err.is_leak(), "{err}");
+            assert_eq!(matches!(err, SplitError::Shared { .. }), shared, "{err}");
+        }
+        let apart = seg("r", 60, 100);
+        assert!(check_disjoint(0, &train, &("test", vec![&apart])).is_ok());
     }
 }

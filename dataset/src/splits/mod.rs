@@ -431,9 +431,10 @@ impl SplitFile {
                 ),
             ));
         }
-        split
-            .verify()
-            .map_err(|e| Error::invalid(path, e.to_string()))?;
+        split.verify().map_err(|error| Error::Split {
+            path: path.into(),
+            error,
+        })?;
         Ok(split)
     }
 

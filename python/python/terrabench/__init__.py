@@ -4,8 +4,9 @@ Everything here is a thin layer over the Rust crates the ``terrabench`` command 
 (``terrabench._native``): the windows, features, audit, scoring and run directories are
 theirs, so ``Task(path).folds[k].train.x`` holds exactly what ``terrabench export``
 writes, and ``task.score(predictions).save(run_dir)`` writes what ``terrabench score``
-writes. Errors are :class:`Error` (the CLI's message), :class:`AuditError` for a task
-whose split leaks, :class:`PredictionError` for predictions that cannot be scored.
+writes. Catalogue datasets come by name (:func:`fetch`, :func:`datasets`). Errors are
+:class:`Error` (the CLI's message), :class:`AuditError` for a task refused for a leak
+between the sides of a fold (by the audit or the split reader), :class:`PredictionError` for predictions that cannot be scored.
 
     import terrabench as tb
     task = tb.Task("benchmarks/tasks/vulpi-partition.toml", features="moments")
@@ -39,6 +40,8 @@ __all__ = [
     "Results",
     "Task",
     "Windows",
+    "datasets",
+    "fetch",
     "init_board",
     "publish",
     "submit",
@@ -87,6 +90,42 @@ class Dataset:
 
     def __repr__(self) -> str:
         return f"Dataset({self.name!r} v{self.version}, {len(self.recordings)} recordings, sensors {self.sensors})"
+
+
+def fetch(
+    name: str,
+    mirror: Optional[str] = None,
+    out: Optional[str] = None,
+    force: bool = False,
+    jobs: int = 4,
+) -> Dataset:
+    """Downloads, verifies, caches and converts the catalogue dataset ``name`` and opens
+    it: ``terrabench fetch NAME`` run in this process, so the same cache
+    (``TERRABENCH_HOME``), checksums, conversion and messages.
+
+    The dataset goes into the cache (where task files naming it by catalogue name find
+    it) unless ``out`` names a folder (refused if it exists, unless ``force``). ``mirror``
+    reads the files from a URL or a folder laid out like the source's tree instead of the
+    source (default: ``TERRABENCH_MIRROR`` when set). A second fetch of a cached dataset
+    transfers nothing. A file whose size or checksum is not the catalogue's raises
+    :class:`Error` naming the file, and nothing is written. The download bar draws on
+    stderr when it is a terminal; notebooks show none."""
+    args = ["fetch", str(name), "--json", "--jobs", str(jobs)]
+    if mirror is not None:
+        args += ["--mirror", str(mirror)]
+    if out is not None:
+        args += ["--out", str(out)]
+    if force:
+        args.append("--force")
+    summary = json.loads(_native.cli(args))
+    return Dataset(summary["out"])
+
+
+def datasets() -> List[Dict[str, Any]]:
+    """The catalogue (``terrabench datasets --json``): one dict per dataset with its
+    ``name``, ``version``, ``description``, ``modalities``, ``licence``, ``citation``,
+    ``source``, ``files``, ``bytes`` and ``cached`` (the cached folder, or None)."""
+    return json.loads(_native.cli(["datasets", "--json"]))
 
 
 @dataclass(frozen=True)
@@ -228,7 +267,9 @@ class Task:
     ``export --features`` offers) gives feature rows. ``normalize=True`` standardizes
     every fold's windows with statistics of that fold's training windows only (the
     arrays are otherwise unnormalized, as the export is). Raises :class:`AuditError`
-    when the split leaks, :class:`Error` for any other refusal, with the CLI's message.
+    when the split leaks (found by the audit, or by the split reader: overlapping or
+    shared segments of two sides), :class:`Error` for any other refusal, with the CLI's
+    message.
     """
 
     def __init__(self, path: str, features: Optional[str] = None, window_s: Optional[float] = None, normalize: bool = False) -> None:

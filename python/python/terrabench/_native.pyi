@@ -12,7 +12,8 @@ class Error(Exception):
     """A terrabench refusal, with the message the CLI prints for it."""
 
 class AuditError(Error):
-    """The audit refused the task: its split leaks."""
+    """The task was refused for a leak between the sides of a fold, by the audit or by
+    the split reader (overlapping or shared segments, a recording on two sides)."""
 
 class PredictionError(Error):
     """Predictions that cannot be scored, naming the row or window."""
@@ -79,4 +80,6 @@ class Task:
     ]: ...
     def score_table(self, table: object, name: Optional[str] = None) -> Results: ...
 
-def cli(args: Sequence[str]) -> str: ...
+def cli(args: Sequence[str]) -> str:
+    """Runs the ``terrabench`` command line ``args`` in-process; returns its stdout."""
+    ...
