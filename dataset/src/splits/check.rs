@@ -461,7 +461,8 @@ mod tests {
 
     #[test]
     fn sides_sharing_an_instant_are_a_leak() {
-        let train = ("train", vec![&seg("r", 0, 60)]);
+        let fitted = seg("r", 0, 60);
+        let train = ("train", vec![&fitted]);
         let (same, later) = (seg("r", 0, 60), seg("r", 50, 100));
         for (test, shared) in [(&same, true), (&later, false)] {
             let err = check_disjoint(0, &train, &("test", vec![test])).unwrap_err();
