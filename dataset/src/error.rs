@@ -33,8 +33,8 @@ pub enum Error {
     Split {
         /// The split file.
         path: PathBuf,
-        /// The rule it breaks.
-        error: crate::splits::SplitError,
+        /// The rule it breaks (boxed: it names segments, and errors stay small).
+        error: Box<crate::splits::SplitError>,
     },
     /// A request does not fit the dataset or split (unknown sensor, bad parameter, ...).
     #[error("{0}")]

@@ -423,7 +423,7 @@ mod tests {
         let split = |error| {
             anyhow::Error::from(terrabench_dataset::Error::Split {
                 path: "split.json".into(),
-                error,
+                error: Box::new(error),
             })
             .context("task t.toml")
         };

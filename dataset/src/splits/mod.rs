@@ -433,7 +433,7 @@ impl SplitFile {
         }
         split.verify().map_err(|error| Error::Split {
             path: path.into(),
-            error,
+            error: Box::new(error),
         })?;
         Ok(split)
     }
