@@ -32,7 +32,7 @@ pub fn tiny_task(dir: &Path, window_s: f64, stride_s: f64, models: &str) -> Task
         seed: 21,
         validation_fraction: 0.1,
     };
-    make_split(&manifest, &params)
+    make_split(&manifest, &params, &[])
         .unwrap()
         .write(&dir.join("split.json"))
         .unwrap();

@@ -20,9 +20,11 @@
 
 use std::collections::BTreeMap;
 use std::ops::Range;
+use std::path::Path;
 
 use rayon::prelude::*;
 
+use crate::error::Result;
 use crate::manifest::{Manifest, SensorKind};
 use crate::shards::SensorTable;
 use crate::splits::{FoldSides, SideSet};
@@ -123,6 +125,52 @@ impl SharedPair {
     }
 }
 
+/// Two recordings that share raw samples, by id: what `inspect` lists and the audit
+/// reports.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct SharedRecordings {
+    /// First recording id.
+    pub a: String,
+    /// Second recording id.
+    pub b: String,
+    /// Sensors whose samples they share.
+    pub sensors: Vec<SensorKind>,
+    /// Shared blocks.
+    pub blocks: usize,
+    /// Samples in the shared blocks.
+    pub samples: usize,
+}
+
+impl SharedRecordings {
+    /// The pair `pair` of the dataset with `manifest`, by recording id.
+    pub fn new(manifest: &Manifest, pair: &SharedPair) -> Self {
+        let id = |r: u32| manifest.recordings[r as usize].id.clone();
+        SharedRecordings {
+            a: id(pair.a),
+            b: id(pair.b),
+            sensors: pair.sensors(),
+            blocks: pair.blocks.len(),
+            samples: pair.samples(),
+        }
+    }
+}
+
+impl std::fmt::Display for SharedRecordings {
+    /// `recordings A and B share 9600 samples (120 blocks) of imu, wheel`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let names: Vec<&str> = self.sensors.iter().map(|s| s.name()).collect();
+        write!(
+            f,
+            "recordings {} and {} share {} samples ({} blocks) of {}",
+            self.a,
+            self.b,
+            self.samples,
+            self.blocks,
+            names.join(", ")
+        )
+    }
+}
+
 /// What a scan hashed and found.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ContentScan {
@@ -147,6 +195,19 @@ pub fn scan(ds: &Dataset) -> ContentScan {
     let mut scanner = Scanner::new(&ds.manifest);
     scanner.add(ds);
     scanner.finish()
+}
+
+/// [`scan`] of the dataset stored at `root` (whose manifest [`Dataset::open_manifest`]
+/// returned), read one recording at a time ([`Dataset::each_recording`]), so memory
+/// follows the largest recording and the kept blocks: what `split`, `inspect` and the
+/// audit run.
+pub fn scan_stored(root: &Path, manifest: &Manifest) -> Result<ContentScan> {
+    let mut scanner = Scanner::new(manifest);
+    Dataset::each_recording(root, manifest, &|_| true, false, |part, _| {
+        scanner.add(part?);
+        Ok::<(), crate::error::Error>(())
+    })?;
+    Ok(scanner.finish())
 }
 
 /// [`scan`] fed part by part: datasets holding some of the recordings each

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::duplicates::{Scanner, SharedRecordings};
 use crate::error::{Error, Result};
 use crate::manifest::{Channel, ListSpec, Manifest, SensorKind, SensorSpec, Skipped};
 use crate::store::Dataset;
@@ -94,22 +95,35 @@ pub struct Inspection {
     pub recordings: Vec<RecordingSummary>,
     /// Files the importer left out.
     pub skipped: Vec<Skipped>,
+    /// Pairs of recordings that share raw samples ([`crate::duplicates`]): copies a split
+    /// keeps on one side of every fold, or that `convert --exclude-recording` drops.
+    pub shared_content: Vec<SharedRecordings>,
 }
 
 /// Computes the inspection summary of the dataset at `root` one recording at a time:
 /// the manifest ([`Dataset::open_manifest`]: shard sizes, checksums, row-group index),
-/// then each recording's stamps alone ([`Dataset::load_stamps`], checked against the
-/// manifest as [`Dataset::open`] checks them) fed to an [`Inspector`]. Memory: the
-/// manifest, one recording's stamps, and per sensor the distinct sample intervals
-/// (for the median rate), never the dataset.
+/// then each recording ([`Dataset::load_recordings`], checked against the manifest as
+/// [`Dataset::open`] checks it) fed to an [`Inspector`] and to the duplicate detector
+/// ([`Scanner`]). Memory: the manifest, one recording, per sensor the distinct sample
+/// intervals (for the median rate) and the detector's kept blocks, never the dataset.
 pub fn inspect(root: &Path) -> Result<Inspection> {
     let manifest = Dataset::open_manifest(root)?;
     let mut inspector = Inspector::new(&manifest);
-    Dataset::each_recording(root, &manifest, &|_| true, true, |part, _| {
-        inspector.add(part?);
+    let mut scanner = Scanner::new(&manifest);
+    Dataset::each_recording(root, &manifest, &|_| true, false, |part, _| {
+        let part = part?;
+        inspector.add(part);
+        scanner.add(part);
         Ok::<(), Error>(())
     })?;
-    Ok(inspector.finish())
+    let mut report = inspector.finish();
+    report.shared_content = scanner
+        .finish()
+        .pairs
+        .iter()
+        .map(|p| SharedRecordings::new(&manifest, p))
+        .collect();
+    Ok(report)
 }
 
 /// The inspection summary built recording by recording: [`Inspector::add`] each part of
@@ -188,6 +202,7 @@ impl<'m> Inspector<'m> {
             sensors,
             recordings: self.recordings,
             skipped: m.import.skipped.clone(),
+            shared_content: Vec::new(),
         }
     }
 }
@@ -334,6 +349,11 @@ mod tests {
             sensors,
             recordings,
             skipped: m.import.skipped.clone(),
+            shared_content: crate::duplicates::scan(dataset)
+                .pairs
+                .iter()
+                .map(|p| SharedRecordings::new(m, p))
+                .collect(),
         }
     }
 

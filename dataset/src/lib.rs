@@ -32,7 +32,8 @@
 //!     seed: 21,
 //!     validation_fraction: 0.1,
 //! };
-//! let split = splits::make_split(&ds.manifest, &params)?;
+//! let shared = terrabench_dataset::duplicates::scan(&ds).pairs;
+//! let split = splits::make_split(&ds.manifest, &params, &shared)?;
 //! let all: Vec<_> = split.folds.iter().flat_map(|f| f.test.clone()).collect();
 //! let plan = WindowPlan::new(&ds, &WindowSpec::from_seconds(1.7, 0.1, Balancing::PerClass), &all)?;
 //! let train = plan.extract(&ds, &split.folds[0].train, &[SensorKind::Imu, SensorKind::Wheel])?;
@@ -47,6 +48,7 @@ pub(crate) mod assembly;
 pub mod catalogue;
 pub mod duplicates;
 pub mod error;
+pub mod exclusion;
 pub mod importers;
 pub mod inspect;
 pub mod manifest;

@@ -246,6 +246,9 @@ pub struct ImportInfo {
     /// Damaged bags imported with `--salvage`: what was kept and what was lost.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub salvaged: Vec<Salvaged>,
+    /// Recordings left out by id, and why ([`crate::exclusion`]); absent when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub excluded_recordings: Vec<crate::exclusion::ExcludedRecording>,
 }
 
 /// A truncated bag imported with `--salvage`: its complete messages were kept.
@@ -365,6 +368,7 @@ impl ImportInfo {
             skipped,
             topics,
             salvaged: Vec::new(),
+            excluded_recordings: Vec::new(),
         }
     }
 }

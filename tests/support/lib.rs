@@ -452,6 +452,7 @@ pub fn toy_dataset(
             skipped: Vec::new(),
             topics: Vec::new(),
             salvaged: Vec::new(),
+            excluded_recordings: Vec::new(),
         },
         provenance: None,
         content_hash: String::new(),

@@ -9,6 +9,7 @@
 mod board;
 mod cli_help;
 mod doc_tables;
+mod duplicates;
 mod fetch;
 mod golden;
 mod import;

@@ -218,7 +218,7 @@ proptest! {
         let m = &ds.manifest;
         for protocol in [Protocol::Partition { partition_s: pw }, Protocol::Grouped] {
             // Too few partitions (or recordings) for the folds is refused, not split.
-            let split = match make_split(m, &params(protocol.clone(), folds, seed)) {
+            let split = match make_split(m, &params(protocol.clone(), folds, seed), &[]) {
                 Err(terrabench_dataset::Error::Usage(msg)) => {
                     prop_assert!(
                         msg.contains(&format!("--folds {folds} is more than")) || msg.contains("no partition of"),
@@ -244,7 +244,7 @@ proptest! {
                 }
             }
             // Same inputs, same file.
-            prop_assert_eq!(&split, &make_split(m, &params(protocol, folds, seed)).unwrap());
+            prop_assert_eq!(&split, &make_split(m, &params(protocol, folds, seed), &[]).unwrap());
         }
     }
 }

@@ -45,7 +45,7 @@ fn vulpi_windows_are_balanced_per_class_and_exact() {
         seed: 21,
         validation_fraction: 0.1,
     };
-    let split = make_split(&ds.manifest, &params).unwrap();
+    let split = make_split(&ds.manifest, &params, &[]).unwrap();
     let every: Vec<Segment> = split.folds.iter().flat_map(|f| f.test.clone()).collect();
     let plan = WindowPlan::new(
         &ds,
@@ -112,7 +112,7 @@ proptest! {
     ) {
         let ds = toy_dataset(2, &runs, 50.0, 15.0);
         let params = SplitParams { protocol: Protocol::Partition { partition_s: 2.0 }, folds: 2, seed: 7, validation_fraction: 0.2 };
-        let split = make_split(&ds.manifest, &params).unwrap();
+        let split = make_split(&ds.manifest, &params, &[]).unwrap();
         let balancing = if balanced { Balancing::PerClass } else { Balancing::None };
         let every: Vec<Segment> = split.folds.iter().flat_map(|f| f.test.clone()).collect();
         let plan = WindowPlan::new(&ds, &WindowSpec::from_seconds(length, stride, balancing), &every).unwrap();

@@ -99,6 +99,11 @@ pub struct ConvertArgs {
     /// another type stores as sensor wheel (default: all its numeric scalars).
     #[arg(long)]
     pub topics: Option<PathBuf>,
+    /// Any format: leave the recording ID out (repeatable), e.g. a copy of another
+    /// recording that `inspect` lists as sharing raw samples; `ID=WHY` records why in
+    /// dataset.json (`import.excluded_recordings`).
+    #[arg(long, value_name = "ID[=WHY]")]
+    pub exclude_recording: Vec<String>,
     /// `--json`: a summary on stdout.
     #[command(flatten)]
     pub json: Json<prints::ConvertSummary>,

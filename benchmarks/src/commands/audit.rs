@@ -34,7 +34,10 @@ pub fn run(args: &AuditArgs, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     for s in &report.shared_content {
-        writeln!(out, "  note {s} (reported, not refused)")?;
+        writeln!(
+            out,
+            "  note {s}, on the same side of every fold (reported, not refused)"
+        )?;
     }
     for w in &report.windows {
         let folds: Vec<String> = w

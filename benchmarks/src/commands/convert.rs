@@ -12,6 +12,7 @@ use std::time::Instant;
 use anyhow::Result;
 use serde::Serialize;
 use terrabench_core::output::{Output, OutputKind};
+use terrabench_dataset::exclusion;
 use terrabench_dataset::importers::classes::ClassSelection;
 use terrabench_dataset::importers::detect::detect;
 use terrabench_dataset::importers::image_folder::Tiling;
@@ -68,7 +69,19 @@ pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
             tree_bytes(&args.src).saturating_mul(IN_MEMORY_BYTES_PER_INPUT_BYTE),
         )?;
     }
-    let manifest = (importer.import)(&args.src, &opts, output, &Bars::default())?;
+    let excluded = args
+        .exclude_recording
+        .iter()
+        .map(|e| exclusion::parse_exclusion(e))
+        .collect::<terrabench_dataset::Result<Vec<_>>>()?;
+    let manifest = exclusion::import_excluding(
+        importer,
+        &args.src,
+        &opts,
+        &excluded,
+        output,
+        &Bars::default(),
+    )?;
     warn_skipped(&manifest);
     let input_bytes = source_bytes(&args.src, &manifest);
     let elapsed_s = started.elapsed().as_secs_f64();
@@ -165,6 +178,9 @@ fn warn_skipped(manifest: &terrabench_dataset::Manifest) {
     }
     for s in &manifest.import.salvaged {
         eprintln!("warning: salvaged {}: {}", s.path, s.reason);
+    }
+    for e in &manifest.import.excluded_recordings {
+        eprintln!("note: excluded recording {}: {}", e.recording, e.why);
     }
 }
 

@@ -9,7 +9,7 @@ use crate::cli::InspectArgs;
 
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs, out: &mut dyn Write) -> Result<()> {
-    // One recording's stamps at a time: the dataset is never held.
+    // One recording at a time: the dataset is never held.
     let report = inspect(&args.dataset)?;
     if args.json.is_set() {
         return super::print_json(out, &report);
@@ -59,9 +59,31 @@ pub fn run(args: &InspectArgs, out: &mut dyn Write) -> Result<()> {
             writeln!(out, "  {}: {}", s.path, s.reason)?;
         }
     }
+    print_shared(out, &report)?;
     writeln!(
         out,
         "\n(a gap is an interval longer than {GAP_FACTOR}x the nominal period)"
+    )?;
+    Ok(())
+}
+
+/// The pairs of recordings that share raw samples, and what to do about them.
+fn print_shared(out: &mut dyn Write, report: &Inspection) -> Result<()> {
+    if report.shared_content.is_empty() {
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "\nrecordings that share raw samples ({}):",
+        report.shared_content.len()
+    )?;
+    for s in &report.shared_content {
+        writeln!(out, "  {s}")?;
+    }
+    writeln!(
+        out,
+        "  (split keeps each such group on one side of every fold; drop a copy with \
+         `convert --exclude-recording ID`)"
     )?;
     Ok(())
 }

@@ -7,7 +7,7 @@ use anyhow::Result;
 use serde::Serialize;
 use terrabench_core::output::{Output, OutputKind};
 use terrabench_dataset::splits::{make_split, Protocol, SplitFile, SplitParams, Underpopulated};
-use terrabench_dataset::Dataset;
+use terrabench_dataset::{duplicates, Dataset};
 
 use crate::cli::{ProtocolArg, SplitArgs};
 
@@ -46,9 +46,8 @@ pub fn run(args: &SplitArgs, out: &mut dyn Write) -> Result<()> {
         &[&args.dataset],
         args.force.is_set(),
     )?;
-    // The split needs only the manifest, but never of a dataset that fails its checks:
-    // `Dataset::verify` checks every shard's checksum and index, then each recording's
-    // stamps one recording at a time, without loading the sample values.
+    // Never a split of a dataset that fails its checks: `Dataset::verify` checks every
+    // shard's checksum and index, then each recording's stamps one recording at a time.
     let manifest = Dataset::verify(&args.dataset)?;
     let protocol = match args.protocol {
         ProtocolArg::Partition => Protocol::Partition {
@@ -62,8 +61,12 @@ pub fn run(args: &SplitArgs, out: &mut dyn Write) -> Result<()> {
         seed: args.seed,
         validation_fraction: args.validation_fraction,
     };
-    let split = make_split(&manifest, &params)?;
+    // The audit's duplicate detector, one recording at a time: recordings that share raw
+    // samples are kept on one side of every fold.
+    let scan = duplicates::scan_stored(&args.dataset, &manifest)?;
+    let split = make_split(&manifest, &params, &scan.pairs)?;
     warn_underpopulated(&split);
+    warn_shared(&split);
     split.write(output.stage())?;
     output.publish()?;
     let summary = summarize(args, &split);
@@ -71,6 +74,18 @@ pub fn run(args: &SplitArgs, out: &mut dyn Write) -> Result<()> {
         return super::print_json(out, &summary);
     }
     print_text(out, &summary)
+}
+
+fn warn_shared(split: &SplitFile) {
+    for g in &split.shared_content {
+        eprintln!(
+            "warning: recordings {} share {} raw samples: kept on one side of every fold \
+             (listed in the split file as shared_content); if one is a copy, drop it with \
+             `terrabench convert --exclude-recording ID` and split again",
+            g.recordings.join(", "),
+            g.shared_samples
+        );
+    }
 }
 
 fn warn_underpopulated(split: &SplitFile) {

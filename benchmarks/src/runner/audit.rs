@@ -53,34 +53,7 @@ pub struct AuditWindow {
 
 /// Two recordings that share raw samples, never on a fitted and a tested side of one
 /// fold at once: reported, not refused.
-#[derive(Debug, Serialize)]
-pub struct SharedContent {
-    /// First recording id.
-    pub a: String,
-    /// Second recording id.
-    pub b: String,
-    /// Sensors whose samples they share.
-    pub sensors: Vec<SensorKind>,
-    /// Shared blocks.
-    pub blocks: usize,
-    /// Samples in the shared blocks.
-    pub samples: usize,
-}
-
-impl fmt::Display for SharedContent {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "recordings {} and {} share {} samples ({} blocks) of {}, on the same side of \
-             every fold",
-            self.a,
-            self.b,
-            self.samples,
-            self.blocks,
-            sensor_names(&self.sensors)
-        )
-    }
-}
+pub type SharedContent = duplicates::SharedRecordings;
 
 /// A passed audit.
 #[derive(Debug, Serialize)]
@@ -214,12 +187,8 @@ fn audit_windows(task: &Task, window_s: f64, p: &Prepared, at: &str) -> Result<A
 fn check_content(task: &Task) -> Result<(Vec<SharedContent>, String)> {
     let started = Instant::now();
     let m = &task.manifest;
-    let mut scanner = duplicates::Scanner::new(m);
-    task.each_recording(&|_| true, false, |part, _| {
-        scanner.add(part);
-        Ok(())
-    })?;
-    let scan = scanner.finish();
+    let scan = duplicates::scan_stored(&task.root, m)
+        .with_context(|| format!("hashing the raw samples of dataset {}", task.root.display()))?;
     let sides = FoldSides::new(&task.split);
     let id = |r: u32| m.recordings[r as usize].id.clone();
     let mut shared = Vec::new();
@@ -228,7 +197,10 @@ fn check_content(task: &Task) -> Result<(Vec<SharedContent>, String)> {
             let b = &c.block;
             bail!(
                 "recordings {} and {} share raw samples ({}): in fold {} the {} block \
-                 [{}, {}) ns of {} is on {} and its copy [{}, {}) ns of {} on {}",
+                 [{}, {}) ns of {} is on {} and its copy [{}, {}) ns of {} on {}. Make the \
+                 split again with `terrabench split`, which keeps recordings that share \
+                 samples on one side of every fold, or drop the copy from the dataset with \
+                 `terrabench convert --exclude-recording ID`",
                 id(pair.a),
                 id(pair.b),
                 pair_size(pair),
@@ -244,13 +216,7 @@ fn check_content(task: &Task) -> Result<(Vec<SharedContent>, String)> {
                 c.b_sides
             );
         }
-        shared.push(SharedContent {
-            a: id(pair.a),
-            b: id(pair.b),
-            sensors: pair.sensors(),
-            blocks: pair.blocks.len(),
-            samples: pair.samples(),
-        });
+        shared.push(SharedContent::new(m, pair));
     }
     let line = format!(
         "no two recordings share raw samples across a fold's fitted and test sides ({} \

@@ -97,7 +97,7 @@ pub fn run_with(
     let prepared = prepare(task)?;
     let report = super::audit::audit(task, &prepared)?;
     for shared in &report.shared_content {
-        eprintln!("warning: {shared} (reported, not refused)");
+        eprintln!("warning: {shared}, on the same side of every fold (reported, not refused)");
     }
     let stage = output.stage();
     let done = match opts.resume {

@@ -248,9 +248,11 @@ fn import(
     let opts = entry.import_options(tree);
     crate::importers::check_flags(importer, &opts)?;
     let output = Output::begin(into, OutputKind::Dataset, &[tree], false)?;
-    Ok((importer.import)(
+    Ok(crate::exclusion::import_excluding(
+        importer,
         &tree.join(&entry.import.root),
         &opts,
+        &entry.import.exclude,
         output,
         progress,
     )?)

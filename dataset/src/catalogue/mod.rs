@@ -168,6 +168,10 @@ pub struct ImportSpec {
     /// `--labels`: a labels file, relative to the source's root.
     #[serde(default)]
     pub labels: Option<String>,
+    /// `--exclude-recording`: recordings left out, each with why (`exclude =
+    /// [{recording = "CONCRETE/3", why = "a copy of CONCRETE/2"}]`).
+    #[serde(default)]
+    pub exclude: Vec<crate::exclusion::ExcludedRecording>,
 }
 
 impl Entry {
@@ -230,6 +234,14 @@ impl Entry {
             .all(|f| !in_root(&f.path, &self.import.root))
         {
             return Err(format!("no file lies in root {}", self.import.root));
+        }
+        for e in &self.import.exclude {
+            if e.recording.is_empty() || e.why.trim().is_empty() {
+                return Err(format!(
+                    "exclude {:?}: every exclusion names its recording and why",
+                    e.recording
+                ));
+            }
         }
         Ok(())
     }

@@ -188,7 +188,7 @@ fn protocol_segments(manifest: &Manifest, split: &SplitFile) -> Result<Vec<Segme
             partition::partitions(manifest, clock.kind, pw_ns)
         }
         Protocol::Grouped => {
-            super::check_groups(manifest, split.params.folds).map_err(params)?;
+            super::check_groups(manifest, split.params.folds, &[]).map_err(params)?;
             grouped::labelled_segments(manifest, clock.kind)
         }
     })

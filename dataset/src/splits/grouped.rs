@@ -9,10 +9,13 @@
 //! training on it. Validation: per fold and class with two or more training recordings,
 //! whole recordings chosen with stream `(seed, "gval", fold, class)` until about the
 //! validation fraction of that class's training time (at least one, never all).
+//! Recordings that share raw samples ([`super::shared`]) are one group.
 
 use std::collections::BTreeMap;
 
-use super::{clock_span, pick_validation, Assignment, Segment, SplitParams, Underpopulated};
+use super::shared::{self, Unit};
+use super::{clock_span, Assignment, Segment, SplitParams, Underpopulated};
+use crate::duplicates::SharedPair;
 use crate::error::Result;
 use crate::manifest::{Manifest, SensorKind};
 use terrabench_core::rng::{tag, SplitRng};
@@ -39,67 +42,60 @@ pub fn labelled_segments(manifest: &Manifest, clock: SensorKind) -> Vec<Segment>
     segments
 }
 
-/// A recording as a group: its segments (indices), majority class and labelled time.
-struct Group {
-    segments: Vec<usize>,
-    class: usize,
-    time_ns: i64,
-}
-
 pub(crate) fn assign(
     manifest: &Manifest,
     clock: SensorKind,
     params: &SplitParams,
+    pairs: &[SharedPair],
 ) -> Result<Assignment> {
     let segments = labelled_segments(manifest, clock);
-    let groups = groups(manifest, &segments);
+    let groups = groups(manifest, &segments, pairs);
     let (group_fold, underpopulated) = assign_folds(manifest, &groups, params);
-    let mut fold_of = vec![0usize; segments.len()];
-    for (g, group) in groups.iter().enumerate() {
-        for &i in &group.segments {
-            fold_of[i] = group_fold[g];
-        }
-    }
-    let validation = validation_masks(manifest, &groups, &group_fold, segments.len(), params);
+    let fold_of = shared::segment_folds(&groups, &group_fold, segments.len());
+    let validation = shared::validation_masks(
+        manifest,
+        &groups,
+        &group_fold,
+        segments.len(),
+        params,
+        "gval",
+    );
     Ok((segments, fold_of, validation, underpopulated))
 }
 
-/// The recordings of `segments` as groups, in recording-id order; a group's class is the
-/// one labelling most of its time (ties: the lower class index).
-fn groups(manifest: &Manifest, segments: &[Segment]) -> Vec<Group> {
-    // Recording -> (segment indices, per-class time).
-    let mut groups: BTreeMap<&str, (Vec<usize>, Vec<i64>)> = BTreeMap::new();
+/// The recordings of `segments` as groups, in the order of their (first) recording id;
+/// recordings sharing content are one group. A group's class is the one labelling most
+/// of its time (ties: the lower class index).
+fn groups(manifest: &Manifest, segments: &[Segment], pairs: &[SharedPair]) -> Vec<Unit> {
+    let leaders = shared::recording_leaders(manifest, pairs);
+    let mut groups: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
     for (i, seg) in segments.iter().enumerate() {
-        let g = groups
-            .entry(seg.recording.as_str())
-            .or_insert_with(|| (Vec::new(), vec![0; manifest.classes.len()]));
-        g.0.push(i);
-        g.1[manifest
-            .class_index(&seg.class)
-            .expect("validated manifest")] += seg.len_ns();
+        let key = leaders.get(&seg.recording).unwrap_or(&seg.recording);
+        groups.entry(key.as_str()).or_default().push(i);
     }
     groups
         .into_values()
-        .map(|(segments, per_class)| {
-            let (class, _) = per_class
-                .iter()
-                .enumerate()
-                .max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(&a.0)))
-                .expect("at least one class");
-            Group {
-                segments,
-                class,
-                time_ns: per_class.iter().sum(),
-            }
-        })
+        .map(|members| Unit::new(manifest, segments, members))
         .collect()
+}
+
+/// Groups the grouped protocol deals: labelled recordings, those sharing content counted
+/// once.
+pub(crate) fn count_groups(manifest: &Manifest, pairs: &[SharedPair]) -> usize {
+    let leaders = shared::recording_leaders(manifest, pairs);
+    let keys: std::collections::BTreeSet<&str> = manifest
+        .labels
+        .iter()
+        .map(|l| leaders.get(&l.recording).unwrap_or(&l.recording).as_str())
+        .collect();
+    keys.len()
 }
 
 /// The fold of each group: per class, shuffled, longest first, each to the fold with the
 /// least time of that class so far; and the classes with fewer groups than folds.
 fn assign_folds(
     manifest: &Manifest,
-    groups: &[Group],
+    groups: &[Unit],
     params: &SplitParams,
 ) -> (Vec<usize>, Vec<Underpopulated>) {
     let k = params.folds;
@@ -133,30 +129,4 @@ fn assign_folds(
         }
     }
     (group_fold, underpopulated)
-}
-
-/// Per fold, the segments set aside for validation: whole training groups per class.
-fn validation_masks(
-    manifest: &Manifest,
-    groups: &[Group],
-    group_fold: &[usize],
-    segments: usize,
-    params: &SplitParams,
-) -> Vec<Vec<bool>> {
-    let mut validation = vec![vec![false; segments]; params.folds];
-    for (f, mask) in validation.iter_mut().enumerate() {
-        for c in 0..manifest.classes.len() {
-            let candidates: Vec<(usize, i64)> = (0..groups.len())
-                .filter(|&g| group_fold[g] != f && groups[g].class == c)
-                .map(|g| (g, groups[g].time_ns))
-                .collect();
-            let mut rng = SplitRng::stream(params.seed, &[tag("gval"), f as u64, c as u64]);
-            for g in pick_validation(candidates, params.validation_fraction, &mut rng) {
-                for &i in &groups[g].segments {
-                    mask[i] = true;
-                }
-            }
-        }
-    }
-    validation
 }

@@ -8,16 +8,19 @@
 //!   on both sides; classes with fewer recordings than folds are reported.
 //!
 //! In both, each fold's validation set is carved from its training side as whole
-//! partitions (or recordings), never from overlapping windows. Randomness comes from
+//! partitions (or recordings), never from overlapping windows. Recordings that share raw
+//! samples ([`crate::duplicates`]) are kept on one side of every fold ([`shared`]). Randomness comes from
 //! [`terrabench_core::rng::SplitRng`], a documented generator, so files are identical everywhere.
 
 mod check;
 mod coverage;
 pub mod grouped;
 pub mod partition;
+pub mod shared;
 pub mod sides;
 
 pub use check::{Listed, SplitError};
+pub use shared::SharedGroup;
 pub use sides::{FoldSides, Side, SideSet, SpanIndex};
 
 use std::collections::BTreeMap;
@@ -25,6 +28,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::duplicates::SharedPair;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, SensorKind};
 use crate::time::NS_PER_S;
@@ -174,12 +178,23 @@ pub struct SplitFile {
     /// Absent from the file when empty, so files without exclusions keep their hash.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub excluded: Vec<Segment>,
+    /// Recordings that share raw samples, kept on one side of every fold ([`shared`]).
+    /// Absent from the file when empty, so files of datasets without copies keep their
+    /// hash.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub shared_content: Vec<SharedGroup>,
     /// SHA-256 over this file with `split_hash` empty.
     pub split_hash: String,
 }
 
-/// Makes a split of the dataset described by `manifest`.
-pub fn make_split(manifest: &Manifest, params: &SplitParams) -> Result<SplitFile> {
+/// Makes a split of the dataset described by `manifest`, keeping the recordings of
+/// `shared` (the pairs [`crate::duplicates::scan`] finds in it; empty when there are
+/// none) on one side of every fold.
+pub fn make_split(
+    manifest: &Manifest,
+    params: &SplitParams,
+    shared: &[SharedPair],
+) -> Result<SplitFile> {
     if params.folds < 2 {
         return Err(Error::Usage(format!(
             "--folds must be at least 2, got {}",
@@ -198,33 +213,14 @@ pub fn make_split(manifest: &Manifest, params: &SplitParams) -> Result<SplitFile
     let (segments, assignment, folds_val, underpopulated) = match &params.protocol {
         Protocol::Partition { partition_s } => {
             let pw_ns = check_partitions(manifest, clock, *partition_s, params.folds)?;
-            partition::assign(manifest, clock.kind, pw_ns, params)?
+            partition::assign(manifest, clock.kind, pw_ns, params, shared)?
         }
         Protocol::Grouped => {
-            check_groups(manifest, params.folds)?;
-            grouped::assign(manifest, clock.kind, params)?
+            check_groups(manifest, params.folds, shared)?;
+            grouped::assign(manifest, clock.kind, params, shared)?
         }
     };
-    let mut folds = Vec::with_capacity(params.folds);
-    for (f, validation) in folds_val.iter().enumerate() {
-        let mut fold = Fold {
-            index: f,
-            train: Vec::new(),
-            validation: Vec::new(),
-            test: Vec::new(),
-        };
-        for (i, seg) in segments.iter().enumerate() {
-            let list = if assignment[i] == f {
-                &mut fold.test
-            } else if validation[i] {
-                &mut fold.validation
-            } else {
-                &mut fold.train
-            };
-            list.push(seg.clone());
-        }
-        folds.push(fold);
-    }
+    let folds = fold_lists(&segments, &assignment, &folds_val);
     let mut segments_per_class: BTreeMap<String, usize> = BTreeMap::new();
     let mut recs: BTreeMap<String, std::collections::BTreeSet<&str>> = BTreeMap::new();
     for seg in &segments {
@@ -249,6 +245,7 @@ pub fn make_split(manifest: &Manifest, params: &SplitParams) -> Result<SplitFile
         underpopulated_classes: underpopulated,
         folds,
         excluded: Vec::new(),
+        shared_content: shared::shared_groups(manifest, shared),
         split_hash: String::new(),
     };
     split.split_hash = split.compute_hash();
@@ -256,6 +253,32 @@ pub fn make_split(manifest: &Manifest, params: &SplitParams) -> Result<SplitFile
         .verify()
         .map_err(|e| Error::Usage(format!("internal error, split violates: {e}")))?;
     Ok(split)
+}
+
+/// The folds' lists: segment i is tested in fold `test_fold[i]`, in another fold's
+/// validation list where its mask is set, in its training list otherwise.
+fn fold_lists(segments: &[Segment], test_fold: &[usize], validation: &[Vec<bool>]) -> Vec<Fold> {
+    let mut folds = Vec::with_capacity(validation.len());
+    for (f, mask) in validation.iter().enumerate() {
+        let mut fold = Fold {
+            index: f,
+            train: Vec::new(),
+            validation: Vec::new(),
+            test: Vec::new(),
+        };
+        for (i, seg) in segments.iter().enumerate() {
+            let list = if test_fold[i] == f {
+                &mut fold.test
+            } else if mask[i] {
+                &mut fold.validation
+            } else {
+                &mut fold.train
+            };
+            list.push(seg.clone());
+        }
+        folds.push(fold);
+    }
+    folds
 }
 
 /// Segments, the test fold of each, and per fold a validation mask over segments, plus
@@ -321,16 +344,23 @@ fn check_partitions(
 
 /// Checks the grouped protocol's parameters: no more folds than labelled recordings (a
 /// fold would test nothing).
-fn check_groups(manifest: &Manifest, folds: usize) -> Result<()> {
+fn check_groups(manifest: &Manifest, folds: usize, shared: &[SharedPair]) -> Result<()> {
     let recordings: std::collections::BTreeSet<&str> = manifest
         .labels
         .iter()
         .map(|l| l.recording.as_str())
         .collect();
-    if folds > recordings.len() {
+    let groups = grouped::count_groups(manifest, shared);
+    if folds > groups {
+        let merged = match groups < recordings.len() {
+            true => format!(
+                " ({groups} groups once the recordings that share raw samples are kept together)"
+            ),
+            false => String::new(),
+        };
         return Err(Error::Usage(format!(
-            "--folds {folds} is more than the {} labelled recordings of dataset {}: some folds \
-             would test nothing (the grouped protocol keeps each recording whole)",
+            "--folds {folds} is more than the {} labelled recordings{merged} of dataset {}: \
+             some folds would test nothing (the grouped protocol keeps each recording whole)",
             recordings.len(),
             manifest.name
         )));

@@ -7,8 +7,14 @@
 //! continuing the deal where the previous class stopped, so every class is spread evenly
 //! (stratified) and fold sizes differ by at most one. Validation: per fold and class,
 //! whole training partitions chosen with stream `(seed, "val", fold, class)`.
+//!
+//! Partitions that share raw samples with another recording's ([`super::shared`]) are
+//! dealt, and chosen for validation, as one unit, so no copy of a shared block is tested
+//! where another is fitted on.
 
-use super::{clock_span, pick_validation, Assignment, Segment, SplitParams, Underpopulated};
+use super::shared::{self, Unit};
+use super::{clock_span, Assignment, Segment, SplitParams, Underpopulated};
+use crate::duplicates::SharedPair;
 use crate::error::Result;
 use crate::manifest::{LabelInterval, Manifest, SensorKind};
 use terrabench_core::rng::{tag, SplitRng};
@@ -59,21 +65,44 @@ pub fn partitions(manifest: &Manifest, clock: SensorKind, pw_ns: i64) -> Vec<Seg
     out
 }
 
+/// Deals units of partitions to folds and picks validation units (module docs); `pairs`
+/// are the recordings that share content ([`super::shared`]).
 pub(crate) fn assign(
     manifest: &Manifest,
     clock: SensorKind,
     pw_ns: i64,
     params: &SplitParams,
+    pairs: &[SharedPair],
 ) -> Result<Assignment> {
     let segments = partitions(manifest, clock, pw_ns);
-    let k = params.folds;
-    let mut fold_of = vec![usize::MAX; segments.len()];
-    let mut dealt = 0usize;
+    let units: Vec<Unit> = shared::segment_units(manifest, &segments, pairs)
+        .into_iter()
+        .map(|members| Unit::new(manifest, &segments, members))
+        .collect();
+    let (unit_fold, underpopulated) = deal(manifest, &segments, &units, params.folds, params.seed);
+    let fold_of = shared::segment_folds(&units, &unit_fold, segments.len());
+    let validation =
+        shared::validation_masks(manifest, &units, &unit_fold, segments.len(), params, "val");
+    Ok((segments, fold_of, validation, underpopulated))
+}
+
+/// The fold of each unit: per class, the class's units shuffled with stream `(seed,
+/// "fold", class)`, stably sorted largest first, each to the fold holding the fewest
+/// partitions of that class so far (ties: fewest overall, then lowest index). With single
+/// partitions this is the round-robin deal continuing where the previous class stopped.
+fn deal(
+    manifest: &Manifest,
+    segments: &[Segment],
+    units: &[Unit],
+    k: usize,
+    seed: u64,
+) -> (Vec<usize>, Vec<Underpopulated>) {
+    let mut unit_fold = vec![usize::MAX; units.len()];
+    let mut class_count = vec![vec![0usize; manifest.classes.len()]; k];
+    let mut fold_count = vec![0usize; k];
     let mut underpopulated = Vec::new();
     for (c, class) in manifest.classes.iter().enumerate() {
-        let mut members: Vec<usize> = (0..segments.len())
-            .filter(|&i| segments[i].class == *class)
-            .collect();
+        let mut members: Vec<usize> = (0..units.len()).filter(|&u| units[u].class == c).collect();
         if members.len() < k {
             underpopulated.push(Underpopulated {
                 class: class.clone(),
@@ -81,24 +110,21 @@ pub(crate) fn assign(
                 folds: k,
             });
         }
-        SplitRng::stream(params.seed, &[tag("fold"), c as u64]).shuffle(&mut members);
-        for i in members {
-            fold_of[i] = dealt % k;
-            dealt += 1;
-        }
-    }
-    let mut validation = vec![vec![false; segments.len()]; k];
-    for (f, mask) in validation.iter_mut().enumerate() {
-        for (c, class) in manifest.classes.iter().enumerate() {
-            let candidates: Vec<(usize, i64)> = (0..segments.len())
-                .filter(|&i| fold_of[i] != f && segments[i].class == *class)
-                .map(|i| (i, segments[i].len_ns()))
-                .collect();
-            let mut rng = SplitRng::stream(params.seed, &[tag("val"), f as u64, c as u64]);
-            for i in pick_validation(candidates, params.validation_fraction, &mut rng) {
-                mask[i] = true;
+        SplitRng::stream(seed, &[tag("fold"), c as u64]).shuffle(&mut members);
+        members.sort_by_key(|&u| std::cmp::Reverse(units[u].members.len()));
+        for u in members {
+            let f = (0..k)
+                .min_by_key(|&f| (class_count[f][c], fold_count[f], f))
+                .expect("k >= 2");
+            unit_fold[u] = f;
+            for &i in &units[u].members {
+                let ci = manifest
+                    .class_index(&segments[i].class)
+                    .expect("validated manifest");
+                class_count[f][ci] += 1;
+                fold_count[f] += 1;
             }
         }
     }
-    Ok((segments, fold_of, validation, underpopulated))
+    (unit_fold, underpopulated)
 }

@@ -264,7 +264,7 @@ fn earthlib_class_counts_match_the_metadata_and_split_grouped() {
         seed: 21,
         validation_fraction: 0.1,
     };
-    let split = make_split(m, &params).unwrap();
+    let split = make_split(m, &params, &[]).unwrap();
     assert_eq!(split.folds.len(), 5);
     let tested: usize = split.folds.iter().map(|f| f.test.len()).sum();
     assert_eq!(tested, 5261, "every spectrum is tested exactly once");

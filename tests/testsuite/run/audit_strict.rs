@@ -1,7 +1,8 @@
 //! The stricter audit end to end: split files edited by hand and re-hashed, so
 //! they are "intact", are still refused when they relabel a recording, list a test segment
 //! again on the training side, leave a segment out of a fold, or hide an overlap in an
-//! unsorted list; a recording imported twice under two ids is found by its content; the
+//! unsorted list; a recording imported twice under two ids is found by its content (and
+//! kept on one side of every fold by `split`); the
 //! partition protocol's adjacency is reported. Every case is refused by `audit` and by
 //! `bench` before anything is written.
 
@@ -119,6 +120,8 @@ fn hand_edited_splits_are_refused() {
     assert!(err.contains("overlap"), "{err}");
 }
 
+/// `split` keeps the two copies on one side of every fold, and the audit reports them;
+/// a split made blind to them is refused (`duplicates.rs`).
 #[test]
 fn a_recording_imported_twice_is_found() {
     let tmp = tempfile::tempdir().unwrap();
@@ -134,6 +137,12 @@ fn a_recording_imported_twice_is_found() {
     partition_split(&ds, &tmp.path().join("split.json"), &[]);
     let task = write_task(tmp.path(), "ds", "split.json", "", SVM_ONLY);
     let audit = terrabench(&["audit", &s(&task)]);
-    assert_ne!(audit.code, Some(0), "{}", audit.stdout);
-    audit.assert_stderr_contains(&["asphalt_1", "asphalt_2", "share raw samples"]);
+    assert_eq!(audit.code, Some(0), "{}", audit.stderr);
+    for part in ["asphalt_1", "asphalt_2", "on the same side of every fold"] {
+        assert!(
+            audit.stdout.contains(part),
+            "no {part:?} in\n{}",
+            audit.stdout
+        );
+    }
 }
