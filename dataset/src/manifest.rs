@@ -250,6 +250,9 @@ pub struct ImportInfo {
     /// where each came from and what was cut.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub clipped: Vec<Skipped>,
+    /// Recordings left out by id, and why ([`crate::exclusion`]); absent when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub excluded_recordings: Vec<crate::exclusion::ExcludedRecording>,
 }
 
 /// A truncated bag imported with `--salvage`: its complete messages were kept.
@@ -370,6 +373,7 @@ impl ImportInfo {
             topics,
             salvaged: Vec::new(),
             clipped: Vec::new(),
+            excluded_recordings: Vec::new(),
         }
     }
 }

@@ -453,6 +453,7 @@ pub fn toy_dataset(
             topics: Vec::new(),
             salvaged: Vec::new(),
             clipped: Vec::new(),
+            excluded_recordings: Vec::new(),
         },
         provenance: None,
         content_hash: String::new(),

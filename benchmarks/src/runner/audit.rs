@@ -53,34 +53,7 @@ pub struct AuditWindow {
 
 /// Two recordings that share raw samples, never on a fitted and a tested side of one
 /// fold at once: reported, not refused.
-#[derive(Debug, Serialize)]
-pub struct SharedContent {
-    /// First recording id.
-    pub a: String,
-    /// Second recording id.
-    pub b: String,
-    /// Sensors whose samples they share.
-    pub sensors: Vec<SensorKind>,
-    /// Shared blocks.
-    pub blocks: usize,
-    /// Samples in the shared blocks.
-    pub samples: usize,
-}
-
-impl fmt::Display for SharedContent {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "recordings {} and {} share {} samples ({} blocks) of {}, on the same side of \
-             every fold",
-            self.a,
-            self.b,
-            self.samples,
-            self.blocks,
-            sensor_names(&self.sensors)
-        )
-    }
-}
+pub type SharedContent = duplicates::SharedRecordings;
 
 /// A passed audit.
 #[derive(Debug, Serialize)]
@@ -144,11 +117,11 @@ pub fn audit(task: &Task, prepared: &[(f64, Prepared)]) -> Result<AuditReport> {
 }
 
 /// [`audit`] with the content scan (check 3) done by a pass that read every recording
-/// anyway ([`ContentScan::add`]), so the dataset is read once for both.
+/// anyway ([`SampleHashing::add`]), so the dataset is read once for both.
 pub fn audit_scanned(
     task: &Task,
     prepared: &[(f64, Prepared)],
-    scan: ContentScan,
+    scan: SampleHashing,
 ) -> Result<AuditReport> {
     checks(task, prepared, Some(scan)).map_err(|e| AuditRefusal(e).into())
 }
@@ -156,16 +129,16 @@ pub fn audit_scanned(
 /// The raw samples of a task's recordings hashed for check 3 ([`duplicates::Scanner`]),
 /// recording by recording, by the audit itself or by a pass that reads them for their
 /// windows' values ([`super::columns::TaskWindows`]); it times its own hashing.
-pub struct ContentScan {
+pub struct SampleHashing {
     scanner: duplicates::Scanner,
     recordings: usize,
     spent: Duration,
 }
 
-impl ContentScan {
+impl SampleHashing {
     /// An empty scan of `task`'s dataset.
-    pub fn new(task: &Task) -> ContentScan {
-        ContentScan {
+    pub fn new(task: &Task) -> SampleHashing {
+        SampleHashing {
             scanner: duplicates::Scanner::new(&task.manifest),
             recordings: 0,
             spent: Duration::ZERO,
@@ -179,23 +152,13 @@ impl ContentScan {
         self.recordings += 1;
         self.spent += started.elapsed();
     }
-
-    /// Every recording of `task` read and hashed.
-    fn read(task: &Task) -> Result<ContentScan> {
-        let mut scan = ContentScan::new(task);
-        task.each_recording(&|_| true, false, |part, _| {
-            scan.add(part);
-            Ok(())
-        })?;
-        Ok(scan)
-    }
 }
 
 /// The checks of [`audit`], on `scan` if given (else scanning here).
 fn checks(
     task: &Task,
     prepared: &[(f64, Prepared)],
-    scan: Option<ContentScan>,
+    scan: Option<SampleHashing>,
 ) -> Result<AuditReport> {
     let what = task
         .path
@@ -275,24 +238,30 @@ fn audit_windows(task: &Task, window_s: f64, p: &Prepared, at: &str) -> Result<A
 }
 
 /// Refuses a pair of recordings sharing raw samples (`scan`, or hashed here recording by
-/// recording: [`ContentScan`]) where one copy is tested and the other fitted on in some
-/// fold. Returns the other sharing pairs and the check's line for the report.
-fn check_content(task: &Task, scan: Option<ContentScan>) -> Result<(Vec<SharedContent>, String)> {
+/// recording: [`duplicates::scan_stored`]) where one copy is tested and the other fitted
+/// on in some fold. Returns the other sharing pairs and the check's line for the report.
+fn check_content(task: &Task, scan: Option<SampleHashing>) -> Result<(Vec<SharedContent>, String)> {
     let m = &task.manifest;
-    let scanned = match scan {
-        Some(scan) => scan,
-        None => ContentScan::read(task)?,
-    };
-    if scanned.recordings != m.recordings.len() {
-        bail!(
-            "internal error (a bug in terrabench, please report it): the content scan hashed \
-             {} of the {} recordings",
-            scanned.recordings,
-            m.recordings.len()
-        );
-    }
     let started = Instant::now();
-    let scan = scanned.scanner.finish();
+    let (scan, spent) = match scan {
+        Some(scanned) => {
+            if scanned.recordings != m.recordings.len() {
+                bail!(
+                    "internal error (a bug in terrabench, please report it): the content scan \
+                     hashed {} of the {} recordings",
+                    scanned.recordings,
+                    m.recordings.len()
+                );
+            }
+            (scanned.scanner.finish(), scanned.spent)
+        }
+        None => {
+            let scan = duplicates::scan_stored(&task.root, m).with_context(|| {
+                format!("hashing the raw samples of dataset {}", task.root.display())
+            })?;
+            (scan, Duration::ZERO)
+        }
+    };
     let sides = FoldSides::new(&task.split);
     let id = |r: u32| m.recordings[r as usize].id.clone();
     let mut shared = Vec::new();
@@ -301,7 +270,10 @@ fn check_content(task: &Task, scan: Option<ContentScan>) -> Result<(Vec<SharedCo
             let b = &c.block;
             bail!(
                 "recordings {} and {} share raw samples ({}): in fold {} the {} block \
-                 [{}, {}) ns of {} is on {} and its copy [{}, {}) ns of {} on {}",
+                 [{}, {}) ns of {} is on {} and its copy [{}, {}) ns of {} on {}. Make the \
+                 split again with `terrabench split`, which keeps recordings that share \
+                 samples on one side of every fold, or drop the copy from the dataset with \
+                 `terrabench convert --exclude-recording ID`",
                 id(pair.a),
                 id(pair.b),
                 pair_size(pair),
@@ -317,13 +289,7 @@ fn check_content(task: &Task, scan: Option<ContentScan>) -> Result<(Vec<SharedCo
                 c.b_sides
             );
         }
-        shared.push(SharedContent {
-            a: id(pair.a),
-            b: id(pair.b),
-            sensors: pair.sensors(),
-            blocks: pair.blocks.len(),
-            samples: pair.samples(),
-        });
+        shared.push(SharedContent::new(m, pair));
     }
     let line = format!(
         "no two recordings share raw samples across a fold's fitted and test sides ({} \
@@ -332,7 +298,7 @@ fn check_content(task: &Task, scan: Option<ContentScan>) -> Result<(Vec<SharedCo
         scan.samples,
         m.sensors.len(),
         scan.blocks,
-        (scanned.spent + started.elapsed()).as_secs_f64() * 1e3,
+        (spent + started.elapsed()).as_secs_f64() * 1e3,
         shared.len()
     );
     Ok((shared, line))

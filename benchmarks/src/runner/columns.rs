@@ -17,7 +17,7 @@ use terrabench_dataset::manifest::SensorSpec;
 use terrabench_dataset::{Dataset, SensorKind};
 use terrabench_models::presets::FeatureKind;
 
-use super::audit::{audit_scanned, ContentScan};
+use super::audit::{audit_scanned, SampleHashing};
 use super::{features_and_recordings, Prepared, Side};
 use crate::task::Task;
 
@@ -140,7 +140,7 @@ pub(crate) fn raw_sensor(kind: SensorKind, spec: &SensorSpec, samples: usize) ->
 /// whole dataset's window set. A column holds `n × samples × width` values, `samples`
 /// being the fewest any window has of its sensor ([`Prepared::min_samples`], known from
 /// the cut).
-fn raw_columns(task: &Task, p: &Prepared, scan: &mut ContentScan) -> Result<Columns> {
+fn raw_columns(task: &Task, p: &Prepared, scan: &mut SampleHashing) -> Result<Columns> {
     let (mut cols, mut infos, mut skipped) = (Vec::new(), Vec::new(), Vec::new());
     // Per column: its sensor's index in the window sets, where its values come from and
     // how many per sample.
@@ -203,7 +203,7 @@ fn feature_columns(
     task: &Task,
     p: &Prepared,
     kind: FeatureKind,
-    scan: &mut ContentScan,
+    scan: &mut SampleHashing,
 ) -> Result<Columns> {
     let mut hash = |part: &Dataset| scan.add(part);
     let (f, x) = features_and_recordings(task, p, kind, Some(&mut hash))
@@ -254,7 +254,7 @@ impl TaskWindows {
             .get(window)
             .ok_or_else(|| anyhow!("the task has no window length #{window}"))?;
         let prepared = Prepared::new(task, window_s)?;
-        let mut scan = ContentScan::new(task);
+        let mut scan = SampleHashing::new(task);
         let (columns, infos, skipped) = match features {
             None => raw_columns(task, &prepared, &mut scan)?,
             Some(kind) => feature_columns(task, &prepared, kind, &mut scan)?,

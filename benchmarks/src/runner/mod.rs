@@ -206,7 +206,7 @@ impl Prepared {
     /// [`Prepared::each_window`] over every window, with `whole` (when given) also
     /// called for every recording of the dataset, those without windows too, loaded
     /// whole before its windows: one read of the dataset for the audit's content scan
-    /// ([`audit::ContentScan`]) and the windows' values or features.
+    /// ([`audit::SampleHashing`]) and the windows' values or features.
     pub fn each_window_and_recording(
         &self,
         task: &Task,
