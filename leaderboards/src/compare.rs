@@ -31,18 +31,62 @@
 //! Both look at the *same* windows, so they are far more sensitive than comparing two
 //! independent intervals: the per-recording difficulty that widens each entry's own
 //! interval cancels in the difference.
+//!
+//! **Models over their seeds** ([`compare_models`]). A model trained with several seeds is
+//! compared by all of them, never by its best one: window `i`'s correctness is averaged
+//! over the model's `S` seeds, `x_i = (1/S) Σ_s 1[decision_s(i) = truth_i]`, and the
+//! per-recording discordance becomes `D_k = Σ_{i ∈ k} (x_i^a − x_i^b)` (with one seed on
+//! each side, `D_k = b_k − c_k`). The test is the same clustered statistic on these sums,
+//!
+//! ```text
+//!   X² = (Σ_k D_k)² / Σ_k D_k²,   p = P[χ²(1) ≥ X²]
+//! ```
+//!
+//! Durkalski et al.'s argument needs only that the recordings' `D_k` are independent with
+//! mean 0 under the null (equal expected accuracy): `Σ_k D_k / √(Σ_k D_k²)` is then
+//! asymptotically standard normal by the central limit theorem over recordings, whatever
+//! the values `D_k` take, so the averaged, non-integer sums keep the test's meaning. It is
+//! chosen over a sign-flip permutation test over recordings because it reduces exactly to
+//! the clustered McNemar test the boards reported before for a model of one seed (tested),
+//! is a closed form (no resampling, no permutation seed) and keeps recordings as the
+//! units. Seeds are not units: they share the recordings, so they sharpen each `x_i`
+//! without adding independent evidence. The accuracy of a model is the mean of `x_i`,
+//! which is the mean of its seeds' pooled accuracies (what the seed table ranks by), the
+//! interval the paired bootstrap over recordings of `mean(x^a − x^b)`, and "only `a`
+//! correct" is `Σ_i x_i^a (1 − x_i^b)`: the windows only `a` gets right, averaged over
+//! every pairing of an `a` seed with a `b` seed.
+//!
+//! **Several comparisons** ([`holm`]). A board shows many comparisons; their p-values are
+//! adjusted together by Holm's step-down procedure (Holm 1979, "A simple sequentially
+//! rejective multiple test procedure", Scand. J. Statist. 6:65–70), which controls the
+//! family-wise error rate under any dependence between the tests. With the `m` p-values
+//! sorted, `p_(1) ≤ … ≤ p_(m)`,
+//!
+//! ```text
+//!   p̃_(i) = max_{j ≤ i} min(1, (m − j + 1) p_(j))
+//! ```
+//!
+//! and rejecting where `p̃ ≤ α` is Holm's procedure at level `α`.
 
 use serde::{Deserialize, Serialize};
 
 use crate::bootstrap::{group_members, recording_bootstrap, Interval};
 
-/// `a` against `b` on the same windows.
+/// `a` against `b` on the same windows: two models, each over its seeds
+/// ([`compare_models`]; module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Comparison {
-    /// Entry name of the first (the better-ranked) entry.
+    /// The first model (the board's reference): its name without the seed suffix.
     pub a: String,
-    /// Entry name of the second.
+    /// The second model.
     pub b: String,
+    /// The entries (one per seed) that make up `a`; empty on a board written before models
+    /// were compared over their seeds (there `a` is one entry).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub entries_a: Vec<String>,
+    /// The entries that make up `b`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub entries_b: Vec<String>,
     /// Window length (s) both were scored at.
     pub window_s: f64,
     /// Windows compared.
@@ -50,20 +94,26 @@ pub struct Comparison {
     /// Recordings the windows come from: the independent units of `difference_ci` and of
     /// `clustered_mcnemar`.
     pub recordings: usize,
-    /// Pooled accuracy of `a`.
+    /// Pooled accuracy of `a`, the mean over its seeds.
     pub accuracy_a: f64,
-    /// Pooled accuracy of `b`.
+    /// Pooled accuracy of `b`, the mean over its seeds.
     pub accuracy_b: f64,
     /// `accuracy_a - accuracy_b`.
     pub difference: f64,
     /// 95 % interval of the difference, paired bootstrap over recordings.
     pub difference_ci: Interval,
-    /// Windows `a` classifies correctly and `b` does not.
-    pub only_a_correct: usize,
-    /// Windows `b` classifies correctly and `a` does not.
-    pub only_b_correct: usize,
-    /// The clustered McNemar test over recordings.
+    /// Windows `a` classifies correctly and `b` does not, averaged over every pairing of
+    /// an `a` seed with a `b` seed (a count with one seed each).
+    pub only_a_correct: f64,
+    /// Windows `b` classifies correctly and `a` does not, averaged likewise.
+    pub only_b_correct: f64,
+    /// The clustered test over recordings (on seed-averaged discordance); its `p` is the
+    /// raw p-value.
     pub clustered_mcnemar: ClusteredMcNemar,
+    /// `clustered_mcnemar.p` adjusted by Holm's procedure over every comparison the board
+    /// shows ([`holm`]); absent on a board written before the adjustment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p_holm: Option<f64>,
 }
 
 /// Result of the clustered McNemar test (Durkalski et al. 2003; module docs).
@@ -89,20 +139,150 @@ pub fn clustered_mcnemar(per_recording: &[(usize, usize)]) -> ClusteredMcNemar {
             p: 1.0,
         };
     }
-    let statistic = (sum * sum) as f64 / sum_sq as f64;
+    clustered_from_sums(sum as f64, sum_sq as f64)
+}
+
+/// The clustered test on real-valued per-recording discordances `D_k` (module docs,
+/// "Models over their seeds"): [`clustered_mcnemar`] when every `D_k` is `b_k − c_k`.
+pub fn clustered_test(per_recording: &[f64]) -> ClusteredMcNemar {
+    let sum: f64 = per_recording.iter().sum();
+    let sum_sq: f64 = per_recording.iter().map(|d| d * d).sum();
+    if per_recording.len() < 2 || sum_sq == 0.0 {
+        return ClusteredMcNemar {
+            statistic: 0.0,
+            p: 1.0,
+        };
+    }
+    clustered_from_sums(sum, sum_sq)
+}
+
+/// `X² = sum² / sum_sq` and its two-sided χ²(1) p-value.
+fn clustered_from_sums(sum: f64, sum_sq: f64) -> ClusteredMcNemar {
+    let statistic = sum * sum / sum_sq;
     ClusteredMcNemar {
         statistic,
         p: libm::erfc((statistic / 2.0).sqrt()),
     }
 }
 
-/// Compares entry `a` with entry `b` (names for the record) at window length `window_s`:
-/// `truth` is the true class of each window, `dec_a` / `dec_b` the two entries' decisions
-/// on the same windows (`None` = declined, counted wrong), `groups` the recording of each
-/// window. The accuracy-difference interval is a paired bootstrap over recordings
+/// Holm's step-down adjustment of `p` (module docs): each p-value's adjusted value, in
+/// the order given. Ties get the same adjusted value; every value lies in `[p_i, 1]`.
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let m = p.len();
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&i, &j| p[i].total_cmp(&p[j]).then(i.cmp(&j)));
+    let mut adjusted = vec![0.0; m];
+    let mut running = 0.0f64;
+    for (rank, &i) in order.iter().enumerate() {
+        running = running.max(((m - rank) as f64 * p[i]).min(1.0));
+        adjusted[i] = running;
+    }
+    adjusted
+}
+
+/// One side of a comparison: a model's name, its entries (one per seed) and each seed's
+/// decisions on the compared windows (`None` = declined, counted wrong).
+#[derive(Debug, Clone, Copy)]
+pub struct Side<'a> {
+    /// The model's name.
+    pub name: &'a str,
+    /// Its entries' names, in seed order.
+    pub entries: &'a [String],
+    /// Each seed's decisions, one per window.
+    pub seeds: &'a [&'a [Option<u16>]],
+}
+
+impl Side<'_> {
+    /// Window `i`'s correctness averaged over the seeds, for every window.
+    fn right(&self, truth: &[u16]) -> Vec<f64> {
+        let s = self.seeds.len().max(1) as f64;
+        (0..truth.len())
+            .map(|i| {
+                let right = self.seeds.iter().filter(|d| d[i] == Some(truth[i])).count();
+                right as f64 / s
+            })
+            .collect()
+    }
+}
+
+/// Compares model `a` with model `b` over their seeds at window length `window_s`
+/// (module docs, "Models over their seeds"): `truth` is the true class of each window,
+/// `groups` its recording. The interval is a paired bootstrap over recordings
 /// ([`recording_bootstrap`], 95 %, `resamples` and `seed`): each resample scores both
-/// entries on the same drawn recordings. The p-value is [`clustered_mcnemar`] over the
-/// same recordings.
+/// models on the same drawn recordings. The p-value is [`clustered_test`] over the same
+/// recordings (raw: [`holm`] adjusts a board's comparisons together). With one seed on
+/// each side every figure is the single-entry comparison's ([`compare`]).
+///
+/// # Panics
+/// When a side has no seed, or a seed's decisions or `groups` differ in length from
+/// `truth` (a caller bug, not bad input).
+pub fn compare_models(
+    a: Side,
+    b: Side,
+    window_s: f64,
+    truth: &[u16],
+    groups: &[u32],
+    resamples: usize,
+    seed: u64,
+) -> Comparison {
+    let n = truth.len();
+    for side in [&a, &b] {
+        assert!(
+            !side.seeds.is_empty() && side.seeds.iter().all(|d| d.len() == n),
+            "compare: {} has {} seeds, {n} truths",
+            side.name,
+            side.seeds.len()
+        );
+    }
+    assert_eq!(
+        groups.len(),
+        n,
+        "compare: {n} truths, {} groups",
+        groups.len()
+    );
+    let (xa, xb) = (a.right(truth), b.right(truth));
+    let diff: Vec<f64> = xa.iter().zip(&xb).map(|(x, y)| x - y).collect();
+    let only = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(x, y)| x * (1.0 - y)).sum::<f64>();
+    let per_recording: Vec<f64> = group_members(groups)
+        .iter()
+        .map(|m| m.iter().map(|&i| diff[i]).sum())
+        .collect();
+    let mean = |v: &[f64]| {
+        if n == 0 {
+            0.0
+        } else {
+            v.iter().sum::<f64>() / n as f64
+        }
+    };
+    let (accuracy_a, accuracy_b) = (mean(&xa), mean(&xb));
+    let difference_ci = recording_bootstrap(groups, resamples, seed, 0.95, |idx| {
+        if idx.is_empty() {
+            0.0
+        } else {
+            idx.iter().map(|&i| diff[i]).sum::<f64>() / idx.len() as f64
+        }
+    });
+    Comparison {
+        a: a.name.to_string(),
+        b: b.name.to_string(),
+        entries_a: a.entries.to_vec(),
+        entries_b: b.entries.to_vec(),
+        window_s,
+        windows: n,
+        recordings: per_recording.len(),
+        accuracy_a,
+        accuracy_b,
+        difference: accuracy_a - accuracy_b,
+        difference_ci,
+        only_a_correct: only(&xa, &xb),
+        only_b_correct: only(&xb, &xa),
+        clustered_mcnemar: clustered_test(&per_recording),
+        p_holm: None,
+    }
+}
+
+/// Compares entry `a` with entry `b` (names for the record): [`compare_models`] of two
+/// models of one seed each, `dec_a` / `dec_b` their decisions on the same windows.
 ///
 /// # Panics
 /// When the four slices differ in length (a caller bug, not bad input).
@@ -118,60 +298,25 @@ pub fn compare(
     resamples: usize,
     seed: u64,
 ) -> Comparison {
-    let n = truth.len();
-    assert!(
-        dec_a.len() == n && dec_b.len() == n && groups.len() == n,
-        "compare: {n} truths, {} / {} decisions, {} groups",
-        dec_a.len(),
-        dec_b.len(),
-        groups.len()
-    );
-    // +1 where only `a` is right, -1 where only `b` is, 0 where both or neither are.
-    let diff: Vec<i8> = truth
-        .iter()
-        .zip(dec_a.iter().zip(dec_b))
-        .map(|(&t, (&x, &y))| (x == Some(t)) as i8 - (y == Some(t)) as i8)
-        .collect();
-    let discordant = |idx: &[usize]| {
-        let only_a = idx.iter().filter(|&&i| diff[i] > 0).count();
-        (only_a, idx.iter().filter(|&&i| diff[i] < 0).count())
-    };
-    let all: Vec<usize> = (0..n).collect();
-    let (only_a_correct, only_b_correct) = discordant(&all);
-    let per_recording: Vec<(usize, usize)> = group_members(groups)
-        .iter()
-        .map(|m| discordant(m))
-        .collect();
-    let accuracy = |d: &[Option<u16>]| {
-        let right = truth.iter().zip(d).filter(|(&t, &p)| p == Some(t)).count();
-        if n == 0 {
-            0.0
-        } else {
-            right as f64 / n as f64
-        }
-    };
-    let (accuracy_a, accuracy_b) = (accuracy(dec_a), accuracy(dec_b));
-    let difference_ci = recording_bootstrap(groups, resamples, seed, 0.95, |idx| {
-        if idx.is_empty() {
-            0.0
-        } else {
-            idx.iter().map(|&i| diff[i] as i64).sum::<i64>() as f64 / idx.len() as f64
-        }
-    });
-    Comparison {
-        a: a.to_string(),
-        b: b.to_string(),
+    let (ea, eb) = ([a.to_string()], [b.to_string()]);
+    let (sa, sb) = ([dec_a], [dec_b]);
+    compare_models(
+        Side {
+            name: a,
+            entries: &ea,
+            seeds: &sa,
+        },
+        Side {
+            name: b,
+            entries: &eb,
+            seeds: &sb,
+        },
         window_s,
-        windows: n,
-        recordings: per_recording.len(),
-        accuracy_a,
-        accuracy_b,
-        difference: accuracy_a - accuracy_b,
-        difference_ci,
-        only_a_correct,
-        only_b_correct,
-        clustered_mcnemar: clustered_mcnemar(&per_recording),
-    }
+        truth,
+        groups,
+        resamples,
+        seed,
+    )
 }
 
 #[cfg(test)]
@@ -220,7 +365,10 @@ mod tests {
         let b = [Some(0), Some(1), Some(1), Some(0), None, Some(1)];
         let groups = [0, 0, 1, 1, 2, 2];
         let c = compare("A", "B", 2.0, &truth, &a, &b, &groups, 200, 5);
-        assert_eq!((c.only_a_correct, c.only_b_correct, c.windows), (3, 1, 6));
+        assert_eq!(
+            (c.only_a_correct, c.only_b_correct, c.windows),
+            (3.0, 1.0, 6)
+        );
         assert_eq!(c.recordings, 3);
         assert!((c.accuracy_a - 5.0 / 6.0).abs() < 1e-12);
         assert!((c.accuracy_b - 0.5).abs() < 1e-12);
@@ -232,6 +380,98 @@ mod tests {
         assert_eq!(c.clustered_mcnemar, want);
         assert_eq!(want.statistic, 1.0);
         assert_eq!(c, compare("A", "B", 2.0, &truth, &a, &b, &groups, 200, 5));
+    }
+
+    #[test]
+    fn holm_on_a_textbook_example() {
+        // p = 0.01, 0.04, 0.03, 0.005 (m = 4), sorted 0.005, 0.01, 0.03, 0.04: multiplied
+        // by 4, 3, 2, 1 gives 0.02, 0.03, 0.06, 0.04, and the running maximum makes the
+        // last 0.06 (R's p.adjust(c(0.01, 0.04, 0.03, 0.005), "holm") = 0.03 0.06 0.06 0.02).
+        let adj = holm(&[0.01, 0.04, 0.03, 0.005]);
+        let want = [0.03, 0.06, 0.06, 0.02];
+        for (got, want) in adj.iter().zip(want) {
+            assert!((got - want).abs() < 1e-15, "{adj:?}");
+        }
+        // Capped at 1, ties share their value, one test is left alone, none is nothing.
+        assert_eq!(holm(&[0.5, 0.9]), [1.0, 1.0]);
+        assert_eq!(holm(&[0.02, 0.02, 0.5]), [0.06, 0.06, 0.5]);
+        assert_eq!(holm(&[0.2]), [0.2]);
+        assert!(holm(&[]).is_empty());
+    }
+
+    #[test]
+    fn one_seed_each_reduces_to_the_single_entry_comparison() {
+        let truth = [0u16, 1, 0, 1, 0, 1, 2, 2];
+        let a = [
+            Some(0),
+            Some(1),
+            Some(0),
+            Some(1),
+            Some(0),
+            None,
+            Some(2),
+            Some(0),
+        ];
+        let b = [
+            Some(0),
+            Some(1),
+            Some(1),
+            Some(0),
+            None,
+            Some(1),
+            Some(2),
+            Some(2),
+        ];
+        let groups = [0, 0, 1, 1, 2, 2, 3, 3];
+        let c = compare("A", "B", 2.0, &truth, &a, &b, &groups, 300, 9);
+        // The clustered test on integer discordances is Durkalski's on the counts.
+        let counts = [(0, 0), (2, 0), (1, 1), (0, 1)];
+        assert_eq!(c.clustered_mcnemar, clustered_mcnemar(&counts));
+        assert_eq!(
+            clustered_test(&[0.0, 2.0, 0.0, -1.0]),
+            clustered_mcnemar(&counts)
+        );
+        assert_eq!((c.only_a_correct, c.only_b_correct), (3.0, 2.0));
+        assert!((c.accuracy_a - 6.0 / 8.0).abs() < 1e-15);
+        assert_eq!(
+            (c.entries_a.as_slice(), c.entries_b.as_slice()),
+            (&["A".to_string()][..], &["B".to_string()][..])
+        );
+    }
+
+    #[test]
+    fn seeds_are_averaged_per_window_and_summed_per_recording() {
+        // a: two seeds; b: one. Window correctness x^a = 1, 0.5, 0, 1; x^b = 1, 0, 1, 0.
+        let truth = [0u16, 0, 1, 1];
+        let (a1, a2) = (
+            [Some(0), Some(0), Some(0), Some(1)],
+            [Some(0), Some(1), Some(0), Some(1)],
+        );
+        let b1 = [Some(0), Some(1), Some(1), Some(0)];
+        let groups = [0, 0, 1, 1];
+        let names = (["a-s1".to_string(), "a-s2".to_string()], ["b".to_string()]);
+        let (sa, sb): ([&[Option<u16>]; 2], [&[Option<u16>]; 1]) = ([&a1, &a2], [&b1]);
+        let side_a = Side {
+            name: "a",
+            entries: &names.0,
+            seeds: &sa,
+        };
+        let side_b = Side {
+            name: "b",
+            entries: &names.1,
+            seeds: &sb,
+        };
+        let c = compare_models(side_a, side_b, 1.0, &truth, &groups, 200, 3);
+        // Accuracy = mean of the seeds' pooled accuracies: (0.75 + 0.5) / 2 = 0.625.
+        assert!((c.accuracy_a - 0.625).abs() < 1e-15);
+        assert!((c.accuracy_b - 0.5).abs() < 1e-15);
+        // Only a: Σ x^a (1 − x^b) = 0 + 0.5 + 0 + 1; only b: 0 + 0 + 1 + 0.
+        assert_eq!((c.only_a_correct, c.only_b_correct), (1.5, 1.0));
+        // D = (0 + 0.5, −1 + 1) = (0.5, 0): X² = 0.25 / 0.25 = 1.
+        assert_eq!(c.clustered_mcnemar, clustered_test(&[0.5, 0.0]));
+        assert_eq!(c.clustered_mcnemar.statistic, 1.0);
+        assert!((c.difference - 0.125).abs() < 1e-15);
+        assert_eq!(c.p_holm, None);
     }
 
     #[test]

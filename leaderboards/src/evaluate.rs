@@ -12,7 +12,7 @@ use std::collections::{BTreeMap, HashMap};
 
 use crate::bootstrap::{group_members, DEFAULT_RESAMPLES, DEFAULT_SEED};
 use crate::error::{Error, Result};
-use crate::metrics::{bootstrap_intervals, Counts};
+use crate::metrics::{bootstrap_intervals, Counts, LabelSet};
 use crate::predictions::{Prediction, PredictionSet, PredictionsMeta};
 use crate::results::{ConfidenceIntervals, Scores};
 use crate::scoring::{mean_sd, score};
@@ -302,7 +302,8 @@ pub fn recording_groups(truth: &Truth) -> Vec<u32> {
 /// of the accuracies of the folds that have test windows, and 95 % intervals of every
 /// interval-bearing metric from one bootstrap over the windows' recordings
 /// ([`bootstrap_intervals`], [`DEFAULT_RESAMPLES`], [`DEFAULT_SEED`]), with the number of
-/// those recordings.
+/// those recordings. Macro-F1's resamples all average over the classes of the test truth
+/// ([`LabelSet::Fixed`], recorded as [`crate::results::ConfidenceIntervals::macro_f1_labels`]).
 ///
 /// # Panics
 /// When `decisions` is not one per truth window (a caller bug).
@@ -335,9 +336,18 @@ pub fn scores(truth: &Truth, decisions: &[Option<u16>]) -> Scores {
     let groups = recording_groups(truth);
     let k = truth.classes.len();
     let level = 0.95;
+    let mut fixed = vec![false; k];
+    for &t in &labels {
+        fixed[t as usize] = true;
+    }
     let intervals = bootstrap_intervals(&groups, DEFAULT_RESAMPLES, DEFAULT_SEED, level, |idx| {
         Counts::of(k, idx.iter().map(|&i| (labels[i], decisions[i])))
+            .over(LabelSet::Fixed(fixed.clone()))
     });
+    let macro_f1_labels = (0..k)
+        .filter(|&c| fixed[c])
+        .map(|c| truth.classes[c].clone())
+        .collect();
     Scores {
         pooled,
         folds,
@@ -349,6 +359,7 @@ pub fn scores(truth: &Truth, decisions: &[Option<u16>]) -> Scores {
             seed: DEFAULT_SEED,
             unit: "recording".into(),
             units: group_members(&groups).len(),
+            macro_f1_labels: Some(macro_f1_labels),
             intervals,
         },
     }

@@ -88,10 +88,25 @@ pub struct ConfidenceIntervals {
     /// `results.json` of schema version 1, which did not record it.
     #[serde(default)]
     pub units: usize,
+    /// The classes macro-F1's interval averages over in every resample: the classes of
+    /// the benchmark's test truth ([`crate::metrics::LabelSet::Fixed`]). Absent in a file
+    /// written before the label set was fixed (its macro-F1 interval averaged over the
+    /// classes each resample held): such an interval is re-derived, never compared
+    /// ([`Scores::predates_fixed_labels`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub macro_f1_labels: Option<Vec<String>>,
     /// The interval of every interval-bearing metric, keyed by metric id and stored
     /// flattened here (`"accuracy": {"lo": …, "hi": …}, "macro_f1": …`).
     #[serde(flatten)]
     pub intervals: Figures<Interval>,
+}
+
+impl Scores {
+    /// Whether the macro-F1 interval was made before its label set was fixed (no
+    /// [`ConfidenceIntervals::macro_f1_labels`]).
+    pub fn predates_fixed_labels(&self) -> bool {
+        self.ci.macro_f1_labels.is_none()
+    }
 }
 
 impl ConfidenceIntervals {

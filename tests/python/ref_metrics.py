@@ -32,6 +32,9 @@ non-declined predictions. The optional inputs check it and the clustered McNemar
 IN  "folded": [{"k": K, "truth": [...], "pred": [...], "fold": [f, ...], "subset": [i, ...]}]
 OUT "folded": [{"pooled": f, "folds": [f of fold 0, 1, ...], "subset": f of the windows
                  `subset` (indices, repeats allowed: a bootstrap resample),
+                 "fixed": f of `subset` over the fixed label set L = the classes of the
+                 whole truth (terrabench's bootstrap resamples):
+                 f1_score(labels=L, average="macro", zero_division=0),
                  "balanced": {"pooled": b, "folds": [...], "subset": b}}]
 IN  "paired": [{"truth": [...], "a": [p or null, ...], "b": [...], "groups": [g, ...]}]
 OUT "paired": [{"recordings": K, "only_a": b, "only_b": c, "statistic": X2, "p": p}]
@@ -123,6 +126,10 @@ def folded(case):
         }
 
     out = each(lambda t, p: macro_f1(k, t, p))
+    fixed = sorted(set(y_true.tolist()))
+    out["fixed"] = float(
+        f1_score(y_true[subset], y_pred[subset], labels=fixed, average="macro", zero_division=0)
+    )
     out["balanced"] = each(balanced)
     return out
 

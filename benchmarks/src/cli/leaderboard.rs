@@ -1,5 +1,5 @@
-//! Arguments of `leaderboard init | submit | reproduce | verify | rescore | render |
-//! doc-tables`.
+//! Arguments of `leaderboard init | submit | reproduce | verify | rescore | baseline |
+//! render | doc-tables`.
 
 use std::path::PathBuf;
 
@@ -42,6 +42,12 @@ pub enum LeaderboardAction {
     /// attempt, and the entry's level becomes what its signed attempts give; a task file
     /// whose text changed (same benchmark id) is recorded again.
     Rescore(VerifyArgs),
+    /// Declare (or, with --clear, remove) the board's baseline: the model every other is
+    /// compared against at each window length, over their seeds, with Holm-adjusted
+    /// p-values. Without one, the reference is the model with the best mean validation
+    /// accuracy when every entry reports one, else there are no comparisons; a test figure
+    /// never chooses it. Recorded in the board's history; the board is rendered afterwards.
+    Baseline(BaselineArgs),
     /// Write the board's README.md and index.html (SVG plots) again; refuses a board that
     /// does not verify (as `verify`).
     Render(RenderArgs),
@@ -65,9 +71,30 @@ pub struct InitArgs {
     /// Task file the board is bound to.
     #[arg(long)]
     pub task: PathBuf,
+    /// The model the board's comparisons use as their reference (a model name: an entry
+    /// name without its seed and window suffixes, e.g. svm-paper001); it can be set later
+    /// with `leaderboard baseline`.
+    #[arg(long, value_name = "MODEL")]
+    pub baseline: Option<String>,
     /// `--force`: replace an existing board with an empty one.
     #[command(flatten)]
     pub force: Force<replaces::Board>,
+}
+
+/// Arguments of `leaderboard baseline`.
+#[derive(Debug, clap::Args)]
+pub struct BaselineArgs {
+    /// Board folder.
+    pub board: PathBuf,
+    /// The model to declare (a model on the board).
+    #[arg(required_unless_present = "clear", conflicts_with = "clear")]
+    pub model: Option<String>,
+    /// Remove the declared baseline instead.
+    #[arg(long)]
+    pub clear: bool,
+    /// `--task`: the task file, if not the board's.
+    #[command(flatten)]
+    pub task: BoardTask,
 }
 
 /// Arguments of `leaderboard submit`.

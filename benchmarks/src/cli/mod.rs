@@ -22,8 +22,8 @@ pub use catalogue::{DatasetsArgs, FetchArgs};
 pub use convert::{ConvertArgs, SourceFormat};
 pub use dataset::{InspectArgs, ProtocolArg, SplitArgs};
 pub use leaderboard::{
-    DocTablesArgs, InitArgs, KeygenArgs, LeaderboardAction, LeaderboardArgs, RenderArgs,
-    ReproduceArgs, SubmitArgs, VerifyArgs,
+    BaselineArgs, DocTablesArgs, InitArgs, KeygenArgs, LeaderboardAction, LeaderboardArgs,
+    RenderArgs, ReproduceArgs, SubmitArgs, VerifyArgs,
 };
 pub use runs::{AuditArgs, ExportArgs, FeaturesArg, MergeArgs, ScoreArgs};
 pub use shared::{BoardTask, Force, Json, WindowChoice};

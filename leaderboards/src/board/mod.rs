@@ -20,6 +20,7 @@
 mod attempts;
 mod commit;
 mod comparisons;
+mod reference;
 mod submit;
 mod verify;
 
@@ -38,6 +39,8 @@ pub use attempts::{
     Attempt, EPSILON,
 };
 pub use commit::{stale_files, Against, Step, Writer};
+pub use comparisons::set_baseline;
+pub use reference::{choose_reference, Reference};
 pub use submit::{init, submit, SubmitReport};
 pub use verify::{record_reproduction, rescore, verify, VerifyReport};
 
@@ -85,6 +88,12 @@ pub struct BoardEntry {
     /// Total fit time over folds claimed by the run (s).
     #[serde(default)]
     pub training_s: Option<f64>,
+    /// Mean over folds of the accuracy on each fold's validation partitions, as the run
+    /// reported it (a claim, not re-scored: the validation windows' predictions are not
+    /// in the prediction file); present when every fold reported one. What the board's
+    /// reference may be chosen by ([`Reference`]), never a test figure.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub validation_accuracy: Option<f64>,
     /// Provenance of the run the entry came from.
     pub provenance: Provenance,
     /// How a built-in preset made the predictions, when it did (`leaderboard reproduce`
@@ -112,8 +121,18 @@ pub struct BoardFile {
     pub benchmark: BenchmarkInfo,
     /// Entries, best pooled accuracy first (ties by name).
     pub entries: Vec<BoardEntry>,
-    /// Paired comparisons: at each window length, the best entry against every other.
+    /// Paired comparisons: at each window length, the reference model against every
+    /// other model, each over its seeds, p-values Holm-adjusted over all of them.
     pub comparisons: Vec<Comparison>,
+    /// The model the board declares as its baseline (`leaderboard init --baseline`,
+    /// `leaderboard baseline`): the reference of its comparisons wherever it has entries.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub baseline: Option<String>,
+    /// How each window length's reference was chosen, or why there is none; absent on a
+    /// board whose comparisons predate this (best single entry against every other, no
+    /// adjustment: `leaderboard rescore` re-derives them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub references: Option<Vec<Reference>>,
     /// The task the board is bound to (`leaderboard init`): every truth comes from it.
     #[serde(default)]
     pub task: Option<BoardTask>,
@@ -135,6 +154,8 @@ impl BoardFile {
             benchmark,
             entries: Vec::new(),
             comparisons: Vec::new(),
+            baseline: None,
+            references: Some(Vec::new()),
             task: Some(task),
             history: Vec::new(),
             content_sha256: String::new(),
@@ -324,7 +345,8 @@ pub(crate) fn read_hashed(path: &Path) -> Result<(Vec<u8>, String)> {
 pub(crate) type Difference = (String, String, String);
 
 /// The scores the prediction file `path` gives against `truth`, and the first figure
-/// where `claimed` differs from them ([`first_difference`]). The claimed figures went
+/// where `claimed` differs from them ([`first_difference`]; a macro-F1 interval that
+/// [`Scores::predates_fixed_labels`] is not compared). The claimed figures went
 /// through JSON text and back, which is exact with serde_json's `float_roundtrip` feature
 /// (workspace Cargo.toml).
 pub(crate) fn rescore_file(
@@ -334,9 +356,16 @@ pub(crate) fn rescore_file(
 ) -> Result<(Scores, Option<Difference>)> {
     let set = crate::predictions::read(path)?;
     let eval = crate::evaluate::evaluate(truth, &set, &path.display().to_string())?;
-    let claimed = serde_json::to_value(claimed).expect("scores serialize");
+    let mut claimed_json = serde_json::to_value(claimed).expect("scores serialize");
     let recomputed = serde_json::to_value(&eval.scores).expect("scores serialize");
-    let difference = first_difference(&claimed, &recomputed, "");
+    if claimed.predates_fixed_labels() {
+        // Made before macro-F1's resamples had a fixed label set: that interval is
+        // re-derived, never compared (every other figure still is).
+        for key in ["macro_f1_labels", crate::metrics::MACRO_F1.id] {
+            claimed_json["ci"][key] = recomputed["ci"][key].clone();
+        }
+    }
+    let difference = first_difference(&claimed_json, &recomputed, "");
     Ok((eval.scores, difference))
 }
 

@@ -5,7 +5,7 @@
 use std::path::{Component, Path, PathBuf};
 
 use super::commit::{fresh_path, stage, swap, tidy, unstage, Against, Writer};
-use super::comparisons::comparisons;
+use super::comparisons::rederive;
 use super::verify::{fill_figures, open_verified};
 use super::{
     rank, read_hashed, rescore_file, Actor, BoardEntry, BoardFile, BoardTask, Verification,
@@ -16,15 +16,22 @@ use crate::error::{Error, Result};
 use crate::results::{BenchmarkInfo, ResultsFile};
 use crate::truth::Truth;
 
-/// Writes a new, empty board for `benchmark`, bound to `task`, into the folder
-/// `board_dir` (which the caller created, empty).
+/// Writes a new, empty board for `benchmark`, bound to `task`, declaring `baseline` (the
+/// reference model of its comparisons, [`super::Reference`]), into the folder
+/// `board_dir` (which the caller created, empty). A baseline that could not name an entry
+/// ([`EntryName::check`]) is refused.
 pub fn init(
     board_dir: &Path,
     benchmark: &BenchmarkInfo,
     task: BoardTask,
+    baseline: Option<&str>,
     actor: &Actor,
 ) -> Result<()> {
+    if let Some(b) = baseline {
+        EntryName::check("--baseline", b)?;
+    }
     let mut board = BoardFile::new(benchmark.clone(), task);
+    board.baseline = baseline.map(str::to_string);
     board.record("init", Vec::new(), actor);
     board.write(&board_dir.join(BOARD_JSON))
 }
@@ -65,8 +72,8 @@ struct Verified {
 /// history. Entries already on the board that predate a figure get it first, from their
 /// stored prediction files (recorded as `rescore`, as [`super::rescore`] does). Entries
 /// are ranked by pooled accuracy (ties by name), and the comparisons recomputed: at each
-/// window length, the best entry against every other, on decisions re-derived from the
-/// stored prediction files.
+/// window length, the reference model against every other, each over its seeds, on
+/// decisions re-derived from the stored prediction files ([`super::comparisons`]).
 pub fn submit(
     board_dir: &Path,
     run_dir: &Path,
@@ -114,7 +121,7 @@ pub fn submit(
     }
     let mut staged = Vec::new();
     let done = place(board_dir, &mut board, verified, writer, &mut staged).and_then(|report| {
-        board.comparisons = comparisons(board_dir, &board.entries, against.truths)?;
+        rederive(board_dir, &mut board, against.truths)?;
         let new: Vec<String> = report
             .accepted
             .iter()
@@ -191,6 +198,7 @@ fn verify_entry(
             latency: entry.timing.latency.clone(),
             model_size_bytes: entry.model_size_bytes,
             training_s: (!entry.timing.fit_s.is_empty()).then(|| entry.timing.fit_s.iter().sum()),
+            validation_accuracy: mean_validation(&entry.validation_accuracy),
             provenance: results.provenance.clone(),
             recipe: entry.recipe.clone(),
             verification: Verification::Rescored,
@@ -199,6 +207,14 @@ fn verify_entry(
         bytes,
         ext,
     })
+}
+
+/// The mean of the run's per-fold validation accuracies when every fold reported one
+/// (the figure a board may choose its reference by: a claim of the run).
+fn mean_validation(per_fold: &[Option<f64>]) -> Option<f64> {
+    let v: Option<Vec<f64>> = per_fold.iter().copied().collect();
+    v.filter(|v| !v.is_empty())
+        .map(|v| v.iter().sum::<f64>() / v.len() as f64)
 }
 
 /// The prediction file of `entry` (its path, bytes and sha256), checked to be inside

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use super::attempts::{add_attempt, check_levels, migrate_levels};
 use super::commit::{stale_files, swap, tidy, Against, Writer};
-use super::comparisons::comparisons;
+use super::comparisons::{comparisons, rederive, stored_are};
 use super::{read_hashed, rescore_file, Actor, Attempt, BoardEntry, BoardFile, BOARD_JSON};
 use crate::error::{Error, Result};
 use crate::results::{BenchmarkInfo, Scores};
@@ -51,6 +51,26 @@ pub fn verify(board_dir: &Path, against: &Against) -> Result<VerifyReport> {
             })
         })
         .collect();
+    let old_f1 = board
+        .entries
+        .iter()
+        .filter(|e| e.scores.predates_fixed_labels())
+        .count();
+    if old_f1 > 0 {
+        notes.push(format!(
+            "{old_f1} entr{} predate macro-F1 intervals over the test truth's classes \
+             (terrabench leaderboard rescore re-derives them from the stored predictions)",
+            if old_f1 == 1 { "y" } else { "ies" }
+        ));
+    }
+    if board.references.is_none() && !board.comparisons.is_empty() {
+        notes.push(
+            "the paired comparisons predate comparing models over their seeds with a reference \
+             chosen without the test side and Holm-adjusted p-values (terrabench leaderboard \
+             rescore re-derives them; they are not rendered until then)"
+                .into(),
+        );
+    }
     for path in stale_files(board_dir, &board)? {
         notes.push(format!(
             "stale file {} (no entry names it: left by a write that failed or was killed; \
@@ -89,9 +109,10 @@ fn check_whole(board_dir: &Path, board: &BoardFile, against: &Against) -> Result
     for e in &board.entries {
         rescored(board_dir, e, against.truths)?;
     }
-    if comparisons(board_dir, &board.entries, against.truths)? != board.comparisons {
+    if !stored_are(board, &comparisons(board_dir, board, against.truths)?) {
         return Err(Error::rejected(format!(
-            "{}: the paired comparisons differ from the ones the stored predictions give",
+            "{}: the paired comparisons or their references differ from the ones the stored \
+             predictions and the declared baseline give",
             board_dir.join(BOARD_JSON).display()
         )));
     }
@@ -102,10 +123,11 @@ fn check_whole(board_dir: &Path, board: &BoardFile, against: &Against) -> Result
 /// figure its entries predate added from their stored prediction files (each entry checked
 /// as [`verify`] checks it), every level record of an older board kept as an unsigned
 /// attempt ([`migrate_levels`]), and the recorded task text hash set to `task_sha256`
-/// when it differs (the binding is the benchmark id, checked by the caller). Each is
-/// recorded in the history (`rescore`, `migrate`, `rebind`); returns the entries whose
-/// figures or levels changed (none and no rebind: nothing written). Call under the
-/// board's lock.
+/// when it differs (the binding is the benchmark id, checked by the caller), and the
+/// comparisons re-derived when they predate comparing models over their seeds (or a figure
+/// they read was just added). Each is recorded in the history (`rescore`, `migrate`,
+/// `rebind`, `compare`); returns the entries whose figures or levels changed (none, no
+/// rebind and no new comparisons: nothing written). Call under the board's lock.
 pub fn rescore(
     board_dir: &Path,
     against: &Against,
@@ -120,6 +142,10 @@ pub fn rescore(
         board.record("migrate", migrated.clone(), &writer.actor);
     }
     let mut names = fill_figures(board_dir, &mut board, against.truths, &writer.actor)?;
+    let compared = rederive(board_dir, &mut board, against.truths)?;
+    if compared {
+        board.record("compare", Vec::new(), &writer.actor);
+    }
     let rebind = match (task_sha256, board.task.as_mut()) {
         (Some(sha), Some(t)) if t.sha256 != sha => {
             t.sha256 = sha.to_string();
@@ -135,15 +161,16 @@ pub fn rescore(
             names.push(n);
         }
     }
-    if !names.is_empty() || rebind {
+    if !names.is_empty() || rebind || compared {
         swap(board_dir, &mut board, writer)?;
     }
     Ok(names)
 }
 
-/// Gives every entry of `board` that lacks a figure the scores its stored predictions
-/// give (checked to equal every figure it stores) and records that in the history;
-/// returns the entries' names.
+/// Gives every entry of `board` that lacks a figure, or whose macro-F1 interval predates
+/// the fixed label set, the scores its stored predictions give (checked to equal every
+/// figure it stores but that interval) and records that in the history; returns the
+/// entries' names.
 pub(super) fn fill_figures(
     board_dir: &Path,
     board: &mut BoardFile,
@@ -153,7 +180,7 @@ pub(super) fn fill_figures(
     let mut names = Vec::new();
     for e in &mut board.entries {
         let m = &e.scores.pooled;
-        if m.figures.missing().next().is_some() {
+        if m.figures.missing().next().is_some() || e.scores.predates_fixed_labels() {
             e.scores = rescored(board_dir, e, truths)?;
             names.push(e.name.clone());
         }

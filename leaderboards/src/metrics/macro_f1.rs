@@ -9,8 +9,15 @@
 //! prediction of no class. This equals scikit-learn's `f1_score(y_true, y_pred,
 //! labels=sorted(set(y_true) | set(p for p in y_pred if p is not declined)),
 //! average="macro", zero_division=0)` with a declined window given a label outside the
-//! classes. Pooled, per fold and in every bootstrap resample alike, a class that no window
-//! holds, truly or as a decision, is left out rather than counted as an F1 of 0.
+//! classes. Pooled and per fold, a class that no window holds, truly or as a decision, is
+//! left out rather than counted as an F1 of 0.
+//!
+//! In the bootstrap resamples the label set is fixed instead ([`super::LabelSet::Fixed`]):
+//! the classes of the benchmark's test truth, in every resample, with F1 = 0 for a class
+//! no drawn window holds, as `f1_score(..., labels=L, average="macro", zero_division=0)`.
+//! With recordings of one class each, a resample often misses a class; letting the set
+//! follow the resample would average over 3 classes in one resample and 4 in the next,
+//! which makes the interval erratic (it can then lie mostly above the point figure).
 
 use super::{Counts, Direction, Format, Metric};
 
@@ -30,5 +37,5 @@ pub(super) static METRIC: Metric = Metric {
 };
 
 fn compute(c: &Counts) -> f64 {
-    c.mean_over(|k| c.support[k] + c.predicted[k] > 0, |k| c.f1(k))
+    c.mean_over(|k| c.in_label_set(k), |k| c.f1(k))
 }

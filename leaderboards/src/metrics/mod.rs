@@ -111,6 +111,17 @@ pub fn find(id: &str) -> Option<&'static Metric> {
     ALL.iter().copied().find(|m| m.id == id)
 }
 
+/// The classes macro-F1 averages over.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LabelSet {
+    /// The classes the scored windows hold, truly or as a decision (pooled and per fold).
+    Present,
+    /// A fixed set, `true` for each class in it: the classes of the benchmark's test
+    /// truth, the same in every bootstrap resample (a class no drawn window holds scores
+    /// F1 = 0, as scikit-learn's `labels=` with `zero_division=0`).
+    Fixed(Vec<bool>),
+}
+
 /// The per-class counts of a scored set, from which every metric is computed. A declined
 /// window counts in its true class's support and in no class's predictions.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -123,6 +134,8 @@ pub struct Counts {
     pub predicted: Vec<usize>,
     /// Windows scored, declined ones included.
     pub windows: usize,
+    /// The classes macro-F1 averages over.
+    pub labels: LabelSet,
 }
 
 impl Counts {
@@ -133,6 +146,7 @@ impl Counts {
             support: vec![0; classes],
             predicted: vec![0; classes],
             windows: 0,
+            labels: LabelSet::Present,
         };
         for (t, p) in pairs {
             let t = t as usize;
@@ -157,6 +171,21 @@ impl Counts {
                 .map(|c| confusion.iter().map(|row| row[c]).sum())
                 .collect(),
             windows: confusion.iter().flatten().sum(),
+            labels: LabelSet::Present,
+        }
+    }
+
+    /// The same counts with macro-F1 over `labels`.
+    pub fn over(self, labels: LabelSet) -> Counts {
+        Counts { labels, ..self }
+    }
+
+    /// Whether macro-F1 averages over class `c`: the class is in the fixed set, or (with
+    /// [`LabelSet::Present`]) some scored window holds it, truly or as a decision.
+    pub fn in_label_set(&self, c: usize) -> bool {
+        match &self.labels {
+            LabelSet::Present => self.support[c] + self.predicted[c] > 0,
+            LabelSet::Fixed(set) => set.get(c).copied().unwrap_or(false),
         }
     }
 
@@ -224,7 +253,9 @@ pub(crate) fn ratio(a: usize, b: usize) -> f64 {
 /// The interval of every interval-bearing metric at coverage `level` from one recording
 /// bootstrap ([`recording_bootstrap_each`]: `groups`, `resamples`, `seed`): each resample's
 /// [`Counts`] are taken once by `counts` (given the resample's window indices) and every
-/// metric is computed from them, so all intervals come from the same resamples.
+/// metric is computed from them, so all intervals come from the same resamples. The
+/// caller fixes macro-F1's classes in `counts` ([`Counts::over`] a [`LabelSet::Fixed`]),
+/// so every resample averages over the same classes.
 pub fn bootstrap_intervals(
     groups: &[u32],
     resamples: usize,

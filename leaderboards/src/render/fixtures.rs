@@ -48,46 +48,13 @@ pub fn entry(
     latency: Option<f64>,
     decline: usize,
 ) -> BoardEntry {
-    let seed = name.bytes().map(u64::from).sum::<u64>();
-    let folds: Vec<Metrics> = (0..5)
-        .map(|f| metrics(classes, 60, acc, decline, seed + f))
-        .collect();
-    let pooled = metrics(classes, 300, acc, decline, seed + 99);
-    let accs: Vec<f64> = folds.iter().map(|m| m.accuracy()).collect();
-    let mean = accs.iter().sum::<f64>() / accs.len() as f64;
-    let std = (accs.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / accs.len() as f64).sqrt();
-    let intervals = Figures::from_fn(|m| {
-        let v = pooled.figure(m).unwrap_or(0.0);
-        let (below, above) = if m == ACCURACY {
-            (0.04, 0.035)
-        } else {
-            (0.05, 0.04)
-        };
-        Interval {
-            lo: v - below,
-            hi: (v + above).min(1.0),
-        }
-    });
     BoardEntry {
         name: name.into(),
         model: model.into(),
         window_s,
         predictions: format!("predictions/{name}.parquet"),
         predictions_sha256: "sha256:00".into(),
-        scores: Scores {
-            pooled,
-            folds,
-            fold_accuracy_mean: mean,
-            fold_accuracy_std: std,
-            ci: ConfidenceIntervals {
-                level: 0.95,
-                resamples: 1000,
-                seed: 7,
-                unit: "recording".into(),
-                units: 18,
-                intervals,
-            },
-        },
+        scores: scores(classes, acc, decline, name),
         variants: Vec::new(),
         latency: latency.map(|p50| Latency {
             windows: 200,
@@ -100,6 +67,7 @@ pub fn entry(
         }),
         model_size_bytes: Some(339_000 + name.len() * 1000),
         training_s: Some(0.27 * (1 + name.len()) as f64),
+        validation_accuracy: None,
         provenance: Provenance {
             terrabench_version: "0.1.0".into(),
             code_version: "0123456789abcdef0123456789abcdef01234567-dirty".into(),
@@ -121,36 +89,95 @@ pub fn entry(
     }
 }
 
-/// A board with `entries` (re-ranked by pooled accuracy, ties by name) and a comparison
-/// of the first two at the same window length, when any.
+/// The scores of a fabricated entry `name` of accuracy about `acc` (`decline` windows
+/// declined), seeded by its name.
+fn scores(classes: &[String], acc: f64, decline: usize, name: &str) -> Scores {
+    let seed = name.bytes().map(u64::from).sum::<u64>();
+    let folds: Vec<Metrics> = (0..5)
+        .map(|f| metrics(classes, 60, acc, decline, seed + f))
+        .collect();
+    let pooled = metrics(classes, 300, acc, decline, seed + 99);
+    let accs: Vec<f64> = folds.iter().map(|m| m.accuracy()).collect();
+    let mean = accs.iter().sum::<f64>() / accs.len() as f64;
+    let std = (accs.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / accs.len() as f64).sqrt();
+    let intervals = Figures::from_fn(|m| {
+        let v = pooled.figure(m).unwrap_or(0.0);
+        let (below, above) = if m == ACCURACY {
+            (0.04, 0.035)
+        } else {
+            (0.05, 0.04)
+        };
+        Interval {
+            lo: v - below,
+            hi: (v + above).min(1.0),
+        }
+    });
+    Scores {
+        pooled,
+        folds,
+        fold_accuracy_mean: mean,
+        fold_accuracy_std: std,
+        ci: ConfidenceIntervals {
+            level: 0.95,
+            resamples: 1000,
+            seed: 7,
+            unit: "recording".into(),
+            units: 18,
+            macro_f1_labels: Some(classes.to_vec()),
+            intervals,
+        },
+    }
+}
+
+/// A board with `entries` (re-ranked by pooled accuracy, ties by name) and, at each window
+/// length, a comparison of the first entry there (its reference, the declared baseline)
+/// with every other, Holm-adjusted.
 pub fn board(classes: &[&str], windows: &[f64], mut entries: Vec<BoardEntry>) -> BoardFile {
     crate::board::rank(&mut entries);
-    let mut comparisons = Vec::new();
-    for (i, a) in entries.iter().enumerate() {
-        for b in &entries[i + 1..] {
-            if a.window_s == b.window_s {
-                comparisons.push(Comparison {
-                    a: a.name.clone(),
-                    b: b.name.clone(),
-                    window_s: a.window_s,
-                    windows: 300,
-                    recordings: 18,
-                    accuracy_a: a.scores.pooled.accuracy(),
-                    accuracy_b: b.scores.pooled.accuracy(),
-                    difference: a.scores.pooled.accuracy() - b.scores.pooled.accuracy(),
-                    difference_ci: Interval {
-                        lo: -0.01,
-                        hi: 0.08,
-                    },
-                    only_a_correct: 31,
-                    only_b_correct: 12,
-                    clustered_mcnemar: ClusteredMcNemar {
-                        statistic: 6.3,
-                        p: 0.0121,
-                    },
-                });
-            }
+    let (mut comparisons, mut references) = (Vec::new(), Vec::new());
+    for &w in windows {
+        let at: Vec<&BoardEntry> = entries.iter().filter(|e| e.window_s == w).collect();
+        let Some((a, rest)) = at.split_first() else {
+            continue;
+        };
+        references.push(crate::board::Reference::Baseline {
+            window_s: w,
+            model: a.name.clone(),
+        });
+        for b in rest {
+            comparisons.push(Comparison {
+                a: a.name.clone(),
+                b: b.name.clone(),
+                entries_a: vec![a.name.clone()],
+                entries_b: vec![b.name.clone()],
+                window_s: a.window_s,
+                windows: 300,
+                recordings: 18,
+                accuracy_a: a.scores.pooled.accuracy(),
+                accuracy_b: b.scores.pooled.accuracy(),
+                difference: a.scores.pooled.accuracy() - b.scores.pooled.accuracy(),
+                difference_ci: Interval {
+                    lo: -0.01,
+                    hi: 0.08,
+                },
+                only_a_correct: 31.0,
+                only_b_correct: 12.0,
+                clustered_mcnemar: ClusteredMcNemar {
+                    statistic: 6.3,
+                    p: 0.0121,
+                },
+                p_holm: None,
+            });
         }
+    }
+    let adjusted = crate::compare::holm(
+        &comparisons
+            .iter()
+            .map(|c| c.clustered_mcnemar.p)
+            .collect::<Vec<_>>(),
+    );
+    for (c, p) in comparisons.iter_mut().zip(adjusted) {
+        c.p_holm = Some(p);
     }
     let mut board = BoardFile {
         schema: BOARD_SCHEMA.into(),
@@ -173,6 +200,8 @@ pub fn board(classes: &[&str], windows: &[f64], mut entries: Vec<BoardEntry>) ->
         },
         entries,
         comparisons,
+        baseline: None,
+        references: Some(references),
         task: None,
         history: Vec::new(),
         content_sha256: String::new(),

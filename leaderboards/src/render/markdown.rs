@@ -9,8 +9,8 @@ use std::fmt::Write as _;
 use super::table::{Emphasis, Layout, Span, Table, Target};
 use super::tables;
 use super::text::{
-    figures_legend, prose, summary, verification_note, ABLATION_HEADING, BENCHMARK_LEAD, CHECK_HOW,
-    CLAIMED_NOTE, COMPARISONS_LEAD, LATENCY_NOTE, LEVELS_LEGEND, NO_COMPARISONS, PER_ENTRY_LEAD,
+    comparison_lines, figures_legend, prose, summary, verification_note, ABLATION_HEADING,
+    BENCHMARK_LEAD, CHECK_HOW, CLAIMED_NOTE, LATENCY_NOTE, LEVELS_LEGEND, PER_ENTRY_LEAD,
     RANKING_LEAD, SEEDS_NOTE, SUBMIT_HOW,
 };
 use super::SUBMIT_COMMAND;
@@ -203,13 +203,14 @@ fn seeds(out: &mut String, board: &BoardFile) {
 /// The paired comparisons table.
 fn comparisons(out: &mut String, board: &BoardFile) {
     out.push_str("## Paired comparisons\n\n");
-    if board.comparisons.is_empty() {
-        let _ = writeln!(out, "{}\n", sentence(NO_COMPARISONS));
-        return;
+    let (lines, show) = comparison_lines(board);
+    for l in &lines {
+        let _ = writeln!(out, "{}\n", sentence(l));
     }
-    let _ = writeln!(out, "{}\n", sentence(COMPARISONS_LEAD));
-    out.push_str(&table(&tables::comparisons(board)));
-    out.push('\n');
+    if show {
+        out.push_str(&table(&tables::comparisons(board)));
+        out.push('\n');
+    }
 }
 
 /// One section per entry: its facts, per-class table and fusion ablation if any.
@@ -329,10 +330,15 @@ mod tests {
         let board = fixtures::single_window_no_latency();
         let md = render_markdown(&board);
         assert!(
-            md.contains("| clustered McNemar p (Durkalski 2003) |"),
+            md.contains("| clustered McNemar p, Holm-adjusted (Durkalski 2003; Holm 1979) |"),
             "{md}"
         );
-        assert!(md.contains("| 300 | 18 | "), "windows, then recordings");
+        assert!(md.contains("Holm-adjusted over every comparison on this board"));
+        assert!(md.contains("the reference is `svm`, the baseline the board declares"));
+        assert!(
+            md.contains("| 1 / 1 | 300 | 18 | "),
+            "seeds, windows, then recordings"
+        );
         assert!(md.contains(" | 31 | 12 | 0.012 |"), "{md}");
         assert!(md.contains("| CI units (recordings) |"));
     }
@@ -342,6 +348,7 @@ mod tests {
         let mut board = fixtures::single_window_no_latency();
         board.entries.clear();
         board.comparisons.clear();
+        board.references = Some(Vec::new());
         let md = render_markdown(&board);
         assert!(md.contains("No entries yet"));
         assert!(md.contains("No paired comparisons"));

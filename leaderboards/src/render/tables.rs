@@ -17,8 +17,9 @@ use crate::metrics::{Format, Metric, ACCURACY, ALL};
 use crate::results::VariantScores;
 use crate::scoring::Metrics;
 
-/// The method of the comparisons' p-value, as the tables head its column.
-pub(crate) const P_METHOD: &str = "clustered McNemar p (Durkalski 2003)";
+/// The method of the comparisons' p-value, as the tables head its column: the clustered
+/// McNemar p, Holm-adjusted over the board's comparisons (the raw one is in `board.json`).
+pub(crate) const P_METHOD: &str = "clustered McNemar p, Holm-adjusted (Durkalski 2003; Holm 1979)";
 
 /// A data table of `columns` (header, role) and `rows`.
 pub(crate) fn data(
@@ -259,16 +260,18 @@ pub(crate) fn seeds(board: &BoardFile) -> Table {
     data(Some("seeds-table"), true, columns, rows)
 }
 
-/// The paired comparisons: per pair, the accuracy difference with its interval (marked
-/// when the interval excludes 0), the discordant windows and the clustered p-value.
+/// The paired comparisons: per pair of models, the seeds each is made of, the seed-mean
+/// accuracy difference with its interval (marked when the interval excludes 0), the
+/// discordant windows and the Holm-adjusted clustered p-value.
 pub(crate) fn comparisons(board: &BoardFile) -> Table {
     let columns = vec![
-        col("a", Role::Text),
+        col("reference a", Role::Text),
         col("vs b", Role::Text),
         col("MW (s)", Role::Number),
+        col("seeds a / b", Role::Number),
         col("windows", Role::Number),
         col("recordings", Role::Number),
-        col("accuracy a / b %", Role::Number),
+        col("accuracy a / b % (seed mean)", Role::Number),
         col("difference (pp) [95 % CI]", Role::Number),
         col("only a correct", Role::Number),
         col("only b correct", Role::Number),
@@ -284,14 +287,30 @@ fn comparison_row(c: &Comparison) -> Row {
         text(&c.a),
         text(&c.b),
         number(secs(c.window_s)),
+        number(format!("{} / {}", c.entries_a.len(), c.entries_b.len())),
         number(c.windows.to_string()),
         number(c.recordings.to_string()),
         number(format!("{} / {}", pct(c.accuracy_a), pct(c.accuracy_b))),
         difference_cell(c),
-        number(c.only_a_correct.to_string()),
-        number(c.only_b_correct.to_string()),
-        number(p_value(c.clustered_mcnemar.p)),
+        number(windows_count(c.only_a_correct)),
+        number(windows_count(c.only_b_correct)),
+        number(holm_p(c)),
     ])
+}
+
+/// A count of windows averaged over seed pairings: whole when it is, else one decimal.
+pub(crate) fn windows_count(x: f64) -> String {
+    if x.fract() == 0.0 {
+        format!("{x:.0}")
+    } else {
+        format!("{x:.1}")
+    }
+}
+
+/// A comparison's Holm-adjusted p-value as the tables show it (`—` on a comparison
+/// stored before the adjustment, which is never rendered: [`super::text::comparison_lines`]).
+pub(crate) fn holm_p(c: &Comparison) -> String {
+    c.p_holm.map_or(NONE.to_string(), p_value)
 }
 
 /// A comparison's accuracy difference in points with its interval beside it, marked by

@@ -6,7 +6,7 @@
 
 use super::table::Span;
 use super::{figure, interval, ms, pct, secs, short_code, NONE};
-use crate::board::{BoardEntry, Reproduction, Verification};
+use crate::board::{BoardEntry, BoardFile, Reproduction, Verification};
 use crate::metrics::{Direction, Format, ALL};
 use crate::results::Latency;
 
@@ -204,16 +204,48 @@ pub(crate) const LATENCY_NOTE: &str = "Latency: features + classification per wi
     total fit time over folds as the run reported it.";
 
 /// What the paired comparisons are, above their table.
-pub(crate) const COMPARISONS_LEAD: &str = "At each window length, the best entry against \
-    every other on the same test windows, with recordings as the independent units (windows \
-    of one recording overlap and are correlated): accuracy difference in percentage points \
-    with its 95 % interval (paired bootstrap over recordings), the windows only one of the \
-    two classifies correctly, and the two-sided p-value of the clustered McNemar test over \
-    recordings (Durkalski et al. 2003, Stat. Med. 22:2417).";
+pub(crate) const COMPARISONS_LEAD: &str = "At each window length, the reference model (named \
+    below: the baseline the board declares, else the best mean validation accuracy over its \
+    seeds; never chosen by a test figure) against every other model, each over all its \
+    training seeds, on the same test windows, with recordings as the independent units \
+    (windows of one recording overlap and are correlated): the seed-mean accuracy difference \
+    in percentage points with its 95 % interval (paired bootstrap over recordings), the \
+    windows only one of the two classifies correctly (averaged over every pairing of their \
+    seeds), and the two-sided p-value of the clustered McNemar test over recordings on the \
+    seed-averaged discordance (Durkalski et al. 2003, Stat. Med. 22:2417), Holm-adjusted \
+    over every comparison on this board (Holm 1979, Scand. J. Statist. 6:65).";
 
 /// Why a board shows no comparison.
 pub(crate) const NO_COMPARISONS: &str =
-    "No paired comparisons: they need two entries at one window length.";
+    "No paired comparisons: they need two models at one window length.";
+
+/// Why a board written before models were compared over their seeds shows none.
+pub(crate) const STALE_COMPARISONS: &str = "The stored comparisons predate comparing models \
+    over their seeds against a reference chosen without the test side, with Holm-adjusted \
+    p-values, and are not shown: `terrabench leaderboard rescore BOARD` re-derives them.";
+
+/// The sentences of the comparisons section (each `code`-marked as [`prose`] reads it)
+/// and whether its table follows: the lead and each window length's reference, or why
+/// there is no comparison.
+pub(crate) fn comparison_lines(board: &BoardFile) -> (Vec<String>, bool) {
+    let Some(references) = &board.references else {
+        let why = if board.comparisons.is_empty() {
+            NO_COMPARISONS
+        } else {
+            STALE_COMPARISONS
+        };
+        return (vec![why.to_string()], false);
+    };
+    let table = !board.comparisons.is_empty();
+    let mut lines = Vec::new();
+    if table {
+        lines.push(COMPARISONS_LEAD.to_string());
+    } else if references.is_empty() {
+        lines.push(NO_COMPARISONS.to_string());
+    }
+    lines.extend(references.iter().map(|r| r.sentence(pct)));
+    (lines, table)
+}
 
 /// What the benchmark table is.
 pub(crate) const BENCHMARK_LEAD: &str = "Every entry was scored on exactly this benchmark: \

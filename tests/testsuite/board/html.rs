@@ -16,6 +16,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use terrabench_e2e::repo_root;
+use terrabench_leaderboards::board::Reference;
 use terrabench_leaderboards::board::{BoardEntry, BoardFile, BOARD_SCHEMA, BOARD_SCHEMA_VERSION};
 use terrabench_leaderboards::bootstrap::Interval;
 use terrabench_leaderboards::compare::{ClusteredMcNemar, Comparison};
@@ -198,6 +199,7 @@ fn entry(
         }),
         model_size_bytes: latency_ms.map(|l| (l * 2.0e7) as usize),
         training_s: Some(0.3 + acc * 4.0),
+        validation_accuracy: None,
         provenance: Provenance {
             terrabench_version: "0.1.0".into(),
             code_version: "2920a7e0c0ffee00000000000000000000000000".into(),
@@ -234,6 +236,8 @@ fn comparisons(entries: &[BoardEntry]) -> Vec<Comparison> {
             comparisons.push(Comparison {
                 a: a.name.clone(),
                 b: b.name.clone(),
+                entries_a: vec![a.name.clone()],
+                entries_b: vec![b.name.clone()],
                 window_s: w,
                 windows: 480,
                 recordings: 18,
@@ -244,12 +248,13 @@ fn comparisons(entries: &[BoardEntry]) -> Vec<Comparison> {
                     lo: d - 0.05,
                     hi: d + 0.04,
                 },
-                only_a_correct: 97,
-                only_b_correct: 18,
+                only_a_correct: 97.0,
+                only_b_correct: 18.0,
                 clustered_mcnemar: ClusteredMcNemar {
                     statistic: 9.8,
                     p: 0.0017,
                 },
+                p_holm: Some(0.0034),
             });
         }
     }
@@ -302,6 +307,17 @@ fn board() -> BoardFile {
     ];
     terrabench_leaderboards::board::rank(&mut entries);
     let comparisons = comparisons(&entries);
+    let references = [1.7, 3.0]
+        .map(|w| Reference::Baseline {
+            window_s: w,
+            model: entries
+                .iter()
+                .find(|e| e.window_s == w)
+                .unwrap()
+                .name
+                .clone(),
+        })
+        .to_vec();
     let mut board = BoardFile {
         schema: BOARD_SCHEMA.into(),
         schema_version: BOARD_SCHEMA_VERSION,
@@ -323,6 +339,8 @@ fn board() -> BoardFile {
         },
         entries,
         comparisons,
+        baseline: None,
+        references: Some(references),
         task: None,
         history: Vec::new(),
         content_sha256: String::new(),

@@ -3,6 +3,7 @@
 //! promises (signed levels, all-or-nothing writes, the task binding), and the rendered
 //! page in a real browser.
 
+mod comparisons;
 mod html;
 mod integrity;
 mod reproduce;

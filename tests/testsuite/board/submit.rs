@@ -220,7 +220,7 @@ fn ensure_board(dir: &Path) {
             path: "task.toml".into(),
             sha256: "sha256:task".into(),
         };
-        init(dir, &benchmark(), task, &actor()).unwrap();
+        init(dir, &benchmark(), task, Some("svm"), &actor()).unwrap();
     }
 }
 
@@ -307,7 +307,7 @@ fn honest_run_is_accepted_with_recomputed_scores() {
     assert_eq!((c.a.as_str(), c.b.as_str(), c.windows), ("svm", "pnn", 60));
     // Discordant: svm right where pnn wrong = multiples of 3 that are not of 7 (20 - 3);
     // pnn right where svm wrong = multiples of 7 that are not of 3 (9 - 3).
-    assert_eq!((c.only_a_correct, c.only_b_correct), (17, 6));
+    assert_eq!((c.only_a_correct, c.only_b_correct), (17.0, 6.0));
     assert!(c.difference_ci.lo <= c.difference && c.difference <= c.difference_ci.hi);
     // Per recording (b_k, c_k) = (3, 1), (3, 1), (2, 1), (4, 1), (2, 1), (3, 1): Σ d = 11,
     // Σ d² = 23, X² = 121 / 23; scipy.stats.chi2.sf(121 / 23, 1) = 0.021810119143722443.

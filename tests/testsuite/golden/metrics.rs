@@ -10,7 +10,9 @@
 //!   bootstrap resample (`metrics::Counts` of the resample) against scikit-learn's
 //!   `f1_score` over the classes present and `balanced_accuracy_score`, on recordings of
 //!   unequal sizes with folds that miss a class (predicted there or not) and declined
-//!   windows, within 1e-9;
+//!   windows, within 1e-9; and macro-F1 on a resample that misses a class over the fixed
+//!   label set of the bootstrap (the classes of the whole truth) against
+//!   `f1_score(..., labels=L, average="macro", zero_division=0)`;
 //! - the clustered McNemar test over recordings (`compare::compare`) against numpy +
 //!   `scipy.stats.chi2`: statistic and p-value within 1e-9, counts exactly, on unequal
 //!   recordings, recordings without discordant windows, declined windows and the
@@ -23,7 +25,7 @@ use terrabench_core::rng::SplitRng;
 use terrabench_e2e::{python_has, run_python_json};
 use terrabench_leaderboards::compare::compare;
 use terrabench_leaderboards::evaluate::scores;
-use terrabench_leaderboards::metrics::{find, Counts, Metric, MACRO_F1};
+use terrabench_leaderboards::metrics::{find, Counts, LabelSet, Metric, MACRO_F1};
 use terrabench_leaderboards::scoring::{score, Metrics};
 use terrabench_leaderboards::truth::{Truth, TruthWindow};
 
@@ -257,22 +259,33 @@ fn macro_f1_and_balanced_accuracy_pooled_per_fold_and_resampled_match_scikit_lea
         (&b, b.decide(2, false)),
         (&c, c.decide(3, true)),
     ];
+    // Per case, the first resample (seeds from 40) that misses a class of the truth (one
+    // class per recording, so some do): where the label set matters.
+    let subsets: Vec<Vec<usize>> = cases
+        .iter()
+        .map(|(w, _)| {
+            (40..1040)
+                .map(|seed| w.resample(seed))
+                .find(|s| (0..w.k).any(|c| s.iter().all(|&j| w.truth[j] != c)))
+                .expect("a resample that misses a class")
+        })
+        .collect();
     let payload: Vec<Value> = cases
         .iter()
-        .enumerate()
-        .map(|(i, (w, d))| {
-            json!({"k": w.k, "truth": w.truth, "pred": d, "fold": w.fold,
-                   "subset": w.resample(40 + i as u64)})
+        .zip(&subsets)
+        .map(|((w, d), subset)| {
+            json!({"k": w.k, "truth": w.truth, "pred": d, "fold": w.fold, "subset": subset})
         })
         .collect();
     let reference = reference(json!({"cases": [], "folded": payload}));
     let (mut pairs, mut absent, mut absent_but_predicted) = (Vec::new(), 0, 0);
     let (mut balanced_pairs, ba) = (Vec::new(), balanced());
+    let mut fixed_pairs = Vec::new();
     for (i, (w, d)) in cases.iter().enumerate() {
         let r = &reference["folded"][i];
         let s = scores(&w.truth(), d);
         assert_eq!(s.ci.units, w.skill.len(), "case {i}: recordings resampled");
-        let subset = w.resample(40 + i as u64);
+        let subset = &subsets[i];
         let counts = Counts::of(w.k as usize, subset.iter().map(|&i| (w.truth[i], d[i])));
         for (metric, r, pairs) in [
             (MACRO_F1, r, &mut pairs),
@@ -284,6 +297,10 @@ fn macro_f1_and_balanced_accuracy_pooled_per_fold_and_resampled_match_scikit_lea
             }
             pairs.push((metric.value(&counts), num(&r["subset"])));
         }
+        let mut fixed = vec![false; w.k as usize];
+        w.truth.iter().for_each(|&t| fixed[t as usize] = true);
+        let over = counts.clone().over(LabelSet::Fixed(fixed));
+        fixed_pairs.push((MACRO_F1.value(&over), num(&r["fixed"])));
         for m in &s.folds {
             for c in 0..w.k as usize {
                 let predicted: usize = m.confusion.iter().map(|row| row[c]).sum();
@@ -301,6 +318,11 @@ fn macro_f1_and_balanced_accuracy_pooled_per_fold_and_resampled_match_scikit_lea
     max_diff(
         "balanced accuracy pooled / per fold / resample",
         &balanced_pairs,
+        1e-9,
+    );
+    max_diff(
+        "macro-F1 of a resample over the fixed label set",
+        &fixed_pairs,
         1e-9,
     );
 }
@@ -365,8 +387,8 @@ fn clustered_mcnemar_matches_numpy_and_scipy() {
     for (i, p) in cases.iter().enumerate() {
         let r = &reference["paired"][i];
         let c = compare("a", "b", 1.7, p.truth, p.a, p.b, p.groups, 10, 1);
-        let counts = [c.recordings, c.only_a_correct, c.only_b_correct];
-        let want = ["recordings", "only_a", "only_b"].map(|k| r[k].as_u64().unwrap() as usize);
+        let counts = [c.recordings as f64, c.only_a_correct, c.only_b_correct];
+        let want = ["recordings", "only_a", "only_b"].map(|k| r[k].as_u64().unwrap() as f64);
         assert_eq!(counts, want, "case {i}: recordings, only a, only b correct");
         let test = c.clustered_mcnemar;
         stats.push((test.statistic, num(&r["statistic"])));

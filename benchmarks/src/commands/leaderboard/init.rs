@@ -1,5 +1,6 @@
-//! `leaderboard init BOARD --task TASK`: a new, empty board bound to a task, staged and
-//! published whole like every output.
+//! `leaderboard init BOARD --task TASK [--baseline MODEL]`: a new, empty board bound to a
+//! task (declaring its comparisons' reference), staged and published whole like every
+//! output.
 
 use std::io::Write;
 use std::path::{Component, Path, PathBuf};
@@ -32,6 +33,7 @@ pub(super) fn run(a: &InitArgs, out: &mut dyn Write) -> Result<()> {
         output.stage(),
         &task.benchmark,
         bound.clone(),
+        a.baseline.as_deref(),
         &crate::provenance::actor(),
     )?;
     let board = terrabench_leaderboards::board::BoardFile::open(output.stage())?;

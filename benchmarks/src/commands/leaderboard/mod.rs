@@ -1,5 +1,5 @@
-//! `terrabench leaderboard init | submit | reproduce | verify | rescore | render |
-//! doc-tables`.
+//! `terrabench leaderboard init | submit | reproduce | verify | rescore | baseline | render
+//! | doc-tables`.
 //!
 //! A board is bound to a task when it is created ([`init`]); every truth a submission,
 //! verification or reproduction is checked against is derived from that task (its dataset
@@ -25,7 +25,9 @@ use terrabench_leaderboards::board::{Against, BoardFile, Writer};
 use terrabench_leaderboards::signing::Keyring;
 use terrabench_leaderboards::truth::Truth;
 
-use crate::cli::{BoardTask, KeygenArgs, LeaderboardAction, LeaderboardArgs, VerifyArgs};
+use crate::cli::{
+    BaselineArgs, BoardTask, KeygenArgs, LeaderboardAction, LeaderboardArgs, VerifyArgs,
+};
 use crate::runner::run::{prepare, truths};
 use crate::task::Task;
 
@@ -37,6 +39,7 @@ pub fn run(args: &LeaderboardArgs, out: &mut dyn Write) -> Result<()> {
         LeaderboardAction::Reproduce(a) => reproduce::run(a, out),
         LeaderboardAction::Verify(a) => verify(a, out),
         LeaderboardAction::Rescore(a) => rescore(a, out),
+        LeaderboardAction::Baseline(a) => baseline(a, out),
         LeaderboardAction::DocTables(a) => doc_tables::run(a, out),
         LeaderboardAction::Keygen(a) => keygen(a, out),
         LeaderboardAction::Render(a) => {
@@ -216,6 +219,38 @@ fn rescore(a: &VerifyArgs, out: &mut dyn Write) -> Result<()> {
             names.len()
         )?;
     }
+    Ok(())
+}
+
+/// Runs `leaderboard baseline`: the declared baseline set (or removed) on the verified
+/// board under its lock, its comparisons re-derived, and the board rendered.
+fn baseline(a: &BaselineArgs, out: &mut dyn Write) -> Result<()> {
+    let checked = Checked::of(&a.board, &a.task)?;
+    let _lock = TargetLock::acquire(&a.board)?;
+    let model = a.model.as_deref().filter(|_| !a.clear);
+    terrabench_leaderboards::board::set_baseline(
+        &a.board,
+        &checked.against(),
+        model,
+        &mut writer(),
+    )?;
+    let board = rerender(&a.board)?;
+    match model {
+        Some(m) => writeln!(out, "board {}: baseline {m}", a.board.display())?,
+        None => writeln!(out, "board {}: no baseline declared", a.board.display())?,
+    }
+    for r in board.references.iter().flatten() {
+        writeln!(
+            out,
+            "  {}",
+            r.sentence(|x| format!("{:.2}", x * 100.0)).replace('`', "")
+        )?;
+    }
+    writeln!(
+        out,
+        "  {} comparisons, Holm-adjusted; README.md and index.html rendered",
+        board.comparisons.len()
+    )?;
     Ok(())
 }
 

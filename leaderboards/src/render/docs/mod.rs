@@ -47,7 +47,7 @@ pub enum View {
     Seeds,
     /// [`View::Seeds`] of the spectrogram CNN designs ([`CNN_DESIGNS`]).
     SeedsCnn,
-    /// The paired comparisons whose second entry is a preset entry.
+    /// Every paired comparison: the reference model against every other, over seeds.
     Comparisons,
     /// Accuracy per window length: each model's preset entry, a seeded model's seed mean,
     /// and the first model's lead over each other one.

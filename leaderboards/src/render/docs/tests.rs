@@ -106,21 +106,22 @@ fn seeds_show_each_seeded_model_ranked_by_its_mean() {
 }
 
 #[test]
-fn comparisons_keep_those_against_a_preset_entry() {
+fn comparisons_show_every_pair_with_the_holm_adjusted_p() {
     let board = seeds_board();
     let md = View::Comparisons.markdown(&board);
-    let against: Vec<&str> = board
-        .comparisons
-        .iter()
-        .filter(|c| ["cnn-s21", "svm", "cnn-paper001-s21"].contains(&c.b.as_str()))
-        .map(|c| c.b.as_str())
-        .collect();
-    assert_eq!(body(&md).len(), against.len());
+    assert_eq!(body(&md).len(), board.comparisons.len());
     assert!(md.starts_with(
-        "| a | b | accuracy a / b % | difference, points [95 % CI] | only a / only b correct | \
-         clustered McNemar p |\n"
+        "| reference a | b | seeds a / b | accuracy a / b % (seed mean) | difference, points \
+         [95 % CI] | only a / only b correct | clustered McNemar p, Holm-adjusted |\n"
     ));
-    assert!(body(&md)[0].ends_with("| 31 / 12 | 0.012 |"), "{md}");
+    // Five comparisons of raw p 0.0121: Holm multiplies the smallest by five.
+    let holm = board.comparisons[0].p_holm.unwrap();
+    assert!((holm - 5.0 * 0.0121).abs() < 1e-12);
+    let p = crate::render::p_value(holm);
+    assert!(
+        body(&md)[0].ends_with(&format!("| 31 / 12 | {p} |")),
+        "{md}"
+    );
 }
 
 #[test]

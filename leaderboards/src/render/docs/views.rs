@@ -10,8 +10,10 @@
 //! appears in the docs once a board has been re-scored with it, without editing a view.
 
 use super::super::table::{code, number, text, Cell, Column, Header, Role, Row, Span, Table};
-use super::super::tables::{col, col_sub, data, difference_cell, metric_head};
-use super::super::{bytes, duration, figure, fixed, interval, models, ms, p_value, pct, secs};
+use super::super::tables::{
+    col, col_sub, data, difference_cell, holm_p, metric_head, windows_count,
+};
+use super::super::{bytes, duration, figure, fixed, interval, models, ms, pct, secs};
 use super::super::{entry_windows, NONE};
 use crate::board::{BoardEntry, BoardFile};
 use crate::compare::Comparison;
@@ -192,29 +194,34 @@ fn seeds_table(groups: Vec<SeedGroup>) -> Table {
     data(None, false, columns, rows)
 }
 
-/// `comparisons`: the board's comparisons whose `b` is a preset entry, in board order.
+/// `comparisons`: every comparison of the board (the reference model against every other,
+/// over their seeds), in board order, with the Holm-adjusted p-value.
 pub(crate) fn comparisons(board: &BoardFile) -> Table {
-    let presets = preset_entries(board);
     let columns = vec![
-        col("a", Role::Entry),
+        col("reference a", Role::Entry),
         col("b", Role::Entry),
-        col("accuracy a / b %", Role::Number),
+        col("seeds a / b", Role::Number),
+        col("accuracy a / b % (seed mean)", Role::Number),
         col_sub("difference, points", "[95 % CI]", Role::Number),
         col("only a / only b correct", Role::Number),
-        col("clustered McNemar p", Role::Number),
+        col("clustered McNemar p, Holm-adjusted", Role::Number),
     ];
     let rows = board
         .comparisons
         .iter()
-        .filter(|c| presets.iter().any(|e| e.name == c.b))
         .map(|c: &Comparison| {
             Row::plain(vec![
                 code(&c.a),
                 code(&c.b),
+                number(format!("{} / {}", c.entries_a.len(), c.entries_b.len())),
                 number(format!("{} / {}", pct(c.accuracy_a), pct(c.accuracy_b))),
                 difference_cell(c),
-                number(format!("{} / {}", c.only_a_correct, c.only_b_correct)),
-                number(p_value(c.clustered_mcnemar.p)),
+                number(format!(
+                    "{} / {}",
+                    windows_count(c.only_a_correct),
+                    windows_count(c.only_b_correct)
+                )),
+                number(holm_p(c)),
             ])
         })
         .collect();

@@ -9,8 +9,8 @@ use crate::board::BoardFile;
 use crate::render::svg::{self, escape};
 use crate::render::tables;
 use crate::render::text::{
-    figures_legend, prose, protocol, BENCHMARK_LEAD, CHECK_HOW, CLAIMED_NOTE, COMPARISONS_LEAD,
-    LATENCY_NOTE, LEVELS_LEGEND, NO_COMPARISONS, RANKING_LEAD, SEEDS_NOTE, SUBMIT_HOW,
+    comparison_lines, figures_legend, prose, protocol, BENCHMARK_LEAD, CHECK_HOW, CLAIMED_NOTE,
+    LATENCY_NOTE, LEVELS_LEGEND, RANKING_LEAD, SEEDS_NOTE, SUBMIT_HOW,
 };
 use crate::render::{secs, SUBMIT_COMMAND};
 
@@ -122,16 +122,14 @@ pub(super) fn seeds(out: &mut String, board: &BoardFile) {
 /// The paired comparisons table.
 pub(super) fn comparisons(out: &mut String, board: &BoardFile) {
     out.push_str("<section class=\"card\" id=\"comparisons\">\n<h2>Paired comparisons</h2>\n");
-    if board.comparisons.is_empty() {
-        let _ = writeln!(
-            out,
-            "<p class=\"empty\">{}</p>\n</section>",
-            sentence(NO_COMPARISONS)
-        );
-        return;
+    let (lines, show) = comparison_lines(board);
+    let class = if show { "lead" } else { "empty" };
+    for l in &lines {
+        let _ = writeln!(out, "<p class=\"{class}\">{}</p>", sentence(l));
     }
-    let _ = writeln!(out, "<p class=\"lead\">{}</p>", sentence(COMPARISONS_LEAD));
-    out.push_str(&table::table(&tables::comparisons(board)));
+    if show {
+        out.push_str(&table::table(&tables::comparisons(board)));
+    }
     out.push_str("</section>\n");
 }
 
