@@ -61,15 +61,11 @@ pub fn split_fields<'a>(
 ) -> std::result::Result<(), String> {
     out.clear();
     if quoting == Quoting::None || !line.contains('"') {
-        // Commas found byte by byte: fields are short, and `str::split(',')` pays a
-        // memchr and a memcmp per field (the numeric importers' hottest loop).
         let mut start = 0;
-        for (i, &b) in line.as_bytes().iter().enumerate() {
-            if b == b',' {
-                out.push(Cow::Borrowed(&line[start..i]));
-                start = i + 1;
-            }
-        }
+        for_each_comma(line.as_bytes(), |i| {
+            out.push(Cow::Borrowed(&line[start..i]));
+            start = i + 1;
+        });
         out.push(Cow::Borrowed(&line[start..]));
         return Ok(());
     }
@@ -96,9 +92,61 @@ pub fn split_fields<'a>(
     Ok(())
 }
 
+/// Calls `at` with the index of every comma of `bytes`, in order. Eight bytes are tested
+/// at a time (SWAR: the comma bytes of a word are the zero bytes of the word XOR eight
+/// commas, found exactly, with no carry between bytes): fields are short, and both a byte
+/// loop and `str::split(',')` (a memchr and a memcmp per field) cost more in the numeric
+/// importers' hottest loop.
+fn for_each_comma(bytes: &[u8], mut at: impl FnMut(usize)) {
+    const LOW7: u64 = u64::from_ne_bytes([0x7f; 8]);
+    const COMMAS: u64 = u64::from_ne_bytes([b','; 8]);
+    let mut words = bytes.chunks_exact(8);
+    let mut base = 0;
+    for word in &mut words {
+        let x = u64::from_le_bytes(word.try_into().expect("8 bytes")) ^ COMMAS;
+        // The high bit of each byte is set exactly where `x` has a zero byte.
+        let mut zeros = !(((x & LOW7) + LOW7) | x | LOW7);
+        while zeros != 0 {
+            at(base + zeros.trailing_zeros() as usize / 8);
+            zeros &= zeros - 1;
+        }
+        base += 8;
+    }
+    for (i, &b) in words.remainder().iter().enumerate() {
+        if b == b',' {
+            at(base + i);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn commas_found_a_word_at_a_time_are_every_comma() {
+        // Every byte value next to commas, at every offset in and across words.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for len in 0..80 {
+            for _ in 0..50 {
+                let line: Vec<u8> = (0..len)
+                    .map(|_| {
+                        state ^= state << 13;
+                        state ^= state >> 7;
+                        state ^= state << 17;
+                        match state % 4 {
+                            0 => b',',
+                            _ => (state >> 8) as u8,
+                        }
+                    })
+                    .collect();
+                let mut found = Vec::new();
+                for_each_comma(&line, |i| found.push(i));
+                let want: Vec<usize> = (0..len).filter(|&i| line[i] == b',').collect();
+                assert_eq!(found, want, "{line:?}");
+            }
+        }
+    }
 
     fn split(line: &str, quoting: Quoting) -> std::result::Result<Vec<String>, String> {
         let mut out = Vec::new();

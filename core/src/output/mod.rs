@@ -2,8 +2,9 @@
 //! directories, exports, leaderboards and model checkpoints are all written the same way.
 //!
 //! - **Staged**: the output is assembled in a hidden sibling (`.NAME.tmp-PID`), every file
-//!   in it is flushed to disk (`fsync`), and it is renamed onto the target at the end. A
-//!   failure at any point removes the staging copy; readers never see half an output.
+//!   and folder in it is flushed to disk (`fsync`, several at once), and it is renamed
+//!   onto the target at the end. A failure at any point removes the staging copy; readers
+//!   never see half an output.
 //! - **Locked**: an advisory lock (`.NAME.lock` beside the target) is held from the first
 //!   check to the rename, so a second writer to the same target fails at once with a
 //!   message instead of silently losing one of the two results. Staging copies left by a
@@ -26,6 +27,7 @@ mod replace;
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 pub use lock::TargetLock;
 use replace::{recover, replace_folder};
@@ -307,9 +309,21 @@ pub fn write_file_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Writes `value` as pretty JSON with a trailing newline, atomically
 /// ([`write_file_atomic`]).
 pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    write_file_atomic(path, &json_bytes(value))
+}
+
+/// Writes `value` as [`write_json_atomic`] does, to a file inside a staging folder
+/// ([`Output::stage`]): no staging file and `fsync` of its own, because the folder is
+/// private until [`Output::publish`], which flushes every file in it.
+pub fn write_staged_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    std::fs::write(path, json_bytes(value)).map_err(|e| Error::io(path, e))
+}
+
+/// `value` as pretty JSON with a trailing newline.
+fn json_bytes<T: serde::Serialize>(value: &T) -> Vec<u8> {
     let mut bytes = serde_json::to_vec_pretty(value).expect("serializable");
     bytes.push(b'\n');
-    write_file_atomic(path, &bytes)
+    bytes
 }
 
 /// Checks that `name` can be used as one file or folder name inside an output: letters,
@@ -499,20 +513,51 @@ fn remove_path(path: &Path) {
     };
 }
 
-/// `fsync` of every file and folder under `path` (or of the file `path`).
+/// `fsync` of every file and folder under `path` (or of the file `path`), several at once
+/// ([`SYNCS_AT_ONCE`]): the file system then writes them back side by side and commits
+/// its journal once for the lot, not once per file. Only the rename that publishes the
+/// output needs them all done first; their order among themselves does not matter.
 fn sync_tree(path: &Path) -> Result<()> {
+    let mut paths = Vec::new();
+    tree_paths(path, &mut paths)?;
+    let next = AtomicUsize::new(0);
+    let sync_some = || -> Result<()> {
+        while let Some(path) = paths.get(next.fetch_add(1, Ordering::Relaxed)) {
+            File::open(path)
+                .and_then(|f| f.sync_all())
+                .map_err(|e| Error::io(path, e))?;
+        }
+        Ok(())
+    };
+    std::thread::scope(|scope| {
+        let helpers: Vec<_> = (1..SYNCS_AT_ONCE.min(paths.len()))
+            .map(|_| scope.spawn(sync_some))
+            .collect();
+        let own = sync_some();
+        helpers
+            .into_iter()
+            .map(|h| h.join().expect("an fsync thread does not panic"))
+            .fold(own, Result::and)
+    })
+}
+
+/// Most `fsync` calls [`sync_tree`] has in flight at once.
+const SYNCS_AT_ONCE: usize = 8;
+
+/// Every file and folder under `path` (or the file `path`), folders after their content;
+/// other entries (symbolic links) are left out.
+fn tree_paths(path: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
     let meta = std::fs::symlink_metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.is_dir() {
         for entry in std::fs::read_dir(path).map_err(|e| Error::io(path, e))? {
             let entry = entry.map_err(|e| Error::io(path, e))?;
-            sync_tree(&entry.path())?;
+            tree_paths(&entry.path(), out)?;
         }
     } else if !meta.is_file() {
         return Ok(());
     }
-    File::open(path)
-        .and_then(|f| f.sync_all())
-        .map_err(|e| Error::io(path, e))
+    out.push(path.to_path_buf());
+    Ok(())
 }
 
 /// Best-effort `fsync` of the folder holding `path`, so the rename itself is durable.

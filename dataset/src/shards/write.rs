@@ -252,15 +252,15 @@ impl ShardWriter {
         Ok(())
     }
 
-    /// Writes the footer, syncs the file to disk and returns what was written.
+    /// Writes the footer and returns what was written. The file is not synced to disk
+    /// here: shards are written inside an output's staging folder, and publishing it
+    /// flushes every file of the folder at once.
     pub fn finish(self) -> Result<WrittenShard> {
         let path = self.encoder.path.clone();
         let hashed = self.file.into_inner().map_err(|e| write_error(&path, e))?;
         let (file, bytes, sha256) = hashed.finish();
-        let file = file
-            .into_inner()
+        file.into_inner()
             .map_err(|e| Error::io(&path, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&path, e))?;
         Ok(WrittenShard {
             rows: self.rows,
             bytes,
@@ -270,9 +270,9 @@ impl ShardWriter {
     }
 }
 
-/// Finishes every writer ([`ShardWriter::finish`]) at once, so their footers are written
-/// and their files synced to disk side by side; the shards come back in `writers`'
-/// order, or the first error in that order.
+/// Finishes every writer ([`ShardWriter::finish`]) at once, so their footers are encoded
+/// and written side by side; the shards come back in `writers`' order, or the first
+/// error in that order.
 pub fn finish_all(writers: Vec<ShardWriter>) -> Result<Vec<WrittenShard>> {
     use rayon::prelude::*;
     let finished: Vec<Result<WrittenShard>> =

@@ -22,7 +22,7 @@ use crate::shards::{
     finish_all, read_shard_row_groups, SensorTable, ShardLayout, ShardWriter, WrittenShard,
 };
 use check::{check_recordings, shard_of, verify_shards};
-use terrabench_core::output::{write_json_atomic, Output, OutputKind};
+use terrabench_core::output::{write_staged_json, Output, OutputKind};
 
 pub use check::check_table;
 
@@ -323,7 +323,7 @@ pub fn publish_dataset(output: Output, mut manifest: Manifest) -> Result<Manifes
         .validate_names()
         .map_err(|m| Error::invalid(output.target(), m))?;
     manifest.content_hash = manifest.compute_hash();
-    write_json_atomic(&output.stage().join(MANIFEST_FILE), &manifest)?;
+    write_staged_json(&output.stage().join(MANIFEST_FILE), &manifest)?;
     output.publish()?;
     Ok(manifest)
 }
@@ -352,6 +352,7 @@ mod tests {
     use crate::assembly::Assembly;
     use crate::manifest::{Channel, ImportInfo, FORMAT_VERSION};
     use crate::shards::{row_group_rows, ShardWriter, ROW_GROUP_ROWS};
+    use terrabench_core::output::write_json_atomic;
 
     /// A two-sensor dataset: recording `a` long enough for two IMU row groups, `b` and
     /// `c` short, `c` without wheel samples.

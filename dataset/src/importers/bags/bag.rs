@@ -102,17 +102,20 @@ impl Bag {
             .mapping
             .entry(meta.connection)
             .or_insert_with(|| topic_mapping(overrides, meta.topic, meta.schema));
-        let info = self
-            .topics
-            .entry(meta.topic.to_string())
-            .or_insert_with(|| TopicInfo {
-                topic: meta.topic.to_string(),
-                schema: meta.schema.to_string(),
-                sensor: decision.map(|d| d.0),
-                time_source: decision.map(|d| d.1),
-                messages: 0,
-            });
-        info.messages += 1;
+        // Looked up before it is inserted: no key to allocate for every message.
+        match self.topics.get_mut(meta.topic) {
+            Some(info) => info.messages += 1,
+            None => {
+                let info = TopicInfo {
+                    topic: meta.topic.to_string(),
+                    schema: meta.schema.to_string(),
+                    sensor: decision.map(|d| d.0),
+                    time_source: decision.map(|d| d.1),
+                    messages: 1,
+                };
+                self.topics.insert(meta.topic.to_string(), info);
+            }
+        }
         let Some((sensor, time_source)) = decision else {
             return Ok(());
         };
