@@ -450,7 +450,8 @@ mod tests {
         let b1 = [Some(0), Some(1), Some(1), Some(0)];
         let groups = [0, 0, 1, 1];
         let names = (["a-s1".to_string(), "a-s2".to_string()], ["b".to_string()]);
-        let (sa, sb): ([&[Option<u16>]; 2], [&[Option<u16>]; 1]) = ([&a1, &a2], [&b1]);
+        let sa: [&[Option<u16>]; 2] = [&a1, &a2];
+        let sb: [&[Option<u16>]; 1] = [&b1];
         let side_a = Side {
             name: "a",
             entries: &names.0,
