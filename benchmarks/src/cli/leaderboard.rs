@@ -169,9 +169,13 @@ pub struct DocTablesArgs {
     #[arg(required = true, value_name = "DOCS")]
     pub docs: Vec<PathBuf>,
     /// Folder of the boards the markers name, one sub-folder per board
-    /// (BOARDS/BOARD/board.json; each board's content hash is checked).
+    /// (BOARDS/BOARD/board.json; each board's content hash and levels are checked).
     #[arg(long, value_name = "BOARDS", default_value = "leaderboards")]
     pub boards: PathBuf,
+    /// Folder of the maintainers' public keys that a level above re-scored must be signed
+    /// by [default: BOARDS/keys].
+    #[arg(long, value_name = "DIR")]
+    pub keys: Option<PathBuf>,
     /// Write nothing: list the blocks that differ from their boards (file, line, board and
     /// view, the first differing line) and exit non-zero when any does.
     #[arg(long)]

@@ -265,16 +265,7 @@ mod tests {
     use crate::render::fixtures;
 
     fn record(by: &str) -> Reproduction {
-        Reproduction {
-            at: "2026-12-24T00:00:00Z".into(),
-            by: by.into(),
-            code_version: "c".into(),
-            machine: "cpu".into(),
-            latency: None,
-            first_difference: None,
-            max_difference: None,
-            signature: None,
-        }
+        fixtures::reproduction(by)
     }
 
     /// `attempt` of entry 0 of `board`, signed with `secret`.

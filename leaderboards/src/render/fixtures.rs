@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::board::{BoardEntry, BoardFile, BOARD_SCHEMA, BOARD_SCHEMA_VERSION};
+use crate::board::{BoardEntry, BoardFile, Reproduction, BOARD_SCHEMA, BOARD_SCHEMA_VERSION};
 use crate::bootstrap::Interval;
 use crate::compare::{ClusteredMcNemar, Comparison};
 use crate::metrics::{Figures, ACCURACY};
@@ -255,4 +255,18 @@ pub fn single_window_no_latency() -> BoardFile {
             entry(&cl, "pnn", "pnn-paper003", 1.7, 0.51, None, 0),
         ],
     )
+}
+
+/// An unsigned reproduction record by `by`.
+pub fn reproduction(by: &str) -> Reproduction {
+    Reproduction {
+        at: "2026-12-24T00:00:00Z".into(),
+        by: by.into(),
+        code_version: "c".into(),
+        machine: "cpu".into(),
+        latency: None,
+        first_difference: None,
+        max_difference: None,
+        signature: None,
+    }
 }

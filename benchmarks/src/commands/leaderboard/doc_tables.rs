@@ -7,12 +7,14 @@ use std::io::Write;
 use anyhow::{bail, Result};
 use terrabench_leaderboards::board::BOARD_JSON;
 use terrabench_leaderboards::render::docs::{self, Block, Boards, Refreshed};
+use terrabench_leaderboards::signing::Keyring;
 
 use crate::cli::DocTablesArgs;
 
 /// Runs `leaderboard doc-tables`.
 pub(super) fn run(a: &DocTablesArgs, out: &mut dyn Write) -> Result<()> {
-    let mut boards = Boards::new(&a.boards);
+    let keys_dir = a.keys.clone().unwrap_or_else(|| a.boards.join("keys"));
+    let mut boards = Boards::new(&a.boards, Keyring::load(&keys_dir)?);
     // Every file refreshed in memory first: a bad marker anywhere writes nothing.
     let files = docs::refresh_files(&a.docs, &mut boards)?;
     let total: usize = files.iter().map(|f| f.blocks.len()).sum();

@@ -25,8 +25,9 @@ pub use views::{CNN_DESIGNS, PRESET_SEED};
 
 use super::markdown;
 use super::table::Table;
-use crate::board::BoardFile;
+use crate::board::{check_levels, BoardFile};
 use crate::error::{Error, Result};
+use crate::signing::Keyring;
 
 /// How a marker line starts.
 pub const MARKER: &str = "<!-- board-table:";
@@ -110,19 +111,24 @@ fn view_names() -> String {
     View::ALL.map(View::name).join(", ")
 }
 
-/// The boards that markers name, each read (and its content hash checked) once from
-/// `DIR/NAME/board.json`.
+/// The boards that markers name, each read once from `DIR/NAME/board.json` and checked
+/// as `verify` checks a board's own file: its content hash, and every level against the
+/// attempts signed by a key of `keys` ([`crate::board::check_levels`]), so no document
+/// shows a level a forger set by hand.
 #[derive(Debug)]
 pub struct Boards {
     dir: PathBuf,
+    keys: Keyring,
     read: BTreeMap<String, BoardFile>,
 }
 
 impl Boards {
-    /// The boards in the folder `dir` (one sub-folder per board).
-    pub fn new(dir: impl Into<PathBuf>) -> Boards {
+    /// The boards in the folder `dir` (one sub-folder per board), their levels checked
+    /// against `keys`.
+    pub fn new(dir: impl Into<PathBuf>, keys: Keyring) -> Boards {
         Boards {
             dir: dir.into(),
+            keys,
             read: BTreeMap::new(),
         }
     }
@@ -136,7 +142,9 @@ impl Boards {
     fn get(&mut self, name: &str) -> Result<&BoardFile> {
         if !self.read.contains_key(name) {
             terrabench_core::output::check_name("board name", name)?;
-            let board = BoardFile::open(&self.folder(name))?;
+            let folder = self.folder(name);
+            let board = BoardFile::open(&folder)?;
+            check_levels(&board, &self.keys, &folder.join(crate::board::BOARD_JSON))?;
             self.read.insert(name.to_string(), board);
         }
         Ok(&self.read[name])

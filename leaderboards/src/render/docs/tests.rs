@@ -178,7 +178,7 @@ fn boards_dir() -> tempfile::TempDir {
 #[test]
 fn refresh_rewrites_the_blocks_and_nothing_else() {
     let dir = boards_dir();
-    let mut boards = Boards::new(dir.path());
+    let mut boards = Boards::new(dir.path(), Keyring::default());
     let seeds = View::Seeds.markdown(&seeds_board());
     let doc = format!(
         "# Title\n\nProse naming `<!-- board-table: b seeds -->` inline.\n\n\
@@ -205,7 +205,7 @@ fn refresh_rewrites_the_blocks_and_nothing_else() {
 #[test]
 fn a_bad_marker_is_refused_naming_the_file_and_line() {
     let dir = boards_dir();
-    let mut boards = Boards::new(dir.path());
+    let mut boards = Boards::new(dir.path(), Keyring::default());
     let cases = [
         (
             "<!-- board-table: b nonsense -->\n",
@@ -258,7 +258,7 @@ fn files_are_found_sorted_and_written_only_when_stale() {
     std::fs::write(docs.path().join("b.md"), "no blocks\n").unwrap();
     std::fs::write(docs.path().join("c.txt"), stale).unwrap();
     let paths = [docs.path().to_path_buf()];
-    let mut boards = Boards::new(boards_dir.path());
+    let mut boards = Boards::new(boards_dir.path(), Keyring::default());
     let files = refresh_files(&paths, &mut boards).unwrap();
     let names: Vec<PathBuf> = files.iter().map(|f| f.path.clone()).collect();
     assert_eq!(
@@ -269,4 +269,20 @@ fn files_are_found_sorted_and_written_only_when_stale() {
     let again = refresh_files(&paths, &mut boards).unwrap();
     assert_eq!(again.iter().map(|f| f.stale().count()).sum::<usize>(), 0);
     assert_eq!(write(&again).unwrap(), 0);
+}
+
+#[test]
+fn a_level_no_listed_key_signed_is_refused() {
+    let dir = boards_dir();
+    let mut board = seeds_board();
+    board.entries[0].verification =
+        crate::board::Verification::Reproduced(fixtures::reproduction("forger"));
+    board.content_sha256 = board.compute_hash();
+    board.write(&dir.path().join("b").join(BOARD_JSON)).unwrap();
+    let mut boards = Boards::new(dir.path(), Keyring::default());
+    let doc = "<!-- board-table: b seeds -->\n<!-- board-table: end -->\n";
+    let e = refresh(Path::new("d.md"), doc, &mut boards)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("claims \"reproduced\""), "{e}");
 }
