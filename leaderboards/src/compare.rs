@@ -72,6 +72,17 @@ use serde::{Deserialize, Serialize};
 
 use crate::bootstrap::{group_members, recording_bootstrap, Interval};
 
+/// A window count that may be an average over seed pairings: written as an integer when
+/// it is one, as boards wrote counts before seeds were averaged, so their content hashes
+/// do not move.
+fn count<S: serde::Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+    if x.fract() == 0.0 && x.abs() < 2f64.powi(53) {
+        s.serialize_i64(*x as i64)
+    } else {
+        s.serialize_f64(*x)
+    }
+}
+
 /// `a` against `b` on the same windows: two models, each over its seeds
 /// ([`compare_models`]; module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -104,8 +115,10 @@ pub struct Comparison {
     pub difference_ci: Interval,
     /// Windows `a` classifies correctly and `b` does not, averaged over every pairing of
     /// an `a` seed with a `b` seed (a count with one seed each).
+    #[serde(serialize_with = "count")]
     pub only_a_correct: f64,
     /// Windows `b` classifies correctly and `a` does not, averaged likewise.
+    #[serde(serialize_with = "count")]
     pub only_b_correct: f64,
     /// The clustered test over recordings (on seed-averaged discordance); its `p` is the
     /// raw p-value.
