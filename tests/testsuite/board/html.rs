@@ -262,14 +262,11 @@ fn comparisons(entries: &[BoardEntry]) -> Vec<Comparison> {
 }
 
 /// The board under test: ranked best first, comparisons at each window length.
-fn board() -> BoardFile {
-    let classes: Vec<String> = ["CONCRETE", "DIRT_ROAD", "PLOUGHED & wet", "UNPLOUGHED"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let mut entries = vec![
-        entry(
-            &classes,
+/// The board's entries: (name, model, window s, accuracy, latency ms, every n-th window
+/// declined).
+fn entries(classes: &[String]) -> Vec<BoardEntry> {
+    [
+        (
             "svm-paper001@1.7s",
             "svm-paper001",
             1.7,
@@ -277,26 +274,9 @@ fn board() -> BoardFile {
             Some(0.015),
             0,
         ),
-        entry(
-            &classes,
-            "svm-paper001@3s",
-            "svm-paper001",
-            3.0,
-            0.87,
-            Some(0.021),
-            0,
-        ),
-        entry(
-            &classes,
-            "pnn-paper003@3s",
-            "pnn-paper003",
-            3.0,
-            0.55,
-            Some(0.091),
-            9,
-        ),
-        entry(
-            &classes,
+        ("svm-paper001@3s", "svm-paper001", 3.0, 0.87, Some(0.021), 0),
+        ("pnn-paper003@3s", "pnn-paper003", 3.0, 0.55, Some(0.091), 9),
+        (
             "lab <team> & \"friends\"@1.7s",
             "external cnn",
             1.7,
@@ -304,7 +284,20 @@ fn board() -> BoardFile {
             None,
             0,
         ),
-    ];
+    ]
+    .into_iter()
+    .map(|(name, model, w, acc, latency, decline)| {
+        entry(classes, name, model, w, acc, latency, decline)
+    })
+    .collect()
+}
+
+fn board() -> BoardFile {
+    let classes: Vec<String> = ["CONCRETE", "DIRT_ROAD", "PLOUGHED & wet", "UNPLOUGHED"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let mut entries = entries(&classes);
     terrabench_leaderboards::board::rank(&mut entries);
     let comparisons = comparisons(&entries);
     let references = [1.7, 3.0]

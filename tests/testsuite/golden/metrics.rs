@@ -244,6 +244,15 @@ fn num(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("{v} is not a number"))
 }
 
+/// The first resample of `w` (seeds from 40) that misses a class of the truth (one class
+/// per recording, so some do): where the label set matters.
+fn missing_a_class(w: &Recorded) -> Vec<usize> {
+    (40..1040)
+        .map(|seed| w.resample(seed))
+        .find(|s| (0..w.k).any(|c| s.iter().all(|&j| w.truth[j] != c)))
+        .expect("a resample that misses a class")
+}
+
 #[test]
 fn macro_f1_and_balanced_accuracy_pooled_per_fold_and_resampled_match_scikit_learn() {
     if !python_has(&["numpy", "sklearn"]) {
@@ -259,17 +268,7 @@ fn macro_f1_and_balanced_accuracy_pooled_per_fold_and_resampled_match_scikit_lea
         (&b, b.decide(2, false)),
         (&c, c.decide(3, true)),
     ];
-    // Per case, the first resample (seeds from 40) that misses a class of the truth (one
-    // class per recording, so some do): where the label set matters.
-    let subsets: Vec<Vec<usize>> = cases
-        .iter()
-        .map(|(w, _)| {
-            (40..1040)
-                .map(|seed| w.resample(seed))
-                .find(|s| (0..w.k).any(|c| s.iter().all(|&j| w.truth[j] != c)))
-                .expect("a resample that misses a class")
-        })
-        .collect();
+    let subsets: Vec<Vec<usize>> = cases.iter().map(|(w, _)| missing_a_class(w)).collect();
     let payload: Vec<Value> = cases
         .iter()
         .zip(&subsets)
