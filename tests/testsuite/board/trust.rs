@@ -192,7 +192,7 @@ fn forged_levels_and_broken_boards_are_refused_by_every_command() {
     let bad = fx.copy("bad");
     std::fs::write(
         bad.join("board.json"),
-        text.replacen("\"by\": \"", "\"by\": \"x", 1),
+        text.replacen("\"dataset_version\": \"", "\"dataset_version\": \"x", 1),
     )
     .unwrap();
     let r = terrabench(&["leaderboard", "verify", &s(&bad)]);
