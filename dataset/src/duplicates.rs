@@ -27,7 +27,6 @@ use rayon::prelude::*;
 use crate::error::Result;
 use crate::manifest::{Manifest, SensorKind};
 use crate::shards::SensorTable;
-use crate::splits::{FoldSides, SideSet};
 use crate::store::Dataset;
 use terrabench_core::rng::mix;
 
@@ -79,19 +78,6 @@ pub struct SharedPair {
     pub blocks: Vec<SharedBlock>,
 }
 
-/// A shared block whose copies are on opposite sides of a fold.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Crossing {
-    /// Fold position in the split.
-    pub fold: usize,
-    /// The block.
-    pub block: SharedBlock,
-    /// Sides its copy in `a` touches.
-    pub a_sides: SideSet,
-    /// Sides its copy in `b` touches.
-    pub b_sides: SideSet,
-}
-
 impl SharedPair {
     /// The sensors of the shared blocks.
     pub fn sensors(&self) -> Vec<SensorKind> {
@@ -103,25 +89,6 @@ impl SharedPair {
     /// Samples in the shared blocks.
     pub fn samples(&self) -> usize {
         self.blocks.iter().map(|b| b.samples).sum()
-    }
-
-    /// The first shared block (fold by fold) whose one copy is tested where the other is
-    /// fitted on (train or validation); `None` when the copies never cross.
-    pub fn crossing(&self, manifest: &Manifest, sides: &FoldSides) -> Option<Crossing> {
-        let id = |r: u32| manifest.recordings[r as usize].id.as_str();
-        (0..sides.len()).find_map(|fold| {
-            self.blocks.iter().find_map(|block| {
-                let touched =
-                    |s: &BlockSpan| sides.touched(fold, id(s.recording), s.start_ns, s.end_ns);
-                let (a_sides, b_sides) = (touched(&block.a), touched(&block.b));
-                a_sides.crosses(b_sides).then_some(Crossing {
-                    fold,
-                    block: *block,
-                    a_sides,
-                    b_sides,
-                })
-            })
-        })
     }
 }
 

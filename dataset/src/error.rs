@@ -24,17 +24,16 @@ pub enum Error {
         /// What is wrong on that line.
         message: String,
     },
-    /// A split file that reads but breaks a split's rules ([`SplitFile::verify`]): the
-    /// file, and the rule as a [`SplitError`], so a caller can tell a leak between a
-    /// fold's sides ([`SplitError::is_leak`]) from a malformed file.
-    ///
-    /// [`SplitFile::verify`]: crate::splits::SplitFile::verify
+    /// A split file that reads but breaks a split's rules (`SplitFile::verify`): the
+    /// file, and the rule, a `SplitError` of the splits module (boxed as a container's
+    /// error is, so this module depends on no split code: `downcast_ref` it to tell a leak
+    /// between a fold's sides from a malformed file).
     #[error("{path}: {error}")]
     Split {
         /// The split file.
         path: PathBuf,
-        /// The rule it breaks (boxed: it names segments, and errors stay small).
-        error: Box<crate::splits::SplitError>,
+        /// The rule it breaks.
+        error: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A request does not fit the dataset or split (unknown sensor, bad parameter, ...).
     #[error("{0}")]

@@ -16,6 +16,7 @@
 mod arrow;
 mod dataset;
 mod errors;
+mod loaded;
 mod results;
 mod task;
 

@@ -17,7 +17,7 @@ use terrabench_leaderboards::results::Scores;
 
 use crate::arrow::import;
 use crate::errors::{from_anyhow, from_leaderboards, Error};
-use crate::task::Loaded;
+use crate::loaded::Loaded;
 
 /// What errors call a table handed over from Python.
 const SOURCE: &str = "predictions table";

@@ -16,15 +16,8 @@ use terrabench::task::Task as RunnerTask;
 use terrabench_models::presets::FeatureKind;
 
 use crate::errors::{from_anyhow, Error};
+use crate::loaded::Loaded;
 use crate::results::{score_table, Results};
-
-/// A task and its audited windows, shared by its folds' arrays and its results.
-pub struct Loaded {
-    /// The task (file, dataset manifest, split, benchmark id).
-    pub task: RunnerTask,
-    /// Its windows at the chosen length, with their data columns.
-    pub windows: TaskWindows,
-}
 
 /// The window side `name` names (`train`, `validation` or `test`).
 fn side(name: &str) -> PyResult<Side> {

@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, bail, Context, Result};
 use serde::Serialize;
 use terrabench_dataset::duplicates::{self, SharedPair};
-use terrabench_dataset::splits::{FoldSides, Protocol, SpanIndex};
+use terrabench_dataset::splits::{FoldSides, Protocol, SpanIndex, SplitError};
 use terrabench_dataset::{Dataset, SensorKind};
 
 use super::fit_rows::check_fit_rows;
@@ -98,14 +98,15 @@ impl std::error::Error for AuditRefusal {
 /// True when `e` refuses a task because its data would leak between the sides of a fold:
 /// the audit refused it ([`AuditRefusal`]), or its split file was refused on reading for
 /// a leak (two sides sharing an instant, or under the grouped protocol a recording:
-/// [`terrabench_dataset::splits::SplitError::is_leak`]) rather than for being malformed. The one rule by which the
+/// [`SplitError::is_leak`]) rather than for being malformed. The one rule by which the
 /// Python package raises `AuditError` rather than `Error`.
 pub fn is_leak(e: &anyhow::Error) -> bool {
     e.chain().any(|cause| {
         cause.is::<AuditRefusal>()
             || matches!(
                 cause.downcast_ref::<terrabench_dataset::Error>(),
-                Some(terrabench_dataset::Error::Split { error, .. }) if error.is_leak()
+                Some(terrabench_dataset::Error::Split { error, .. })
+                    if error.downcast_ref::<SplitError>().is_some_and(SplitError::is_leak)
             )
     })
 }
@@ -382,7 +383,6 @@ fn check_grouped(task: &Task, p: &Prepared, at: &str, sides: [&[usize]; 3]) -> R
 #[cfg(test)]
 mod tests {
     use super::*;
-    use terrabench_dataset::splits::SplitError;
 
     #[test]
     fn leaks_are_the_audits_refusals_and_the_split_readers_leaks() {

@@ -20,7 +20,7 @@ pub mod shared;
 pub mod sides;
 
 pub use check::{Listed, SplitError};
-pub use shared::SharedGroup;
+pub use shared::{Crossing, SharedGroup};
 pub use sides::{FoldSides, Side, SideSet, SpanIndex};
 
 use std::collections::BTreeMap;

@@ -18,10 +18,44 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::{pick_validation, Segment, SpanIndex, SplitParams};
-use crate::duplicates::SharedPair;
+use super::{pick_validation, FoldSides, Segment, SideSet, SpanIndex, SplitParams};
+use crate::duplicates::{BlockSpan, SharedBlock, SharedPair};
 use crate::manifest::Manifest;
 use terrabench_core::rng::{tag, SplitRng};
+
+/// A shared block whose copies are on opposite sides of a fold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Crossing {
+    /// Fold position in the split.
+    pub fold: usize,
+    /// The block.
+    pub block: SharedBlock,
+    /// Sides its copy in `a` touches.
+    pub a_sides: SideSet,
+    /// Sides its copy in `b` touches.
+    pub b_sides: SideSet,
+}
+
+impl SharedPair {
+    /// The first shared block (fold by fold) whose one copy is tested where the other is
+    /// fitted on (train or validation); `None` when the copies never cross.
+    pub fn crossing(&self, manifest: &Manifest, sides: &FoldSides) -> Option<Crossing> {
+        let id = |r: u32| manifest.recordings[r as usize].id.as_str();
+        (0..sides.len()).find_map(|fold| {
+            self.blocks.iter().find_map(|block| {
+                let touched =
+                    |s: &BlockSpan| sides.touched(fold, id(s.recording), s.start_ns, s.end_ns);
+                let (a_sides, b_sides) = (touched(&block.a), touched(&block.b));
+                a_sides.crosses(b_sides).then_some(Crossing {
+                    fold,
+                    block: *block,
+                    a_sides,
+                    b_sides,
+                })
+            })
+        })
+    }
+}
 
 /// Recordings that share raw samples with one another (transitively), as a split file
 /// records them: kept on one side of every fold.

@@ -9,13 +9,11 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use super::commit::{swap, tidy, Against, Writer};
-use super::reference::{choose_reference, is_baseline, Reference};
-use super::verify::{fill_figures, open_verified};
-use super::{BoardEntry, BoardFile, BOARD_JSON};
+use super::reference::{choose_reference, Reference};
+use super::{BoardEntry, BoardFile};
 use crate::bootstrap::{DEFAULT_RESAMPLES, DEFAULT_SEED};
 use crate::compare::{compare_models, holm, Comparison, Side};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::evaluate::{decisions, recording_groups};
 use crate::seeds::{seed_groups, SeedGroup};
 use crate::truth::{same_window, Truth};
@@ -143,37 +141,4 @@ pub(super) fn stored_are(board: &BoardFile, derived: &Derived) -> bool {
         Some(r) => (r, &board.comparisons) == (&derived.0, &derived.1),
         None => true,
     }
-}
-
-/// Sets (or, with `None`, removes) the baseline the board in `board_dir` declares (checked
-/// whole first) and re-derives its comparisons; recorded in the history (`baseline`). A
-/// baseline that names no model on the board is refused. Call under the board's lock.
-pub fn set_baseline(
-    board_dir: &Path,
-    against: &Against,
-    baseline: Option<&str>,
-    writer: &mut Writer,
-) -> Result<()> {
-    let mut board = open_verified(board_dir, against)?;
-    tidy(board_dir, &board)?;
-    fill_figures(board_dir, &mut board, against.truths, &writer.actor)?;
-    if let Some(b) = baseline {
-        let groups = seed_groups(&board.entries);
-        if !groups.iter().any(|g| is_baseline(g, b)) {
-            let models: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
-            return Err(Error::rejected(format!(
-                "{}: no model {b:?} on the board (its models: {})",
-                board_dir.join(BOARD_JSON).display(),
-                models.join(", ")
-            )));
-        }
-    }
-    board.baseline = baseline.map(str::to_string);
-    rederive(board_dir, &mut board, against.truths)?;
-    board.record(
-        "baseline",
-        baseline.map(|b| vec![b.to_string()]).unwrap_or_default(),
-        &writer.actor,
-    );
-    swap(board_dir, &mut board, writer)
 }

@@ -39,10 +39,9 @@ pub use attempts::{
     Attempt, EPSILON,
 };
 pub use commit::{stale_files, Against, Step, Writer};
-pub use comparisons::set_baseline;
 pub use reference::{choose_reference, Reference};
 pub use submit::{init, submit, SubmitReport};
-pub use verify::{record_reproduction, rescore, verify, VerifyReport};
+pub use verify::{record_reproduction, rescore, set_baseline, verify, VerifyReport};
 
 /// File name of the board's JSON.
 pub const BOARD_JSON: &str = "board.json";

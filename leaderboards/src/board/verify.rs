@@ -10,9 +10,11 @@ use std::path::Path;
 use super::attempts::{add_attempt, check_levels, migrate_levels};
 use super::commit::{stale_files, swap, tidy, Against, Writer};
 use super::comparisons::{comparisons, rederive, stored_are};
+use super::reference::is_baseline;
 use super::{read_hashed, rescore_file, Actor, Attempt, BoardEntry, BoardFile, BOARD_JSON};
 use crate::error::{Error, Result};
 use crate::results::{BenchmarkInfo, Scores};
+use crate::seeds::seed_groups;
 use crate::truth::Truth;
 
 /// What [`verify`] checked on a board that passed.
@@ -260,5 +262,38 @@ pub fn record_reproduction(
     }
     add_attempt(&mut board, against.keys, name, attempt)?;
     board.record("reproduce", vec![name.to_string()], &writer.actor);
+    swap(board_dir, &mut board, writer)
+}
+
+/// Sets (or, with `None`, removes) the baseline the board in `board_dir` declares (checked
+/// whole first) and re-derives its comparisons; recorded in the history (`baseline`). A
+/// baseline that names no model on the board is refused. Call under the board's lock.
+pub fn set_baseline(
+    board_dir: &Path,
+    against: &Against,
+    baseline: Option<&str>,
+    writer: &mut Writer,
+) -> Result<()> {
+    let mut board = open_verified(board_dir, against)?;
+    tidy(board_dir, &board)?;
+    fill_figures(board_dir, &mut board, against.truths, &writer.actor)?;
+    if let Some(b) = baseline {
+        let groups = seed_groups(&board.entries);
+        if !groups.iter().any(|g| is_baseline(g, b)) {
+            let models: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
+            return Err(Error::rejected(format!(
+                "{}: no model {b:?} on the board (its models: {})",
+                board_dir.join(BOARD_JSON).display(),
+                models.join(", ")
+            )));
+        }
+    }
+    board.baseline = baseline.map(str::to_string);
+    rederive(board_dir, &mut board, against.truths)?;
+    board.record(
+        "baseline",
+        baseline.map(|b| vec![b.to_string()]).unwrap_or_default(),
+        &writer.actor,
+    );
     swap(board_dir, &mut board, writer)
 }
