@@ -158,38 +158,48 @@ impl LabelReport {
         l: &BagLabel,
         fit: Fit,
     ) {
-        let path = match labels_file {
-            Some(file) => format!("{}:{}", file.display(), l.line),
-            None => rel.to_string(),
+        // The texts are built for a label that is noted only (most fit inside).
+        let label = || {
+            let (start, end) = (ns_to_seconds(l.start), ns_to_seconds(l.end));
+            format!("label {:?} [{start}, {end}) s", l.class)
         };
-        let label = format!(
-            "label {:?} [{}, {}) s",
-            l.class,
-            ns_to_seconds(l.start),
-            ns_to_seconds(l.end)
-        );
-        let samples = format!(
-            "its samples span [0, {}) s",
-            ns_to_seconds(span.1 - base_ns)
-        );
+        let samples = || {
+            format!(
+                "its samples span [0, {}) s",
+                ns_to_seconds(span.1 - base_ns)
+            )
+        };
         let (list, reason) = match fit {
             Fit::Inside(..) => return,
             Fit::Empty => (
                 &mut self.skipped,
-                format!("{label} of bag {rel} is empty (start_s = end_s): dropped"),
+                format!(
+                    "{} of bag {rel} is empty (start_s = end_s): dropped",
+                    label()
+                ),
             ),
             Fit::Outside => (
                 &mut self.skipped,
-                format!("{label} lies outside bag {rel} ({samples}): dropped"),
+                format!(
+                    "{} lies outside bag {rel} ({}): dropped",
+                    label(),
+                    samples()
+                ),
             ),
             Fit::Clipped(lo, hi) => (
                 &mut self.clipped,
                 format!(
-                    "{label} reaches past bag {rel} ({samples}): kept as [{}, {}) s",
+                    "{} reaches past bag {rel} ({}): kept as [{}, {}) s",
+                    label(),
+                    samples(),
                     ns_to_seconds(lo - base_ns),
                     ns_to_seconds(hi - base_ns)
                 ),
             ),
+        };
+        let path = match labels_file {
+            Some(file) => format!("{}:{}", file.display(), l.line),
+            None => rel.to_string(),
         };
         list.push(Skipped { path, reason });
     }
