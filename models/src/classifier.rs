@@ -356,6 +356,11 @@ impl<'a> FitInput<'a> {
         self.n_classes
     }
 
+    /// Seconds since the input was checked (the fit's clock).
+    pub fn elapsed_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+
     /// The validation rows and their labels, as the caller gave them (unchecked).
     pub fn validation(&self) -> Option<(&'a FeatureMatrix, &'a [u16])> {
         self.validation
@@ -375,7 +380,7 @@ impl<'a> FitInput<'a> {
             train_accuracy,
             validation_accuracy: validation_accuracy(model, self.validation)?,
             iterations,
-            fit_seconds: self.started.elapsed().as_secs_f64(),
+            fit_seconds: self.elapsed_s(),
             notes,
         })
     }

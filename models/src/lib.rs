@@ -28,6 +28,7 @@
 //! assert_eq!((p.rows(), p.cols()), (4, 2));
 //! ```
 
+pub mod blend;
 pub mod classes;
 pub mod classifier;
 pub mod error;

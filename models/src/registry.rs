@@ -3,6 +3,7 @@
 //! not list its implementors and the models do not know the registry. A new model kind
 //! writes with `classifier::save_tagged(SAVED_KIND, ...)` and adds one arm here.
 
+use crate::blend::Blend;
 use crate::classifier::{Classifier, Envelope};
 use crate::error::{ModelError, Result};
 use crate::minirocket::MiniRocket;
@@ -28,13 +29,14 @@ pub fn load_model(bytes: &[u8]) -> Result<Box<dyn Classifier>> {
         crate::self_supervised::SAVED_KIND => Box::new(saved.model::<SelfSupervisedSvm>()?),
         crate::neural::SAVED_KIND => Box::new(NeuralClassifier::from_saved(saved.model()?)?),
         crate::neural::ensemble::SAVED_KIND => Box::new(SeedEnsemble::from_saved(saved.model()?)?),
+        crate::blend::SAVED_KIND => Box::new(Blend::from_saved(saved.model()?, load_model)?),
         crate::neural::fusion::SAVED_KIND => {
             Box::new(FusionClassifier::from_saved(saved.model()?)?)
         }
         other => return Err(ModelError::UnknownModelKind {
             kind: other.to_string(),
             known:
-                "svm, pnn, minirocket, multirocket-hydra, fmm, hmm, self-supervised-svm, neural, seed-ensemble, fusion"
+                "svm, pnn, minirocket, multirocket-hydra, fmm, hmm, self-supervised-svm, neural, seed-ensemble, fusion, blend"
                     .into(),
         }),
     })

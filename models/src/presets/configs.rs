@@ -5,6 +5,7 @@
 //! `presets/mod.rs` names one of these per preset.
 
 use super::{Overrides, Preset};
+use crate::blend::{Blend, BlendConfig, MemberConfig, Output};
 use crate::classifier::Classifier;
 use crate::error::{ModelError, Result};
 use crate::features::rms::RMS_LOG_RATIOS;
@@ -37,6 +38,8 @@ pub(super) enum Build {
     NetEnsemble(fn(&[usize], &Overrides) -> Result<EnsembleConfig>),
     /// Fusion of the modality networks [`EXPERTS`] with a head.
     NetFusion(FusionMode),
+    /// A [`Blend`] of a network and a classical model, one feature block each.
+    NetBlend(MakeClassical),
 }
 
 impl Build {
@@ -44,7 +47,9 @@ impl Build {
     pub(super) fn is_neural(self) -> bool {
         match self {
             Build::Classical(_) | Build::Clustering(_) => false,
-            Build::Net(_) | Build::NetEnsemble(_) | Build::NetFusion(_) => true,
+            Build::Net(_) | Build::NetEnsemble(_) | Build::NetFusion(_) | Build::NetBlend(_) => {
+                true
+            }
         }
     }
 }
@@ -96,6 +101,7 @@ pub(super) fn build(
         Build::NetFusion(mode) => Box::new(FusionClassifier::new(fusion_config(
             preset, mode, blocks, overrides,
         )?)?),
+        Build::NetBlend(make) => make(blocks, overrides)?,
     })
 }
 
@@ -186,6 +192,37 @@ pub(super) fn multirocket_hydra(
         config.seed = seed;
     }
     Ok(Box::new(MultiRocketHydra::new(config)))
+}
+
+/// `cnn` on the spectrogram blended with `multirocket-hydra` on the IMU-clock sequence,
+/// weighted on validation ([`Blend`]): the members whose errors differ most among the
+/// Vulpi partition task's validation figures (docs/results/mr-hydra.md).
+pub(super) fn cnn_multirocket_hydra(
+    blocks: &[Vec<usize>],
+    overrides: &Overrides,
+) -> Result<Box<dyn Classifier>> {
+    let preset = Preset::CnnMultiRocketHydra;
+    need_blocks(
+        preset,
+        blocks,
+        2,
+        "a spectrogram block and a [T, C] sequence block",
+    )?;
+    let member = |p: Preset, block: &Vec<usize>, output| -> Result<_> {
+        let config = MemberConfig {
+            name: p.name().into(),
+            width: block.iter().product(),
+            output,
+        };
+        Ok((config, build(p, std::slice::from_ref(block), overrides)?))
+    };
+    let (c0, m0) = member(Preset::Cnn, &blocks[0], Output::Probabilities)?;
+    let (c1, m1) = member(Preset::MultiRocketHydra, &blocks[1], Output::Scores)?;
+    let config = BlendConfig {
+        name: preset.name().into(),
+        members: [c0, c1],
+    };
+    Ok(Box::new(Blend::new(config, [m0, m1])))
 }
 
 /// Paper 000's finite Gaussian mixture (ε = 1e-3, τ = 0.7).

@@ -109,6 +109,10 @@ feature_kinds! {
     WheelClockSequence = "wheel-clock-sequence" => [FeatureBlock::WheelClockSequence];
     /// IMU and wheel channels on the IMU clock.
     ImuClockSequence = "imu-clock-sequence" => [FeatureBlock::ImuClockSequence];
+    /// The Hamming spectrogram, then the IMU-clock sequence: a CNN's and a time-series
+    /// classifier's inputs side by side ([`crate::blend`]).
+    SpectrogramAndImuClock = "spectrogram-hamming+imu-clock-sequence" =>
+        [FeatureBlock::Spectrogram { hamming: true }, FeatureBlock::ImuClockSequence];
     /// Paper 004's calibrated reflectance.
     Reflectance = "reflectance" => [FeatureBlock::Reflectance];
     /// Paper 004's IMU differences.

@@ -176,6 +176,13 @@ presets! {
         build: Classical(configs::multirocket_hydra),
         description: "MultiRocket-Hydra (Hydra k=8, g=64 + MultiRocket's 49,728 features, aeon's defaults; sparse / standard scaling) + ridge, alpha by leave-one-out",
     }
+    /// `cnn` and `multirocket-hydra` blended with weights fitted on validation.
+    CnnMultiRocketHydra = "cnn-multirocket-hydra" {
+        training: EarlyStopping,
+        features: SpectrogramAndImuClock,
+        build: NetBlend(configs::cnn_multirocket_hydra),
+        description: "blend of `cnn` (spectrogram) and `multirocket-hydra` (IMU clock): both fitted on train, two weights by least log-loss on validation",
+    }
     /// Paper 001's spectrogram CNN.
     CnnPaper001 = "cnn-paper001" {
         training: EarlyStopping,
@@ -321,9 +328,11 @@ impl Preset {
     pub fn clustering(self) -> Option<crate::mixture::Clustering> {
         match self.recipe() {
             Build::Clustering(make) => Some(make()),
-            Build::Classical(_) | Build::Net(_) | Build::NetEnsemble(_) | Build::NetFusion(_) => {
-                None
-            }
+            Build::Classical(_)
+            | Build::Net(_)
+            | Build::NetEnsemble(_)
+            | Build::NetFusion(_)
+            | Build::NetBlend(_) => None,
         }
     }
 
@@ -337,7 +346,8 @@ impl Preset {
             Build::Classical(_)
             | Build::Clustering(_)
             | Build::NetEnsemble(_)
-            | Build::NetFusion(_) => None,
+            | Build::NetFusion(_)
+            | Build::NetBlend(_) => None,
         }
     }
 
@@ -350,9 +360,11 @@ impl Preset {
     ) -> Option<Result<crate::neural::fusion::FusionConfig>> {
         match self.recipe() {
             Build::NetFusion(mode) => Some(configs::fusion_config(self, mode, blocks, overrides)),
-            Build::Classical(_) | Build::Clustering(_) | Build::Net(_) | Build::NetEnsemble(_) => {
-                None
-            }
+            Build::Classical(_)
+            | Build::Clustering(_)
+            | Build::Net(_)
+            | Build::NetEnsemble(_)
+            | Build::NetBlend(_) => None,
         }
     }
 

@@ -3,6 +3,7 @@
 
 mod audit_strict;
 mod bench_classical;
+mod blend;
 mod external;
 mod neural;
 mod one_engine;
