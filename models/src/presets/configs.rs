@@ -195,8 +195,10 @@ pub(super) fn multirocket_hydra(
 }
 
 /// `cnn` on the spectrogram blended with `multirocket-hydra` on the IMU-clock sequence,
-/// weighted on validation ([`Blend`]): the members whose errors differ most among the
-/// Vulpi partition task's validation figures (docs/results/mr-hydra.md).
+/// weighted on validation ([`Blend`]). The members were fixed before any run: the
+/// untuned single spectrogram network, cheap enough for the pair to train within the
+/// 3-minute budget, and the time-series classifier of the raw channels
+/// (docs/results/mr-hydra.md, "A blend with the CNN").
 pub(super) fn cnn_multirocket_hydra(
     blocks: &[Vec<usize>],
     overrides: &Overrides,
