@@ -225,7 +225,7 @@ fn fit_weights(f: &[Matrix; 2], y: &[u16], rows: &[usize]) -> Weights {
 /// stay on one side.
 fn cross_fitted_accuracy(f: &[Matrix; 2], y: &[u16]) -> Option<f64> {
     let n = y.len();
-    let (a, b): (Vec<usize>, Vec<usize>) = (0..n).partition(|r| (r / HALF_RUN) % 2 == 0);
+    let (a, b): (Vec<usize>, Vec<usize>) = (0..n).partition(|r| (r / HALF_RUN).is_multiple_of(2));
     let halves = [a, b];
     let mut decisions = vec![None; n];
     for (fit_on, score) in [(0, 1), (1, 0)] {
@@ -443,7 +443,8 @@ mod tests {
     #[test]
     fn fits_on_validation_predicts_and_round_trips() {
         let (all, labels) = crate::testdata::blobs(3, 4, 40, 5.0, 8);
-        let (tr, va): (Vec<usize>, Vec<usize>) = (0..all.rows()).partition(|r| r % 4 != 0);
+        let (tr, va): (Vec<usize>, Vec<usize>) =
+            (0..all.rows()).partition(|r| !r.is_multiple_of(4));
         let (x, vx) = (all.select_rows(&tr), all.select_rows(&va));
         let pick = |rows: &[usize]| rows.iter().map(|&r| labels[r]).collect::<Vec<u16>>();
         let (y, vy) = (pick(&tr), pick(&va));
