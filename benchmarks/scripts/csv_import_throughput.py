@@ -8,8 +8,9 @@ ZSTD(level 1) Parquet. terrabench additionally validates every row (monotonic ti
 finite values, rates), hashes sources and shards, and writes the manifest.
 
 Inputs: the Vulpi data (6 MB, 36 files) and the same tree replicated N times (more runs)
-so per-process start-up does not dominate. Reported: median of R repeats, MB/s of CSV
-input, and the ratio terrabench / pyarrow. `--bin` may be given more than once (e.g. a
+so per-process start-up does not dominate. Reported: median of R repeats (with the
+quartiles of each side's times), MB/s of CSV input, and the ratio of the median speeds
+terrabench / pyarrow, with the quartiles of the per-repeat ratios (`interleaved.py`). `--bin` may be given more than once (e.g. a
 build before and after a change): the repeats interleave every binary and pyarrow, so
 load that comes and goes on a shared machine falls on all of them alike. Documented in
 docs/performance.md.
@@ -26,13 +27,14 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
+
+from interleaved import interleaved_times, quartiles, ratio_spread
 
 
 def csv_files(src: Path):
@@ -68,17 +70,6 @@ def replicate(src: Path, dst: Path, times: int) -> None:
 
 def total_bytes(src: Path) -> int:
     return sum(f.stat().st_size for _, f in csv_files(src))
-
-
-def interleaved_medians(fns, repeats: int):
-    """Median wall time of each of `fns`, run one after the other in every repeat."""
-    times = [[] for _ in fns]
-    for _ in range(repeats):
-        for fn, ts in zip(fns, times):
-            t0 = time.perf_counter()
-            fn()
-            ts.append(time.perf_counter() - t0)
-    return [statistics.median(ts) for ts in times]
 
 
 def main() -> None:
@@ -119,21 +110,29 @@ def main() -> None:
             for ts in cli_times.values():
                 ts.clear()
             fns = [lambda b=b: rust(b) for b in bins] + [py]
-            *t_rs, t_py = interleaved_medians(fns, args.repeats)
-            for b, t in zip(bins, t_rs):
+            *ts_rs, ts_py = interleaved_times(fns, args.repeats)
+            q_py = quartiles(ts_py)
+            for b, ts in zip(bins, ts_rs):
+                q = quartiles(ts)
+                r = ratio_spread(ts_py, ts)
                 rows.append({
                     "input": label, "bin": b, "mb": round(mb, 2),
-                    "terrabench_s": round(t, 4), "terrabench_mb_s": round(mb / t, 1),
+                    "terrabench_s": round(q[1], 4), "terrabench_q1_q3_s": [round(q[0], 4), round(q[2], 4)],
+                    "terrabench_mb_s": round(mb / q[1], 1),
                     "terrabench_in_process_s": round(statistics.median(cli_times[b]), 4),
-                    "pyarrow_s": round(t_py, 4), "pyarrow_mb_s": round(mb / t_py, 1),
-                    "speedup_vs_pyarrow": round(t_py / t, 2),
+                    "pyarrow_s": round(q_py[1], 4), "pyarrow_q1_q3_s": [round(q_py[0], 4), round(q_py[2], 4)],
+                    "pyarrow_mb_s": round(mb / q_py[1], 1),
+                    "speedup_vs_pyarrow": round(q_py[1] / q[1], 2),
+                    "speedup_per_repeat_q1_q3": [round(r[0], 2), round(r[2], 2)],
                 })
     print(json.dumps({"cores": os.cpu_count(), "pyarrow": pa.__version__, "repeats": args.repeats, "results": rows}, indent=2))
-    print("\n| input | binary | MB | terrabench (whole process) | pyarrow read_csv + write_table | terrabench / pyarrow speed |")
+    print("\n| input | binary | MB | terrabench (whole process, q1-q3) | pyarrow read_csv + write_table (q1-q3) | "
+          "terrabench / pyarrow speed (per-repeat q1-q3) |")
     print("|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['input']} | {r['bin']} | {r['mb']} | {r['terrabench_s']} s ({r['terrabench_mb_s']} MB/s) | "
-              f"{r['pyarrow_s']} s ({r['pyarrow_mb_s']} MB/s) | {r['speedup_vs_pyarrow']}x |")
+        tq, pq_, sq = r["terrabench_q1_q3_s"], r["pyarrow_q1_q3_s"], r["speedup_per_repeat_q1_q3"]
+        print(f"| {r['input']} | {r['bin']} | {r['mb']} | {r['terrabench_s']} s ({tq[0]}-{tq[1]}; {r['terrabench_mb_s']} MB/s) | "
+              f"{r['pyarrow_s']} s ({pq_[0]}-{pq_[1]}; {r['pyarrow_mb_s']} MB/s) | {r['speedup_vs_pyarrow']}x ({sq[0]}-{sq[1]}) |")
 
 
 if __name__ == "__main__":

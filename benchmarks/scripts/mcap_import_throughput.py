@@ -8,7 +8,9 @@ deserializer), keeps Imu (angular velocity, linear acceleration), JointState (ve
 effort per joint), Odometry (twist linear x, angular z), Spectrum (values, dark, light as
 fixed-size lists) and CompressedImage (encoded bytes) messages with their header stamps,
 builds one table per sensor sorted by (recording, t_ns) and writes ZSTD-1 Parquet: the
-work `convert` does, minus validation, hashing and reading image sizes. Median of R repeats; ratio = rosbags time / terrabench time.
+work `convert` does, minus validation, hashing and reading image sizes. Median of R repeats
+(with the quartiles of each side's times); speed-up = median rosbags time / median
+terrabench time, with the quartiles of the per-repeat ratios beside it (`interleaved.py`).
 `--bin` may be given more than once (a build before and after a change): the repeats
 interleave every binary and the Python side, so load that comes and goes on a shared
 machine falls on all of them alike.
@@ -20,16 +22,16 @@ usage: benchmarks/scripts/mcap_import_throughput.py [--format mcap|ros1-bag] [--
 import argparse
 import json
 import shutil
-import statistics
 import subprocess
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 from rosbags.highlevel import AnyReader
+
+from interleaved import interleaved_times, quartiles, ratio_spread
 
 
 EXTENSION = {"mcap": "*.mcap", "ros1-bag": "*.bag"}
@@ -89,17 +91,6 @@ def python_convert(src: Path, out: Path) -> None:
         pq.write_table(table, out / f"{kind}.parquet", compression="zstd", compression_level=1)
 
 
-def interleaved_medians(fns, repeats):
-    """Median wall time of each of `fns`, run one after the other in every repeat."""
-    times = [[] for _ in fns]
-    for _ in range(repeats):
-        for fn, ts in zip(fns, times):
-            t0 = time.perf_counter()
-            fn()
-            ts.append(time.perf_counter() - t0)
-    return [statistics.median(ts) for ts in times]
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--src", action="append", default=None)
@@ -127,14 +118,22 @@ def main():
             for b in bins:
                 rust(b)
             fns = [lambda b=b: rust(b) for b in bins] + [py]
-            *t_rs, t_py = interleaved_medians(fns, args.repeats)
-            for b, t in zip(bins, t_rs):
-                rows.append({"input": str(src), "bin": b, "bags": len(bags(src)), "mb": round(mb, 1), "terrabench_s": round(t, 3),
-                             "rosbags_pyarrow_s": round(t_py, 3), "speedup": round(t_py / t, 1)})
+            *ts_rs, ts_py = interleaved_times(fns, args.repeats)
+            q_py = quartiles(ts_py)
+            for b, ts in zip(bins, ts_rs):
+                q = quartiles(ts)
+                r = ratio_spread(ts_py, ts)
+                rows.append({"input": str(src), "bin": b, "bags": len(bags(src)), "mb": round(mb, 1), "repeats": args.repeats,
+                             "terrabench_s": round(q[1], 4), "terrabench_q1_q3_s": [round(q[0], 4), round(q[2], 4)],
+                             "rosbags_pyarrow_s": round(q_py[1], 3), "rosbags_pyarrow_q1_q3_s": [round(q_py[0], 3), round(q_py[2], 3)],
+                             "speedup": round(q_py[1] / q[1], 1), "speedup_per_repeat_q1_q3": [round(r[0], 1), round(r[2], 1)]})
     print(json.dumps(rows, indent=2))
-    print("\n| input | binary | bags | MB | terrabench | rosbags + pyarrow | speed-up |\n|---|---|---|---|---|---|---|")
+    print("\n| input | binary | bags | MB | terrabench (q1-q3) | rosbags + pyarrow (q1-q3) | speed-up (per-repeat q1-q3) |\n|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['input']} | {r['bin']} | {r['bags']} | {r['mb']} | {r['terrabench_s']} s | {r['rosbags_pyarrow_s']} s | {r['speedup']}x |")
+        tq, pq_ = r["terrabench_q1_q3_s"], r["rosbags_pyarrow_q1_q3_s"]
+        sq = r["speedup_per_repeat_q1_q3"]
+        print(f"| {r['input']} | {r['bin']} | {r['bags']} | {r['mb']} | {r['terrabench_s']} s ({tq[0]}-{tq[1]}) | "
+              f"{r['rosbags_pyarrow_s']} s ({pq_[0]}-{pq_[1]}) | {r['speedup']}x ({sq[0]}-{sq[1]}) |")
 
 
 if __name__ == "__main__":

@@ -34,11 +34,14 @@ fn replace_step(step: ReplaceStep) {
     }
 }
 
-/// Moves `stage` onto `target`; an existing target is renamed to its backup first
-/// (`.NAME.old-PID`, which no writer takes for a staging copy) and removed only once the
-/// new folder is in place, so at every point one complete copy exists under a known name:
-/// a writer killed between the renames leaves the backup, which the next writer of the
-/// target restores ([`recover`]).
+/// Moves `stage` onto `target` and flushes the parent folder, so the new folder is on
+/// disk under its name when this returns; an existing target is renamed to its backup
+/// first (`.NAME.old-PID`, which no writer takes for a staging copy) and removed only once
+/// the new folder is in place, so at every point one complete copy exists under a known
+/// name: a writer killed between the renames leaves the backup, which the next writer of
+/// the target restores ([`recover`]). The backup's removal is not flushed in turn: lost
+/// in a crash, it leaves a backup beside a complete target, which the next writer
+/// removes ([`recover`]); one `fsync` of the parent per replacement, not two.
 pub(super) fn replace_folder(stage: &Path, target: &Path) -> Result<()> {
     let (parent, name) = target_name(target)?;
     let aside = backup_path(&parent, &name);
@@ -53,8 +56,8 @@ pub(super) fn replace_folder(stage: &Path, target: &Path) -> Result<()> {
         }
         return Err(Error::io(target, e));
     }
+    sync_parent(target);
     if had_old {
-        sync_parent(target);
         replace_step(ReplaceStep::NewInPlace);
         remove_path(&aside);
     }

@@ -352,6 +352,10 @@ pub(crate) fn map_bag(path: &Path, importer: &Importer, what: &str) -> Result<me
             format!("not {what}: the file {} ({})", kind.describe(), kind.hint()),
         ));
     }
+    // Every page is read (hashed, then decoded): mapped in one call rather than faulted
+    // in 64 KiB at a time. Only a hint; a kernel without it (before 5.14) faults as usual.
+    #[cfg(target_os = "linux")]
+    let _ = map.advise(memmap2::Advice::PopulateRead);
     Ok(map)
 }
 
