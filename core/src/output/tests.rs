@@ -232,3 +232,22 @@ fn a_writer_killed_between_the_renames_is_recovered_by_the_next() {
     );
     drop(o);
 }
+
+#[test]
+fn a_folder_is_removed_whole_files_and_folders_at_every_depth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("old");
+    for dir in ["a/b/c", "a/d", "e"] {
+        std::fs::create_dir_all(root.join(dir)).unwrap();
+    }
+    for (i, file) in ["f", "a/g", "a/b/h", "a/b/c/i", "a/d/j"].iter().enumerate() {
+        std::fs::write(root.join(file), vec![b'x'; 1000 * i]).unwrap();
+    }
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(tmp.path(), root.join("a/link")).unwrap();
+    remove_path(&root);
+    assert!(!root.exists() && !root.is_symlink());
+    // The link was removed, not followed.
+    assert!(tmp.path().is_dir());
+    remove_path(&root);
+}
