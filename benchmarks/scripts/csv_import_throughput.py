@@ -90,12 +90,16 @@ def main() -> None:
         replicate(src, big, args.replicate)
         for label, tree in [("vulpi", src), (f"vulpi x{args.replicate}", big)]:
             mb = total_bytes(tree) / 1e6
-            out_rs, out_py = tmp / "rs", tmp / "py"
+            # One output per side: each replaces its own copy of the repeat before (a
+            # binary replacing another's copy written a moment earlier waits longer on
+            # the file system, which would favour whichever binary comes first).
+            out_py = tmp / "py"
+            out_rs = {b: tmp / f"rs{i}" for i, b in enumerate(bins)}
             cli_times = {b: [] for b in bins}
 
             def rust(binary):
                 r = subprocess.run(
-                    [binary, "convert", str(tree), "--format", "csv-runs", "--out", str(out_rs), "--force", "--json"],
+                    [binary, "convert", str(tree), "--format", "csv-runs", "--out", str(out_rs[binary]), "--force", "--json"],
                     check=True, capture_output=True, text=True,
                 )
                 cli_times[binary].append(json.loads(r.stdout)["elapsed_s"])

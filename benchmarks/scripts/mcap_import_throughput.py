@@ -109,8 +109,12 @@ def main():
         tmp = Path(tmp)
         for src in sources:
             mb = sum(b.stat().st_size for b in bags(src)) / 1e6
-            out_rs, out_py = tmp / "rs", tmp / "py"
-            rust = lambda binary: subprocess.run([binary, "convert", str(src), "--format", args.format, "--out", str(out_rs), "--force", "--json"],
+            # One output per side: each replaces its own copy of the repeat before (a
+            # binary replacing another's copy written a moment earlier waits longer on
+            # the file system, which would favour whichever binary comes first).
+            out_py = tmp / "py"
+            out_rs = {b: tmp / f"rs{i}" for i, b in enumerate(bins)}
+            rust = lambda binary: subprocess.run([binary, "convert", str(src), "--format", args.format, "--out", str(out_rs[binary]), "--force", "--json"],
                                                  check=True, capture_output=True)
             def py():
                 shutil.rmtree(out_py, ignore_errors=True)
