@@ -23,15 +23,16 @@
 
 mod lock;
 mod replace;
+mod tree;
 
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 pub use lock::TargetLock;
 use replace::{recover, replace_folder};
 pub use replace::{set_replace_hook, ReplaceStep};
+use tree::{remove_path, sync_tree};
 
 use crate::error::{Error, Result};
 
@@ -269,11 +270,12 @@ impl Output {
         sync_tree(&self.stage)?;
         if self.kind.is_file() {
             std::fs::rename(&self.stage, &self.target).map_err(|e| Error::io(&self.target, e))?;
+            sync_parent(&self.target);
         } else {
+            // Flushes the parent itself, before removing the old copy.
             replace_folder(&self.stage, &self.target)?;
         }
         self.published = true;
-        sync_parent(&self.target);
         Ok(())
     }
 }
@@ -501,62 +503,6 @@ fn copy_tree(from: &Path, to: &Path) -> Result<()> {
             std::fs::copy(&src, &dst).map_err(|e| Error::io(&src, e))?;
         }
     }
-    Ok(())
-}
-
-fn remove_path(path: &Path) {
-    let meta = std::fs::symlink_metadata(path);
-    let _ = match meta {
-        Ok(m) if m.is_dir() => std::fs::remove_dir_all(path),
-        Ok(_) => std::fs::remove_file(path),
-        Err(_) => Ok(()),
-    };
-}
-
-/// `fsync` of every file and folder under `path` (or of the file `path`), several at once
-/// ([`SYNCS_AT_ONCE`]): the file system then writes them back side by side and commits
-/// its journal once for the lot, not once per file. Only the rename that publishes the
-/// output needs them all done first; their order among themselves does not matter.
-fn sync_tree(path: &Path) -> Result<()> {
-    let mut paths = Vec::new();
-    tree_paths(path, &mut paths)?;
-    let next = AtomicUsize::new(0);
-    let sync_some = || -> Result<()> {
-        while let Some(path) = paths.get(next.fetch_add(1, Ordering::Relaxed)) {
-            File::open(path)
-                .and_then(|f| f.sync_all())
-                .map_err(|e| Error::io(path, e))?;
-        }
-        Ok(())
-    };
-    std::thread::scope(|scope| {
-        let helpers: Vec<_> = (1..SYNCS_AT_ONCE.min(paths.len()))
-            .map(|_| scope.spawn(sync_some))
-            .collect();
-        let own = sync_some();
-        helpers
-            .into_iter()
-            .map(|h| h.join().expect("an fsync thread does not panic"))
-            .fold(own, Result::and)
-    })
-}
-
-/// Most `fsync` calls [`sync_tree`] has in flight at once.
-const SYNCS_AT_ONCE: usize = 8;
-
-/// Every file and folder under `path` (or the file `path`), folders after their content;
-/// other entries (symbolic links) are left out.
-fn tree_paths(path: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
-    let meta = std::fs::symlink_metadata(path).map_err(|e| Error::io(path, e))?;
-    if meta.is_dir() {
-        for entry in std::fs::read_dir(path).map_err(|e| Error::io(path, e))? {
-            let entry = entry.map_err(|e| Error::io(path, e))?;
-            tree_paths(&entry.path(), out)?;
-        }
-    } else if !meta.is_file() {
-        return Ok(());
-    }
-    out.push(path.to_path_buf());
     Ok(())
 }
 
