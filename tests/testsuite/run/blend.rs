@@ -51,11 +51,8 @@ fn blend_bench_on_tiny_reports_its_weights_and_reloads() {
     let noval = tmp.path().join("noval");
     std::fs::create_dir(&noval).unwrap();
     let (ds2, split2) = tiny_partition(&noval, "0");
-    let args = [
-        &["bench", &s(&ds2), "--split", &s(&split2)][..],
-        &common[4..],
-    ]
-    .concat();
+    let (ds2, split2) = (s(&ds2), s(&split2));
+    let args = [&["bench", &ds2, "--split", &split2][..], &common[4..]].concat();
     let out = terrabench(&args);
     assert_ne!(out.code, Some(0));
     assert!(out.stderr.contains("validation"), "{}", out.stderr);
