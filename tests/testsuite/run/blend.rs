@@ -9,7 +9,7 @@ use terrabench_e2e::{terrabench, terrabench_ok, tiny_partition};
 #[test]
 fn blend_bench_on_tiny_reports_its_weights_and_reloads() {
     let tmp = tempfile::tempdir().unwrap();
-    let (ds, split) = tiny_partition(tmp.path(), "0.3");
+    let (ds, split) = tiny_partition(tmp.path(), "0.5");
     let (ds, split) = (s(&ds), s(&split));
     let models = tmp.path().join("models");
     let common = [
@@ -22,7 +22,7 @@ fn blend_bench_on_tiny_reports_its_weights_and_reloads() {
         "--window-s",
         "1",
         "--stride-s",
-        "0.25",
+        "0.1",
         "--max-epochs",
         "2",
     ];
