@@ -18,7 +18,7 @@ getrusage), alternating, `--repeats` times; medians are reported, with the share
 baseline's windows equal to terrabench's bit for bit and the 1-minute load average
 before and after the run. Documented in docs/performance.md.
 
-usage: benchmarks/scripts/python_folds_vs_pandas.py --task benchmarks/tasks/vulpi-partition.toml
+usage: python/benchmarks/folds_vs_pandas.py --task benchmarks/tasks/vulpi-partition.toml
        --csv VULPI --export out/export-raw [--repeats 5]
 (VULPI: the folder of the Vulpi CSV runs, `CLASS/imu_N.csv` + `pro_N.csv`, as the
 catalogue entry `vulpi` lists them: `terrabench datasets`.)
