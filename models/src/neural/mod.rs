@@ -248,10 +248,11 @@ mod tests {
     use crate::registry::load_model;
     use crate::testdata::{blobs, check_fitted};
 
-    /// Row shapes per preset for the blob tests (products: 12, or 12 + 12 + 192).
+    /// Row shapes per preset for the blob tests (products: 12, 12 + 24, or 12 + 12 + 192).
     fn blocks(name: &str) -> Vec<Vec<usize>> {
         match name {
             "cnn-paper001" | "cnn" | "cnn-ensemble" | "cnn-deep" => vec![vec![2, 3, 2]],
+            "cnn-multirocket-hydra" => vec![vec![2, 3, 2], vec![12, 2]],
             "lstm-paper001" | "clstm-paper001" => vec![vec![3, 4]],
             "mlp-spectral" | "mlp-imu" => vec![vec![12]],
             "image-cnn" => vec![vec![8, 8, 3]],
