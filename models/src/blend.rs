@@ -166,7 +166,7 @@ fn combine(u: &Matrix, v: &Matrix, w: Weights) -> Result<Matrix> {
 fn loss(f: &[Matrix; 2], y: &[u16], rows: &[usize], w: Weights) -> (f64, [f64; 2], [f64; 2]) {
     let (mut l, mut g, mut h) = (0.0, [0.0; 2], [0.0; 2]);
     let k = f[0].cols();
-    let mut z = vec![0.0f64; k];
+    let (mut z, mut p) = (vec![0.0f64; k], vec![0.0f64; k]);
     for &r in rows {
         let (u, v) = (f[0].row(r), f[1].row(r));
         for c in 0..k {
@@ -174,14 +174,16 @@ fn loss(f: &[Matrix; 2], y: &[u16], rows: &[usize], w: Weights) -> (f64, [f64; 2
         }
         let max = z.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let s: f64 = z.iter().map(|zc| (zc - max).exp()).sum();
+        for c in 0..k {
+            p[c] = (z[c] - max).exp() / s;
+        }
         let t = y[r] as usize;
         l += max + s.ln() - z[t];
         for (i, x) in [u, v].into_iter().enumerate() {
             let (mut e, mut e2) = (0.0, 0.0);
             for c in 0..k {
-                let p = (z[c] - max).exp() / s;
-                e += p * x[c] as f64;
-                e2 += p * (x[c] as f64).powi(2);
+                e += p[c] * x[c] as f64;
+                e2 += p[c] * (x[c] as f64).powi(2);
             }
             g[i] += e - x[t] as f64;
             h[i] += e2 - e * e;
