@@ -35,7 +35,7 @@ $tb convert "$EARTHLIB" --format envi-sli --exclude LEVEL_4=simulated \
 $tb split out/earthlib --protocol grouped --folds 5 --seed 21 --out out/earthlib-grouped.json --force
 # Entries re-run from their recipes on each board: the cheap ones, and paper 001's CNN.
 declare -A REPRODUCE=(
-  [vulpi-partition]="svm-paper001 cnn-paper001-s21 cnn-ensemble-s21 cnn-deep-s21 pnn-paper003 minirocket"
+  [vulpi-partition]="svm-paper001 cnn-paper001-s21 cnn-ensemble-s21 cnn-deep-s21 pnn-paper003 minirocket multirocket-hydra-s21 cnn-multirocket-hydra-s21"
   [vulpi-grouped]="svm-paper001 minirocket"
   [vulpi-mw-sweep]="svm-paper001@1s"
   [earthlib-spectra]="mlp-spectral-s21"
