@@ -48,17 +48,45 @@ fn map_large_buffers_alone() {
     glibc::set_mmap_threshold(MAP_ALONE_BYTES);
 }
 
+/// Without a budget, buffers of up to this size come from the allocator's heap (4 MiB).
+const HEAP_BUFFER_BYTES: usize = 4 << 20;
+
+/// Without a budget, freed heap memory up to this much stays with the process (16 MiB).
+const KEPT_FREE_BYTES: usize = 16 << 20;
+
+/// For a command that allocates and frees many buffers of up to a few MiB in a short
+/// time (`convert`: a bag's samples, Parquet pages, zstd contexts), when no budget is set:
+/// buffers under [`HEAP_BUFFER_BYTES`] come from the heap, and up to [`KEPT_FREE_BYTES`]
+/// of freed heap stays with the process, so later buffers reuse those pages instead of
+/// faulting fresh ones in. glibc's own thresholds move there too, but only as large
+/// buffers are freed, which a command of a few dozen milliseconds never gets far with.
+/// Measured on `convert` (`docs/performance.md`): the Vulpi bags 1,899 → 1,053 page
+/// faults, the synthetic default's bags 55,300 → 12,751, peak memory within 2 MB. Under a
+/// budget nothing changes (freed pages go back at once, [`set_max_memory`]).
+pub fn reuse_freed_buffers() {
+    if max_memory().is_some() {
+        return;
+    }
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        glibc::set_mmap_threshold(HEAP_BUFFER_BYTES);
+        glibc::set_trim_threshold(KEPT_FREE_BYTES);
+    }
+}
+
 /// Returns the allocator's free pages to the system where it can (glibc).
 fn release_free_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     glibc::trim();
 }
 
-/// The two glibc allocator controls the budget uses.
+/// The glibc allocator controls the budget uses.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 mod glibc {
     /// `M_MMAP_THRESHOLD` (`malloc.h`).
     const M_MMAP_THRESHOLD: i32 = -3;
+    /// `M_TRIM_THRESHOLD` (`malloc.h`).
+    const M_TRIM_THRESHOLD: i32 = -1;
 
     extern "C" {
         fn mallopt(param: i32, value: i32) -> i32;
@@ -71,6 +99,14 @@ mod glibc {
         // value up to 32 MiB and is safe to set at any time, from any thread.
         unsafe {
             mallopt(M_MMAP_THRESHOLD, bytes as i32);
+        }
+    }
+
+    /// Free memory at the top of the heap is kept up to `bytes` before it is handed back.
+    pub(super) fn set_trim_threshold(bytes: usize) {
+        // SAFETY: as for M_MMAP_THRESHOLD; M_TRIM_THRESHOLD accepts any value.
+        unsafe {
+            mallopt(M_TRIM_THRESHOLD, bytes as i32);
         }
     }
 

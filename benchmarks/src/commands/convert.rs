@@ -47,6 +47,7 @@ struct Summary<'a> {
 /// Runs `convert`.
 pub fn run(args: &ConvertArgs, out: &mut dyn Write) -> Result<()> {
     let started = Instant::now();
+    terrabench_core::budget::reuse_freed_buffers();
     // Claim the output (lock; refuse an existing one, or one that is or holds an input)
     // before reading anything.
     let mut inputs: Vec<&Path> = vec![&args.src];

@@ -1,8 +1,10 @@
 //! ROS 2 messages as they travel in MCAP bags: CDR-encoded payloads of the message types
 //! terrabench maps, their `ros2msg` schema texts, and helpers to encode and decode them.
-//! Shared by the MCAP importer (decoding) and the synthetic generator (encoding), so the
-//! two can never disagree on a layout.
+//! The synthetic generator encodes them with serde (the `cdr` crate); the MCAP importer
+//! reads the fields it keeps in place (`fields`), checked against the serde decoder on
+//! every type, so the two can never disagree on a layout.
 
+pub(crate) mod fields;
 pub mod msgs;
 
 pub use msgs::*;

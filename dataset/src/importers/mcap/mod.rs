@@ -16,7 +16,8 @@
 //! terrain`, seconds from the bag's first stamp, `[start_s, end_s)`) or one class for
 //! every bag; unlabelled time stays unlabelled. Everything but the container and the CDR
 //! decoding is shared with the ROS 1 importer (`importers::bags`). The container is read
-//! in place (`container`): messages of uncompressed chunks are never copied. Every CRC the
+//! in place (`container`): messages of uncompressed chunks are never copied, and their
+//! payloads' fields are read in place too (`ros2::fields`). Every CRC the
 //! file records (chunks, data section, summary) is checked; a mismatch is refused naming
 //! the chunk or section and its byte offset, and `--salvage` imports the chunks that
 //! verify instead (what was skipped is recorded in the manifest, `import.salvaged`).
@@ -38,8 +39,9 @@ use super::registry::{ImportOptions, Importer, Magic};
 use super::Imported;
 use crate::error::{Error, Result};
 use crate::manifest::{Manifest, Salvaged, SensorKind};
+use crate::ros2::fields;
 use crate::ros2::{
-    self, CompressedImage, Image, Imu, JointState, Odometry, RosMessage, Spectrum, TwistStamped,
+    CompressedImage, Image, Imu, JointState, Odometry, RosMessage, Spectrum, TwistStamped,
 };
 use terrabench_core::output::Output;
 use terrabench_core::progress::Progress;
@@ -185,49 +187,42 @@ fn decode_into(
     data: &[u8],
     s: &mut Samples,
 ) -> Result<i64, String> {
-    let xyz = |v: ros2::Vector3| [v.x, v.y, v.z];
     match (sensor, schema) {
         (SensorKind::Imu, Imu::NAME) => {
-            let m: Imu = ros2::decode(data)?;
-            let q = m.orientation;
-            push_imu(
-                s,
-                xyz(m.angular_velocity),
-                xyz(m.linear_acceleration),
-                [q.x, q.y, q.z, q.w],
-                m.orientation_covariance[0] != -1.0,
-            );
-            Ok(m.header.stamp.to_ns())
+            let m = fields::imu(data)?;
+            let (w, a) = (m.angular_velocity, m.linear_acceleration);
+            push_imu(s, w, a, m.orientation, m.orientation_known);
+            Ok(m.stamp_ns)
         }
         (SensorKind::Wheel, JointState::NAME) => {
-            let m: JointState = ros2::decode(data)?;
-            push_joints(s, &m.name, &m.velocity, &m.effort)?;
-            Ok(m.header.stamp.to_ns())
+            let m = fields::joint_state(data)?;
+            push_joints(s, &m.names, &m.velocity, &m.effort)?;
+            Ok(m.stamp_ns)
         }
         (SensorKind::Odometry, Odometry::NAME) => {
-            let m: Odometry = ros2::decode(data)?;
-            push_twist(s, m.twist.twist.linear.x, m.twist.twist.angular.z);
-            Ok(m.header.stamp.to_ns())
+            let m = fields::odometry(data)?;
+            push_twist(s, m.vx, m.wz);
+            Ok(m.stamp_ns)
         }
         (SensorKind::Odometry, TwistStamped::NAME) => {
-            let m: TwistStamped = ros2::decode(data)?;
-            push_twist(s, m.twist.linear.x, m.twist.angular.z);
-            Ok(m.header.stamp.to_ns())
+            let m = fields::twist_stamped(data)?;
+            push_twist(s, m.vx, m.wz);
+            Ok(m.stamp_ns)
         }
         (SensorKind::Spectrum, Spectrum::NAME) => {
-            let m: Spectrum = ros2::decode(data)?;
+            let m = fields::spectrum(data)?;
             push_spectrum(s, &m.wavelengths_nm, &m.values, &m.dark, &m.light)?;
-            Ok(m.header.stamp.to_ns())
+            Ok(m.stamp_ns)
         }
         (SensorKind::Image, CompressedImage::NAME) => {
-            let m: CompressedImage = ros2::decode(data)?;
-            push_compressed_image(s, &m.data, &m.format)?;
-            Ok(m.header.stamp.to_ns())
+            let m = fields::compressed_image(data)?;
+            push_compressed_image(s, m.data, m.format)?;
+            Ok(m.stamp_ns)
         }
         (SensorKind::Image, Image::NAME) => {
-            let m: Image = ros2::decode(data)?;
-            push_raw_image(s, &m.data, (m.width, m.height, m.step), &m.encoding)?;
-            Ok(m.header.stamp.to_ns())
+            let m = fields::image(data)?;
+            push_raw_image(s, m.data, m.size, m.encoding)?;
+            Ok(m.stamp_ns)
         }
         (sensor, schema) => Err(format!(
             "schema {schema} cannot be stored as sensor {sensor}"
