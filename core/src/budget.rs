@@ -60,8 +60,8 @@ const KEPT_FREE_BYTES: usize = 16 << 20;
 /// of freed heap stays with the process, so later buffers reuse those pages instead of
 /// faulting fresh ones in. glibc's own thresholds move there too, but only as large
 /// buffers are freed, which a command of a few dozen milliseconds never gets far with.
-/// Measured on `convert` (`docs/performance.md`): the Vulpi bags 1,899 → 1,053 page
-/// faults, the synthetic default's bags 55,300 → 12,751, peak memory within 2 MB. Under a
+/// Measured on `convert` (`docs/performance.md`): the Vulpi bags 1,899 → 1,054 page
+/// faults, the synthetic default's bags 55,300 → 12,751, peak memory within 5 MB. Under a
 /// budget nothing changes (freed pages go back at once, [`set_max_memory`]).
 pub fn reuse_freed_buffers() {
     if max_memory().is_some() {
