@@ -23,7 +23,7 @@ use serde_json::value::RawValue;
 
 use crate::classifier::{accuracy, with_argmax, Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
-use crate::matrix::{FeatureMatrix, Matrix};
+use crate::matrix::{argmax, FeatureMatrix, Matrix};
 use crate::neural::{require_validation, softmax_rows};
 use crate::progress::Observer;
 
@@ -115,6 +115,11 @@ impl Blend {
         self.weights
     }
 
+    /// Width of a row: both members' blocks.
+    fn width(&self) -> usize {
+        self.config.members.iter().map(|m| m.width).sum()
+    }
+
     /// Columns of member `m`'s block.
     fn block(&self, x: &FeatureMatrix, m: usize) -> FeatureMatrix {
         let w0 = self.config.members[0].width;
@@ -126,8 +131,7 @@ impl Blend {
 
     /// Both members' outputs on `x`, as the combiner reads them.
     fn outputs(&self, x: &FeatureMatrix) -> Result<[Matrix; 2]> {
-        let width: usize = self.config.members.iter().map(|m| m.width).sum();
-        x.check_width(width)?;
+        x.check_width(self.width())?;
         let read = |m: usize| -> Result<Matrix> {
             let p = self.members[m].predict_proba(&self.block(x, m))?;
             Ok(read_output(p, self.config.members[m].output))
@@ -173,10 +177,11 @@ fn loss(f: &[Matrix; 2], y: &[u16], rows: &[usize], w: Weights) -> (f64, [f64; 2
             z[c] = w[0] * u[c] as f64 + w[1] * v[c] as f64;
         }
         let max = z.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let s: f64 = z.iter().map(|zc| (zc - max).exp()).sum();
         for c in 0..k {
-            p[c] = (z[c] - max).exp() / s;
+            p[c] = (z[c] - max).exp();
         }
+        let s: f64 = p.iter().sum();
+        p.iter_mut().for_each(|pc| *pc /= s);
         let t = y[r] as usize;
         l += max + s.ln() - z[t];
         for (i, x) in [u, v].into_iter().enumerate() {
@@ -194,21 +199,22 @@ fn loss(f: &[Matrix; 2], y: &[u16], rows: &[usize], w: Weights) -> (f64, [f64; 2
 }
 
 /// The weights `a, b ≥ 0` of least mean log-loss on the rows `rows` (module docs): cyclic
-/// projected Newton steps, each halved until the loss does not rise.
+/// projected Newton steps, each halved until the loss does not rise. The loss, gradient
+/// and curvature of the accepted point are those the next step starts from.
 fn fit_weights(f: &[Matrix; 2], y: &[u16], rows: &[usize]) -> Weights {
     let mut w = [1.0, 1.0];
-    let mut current = loss(f, y, rows, w).0;
+    let (mut current, mut g, mut h) = loss(f, y, rows, w);
     for _ in 0..MAX_SWEEPS {
         let before = current;
         for i in 0..2 {
-            let (_, g, h) = loss(f, y, rows, w);
             let mut step = if h[i] > 1e-12 { g[i] / h[i] } else { g[i] };
             for _ in 0..40 {
                 let mut next = w;
                 next[i] = (w[i] - step).max(0.0);
-                let l = loss(f, y, rows, next).0;
-                if l <= current {
-                    (w, current) = (next, l);
+                let at_next = loss(f, y, rows, next);
+                if at_next.0 <= current {
+                    w = next;
+                    (current, g, h) = at_next;
                     break;
                 }
                 step /= 2.0;
@@ -233,14 +239,13 @@ fn cross_fitted_accuracy(f: &[Matrix; 2], y: &[u16]) -> Option<f64> {
     for (fit_on, score) in [(0, 1), (1, 0)] {
         let w = fit_weights(f, y, &halves[fit_on]);
         for &r in &halves[score] {
-            let z = |c: usize| w[0] * f[0].get(r, c) as f64 + w[1] * f[1].get(r, c) as f64;
-            decisions[r] = (0..f[0].cols())
-                .map(|c| (c, z(c)))
-                .fold(None, |best: Option<(usize, f64)>, (c, v)| match best {
-                    Some((_, b)) if b >= v => best,
-                    _ => Some((c, v)),
-                })
-                .map(|(c, _)| c as u16);
+            let (u, v) = (f[0].row(r), f[1].row(r));
+            let z: Vec<f64> = u
+                .iter()
+                .zip(v)
+                .map(|(&a, &b)| w[0] * a as f64 + w[1] * b as f64)
+                .collect();
+            decisions[r] = (!z.is_empty()).then(|| argmax(&z) as u16);
         }
     }
     accuracy(&decisions, y)
@@ -261,9 +266,8 @@ impl Classifier for Blend {
             )));
         }
         let (train, n_classes) = (input.train(), input.n_classes());
-        let width: usize = self.config.members.iter().map(|m| m.width).sum();
-        train.check_width(width)?;
-        vx.check_width(width)?;
+        train.check_width(self.width())?;
+        vx.check_width(self.width())?;
         let mut notes = Vec::new();
         let mut iterations = 0;
         for m in 0..2 {

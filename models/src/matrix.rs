@@ -152,15 +152,18 @@ impl Matrix {
     /// Row-wise argmax (first maximum wins), `None` for an empty row.
     pub fn argmax_rows(&self) -> Vec<Option<u16>> {
         self.iter_rows()
-            .map(|r| {
-                let mut best: Option<(usize, f32)> = None;
-                for (j, &v) in r.iter().enumerate() {
-                    if best.is_none_or(|(_, b)| v > b) {
-                        best = Some((j, v));
-                    }
-                }
-                best.map(|(j, _)| j as u16)
-            })
+            .map(|r| (!r.is_empty()).then(|| argmax(r) as u16))
             .collect()
     }
+}
+
+/// Index of the largest value of `v`, the first of equal ones (0 for an empty `v`).
+pub(crate) fn argmax<T: PartialOrd>(v: &[T]) -> usize {
+    let mut best = 0;
+    for (j, x) in v.iter().enumerate() {
+        if *x > v[best] {
+            best = j;
+        }
+    }
+    best
 }

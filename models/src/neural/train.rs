@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 use super::backend;
 use super::nets::{Architecture, Net};
 use crate::error::{ModelError, Result};
+use crate::matrix::argmax;
 use crate::progress::{EpochReport, Observer};
 use crate::rng::SplitMix64;
 
@@ -159,16 +160,6 @@ pub(crate) fn loss_and_accuracy(logits: &[f32], y: &[u16], k: usize) -> (f64, f6
     }
     let n = y.len().max(1) as f64;
     (loss / n, ok as f64 / n)
-}
-
-pub(crate) fn argmax(row: &[f32]) -> usize {
-    let mut best = 0;
-    for (j, &v) in row.iter().enumerate() {
-        if v > row[best] {
-            best = j;
-        }
-    }
-    best
 }
 
 fn class_weights(y: &[u16], k: usize) -> Vec<f32> {

@@ -30,7 +30,7 @@ use select::{best_sigma, reject_threshold, HeldOut, HeldOutScores};
 
 use crate::classifier::{accuracy, check_len, Classifier, FitInput, FitReport};
 use crate::error::{ModelError, Result};
-use crate::matrix::{FeatureMatrix, Matrix};
+use crate::matrix::{argmax, FeatureMatrix, Matrix};
 use crate::standardize::Standardizer;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -222,12 +222,6 @@ fn class_log_density(
             (sum[c] / cnt[c] as f64).ln() - dmin[c] * inv
         };
     }
-}
-
-fn argmax(v: &[f64]) -> usize {
-    v.iter()
-        .enumerate()
-        .fold(0, |b, (j, &x)| if x > v[b] { j } else { b })
 }
 
 impl Pnn {
